@@ -1,0 +1,77 @@
+//! State estimators behind one trait.
+//!
+//! Every estimator follows the same timing, that of the seed's appendix: at
+//! sample `k` it offers the estimate the controller may use *before* the
+//! sample's own measurement, `x̂[k|k−1]`; then it takes `y[k]` and the command
+//! `u[k]` held over the sample interval and moves on to `k+1`. The balance
+//! law therefore never needs a measurement taken at the very instant it
+//! commands, and the controller has no direct feedthrough.
+
+mod dare;
+mod kalman;
+mod raw;
+
+pub use dare::{DareError, SteadyStateGains, kalman_steady_state, solve_sda};
+pub use kalman::{KalmanNoise, SteadyStateKf, TimeVaryingKf};
+pub use raw::RawEstimator;
+
+use nalgebra::Vector3;
+
+use crate::model::StateMeasurement;
+
+/// What an update learned from its measurement.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Innovation {
+    /// `y[k] − C·x̂[k|k−1]`; zero on unmeasured channels.
+    pub nu: Vector3<f64>,
+    /// Normalised innovation squared `νᵀ·S⁻¹·ν`; χ² with as many degrees of
+    /// freedom as measured channels when the filter's model is right. Zero
+    /// for estimators without a covariance.
+    pub nis: f64,
+}
+
+/// A state estimator for `[x_cm, ẋ_cm, x_zmp]`.
+pub trait StateEstimator {
+    /// `x̂[k|k−1]`: the estimate at the current sample, before its
+    /// measurement.
+    fn estimate(&self) -> Vector3<f64>;
+    /// Takes `y[k]` and the command `u[k]` (m/s) held until the next sample,
+    /// and advances to `k+1`.
+    fn update(&mut self, y: &StateMeasurement, u_m_per_s: f64) -> Innovation;
+    /// Restarts from `x0` as if no sample had been taken.
+    fn reset(&mut self, x0: Vector3<f64>);
+}
+
+/// The estimators a controller can run, dispatched without allocation.
+#[derive(Debug, Clone)]
+pub enum Estimator {
+    Raw(RawEstimator),
+    SteadyStateKf(SteadyStateKf),
+    TimeVaryingKf(TimeVaryingKf),
+}
+
+impl StateEstimator for Estimator {
+    fn estimate(&self) -> Vector3<f64> {
+        match self {
+            Estimator::Raw(e) => e.estimate(),
+            Estimator::SteadyStateKf(e) => e.estimate(),
+            Estimator::TimeVaryingKf(e) => e.estimate(),
+        }
+    }
+
+    fn update(&mut self, y: &StateMeasurement, u_m_per_s: f64) -> Innovation {
+        match self {
+            Estimator::Raw(e) => e.update(y, u_m_per_s),
+            Estimator::SteadyStateKf(e) => e.update(y, u_m_per_s),
+            Estimator::TimeVaryingKf(e) => e.update(y, u_m_per_s),
+        }
+    }
+
+    fn reset(&mut self, x0: Vector3<f64>) {
+        match self {
+            Estimator::Raw(e) => e.reset(x0),
+            Estimator::SteadyStateKf(e) => e.reset(x0),
+            Estimator::TimeVaryingKf(e) => e.reset(x0),
+        }
+    }
+}

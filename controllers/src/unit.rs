@@ -1,0 +1,296 @@
+//! The balance controller as a sampled unit a co-simulation master steps:
+//! set the latest measurement, `do_step(t, h)`, read the outputs. The FMU
+//! wraps this very type.
+
+use nalgebra::Vector3;
+use thiserror::Error;
+
+use crate::balance_law::{PdZmpLaw, ZmpCommand};
+use crate::config::{BalanceControllerConfig, ConfigError, EstimatorKind, samples_per_control};
+use crate::estimators::{
+    Estimator, Innovation, RawEstimator, StateEstimator, SteadyStateKf, TimeVaryingKf,
+};
+use crate::model::StateMeasurement;
+
+/// What the controller publishes at the current communication point.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ControllerOutputs {
+    /// Tread-speed command `u = ẋ_zmp`, m/s, held until the next control
+    /// tick.
+    pub u_m_per_s: f64,
+    /// The estimate `x̂[k|k−1]` of `[x_cm, ẋ_cm, x_zmp]` at the current
+    /// time, before the current measurement.
+    pub x_hat: Vector3<f64>,
+    /// Desired ZMP of the last control tick, m (Eq. 14).
+    pub x_zmp_des_m: f64,
+    /// Desired CM acceleration of the last control tick, m/s² (Eq. 13).
+    pub x_cm_dd_des_m_per_s2: f64,
+    /// Innovation of the last sample taken.
+    pub innovation: Vector3<f64>,
+    /// Normalised innovation squared of the last sample taken.
+    pub nis: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum StepError {
+    #[error("communication step h = {0} s must be finite and > 0")]
+    BadStepSize(f64),
+    #[error("doStep at t = {got} s, but the controller is at t = {expected} s")]
+    TimeMismatch { expected: f64, got: f64 },
+    #[error("measurement {field} = {value} is not finite")]
+    NonFiniteInput { field: &'static str, value: f64 },
+}
+
+/// The estimator and the PD→ZMP→P law on a sample clock.
+///
+/// Timing follows the seed's appendix. Measurements are sampled every
+/// `model.dt_s`; every `control_period_s` the law is evaluated on the
+/// estimate `x̂[k|k−1]` and its command is held until the next tick. The
+/// outputs after `do_step(t, h)` belong to time `t + h`, and none depends on
+/// an input set at that same time (no direct feedthrough).
+#[derive(Debug, Clone)]
+pub struct BalanceController {
+    config: BalanceControllerConfig,
+    law: PdZmpLaw,
+    estimator: Estimator,
+    samples_per_control: u64,
+    /// Index of the next sample to take; sample `k` is at `k·dt`.
+    next_sample: u64,
+    /// Sample index of the latest control tick evaluated.
+    last_tick: u64,
+    time_s: f64,
+    measurement: StateMeasurement,
+    command: ZmpCommand,
+    innovation: Innovation,
+}
+
+impl BalanceController {
+    /// Builds the controller at t = 0 and evaluates its first command on
+    /// `x0_estimate`.
+    pub fn new(config: BalanceControllerConfig) -> Result<Self, ConfigError> {
+        config.validate()?;
+        let spc = samples_per_control(config.control_period_s, config.model.dt_s)
+            .expect("validate() checked the control period");
+        let x0 = config.x0_estimate;
+        let e = &config.estimator;
+        let estimator = match e.kind {
+            EstimatorKind::Raw => {
+                Estimator::Raw(RawEstimator::new(e.noise.channels, config.model.dt_s, x0))
+            }
+            EstimatorKind::SteadyStateKf => {
+                Estimator::SteadyStateKf(SteadyStateKf::new(&config.model, &e.noise, x0)?)
+            }
+            EstimatorKind::TimeVaryingKf => {
+                Estimator::TimeVaryingKf(TimeVaryingKf::new(&config.model, &e.noise, x0, e.p0_diag))
+            }
+        };
+        let law = PdZmpLaw {
+            gains: config.gains,
+            mass_kg: config.model.mass_kg,
+            vertical_force_n: config.model.vertical_force_n,
+            z_cm_m: config.model.z_cm_m,
+            x_cm_des_m: config.x_cm_des_m,
+        };
+        let mut unit = Self {
+            config,
+            law,
+            estimator,
+            samples_per_control: spc,
+            next_sample: 0,
+            last_tick: 0,
+            time_s: 0.0,
+            measurement: StateMeasurement::new(x0[0], x0[1], x0[2]),
+            command: ZmpCommand::default(),
+            innovation: Innovation::default(),
+        };
+        unit.reset();
+        Ok(unit)
+    }
+
+    /// Back to t = 0 with the initial estimate, as if just built.
+    pub fn reset(&mut self) {
+        let x0 = self.config.x0_estimate;
+        self.estimator.reset(x0);
+        self.next_sample = 0;
+        self.last_tick = 0;
+        self.time_s = 0.0;
+        self.measurement = StateMeasurement::new(x0[0], x0[1], x0[2]);
+        self.innovation = Innovation::default();
+        self.command = self.law.command(&self.estimator.estimate());
+    }
+
+    pub fn config(&self) -> &BalanceControllerConfig {
+        &self.config
+    }
+
+    pub fn estimator(&self) -> &Estimator {
+        &self.estimator
+    }
+
+    /// The controller's clock, s.
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+
+    /// The measurement the next sample will take. Held until replaced.
+    pub fn set_measurement(&mut self, y: StateMeasurement) -> Result<(), StepError> {
+        for (field, value) in [
+            ("x_cm_m", y.x_cm_m),
+            ("x_cm_dot_m_per_s", y.x_cm_dot_m_per_s),
+            ("x_zmp_m", y.x_zmp_m),
+        ] {
+            if !value.is_finite() {
+                return Err(StepError::NonFiniteInput { field, value });
+            }
+        }
+        self.measurement = y;
+        Ok(())
+    }
+
+    /// Advances from `t_s` to `t_s + h_s`, taking every sample due in
+    /// `[t_s, t_s + h_s)` and evaluating every control tick due by
+    /// `t_s + h_s`. Any `h_s > 0` works; the held measurement is used for all
+    /// samples inside one step.
+    pub fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), StepError> {
+        if !(h_s.is_finite() && h_s > 0.0) {
+            return Err(StepError::BadStepSize(h_s));
+        }
+        let tol_t = 1e-9 * self.time_s.abs().max(1.0);
+        if !t_s.is_finite() || (t_s - self.time_s).abs() > tol_t {
+            return Err(StepError::TimeMismatch {
+                expected: self.time_s,
+                got: t_s,
+            });
+        }
+        let dt = self.config.model.dt_s;
+        let eps = 1e-9 * dt;
+        let t_end = t_s + h_s;
+        while (self.next_sample as f64) * dt < t_end - eps {
+            self.tick_if_due(self.next_sample);
+            self.innovation = self
+                .estimator
+                .update(&self.measurement, self.command.u_m_per_s);
+            self.next_sample += 1;
+        }
+        if (self.next_sample as f64) * dt <= t_end + eps {
+            self.tick_if_due(self.next_sample);
+        }
+        self.time_s = t_end;
+        Ok(())
+    }
+
+    /// Evaluates the law if sample `k` is a control tick not yet evaluated.
+    /// Called only once every sample before `k` has been taken, so the
+    /// estimate is `x̂[k|k−1]`.
+    fn tick_if_due(&mut self, k: u64) {
+        if k.is_multiple_of(self.samples_per_control) && k > self.last_tick {
+            self.command = self.law.command(&self.estimator.estimate());
+            self.last_tick = k;
+        }
+    }
+
+    pub fn outputs(&self) -> ControllerOutputs {
+        ControllerOutputs {
+            u_m_per_s: self.command.u_m_per_s,
+            x_hat: self.estimator.estimate(),
+            x_zmp_des_m: self.command.x_zmp_des_m,
+            x_cm_dd_des_m_per_s2: self.command.x_cm_dd_des_m_per_s2,
+            innovation: self.innovation.nu,
+            nis: self.innovation.nis,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn unit(kind: EstimatorKind) -> BalanceController {
+        let mut cfg = BalanceControllerConfig::default();
+        cfg.estimator.kind = kind;
+        BalanceController::new(cfg).unwrap()
+    }
+
+    #[test]
+    fn first_command_comes_from_the_initial_estimate() {
+        // ComputeU([0.1, 0, 0]) = 1.8 m/s (see balance_law).
+        assert!((unit(EstimatorKind::SteadyStateKf).outputs().u_m_per_s - 1.8).abs() < 1e-14);
+    }
+
+    #[test]
+    fn command_is_held_between_ticks_and_changes_at_a_tick() {
+        let mut c = unit(EstimatorKind::Raw);
+        let u0 = c.outputs().u_m_per_s;
+        c.set_measurement(StateMeasurement::new(0.05, 0.0, 0.0))
+            .unwrap();
+        for k in 0..9 {
+            c.do_step(k as f64 * 0.01, 0.01).unwrap();
+            assert_eq!(
+                c.outputs().u_m_per_s,
+                u0,
+                "changed before the tick at step {k}"
+            );
+        }
+        c.do_step(0.09, 0.01).unwrap();
+        assert_ne!(c.outputs().u_m_per_s, u0);
+    }
+
+    #[test]
+    fn small_and_large_steps_give_the_same_result_as_sample_steps() {
+        let ys: Vec<StateMeasurement> = (0..40)
+            .map(|k| StateMeasurement::new(0.1 - 0.002 * k as f64, -0.01, 0.001 * k as f64))
+            .collect();
+        let mut by_sample = unit(EstimatorKind::SteadyStateKf);
+        let mut by_ms = unit(EstimatorKind::SteadyStateKf);
+        for (k, y) in ys.iter().enumerate() {
+            by_sample.set_measurement(*y).unwrap();
+            by_sample.do_step(k as f64 * 0.01, 0.01).unwrap();
+            by_ms.set_measurement(*y).unwrap();
+            for j in 0..10 {
+                let t = by_ms.time_s();
+                let _ = j;
+                by_ms.do_step(t, 0.001).unwrap();
+            }
+            assert_eq!(by_sample.outputs().u_m_per_s, by_ms.outputs().u_m_per_s);
+            assert!((by_sample.outputs().x_hat - by_ms.outputs().x_hat).norm() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn rejects_bad_steps_and_inputs() {
+        let mut c = unit(EstimatorKind::SteadyStateKf);
+        assert_eq!(c.do_step(0.0, 0.0), Err(StepError::BadStepSize(0.0)));
+        assert!(matches!(
+            c.do_step(0.0, -0.01),
+            Err(StepError::BadStepSize(_))
+        ));
+        assert!(matches!(
+            c.do_step(0.5, 0.01),
+            Err(StepError::TimeMismatch { .. })
+        ));
+        assert!(matches!(
+            c.set_measurement(StateMeasurement::new(f64::NAN, 0.0, 0.0)),
+            Err(StepError::NonFiniteInput {
+                field: "x_cm_m",
+                ..
+            })
+        ));
+        // A rejected call changes nothing.
+        assert_eq!(c.time_s(), 0.0);
+        c.do_step(0.0, 0.01).unwrap();
+    }
+
+    #[test]
+    fn reset_returns_to_the_initial_outputs() {
+        let mut c = unit(EstimatorKind::TimeVaryingKf);
+        let first = c.outputs();
+        c.set_measurement(StateMeasurement::new(0.2, 0.1, 0.0))
+            .unwrap();
+        for k in 0..30 {
+            c.do_step(k as f64 * 0.01, 0.01).unwrap();
+        }
+        c.reset();
+        assert_eq!(c.outputs(), first);
+        assert_eq!(c.time_s(), 0.0);
+    }
+}

@@ -1,0 +1,70 @@
+//! Parameter validation shared by every model constructor.
+
+use thiserror::Error;
+
+/// A parameter outside its physical range.
+///
+/// `field` is the parameter's name exactly as a scenario spells it, so the
+/// loader can find the line that set it.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("{field} = {value} is out of range; allowed: {allowed}")]
+pub struct ParamError {
+    pub field: &'static str,
+    pub value: f64,
+    pub allowed: &'static str,
+}
+
+/// Requires a finite value strictly greater than zero.
+pub fn positive(field: &'static str, value: f64) -> Result<f64, ParamError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(ParamError {
+            field,
+            value,
+            allowed: "a finite number > 0",
+        })
+    }
+}
+
+/// Requires a finite value greater than or equal to zero.
+pub fn non_negative(field: &'static str, value: f64) -> Result<f64, ParamError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(ParamError {
+            field,
+            value,
+            allowed: "a finite number >= 0",
+        })
+    }
+}
+
+/// Requires a finite value.
+pub fn finite(field: &'static str, value: f64) -> Result<f64, ParamError> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(ParamError {
+            field,
+            value,
+            allowed: "a finite number",
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rejects_nan_zero_and_negative() {
+        assert!(positive("m", f64::NAN).is_err());
+        assert!(positive("m", 0.0).is_err());
+        assert!(positive("m", -1.0).is_err());
+        assert_eq!(positive("m", 2.0), Ok(2.0));
+        assert!(non_negative("s", -1e-12).is_err());
+        assert_eq!(non_negative("s", 0.0), Ok(0.0));
+        assert!(finite("x", f64::INFINITY).is_err());
+    }
+}

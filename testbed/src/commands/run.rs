@@ -1,0 +1,140 @@
+//! `testbed run`: one trial of each variant (or of the one named), each
+//! recorded into a folder of its own.
+
+use std::path::{Path, PathBuf};
+
+use super::{CommandError, controller_for};
+use crate::cosim::run_trial;
+use crate::progress;
+use crate::record::Recorder;
+use crate::report::{RunSummary, plot};
+use crate::scenario::Scenario;
+
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Parent of the run folder: the run lands in `<out>/<scenario name>/`.
+    pub out: PathBuf,
+    /// Replaces the scenario's seed.
+    pub seed: Option<u64>,
+    /// Runs only this variant.
+    pub variant: Option<String>,
+    /// Replace an existing run folder instead of refusing.
+    pub overwrite: bool,
+    pub json: bool,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            out: PathBuf::from("runs"),
+            seed: None,
+            variant: None,
+            overwrite: false,
+            json: false,
+        }
+    }
+}
+
+/// Makes `dir` an empty folder. An existing non-empty folder is never mixed
+/// with a new run: it is refused, or with `overwrite` removed first.
+fn fresh_dir(dir: &Path, overwrite: bool) -> Result<(), CommandError> {
+    let occupied = dir.exists()
+        && (!dir.is_dir() || std::fs::read_dir(dir).map_or(true, |mut d| d.next().is_some()));
+    if occupied {
+        if !overwrite {
+            return Err(CommandError::Usage(format!(
+                "{} already holds a run; pass --overwrite to replace it, or --out DIR to write elsewhere",
+                dir.display()
+            )));
+        }
+        let removed = if dir.is_dir() {
+            std::fs::remove_dir_all(dir)
+        } else {
+            std::fs::remove_file(dir)
+        };
+        removed.map_err(|e| CommandError::Run(format!("cannot clear {}: {e}", dir.display())))?;
+    }
+    std::fs::create_dir_all(dir)
+        .map_err(|e| CommandError::Run(format!("cannot create {}: {e}", dir.display())))
+}
+
+pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Vec<RunSummary>, CommandError> {
+    let variants: Vec<_> = match &opts.variant {
+        Some(name) => vec![scenario.variant(name).ok_or_else(|| {
+            CommandError::Usage(format!(
+                "{}: no variant named `{name}`; allowed: {}",
+                scenario.path.display(),
+                scenario.variant_names().join(", ")
+            ))
+        })?],
+        None => scenario.variants.iter().collect(),
+    };
+    let seed = opts.seed.unwrap_or(scenario.seed);
+    let root = opts.out.join(&scenario.name);
+    fresh_dir(&root, opts.overwrite)?;
+    let steps_total: u64 = variants
+        .iter()
+        .map(|v| (scenario.duration_s / v.plant.dt_s).round() as u64)
+        .sum();
+    let bar = progress::bar(steps_total, "run", opts.json);
+    let mut summaries = Vec::new();
+    for v in variants {
+        let dir = if scenario.has_variants {
+            root.join(&v.name)
+        } else {
+            root.clone()
+        };
+        std::fs::create_dir_all(&dir)
+            .map_err(|e| CommandError::Run(format!("cannot create {}: {e}", dir.display())))?;
+        let csv_path = dir.join("timeseries.csv");
+        let plot_path = dir.join("cm_position.svg");
+        let mut recorder = Recorder::create(&csv_path, scenario.plot_window_s)
+            .map_err(|e| CommandError::Run(format!("cannot write {}: {e}", csv_path.display())))?;
+        let mut controller = controller_for(v)?;
+        let result = run_trial(
+            scenario,
+            v,
+            seed,
+            0,
+            controller.as_mut(),
+            Some(&mut recorder),
+        )
+        .map_err(|e| {
+            CommandError::Run(format!(
+                "variant `{}`: {e}; the recording so far is in {}",
+                v.name,
+                csv_path.display()
+            ))
+        })?;
+        bar.inc(result.steps.saturating_sub(1));
+        let title = format!("{} / {}", scenario.name, v.name);
+        plot::cm_position(&plot_path, &title, &recorder.plot)
+            .map_err(|e| CommandError::Run(format!("cannot draw {}: {e}", plot_path.display())))?;
+        let summary = RunSummary {
+            scenario: scenario.name.clone(),
+            variant: v.name.clone(),
+            seed,
+            trial: 0,
+            truth: v.truth.name(),
+            estimator: v.controller.estimator.kind.name(),
+            measure_velocity: v.sensor.measure_velocity,
+            duration_s: scenario.duration_s,
+            rms_window_s: scenario.rms_window_s,
+            rms_m: result.rms_m,
+            seed_rms_m: v.seed_rms_m,
+            fell: result.fall.is_some(),
+            fall_time_s: result.fall.map(|f| f.time_s),
+            steps: result.steps,
+            timeseries: csv_path.display().to_string(),
+            plot: plot_path.display().to_string(),
+        };
+        let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
+        let summary_path = dir.join("summary.json");
+        std::fs::write(&summary_path, json + "\n").map_err(|e| {
+            CommandError::Run(format!("cannot write {}: {e}", summary_path.display()))
+        })?;
+        summaries.push(summary);
+    }
+    bar.finish_and_clear();
+    Ok(summaries)
+}

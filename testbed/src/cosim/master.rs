@@ -1,0 +1,170 @@
+//! The master loop: plant at its step, sensor at its sample period, the
+//! controller through [`ControllerUnit`], every step recorded.
+
+use models::balance::{BalancePlant, LinearPlant, NonlinearPendulum};
+use models::sensors::DirectStateMeasurement;
+use rand_chacha::ChaCha8Rng;
+use rand_chacha::rand_core::SeedableRng;
+
+use super::{ControllerUnit, UnitError};
+use crate::record::{Recorder, Row};
+use crate::scenario::{Scenario, Truth, Variant};
+use controllers::StateMeasurement;
+
+/// The robot fell: `|x_cm − x_zmp|` passed `l·sin 30°`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fall {
+    pub time_s: f64,
+    /// `x_cm − x_zmp` at the fall, m.
+    pub lean_m: f64,
+}
+
+/// What one trial measured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrialResult {
+    /// RMS of the true CM position against the desired one over the
+    /// scenario's window; `None` when the robot fell.
+    pub rms_m: Option<f64>,
+    pub fall: Option<Fall>,
+    /// Steps recorded, t = 0 included.
+    pub steps: u64,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error("the plant state became non-finite at t = {time_s} s; the run stopped there")]
+    Unstable { time_s: f64 },
+    #[error("at t = {time_s} s: {source}")]
+    Controller { time_s: f64, source: UnitError },
+    #[error("the plant refused its parameters: {0}")]
+    Plant(#[from] models::ParamError),
+    #[error("writing the recording: {0}")]
+    Record(#[from] csv::Error),
+    #[error("writing the recording: {0}")]
+    Io(#[from] std::io::Error),
+}
+
+/// The random stream of one trial: the scenario's seed picks the key, the
+/// trial index the stream. Every variant's trial `i` sees the same noise
+/// (common random numbers), so variants compare pairwise.
+pub fn trial_rng(seed: u64, trial: u64) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(trial);
+    rng
+}
+
+fn plant_for(v: &Variant) -> Result<Box<dyn BalancePlant>, models::ParamError> {
+    Ok(match v.truth {
+        Truth::Linear => Box::new(LinearPlant::new(v.plant, v.initial_state)?),
+        Truth::Nonlinear => Box::new(NonlinearPendulum::new(v.plant, v.initial_state)?),
+    })
+}
+
+fn to_controller(y: &DirectStateMeasurement) -> StateMeasurement {
+    // An unmeasured velocity reaches the controller as 0; the controller's
+    // channel set (from the same sensor table) ignores it.
+    StateMeasurement::new(y.x_cm_m, y.x_cm_dot_m_per_s.unwrap_or(0.0), y.x_zmp_m)
+}
+
+/// Runs one trial of `variant` with `controller`, recording every step into
+/// `recorder` if given. The recording is flushed whatever the outcome.
+pub fn run_trial(
+    scenario: &Scenario,
+    variant: &Variant,
+    seed: u64,
+    trial: u64,
+    controller: &mut dyn ControllerUnit,
+    mut recorder: Option<&mut Recorder>,
+) -> Result<TrialResult, RunError> {
+    let result = trial_loop(
+        scenario,
+        variant,
+        seed,
+        trial,
+        controller,
+        recorder.as_deref_mut(),
+    );
+    if let Some(r) = recorder {
+        r.flush()?;
+    }
+    result
+}
+
+fn trial_loop(
+    scenario: &Scenario,
+    variant: &Variant,
+    seed: u64,
+    trial: u64,
+    controller: &mut dyn ControllerUnit,
+    mut recorder: Option<&mut Recorder>,
+) -> Result<TrialResult, RunError> {
+    let mut plant = plant_for(variant)?;
+    let mut rng = trial_rng(seed, trial);
+    let dt = variant.plant.dt_s;
+    let steps = (scenario.duration_s / dt).round() as u64;
+    let steps_per_sample = (variant.controller.model.dt_s / dt).round().max(1.0) as u64;
+    let [rms_start, rms_end] = scenario.rms_window_s;
+    let tol = 1e-9 * dt;
+    let fall_distance = variant.plant.fall_distance_m();
+    let x_des = variant.controller.x_cm_des_m;
+
+    let mut sum_sq = 0.0;
+    let mut n_rms = 0u64;
+    let mut y = DirectStateMeasurement {
+        x_cm_m: f64::NAN,
+        x_cm_dot_m_per_s: None,
+        x_zmp_m: f64::NAN,
+    };
+    let mut recorded = 0u64;
+    for k in 0..=steps {
+        let t = k as f64 * dt;
+        let truth = plant.state();
+        if !truth.is_finite() {
+            return Err(RunError::Unstable { time_s: t });
+        }
+        let ctl = |source| RunError::Controller { time_s: t, source };
+        if k % steps_per_sample == 0 {
+            y = variant.sensor.sample(&truth, t, &mut rng);
+            controller
+                .set_measurement(&to_controller(&y))
+                .map_err(ctl)?;
+        }
+        let out = controller.outputs().map_err(ctl)?;
+        if let Some(r) = recorder.as_deref_mut() {
+            r.row(&Row {
+                t_s: t,
+                truth,
+                theta_rad: plant.theta_rad(),
+                measured: y,
+                out,
+            })?;
+        }
+        recorded += 1;
+        if t >= rms_start - tol && t <= rms_end + tol {
+            sum_sq += (truth.x_cm_m - x_des).powi(2);
+            n_rms += 1;
+        }
+        let lean = truth.x_cm_m - truth.x_zmp_m;
+        if lean.abs() > fall_distance {
+            return Ok(TrialResult {
+                rms_m: None,
+                fall: Some(Fall {
+                    time_s: t,
+                    lean_m: lean,
+                }),
+                steps: recorded,
+            });
+        }
+        if k == steps {
+            break;
+        }
+        plant.step(out.u_m_per_s);
+        controller.do_step(t, dt).map_err(ctl)?;
+    }
+    let rms_m = (n_rms > 0).then(|| (sum_sq / n_rms as f64).sqrt());
+    Ok(TrialResult {
+        rms_m,
+        fall: None,
+        steps: recorded,
+    })
+}

@@ -1,0 +1,42 @@
+//! The co-simulation interface between the master and a controller, and the
+//! master loop itself.
+//!
+//! The master talks to a controller only through [`ControllerUnit`]: set the
+//! inputs, `do_step(t, h)`, read the outputs. The in-process
+//! [`controllers::BalanceController`] implements it here; the FMU
+//! implementation joins with the FMU.
+
+mod master;
+
+pub use master::{Fall, RunError, TrialResult, run_trial};
+
+use controllers::{BalanceController, ControllerOutputs, StateMeasurement};
+
+/// A controller failed a co-simulation call.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("controller: {0}")]
+pub struct UnitError(pub String);
+
+/// A balance controller as the master sees it.
+pub trait ControllerUnit {
+    /// The measurement the controller's next sample takes.
+    fn set_measurement(&mut self, y: &StateMeasurement) -> Result<(), UnitError>;
+    /// Advances the controller from `t_s` to `t_s + h_s`.
+    fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), UnitError>;
+    /// The outputs at the current communication point.
+    fn outputs(&mut self) -> Result<ControllerOutputs, UnitError>;
+}
+
+impl ControllerUnit for BalanceController {
+    fn set_measurement(&mut self, y: &StateMeasurement) -> Result<(), UnitError> {
+        BalanceController::set_measurement(self, *y).map_err(|e| UnitError(e.to_string()))
+    }
+
+    fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), UnitError> {
+        BalanceController::do_step(self, t_s, h_s).map_err(|e| UnitError(e.to_string()))
+    }
+
+    fn outputs(&mut self) -> Result<ControllerOutputs, UnitError> {
+        Ok(BalanceController::outputs(self))
+    }
+}

@@ -1,0 +1,119 @@
+//! What a run or a comparison reports: `summary.json`, the terminal table,
+//! `--json`.
+
+pub mod plot;
+
+use serde::Serialize;
+
+/// `summary.json` of one run of one variant.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunSummary {
+    pub scenario: String,
+    pub variant: String,
+    pub seed: u64,
+    pub trial: u64,
+    pub truth: &'static str,
+    pub estimator: &'static str,
+    pub measure_velocity: bool,
+    pub duration_s: f64,
+    pub rms_window_s: [f64; 2],
+    /// RMS of the true CM position against the desired one over the
+    /// window; null when the robot fell.
+    pub rms_m: Option<f64>,
+    /// The source document's figure for this configuration, m.
+    pub seed_rms_m: Option<f64>,
+    pub fell: bool,
+    pub fall_time_s: Option<f64>,
+    /// Plant steps recorded, t = 0 included.
+    pub steps: u64,
+    pub timeseries: String,
+    pub plot: String,
+}
+
+/// One row of `testbed compare`.
+#[derive(Debug, Clone, Serialize)]
+pub struct CompareRow {
+    pub variant: String,
+    pub truth: &'static str,
+    pub estimator: &'static str,
+    pub measure_velocity: bool,
+    /// Mean RMS over the trials that did not fall; null if all fell.
+    pub rms_m: Option<f64>,
+    /// Each trial's RMS; null for a trial that fell.
+    pub rms_m_per_trial: Vec<Option<f64>>,
+    pub fell_trials: u32,
+    /// The source document's figure, null where it has none.
+    pub seed_rms_m: Option<f64>,
+}
+
+/// The whole of `testbed compare --json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct CompareReport {
+    pub scenario: String,
+    pub seed: u64,
+    pub trials: u32,
+    pub rms_window_s: [f64; 2],
+    pub rows: Vec<CompareRow>,
+}
+
+fn sci(v: Option<f64>) -> String {
+    v.map_or_else(|| "—".to_string(), |x| format!("{x:.3e}"))
+}
+
+impl CompareReport {
+    /// The terminal table, the seed's figure beside each row.
+    pub fn table(&self) -> String {
+        let mut out = format!(
+            "{}: RMS of the true CM position over t ∈ [{}, {}] s, mean of {} trial(s), seed {}\n\n",
+            self.scenario, self.rms_window_s[0], self.rms_window_s[1], self.trials, self.seed
+        );
+        out.push_str(&format!(
+            "{:<28} {:<9} {:<15} {:>4} {:>11} {:>11} {:>7} {:>6}\n",
+            "variant", "truth", "estimator", "vel", "rms_m", "seed_rms_m", "ratio", "fell"
+        ));
+        for r in &self.rows {
+            let ratio = match (r.rms_m, r.seed_rms_m) {
+                (Some(a), Some(b)) => format!("{:.2}", a / b),
+                _ => "—".to_string(),
+            };
+            out.push_str(&format!(
+                "{:<28} {:<9} {:<15} {:>4} {:>11} {:>11} {:>7} {:>6}\n",
+                r.variant,
+                r.truth,
+                r.estimator,
+                if r.measure_velocity { "yes" } else { "no" },
+                sci(r.rms_m),
+                sci(r.seed_rms_m),
+                ratio,
+                format!("{}/{}", r.fell_trials, r.rms_m_per_trial.len()),
+            ));
+        }
+        out
+    }
+}
+
+/// The terminal table of `testbed run`.
+pub fn run_table(summaries: &[RunSummary]) -> String {
+    let mut out = format!(
+        "{:<28} {:<9} {:<15} {:>11} {:>11} {:>12}  {}\n",
+        "variant", "truth", "estimator", "rms_m", "seed_rms_m", "fell_at_s", "output"
+    );
+    for s in summaries {
+        let folder = std::path::Path::new(&s.timeseries)
+            .parent()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default();
+        out.push_str(&format!(
+            "{:<28} {:<9} {:<15} {:>11} {:>11} {:>12}  {}\n",
+            s.variant,
+            s.truth,
+            s.estimator,
+            sci(s.rms_m),
+            sci(s.seed_rms_m),
+            s.fall_time_s
+                .map_or_else(|| "—".to_string(), |t| format!("{t:.2}")),
+            folder
+        ));
+    }
+    out
+}

@@ -1,0 +1,73 @@
+//! The CM-position plot of seed Figs. 4.10–4.15: (a) measured against true,
+//! (b) estimated against true.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use crate::record::PlotSeries;
+
+/// Writes an SVG of two stacked panels.
+pub fn cm_position(path: &Path, title: &str, s: &PlotSeries) -> Result<(), String> {
+    let root = SVGBackend::new(path, (900, 720)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let (top, bottom) = root.split_vertically(360);
+    let t_max = s.t_s.last().copied().unwrap_or(1.0).max(1e-9);
+    let all = s
+        .x_cm_true_m
+        .iter()
+        .chain(&s.x_cm_meas_m)
+        .chain(&s.x_cm_est_m)
+        .copied()
+        .filter(|v| v.is_finite());
+    let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    });
+    let (lo, hi) = if lo.is_finite() && hi > lo {
+        (lo, hi)
+    } else {
+        (-0.1, 0.1)
+    };
+    let pad = 0.05 * (hi - lo);
+    let panels = [
+        (
+            top,
+            format!("{title} (a): measured (black) and true (red) CM position"),
+            &s.x_cm_meas_m,
+        ),
+        (
+            bottom,
+            format!("{title} (b): estimated (black) and true (red) CM position"),
+            &s.x_cm_est_m,
+        ),
+    ];
+    for (area, caption, trace) in panels {
+        let mut chart = ChartBuilder::on(&area)
+            .caption(caption, ("sans-serif", 16))
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(64)
+            .build_cartesian_2d(0.0..t_max, (lo - pad)..(hi + pad))
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc("time (s)")
+            .y_desc("x_cm (m)")
+            .light_line_style(WHITE.mix(0.0))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        chart
+            .draw_series(LineSeries::new(
+                s.t_s.iter().copied().zip(trace.iter().copied()),
+                BLACK.stroke_width(1),
+            ))
+            .map_err(|e| e.to_string())?;
+        chart
+            .draw_series(LineSeries::new(
+                s.t_s.iter().copied().zip(s.x_cm_true_m.iter().copied()),
+                RED.stroke_width(2),
+            ))
+            .map_err(|e| e.to_string())?;
+    }
+    root.present().map_err(|e| e.to_string())
+}

@@ -1,0 +1,182 @@
+//! The scenario file as written: every field optional and remembering where
+//! it was set, so a variant can override any field of the base and every
+//! error can point at its line.
+
+use std::ops::Range;
+
+use serde::Deserialize;
+use toml::Spanned;
+
+/// Declares a table of optional, spanned fields with an overlay and a span
+/// lookup by field name.
+macro_rules! layer {
+    ($(#[$meta:meta])* $name:ident { $($(#[$fmeta:meta])* $field:ident : $ty:ty),* $(,)? }) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, Default, Deserialize)]
+        #[serde(deny_unknown_fields)]
+        pub struct $name {
+            $($(#[$fmeta])* pub $field: Option<Spanned<$ty>>,)*
+        }
+
+        impl $name {
+            /// This layer with every field that `over` sets replaced by
+            /// `over`'s.
+            pub fn overlaid(&self, over: Option<&Self>) -> Self {
+                let Some(o) = over else { return self.clone() };
+                Self { $($field: o.$field.clone().or_else(|| self.$field.clone()),)* }
+            }
+
+            /// Where `field` was set, if it was.
+            pub fn span_of(&self, field: &str) -> Option<Range<usize>> {
+                match field {
+                    $(stringify!($field) => self.$field.as_ref().map(|s| s.span()),)*
+                    _ => None,
+                }
+            }
+        }
+    };
+}
+
+/// The value of an optional field, or its default.
+pub fn value<T: Clone>(field: &Option<Spanned<T>>, default: T) -> T {
+    field.as_ref().map_or(default, |s| s.get_ref().clone())
+}
+
+/// Which plant plays the truth.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Truth {
+    /// The linear 3-state plant of Eq. 12.
+    Linear,
+    /// The appendix's `pendsim` (Eq. 16–23).
+    Nonlinear,
+}
+
+impl Truth {
+    pub fn name(self) -> &'static str {
+        match self {
+            Truth::Linear => "linear",
+            Truth::Nonlinear => "nonlinear",
+        }
+    }
+}
+
+/// The measurement noise's distribution.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NoiseName {
+    Gaussian,
+    SeedUniform,
+}
+
+/// The estimator, by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EstimatorName {
+    Raw,
+    SteadyStateKf,
+    TimeVaryingKf,
+}
+
+layer! {
+    /// `[plant]`: the truth and its physical constants.
+    PlantLayer {
+        truth: Truth,
+        mass_kg: f64,
+        link_length_m: f64,
+        z_cm_m: f64,
+        vertical_force_n: f64,
+        gravity_m_per_s2: f64,
+        dt_s: f64,
+        x_cm_0_m: f64,
+        x_cm_dot_0_m_per_s: f64,
+        x_zmp_0_m: f64,
+    }
+}
+
+layer! {
+    /// `[sensor]`: the direct-state measurement model.
+    SensorLayer {
+        noise: NoiseName,
+        sigma_x_cm_m: f64,
+        sigma_x_cm_dot_m_per_s: f64,
+        sigma_x_zmp_m: f64,
+        measure_velocity: bool,
+        impact_time_s: f64,
+        impact_offset_m: f64,
+        impact_decay_m_per_s: f64,
+    }
+}
+
+layer! {
+    /// `[estimator]`: which estimator, and the noise it is told about.
+    EstimatorLayer {
+        kind: EstimatorName,
+        q: f64,
+        r_x_cm_m2: f64,
+        r_x_cm_dot_m2_per_s2: f64,
+        r_x_zmp_m2: f64,
+        p0_x_cm_m2: f64,
+        p0_x_cm_dot_m2_per_s2: f64,
+        p0_x_zmp_m2: f64,
+    }
+}
+
+layer! {
+    /// `[controller]`: the balance law, its timing, and the model it
+    /// assumes.
+    ControllerLayer {
+        kp_per_s2: f64,
+        kv_per_s: f64,
+        k1_per_s: f64,
+        x_cm_des_m: f64,
+        control_period_s: f64,
+        sample_period_s: f64,
+        mass_kg: f64,
+        vertical_force_n: f64,
+        z_cm_m: f64,
+        x_cm_0_est_m: f64,
+        x_cm_dot_0_est_m_per_s: f64,
+        x_zmp_0_est_m: f64,
+    }
+}
+
+/// One `[[variants]]` entry.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VariantLayer {
+    pub name: Spanned<String>,
+    pub description: Option<String>,
+    /// The seed's figure for this row, printed beside ours, m.
+    pub seed_rms_m: Option<Spanned<f64>>,
+    pub plant: Option<PlantLayer>,
+    pub sensor: Option<SensorLayer>,
+    pub estimator: Option<EstimatorLayer>,
+    pub controller: Option<ControllerLayer>,
+}
+
+/// The whole file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    pub name: Spanned<String>,
+    pub description: Option<String>,
+    pub seed: Option<Spanned<i64>>,
+    pub duration_s: Option<Spanned<f64>>,
+    pub trials: Option<Spanned<i64>>,
+    pub rms_start_s: Option<Spanned<f64>>,
+    pub rms_end_s: Option<Spanned<f64>>,
+    pub plot_window_s: Option<Spanned<f64>>,
+    /// The seed's figure for a scenario without variants, m.
+    pub seed_rms_m: Option<Spanned<f64>>,
+    #[serde(default)]
+    pub plant: PlantLayer,
+    #[serde(default)]
+    pub sensor: SensorLayer,
+    #[serde(default)]
+    pub estimator: EstimatorLayer,
+    #[serde(default)]
+    pub controller: ControllerLayer,
+    #[serde(default)]
+    pub variants: Vec<VariantLayer>,
+}

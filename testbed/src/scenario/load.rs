@@ -1,0 +1,428 @@
+//! Parsing, overlaying and validating a scenario.
+
+use std::ops::Range;
+use std::path::Path;
+
+use controllers::config::{ConfigError, ParamGroup, samples_per_control};
+use controllers::estimators::KalmanNoise;
+use controllers::{
+    BalanceControllerConfig, EstimatorConfig, EstimatorKind, LipModel, MeasuredChannels, PdZmpGains,
+};
+use models::sensors::{DirectStateSensor, ImpactOffset, NoiseDistribution};
+use models::{BalanceState, ParamError, PendulumParams};
+use nalgebra::Vector3;
+use toml::Spanned;
+
+use super::error::{ScenarioError, Source};
+use super::layers::{
+    ControllerLayer, EstimatorLayer, EstimatorName, NoiseName, PlantLayer, ScenarioFile,
+    SensorLayer, Truth, value,
+};
+use super::{Scenario, Variant};
+
+/// Reads and validates the scenario at `path`.
+pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+    let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+        file: path.to_path_buf(),
+        line: 0,
+        column: 0,
+        field: String::new(),
+        message: format!("cannot read the scenario: {e}"),
+    })?;
+    parse(path, &text)
+}
+
+/// Validates scenario text; `path` is only used in messages and results.
+pub fn parse(path: &Path, text: &str) -> Result<Scenario, ScenarioError> {
+    let src = Source::new(path, text.to_string());
+    let file: ScenarioFile = toml::from_str(text).map_err(|e| {
+        let span = e.span();
+        let field = span
+            .clone()
+            .map(|s| src.key_path_at(s.start))
+            .unwrap_or_default();
+        src.error(span, field, e.message().trim().to_string())
+    })?;
+    Resolver { src: &src }.scenario(&file)
+}
+
+struct Resolver<'a> {
+    src: &'a Source,
+}
+
+/// Where a field lives: its layer's span lookup and the path to name it by.
+struct Site<'l> {
+    span_of: &'l dyn Fn(&str) -> Option<Range<usize>>,
+    section: &'static str,
+    /// Span to point at when the field was left at its default.
+    fallback: Option<Range<usize>>,
+}
+
+impl Resolver<'_> {
+    fn err(&self, span: Option<Range<usize>>, field: &str, message: String) -> ScenarioError {
+        // Name the field by where it was written (`variants[2].plant.dt_s`)
+        // when it was written, else by its section.
+        let path = span
+            .clone()
+            .map(|s| self.src.key_path_at(s.start))
+            .filter(|p| p.ends_with(field));
+        self.src
+            .error(span, path.unwrap_or_else(|| field.to_string()), message)
+    }
+
+    fn at_site(&self, site: &Site, field: &str, message: String) -> ScenarioError {
+        let span = (site.span_of)(field);
+        let named = format!("{}.{}", site.section, field);
+        match span {
+            Some(s) => self.err(Some(s), field, message),
+            None => self.src.error(site.fallback.clone(), named, message),
+        }
+    }
+
+    fn param(&self, site: &Site, e: ParamError) -> ScenarioError {
+        self.at_site(
+            site,
+            e.field,
+            format!("{} is out of range; allowed: {}", e.value, e.allowed),
+        )
+    }
+
+    fn scenario(&self, f: &ScenarioFile) -> Result<Scenario, ScenarioError> {
+        let name = f.name.get_ref().clone();
+        check_name(self, &f.name, "name")?;
+        let seed = value(&f.seed, 0);
+        if seed < 0 {
+            return Err(self.err(
+                span(&f.seed),
+                "seed",
+                format!("{seed} is out of range; allowed: an integer >= 0"),
+            ));
+        }
+        let trials = value(&f.trials, 10);
+        if !(1..=100_000).contains(&trials) {
+            return Err(self.err(
+                span(&f.trials),
+                "trials",
+                format!("{trials} is out of range; allowed: 1 ..= 100000"),
+            ));
+        }
+        let duration_s = value(&f.duration_s, 100.0);
+        if !(duration_s.is_finite() && duration_s > 0.0) {
+            return Err(self.err(
+                span(&f.duration_s),
+                "duration_s",
+                format!("{duration_s} is out of range; allowed: a finite number > 0"),
+            ));
+        }
+        let rms_end_s = value(&f.rms_end_s, duration_s);
+        // The seed's 5 s settling time, unless the run is too short for it.
+        let rms_start_s = value(&f.rms_start_s, if rms_end_s > 5.0 { 5.0 } else { 0.0 });
+        if !(rms_end_s.is_finite() && rms_end_s > 0.0 && rms_end_s <= duration_s) {
+            return Err(self.err(span(&f.rms_end_s), "rms_end_s", format!("{rms_end_s} is out of range; allowed: 0 < rms_end_s <= duration_s ({duration_s})")));
+        }
+        if !(rms_start_s.is_finite() && rms_start_s >= 0.0 && rms_start_s < rms_end_s) {
+            return Err(self.err(span(&f.rms_start_s), "rms_start_s", format!("{rms_start_s} is out of range; allowed: 0 <= rms_start_s < rms_end_s ({rms_end_s})")));
+        }
+        let plot_window_s = value(&f.plot_window_s, 10.0f64.min(duration_s));
+        if !(plot_window_s.is_finite() && plot_window_s > 0.0) {
+            return Err(self.err(
+                span(&f.plot_window_s),
+                "plot_window_s",
+                format!("{plot_window_s} is out of range; allowed: a finite number > 0"),
+            ));
+        }
+        let base_fallback = Some(f.name.span());
+        let mut variants = Vec::new();
+        if f.variants.is_empty() {
+            let seed_rms = self.seed_rms(&f.seed_rms_m)?;
+            variants.push(self.variant(
+                "default".into(),
+                f.description.clone(),
+                seed_rms,
+                Layers {
+                    plant: &f.plant,
+                    sensor: &f.sensor,
+                    estimator: &f.estimator,
+                    controller: &f.controller,
+                },
+                base_fallback,
+            )?);
+        } else {
+            if let Some(s) = &f.seed_rms_m {
+                return Err(self.err(
+                    Some(s.span()),
+                    "seed_rms_m",
+                    "belongs in each [[variants]] entry when the scenario has variants".into(),
+                ));
+            }
+            for (i, v) in f.variants.iter().enumerate() {
+                check_name(self, &v.name, "name")?;
+                if f.variants[..i]
+                    .iter()
+                    .any(|w| w.name.get_ref() == v.name.get_ref())
+                {
+                    return Err(self.err(
+                        Some(v.name.span()),
+                        "name",
+                        format!(
+                            "variant `{}` is declared twice; names must be unique",
+                            v.name.get_ref()
+                        ),
+                    ));
+                }
+                let plant = f.plant.overlaid(v.plant.as_ref());
+                let sensor = f.sensor.overlaid(v.sensor.as_ref());
+                let estimator = f.estimator.overlaid(v.estimator.as_ref());
+                let controller = f.controller.overlaid(v.controller.as_ref());
+                let seed_rms = self.seed_rms(&v.seed_rms_m)?;
+                variants.push(self.variant(
+                    v.name.get_ref().clone(),
+                    v.description.clone(),
+                    seed_rms,
+                    Layers {
+                        plant: &plant,
+                        sensor: &sensor,
+                        estimator: &estimator,
+                        controller: &controller,
+                    },
+                    Some(v.name.span()),
+                )?);
+            }
+        }
+        Ok(Scenario {
+            path: self.src.path.clone(),
+            name,
+            description: f.description.clone(),
+            seed: seed as u64,
+            trials: trials as u32,
+            duration_s,
+            rms_window_s: [rms_start_s, rms_end_s],
+            plot_window_s,
+            has_variants: !f.variants.is_empty(),
+            variants,
+        })
+    }
+
+    fn seed_rms(&self, f: &Option<Spanned<f64>>) -> Result<Option<f64>, ScenarioError> {
+        match f {
+            Some(s) if !(s.get_ref().is_finite() && *s.get_ref() > 0.0) => Err(self.err(
+                Some(s.span()),
+                "seed_rms_m",
+                format!(
+                    "{} is out of range; allowed: a finite number > 0",
+                    s.get_ref()
+                ),
+            )),
+            Some(s) => Ok(Some(*s.get_ref())),
+            None => Ok(None),
+        }
+    }
+
+    fn variant(
+        &self,
+        name: String,
+        description: Option<String>,
+        seed_rms_m: Option<f64>,
+        layers: Layers,
+        fallback: Option<Range<usize>>,
+    ) -> Result<Variant, ScenarioError> {
+        let Layers {
+            plant: p,
+            sensor: s,
+            estimator: e,
+            controller: c,
+        } = layers;
+        let plant_site = Site {
+            span_of: &|f| p.span_of(f),
+            section: "plant",
+            fallback: fallback.clone(),
+        };
+        let sensor_site = Site {
+            span_of: &|f| s.span_of(f),
+            section: "sensor",
+            fallback: fallback.clone(),
+        };
+        let estimator_site = Site {
+            span_of: &|f| e.span_of(f),
+            section: "estimator",
+            fallback: fallback.clone(),
+        };
+        let controller_site = Site {
+            span_of: &|f| c.span_of(f),
+            section: "controller",
+            fallback: fallback.clone(),
+        };
+
+        // Plant.
+        let d = PendulumParams::default();
+        let plant = PendulumParams {
+            mass_kg: value(&p.mass_kg, d.mass_kg),
+            link_length_m: value(&p.link_length_m, d.link_length_m),
+            z_cm_m: value(&p.z_cm_m, d.z_cm_m),
+            vertical_force_n: value(&p.vertical_force_n, d.vertical_force_n),
+            gravity_m_per_s2: value(&p.gravity_m_per_s2, d.gravity_m_per_s2),
+            dt_s: value(&p.dt_s, d.dt_s),
+        };
+        plant.validate().map_err(|e| self.param(&plant_site, e))?;
+        let initial_state = BalanceState::new(
+            value(&p.x_cm_0_m, 0.1),
+            value(&p.x_cm_dot_0_m_per_s, 0.0),
+            value(&p.x_zmp_0_m, 0.0),
+        );
+        // The plants check the initial state on construction; build one here
+        // so a bad one is reported against the file.
+        models::LinearPlant::new(plant, initial_state).map_err(|e| self.param(&plant_site, e))?;
+        let truth = value(&p.truth, Truth::Nonlinear);
+
+        // Sensor.
+        let ds = DirectStateSensor::default();
+        let impact_offset_m = value(&s.impact_offset_m, 0.0);
+        let sensor = DirectStateSensor {
+            sigma_x_cm_m: value(&s.sigma_x_cm_m, ds.sigma_x_cm_m),
+            sigma_x_cm_dot_m_per_s: value(&s.sigma_x_cm_dot_m_per_s, ds.sigma_x_cm_dot_m_per_s),
+            sigma_x_zmp_m: value(&s.sigma_x_zmp_m, ds.sigma_x_zmp_m),
+            distribution: match value(&s.noise, NoiseName::Gaussian) {
+                NoiseName::Gaussian => NoiseDistribution::Gaussian,
+                NoiseName::SeedUniform => NoiseDistribution::SeedUniform,
+            },
+            measure_velocity: value(&s.measure_velocity, true),
+            impact: (s.impact_offset_m.is_some()
+                || s.impact_time_s.is_some()
+                || s.impact_decay_m_per_s.is_some())
+            .then(|| ImpactOffset {
+                time_s: value(&s.impact_time_s, 0.0),
+                offset_m: impact_offset_m,
+                decay_m_per_s: value(&s.impact_decay_m_per_s, 0.0),
+            }),
+        };
+        sensor.validate().map_err(|e| self.param(&sensor_site, e))?;
+
+        // Controller and estimator.
+        let sample_period_s = value(&c.sample_period_s, plant.dt_s);
+        if !(sample_period_s.is_finite() && sample_period_s > 0.0) {
+            return Err(self.at_site(
+                &controller_site,
+                "sample_period_s",
+                format!("{sample_period_s} is out of range; allowed: a finite number > 0"),
+            ));
+        }
+        if samples_per_control(sample_period_s, plant.dt_s).is_none() {
+            return Err(self.at_site(
+                &controller_site,
+                "sample_period_s",
+                format!("{sample_period_s} is out of range; allowed: a whole multiple (>= 1) of plant.dt_s ({})", plant.dt_s),
+            ));
+        }
+        let r_default = ds.sigma_x_cm_m.powi(2);
+        let kind = match value(&e.kind, EstimatorName::SteadyStateKf) {
+            EstimatorName::Raw => EstimatorKind::Raw,
+            EstimatorName::SteadyStateKf => EstimatorKind::SteadyStateKf,
+            EstimatorName::TimeVaryingKf => EstimatorKind::TimeVaryingKf,
+        };
+        let default_noise = KalmanNoise::default();
+        let controller = BalanceControllerConfig {
+            model: LipModel {
+                mass_kg: value(&c.mass_kg, plant.mass_kg),
+                vertical_force_n: value(&c.vertical_force_n, plant.vertical_force_n),
+                z_cm_m: value(&c.z_cm_m, plant.z_cm_m),
+                dt_s: sample_period_s,
+            },
+            gains: {
+                let g = PdZmpGains::default();
+                PdZmpGains {
+                    kp_per_s2: value(&c.kp_per_s2, g.kp_per_s2),
+                    kv_per_s: value(&c.kv_per_s, g.kv_per_s),
+                    k1_per_s: value(&c.k1_per_s, g.k1_per_s),
+                }
+            },
+            x_cm_des_m: value(&c.x_cm_des_m, 0.0),
+            estimator: EstimatorConfig {
+                kind,
+                noise: KalmanNoise {
+                    q: value(&e.q, default_noise.q),
+                    r: Vector3::new(
+                        value(&e.r_x_cm_m2, r_default),
+                        value(&e.r_x_cm_dot_m2_per_s2, r_default),
+                        value(&e.r_x_zmp_m2, r_default),
+                    ),
+                    channels: MeasuredChannels {
+                        x_cm_dot: sensor.measure_velocity,
+                    },
+                },
+                p0_diag: Vector3::new(
+                    value(&e.p0_x_cm_m2, 1e-2),
+                    value(&e.p0_x_cm_dot_m2_per_s2, 1e-2),
+                    value(&e.p0_x_zmp_m2, 1e-2),
+                ),
+            },
+            control_period_s: value(&c.control_period_s, 0.1),
+            x0_estimate: Vector3::new(
+                value(&c.x_cm_0_est_m, initial_state.x_cm_m),
+                value(&c.x_cm_dot_0_est_m_per_s, initial_state.x_cm_dot_m_per_s),
+                value(&c.x_zmp_0_est_m, initial_state.x_zmp_m),
+            ),
+        };
+        let config_err = |err: ConfigError| match err {
+            ConfigError::Range {
+                group,
+                field,
+                value,
+                allowed,
+            } => {
+                let site = match group {
+                    ParamGroup::Controller => &controller_site,
+                    ParamGroup::Estimator => &estimator_site,
+                };
+                let mut message = format!("{value} is out of range; allowed: {allowed}");
+                if field == "control_period_s" {
+                    message.push_str(&format!(" ({sample_period_s} s)"));
+                }
+                self.at_site(site, field, message)
+            }
+            other => self.at_site(&estimator_site, "kind", other.to_string()),
+        };
+        controller.validate().map_err(config_err)?;
+        // Building the controller solves the Riccati equation: a model with no
+        // steady-state filter is refused here, not halfway through a run.
+        controllers::BalanceController::new(controller).map_err(config_err)?;
+
+        Ok(Variant {
+            name,
+            description,
+            seed_rms_m,
+            truth,
+            plant,
+            initial_state,
+            sensor,
+            controller,
+        })
+    }
+}
+
+struct Layers<'l> {
+    plant: &'l PlantLayer,
+    sensor: &'l SensorLayer,
+    estimator: &'l EstimatorLayer,
+    controller: &'l ControllerLayer,
+}
+
+fn span<T>(f: &Option<Spanned<T>>) -> Option<Range<usize>> {
+    f.as_ref().map(|s| s.span())
+}
+
+/// Names become folder names: keep them to letters, digits, `_` and `-`.
+fn check_name(r: &Resolver, name: &Spanned<String>, field: &str) -> Result<(), ScenarioError> {
+    let n = name.get_ref();
+    if n.is_empty()
+        || !n
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    {
+        return Err(r.err(
+            Some(name.span()),
+            field,
+            format!("`{n}` is not allowed; allowed: letters, digits, `_` and `-`"),
+        ));
+    }
+    Ok(())
+}

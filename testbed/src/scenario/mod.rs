@@ -1,0 +1,67 @@
+//! Scenarios: the TOML a user writes, validated into what a run needs.
+//!
+//! A scenario has a base (`[plant]`, `[sensor]`, `[estimator]`,
+//! `[controller]`) and optionally `[[variants]]`, each a name plus any of
+//! those tables, whose fields override the base's. See README, "Scenario
+//! format".
+
+mod error;
+mod layers;
+mod load;
+
+pub use error::{ScenarioError, Source};
+pub use layers::{NoiseName, Truth};
+pub use load::{load, parse};
+
+use std::path::PathBuf;
+
+use controllers::BalanceControllerConfig;
+use models::sensors::DirectStateSensor;
+use models::{BalanceState, PendulumParams};
+
+/// A validated scenario.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    pub path: PathBuf,
+    /// Folder name under the output directory.
+    pub name: String,
+    pub description: Option<String>,
+    /// Base seed of every trial's random stream.
+    pub seed: u64,
+    /// Trials per variant for `compare`.
+    pub trials: u32,
+    pub duration_s: f64,
+    /// The RMS metric's window `[start, end]`, s (the seed's [5, 100] s).
+    pub rms_window_s: [f64; 2],
+    /// Length of the plotted stretch from t = 0, s.
+    pub plot_window_s: f64,
+    /// Whether the file declares `[[variants]]`; without them `variants`
+    /// holds one variant named `default` and a run writes straight into
+    /// `runs/<name>/`.
+    pub has_variants: bool,
+    pub variants: Vec<Variant>,
+}
+
+impl Scenario {
+    pub fn variant(&self, name: &str) -> Option<&Variant> {
+        self.variants.iter().find(|v| v.name == name)
+    }
+
+    pub fn variant_names(&self) -> Vec<&str> {
+        self.variants.iter().map(|v| v.name.as_str()).collect()
+    }
+}
+
+/// One fully resolved configuration: a plant, its sensor, a controller.
+#[derive(Debug, Clone)]
+pub struct Variant {
+    pub name: String,
+    pub description: Option<String>,
+    /// The source document's figure for this configuration, m.
+    pub seed_rms_m: Option<f64>,
+    pub truth: Truth,
+    pub plant: PendulumParams,
+    pub initial_state: BalanceState,
+    pub sensor: DirectStateSensor,
+    pub controller: BalanceControllerConfig,
+}

@@ -5,22 +5,10 @@ use testbed::commands::run::{RunOptions, run};
 
 fn run_into(dir: &std::path::Path, seed: Option<u64>) -> Vec<(String, Vec<u8>)> {
     let s = load("seed_table2.toml");
-    let opts = RunOptions {
-        out: dir.to_path_buf(),
-        seed,
-        ..RunOptions::default()
-    };
+    let opts = RunOptions { out: dir.to_path_buf(), seed, ..RunOptions::default() };
     let summaries = run(&s, &opts).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(summaries.len(), s.variants.len());
-    summaries
-        .iter()
-        .map(|m| {
-            (
-                m.variant.clone(),
-                std::fs::read(&m.timeseries).expect("timeseries.csv"),
-            )
-        })
-        .collect()
+    summaries.iter().map(|m| (m.variant.clone(), std::fs::read(&m.timeseries).expect("timeseries.csv"))).collect()
 }
 
 #[test]
@@ -35,10 +23,7 @@ fn the_same_seed_gives_identical_csv_bytes() {
         assert!(ba == bb, "{va}: two runs with the same seed differ");
     }
     for ((va, ba), (_, bc)) in a.iter().zip(&c) {
-        assert!(
-            ba != bc,
-            "{va}: seeds 2008 and 7 gave the same bytes; is the seed used?"
-        );
+        assert!(ba != bc, "{va}: seeds 2008 and 7 gave the same bytes; is the seed used?");
     }
     let _ = std::fs::remove_dir_all(&base);
 }

@@ -9,10 +9,7 @@ use nalgebra::{Matrix3, Vector3};
 use serde_json::Value;
 
 fn fixture() -> Value {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/fixtures/kalman_gain_seed.json"
-    );
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/kalman_gain_seed.json");
     serde_json::from_str(&std::fs::read_to_string(path).expect("fixture")).expect("fixture json")
 }
 
@@ -36,10 +33,7 @@ fn close(ours: &Matrix3<f64>, theirs: &Matrix3<f64>, what: &str) {
     let err = (ours - theirs).abs().max() / scale;
     // 1e-8 relative: both sides are converged solutions of an equation whose
     // slowest filter pole sits 6e-5 inside the unit circle.
-    assert!(
-        err < 1e-8,
-        "{what}: relative difference {err:e}\nours {ours}\nscipy {theirs}"
-    );
+    assert!(err < 1e-8, "{what}: relative difference {err:e}\nours {ours}\nscipy {theirs}");
 }
 
 #[test]
@@ -51,38 +45,19 @@ fn gains_match_scipys_dare_for_every_seed_case() {
         z_cm_m: f["z_cm_m"].as_f64().unwrap(),
         dt_s: f["dt_s"].as_f64().unwrap(),
     };
-    assert_eq!(
-        model,
-        LipModel::default(),
-        "the fixture is of the seed's model"
-    );
+    assert_eq!(model, LipModel::default(), "the fixture is of the seed's model");
     let q = f["q"].as_f64().unwrap();
     let cases = f["cases"].as_object().unwrap();
     assert_eq!(cases.len(), 3);
     for (name, case) in cases {
-        let measured: Vec<usize> = case["measured_rows"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_u64().unwrap() as usize)
-            .collect();
-        let r_given: Vec<f64> = case["r_diag"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_f64().unwrap())
-            .collect();
+        let measured: Vec<usize> =
+            case["measured_rows"].as_array().unwrap().iter().map(|x| x.as_u64().unwrap() as usize).collect();
+        let r_given: Vec<f64> = case["r_diag"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
         let mut r = Vector3::repeat(1.0);
         for (k, &row) in measured.iter().enumerate() {
             r[row] = r_given[k];
         }
-        let noise = KalmanNoise {
-            q,
-            r,
-            channels: MeasuredChannels {
-                x_cm_dot: measured.contains(&1),
-            },
-        };
+        let noise = KalmanNoise { q, r, channels: MeasuredChannels { x_cm_dot: measured.contains(&1) } };
         let kf = SteadyStateKf::new(&model, &noise, Vector3::zeros()).unwrap();
         let g = kf.gains();
         close(&g.p, &matrix(&case["P"], &[0, 1, 2]), &format!("{name}: P"));
@@ -98,18 +73,9 @@ fn the_filter_error_dynamics_are_stable() {
     let model = LipModel::default();
     let kf = SteadyStateKf::new(&model, &KalmanNoise::default(), Vector3::zeros()).unwrap();
     let f = model.a() - kf.gains().l * MeasuredChannels::default().c();
-    let radius = f
-        .complex_eigenvalues()
-        .iter()
-        .map(|z| z.norm())
-        .fold(0.0, f64::max);
+    let radius = f.complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max);
     assert!(radius < 1.0, "spectral radius of A − LC is {radius}");
     // …and the open-loop model is not: the filter has work to do.
-    let open = model
-        .a()
-        .complex_eigenvalues()
-        .iter()
-        .map(|z| z.norm())
-        .fold(0.0, f64::max);
+    let open = model.a().complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max);
     assert!(open > 1.0);
 }

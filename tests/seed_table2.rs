@@ -22,10 +22,7 @@ fn raw_with_every_state_measured_is_in_the_seeds_band() {
     // Band 3e-3 … 9e-3 m; seed 5.66e-3 (linear), 5.71e-3 (nonlinear).
     for v in ["linear_raw", "nonlinear_raw"] {
         let r = rms(report(), v);
-        assert!(
-            (3e-3..=9e-3).contains(&r),
-            "{v}: {r:e} m outside 3e-3 … 9e-3"
-        );
+        assert!((3e-3..=9e-3).contains(&r), "{v}: {r:e} m outside 3e-3 … 9e-3");
     }
 }
 
@@ -35,10 +32,7 @@ fn kf_on_the_nonlinear_truth_cuts_the_error_at_least_threefold() {
     let kf = rms(report(), "nonlinear_kf");
     let raw = rms(report(), "nonlinear_raw");
     assert!(kf <= 2.0e-3, "nonlinear_kf {kf:e} m > 2.0e-3");
-    assert!(
-        kf <= raw / 3.0,
-        "nonlinear_kf {kf:e} m is not a third of raw {raw:e}"
-    );
+    assert!(kf <= raw / 3.0, "nonlinear_kf {kf:e} m is not a third of raw {raw:e}");
 }
 
 #[test]
@@ -48,14 +42,8 @@ fn kf_on_the_linear_truth_reproduces_the_seeds_figure() {
     // is ≈3 %).
     let linear = rms(report(), "linear_kf");
     let nonlinear = rms(report(), "nonlinear_kf");
-    assert!(
-        linear <= nonlinear,
-        "linear_kf {linear:e} > nonlinear_kf {nonlinear:e}"
-    );
-    assert!(
-        (linear / 3.75e-4 - 1.0).abs() <= 0.20,
-        "linear_kf {linear:e} m is not 3.75e-4 ± 20 %"
-    );
+    assert!(linear <= nonlinear, "linear_kf {linear:e} > nonlinear_kf {nonlinear:e}");
+    assert!((linear / 3.75e-4 - 1.0).abs() <= 0.20, "linear_kf {linear:e} m is not 3.75e-4 ± 20 %");
 }
 
 #[test]
@@ -63,10 +51,7 @@ fn kf_on_the_linear_truth_with_gaussian_noise_matches_the_printed_code() {
     // The appendix code as printed (Gaussian noise) gives ≈1.3e-3 m, not the
     // seed's 3.75e-4: the finding documented in README, "Table 2".
     let r = rms(report(), "linear_kf_gaussian");
-    assert!(
-        (1.0e-3..=1.6e-3).contains(&r),
-        "linear_kf_gaussian {r:e} m outside 1.0e-3 … 1.6e-3"
-    );
+    assert!((1.0e-3..=1.6e-3).contains(&r), "linear_kf_gaussian {r:e} m outside 1.0e-3 … 1.6e-3");
     assert!(r > 2.5 * rms(report(), "linear_kf"));
 }
 
@@ -83,11 +68,7 @@ fn kf_without_a_velocity_measurement_still_balances() {
 fn raw_without_velocity_differentiates_noise_and_falls() {
     // The seed: differencing the noisy position "proved to be unstable".
     let r = row(report(), "nonlinear_raw_no_velocity");
-    assert_eq!(
-        r.fell_trials as usize,
-        r.rms_m_per_trial.len(),
-        "expected every trial to fall: {r:?}"
-    );
+    assert_eq!(r.fell_trials as usize, r.rms_m_per_trial.len(), "expected every trial to fall: {r:?}");
     assert!(r.rms_m.is_none());
 }
 
@@ -95,10 +76,7 @@ fn raw_without_velocity_differentiates_noise_and_falls() {
 fn impact_offset_with_r_unchanged_balances_about_the_wrong_point() {
     // +0.1736 m on the CM measurement, R unchanged: RMS 0.1 … 0.2 m.
     let r = rms(report(), "impact_kf");
-    assert!(
-        (0.1..=0.2).contains(&r),
-        "impact_kf {r:e} m outside 0.1 … 0.2"
-    );
+    assert!((0.1..=0.2).contains(&r), "impact_kf {r:e} m outside 0.1 … 0.2");
 }
 
 #[test]
@@ -112,10 +90,7 @@ fn impact_offset_with_r_raised_balances_about_zero() {
 fn time_varying_kf_settles_to_the_steady_state_result() {
     let tv = rms(report(), "nonlinear_time_varying_kf");
     let ss = rms(report(), "nonlinear_kf");
-    assert!(
-        (tv / ss - 1.0).abs() < 0.05,
-        "time-varying {tv:e} vs steady-state {ss:e}"
-    );
+    assert!((tv / ss - 1.0).abs() < 0.05, "time-varying {tv:e} vs steady-state {ss:e}");
 }
 
 #[test]

@@ -5,6 +5,7 @@ use nalgebra::Vector3;
 
 /// Gains of the three stages.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct PdZmpGains {
     /// Proportional gain on the CM position error, 1/s² (the seed's 8).
     pub kp_per_s2: f64,
@@ -16,16 +17,13 @@ pub struct PdZmpGains {
 
 impl Default for PdZmpGains {
     fn default() -> Self {
-        Self {
-            kp_per_s2: 8.0,
-            kv_per_s: 5.0,
-            k1_per_s: 10.0,
-        }
+        Self { kp_per_s2: 8.0, kv_per_s: 5.0, k1_per_s: 10.0 }
     }
 }
 
 /// One evaluation of the law.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ZmpCommand {
     /// Desired CM acceleration, m/s² (Eq. 13).
     pub x_cm_dd_des_m_per_s2: f64,
@@ -39,6 +37,7 @@ pub struct ZmpCommand {
 /// turns it into the ZMP that would produce it; a P loop drives the ZMP
 /// there with the tread speed.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct PdZmpLaw {
     pub gains: PdZmpGains,
     /// Robot mass, kg.
@@ -53,13 +52,7 @@ pub struct PdZmpLaw {
 
 impl Default for PdZmpLaw {
     fn default() -> Self {
-        Self {
-            gains: PdZmpGains::default(),
-            mass_kg: 100.0,
-            vertical_force_n: 1000.0,
-            z_cm_m: 1.0,
-            x_cm_des_m: 0.0,
-        }
+        Self { gains: PdZmpGains::default(), mass_kg: 100.0, vertical_force_n: 1000.0, z_cm_m: 1.0, x_cm_des_m: 0.0 }
     }
 }
 
@@ -70,15 +63,10 @@ impl PdZmpLaw {
         // Eq. 13, with a desired CM velocity of zero.
         let x_cm_dd_des = g.kp_per_s2 * (self.x_cm_des_m - x_hat[0]) - g.kv_per_s * x_hat[1];
         // Eq. 14: Eq. 8 solved for the ZMP, x_zmp = x_cm − (m·z_cm/Fz)·ẍ_cm.
-        let x_zmp_des =
-            -(self.mass_kg * self.z_cm_m / self.vertical_force_n) * x_cm_dd_des + x_hat[0];
+        let x_zmp_des = -(self.mass_kg * self.z_cm_m / self.vertical_force_n) * x_cm_dd_des + x_hat[0];
         // Eq. 15.
         let u = g.k1_per_s * (x_zmp_des - x_hat[2]);
-        ZmpCommand {
-            x_cm_dd_des_m_per_s2: x_cm_dd_des,
-            x_zmp_des_m: x_zmp_des,
-            u_m_per_s: u,
-        }
+        ZmpCommand { x_cm_dd_des_m_per_s2: x_cm_dd_des, x_zmp_des_m: x_zmp_des, u_m_per_s: u }
     }
 }
 

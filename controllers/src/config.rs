@@ -10,6 +10,7 @@ use crate::model::LipModel;
 
 /// Which estimator feeds the balance law.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum EstimatorKind {
     /// Measurements straight through (position differenced when the
     /// velocity is not measured).
@@ -22,11 +23,8 @@ pub enum EstimatorKind {
 }
 
 impl EstimatorKind {
-    pub const ALL: [EstimatorKind; 3] = [
-        EstimatorKind::Raw,
-        EstimatorKind::SteadyStateKf,
-        EstimatorKind::TimeVaryingKf,
-    ];
+    pub const ALL: [EstimatorKind; 3] =
+        [EstimatorKind::Raw, EstimatorKind::SteadyStateKf, EstimatorKind::TimeVaryingKf];
 
     /// The name scenarios and reports use.
     pub fn name(self) -> &'static str {
@@ -40,6 +38,7 @@ impl EstimatorKind {
 
 /// The estimator's settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct EstimatorConfig {
     pub kind: EstimatorKind,
     /// Noise the Kalman filters assume; the raw path uses only its channels.
@@ -51,16 +50,13 @@ pub struct EstimatorConfig {
 
 impl Default for EstimatorConfig {
     fn default() -> Self {
-        Self {
-            kind: EstimatorKind::default(),
-            noise: KalmanNoise::default(),
-            p0_diag: Vector3::repeat(1e-2),
-        }
+        Self { kind: EstimatorKind::default(), noise: KalmanNoise::default(), p0_diag: Vector3::repeat(1e-2) }
     }
 }
 
 /// The whole controller: model, law, estimator and timing.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct BalanceControllerConfig {
     /// The model the estimator and the law assume; its `dt_s` is the sample
     /// period at which measurements are taken.
@@ -92,6 +88,7 @@ impl Default for BalanceControllerConfig {
 
 /// Which part of the configuration a parameter belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum ParamGroup {
     Controller,
     Estimator,
@@ -102,12 +99,7 @@ pub enum ConfigError {
     /// A parameter outside its range; `field` is the parameter's name as
     /// scenarios and the FMU spell it.
     #[error("{field} = {value} is out of range; allowed: {allowed}")]
-    Range {
-        group: ParamGroup,
-        field: &'static str,
-        value: f64,
-        allowed: &'static str,
-    },
+    Range { group: ParamGroup, field: &'static str, value: f64, allowed: &'static str },
     #[error("the Kalman filter has no steady state: {0}")]
     Dare(#[from] DareError),
 }
@@ -119,16 +111,7 @@ fn check(
     ok: bool,
     allowed: &'static str,
 ) -> Result<(), ConfigError> {
-    if ok && value.is_finite() {
-        Ok(())
-    } else {
-        Err(ConfigError::Range {
-            group,
-            field,
-            value,
-            allowed,
-        })
-    }
+    if ok && value.is_finite() { Ok(()) } else { Err(ConfigError::Range { group, field, value, allowed }) }
 }
 
 /// The number of sample periods in a control period, if it is a whole
@@ -146,22 +129,10 @@ impl BalanceControllerConfig {
         use ParamGroup::{Controller as C, Estimator as E};
         let m = &self.model;
         check(C, "mass_kg", m.mass_kg, m.mass_kg > 0.0, "> 0")?;
-        check(
-            C,
-            "vertical_force_n",
-            m.vertical_force_n,
-            m.vertical_force_n > 0.0,
-            "> 0",
-        )?;
+        check(C, "vertical_force_n", m.vertical_force_n, m.vertical_force_n > 0.0, "> 0")?;
         check(C, "z_cm_m", m.z_cm_m, m.z_cm_m > 0.0, "> 0")?;
         check(C, "sample_period_s", m.dt_s, m.dt_s > 0.0, "> 0")?;
-        check(
-            C,
-            "control_period_s",
-            self.control_period_s,
-            self.control_period_s > 0.0,
-            "> 0",
-        )?;
+        check(C, "control_period_s", self.control_period_s, self.control_period_s > 0.0, "> 0")?;
         if samples_per_control(self.control_period_s, m.dt_s).is_none() {
             return Err(ConfigError::Range {
                 group: C,
@@ -175,10 +146,7 @@ impl BalanceControllerConfig {
         check(C, "kv_per_s", g.kv_per_s, true, "a finite number")?;
         check(C, "k1_per_s", g.k1_per_s, true, "a finite number")?;
         check(C, "x_cm_des_m", self.x_cm_des_m, true, "a finite number")?;
-        for (i, field) in ["x_cm_0_est_m", "x_cm_dot_0_est_m_per_s", "x_zmp_0_est_m"]
-            .into_iter()
-            .enumerate()
-        {
+        for (i, field) in ["x_cm_0_est_m", "x_cm_dot_0_est_m_per_s", "x_zmp_0_est_m"].into_iter().enumerate() {
             check(C, field, self.x0_estimate[i], true, "a finite number")?;
         }
         let n = &self.estimator.noise;
@@ -189,10 +157,7 @@ impl BalanceControllerConfig {
         }
         check(E, "r_x_zmp_m2", n.r[2], n.r[2] > 0.0, "> 0")?;
         let p0 = &self.estimator.p0_diag;
-        for (i, field) in ["p0_x_cm_m2", "p0_x_cm_dot_m2_per_s2", "p0_x_zmp_m2"]
-            .into_iter()
-            .enumerate()
-        {
+        for (i, field) in ["p0_x_cm_m2", "p0_x_cm_dot_m2_per_s2", "p0_x_zmp_m2"].into_iter().enumerate() {
             check(E, field, p0[i], p0[i] >= 0.0, ">= 0")?;
         }
         Ok(())
@@ -209,38 +174,17 @@ mod tests {
         assert_eq!(samples_per_control(0.3, 0.1), Some(3));
         assert_eq!(samples_per_control(0.105, 0.01), None);
         assert_eq!(samples_per_control(0.005, 0.01), None);
-        let cfg = BalanceControllerConfig {
-            control_period_s: 0.105,
-            ..Default::default()
-        };
-        assert!(matches!(
-            cfg.validate(),
-            Err(ConfigError::Range {
-                field: "control_period_s",
-                ..
-            })
-        ));
+        let cfg = BalanceControllerConfig { control_period_s: 0.105, ..Default::default() };
+        assert!(matches!(cfg.validate(), Err(ConfigError::Range { field: "control_period_s", .. })));
     }
 
     #[test]
     fn rejects_negative_r_and_mass() {
         let mut cfg = BalanceControllerConfig::default();
         cfg.estimator.noise.r[0] = -1.0;
-        assert!(matches!(
-            cfg.validate(),
-            Err(ConfigError::Range {
-                field: "r_x_cm_m2",
-                ..
-            })
-        ));
+        assert!(matches!(cfg.validate(), Err(ConfigError::Range { field: "r_x_cm_m2", .. })));
         let mut cfg = BalanceControllerConfig::default();
         cfg.model.mass_kg = -100.0;
-        assert!(matches!(
-            cfg.validate(),
-            Err(ConfigError::Range {
-                field: "mass_kg",
-                ..
-            })
-        ));
+        assert!(matches!(cfg.validate(), Err(ConfigError::Range { field: "mass_kg", .. })));
     }
 }

@@ -21,5 +21,5 @@ pub mod unit;
 pub use balance_law::{PdZmpGains, PdZmpLaw, ZmpCommand};
 pub use config::{BalanceControllerConfig, ConfigError, EstimatorConfig, EstimatorKind};
 pub use estimators::{Estimator, Innovation, StateEstimator};
-pub use model::{LipModel, MeasuredChannels, StateMeasurement};
+pub use model::{ImuOdometryMeasurement, LipModel, MeasuredChannels, StateMeasurement};
 pub use unit::{BalanceController, ControllerOutputs, StepError};

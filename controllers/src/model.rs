@@ -6,6 +6,7 @@ use nalgebra::{Matrix3, Vector3};
 /// Constants of the discrete model `x[k+1] = A·x[k] + B·u[k] + G·w[k]` over
 /// the state `[x_cm, ẋ_cm, x_zmp]` and the input `u = ẋ_zmp`.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct LipModel {
     /// Robot mass, kg.
     pub mass_kg: f64,
@@ -19,12 +20,7 @@ pub struct LipModel {
 
 impl Default for LipModel {
     fn default() -> Self {
-        Self {
-            mass_kg: 100.0,
-            vertical_force_n: 1000.0,
-            z_cm_m: 1.0,
-            dt_s: 0.01,
-        }
+        Self { mass_kg: 100.0, vertical_force_n: 1000.0, z_cm_m: 1.0, dt_s: 0.01 }
     }
 }
 
@@ -56,6 +52,7 @@ impl LipModel {
 /// A direct measurement of the three states. An unmeasured channel's value is
 /// ignored (see [`MeasuredChannels`]).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct StateMeasurement {
     pub x_cm_m: f64,
     pub x_cm_dot_m_per_s: f64,
@@ -64,11 +61,7 @@ pub struct StateMeasurement {
 
 impl StateMeasurement {
     pub fn new(x_cm_m: f64, x_cm_dot_m_per_s: f64, x_zmp_m: f64) -> Self {
-        Self {
-            x_cm_m,
-            x_cm_dot_m_per_s,
-            x_zmp_m,
-        }
+        Self { x_cm_m, x_cm_dot_m_per_s, x_zmp_m }
     }
 
     pub fn to_vector(self) -> Vector3<f64> {
@@ -79,6 +72,7 @@ impl StateMeasurement {
 /// Which states the sensor measures. The CM position and the ZMP are always
 /// measured; the CM velocity may not be (seed Figs. 4.14–4.15).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct MeasuredChannels {
     pub x_cm_dot: bool,
 }
@@ -107,5 +101,65 @@ impl MeasuredChannels {
 
     pub fn count(&self) -> usize {
         if self.x_cm_dot { 3 } else { 2 }
+    }
+}
+
+/// What a pitch IMU on the body and tread odometry report: the inputs of the
+/// controller's IMU measurement mode.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct ImuOdometryMeasurement {
+    /// Body pitch from vertical, rad; positive when the CM is ahead (+x) of
+    /// the base. The seed's θ from the ground is π/2 − pitch.
+    pub pitch_rad: f64,
+    /// Pitch rate, rad/s.
+    pub pitch_rate_rad_per_s: f64,
+    /// Base (tread) position along x, m: the ZMP of the point-mass model.
+    pub tread_position_m: f64,
+    /// Base (tread) speed along x, m/s.
+    pub tread_speed_m_per_s: f64,
+}
+
+impl ImuOdometryMeasurement {
+    /// The balance states these readings imply for a point mass on a link of
+    /// `link_length_m` (seed Eq. 22–23 with θ = π/2 − pitch):
+    /// `x_zmp = x_base`, `x_cm = x_base + l·sin(pitch)`,
+    /// `ẋ_cm = ẋ_base + l·cos(pitch)·pitch_rate`.
+    pub fn to_states(&self, link_length_m: f64) -> StateMeasurement {
+        let (s, c) = self.pitch_rad.sin_cos();
+        StateMeasurement {
+            x_cm_m: self.tread_position_m + link_length_m * s,
+            x_cm_dot_m_per_s: self.tread_speed_m_per_s + link_length_m * c * self.pitch_rate_rad_per_s,
+            x_zmp_m: self.tread_position_m,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn imu_readings_map_to_the_seeds_states() {
+        // θ = 80° from the ground is a pitch of 10°: x_cm − x_zmp = l·cos 80°.
+        let m = ImuOdometryMeasurement {
+            pitch_rad: 10f64.to_radians(),
+            pitch_rate_rad_per_s: 0.2,
+            tread_position_m: 0.5,
+            tread_speed_m_per_s: -0.1,
+        };
+        let s = m.to_states(1.0);
+        assert!((s.x_cm_m - (0.5 + 80f64.to_radians().cos())).abs() < 1e-15);
+        // ẋ_cm = u − l·θ̇·sin θ with θ̇ = −pitch rate.
+        assert!((s.x_cm_dot_m_per_s - (-0.1 + 0.2 * 80f64.to_radians().sin())).abs() < 1e-15);
+        assert_eq!(s.x_zmp_m, 0.5);
+    }
+
+    #[test]
+    fn masked_c_zeroes_the_unmeasured_row() {
+        let c = MeasuredChannels { x_cm_dot: false }.c();
+        assert_eq!(c[(1, 1)], 0.0);
+        assert_eq!(c[(0, 0)], 1.0);
+        assert_eq!(MeasuredChannels { x_cm_dot: false }.count(), 2);
     }
 }

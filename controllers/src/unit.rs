@@ -7,13 +7,12 @@ use thiserror::Error;
 
 use crate::balance_law::{PdZmpLaw, ZmpCommand};
 use crate::config::{BalanceControllerConfig, ConfigError, EstimatorKind, samples_per_control};
-use crate::estimators::{
-    Estimator, Innovation, RawEstimator, StateEstimator, SteadyStateKf, TimeVaryingKf,
-};
+use crate::estimators::{Estimator, Innovation, RawEstimator, StateEstimator, SteadyStateKf, TimeVaryingKf};
 use crate::model::StateMeasurement;
 
 /// What the controller publishes at the current communication point.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ControllerOutputs {
     /// Tread-speed command `u = ẋ_zmp`, m/s, held until the next control
     /// tick.
@@ -49,6 +48,7 @@ pub enum StepError {
 /// outputs after `do_step(t, h)` belong to time `t + h`, and none depends on
 /// an input set at that same time (no direct feedthrough).
 #[derive(Debug, Clone)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct BalanceController {
     config: BalanceControllerConfig,
     law: PdZmpLaw,
@@ -74,12 +74,8 @@ impl BalanceController {
         let x0 = config.x0_estimate;
         let e = &config.estimator;
         let estimator = match e.kind {
-            EstimatorKind::Raw => {
-                Estimator::Raw(RawEstimator::new(e.noise.channels, config.model.dt_s, x0))
-            }
-            EstimatorKind::SteadyStateKf => {
-                Estimator::SteadyStateKf(SteadyStateKf::new(&config.model, &e.noise, x0)?)
-            }
+            EstimatorKind::Raw => Estimator::Raw(RawEstimator::new(e.noise.channels, config.model.dt_s, x0)),
+            EstimatorKind::SteadyStateKf => Estimator::SteadyStateKf(SteadyStateKf::new(&config.model, &e.noise, x0)?),
             EstimatorKind::TimeVaryingKf => {
                 Estimator::TimeVaryingKf(TimeVaryingKf::new(&config.model, &e.noise, x0, e.p0_diag))
             }
@@ -134,11 +130,7 @@ impl BalanceController {
 
     /// The measurement the next sample will take. Held until replaced.
     pub fn set_measurement(&mut self, y: StateMeasurement) -> Result<(), StepError> {
-        for (field, value) in [
-            ("x_cm_m", y.x_cm_m),
-            ("x_cm_dot_m_per_s", y.x_cm_dot_m_per_s),
-            ("x_zmp_m", y.x_zmp_m),
-        ] {
+        for (field, value) in [("x_cm_m", y.x_cm_m), ("x_cm_dot_m_per_s", y.x_cm_dot_m_per_s), ("x_zmp_m", y.x_zmp_m)] {
             if !value.is_finite() {
                 return Err(StepError::NonFiniteInput { field, value });
             }
@@ -157,19 +149,23 @@ impl BalanceController {
         }
         let tol_t = 1e-9 * self.time_s.abs().max(1.0);
         if !t_s.is_finite() || (t_s - self.time_s).abs() > tol_t {
-            return Err(StepError::TimeMismatch {
-                expected: self.time_s,
-                got: t_s,
-            });
+            return Err(StepError::TimeMismatch { expected: self.time_s, got: t_s });
         }
         let dt = self.config.model.dt_s;
-        let eps = 1e-9 * dt;
-        let t_end = t_s + h_s;
+        // Sample instants are k·dt; a master that accumulates t += h drifts
+        // from them by rounding, ~1e-11 s after 1e4 steps. Instants within
+        // eps of the step's end count as reached, and a clock that lands
+        // within eps of an instant is snapped onto it, so the drift never
+        // adds up to a skipped or doubled sample.
+        let eps = 1e-6 * dt;
+        let mut t_end = t_s + h_s;
+        let nearest = (t_end / dt).round();
+        if (t_end - nearest * dt).abs() <= eps {
+            t_end = nearest * dt;
+        }
         while (self.next_sample as f64) * dt < t_end - eps {
             self.tick_if_due(self.next_sample);
-            self.innovation = self
-                .estimator
-                .update(&self.measurement, self.command.u_m_per_s);
+            self.innovation = self.estimator.update(&self.measurement, self.command.u_m_per_s);
             self.next_sample += 1;
         }
         if (self.next_sample as f64) * dt <= t_end + eps {
@@ -221,15 +217,10 @@ mod tests {
     fn command_is_held_between_ticks_and_changes_at_a_tick() {
         let mut c = unit(EstimatorKind::Raw);
         let u0 = c.outputs().u_m_per_s;
-        c.set_measurement(StateMeasurement::new(0.05, 0.0, 0.0))
-            .unwrap();
+        c.set_measurement(StateMeasurement::new(0.05, 0.0, 0.0)).unwrap();
         for k in 0..9 {
             c.do_step(k as f64 * 0.01, 0.01).unwrap();
-            assert_eq!(
-                c.outputs().u_m_per_s,
-                u0,
-                "changed before the tick at step {k}"
-            );
+            assert_eq!(c.outputs().u_m_per_s, u0, "changed before the tick at step {k}");
         }
         c.do_step(0.09, 0.01).unwrap();
         assert_ne!(c.outputs().u_m_per_s, u0);
@@ -237,9 +228,8 @@ mod tests {
 
     #[test]
     fn small_and_large_steps_give_the_same_result_as_sample_steps() {
-        let ys: Vec<StateMeasurement> = (0..40)
-            .map(|k| StateMeasurement::new(0.1 - 0.002 * k as f64, -0.01, 0.001 * k as f64))
-            .collect();
+        let ys: Vec<StateMeasurement> =
+            (0..40).map(|k| StateMeasurement::new(0.1 - 0.002 * k as f64, -0.01, 0.001 * k as f64)).collect();
         let mut by_sample = unit(EstimatorKind::SteadyStateKf);
         let mut by_ms = unit(EstimatorKind::SteadyStateKf);
         for (k, y) in ys.iter().enumerate() {
@@ -257,23 +247,33 @@ mod tests {
     }
 
     #[test]
+    fn a_master_accumulating_time_takes_one_sample_per_step() {
+        // t += h drifts from k·h by rounding; over 1e5 steps it must still
+        // take exactly one sample per step and tick every 10.
+        let mut accumulated = unit(EstimatorKind::Raw);
+        let mut exact = unit(EstimatorKind::Raw);
+        let mut t = 0.0;
+        for k in 0..100_000u32 {
+            let y = StateMeasurement::new(1e-3 * f64::from(k % 97), 0.0, 0.0);
+            accumulated.set_measurement(y).unwrap();
+            accumulated.do_step(t, 0.01).unwrap();
+            t += 0.01;
+            exact.set_measurement(y).unwrap();
+            exact.do_step(f64::from(k) * 0.01, 0.01).unwrap();
+            assert_eq!(accumulated.outputs(), exact.outputs(), "diverged at step {k}");
+        }
+        assert!((t - 1000.0).abs() > 1e-12, "the test needs a drifting clock");
+    }
+
+    #[test]
     fn rejects_bad_steps_and_inputs() {
         let mut c = unit(EstimatorKind::SteadyStateKf);
         assert_eq!(c.do_step(0.0, 0.0), Err(StepError::BadStepSize(0.0)));
-        assert!(matches!(
-            c.do_step(0.0, -0.01),
-            Err(StepError::BadStepSize(_))
-        ));
-        assert!(matches!(
-            c.do_step(0.5, 0.01),
-            Err(StepError::TimeMismatch { .. })
-        ));
+        assert!(matches!(c.do_step(0.0, -0.01), Err(StepError::BadStepSize(_))));
+        assert!(matches!(c.do_step(0.5, 0.01), Err(StepError::TimeMismatch { .. })));
         assert!(matches!(
             c.set_measurement(StateMeasurement::new(f64::NAN, 0.0, 0.0)),
-            Err(StepError::NonFiniteInput {
-                field: "x_cm_m",
-                ..
-            })
+            Err(StepError::NonFiniteInput { field: "x_cm_m", .. })
         ));
         // A rejected call changes nothing.
         assert_eq!(c.time_s(), 0.0);
@@ -284,8 +284,7 @@ mod tests {
     fn reset_returns_to_the_initial_outputs() {
         let mut c = unit(EstimatorKind::TimeVaryingKf);
         let first = c.outputs();
-        c.set_measurement(StateMeasurement::new(0.2, 0.1, 0.0))
-            .unwrap();
+        c.set_measurement(StateMeasurement::new(0.2, 0.1, 0.0)).unwrap();
         for k in 0..30 {
             c.do_step(k as f64 * 0.01, 0.01).unwrap();
         }

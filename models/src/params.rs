@@ -19,11 +19,7 @@ pub fn positive(field: &'static str, value: f64) -> Result<f64, ParamError> {
     if value.is_finite() && value > 0.0 {
         Ok(value)
     } else {
-        Err(ParamError {
-            field,
-            value,
-            allowed: "a finite number > 0",
-        })
+        Err(ParamError { field, value, allowed: "a finite number > 0" })
     }
 }
 
@@ -32,25 +28,13 @@ pub fn non_negative(field: &'static str, value: f64) -> Result<f64, ParamError> 
     if value.is_finite() && value >= 0.0 {
         Ok(value)
     } else {
-        Err(ParamError {
-            field,
-            value,
-            allowed: "a finite number >= 0",
-        })
+        Err(ParamError { field, value, allowed: "a finite number >= 0" })
     }
 }
 
 /// Requires a finite value.
 pub fn finite(field: &'static str, value: f64) -> Result<f64, ParamError> {
-    if value.is_finite() {
-        Ok(value)
-    } else {
-        Err(ParamError {
-            field,
-            value,
-            allowed: "a finite number",
-        })
-    }
+    if value.is_finite() { Ok(value) } else { Err(ParamError { field, value, allowed: "a finite number" }) }
 }
 
 #[cfg(test)]

@@ -6,6 +6,8 @@
 
 pub mod commands;
 pub mod cosim;
+pub mod fmu_log;
+pub mod packaging;
 pub mod progress;
 pub mod record;
 pub mod report;

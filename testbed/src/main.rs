@@ -4,7 +4,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use testbed::commands::{CommandError, check, compare, run};
+use testbed::commands::{CommandError, check, compare, fmu, run};
+use testbed::packaging::FmuKind;
 use testbed::report;
 use testbed::scenario;
 
@@ -38,6 +39,9 @@ enum Command {
         /// Replace an existing run folder instead of refusing.
         #[arg(long)]
         overwrite: bool,
+        /// Run every variant's controller from this FMU (testbed fmu build).
+        #[arg(long, value_name = "FILE")]
+        controller_fmu: Option<PathBuf>,
         /// Print the summary as JSON on stdout.
         #[arg(long)]
         json: bool,
@@ -52,32 +56,52 @@ enum Command {
         /// Seed of the random streams, replacing the scenario's.
         #[arg(long)]
         seed: Option<u64>,
+        /// Run every variant's controller from this FMU (testbed fmu build).
+        #[arg(long, value_name = "FILE")]
+        controller_fmu: Option<PathBuf>,
         /// Print {"rows": [...]} as JSON on stdout.
         #[arg(long)]
         json: bool,
     },
     /// Validate a scenario without running it.
     Check { scenario: PathBuf },
+    /// Build or check the BalanceController FMU.
+    #[command(subcommand)]
+    Fmu(FmuCommand),
+}
+
+#[derive(Subcommand)]
+enum FmuCommand {
+    /// Build target/fmu/BalanceController.fmu (FMI 2.0 Co-Simulation) and
+    /// print its path.
+    Build {
+        /// Build the library with optimisations.
+        #[arg(long)]
+        release: bool,
+        /// Which FMU: the controller, or its benchmark peer.
+        #[arg(long, value_enum, default_value = "balance-controller")]
+        model: Model,
+    },
+    /// Load an FMU through FMI import, run a short closed loop and its state
+    /// round trips, and report pass/fail.
+    Check {
+        fmu: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Model {
+    BalanceController,
+    PassThrough,
 }
 
 fn execute(cli: Cli) -> Result<(), CommandError> {
     match cli.command {
-        Command::Run {
-            scenario: path,
-            out,
-            seed,
-            variant,
-            overwrite,
-            json,
-        } => {
+        Command::Run { scenario: path, out, seed, variant, overwrite, controller_fmu, json } => {
             let s = scenario::load(&path)?;
-            let opts = run::RunOptions {
-                out,
-                seed,
-                variant,
-                overwrite,
-                json,
-            };
+            let opts = run::RunOptions { out, seed, variant, overwrite, json, controller_fmu };
             let summaries = run::run(&s, &opts)?;
             if json {
                 let value = if s.has_variants {
@@ -90,14 +114,9 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
                 print!("{}", report::run_table(&summaries));
             }
         }
-        Command::Compare {
-            scenario: path,
-            trials,
-            seed,
-            json,
-        } => {
+        Command::Compare { scenario: path, trials, seed, controller_fmu, json } => {
             let s = scenario::load(&path)?;
-            let r = compare::compare(&s, &compare::CompareOptions { trials, seed, json })?;
+            let r = compare::compare(&s, &compare::CompareOptions { trials, seed, json, controller_fmu })?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&r).expect("json"));
             } else {
@@ -107,6 +126,30 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
         Command::Check { scenario: path } => {
             let s = check::check(&path)?;
             print!("{}", check::describe(&s));
+        }
+        Command::Fmu(FmuCommand::Build { release, model }) => {
+            let kind = match model {
+                Model::BalanceController => FmuKind::BalanceController,
+                Model::PassThrough => FmuKind::PassThrough,
+            };
+            println!("{}", fmu::build(kind, release)?.display());
+        }
+        Command::Fmu(FmuCommand::Check { fmu: path, json }) => {
+            if !path.is_file() {
+                return Err(CommandError::Usage(format!(
+                    "{}: no such FMU file; build one with `testbed fmu build`",
+                    path.display()
+                )));
+            }
+            let report = fmu::check(&path)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&report).expect("json"));
+            } else {
+                print!("{}", report.table());
+            }
+            if !report.passed {
+                return Err(CommandError::Run(format!("{}: FMU check failed", path.display())));
+            }
         }
     }
     Ok(())

@@ -62,12 +62,7 @@ impl Recorder {
         let file = File::options().write(true).create_new(true).open(path)?;
         let mut csv = csv::Writer::from_writer(BufWriter::new(file));
         csv.write_record(COLUMNS)?;
-        Ok(Self {
-            csv,
-            plot_until_s,
-            plot: PlotSeries::default(),
-            fields: Vec::with_capacity(COLUMNS.len()),
-        })
+        Ok(Self { csv, plot_until_s, plot: PlotSeries::default(), fields: Vec::with_capacity(COLUMNS.len()) })
     }
 
     pub fn row(&mut self, r: &Row) -> Result<(), csv::Error> {
@@ -94,11 +89,7 @@ impl Recorder {
         ];
         self.fields.clear();
         // Rust's shortest round-trip formatting: exact and deterministic.
-        self.fields.extend(
-            values
-                .iter()
-                .map(|v| v.map_or_else(String::new, |x| x.to_string())),
-        );
+        self.fields.extend(values.iter().map(|v| v.map_or_else(String::new, |x| x.to_string())));
         self.csv.write_record(&self.fields)?;
         if r.t_s <= self.plot_until_s {
             self.plot.t_s.push(r.t_s);

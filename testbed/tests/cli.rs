@@ -6,10 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn testbed(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_testbed"))
-        .args(args)
-        .output()
-        .expect("run testbed")
+    Command::new(env!("CARGO_BIN_EXE_testbed")).args(args).output().expect("run testbed")
 }
 
 fn scratch(name: &str) -> PathBuf {
@@ -32,41 +29,22 @@ fn refused(name: &str, text: &str, expected: &[&str]) {
     let path = write(&dir, text);
     let p = path.to_str().unwrap();
     let out_dir = dir.join("runs");
-    for args in [
-        vec!["check", p],
-        vec!["run", p, "--out", out_dir.to_str().unwrap()],
-    ] {
+    for args in [vec!["check", p], vec!["run", p, "--out", out_dir.to_str().unwrap()]] {
         let out = testbed(&args);
         let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(
-            out.status.code(),
-            Some(2),
-            "{name} {args:?}: exit {:?}, stderr {stderr}",
-            out.status.code()
-        );
+        assert_eq!(out.status.code(), Some(2), "{name} {args:?}: exit {:?}, stderr {stderr}", out.status.code());
         assert!(!stderr.contains("panicked"), "{name}: panicked: {stderr}");
         for e in expected {
-            assert!(
-                stderr.contains(e),
-                "{name} {args:?}: `{e}` missing from: {stderr}"
-            );
+            assert!(stderr.contains(e), "{name} {args:?}: `{e}` missing from: {stderr}");
         }
     }
-    assert!(
-        !out_dir.exists(),
-        "{name}: a refused scenario created {}",
-        out_dir.display()
-    );
+    assert!(!out_dir.exists(), "{name}: a refused scenario created {}", out_dir.display());
     let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn malformed_toml() {
-    refused(
-        "malformed",
-        "name = \"x\"\n[plant\ndt_s = 0.01\n",
-        &["scenario.toml:2:"],
-    );
+    refused("malformed", "name = \"x\"\n[plant\ndt_s = 0.01\n", &["scenario.toml:2:"]);
 }
 
 #[test]
@@ -93,11 +71,7 @@ fn non_positive_or_nan_dt() {
         refused(
             &format!("dt-{i}"),
             &format!("name = \"x\"\n[plant]\ndt_s = {dt}\n"),
-            &[
-                "scenario.toml:3:8",
-                "plant.dt_s",
-                "allowed: a finite number > 0",
-            ],
+            &["scenario.toml:3:8", "plant.dt_s", "allowed: a finite number > 0"],
         );
     }
 }
@@ -107,12 +81,7 @@ fn control_period_not_a_multiple_of_dt() {
     refused(
         "control-period",
         "name = \"x\"\n[controller]\ncontrol_period_s = 0.105\n",
-        &[
-            "scenario.toml:3:20",
-            "controller.control_period_s",
-            "whole multiple",
-            "0.01 s",
-        ],
+        &["scenario.toml:3:20", "controller.control_period_s", "whole multiple", "0.01 s"],
     );
 }
 
@@ -121,11 +90,7 @@ fn sample_period_not_a_multiple_of_dt() {
     refused(
         "sample-period",
         "name = \"x\"\n[controller]\nsample_period_s = 0.015\n",
-        &[
-            "scenario.toml:3:",
-            "controller.sample_period_s",
-            "whole multiple",
-        ],
+        &["scenario.toml:3:", "controller.sample_period_s", "whole multiple"],
     );
 }
 
@@ -134,21 +99,13 @@ fn negative_mass_in_a_variant() {
     refused(
         "negative-mass",
         "name = \"x\"\n[[variants]]\nname = \"a\"\n[[variants]]\nname = \"b\"\n[variants.plant]\nmass_kg = -100.0\n",
-        &[
-            "scenario.toml:7:11",
-            "variants[1].plant.mass_kg",
-            "allowed: a finite number > 0",
-        ],
+        &["scenario.toml:7:11", "variants[1].plant.mass_kg", "allowed: a finite number > 0"],
     );
 }
 
 #[test]
 fn unknown_estimator_kind() {
-    refused(
-        "estimator-kind",
-        "name = \"x\"\n[estimator]\nkind = \"ekf\"\n",
-        &["estimator.kind", "`steady_state_kf`"],
-    );
+    refused("estimator-kind", "name = \"x\"\n[estimator]\nkind = \"ekf\"\n", &["estimator.kind", "`steady_state_kf`"]);
 }
 
 #[test]
@@ -163,25 +120,12 @@ fn duplicate_variant_names() {
 #[test]
 fn unknown_variant_name() {
     let dir = scratch("unknown-variant");
-    let path = write(
-        &dir,
-        "name = \"x\"\nduration_s = 1.0\n[[variants]]\nname = \"a\"\n",
-    );
+    let path = write(&dir, "name = \"x\"\nduration_s = 1.0\n[[variants]]\nname = \"a\"\n");
     let out_dir = dir.join("runs");
-    let out = testbed(&[
-        "run",
-        path.to_str().unwrap(),
-        "--variant",
-        "b",
-        "--out",
-        out_dir.to_str().unwrap(),
-    ]);
+    let out = testbed(&["run", path.to_str().unwrap(), "--variant", "b", "--out", out_dir.to_str().unwrap()]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
-    assert!(
-        stderr.contains("no variant named `b`") && stderr.contains("allowed: a"),
-        "{stderr}"
-    );
+    assert!(stderr.contains("no variant named `b`") && stderr.contains("allowed: a"), "{stderr}");
     assert!(!out_dir.exists());
 }
 
@@ -201,23 +145,13 @@ fn an_existing_run_folder_is_never_mixed_with_a_new_run() {
     let again = testbed(&["run", p, "--out", o, "--seed", "2"]);
     let stderr = String::from_utf8_lossy(&again.stderr);
     assert_eq!(again.status.code(), Some(2), "{stderr}");
-    assert!(
-        stderr.contains("already holds a run") && stderr.contains("--overwrite"),
-        "{stderr}"
-    );
-    assert_eq!(
-        std::fs::read(&csv).unwrap(),
-        first,
-        "the refused run touched the old CSV"
-    );
+    assert!(stderr.contains("already holds a run") && stderr.contains("--overwrite"), "{stderr}");
+    assert_eq!(std::fs::read(&csv).unwrap(), first, "the refused run touched the old CSV");
     assert!(marker.exists());
 
     let replaced = testbed(&["run", p, "--out", o, "--seed", "2", "--overwrite"]);
     assert_eq!(replaced.status.code(), Some(0));
-    assert!(
-        !marker.exists(),
-        "--overwrite mixed the old folder's files into the new run"
-    );
+    assert!(!marker.exists(), "--overwrite mixed the old folder's files into the new run");
     assert_ne!(std::fs::read(&csv).unwrap(), first);
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -230,38 +164,19 @@ fn run_writes_the_promised_files_and_json() {
         "name = \"x\"\nduration_s = 6.0\n[[variants]]\nname = \"kf\"\n[[variants]]\nname = \"raw\"\n[variants.estimator]\nkind = \"raw\"\n",
     );
     let out_dir = dir.join("runs");
-    let out = testbed(&[
-        "run",
-        path.to_str().unwrap(),
-        "--out",
-        out_dir.to_str().unwrap(),
-        "--json",
-    ]);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = testbed(&["run", path.to_str().unwrap(), "--out", out_dir.to_str().unwrap(), "--json"]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is JSON");
     assert_eq!(json["runs"].as_array().unwrap().len(), 2);
     for v in ["kf", "raw"] {
         let folder = out_dir.join("x").join(v);
         let header = std::fs::read_to_string(folder.join("timeseries.csv")).unwrap();
         assert!(header.starts_with("t_s,x_cm_true_m,"), "{header:.80}");
-        assert_eq!(
-            header.lines().count(),
-            601 + 1,
-            "6 s at 10 ms plus t = 0 plus the header"
-        );
+        assert_eq!(header.lines().count(), 601 + 1, "6 s at 10 ms plus t = 0 plus the header");
         let svg = std::fs::read_to_string(folder.join("cm_position.svg")).unwrap();
-        assert!(
-            svg.contains("<svg") && svg.contains("polyline"),
-            "no traces in the plot"
-        );
+        assert!(svg.contains("<svg") && svg.contains("polyline"), "no traces in the plot");
         let summary: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(folder.join("summary.json")).unwrap())
-                .unwrap();
+            serde_json::from_str(&std::fs::read_to_string(folder.join("summary.json")).unwrap()).unwrap();
         assert_eq!(summary["variant"], v);
         assert!(summary["rms_m"].as_f64().unwrap() > 0.0);
         assert_eq!(summary["fell"], false);
@@ -277,24 +192,13 @@ fn compare_json_has_the_documented_shape_and_no_nan() {
         "name = \"x\"\nduration_s = 6.0\ntrials = 2\n[[variants]]\nname = \"kf\"\nseed_rms_m = 1.32e-3\n[[variants]]\nname = \"falls\"\n[variants.sensor]\nmeasure_velocity = false\n[variants.estimator]\nkind = \"raw\"\n",
     );
     let out = testbed(&["compare", path.to_str().unwrap(), "--json"]);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(!text.to_lowercase().contains("nan"), "{text}");
     let json: serde_json::Value = serde_json::from_str(&text).unwrap();
     let rows = json["rows"].as_array().unwrap();
     let kf = &rows[0];
-    for key in [
-        "variant",
-        "rms_m",
-        "rms_m_per_trial",
-        "fell_trials",
-        "seed_rms_m",
-    ] {
+    for key in ["variant", "rms_m", "rms_m_per_trial", "fell_trials", "seed_rms_m"] {
         assert!(kf.get(key).is_some(), "row lacks `{key}`: {kf}");
     }
     assert_eq!(kf["seed_rms_m"], 1.32e-3);
@@ -302,12 +206,6 @@ fn compare_json_has_the_documented_shape_and_no_nan() {
     let falls = &rows[1];
     assert_eq!(falls["fell_trials"], 2);
     assert!(falls["rms_m"].is_null() && falls["seed_rms_m"].is_null());
-    assert!(
-        falls["rms_m_per_trial"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .all(|v| v.is_null())
-    );
+    assert!(falls["rms_m_per_trial"].as_array().unwrap().iter().all(|v| v.is_null()));
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -8,10 +8,7 @@ use testbed::scenario::{self, Scenario};
 
 /// `scenarios/<file>` at the workspace root.
 pub fn scenario_path(file: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("..")
-        .join("scenarios")
-        .join(file)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join("scenarios").join(file)
 }
 
 pub fn load(file: &str) -> Scenario {
@@ -24,23 +21,13 @@ pub fn compare_all(s: &Scenario) -> CompareReport {
 }
 
 pub fn row<'a>(report: &'a CompareReport, variant: &str) -> &'a CompareRow {
-    report
-        .rows
-        .iter()
-        .find(|r| r.variant == variant)
-        .unwrap_or_else(|| panic!("no row `{variant}`"))
+    report.rows.iter().find(|r| r.variant == variant).unwrap_or_else(|| panic!("no row `{variant}`"))
 }
 
 /// The mean RMS of a row whose trials must all have stood.
 pub fn rms(report: &CompareReport, variant: &str) -> f64 {
     let r = row(report, variant);
-    assert_eq!(
-        r.fell_trials,
-        0,
-        "{variant}: {} of {} trials fell",
-        r.fell_trials,
-        r.rms_m_per_trial.len()
-    );
+    assert_eq!(r.fell_trials, 0, "{variant}: {} of {} trials fell", r.fell_trials, r.rms_m_per_trial.len());
     r.rms_m.expect("rms of a row that did not fall")
 }
 
@@ -55,3 +42,16 @@ pub fn scratch_dir(name: &str) -> PathBuf {
     std::fs::create_dir_all(&dir).expect("scratch dir");
     dir
 }
+
+/// `target/fmu/BalanceController.fmu`, built (release) once per test
+/// process.
+pub fn built_fmu() -> PathBuf {
+    static FMU: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    FMU.get_or_init(|| {
+        testbed::packaging::build(testbed::packaging::FmuKind::BalanceController, true)
+            .unwrap_or_else(|e| panic!("{e}"))
+    })
+    .clone()
+}
+
+pub mod c_api;

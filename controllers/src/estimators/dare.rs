@@ -14,9 +14,7 @@ use thiserror::Error;
 pub enum DareError {
     #[error("the Riccati iteration met a singular matrix; check that R is positive definite")]
     Singular,
-    #[error(
-        "the Riccati iteration did not converge in {0} doublings; is (A, C) detectable and (A, G) stabilisable?"
-    )]
+    #[error("the Riccati iteration did not converge in {0} doublings; is (A, C) detectable and (A, G) stabilisable?")]
     NoConvergence(usize),
     #[error("the Riccati solution leaves a residual of {0:e}; the model is ill-posed")]
     Residual(f64),
@@ -58,6 +56,7 @@ pub fn solve_sda<const N: usize>(
 /// form MATLAB's `kalman` returns them for `x[k+1] = Ax + Bu + Gw`,
 /// `y = Cx + v`, `E[wwᵀ] = Qn`, `E[vvᵀ] = Rn`, no cross-covariance.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SteadyStateGains<const N: usize> {
     /// Prior covariance `P = E[(x − x̂[k|k−1])(…)ᵀ]`, MATLAB's `P`.
     pub p: SMatrix<f64, N, N>,
@@ -87,15 +86,12 @@ pub fn kalman_steady_state<const N: usize>(
     // does. Newton steps on the residual (Hewer's iteration) polish it to
     // rounding: each solves the Stein equation ΔP − F·ΔP·Fᵀ = residual(P)
     // for the closed-loop F = A − L·C.
-    let residual_of =
-        |p: &SMatrix<f64, N, N>| -> Result<(SMatrix<f64, N, N>, SMatrix<f64, N, N>), DareError> {
-            let s_inv = (c * p * c.transpose() + r)
-                .try_inverse()
-                .ok_or(DareError::Singular)?;
-            let l = a * p * c.transpose() * s_inv;
-            let res = a * p * a.transpose() - l * c * p * a.transpose() + q_bar - p;
-            Ok((res, a - l * c))
-        };
+    let residual_of = |p: &SMatrix<f64, N, N>| -> Result<(SMatrix<f64, N, N>, SMatrix<f64, N, N>), DareError> {
+        let s_inv = (c * p * c.transpose() + r).try_inverse().ok_or(DareError::Singular)?;
+        let l = a * p * c.transpose() * s_inv;
+        let res = a * p * a.transpose() - l * c * p * a.transpose() + q_bar - p;
+        Ok((res, a - l * c))
+    };
     let tolerance = |p: &SMatrix<f64, N, N>| 1e-13 * p.norm().max(q_bar.norm()).max(1e-300);
     for _ in 0..4 {
         let (res, f) = residual_of(&p)?;
@@ -150,15 +146,8 @@ mod tests {
         let mut p = Matrix2::identity();
         for _ in 0..20_000 {
             let s = c * p * c.transpose() + r;
-            p = a * p * a.transpose()
-                - a * p * c.transpose() * s.try_inverse().unwrap() * c * p * a.transpose()
-                + q;
+            p = a * p * a.transpose() - a * p * c.transpose() * s.try_inverse().unwrap() * c * p * a.transpose() + q;
         }
-        assert!(
-            (gains.p - p).abs().max() < 1e-12 * p.abs().max(),
-            "{} vs {}",
-            gains.p,
-            p
-        );
+        assert!((gains.p - p).abs().max() < 1e-12 * p.abs().max(), "{} vs {}", gains.p, p);
     }
 }

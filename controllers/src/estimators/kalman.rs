@@ -9,6 +9,7 @@ use crate::model::{LipModel, MeasuredChannels, StateMeasurement};
 
 /// The noise a Kalman filter is told about.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct KalmanNoise {
     /// Variance of the process noise `w`, which enters like `u` (the
     /// appendix's `Q = 1e-9`), (m/s)².
@@ -23,11 +24,7 @@ impl Default for KalmanNoise {
     /// The appendix's values: `Q = 1e-9`, `R = (1.848/6·π/180)²` per state.
     fn default() -> Self {
         let r = (1.848 / 6.0 * std::f64::consts::PI / 180.0).powi(2);
-        Self {
-            q: 1e-9,
-            r: Vector3::repeat(r),
-            channels: MeasuredChannels::default(),
-        }
+        Self { q: 1e-9, r: Vector3::repeat(r), channels: MeasuredChannels::default() }
     }
 }
 
@@ -42,9 +39,7 @@ impl KalmanNoise {
     /// [`MeasuredChannels::mask`]).
     fn r_masked(&self) -> Matrix3<f64> {
         let mask = self.channels.mask();
-        Matrix3::from_diagonal(&Vector3::from_fn(|i, _| {
-            if mask[i] > 0.0 { self.r[i] } else { 1.0 }
-        }))
+        Matrix3::from_diagonal(&Vector3::from_fn(|i, _| if mask[i] > 0.0 { self.r[i] } else { 1.0 }))
     }
 }
 
@@ -57,6 +52,7 @@ fn innovation(y: &StateMeasurement, x_prior: &Vector3<f64>, mask: &Vector3<f64>)
 /// one-step prediction `x̂[k|k−1]`, advanced by
 /// `x̂[k+1|k] = A·x̂[k|k−1] + B·u[k] + L·(y[k] − C·x̂[k|k−1])`.
 #[derive(Debug, Clone)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SteadyStateKf {
     a: Matrix3<f64>,
     b: Vector3<f64>,
@@ -72,15 +68,7 @@ impl SteadyStateKf {
         let c = noise.channels.c();
         let gains = kalman_steady_state(&model.a(), &c, &noise.q_bar(model), &noise.r_masked())?;
         let s_inv = gains.s.try_inverse().ok_or(DareError::Singular)?;
-        Ok(Self {
-            a: model.a(),
-            b: model.b(),
-            mask: noise.channels.mask(),
-            gains,
-            s_inv,
-            x_prior: x0,
-            x_post: x0,
-        })
+        Ok(Self { a: model.a(), b: model.b(), mask: noise.channels.mask(), gains, s_inv, x_prior: x0, x_post: x0 })
     }
 
     /// `P`, `L`, `M` and `S` as MATLAB's `kalman` returns them.
@@ -103,10 +91,7 @@ impl StateEstimator for SteadyStateKf {
         let nu = innovation(y, &self.x_prior, &self.mask);
         self.x_post = self.x_prior + self.gains.m * nu;
         self.x_prior = self.a * self.x_prior + self.b * u_m_per_s + self.gains.l * nu;
-        Innovation {
-            nu,
-            nis: nu.dot(&(self.s_inv * nu)),
-        }
+        Innovation { nu, nis: nu.dot(&(self.s_inv * nu)) }
     }
 
     fn reset(&mut self, x0: Vector3<f64>) {
@@ -118,6 +103,7 @@ impl StateEstimator for SteadyStateKf {
 /// The textbook time-varying filter: the covariance is propagated every
 /// sample from `P0`, and the gain converges to [`SteadyStateKf`]'s.
 #[derive(Debug, Clone)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct TimeVaryingKf {
     a: Matrix3<f64>,
     b: Vector3<f64>,
@@ -133,12 +119,7 @@ pub struct TimeVaryingKf {
 
 impl TimeVaryingKf {
     /// `p0_diag` is the prior covariance of `x0`, per state.
-    pub fn new(
-        model: &LipModel,
-        noise: &KalmanNoise,
-        x0: Vector3<f64>,
-        p0_diag: Vector3<f64>,
-    ) -> Self {
+    pub fn new(model: &LipModel, noise: &KalmanNoise, x0: Vector3<f64>, p0_diag: Vector3<f64>) -> Self {
         let p0 = Matrix3::from_diagonal(&p0_diag);
         Self {
             a: model.a(),
@@ -190,10 +171,7 @@ impl StateEstimator for TimeVaryingKf {
         self.x_prior = self.a * self.x_post + self.b * u_m_per_s;
         let p_next = self.a * p_post * self.a.transpose() + self.q_bar;
         self.p_prior = (p_next + p_next.transpose()) * 0.5;
-        Innovation {
-            nu,
-            nis: nu.dot(&(s_inv * nu)),
-        }
+        Innovation { nu, nis: nu.dot(&(s_inv * nu)) }
     }
 
     fn reset(&mut self, x0: Vector3<f64>) {
@@ -226,10 +204,7 @@ mod tests {
     #[test]
     fn unmeasured_velocity_gets_no_innovation_and_no_gain() {
         let model = LipModel::default();
-        let noise = KalmanNoise {
-            channels: MeasuredChannels { x_cm_dot: false },
-            ..Default::default()
-        };
+        let noise = KalmanNoise { channels: MeasuredChannels { x_cm_dot: false }, ..Default::default() };
         let mut kf = SteadyStateKf::new(&model, &noise, Vector3::zeros()).unwrap();
         assert_eq!(kf.gains().l.column(1).abs().max(), 0.0);
         let inn = kf.update(&StateMeasurement::new(0.01, 123.0, 0.0), 0.0);
@@ -252,9 +227,7 @@ mod tests {
         // this unit test free of an RNG dependency.
         let mut state = 0x2545F4914F6CDD1Du64;
         let mut uniform = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
         };
         let mut normal = || (-2.0 * uniform().ln()).sqrt() * (2.0 * PI * uniform()).cos();
@@ -265,11 +238,7 @@ mod tests {
             // The seed's PD→ZMP→P law keeps the unstable model bounded.
             let x_cm_dd_des = -8.0 * e[0] - 5.0 * e[1];
             let u = 10.0 * (-0.1 * x_cm_dd_des + e[0] - e[2]);
-            let y = StateMeasurement::new(
-                x[0] + sigma * normal(),
-                x[1] + sigma * normal(),
-                x[2] + sigma * normal(),
-            );
+            let y = StateMeasurement::new(x[0] + sigma * normal(), x[1] + sigma * normal(), x[2] + sigma * normal());
             let inn = kf.update(&y, u);
             if k > 1000 {
                 sum += inn.nis;

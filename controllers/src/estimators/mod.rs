@@ -21,6 +21,7 @@ use crate::model::StateMeasurement;
 
 /// What an update learned from its measurement.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Innovation {
     /// `y[k] − C·x̂[k|k−1]`; zero on unmeasured channels.
     pub nu: Vector3<f64>,
@@ -44,6 +45,7 @@ pub trait StateEstimator {
 
 /// The estimators a controller can run, dispatched without allocation.
 #[derive(Debug, Clone)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Estimator {
     Raw(RawEstimator),
     SteadyStateKf(SteadyStateKf),

@@ -9,6 +9,7 @@ use crate::model::{MeasuredChannels, StateMeasurement};
 /// differences the last two CM positions over the sample period, which the
 /// seed reports unstable (§4.2, "No velocity").
 #[derive(Debug, Clone)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RawEstimator {
     channels: MeasuredChannels,
     dt_s: f64,
@@ -17,11 +18,7 @@ pub struct RawEstimator {
 
 impl RawEstimator {
     pub fn new(channels: MeasuredChannels, dt_s: f64, x0: Vector3<f64>) -> Self {
-        Self {
-            channels,
-            dt_s,
-            last: x0,
-        }
+        Self { channels, dt_s, last: x0 }
     }
 }
 
@@ -31,11 +28,7 @@ impl StateEstimator for RawEstimator {
     }
 
     fn update(&mut self, y: &StateMeasurement, _u_m_per_s: f64) -> Innovation {
-        let velocity = if self.channels.x_cm_dot {
-            y.x_cm_dot_m_per_s
-        } else {
-            (y.x_cm_m - self.last[0]) / self.dt_s
-        };
+        let velocity = if self.channels.x_cm_dot { y.x_cm_dot_m_per_s } else { (y.x_cm_m - self.last[0]) / self.dt_s };
         let next = Vector3::new(y.x_cm_m, velocity, y.x_zmp_m);
         let nu = (next - self.last).component_mul(&self.channels.mask());
         self.last = next;
@@ -53,11 +46,7 @@ mod tests {
 
     #[test]
     fn differences_position_when_velocity_is_not_measured() {
-        let mut raw = RawEstimator::new(
-            MeasuredChannels { x_cm_dot: false },
-            0.01,
-            Vector3::new(0.1, 0.0, 0.0),
-        );
+        let mut raw = RawEstimator::new(MeasuredChannels { x_cm_dot: false }, 0.01, Vector3::new(0.1, 0.0, 0.0));
         raw.update(&StateMeasurement::new(0.102, 99.0, 0.0), 0.0);
         assert!((raw.estimate()[1] - 0.2).abs() < 1e-12);
         assert_eq!(raw.estimate()[0], 0.102);

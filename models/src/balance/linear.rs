@@ -23,10 +23,7 @@ impl LinearPlant {
     pub fn new(params: PendulumParams, initial: BalanceState) -> Result<Self, ParamError> {
         params.validate()?;
         check_initial_state(&params, &initial)?;
-        Ok(Self {
-            params,
-            state: initial,
-        })
+        Ok(Self { params, state: initial })
     }
 
     pub fn params(&self) -> &PendulumParams {

@@ -25,11 +25,7 @@ pub struct BalanceState {
 
 impl BalanceState {
     pub fn new(x_cm_m: f64, x_cm_dot_m_per_s: f64, x_zmp_m: f64) -> Self {
-        Self {
-            x_cm_m,
-            x_cm_dot_m_per_s,
-            x_zmp_m,
-        }
+        Self { x_cm_m, x_cm_dot_m_per_s, x_zmp_m }
     }
 
     pub fn to_array(self) -> [f64; 3] {

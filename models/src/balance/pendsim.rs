@@ -79,13 +79,7 @@ impl BalancePlant for NonlinearPendulum {
     }
 
     fn step(&mut self, u_m_per_s: f64) {
-        let PendulumParams {
-            mass_kg: m,
-            link_length_m: l,
-            gravity_m_per_s2: g,
-            dt_s: dt,
-            ..
-        } = self.params;
+        let PendulumParams { mass_kg: m, link_length_m: l, gravity_m_per_s2: g, dt_s: dt, .. } = self.params;
         let x_zmp_dd = (u_m_per_s - self.u_prev_m_per_s) / dt;
         let j = m * l * l;
         let (s, c) = self.theta_rad.sin_cos();
@@ -119,8 +113,7 @@ mod tests {
 
     #[test]
     fn upright_at_rest_stays_put() {
-        let mut p =
-            NonlinearPendulum::new(PendulumParams::default(), BalanceState::default()).unwrap();
+        let mut p = NonlinearPendulum::new(PendulumParams::default(), BalanceState::default()).unwrap();
         for _ in 0..100 {
             p.step(0.0);
         }
@@ -129,9 +122,7 @@ mod tests {
 
     #[test]
     fn leaning_pendulum_falls_the_way_it_leans() {
-        let mut p =
-            NonlinearPendulum::new(PendulumParams::default(), BalanceState::new(0.01, 0.0, 0.0))
-                .unwrap();
+        let mut p = NonlinearPendulum::new(PendulumParams::default(), BalanceState::new(0.01, 0.0, 0.0)).unwrap();
         // x_cm grows like cosh(√(g/l)·t): ×11.5 in 1 s.
         for _ in 0..100 {
             p.step(0.0);
@@ -141,9 +132,7 @@ mod tests {
 
     #[test]
     fn rejects_a_cm_beyond_the_link() {
-        let err =
-            NonlinearPendulum::new(PendulumParams::default(), BalanceState::new(1.5, 0.0, 0.0))
-                .unwrap_err();
+        let err = NonlinearPendulum::new(PendulumParams::default(), BalanceState::new(1.5, 0.0, 0.0)).unwrap_err();
         assert_eq!(err.field, "x_cm_0_m");
     }
 }

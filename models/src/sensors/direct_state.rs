@@ -114,12 +114,7 @@ impl DirectStateSensor {
     /// Three noise values are drawn every sample, the velocity's too when it
     /// is not measured, so that variants with and without a velocity
     /// measurement see the same position noise for the same seed.
-    pub fn sample<R: Rng + ?Sized>(
-        &self,
-        truth: &BalanceState,
-        t_s: f64,
-        rng: &mut R,
-    ) -> DirectStateMeasurement {
+    pub fn sample<R: Rng + ?Sized>(&self, truth: &BalanceState, t_s: f64, rng: &mut R) -> DirectStateMeasurement {
         let n_cm = self.draw(rng);
         let n_cm_dot = self.draw(rng);
         let n_zmp = self.draw(rng);
@@ -143,9 +138,7 @@ mod tests {
     fn stats(sensor: &DirectStateSensor, n: usize) -> (f64, f64) {
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let truth = BalanceState::default();
-        let xs: Vec<f64> = (0..n)
-            .map(|_| sensor.sample(&truth, 0.0, &mut rng).x_cm_m)
-            .collect();
+        let xs: Vec<f64> = (0..n).map(|_| sensor.sample(&truth, 0.0, &mut rng).x_cm_m).collect();
         let mean = xs.iter().sum::<f64>() / n as f64;
         let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
         (mean, var.sqrt())
@@ -160,48 +153,28 @@ mod tests {
 
     #[test]
     fn seed_uniform_noise_has_sigma_over_root_twelve() {
-        let s = DirectStateSensor {
-            distribution: NoiseDistribution::SeedUniform,
-            ..Default::default()
-        };
+        let s = DirectStateSensor { distribution: NoiseDistribution::SeedUniform, ..Default::default() };
         let (_, sd) = stats(&s, 200_000);
-        assert!(
-            (sd / (SEED_SIGMA_RAD / 12f64.sqrt()) - 1.0).abs() < 0.01,
-            "sd {sd}"
-        );
+        assert!((sd / (SEED_SIGMA_RAD / 12f64.sqrt()) - 1.0).abs() < 0.01, "sd {sd}");
     }
 
     #[test]
     fn impact_offset_decays_linearly_to_zero() {
-        let i = ImpactOffset {
-            time_s: 2.0,
-            offset_m: 0.1736,
-            decay_m_per_s: 0.0175,
-        };
+        let i = ImpactOffset { time_s: 2.0, offset_m: 0.1736, decay_m_per_s: 0.0175 };
         assert_eq!(i.at(1.999), 0.0);
         assert_eq!(i.at(2.0), 0.1736);
         assert!((i.at(4.0) - (0.1736 - 0.035)).abs() < 1e-12);
         assert_eq!(i.at(100.0), 0.0);
-        let constant = ImpactOffset {
-            decay_m_per_s: 0.0,
-            ..i
-        };
+        let constant = ImpactOffset { decay_m_per_s: 0.0, ..i };
         assert_eq!(constant.at(100.0), 0.1736);
-        let negative = ImpactOffset {
-            offset_m: -0.1,
-            decay_m_per_s: 0.1,
-            ..i
-        };
+        let negative = ImpactOffset { offset_m: -0.1, decay_m_per_s: 0.1, ..i };
         assert!((negative.at(2.5) + 0.05).abs() < 1e-12);
     }
 
     #[test]
     fn no_velocity_sensor_omits_it_but_keeps_the_stream() {
         let with = DirectStateSensor::default();
-        let without = DirectStateSensor {
-            measure_velocity: false,
-            ..Default::default()
-        };
+        let without = DirectStateSensor { measure_velocity: false, ..Default::default() };
         let mut a = ChaCha8Rng::seed_from_u64(1);
         let mut b = ChaCha8Rng::seed_from_u64(1);
         let t = BalanceState::new(0.1, 0.2, 0.3);

@@ -2,6 +2,4 @@
 
 mod direct_state;
 
-pub use direct_state::{
-    DirectStateMeasurement, DirectStateSensor, ImpactOffset, NoiseDistribution,
-};
+pub use direct_state::{DirectStateMeasurement, DirectStateSensor, ImpactOffset, NoiseDistribution};

@@ -26,11 +26,7 @@ pub fn describe(s: &Scenario) -> String {
             v.name,
             v.truth.name(),
             v.controller.estimator.kind.name(),
-            if v.sensor.measure_velocity {
-                "measured"
-            } else {
-                "not measured"
-            }
+            if v.sensor.measure_velocity { "measured" } else { "not measured" }
         ));
     }
     out

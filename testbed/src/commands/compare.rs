@@ -1,7 +1,7 @@
 //! `testbed compare`: every variant × seeded trials, with the seed's figure
 //! beside each row.
 
-use super::{CommandError, controller_for};
+use super::{CommandError, Controllers};
 use crate::cosim::run_trial;
 use crate::progress;
 use crate::report::{CompareReport, CompareRow};
@@ -14,6 +14,8 @@ pub struct CompareOptions {
     /// Replaces the scenario's seed.
     pub seed: Option<u64>,
     pub json: bool,
+    /// Run every variant's controller from this FMU.
+    pub controller_fmu: Option<std::path::PathBuf>,
 }
 
 pub fn compare(scenario: &Scenario, opts: &CompareOptions) -> Result<CompareReport, CommandError> {
@@ -22,20 +24,15 @@ pub fn compare(scenario: &Scenario, opts: &CompareOptions) -> Result<CompareRepo
         return Err(CommandError::Usage("--trials must be at least 1".into()));
     }
     let seed = opts.seed.unwrap_or(scenario.seed);
-    let bar = progress::bar(
-        scenario.variants.len() as u64 * trials as u64,
-        "compare",
-        opts.json,
-    );
+    let mut controllers = Controllers::new(opts.controller_fmu.clone());
+    let bar = progress::bar(scenario.variants.len() as u64 * trials as u64, "compare", opts.json);
     let mut rows = Vec::new();
     for v in &scenario.variants {
         let mut per_trial = Vec::with_capacity(trials as usize);
         for trial in 0..trials as u64 {
-            let mut controller = controller_for(v)?;
-            let r =
-                run_trial(scenario, v, seed, trial, controller.as_mut(), None).map_err(|e| {
-                    CommandError::Run(format!("variant `{}`, trial {trial}: {e}", v.name))
-                })?;
+            let mut controller = controllers.make(v, trial)?;
+            let r = run_trial(scenario, v, seed, trial, controller.as_mut(), None)
+                .map_err(|e| CommandError::Run(format!("variant `{}`, trial {trial}: {e}", v.name)))?;
             per_trial.push(r.rms_m);
             bar.inc(1);
         }
@@ -49,14 +46,9 @@ pub fn compare(scenario: &Scenario, opts: &CompareOptions) -> Result<CompareRepo
             fell_trials: (per_trial.len() - ok.len()) as u32,
             rms_m_per_trial: per_trial,
             seed_rms_m: v.seed_rms_m,
+            controller_fmu: controllers.fmu_of(v).map(|p| p.display().to_string()),
         });
     }
     bar.finish_and_clear();
-    Ok(CompareReport {
-        scenario: scenario.name.clone(),
-        seed,
-        trials,
-        rms_window_s: scenario.rms_window_s,
-        rows,
-    })
+    Ok(CompareReport { scenario: scenario.name.clone(), seed, trials, rms_window_s: scenario.rms_window_s, rows })
 }

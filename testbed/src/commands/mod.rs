@@ -2,9 +2,13 @@
 
 pub mod check;
 pub mod compare;
+pub mod fmu;
 pub mod run;
 
-use crate::cosim::ControllerUnit;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use crate::cosim::{ControllerFmu, ControllerUnit};
 use crate::scenario::{ScenarioError, Variant};
 
 /// Why a command failed, and so which exit code it gets.
@@ -29,10 +33,38 @@ impl CommandError {
     }
 }
 
-/// The controller a variant runs with. In process for now; the FMU joins
-/// here.
-pub fn controller_for(v: &Variant) -> Result<Box<dyn ControllerUnit>, CommandError> {
-    let unit = controllers::BalanceController::new(v.controller)
-        .map_err(|e| CommandError::Run(format!("variant `{}`: {e}", v.name)))?;
-    Ok(Box::new(unit))
+/// Makes the controller each variant runs with: in process, or from an FMU
+/// (the variant's `[controller] fmu`, or `--controller-fmu` for all).
+/// Each FMU file is unpacked once and instantiated per trial.
+pub struct Controllers {
+    override_fmu: Option<PathBuf>,
+    loaded: HashMap<PathBuf, ControllerFmu>,
+}
+
+impl Controllers {
+    pub fn new(override_fmu: Option<PathBuf>) -> Self {
+        Self { override_fmu, loaded: HashMap::new() }
+    }
+
+    /// The FMU a variant runs with, if any.
+    pub fn fmu_of<'a>(&'a self, v: &'a Variant) -> Option<&'a Path> {
+        self.override_fmu.as_deref().or(v.controller_fmu.as_deref())
+    }
+
+    pub fn make(&mut self, v: &Variant, trial: u64) -> Result<Box<dyn ControllerUnit>, CommandError> {
+        let fail = |e: String| CommandError::Run(format!("variant `{}`: {e}", v.name));
+        let Some(path) = self.override_fmu.clone().or_else(|| v.controller_fmu.clone()) else {
+            let unit = controllers::BalanceController::new(v.controller).map_err(|e| fail(e.to_string()))?;
+            return Ok(Box::new(unit));
+        };
+        if !self.loaded.contains_key(&path) {
+            let fmu = ControllerFmu::load(&path).map_err(|e| CommandError::Usage(e.to_string()))?;
+            self.loaded.insert(path.clone(), fmu);
+        }
+        let name = format!("{}_{trial}", v.name);
+        let unit = self.loaded[&path]
+            .instantiate(&name, &v.controller, v.plant.link_length_m)
+            .map_err(|e| fail(e.to_string()))?;
+        Ok(Box::new(unit))
+    }
 }

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{CommandError, controller_for};
+use super::{CommandError, Controllers};
 use crate::cosim::run_trial;
 use crate::progress;
 use crate::record::Recorder;
@@ -21,6 +21,8 @@ pub struct RunOptions {
     /// Replace an existing run folder instead of refusing.
     pub overwrite: bool,
     pub json: bool,
+    /// Run every variant's controller from this FMU.
+    pub controller_fmu: Option<PathBuf>,
 }
 
 impl Default for RunOptions {
@@ -31,6 +33,7 @@ impl Default for RunOptions {
             variant: None,
             overwrite: false,
             json: false,
+            controller_fmu: None,
         }
     }
 }
@@ -38,8 +41,7 @@ impl Default for RunOptions {
 /// Makes `dir` an empty folder. An existing non-empty folder is never mixed
 /// with a new run: it is refused, or with `overwrite` removed first.
 fn fresh_dir(dir: &Path, overwrite: bool) -> Result<(), CommandError> {
-    let occupied = dir.exists()
-        && (!dir.is_dir() || std::fs::read_dir(dir).map_or(true, |mut d| d.next().is_some()));
+    let occupied = dir.exists() && (!dir.is_dir() || std::fs::read_dir(dir).map_or(true, |mut d| d.next().is_some()));
     if occupied {
         if !overwrite {
             return Err(CommandError::Usage(format!(
@@ -47,15 +49,10 @@ fn fresh_dir(dir: &Path, overwrite: bool) -> Result<(), CommandError> {
                 dir.display()
             )));
         }
-        let removed = if dir.is_dir() {
-            std::fs::remove_dir_all(dir)
-        } else {
-            std::fs::remove_file(dir)
-        };
+        let removed = if dir.is_dir() { std::fs::remove_dir_all(dir) } else { std::fs::remove_file(dir) };
         removed.map_err(|e| CommandError::Run(format!("cannot clear {}: {e}", dir.display())))?;
     }
-    std::fs::create_dir_all(dir)
-        .map_err(|e| CommandError::Run(format!("cannot create {}: {e}", dir.display())))
+    std::fs::create_dir_all(dir).map_err(|e| CommandError::Run(format!("cannot create {}: {e}", dir.display())))
 }
 
 pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Vec<RunSummary>, CommandError> {
@@ -70,41 +67,23 @@ pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Vec<RunSummary>, Co
         None => scenario.variants.iter().collect(),
     };
     let seed = opts.seed.unwrap_or(scenario.seed);
+    let mut controllers = Controllers::new(opts.controller_fmu.clone());
     let root = opts.out.join(&scenario.name);
     fresh_dir(&root, opts.overwrite)?;
-    let steps_total: u64 = variants
-        .iter()
-        .map(|v| (scenario.duration_s / v.plant.dt_s).round() as u64)
-        .sum();
+    let steps_total: u64 = variants.iter().map(|v| (scenario.duration_s / v.plant.dt_s).round() as u64).sum();
     let bar = progress::bar(steps_total, "run", opts.json);
     let mut summaries = Vec::new();
     for v in variants {
-        let dir = if scenario.has_variants {
-            root.join(&v.name)
-        } else {
-            root.clone()
-        };
+        let dir = if scenario.has_variants { root.join(&v.name) } else { root.clone() };
         std::fs::create_dir_all(&dir)
             .map_err(|e| CommandError::Run(format!("cannot create {}: {e}", dir.display())))?;
         let csv_path = dir.join("timeseries.csv");
         let plot_path = dir.join("cm_position.svg");
         let mut recorder = Recorder::create(&csv_path, scenario.plot_window_s)
             .map_err(|e| CommandError::Run(format!("cannot write {}: {e}", csv_path.display())))?;
-        let mut controller = controller_for(v)?;
-        let result = run_trial(
-            scenario,
-            v,
-            seed,
-            0,
-            controller.as_mut(),
-            Some(&mut recorder),
-        )
-        .map_err(|e| {
-            CommandError::Run(format!(
-                "variant `{}`: {e}; the recording so far is in {}",
-                v.name,
-                csv_path.display()
-            ))
+        let mut controller = controllers.make(v, 0)?;
+        let result = run_trial(scenario, v, seed, 0, controller.as_mut(), Some(&mut recorder)).map_err(|e| {
+            CommandError::Run(format!("variant `{}`: {e}; the recording so far is in {}", v.name, csv_path.display()))
         })?;
         bar.inc(result.steps.saturating_sub(1));
         let title = format!("{} / {}", scenario.name, v.name);
@@ -125,14 +104,14 @@ pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Vec<RunSummary>, Co
             fell: result.fall.is_some(),
             fall_time_s: result.fall.map(|f| f.time_s),
             steps: result.steps,
+            controller_fmu: controllers.fmu_of(v).map(|p| p.display().to_string()),
             timeseries: csv_path.display().to_string(),
             plot: plot_path.display().to_string(),
         };
         let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
         let summary_path = dir.join("summary.json");
-        std::fs::write(&summary_path, json + "\n").map_err(|e| {
-            CommandError::Run(format!("cannot write {}: {e}", summary_path.display()))
-        })?;
+        std::fs::write(&summary_path, json + "\n")
+            .map_err(|e| CommandError::Run(format!("cannot write {}: {e}", summary_path.display())))?;
         summaries.push(summary);
     }
     bar.finish_and_clear();

@@ -76,14 +76,7 @@ pub fn run_trial(
     controller: &mut dyn ControllerUnit,
     mut recorder: Option<&mut Recorder>,
 ) -> Result<TrialResult, RunError> {
-    let result = trial_loop(
-        scenario,
-        variant,
-        seed,
-        trial,
-        controller,
-        recorder.as_deref_mut(),
-    );
+    let result = trial_loop(scenario, variant, seed, trial, controller, recorder.as_deref_mut());
     if let Some(r) = recorder {
         r.flush()?;
     }
@@ -110,11 +103,7 @@ fn trial_loop(
 
     let mut sum_sq = 0.0;
     let mut n_rms = 0u64;
-    let mut y = DirectStateMeasurement {
-        x_cm_m: f64::NAN,
-        x_cm_dot_m_per_s: None,
-        x_zmp_m: f64::NAN,
-    };
+    let mut y = DirectStateMeasurement { x_cm_m: f64::NAN, x_cm_dot_m_per_s: None, x_zmp_m: f64::NAN };
     let mut recorded = 0u64;
     for k in 0..=steps {
         let t = k as f64 * dt;
@@ -125,19 +114,11 @@ fn trial_loop(
         let ctl = |source| RunError::Controller { time_s: t, source };
         if k % steps_per_sample == 0 {
             y = variant.sensor.sample(&truth, t, &mut rng);
-            controller
-                .set_measurement(&to_controller(&y))
-                .map_err(ctl)?;
+            controller.set_measurement(&to_controller(&y)).map_err(ctl)?;
         }
         let out = controller.outputs().map_err(ctl)?;
         if let Some(r) = recorder.as_deref_mut() {
-            r.row(&Row {
-                t_s: t,
-                truth,
-                theta_rad: plant.theta_rad(),
-                measured: y,
-                out,
-            })?;
+            r.row(&Row { t_s: t, truth, theta_rad: plant.theta_rad(), measured: y, out })?;
         }
         recorded += 1;
         if t >= rms_start - tol && t <= rms_end + tol {
@@ -146,14 +127,7 @@ fn trial_loop(
         }
         let lean = truth.x_cm_m - truth.x_zmp_m;
         if lean.abs() > fall_distance {
-            return Ok(TrialResult {
-                rms_m: None,
-                fall: Some(Fall {
-                    time_s: t,
-                    lean_m: lean,
-                }),
-                steps: recorded,
-            });
+            return Ok(TrialResult { rms_m: None, fall: Some(Fall { time_s: t, lean_m: lean }), steps: recorded });
         }
         if k == steps {
             break;
@@ -162,9 +136,5 @@ fn trial_loop(
         controller.do_step(t, dt).map_err(ctl)?;
     }
     let rms_m = (n_rms > 0).then(|| (sum_sq / n_rms as f64).sqrt());
-    Ok(TrialResult {
-        rms_m,
-        fall: None,
-        steps: recorded,
-    })
+    Ok(TrialResult { rms_m, fall: None, steps: recorded })
 }

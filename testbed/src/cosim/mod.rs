@@ -3,11 +3,13 @@
 //!
 //! The master talks to a controller only through [`ControllerUnit`]: set the
 //! inputs, `do_step(t, h)`, read the outputs. The in-process
-//! [`controllers::BalanceController`] implements it here; the FMU
-//! implementation joins with the FMU.
+//! [`controllers::BalanceController`] implements it here, and [`FmuUnit`]
+//! drives the same controller packaged as an FMU.
 
+mod fmu_unit;
 mod master;
 
+pub use fmu_unit::{ControllerFmu, FmuUnit};
 pub use master::{Fall, RunError, TrialResult, run_trial};
 
 use controllers::{BalanceController, ControllerOutputs, StateMeasurement};

@@ -26,6 +26,8 @@ pub struct RunSummary {
     pub fall_time_s: Option<f64>,
     /// Plant steps recorded, t = 0 included.
     pub steps: u64,
+    /// The FMU the controller ran from; null when it ran in process.
+    pub controller_fmu: Option<String>,
     pub timeseries: String,
     pub plot: String,
 }
@@ -44,6 +46,8 @@ pub struct CompareRow {
     pub fell_trials: u32,
     /// The source document's figure, null where it has none.
     pub seed_rms_m: Option<f64>,
+    /// The FMU the controller ran from; null when it ran in process.
+    pub controller_fmu: Option<String>,
 }
 
 /// The whole of `testbed compare --json`.
@@ -99,10 +103,7 @@ pub fn run_table(summaries: &[RunSummary]) -> String {
         "variant", "truth", "estimator", "rms_m", "seed_rms_m", "fell_at_s", "output"
     );
     for s in summaries {
-        let folder = std::path::Path::new(&s.timeseries)
-            .parent()
-            .map(|p| p.display().to_string())
-            .unwrap_or_default();
+        let folder = std::path::Path::new(&s.timeseries).parent().map(|p| p.display().to_string()).unwrap_or_default();
         out.push_str(&format!(
             "{:<28} {:<9} {:<15} {:>11} {:>11} {:>12}  {}\n",
             s.variant,
@@ -110,8 +111,7 @@ pub fn run_table(summaries: &[RunSummary]) -> String {
             s.estimator,
             sci(s.rms_m),
             sci(s.seed_rms_m),
-            s.fall_time_s
-                .map_or_else(|| "—".to_string(), |t| format!("{t:.2}")),
+            s.fall_time_s.map_or_else(|| "—".to_string(), |t| format!("{t:.2}")),
             folder
         ));
     }

@@ -13,33 +13,13 @@ pub fn cm_position(path: &Path, title: &str, s: &PlotSeries) -> Result<(), Strin
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let (top, bottom) = root.split_vertically(360);
     let t_max = s.t_s.last().copied().unwrap_or(1.0).max(1e-9);
-    let all = s
-        .x_cm_true_m
-        .iter()
-        .chain(&s.x_cm_meas_m)
-        .chain(&s.x_cm_est_m)
-        .copied()
-        .filter(|v| v.is_finite());
-    let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-        (lo.min(v), hi.max(v))
-    });
-    let (lo, hi) = if lo.is_finite() && hi > lo {
-        (lo, hi)
-    } else {
-        (-0.1, 0.1)
-    };
+    let all = s.x_cm_true_m.iter().chain(&s.x_cm_meas_m).chain(&s.x_cm_est_m).copied().filter(|v| v.is_finite());
+    let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    let (lo, hi) = if lo.is_finite() && hi > lo { (lo, hi) } else { (-0.1, 0.1) };
     let pad = 0.05 * (hi - lo);
     let panels = [
-        (
-            top,
-            format!("{title} (a): measured (black) and true (red) CM position"),
-            &s.x_cm_meas_m,
-        ),
-        (
-            bottom,
-            format!("{title} (b): estimated (black) and true (red) CM position"),
-            &s.x_cm_est_m,
-        ),
+        (top, format!("{title} (a): measured (black) and true (red) CM position"), &s.x_cm_meas_m),
+        (bottom, format!("{title} (b): estimated (black) and true (red) CM position"), &s.x_cm_est_m),
     ];
     for (area, caption, trace) in panels {
         let mut chart = ChartBuilder::on(&area)
@@ -57,16 +37,10 @@ pub fn cm_position(path: &Path, title: &str, s: &PlotSeries) -> Result<(), Strin
             .draw()
             .map_err(|e| e.to_string())?;
         chart
-            .draw_series(LineSeries::new(
-                s.t_s.iter().copied().zip(trace.iter().copied()),
-                BLACK.stroke_width(1),
-            ))
+            .draw_series(LineSeries::new(s.t_s.iter().copied().zip(trace.iter().copied()), BLACK.stroke_width(1)))
             .map_err(|e| e.to_string())?;
         chart
-            .draw_series(LineSeries::new(
-                s.t_s.iter().copied().zip(s.x_cm_true_m.iter().copied()),
-                RED.stroke_width(2),
-            ))
+            .draw_series(LineSeries::new(s.t_s.iter().copied().zip(s.x_cm_true_m.iter().copied()), RED.stroke_width(2)))
             .map_err(|e| e.to_string())?;
     }
     root.present().map_err(|e| e.to_string())

@@ -43,10 +43,7 @@ pub struct Source {
 
 impl Source {
     pub fn new(path: &Path, text: String) -> Self {
-        Self {
-            path: path.to_path_buf(),
-            text,
-        }
+        Self { path: path.to_path_buf(), text }
     }
 
     /// 1-based line and column of a byte offset.
@@ -66,13 +63,7 @@ impl Source {
         message: impl Into<String>,
     ) -> ScenarioError {
         let (line, column) = span.map_or((1, 1), |s| self.position(s.start));
-        ScenarioError {
-            file: self.path.clone(),
-            line,
-            column,
-            field: field.into(),
-            message: message.into(),
-        }
+        ScenarioError { file: self.path.clone(), line, column, field: field.into(), message: message.into() }
     }
 
     /// The dotted key path of the key or value at `offset`: the nearest table
@@ -81,9 +72,7 @@ impl Source {
     pub fn key_path_at(&self, offset: usize) -> String {
         let offset = offset.min(self.text.len());
         let line_start = self.text[..offset].rfind('\n').map_or(0, |i| i + 1);
-        let line_end = self.text[offset..]
-            .find('\n')
-            .map_or(self.text.len(), |i| offset + i);
+        let line_end = self.text[offset..].find('\n').map_or(self.text.len(), |i| offset + i);
         let line = self.text[line_start..line_end].trim();
         let mut header = String::new();
         let mut index_of: std::collections::HashMap<String, usize> = Default::default();
@@ -91,10 +80,7 @@ impl Source {
             let l = l.trim();
             if let Some(h) = l.strip_prefix("[[").and_then(|r| r.split("]]").next()) {
                 let h = h.trim().to_string();
-                let n = index_of
-                    .entry(h.clone())
-                    .and_modify(|n| *n += 1)
-                    .or_insert(0);
+                let n = index_of.entry(h.clone()).and_modify(|n| *n += 1).or_insert(0);
                 header = format!("{h}[{n}]");
             } else if let Some(h) = l.strip_prefix('[').and_then(|r| r.split(']').next()) {
                 let h = h.trim();
@@ -110,12 +96,7 @@ impl Source {
         if line.starts_with('[') {
             return header;
         }
-        let key = line
-            .split('=')
-            .next()
-            .unwrap_or("")
-            .trim()
-            .trim_matches('"');
+        let key = line.split('=').next().unwrap_or("").trim().trim_matches('"');
         match (header.is_empty(), key.is_empty()) {
             (_, true) => header,
             (true, false) => key.to_string(),

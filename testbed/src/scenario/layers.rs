@@ -126,6 +126,8 @@ layer! {
     /// `[controller]`: the balance law, its timing, and the model it
     /// assumes.
     ControllerLayer {
+        /// Run the controller from this FMU instead of in process.
+        fmu: String,
         kp_per_s2: f64,
         kv_per_s: f64,
         k1_per_s: f64,

@@ -5,9 +5,7 @@ use std::path::Path;
 
 use controllers::config::{ConfigError, ParamGroup, samples_per_control};
 use controllers::estimators::KalmanNoise;
-use controllers::{
-    BalanceControllerConfig, EstimatorConfig, EstimatorKind, LipModel, MeasuredChannels, PdZmpGains,
-};
+use controllers::{BalanceControllerConfig, EstimatorConfig, EstimatorKind, LipModel, MeasuredChannels, PdZmpGains};
 use models::sensors::{DirectStateSensor, ImpactOffset, NoiseDistribution};
 use models::{BalanceState, ParamError, PendulumParams};
 use nalgebra::Vector3;
@@ -15,8 +13,7 @@ use toml::Spanned;
 
 use super::error::{ScenarioError, Source};
 use super::layers::{
-    ControllerLayer, EstimatorLayer, EstimatorName, NoiseName, PlantLayer, ScenarioFile,
-    SensorLayer, Truth, value,
+    ControllerLayer, EstimatorLayer, EstimatorName, NoiseName, PlantLayer, ScenarioFile, SensorLayer, Truth, value,
 };
 use super::{Scenario, Variant};
 
@@ -37,10 +34,7 @@ pub fn parse(path: &Path, text: &str) -> Result<Scenario, ScenarioError> {
     let src = Source::new(path, text.to_string());
     let file: ScenarioFile = toml::from_str(text).map_err(|e| {
         let span = e.span();
-        let field = span
-            .clone()
-            .map(|s| src.key_path_at(s.start))
-            .unwrap_or_default();
+        let field = span.clone().map(|s| src.key_path_at(s.start)).unwrap_or_default();
         src.error(span, field, e.message().trim().to_string())
     })?;
     Resolver { src: &src }.scenario(&file)
@@ -62,12 +56,8 @@ impl Resolver<'_> {
     fn err(&self, span: Option<Range<usize>>, field: &str, message: String) -> ScenarioError {
         // Name the field by where it was written (`variants[2].plant.dt_s`)
         // when it was written, else by its section.
-        let path = span
-            .clone()
-            .map(|s| self.src.key_path_at(s.start))
-            .filter(|p| p.ends_with(field));
-        self.src
-            .error(span, path.unwrap_or_else(|| field.to_string()), message)
+        let path = span.clone().map(|s| self.src.key_path_at(s.start)).filter(|p| p.ends_with(field));
+        self.src.error(span, path.unwrap_or_else(|| field.to_string()), message)
     }
 
     fn at_site(&self, site: &Site, field: &str, message: String) -> ScenarioError {
@@ -80,11 +70,7 @@ impl Resolver<'_> {
     }
 
     fn param(&self, site: &Site, e: ParamError) -> ScenarioError {
-        self.at_site(
-            site,
-            e.field,
-            format!("{} is out of range; allowed: {}", e.value, e.allowed),
-        )
+        self.at_site(site, e.field, format!("{} is out of range; allowed: {}", e.value, e.allowed))
     }
 
     fn scenario(&self, f: &ScenarioFile) -> Result<Scenario, ScenarioError> {
@@ -92,11 +78,7 @@ impl Resolver<'_> {
         check_name(self, &f.name, "name")?;
         let seed = value(&f.seed, 0);
         if seed < 0 {
-            return Err(self.err(
-                span(&f.seed),
-                "seed",
-                format!("{seed} is out of range; allowed: an integer >= 0"),
-            ));
+            return Err(self.err(span(&f.seed), "seed", format!("{seed} is out of range; allowed: an integer >= 0")));
         }
         let trials = value(&f.trials, 10);
         if !(1..=100_000).contains(&trials) {
@@ -118,10 +100,18 @@ impl Resolver<'_> {
         // The seed's 5 s settling time, unless the run is too short for it.
         let rms_start_s = value(&f.rms_start_s, if rms_end_s > 5.0 { 5.0 } else { 0.0 });
         if !(rms_end_s.is_finite() && rms_end_s > 0.0 && rms_end_s <= duration_s) {
-            return Err(self.err(span(&f.rms_end_s), "rms_end_s", format!("{rms_end_s} is out of range; allowed: 0 < rms_end_s <= duration_s ({duration_s})")));
+            return Err(self.err(
+                span(&f.rms_end_s),
+                "rms_end_s",
+                format!("{rms_end_s} is out of range; allowed: 0 < rms_end_s <= duration_s ({duration_s})"),
+            ));
         }
         if !(rms_start_s.is_finite() && rms_start_s >= 0.0 && rms_start_s < rms_end_s) {
-            return Err(self.err(span(&f.rms_start_s), "rms_start_s", format!("{rms_start_s} is out of range; allowed: 0 <= rms_start_s < rms_end_s ({rms_end_s})")));
+            return Err(self.err(
+                span(&f.rms_start_s),
+                "rms_start_s",
+                format!("{rms_start_s} is out of range; allowed: 0 <= rms_start_s < rms_end_s ({rms_end_s})"),
+            ));
         }
         let plot_window_s = value(&f.plot_window_s, 10.0f64.min(duration_s));
         if !(plot_window_s.is_finite() && plot_window_s > 0.0) {
@@ -139,12 +129,7 @@ impl Resolver<'_> {
                 "default".into(),
                 f.description.clone(),
                 seed_rms,
-                Layers {
-                    plant: &f.plant,
-                    sensor: &f.sensor,
-                    estimator: &f.estimator,
-                    controller: &f.controller,
-                },
+                Layers { plant: &f.plant, sensor: &f.sensor, estimator: &f.estimator, controller: &f.controller },
                 base_fallback,
             )?);
         } else {
@@ -157,17 +142,11 @@ impl Resolver<'_> {
             }
             for (i, v) in f.variants.iter().enumerate() {
                 check_name(self, &v.name, "name")?;
-                if f.variants[..i]
-                    .iter()
-                    .any(|w| w.name.get_ref() == v.name.get_ref())
-                {
+                if f.variants[..i].iter().any(|w| w.name.get_ref() == v.name.get_ref()) {
                     return Err(self.err(
                         Some(v.name.span()),
                         "name",
-                        format!(
-                            "variant `{}` is declared twice; names must be unique",
-                            v.name.get_ref()
-                        ),
+                        format!("variant `{}` is declared twice; names must be unique", v.name.get_ref()),
                     ));
                 }
                 let plant = f.plant.overlaid(v.plant.as_ref());
@@ -179,12 +158,7 @@ impl Resolver<'_> {
                     v.name.get_ref().clone(),
                     v.description.clone(),
                     seed_rms,
-                    Layers {
-                        plant: &plant,
-                        sensor: &sensor,
-                        estimator: &estimator,
-                        controller: &controller,
-                    },
+                    Layers { plant: &plant, sensor: &sensor, estimator: &estimator, controller: &controller },
                     Some(v.name.span()),
                 )?);
             }
@@ -208,10 +182,7 @@ impl Resolver<'_> {
             Some(s) if !(s.get_ref().is_finite() && *s.get_ref() > 0.0) => Err(self.err(
                 Some(s.span()),
                 "seed_rms_m",
-                format!(
-                    "{} is out of range; allowed: a finite number > 0",
-                    s.get_ref()
-                ),
+                format!("{} is out of range; allowed: a finite number > 0", s.get_ref()),
             )),
             Some(s) => Ok(Some(*s.get_ref())),
             None => Ok(None),
@@ -226,32 +197,11 @@ impl Resolver<'_> {
         layers: Layers,
         fallback: Option<Range<usize>>,
     ) -> Result<Variant, ScenarioError> {
-        let Layers {
-            plant: p,
-            sensor: s,
-            estimator: e,
-            controller: c,
-        } = layers;
-        let plant_site = Site {
-            span_of: &|f| p.span_of(f),
-            section: "plant",
-            fallback: fallback.clone(),
-        };
-        let sensor_site = Site {
-            span_of: &|f| s.span_of(f),
-            section: "sensor",
-            fallback: fallback.clone(),
-        };
-        let estimator_site = Site {
-            span_of: &|f| e.span_of(f),
-            section: "estimator",
-            fallback: fallback.clone(),
-        };
-        let controller_site = Site {
-            span_of: &|f| c.span_of(f),
-            section: "controller",
-            fallback: fallback.clone(),
-        };
+        let Layers { plant: p, sensor: s, estimator: e, controller: c } = layers;
+        let plant_site = Site { span_of: &|f| p.span_of(f), section: "plant", fallback: fallback.clone() };
+        let sensor_site = Site { span_of: &|f| s.span_of(f), section: "sensor", fallback: fallback.clone() };
+        let estimator_site = Site { span_of: &|f| e.span_of(f), section: "estimator", fallback: fallback.clone() };
+        let controller_site = Site { span_of: &|f| c.span_of(f), section: "controller", fallback: fallback.clone() };
 
         // Plant.
         let d = PendulumParams::default();
@@ -264,11 +214,8 @@ impl Resolver<'_> {
             dt_s: value(&p.dt_s, d.dt_s),
         };
         plant.validate().map_err(|e| self.param(&plant_site, e))?;
-        let initial_state = BalanceState::new(
-            value(&p.x_cm_0_m, 0.1),
-            value(&p.x_cm_dot_0_m_per_s, 0.0),
-            value(&p.x_zmp_0_m, 0.0),
-        );
+        let initial_state =
+            BalanceState::new(value(&p.x_cm_0_m, 0.1), value(&p.x_cm_dot_0_m_per_s, 0.0), value(&p.x_zmp_0_m, 0.0));
         // The plants check the initial state on construction; build one here
         // so a bad one is reported against the file.
         models::LinearPlant::new(plant, initial_state).map_err(|e| self.param(&plant_site, e))?;
@@ -286,14 +233,12 @@ impl Resolver<'_> {
                 NoiseName::SeedUniform => NoiseDistribution::SeedUniform,
             },
             measure_velocity: value(&s.measure_velocity, true),
-            impact: (s.impact_offset_m.is_some()
-                || s.impact_time_s.is_some()
-                || s.impact_decay_m_per_s.is_some())
-            .then(|| ImpactOffset {
-                time_s: value(&s.impact_time_s, 0.0),
-                offset_m: impact_offset_m,
-                decay_m_per_s: value(&s.impact_decay_m_per_s, 0.0),
-            }),
+            impact: (s.impact_offset_m.is_some() || s.impact_time_s.is_some() || s.impact_decay_m_per_s.is_some())
+                .then(|| ImpactOffset {
+                    time_s: value(&s.impact_time_s, 0.0),
+                    offset_m: impact_offset_m,
+                    decay_m_per_s: value(&s.impact_decay_m_per_s, 0.0),
+                }),
         };
         sensor.validate().map_err(|e| self.param(&sensor_site, e))?;
 
@@ -310,7 +255,10 @@ impl Resolver<'_> {
             return Err(self.at_site(
                 &controller_site,
                 "sample_period_s",
-                format!("{sample_period_s} is out of range; allowed: a whole multiple (>= 1) of plant.dt_s ({})", plant.dt_s),
+                format!(
+                    "{sample_period_s} is out of range; allowed: a whole multiple (>= 1) of plant.dt_s ({})",
+                    plant.dt_s
+                ),
             ));
         }
         let r_default = ds.sigma_x_cm_m.powi(2);
@@ -345,9 +293,7 @@ impl Resolver<'_> {
                         value(&e.r_x_cm_dot_m2_per_s2, r_default),
                         value(&e.r_x_zmp_m2, r_default),
                     ),
-                    channels: MeasuredChannels {
-                        x_cm_dot: sensor.measure_velocity,
-                    },
+                    channels: MeasuredChannels { x_cm_dot: sensor.measure_velocity },
                 },
                 p0_diag: Vector3::new(
                     value(&e.p0_x_cm_m2, 1e-2),
@@ -363,12 +309,7 @@ impl Resolver<'_> {
             ),
         };
         let config_err = |err: ConfigError| match err {
-            ConfigError::Range {
-                group,
-                field,
-                value,
-                allowed,
-            } => {
+            ConfigError::Range { group, field, value, allowed } => {
                 let site = match group {
                     ParamGroup::Controller => &controller_site,
                     ParamGroup::Estimator => &estimator_site,
@@ -386,16 +327,24 @@ impl Resolver<'_> {
         // steady-state filter is refused here, not halfway through a run.
         controllers::BalanceController::new(controller).map_err(config_err)?;
 
-        Ok(Variant {
-            name,
-            description,
-            seed_rms_m,
-            truth,
-            plant,
-            initial_state,
-            sensor,
-            controller,
-        })
+        let controller_fmu = match &c.fmu {
+            Some(f) => {
+                let path = std::path::PathBuf::from(f.get_ref());
+                if !path.is_file() {
+                    return Err(self.err(
+                        Some(f.span()),
+                        "fmu",
+                        format!(
+                            "`{}` is not a file (relative paths start at the working directory); build one with `testbed fmu build`",
+                            path.display()
+                        ),
+                    ));
+                }
+                Some(path)
+            }
+            None => None,
+        };
+        Ok(Variant { name, description, seed_rms_m, truth, plant, initial_state, sensor, controller, controller_fmu })
     }
 }
 
@@ -413,11 +362,7 @@ fn span<T>(f: &Option<Spanned<T>>) -> Option<Range<usize>> {
 /// Names become folder names: keep them to letters, digits, `_` and `-`.
 fn check_name(r: &Resolver, name: &Spanned<String>, field: &str) -> Result<(), ScenarioError> {
     let n = name.get_ref();
-    if n.is_empty()
-        || !n
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-    {
+    if n.is_empty() || !n.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
         return Err(r.err(
             Some(name.span()),
             field,

@@ -64,4 +64,8 @@ pub struct Variant {
     pub initial_state: BalanceState,
     pub sensor: DirectStateSensor,
     pub controller: BalanceControllerConfig,
+    /// Run `controller` from this FMU, through FMI import, instead of in
+    /// process (`[controller] fmu = "..."`, relative to the working
+    /// directory).
+    pub controller_fmu: Option<PathBuf>,
 }

@@ -1,0 +1,5 @@
+//! The `BalanceController` shared library: the FMI 2.0 exports for
+//! [`fmu::balance::BalanceControllerModel`]. `testbed fmu build` packs it.
+#![allow(non_snake_case)]
+
+fmu::fmi2_exports!(fmu::balance::BalanceControllerModel);

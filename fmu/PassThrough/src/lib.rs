@@ -1,0 +1,5 @@
+//! The `PassThrough` shared library: FMI 2.0 exports for
+//! [`fmu::passthrough::PassThroughModel`].
+#![allow(non_snake_case)]
+
+fmu::fmi2_exports!(fmu::passthrough::PassThroughModel);

@@ -1,0 +1,861 @@
+//! The FMI 2.0 C API, generic over the model.
+//!
+//! Each `fmi2*` function here turns raw C arguments into safe calls on
+//! [`Instance`]. None lets a panic cross the C boundary: a panic becomes
+//! `fmi2Error`, a log line, and the error state. [`fmi2_exports!`] stamps
+//! out the 34 `extern "C"` symbols of a co-simulation FMU for one model
+//! (the role `fmi2Functions.c` plays in the Modelica Reference FMUs).
+
+use std::ffi::{CStr, c_char};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+use super::ffi::*;
+
+use super::description;
+use super::instance::{INSTANCE_MAGIC, Inner, Instance, SNAPSHOT_MAGIC, Snapshot, resource_dir};
+use super::logging::{CATEGORIES, Logger};
+use super::model::Fmi2Model;
+use super::variables::Phase;
+
+const OK: fmi2Status = fmi2OK;
+const ERROR: fmi2Status = fmi2Error;
+
+fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".to_string())
+}
+
+/// Our instance behind `c`, or `None` for NULL or a pointer that is not one
+/// of our live instances.
+///
+/// # Safety
+/// `c` must be NULL or a pointer returned by our `fmi2Instantiate` and not
+/// yet freed (FMI's own requirement on the master).
+unsafe fn instance<'a, M: Fmi2Model>(c: fmi2Component) -> Option<&'a Instance<M>> {
+    if c.is_null() {
+        return None;
+    }
+    // SAFETY: per the contract above; the magic check refuses some misuse
+    // (a freed instance, whose magic we clear) without promising more.
+    let inst = unsafe { &*(c as *const Instance<M>) };
+    (inst.magic == INSTANCE_MAGIC).then_some(inst)
+}
+
+/// Runs `f` on the instance behind `c` and turns its result into a status.
+///
+/// # Safety
+/// As [`instance`].
+unsafe fn call<M: Fmi2Model>(
+    c: fmi2Component,
+    name: &str,
+    f: impl FnOnce(&mut Inner<M>) -> Result<fmi2Status, String>,
+) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    let Some(inst) = (unsafe { instance::<M>(c) }) else { return ERROR };
+    let outcome = catch_unwind(AssertUnwindSafe(|| {
+        let mut inner = inst.lock();
+        match f(&mut inner) {
+            Ok(status) => status,
+            Err(message) => inner.fail(&message),
+        }
+    }));
+    outcome.unwrap_or_else(|payload| {
+        let mut inner = inst.lock();
+        inner.core.phase = Phase::Error;
+        inner.fail(&format!(
+            "{name}: internal error ({}); the instance is now in the error state",
+            panic_text(&*payload)
+        ))
+    })
+}
+
+/// A C array of `n` elements as a slice; NULL is accepted only for `n = 0`.
+///
+/// # Safety
+/// A non-NULL `p` must point to `n` readable elements.
+unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], String> {
+    if n == 0 {
+        return Ok(&[]);
+    }
+    if p.is_null() {
+        return Err(format!("{what} is NULL but its length is {n}"));
+    }
+    // SAFETY: per the contract above.
+    Ok(unsafe { std::slice::from_raw_parts(p, n) })
+}
+
+/// # Safety
+/// A non-NULL `p` must point to `n` writable elements.
+unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T], String> {
+    if n == 0 {
+        return Ok(&mut []);
+    }
+    if p.is_null() {
+        return Err(format!("{what} is NULL but its length is {n}"));
+    }
+    // SAFETY: per the contract above.
+    Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
+}
+
+/// # Safety
+/// A non-NULL `s` must be a NUL-terminated string.
+unsafe fn text<'a>(s: fmi2String) -> Option<&'a str> {
+    if s.is_null() {
+        return None;
+    }
+    // SAFETY: per the contract above.
+    unsafe { CStr::from_ptr(s) }.to_str().ok()
+}
+
+pub fn get_types_platform() -> *const c_char {
+    c"default".as_ptr()
+}
+
+pub fn get_version() -> *const c_char {
+    c"2.0".as_ptr()
+}
+
+/// # Safety
+/// FMI 2.0's contract on `fmi2Instantiate`'s arguments.
+pub unsafe fn instantiate<M: Fmi2Model>(
+    instance_name: fmi2String,
+    fmu_type: fmi2Type,
+    fmu_guid: fmi2String,
+    resource_location: fmi2String,
+    functions: *const fmi2CallbackFunctions,
+    _visible: fmi2Boolean,
+    logging_on: fmi2Boolean,
+) -> fmi2Component {
+    let built = catch_unwind(AssertUnwindSafe(|| {
+        if functions.is_null() {
+            return std::ptr::null_mut();
+        }
+        // SAFETY: the master passes a valid callback struct; we copy it.
+        let callbacks = unsafe { *functions };
+        // SAFETY: FMI strings are NUL-terminated or NULL.
+        let name = unsafe { text(instance_name) };
+        let logger =
+            Logger::new(callbacks.logger, callbacks.componentEnvironment, name.unwrap_or("?"), logging_on != 0);
+        let refuse = |message: String| {
+            logger.log(fmi2Error, "logStatusError", &format!("fmi2Instantiate: {message}"));
+            std::ptr::null_mut()
+        };
+        if name.is_none_or(str::is_empty) {
+            return refuse("instanceName is NULL or empty".into());
+        }
+        if fmu_type != fmi2CoSimulation {
+            return refuse(format!(
+                "{} supports co-simulation only (fmuType = {fmu_type})",
+                M::info().model_identifier
+            ));
+        }
+        let guid = description::guid::<M>();
+        // SAFETY: as above.
+        match unsafe { text(fmu_guid) } {
+            Some(g) if g == guid => {}
+            given => {
+                return refuse(format!(
+                    "GUID {} does not match this binary's {guid}; the modelDescription.xml and the library come from different builds",
+                    given.unwrap_or("(NULL)")
+                ));
+            }
+        }
+        // SAFETY: as above.
+        let resources = match resource_dir(unsafe { text(resource_location) }) {
+            Ok(r) => r,
+            Err(e) => return refuse(e),
+        };
+        let inst = Box::new(Instance::<M>::new(logger, guid, resources));
+        inst.lock().event("instantiated");
+        Box::into_raw(inst) as fmi2Component
+    }));
+    built.unwrap_or(std::ptr::null_mut())
+}
+
+/// # Safety
+/// `c` is NULL or a live instance; it is invalid afterwards.
+pub unsafe fn free_instance<M: Fmi2Model>(c: fmi2Component) {
+    // SAFETY: forwarded contract.
+    if unsafe { instance::<M>(c) }.is_none() {
+        return;
+    }
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: the pointer came from Box::into_raw in `instantiate`.
+        let mut inst = unsafe { Box::from_raw(c as *mut Instance<M>) };
+        inst.magic = 0;
+        drop(inst);
+    }));
+}
+
+/// # Safety
+/// FMI 2.0's contract on the arguments.
+pub unsafe fn set_debug_logging<M: Fmi2Model>(
+    c: fmi2Component,
+    logging_on: fmi2Boolean,
+    n: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        call::<M>(c, "fmi2SetDebugLogging", |i| {
+            let on = logging_on != 0;
+            let cats = slice(categories, n, "categories")?;
+            if cats.is_empty() {
+                i.logger.debug = on;
+                i.logger.events = on;
+                return Ok(OK);
+            }
+            let mut unknown = Vec::new();
+            for &cat in cats {
+                match text(cat) {
+                    Some("logEvents") => i.logger.events = on,
+                    Some(c) if CATEGORIES.iter().any(|(n, _)| *n == c) => i.logger.debug = on,
+                    other => unknown.push(other.unwrap_or("(NULL)").to_string()),
+                }
+            }
+            if unknown.is_empty() {
+                Ok(OK)
+            } else {
+                let known: Vec<&str> = CATEGORIES.iter().map(|(n, _)| *n).collect();
+                Ok(i.warning(&format!(
+                    "fmi2SetDebugLogging: unknown categories {unknown:?} ignored; known: {}",
+                    known.join(", ")
+                )))
+            }
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0's contract on the arguments.
+pub unsafe fn setup_experiment<M: Fmi2Model>(c: fmi2Component, start_time: fmi2Real) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe { call::<M>(c, "fmi2SetupExperiment", |i| i.setup_experiment(start_time).map(|_| OK)) }
+}
+
+/// # Safety
+/// `c` is NULL or a live instance.
+pub unsafe fn enter_initialization_mode<M: Fmi2Model>(c: fmi2Component) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe { call::<M>(c, "fmi2EnterInitializationMode", |i| i.enter_initialization().map(|_| OK)) }
+}
+
+/// # Safety
+/// `c` is NULL or a live instance.
+pub unsafe fn exit_initialization_mode<M: Fmi2Model>(c: fmi2Component) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe { call::<M>(c, "fmi2ExitInitializationMode", |i| i.exit_initialization().map(|_| OK)) }
+}
+
+/// # Safety
+/// `c` is NULL or a live instance.
+pub unsafe fn terminate<M: Fmi2Model>(c: fmi2Component) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe { call::<M>(c, "fmi2Terminate", |i| i.terminate().map(|_| OK)) }
+}
+
+/// # Safety
+/// `c` is NULL or a live instance.
+pub unsafe fn reset<M: Fmi2Model>(c: fmi2Component) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        call::<M>(c, "fmi2Reset", |i| {
+            i.reset();
+            Ok(OK)
+        })
+    }
+}
+
+macro_rules! getter {
+    ($(#[$m:meta])* $name:ident, $c_name:literal, $t:ty, $inner:ident, $conv_out:expr) => {
+        $(#[$m])*
+        /// # Safety
+        /// FMI 2.0's contract on the arguments.
+        pub unsafe fn $name<M: Fmi2Model>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut $t) -> fmi2Status {
+            // SAFETY: forwarded contract.
+            unsafe {
+                call::<M>(c, $c_name, |i| {
+                    let vrs = slice(vr, nvr, "vr")?;
+                    let out = slice_mut(value, nvr, "value")?;
+                    let mut tmp = vec![Default::default(); nvr];
+                    i.$inner(vrs, &mut tmp)?;
+                    for (o, v) in out.iter_mut().zip(tmp) {
+                        *o = $conv_out(v);
+                    }
+                    Ok(OK)
+                })
+            }
+        }
+    };
+}
+
+getter!(get_real, "fmi2GetReal", fmi2Real, get_real, |v: f64| v);
+getter!(get_integer, "fmi2GetInteger", fmi2Integer, get_integer, |v: i32| v);
+getter!(get_boolean, "fmi2GetBoolean", fmi2Boolean, get_boolean, |v: bool| v as fmi2Boolean);
+
+/// # Safety
+/// FMI 2.0's contract on the arguments.
+pub unsafe fn set_real<M: Fmi2Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Real,
+) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        call::<M>(c, "fmi2SetReal", |i| i.set_real(slice(vr, nvr, "vr")?, slice(value, nvr, "value")?).map(|_| OK))
+    }
+}
+
+/// # Safety
+/// FMI 2.0's contract on the arguments.
+pub unsafe fn set_integer<M: Fmi2Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Integer,
+) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        call::<M>(c, "fmi2SetInteger", |i| {
+            i.set_integer(slice(vr, nvr, "vr")?, slice(value, nvr, "value")?).map(|_| OK)
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0's contract on the arguments.
+pub unsafe fn set_boolean<M: Fmi2Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Boolean,
+) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        call::<M>(c, "fmi2SetBoolean", |i| {
+            let values: Vec<bool> = slice(value, nvr, "value")?.iter().map(|&b| b != 0).collect();
+            i.set_boolean(slice(vr, nvr, "vr")?, &values).map(|_| OK)
+        })
+    }
+}
+
+/// This FMU has no String variables: any value reference is unknown.
+///
+/// # Safety
+/// FMI 2.0's contract on the arguments.
+pub unsafe fn strings<M: Fmi2Model>(
+    c: fmi2Component,
+    call_name: &str,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        call::<M>(c, call_name, |_| {
+            let vrs = slice(vr, nvr, "vr")?;
+            match vrs.first() {
+                None => Ok(OK),
+                Some(v) => Err(format!("{call_name}: unknown value reference {v}: this FMU has no String variables")),
+            }
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0's contract on the arguments.
+pub unsafe fn do_step<M: Fmi2Model>(c: fmi2Component, t: fmi2Real, h: fmi2Real) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe { call::<M>(c, "fmi2DoStep", |i| i.do_step(t, h).map(|_| OK)) }
+}
+
+/// # Safety
+/// A non-NULL `s` must be a snapshot of ours.
+unsafe fn snapshot<'a, M: Fmi2Model>(s: fmi2FMUstate) -> Result<&'a mut Snapshot<M>, String> {
+    if s.is_null() {
+        return Err("the FMU state is NULL".into());
+    }
+    // SAFETY: per the contract; the magic refuses foreign and freed states.
+    let snap = unsafe { &mut *(s as *mut Snapshot<M>) };
+    if snap.magic != SNAPSHOT_MAGIC {
+        return Err("the FMU state was not made by this FMU, or was freed".into());
+    }
+    Ok(snap)
+}
+
+/// # Safety
+/// FMI 2.0's contract on the arguments.
+pub unsafe fn get_fmu_state<M: Fmi2Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        call::<M>(c, "fmi2GetFMUstate", |i| {
+            if state.is_null() {
+                return Err("fmi2GetFMUstate: FMUstate is NULL".into());
+            }
+            if (*state).is_null() {
+                *state = Box::into_raw(Box::new(i.snapshot())) as fmi2FMUstate;
+            } else {
+                *snapshot::<M>(*state).map_err(|e| format!("fmi2GetFMUstate: {e}"))? = i.snapshot();
+            }
+            Ok(OK)
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0's contract on the arguments.
+pub unsafe fn set_fmu_state<M: Fmi2Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        call::<M>(c, "fmi2SetFMUstate", |i| {
+            let snap = snapshot::<M>(state).map_err(|e| format!("fmi2SetFMUstate: {e}"))?;
+            i.restore(snap);
+            Ok(OK)
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0's contract on the arguments.
+pub unsafe fn free_fmu_state<M: Fmi2Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        call::<M>(c, "fmi2FreeFMUstate", |_| {
+            if state.is_null() || (*state).is_null() {
+                return Ok(OK);
+            }
+            snapshot::<M>(*state).map_err(|e| format!("fmi2FreeFMUstate: {e}"))?;
+            let mut snap = Box::from_raw(*state as *mut Snapshot<M>);
+            snap.magic = 0;
+            drop(snap);
+            *state = std::ptr::null_mut();
+            Ok(OK)
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0's contract on the arguments.
+pub unsafe fn serialized_fmu_state_size<M: Fmi2Model>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    size: *mut usize,
+) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        call::<M>(c, "fmi2SerializedFMUstateSize", |i| {
+            if size.is_null() {
+                return Err("fmi2SerializedFMUstateSize: size is NULL".into());
+            }
+            let snap = snapshot::<M>(state).map_err(|e| format!("fmi2SerializedFMUstateSize: {e}"))?;
+            *size = i.serialize(snap)?.len();
+            Ok(OK)
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0's contract on the arguments.
+pub unsafe fn serialize_fmu_state<M: Fmi2Model>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    buffer: *mut fmi2Byte,
+    size: usize,
+) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        call::<M>(c, "fmi2SerializeFMUstate", |i| {
+            let snap = snapshot::<M>(state).map_err(|e| format!("fmi2SerializeFMUstate: {e}"))?;
+            let bytes = i.serialize(snap)?;
+            if size < bytes.len() {
+                return Err(format!(
+                    "fmi2SerializeFMUstate: the buffer holds {size} bytes; the state needs {}",
+                    bytes.len()
+                ));
+            }
+            let out = slice_mut(buffer as *mut u8, bytes.len(), "serializedState")?;
+            out.copy_from_slice(&bytes);
+            Ok(OK)
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0's contract on the arguments.
+pub unsafe fn deserialize_fmu_state<M: Fmi2Model>(
+    c: fmi2Component,
+    buffer: *const fmi2Byte,
+    size: usize,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        call::<M>(c, "fmi2DeSerializeFMUstate", |i| {
+            if state.is_null() {
+                return Err("fmi2DeSerializeFMUstate: FMUstate is NULL".into());
+            }
+            let bytes = slice(buffer as *const u8, size, "serializedState")?;
+            let snap = i.deserialize(bytes)?;
+            if (*state).is_null() {
+                *state = Box::into_raw(Box::new(snap)) as fmi2FMUstate;
+            } else {
+                *snapshot::<M>(*state).map_err(|e| format!("fmi2DeSerializeFMUstate: {e}"))? = snap;
+            }
+            Ok(OK)
+        })
+    }
+}
+
+/// A capability this FMU does not declare.
+///
+/// # Safety
+/// `c` is NULL or a live instance.
+pub unsafe fn unsupported<M: Fmi2Model>(c: fmi2Component, call_name: &str, why: &str) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe { call::<M>(c, call_name, |_| Err(format!("{call_name} is not supported: {why}"))) }
+}
+
+/// # Safety
+/// FMI 2.0's contract on the arguments.
+pub unsafe fn get_real_status<M: Fmi2Model>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        call::<M>(c, "fmi2GetRealStatus", |i| {
+            if kind != fmi2LastSuccessfulTime {
+                return Err(format!("fmi2GetRealStatus: only fmi2LastSuccessfulTime is a Real status (kind = {kind})"));
+            }
+            if value.is_null() {
+                return Err("fmi2GetRealStatus: value is NULL".into());
+            }
+            *value = i.core.time_s;
+            Ok(OK)
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0's contract on the arguments.
+pub unsafe fn get_boolean_status<M: Fmi2Model>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        call::<M>(c, "fmi2GetBooleanStatus", |i| {
+            if kind != fmi2Terminated {
+                return Err(format!("fmi2GetBooleanStatus: only fmi2Terminated is a Boolean status (kind = {kind})"));
+            }
+            if value.is_null() {
+                return Err("fmi2GetBooleanStatus: value is NULL".into());
+            }
+            // The FMU never asks the master to stop.
+            *value = 0;
+            let _ = i;
+            Ok(OK)
+        })
+    }
+}
+
+/// Exports the 34 FMI 2.0 co-simulation functions for model `$model`.
+///
+/// Invoke once, in the `cdylib` crate named after the model identifier.
+/// `tests::abi` checks each symbol against the FMI header's function type.
+#[macro_export]
+macro_rules! fmi2_exports {
+    ($model:ty) => {
+        mod fmi2_c_api {
+            #![allow(non_snake_case, clippy::missing_safety_doc)]
+            #[allow(unused_imports)]
+            use super::*;
+            use $crate::fmi2::exports as x;
+            use $crate::fmi2::ffi::*;
+            type M = $model;
+
+            #[unsafe(no_mangle)]
+            pub extern "C" fn fmi2GetTypesPlatform() -> *const ::std::ffi::c_char {
+                x::get_types_platform()
+            }
+            #[unsafe(no_mangle)]
+            pub extern "C" fn fmi2GetVersion() -> *const ::std::ffi::c_char {
+                x::get_version()
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetDebugLogging(
+                c: fmi2Component,
+                on: fmi2Boolean,
+                n: usize,
+                cats: *const fmi2String,
+            ) -> fmi2Status {
+                unsafe { x::set_debug_logging::<M>(c, on, n, cats) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2Instantiate(
+                name: fmi2String,
+                kind: fmi2Type,
+                guid: fmi2String,
+                resources: fmi2String,
+                functions: *const fmi2CallbackFunctions,
+                visible: fmi2Boolean,
+                logging_on: fmi2Boolean,
+            ) -> fmi2Component {
+                unsafe { x::instantiate::<M>(name, kind, guid, resources, functions, visible, logging_on) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
+                unsafe { x::free_instance::<M>(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetupExperiment(
+                c: fmi2Component,
+                _tol_defined: fmi2Boolean,
+                _tol: fmi2Real,
+                start: fmi2Real,
+                _stop_defined: fmi2Boolean,
+                _stop: fmi2Real,
+            ) -> fmi2Status {
+                unsafe { x::setup_experiment::<M>(c, start) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
+                unsafe { x::enter_initialization_mode::<M>(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
+                unsafe { x::exit_initialization_mode::<M>(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
+                unsafe { x::terminate::<M>(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
+                unsafe { x::reset::<M>(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetReal(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *mut fmi2Real,
+            ) -> fmi2Status {
+                unsafe { x::get_real::<M>(c, vr, n, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetInteger(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *mut fmi2Integer,
+            ) -> fmi2Status {
+                unsafe { x::get_integer::<M>(c, vr, n, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetBoolean(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *mut fmi2Boolean,
+            ) -> fmi2Status {
+                unsafe { x::get_boolean::<M>(c, vr, n, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetString(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                _v: *mut fmi2String,
+            ) -> fmi2Status {
+                unsafe { x::strings::<M>(c, "fmi2GetString", vr, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetReal(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *const fmi2Real,
+            ) -> fmi2Status {
+                unsafe { x::set_real::<M>(c, vr, n, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetInteger(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *const fmi2Integer,
+            ) -> fmi2Status {
+                unsafe { x::set_integer::<M>(c, vr, n, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetBoolean(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *const fmi2Boolean,
+            ) -> fmi2Status {
+                unsafe { x::set_boolean::<M>(c, vr, n, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetString(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                _v: *const fmi2String,
+            ) -> fmi2Status {
+                unsafe { x::strings::<M>(c, "fmi2SetString", vr, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status {
+                unsafe { x::get_fmu_state::<M>(c, s) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, s: fmi2FMUstate) -> fmi2Status {
+                unsafe { x::set_fmu_state::<M>(c, s) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status {
+                unsafe { x::free_fmu_state::<M>(c, s) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+                c: fmi2Component,
+                s: fmi2FMUstate,
+                size: *mut usize,
+            ) -> fmi2Status {
+                unsafe { x::serialized_fmu_state_size::<M>(c, s, size) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SerializeFMUstate(
+                c: fmi2Component,
+                s: fmi2FMUstate,
+                buf: *mut fmi2Byte,
+                size: usize,
+            ) -> fmi2Status {
+                unsafe { x::serialize_fmu_state::<M>(c, s, buf, size) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
+                c: fmi2Component,
+                buf: *const fmi2Byte,
+                size: usize,
+                s: *mut fmi2FMUstate,
+            ) -> fmi2Status {
+                unsafe { x::deserialize_fmu_state::<M>(c, buf, size, s) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
+                c: fmi2Component,
+                _u: *const fmi2ValueReference,
+                _nu: usize,
+                _k: *const fmi2ValueReference,
+                _nk: usize,
+                _dk: *const fmi2Real,
+                _du: *mut fmi2Real,
+            ) -> fmi2Status {
+                unsafe {
+                    x::unsupported::<M>(c, "fmi2GetDirectionalDerivative", "providesDirectionalDerivative is false")
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
+                c: fmi2Component,
+                _vr: *const fmi2ValueReference,
+                _n: usize,
+                _o: *const fmi2Integer,
+                _v: *const fmi2Real,
+            ) -> fmi2Status {
+                unsafe {
+                    x::unsupported::<M>(
+                        c,
+                        "fmi2SetRealInputDerivatives",
+                        "canInterpolateInputs is false; inputs are held over each step",
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
+                c: fmi2Component,
+                _vr: *const fmi2ValueReference,
+                _n: usize,
+                _o: *const fmi2Integer,
+                _v: *mut fmi2Real,
+            ) -> fmi2Status {
+                unsafe { x::unsupported::<M>(c, "fmi2GetRealOutputDerivatives", "maxOutputDerivativeOrder is 0") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2DoStep(
+                c: fmi2Component,
+                t: fmi2Real,
+                h: fmi2Real,
+                _no_prior: fmi2Boolean,
+            ) -> fmi2Status {
+                unsafe { x::do_step::<M>(c, t, h) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
+                unsafe {
+                    x::unsupported::<M>(c, "fmi2CancelStep", "fmi2DoStep is synchronous and never returns fmi2Pending")
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetStatus(
+                c: fmi2Component,
+                _s: fmi2StatusKind,
+                _v: *mut fmi2Status,
+            ) -> fmi2Status {
+                unsafe {
+                    x::unsupported::<M>(
+                        c,
+                        "fmi2GetStatus",
+                        "fmi2DoStep never returns fmi2Pending, so there is no pending status",
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetRealStatus(
+                c: fmi2Component,
+                s: fmi2StatusKind,
+                v: *mut fmi2Real,
+            ) -> fmi2Status {
+                unsafe { x::get_real_status::<M>(c, s, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetIntegerStatus(
+                c: fmi2Component,
+                _s: fmi2StatusKind,
+                _v: *mut fmi2Integer,
+            ) -> fmi2Status {
+                unsafe { x::unsupported::<M>(c, "fmi2GetIntegerStatus", "FMI 2.0 defines no Integer status") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetBooleanStatus(
+                c: fmi2Component,
+                s: fmi2StatusKind,
+                v: *mut fmi2Boolean,
+            ) -> fmi2Status {
+                unsafe { x::get_boolean_status::<M>(c, s, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetStringStatus(
+                c: fmi2Component,
+                _s: fmi2StatusKind,
+                _v: *mut fmi2String,
+            ) -> fmi2Status {
+                unsafe {
+                    x::unsupported::<M>(
+                        c,
+                        "fmi2GetStringStatus",
+                        "fmi2DoStep never returns fmi2Pending, so there is no pending status",
+                    )
+                }
+            }
+        }
+    };
+}

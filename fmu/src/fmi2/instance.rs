@@ -1,0 +1,362 @@
+//! One FMU instance: the FMI 2.0 co-simulation state machine around a model,
+//! in safe Rust. `exports` turns C calls into calls on this type.
+
+use std::path::PathBuf;
+use std::sync::{Mutex, MutexGuard};
+
+use super::ffi::{fmi2Error, fmi2OK, fmi2Status, fmi2Warning};
+use serde::{Deserialize, Serialize};
+
+use super::logging::Logger;
+use super::model::Fmi2Model;
+use super::state;
+use super::variables::{BaseType, Causality, Kind, Phase, Variable};
+
+/// A failed call: the message the master's logger receives.
+pub type CallResult<T = ()> = Result<T, String>;
+
+/// Marks live instances, so a stale or foreign pointer is refused rather
+/// than dereferenced as ours.
+pub const INSTANCE_MAGIC: u64 = 0x4246_4d55_494e_5354;
+pub const SNAPSHOT_MAGIC: u64 = 0x4246_4d55_534e_4150;
+
+/// The heap object behind an `fmi2Component`.
+pub struct Instance<M: Fmi2Model> {
+    pub magic: u64,
+    inner: Mutex<Inner<M>>,
+}
+
+/// Everything an instance is, behind one lock so that each instance is
+/// thread-safe on its own.
+pub struct Inner<M: Fmi2Model> {
+    pub logger: Logger,
+    pub guid: String,
+    pub resource_dir: Option<PathBuf>,
+    pub core: Core<M>,
+}
+
+/// The part of an instance an FMU state saves and restores.
+#[derive(Clone, Serialize, Deserialize)]
+#[serde(bound = "")]
+pub struct Core<M: Fmi2Model> {
+    pub phase: Phase,
+    pub start_time_s: f64,
+    pub time_s: f64,
+    pub model: M,
+}
+
+/// The heap object behind an `fmi2FMUstate`.
+pub struct Snapshot<M: Fmi2Model> {
+    pub magic: u64,
+    pub core: Core<M>,
+}
+
+impl<M: Fmi2Model> Instance<M> {
+    pub fn new(logger: Logger, guid: String, resource_dir: Option<PathBuf>) -> Self {
+        let core = Core { phase: Phase::Instantiated, start_time_s: 0.0, time_s: 0.0, model: M::new() };
+        Self { magic: INSTANCE_MAGIC, inner: Mutex::new(Inner { logger, guid, resource_dir, core }) }
+    }
+
+    /// The lock, recovered if a panic poisoned it (the call that panicked has
+    /// already moved the instance to the error state).
+    pub fn lock(&self) -> MutexGuard<'_, Inner<M>> {
+        self.inner.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+    }
+}
+
+/// Parses `fmuResourceLocation`: a `file:` URI with or without a trailing
+/// '/', or nothing.
+pub fn resource_dir(uri: Option<&str>) -> CallResult<Option<PathBuf>> {
+    let Some(uri) = uri.filter(|u| !u.is_empty()) else { return Ok(None) };
+    let path = uri
+        .strip_prefix("file://localhost/")
+        .map(|p| format!("/{p}"))
+        .or_else(|| uri.strip_prefix("file:///").map(|p| format!("/{p}")))
+        .or_else(|| uri.strip_prefix("file:/").map(|p| format!("/{p}")))
+        .ok_or_else(|| format!("fmuResourceLocation `{uri}` is not a file: URI"))?;
+    let decoded = percent_encoding::percent_decode_str(&path).decode_utf8_lossy();
+    let trimmed = decoded.trim_end_matches('/');
+    Ok(Some(PathBuf::from(if trimmed.is_empty() { "/" } else { trimmed })))
+}
+
+fn require(phase: Phase, allowed: &[Phase], call: &str) -> CallResult {
+    if allowed.contains(&phase) {
+        Ok(())
+    } else {
+        let names: Vec<&str> = allowed.iter().map(|p| p.as_str()).collect();
+        Err(format!("{call} is not allowed in state `{}`; allowed in: {}", phase.as_str(), names.join(", ")))
+    }
+}
+
+/// Phases in which values may be read (FMI 2.0 §4.2.4).
+const READABLE: [Phase; 4] = [Phase::InitializationMode, Phase::StepComplete, Phase::Terminated, Phase::Error];
+
+impl<M: Fmi2Model> Inner<M> {
+    pub fn warn(&self, message: &str) {
+        self.logger.log(fmi2Warning, "logStatusWarning", message);
+    }
+
+    pub fn error(&self, message: &str) {
+        self.logger.log(fmi2Error, "logStatusError", message);
+    }
+
+    pub fn event(&self, message: &str) {
+        if self.logger.events {
+            self.logger.log(fmi2OK, "logEvents", message);
+        }
+    }
+
+    fn variable(&self, vr: u32, want: BaseType, call: &str) -> CallResult<&'static Variable<M>> {
+        let v = M::variables().get(vr as usize).ok_or_else(|| {
+            format!("{call}: unknown value reference {vr} (this FMU has 0 ..= {})", M::variables().len() - 1)
+        })?;
+        if v.base_type() != want {
+            return Err(format!(
+                "{call}: value reference {vr} is `{}`, a {} variable, not {}",
+                v.name,
+                v.base_type().as_str(),
+                want.as_str()
+            ));
+        }
+        Ok(v)
+    }
+
+    fn before_read(&mut self, vrs: &[u32], call: &str) -> CallResult {
+        require(self.core.phase, &READABLE, call)?;
+        let reads_output =
+            vrs.iter().any(|&vr| M::variables().get(vr as usize).is_some_and(|v| v.causality == Causality::Output));
+        if self.core.phase == Phase::InitializationMode && reads_output {
+            self.core.model.update_calculated()?;
+        }
+        Ok(())
+    }
+
+    fn check_settable(&self, v: &Variable<M>, vr: u32, call: &str) -> CallResult {
+        if v.settable_in(self.core.phase) {
+            return Ok(());
+        }
+        let why = match (v.causality, self.core.phase) {
+            (Causality::Output | Causality::Local, _) => "it is an output, computed by the FMU".to_string(),
+            (Causality::Parameter, Phase::StepComplete) => {
+                "it is a fixed parameter; set it before fmi2ExitInitializationMode".to_string()
+            }
+            (_, phase) => format!("no variable can be set in state `{}`", phase.as_str()),
+        };
+        Err(format!("{call}: cannot set `{}` (value reference {vr}): {why}", v.name))
+    }
+
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> CallResult {
+        self.before_read(vrs, "fmi2GetReal")?;
+        for (i, &vr) in vrs.iter().enumerate() {
+            let Kind::Real { get, .. } = self.variable(vr, BaseType::Real, "fmi2GetReal")?.kind else { unreachable!() };
+            out[i] = get(&self.core.model);
+        }
+        Ok(())
+    }
+
+    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> CallResult {
+        self.before_read(vrs, "fmi2GetInteger")?;
+        for (i, &vr) in vrs.iter().enumerate() {
+            out[i] = match self.variable(vr, BaseType::Integer, "fmi2GetInteger")?.kind {
+                Kind::Integer { get, .. } | Kind::Enumeration { get, .. } => get(&self.core.model),
+                _ => unreachable!(),
+            };
+        }
+        Ok(())
+    }
+
+    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> CallResult {
+        self.before_read(vrs, "fmi2GetBoolean")?;
+        for (i, &vr) in vrs.iter().enumerate() {
+            let Kind::Boolean { get, .. } = self.variable(vr, BaseType::Boolean, "fmi2GetBoolean")?.kind else {
+                unreachable!()
+            };
+            out[i] = get(&self.core.model);
+        }
+        Ok(())
+    }
+
+    /// Every value is checked before any is applied, so a refused call
+    /// changes nothing.
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> CallResult {
+        let call = "fmi2SetReal";
+        let mut setters = Vec::with_capacity(vrs.len());
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let v = self.variable(vr, BaseType::Real, call)?;
+            self.check_settable(v, vr, call)?;
+            let Kind::Real { set: Some(set), min, max, .. } = v.kind else { unreachable!() };
+            if !value.is_finite() {
+                return Err(format!("{call}: `{}` = {value} is not finite", v.name));
+            }
+            if min.is_some_and(|m| value < m) || max.is_some_and(|m| value > m) {
+                return Err(format!(
+                    "{call}: `{}` = {value} is out of range; allowed: [{}, {}]",
+                    v.name,
+                    min.map_or("-inf".into(), |m| m.to_string()),
+                    max.map_or("inf".into(), |m| m.to_string())
+                ));
+            }
+            setters.push((set, value));
+        }
+        for (set, value) in setters {
+            set(&mut self.core.model, value);
+        }
+        Ok(())
+    }
+
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> CallResult {
+        let call = "fmi2SetInteger";
+        let mut setters = Vec::with_capacity(vrs.len());
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let v = self.variable(vr, BaseType::Integer, call)?;
+            self.check_settable(v, vr, call)?;
+            match v.kind {
+                Kind::Integer { set: Some(set), min, max, .. } => {
+                    if min.is_some_and(|m| value < m) || max.is_some_and(|m| value > m) {
+                        return Err(format!("{call}: `{}` = {value} is out of range", v.name));
+                    }
+                    setters.push((set, value));
+                }
+                Kind::Enumeration { set: Some(set), declared_type, .. } => {
+                    if !declared_type.contains(value) {
+                        let items: Vec<String> =
+                            declared_type.items.iter().map(|(n, v, _)| format!("{v} ({n})")).collect();
+                        return Err(format!(
+                            "{call}: `{}` = {value} is not a {}; allowed: {}",
+                            v.name,
+                            declared_type.name,
+                            items.join(", ")
+                        ));
+                    }
+                    setters.push((set, value));
+                }
+                _ => unreachable!(),
+            }
+        }
+        for (set, value) in setters {
+            set(&mut self.core.model, value);
+        }
+        Ok(())
+    }
+
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> CallResult {
+        let call = "fmi2SetBoolean";
+        let mut setters = Vec::with_capacity(vrs.len());
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let v = self.variable(vr, BaseType::Boolean, call)?;
+            self.check_settable(v, vr, call)?;
+            let Kind::Boolean { set: Some(set), .. } = v.kind else { unreachable!() };
+            setters.push((set, value));
+        }
+        for (set, value) in setters {
+            set(&mut self.core.model, value);
+        }
+        Ok(())
+    }
+
+    pub fn setup_experiment(&mut self, start_time_s: f64) -> CallResult {
+        require(self.core.phase, &[Phase::Instantiated], "fmi2SetupExperiment")?;
+        if !start_time_s.is_finite() {
+            return Err(format!("fmi2SetupExperiment: startTime = {start_time_s} is not finite"));
+        }
+        self.core.start_time_s = start_time_s;
+        self.core.time_s = start_time_s;
+        Ok(())
+    }
+
+    pub fn enter_initialization(&mut self) -> CallResult {
+        require(self.core.phase, &[Phase::Instantiated], "fmi2EnterInitializationMode")?;
+        self.core.phase = Phase::InitializationMode;
+        self.event("entered initialization mode");
+        Ok(())
+    }
+
+    pub fn exit_initialization(&mut self) -> CallResult {
+        require(self.core.phase, &[Phase::InitializationMode], "fmi2ExitInitializationMode")?;
+        self.core
+            .model
+            .exit_initialization(self.core.start_time_s)
+            .map_err(|e| format!("fmi2ExitInitializationMode: {e}"))?;
+        self.core.phase = Phase::StepComplete;
+        self.event("initialized");
+        Ok(())
+    }
+
+    pub fn do_step(&mut self, t_s: f64, h_s: f64) -> CallResult {
+        require(self.core.phase, &[Phase::StepComplete], "fmi2DoStep")?;
+        if !(h_s.is_finite() && h_s > 0.0) {
+            return Err(format!("fmi2DoStep: communicationStepSize = {h_s} must be finite and > 0"));
+        }
+        let now = self.core.time_s;
+        if !t_s.is_finite() || (t_s - now).abs() > 1e-9 * now.abs().max(1.0) {
+            return Err(format!("fmi2DoStep: currentCommunicationPoint = {t_s} s, but the FMU is at t = {now} s"));
+        }
+        if let Err(e) = self.core.model.do_step(t_s, h_s) {
+            self.core.phase = Phase::Error;
+            return Err(format!("fmi2DoStep at t = {t_s} s: {e}"));
+        }
+        self.core.time_s = t_s + h_s;
+        Ok(())
+    }
+
+    pub fn terminate(&mut self) -> CallResult {
+        require(self.core.phase, &[Phase::StepComplete, Phase::Error], "fmi2Terminate")?;
+        self.core.phase = Phase::Terminated;
+        self.event("terminated");
+        Ok(())
+    }
+
+    pub fn reset(&mut self) {
+        self.core = Core { phase: Phase::Instantiated, start_time_s: 0.0, time_s: 0.0, model: M::new() };
+        self.event("reset to the start values");
+    }
+
+    pub fn snapshot(&self) -> Snapshot<M> {
+        Snapshot { magic: SNAPSHOT_MAGIC, core: self.core.clone() }
+    }
+
+    pub fn restore(&mut self, s: &Snapshot<M>) {
+        self.core = s.core.clone();
+    }
+
+    pub fn serialize(&self, s: &Snapshot<M>) -> CallResult<Vec<u8>> {
+        let payload = postcard::to_stdvec(&s.core).map_err(|e| format!("cannot serialize the FMU state: {e}"))?;
+        Ok(state::frame(&self.guid, &payload))
+    }
+
+    pub fn deserialize(&self, bytes: &[u8]) -> CallResult<Snapshot<M>> {
+        let payload = state::unframe(&self.guid, bytes).map_err(|e| format!("fmi2DeSerializeFMUstate: {e}"))?;
+        let core: Core<M> = postcard::from_bytes(payload)
+            .map_err(|e| format!("fmi2DeSerializeFMUstate: the state does not decode: {e}"))?;
+        Ok(Snapshot { magic: SNAPSHOT_MAGIC, core })
+    }
+
+    /// `fmi2Warning` for a call that did something, but not all it was asked.
+    pub fn warning(&self, message: &str) -> fmi2Status {
+        self.warn(message);
+        fmi2Warning
+    }
+
+    pub fn fail(&self, message: &str) -> fmi2Status {
+        self.error(message);
+        fmi2Error
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn resource_locations_with_and_without_a_trailing_slash() {
+        assert_eq!(resource_dir(Some("file:///tmp/fmu/resources")).unwrap(), Some(PathBuf::from("/tmp/fmu/resources")));
+        assert_eq!(
+            resource_dir(Some("file:///tmp/fmu/resources/")).unwrap(),
+            Some(PathBuf::from("/tmp/fmu/resources"))
+        );
+        assert_eq!(resource_dir(Some("file:/tmp/a%20b/")).unwrap(), Some(PathBuf::from("/tmp/a b")));
+        assert_eq!(resource_dir(Some("file://localhost/tmp/x")).unwrap(), Some(PathBuf::from("/tmp/x")));
+        assert_eq!(resource_dir(None).unwrap(), None);
+        assert!(resource_dir(Some("http://example.com/r")).is_err());
+    }
+}

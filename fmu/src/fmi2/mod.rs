@@ -1,0 +1,20 @@
+//! Generic FMI 2.0 Co-Simulation plumbing, apart from any model: the
+//! variable table and the XML made from it, the instance state machine,
+//! logging, status handling, FMU states and the exported C functions.
+//!
+//! A model implements [`Fmi2Model`] and a `cdylib` crate invokes
+//! [`crate::fmi2_exports!`] once.
+
+pub mod description;
+pub mod exports;
+pub mod ffi;
+pub mod instance;
+pub mod logging;
+pub mod model;
+pub mod state;
+pub mod symbols;
+pub mod variables;
+
+pub use description::{guid, model_description};
+pub use model::{Fmi2Model, ModelInfo};
+pub use variables::{Causality, EnumType, Initial, Kind, Phase, Start, Variability, Variable};

@@ -1,0 +1,236 @@
+//! The variable table: one entry per FMI variable, the single source of
+//! truth for value references, names, causality, variability, initial,
+//! units, descriptions, start values and the get/set dispatch.
+//!
+//! A variable's value reference is its index in the table, so dispatch is an
+//! index and the XML cannot disagree with the code.
+
+/// FMI 2.0 causality (spec §2.2.7).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    Input,
+    Output,
+    Local,
+}
+
+impl Causality {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Causality::Parameter => "parameter",
+            Causality::Input => "input",
+            Causality::Output => "output",
+            Causality::Local => "local",
+        }
+    }
+}
+
+/// FMI 2.0 variability.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variability {
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+impl Variability {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Variability::Fixed => "fixed",
+            Variability::Tunable => "tunable",
+            Variability::Discrete => "discrete",
+            Variability::Continuous => "continuous",
+        }
+    }
+}
+
+/// FMI 2.0 initial.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Initial {
+    Exact,
+    Approx,
+    Calculated,
+}
+
+impl Initial {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Initial::Exact => "exact",
+            Initial::Approx => "approx",
+            Initial::Calculated => "calculated",
+        }
+    }
+}
+
+/// An enumeration type declared in `<TypeDefinitions>`.
+#[derive(Debug)]
+pub struct EnumType {
+    pub name: &'static str,
+    pub description: &'static str,
+    /// `(name, value, description)` of each item.
+    pub items: &'static [(&'static str, i32, &'static str)],
+}
+
+impl EnumType {
+    pub fn contains(&self, value: i32) -> bool {
+        self.items.iter().any(|(_, v, _)| *v == value)
+    }
+
+    pub fn item_name(&self, value: i32) -> Option<&'static str> {
+        self.items.iter().find(|(_, v, _)| *v == value).map(|(n, _, _)| *n)
+    }
+}
+
+/// A variable's type and accessors into the model `M`. There is no start
+/// field: a parameter or input starts at its value in a fresh model
+/// ([`Variable::start`]), so the table and the model cannot disagree.
+pub enum Kind<M: 'static> {
+    Real {
+        unit: Option<&'static str>,
+        /// Inclusive bounds checked on every set.
+        min: Option<f64>,
+        max: Option<f64>,
+        get: fn(&M) -> f64,
+        set: Option<fn(&mut M, f64)>,
+    },
+    Integer {
+        min: Option<i32>,
+        max: Option<i32>,
+        get: fn(&M) -> i32,
+        set: Option<fn(&mut M, i32)>,
+    },
+    /// Set and read through `fmi2SetInteger` / `fmi2GetInteger`.
+    Enumeration {
+        declared_type: &'static EnumType,
+        get: fn(&M) -> i32,
+        set: Option<fn(&mut M, i32)>,
+    },
+    Boolean {
+        get: fn(&M) -> bool,
+        set: Option<fn(&mut M, bool)>,
+    },
+}
+
+/// A start value as the XML writes it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Start {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+}
+
+/// The FMI base type a variable is accessed with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BaseType {
+    Real,
+    Integer,
+    Boolean,
+}
+
+impl BaseType {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            BaseType::Real => "Real",
+            BaseType::Integer => "Integer",
+            BaseType::Boolean => "Boolean",
+        }
+    }
+}
+
+/// One row of the table.
+pub struct Variable<M: 'static> {
+    pub name: &'static str,
+    pub description: &'static str,
+    pub causality: Causality,
+    pub variability: Variability,
+    /// `None` leaves `initial` to the spec's default for the combination.
+    pub initial: Option<Initial>,
+    pub kind: Kind<M>,
+}
+
+impl<M> Variable<M> {
+    pub fn base_type(&self) -> BaseType {
+        match self.kind {
+            Kind::Real { .. } => BaseType::Real,
+            Kind::Integer { .. } | Kind::Enumeration { .. } => BaseType::Integer,
+            Kind::Boolean { .. } => BaseType::Boolean,
+        }
+    }
+
+    /// The start value: a parameter's or an input's value in `fresh`, a new
+    /// model; none for outputs (FMI's `initial="calculated"`).
+    pub fn start(&self, fresh: &M) -> Option<Start> {
+        if !matches!(self.causality, Causality::Parameter | Causality::Input) {
+            return None;
+        }
+        Some(match &self.kind {
+            Kind::Real { get, .. } => Start::Real(get(fresh)),
+            Kind::Integer { get, .. } | Kind::Enumeration { get, .. } => Start::Integer(get(fresh)),
+            Kind::Boolean { get, .. } => Start::Boolean(get(fresh)),
+        })
+    }
+
+    /// Whether the variable may be set in the FMI state `phase`
+    /// (FMI 2.0 §4.2.4, the co-simulation state machine).
+    pub fn settable_in(&self, phase: Phase) -> bool {
+        let has_setter = match &self.kind {
+            Kind::Real { set, .. } => set.is_some(),
+            Kind::Integer { set, .. } | Kind::Enumeration { set, .. } => set.is_some(),
+            Kind::Boolean { set, .. } => set.is_some(),
+        };
+        if !has_setter {
+            return false;
+        }
+        match (self.causality, phase) {
+            (Causality::Input, Phase::Instantiated | Phase::InitializationMode | Phase::StepComplete) => true,
+            (Causality::Parameter, Phase::Instantiated | Phase::InitializationMode) => true,
+            (Causality::Parameter, Phase::StepComplete) => self.variability == Variability::Tunable,
+            _ => false,
+        }
+    }
+}
+
+/// The FMI 2.0 co-simulation states an instance moves through.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Phase {
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    Terminated,
+    Error,
+}
+
+impl Phase {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Phase::Instantiated => "instantiated",
+            Phase::InitializationMode => "initialization mode",
+            Phase::StepComplete => "step complete",
+            Phase::Terminated => "terminated",
+            Phase::Error => "error",
+        }
+    }
+}
+
+/// Checks a table for the mistakes XML generation cannot show: duplicate
+/// names, start values outside the range or the enumeration they belong to.
+pub fn check_table<M>(vars: &[Variable<M>], fresh: &M) -> Result<(), String> {
+    for (i, v) in vars.iter().enumerate() {
+        if vars[..i].iter().any(|w| w.name == v.name) {
+            return Err(format!("variable `{}` is declared twice", v.name));
+        }
+        match (&v.kind, v.start(fresh)) {
+            (Kind::Enumeration { declared_type, .. }, Some(Start::Integer(s))) if !declared_type.contains(s) => {
+                return Err(format!("variable `{}` starts at {s}, not an item of {}", v.name, declared_type.name));
+            }
+            (Kind::Real { min, max, .. }, Some(Start::Real(s)))
+                if !s.is_finite() || min.is_some_and(|m| s < m) || max.is_some_and(|m| s > m) =>
+            {
+                return Err(format!("variable `{}` starts at {s}, outside its range", v.name));
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,91 @@
+//! The estimation and balance controller as an FMI 2.0 Co-Simulation FMU.
+//!
+//! - [`fmi2`]: generic FMI 2.0 plumbing, shared by every model here.
+//! - [`balance`]: the `BalanceController` model and its variable table,
+//!   wrapping [`controllers::BalanceController`], the very type the testbed
+//!   runs in process.
+//! - [`passthrough`]: a model with the same inputs and outputs that computes
+//!   nothing, the peer of the FMU benchmark.
+//!
+//! The shared libraries are built by the `fmu/BalanceController` and
+//! `fmu/PassThrough` crates, each one line of [`fmi2_exports!`].
+
+pub mod balance;
+pub mod fmi2;
+pub mod passthrough;
+
+/// The exports of both libraries checked against the FMI headers' function
+/// types as `fmi-sys` generates them with bindgen.
+#[cfg(test)]
+mod abi {
+    use fmi_sys::fmi2 as h;
+
+    crate::fmi2_exports!(crate::passthrough::PassThroughModel);
+    use fmi2_c_api::*;
+
+    const _: h::fmi2GetTypesPlatformTYPE = Some(fmi2GetTypesPlatform);
+    const _: h::fmi2GetVersionTYPE = Some(fmi2GetVersion);
+    const _: h::fmi2SetDebugLoggingTYPE = Some(fmi2SetDebugLogging);
+    const _: h::fmi2FreeInstanceTYPE = Some(fmi2FreeInstance);
+    const _: h::fmi2SetupExperimentTYPE = Some(fmi2SetupExperiment);
+    const _: h::fmi2EnterInitializationModeTYPE = Some(fmi2EnterInitializationMode);
+    const _: h::fmi2ExitInitializationModeTYPE = Some(fmi2ExitInitializationMode);
+    const _: h::fmi2TerminateTYPE = Some(fmi2Terminate);
+    const _: h::fmi2ResetTYPE = Some(fmi2Reset);
+    const _: h::fmi2GetRealTYPE = Some(fmi2GetReal);
+    const _: h::fmi2GetIntegerTYPE = Some(fmi2GetInteger);
+    const _: h::fmi2GetBooleanTYPE = Some(fmi2GetBoolean);
+    const _: h::fmi2GetStringTYPE = Some(fmi2GetString);
+    const _: h::fmi2SetRealTYPE = Some(fmi2SetReal);
+    const _: h::fmi2SetIntegerTYPE = Some(fmi2SetInteger);
+    const _: h::fmi2SetBooleanTYPE = Some(fmi2SetBoolean);
+    const _: h::fmi2SetStringTYPE = Some(fmi2SetString);
+    const _: h::fmi2GetFMUstateTYPE = Some(fmi2GetFMUstate);
+    const _: h::fmi2SetFMUstateTYPE = Some(fmi2SetFMUstate);
+    const _: h::fmi2FreeFMUstateTYPE = Some(fmi2FreeFMUstate);
+    const _: h::fmi2SerializedFMUstateSizeTYPE = Some(fmi2SerializedFMUstateSize);
+    const _: h::fmi2SerializeFMUstateTYPE = Some(fmi2SerializeFMUstate);
+    const _: h::fmi2DeSerializeFMUstateTYPE = Some(fmi2DeSerializeFMUstate);
+    const _: h::fmi2GetDirectionalDerivativeTYPE = Some(fmi2GetDirectionalDerivative);
+    const _: h::fmi2SetRealInputDerivativesTYPE = Some(fmi2SetRealInputDerivatives);
+    const _: h::fmi2GetRealOutputDerivativesTYPE = Some(fmi2GetRealOutputDerivatives);
+    const _: h::fmi2DoStepTYPE = Some(fmi2DoStep);
+    const _: h::fmi2CancelStepTYPE = Some(fmi2CancelStep);
+    const _: h::fmi2GetStatusTYPE = Some(fmi2GetStatus);
+    const _: h::fmi2GetRealStatusTYPE = Some(fmi2GetRealStatus);
+    const _: h::fmi2GetIntegerStatusTYPE = Some(fmi2GetIntegerStatus);
+    const _: h::fmi2GetBooleanStatusTYPE = Some(fmi2GetBooleanStatus);
+    const _: h::fmi2GetStringStatusTYPE = Some(fmi2GetStringStatus);
+
+    #[test]
+    fn instantiate_and_the_callbacks_struct_match_the_header() {
+        use crate::fmi2::ffi;
+        use std::mem::{align_of, offset_of, size_of};
+        // fmi2Instantiate differs only in naming its own callbacks struct;
+        // the two structs must be laid out alike.
+        let _: unsafe extern "C" fn(
+            ffi::fmi2String,
+            ffi::fmi2Type,
+            ffi::fmi2String,
+            ffi::fmi2String,
+            *const ffi::fmi2CallbackFunctions,
+            ffi::fmi2Boolean,
+            ffi::fmi2Boolean,
+        ) -> ffi::fmi2Component = fmi2Instantiate;
+        assert_eq!(size_of::<ffi::fmi2CallbackFunctions>(), size_of::<h::fmi2CallbackFunctions>());
+        assert_eq!(align_of::<ffi::fmi2CallbackFunctions>(), align_of::<h::fmi2CallbackFunctions>());
+        assert_eq!(offset_of!(ffi::fmi2CallbackFunctions, logger), offset_of!(h::fmi2CallbackFunctions, logger));
+        assert_eq!(
+            offset_of!(ffi::fmi2CallbackFunctions, componentEnvironment),
+            offset_of!(h::fmi2CallbackFunctions, componentEnvironment)
+        );
+        assert_eq!(
+            (ffi::fmi2OK, ffi::fmi2Error, ffi::fmi2CoSimulation),
+            (h::fmi2Status_fmi2OK, h::fmi2Status_fmi2Error, h::fmi2Type_fmi2CoSimulation)
+        );
+        assert_eq!(
+            (ffi::fmi2LastSuccessfulTime, ffi::fmi2Terminated),
+            (h::fmi2StatusKind_fmi2LastSuccessfulTime, h::fmi2StatusKind_fmi2Terminated)
+        );
+    }
+}

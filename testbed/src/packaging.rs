@@ -1,0 +1,99 @@
+//! `testbed fmu build`: compile an FMU's shared library and pack
+//! `modelDescription.xml`, `binaries/linux64/<id>.so` and `documentation/`
+//! into `target/fmu/<id>.fmu`.
+
+use std::fs::File;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use fmu::fmi2::{Fmi2Model, description};
+
+/// The FMUs this workspace builds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FmuKind {
+    /// The estimator and balance law.
+    BalanceController,
+    /// Its benchmark peer: same variables, copies inputs to outputs.
+    PassThrough,
+}
+
+impl FmuKind {
+    pub fn model_identifier(self) -> &'static str {
+        match self {
+            FmuKind::BalanceController => "BalanceController",
+            FmuKind::PassThrough => "PassThrough",
+        }
+    }
+
+    fn package(self) -> &'static str {
+        match self {
+            FmuKind::BalanceController => "balance-controller-fmu",
+            FmuKind::PassThrough => "pass-through-fmu",
+        }
+    }
+
+    fn xml(self) -> (String, String) {
+        fn of<M: Fmi2Model>() -> (String, String) {
+            (description::model_description::<M>(), description::documentation::<M>())
+        }
+        match self {
+            FmuKind::BalanceController => of::<fmu::balance::BalanceControllerModel>(),
+            FmuKind::PassThrough => of::<fmu::passthrough::PassThroughModel>(),
+        }
+    }
+}
+
+/// The workspace this testbed was built from.
+pub fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("testbed/ sits in the workspace").to_path_buf()
+}
+
+fn target_dir(root: &Path) -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| root.join("target"))
+}
+
+/// Builds the library and writes the `.fmu`; returns its path.
+pub fn build(kind: FmuKind, release: bool) -> Result<PathBuf, String> {
+    let root = workspace_root();
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let mut cmd = Command::new(cargo);
+    cmd.arg("build").arg("--quiet").arg("--manifest-path").arg(root.join("Cargo.toml")).arg("-p").arg(kind.package());
+    if release {
+        cmd.arg("--release");
+    }
+    let status = cmd.status().map_err(|e| format!("cannot run cargo to build {}: {e}", kind.package()))?;
+    if !status.success() {
+        return Err(format!("cargo build -p {} failed ({status})", kind.package()));
+    }
+    let target = target_dir(&root);
+    let id = kind.model_identifier();
+    let library = target.join(if release { "release" } else { "debug" }).join(format!("lib{id}.so"));
+    let out = target.join("fmu").join(format!("{id}.fmu"));
+    pack(kind, &library, &out)?;
+    Ok(out)
+}
+
+/// Packs an already built `library` into `out`, atomically: a half-written
+/// archive never replaces a good one.
+pub fn pack(kind: FmuKind, library: &Path, out: &Path) -> Result<(), String> {
+    let so = std::fs::read(library).map_err(|e| format!("cannot read {}: {e}", library.display()))?;
+    let (xml, doc) = kind.xml();
+    let dir = out.parent().ok_or("the FMU path has no folder")?;
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let partial = out.with_extension("fmu.partial");
+    let write = || -> Result<(), Box<dyn std::error::Error>> {
+        let mut zip = zip::ZipWriter::new(File::create(&partial)?);
+        let opts = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
+        zip.start_file("modelDescription.xml", opts)?;
+        zip.write_all(xml.as_bytes())?;
+        zip.start_file(format!("binaries/linux64/{}.so", kind.model_identifier()), opts.unix_permissions(0o755))?;
+        zip.write_all(&so)?;
+        zip.start_file("documentation/index.html", opts)?;
+        zip.write_all(doc.as_bytes())?;
+        zip.finish()?;
+        Ok(())
+    };
+    write().map_err(|e| format!("cannot write {}: {e}", partial.display()))?;
+    std::fs::rename(&partial, out).map_err(|e| format!("cannot move {} into place: {e}", out.display()))
+}

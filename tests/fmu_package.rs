@@ -1,0 +1,73 @@
+//! What `testbed fmu build` packs: the files FMI 2.0 asks for, a library
+//! that needs only the C runtime and exports exactly the 34 co-simulation
+//! functions, and a model description that matches the variable table.
+
+use std::collections::BTreeSet;
+use std::process::Command;
+
+use closed_loop_tests::{built_fmu, scratch_dir};
+use fmu::balance::BalanceControllerModel;
+use fmu::fmi2::{Fmi2Model, description, symbols};
+
+fn unpacked() -> std::path::PathBuf {
+    let dir = scratch_dir("package");
+    zip::ZipArchive::new(std::fs::File::open(built_fmu()).unwrap()).unwrap().extract(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn the_archive_holds_description_library_and_documentation() {
+    let archive = zip::ZipArchive::new(std::fs::File::open(built_fmu()).unwrap()).unwrap();
+    let names: BTreeSet<&str> = archive.file_names().collect();
+    let expected: BTreeSet<&str> =
+        ["modelDescription.xml", "binaries/linux64/BalanceController.so", "documentation/index.html"].into();
+    assert_eq!(names, expected);
+}
+
+#[test]
+fn the_library_needs_only_the_c_runtime() {
+    let so = unpacked().join("binaries/linux64/BalanceController.so");
+    let out = Command::new("ldd").arg(&so).output().expect("ldd");
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    let allowed = ["linux-vdso.so", "libc.so", "libm.so", "libgcc_s.so", "ld-linux"];
+    for line in text.lines().map(str::trim).filter(|l| !l.is_empty()) {
+        assert!(
+            allowed.iter().any(|a| line.starts_with(a) || line.contains(&format!("/{a}"))),
+            "unexpected dependency: {line}"
+        );
+    }
+    assert!(text.contains("libc.so"), "{text}");
+}
+
+#[test]
+fn the_library_exports_exactly_the_fmi_functions() {
+    let so = unpacked().join("binaries/linux64/BalanceController.so");
+    let out = Command::new("nm").args(["-D", "--defined-only"]).arg(&so).output().expect("nm");
+    let exported: BTreeSet<String> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter_map(|l| l.split_whitespace().nth(2))
+        .map(String::from)
+        .collect();
+    let expected: BTreeSet<String> = symbols::functions().map(String::from).collect();
+    assert_eq!(expected.len(), 34);
+    assert_eq!(exported, expected);
+}
+
+#[test]
+fn the_description_is_the_table_and_the_guid_follows_it() {
+    let xml = std::fs::read_to_string(unpacked().join("modelDescription.xml")).unwrap();
+    assert_eq!(xml, description::model_description::<BalanceControllerModel>());
+    assert!(xml.contains(&format!("guid=\"{}\"", description::guid::<BalanceControllerModel>())));
+    for v in BalanceControllerModel::variables() {
+        assert!(xml.contains(&format!("name=\"{}\"", v.name)), "{} missing", v.name);
+    }
+    // The FMU's own capability flags.
+    for flag in [
+        "canGetAndSetFMUstate=\"true\"",
+        "canSerializeFMUstate=\"true\"",
+        "canHandleVariableCommunicationStepSize=\"true\"",
+    ] {
+        assert!(xml.contains(flag), "{flag}");
+    }
+}

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use testbed::commands::{CommandError, check, compare, fmu, run};
+use testbed::commands::{CommandError, bench, check, compare, fmu, run};
 use testbed::packaging::FmuKind;
 use testbed::report;
 use testbed::scenario;
@@ -68,6 +68,23 @@ enum Command {
     /// Build or check the BalanceController FMU.
     #[command(subcommand)]
     Fmu(FmuCommand),
+    /// Speed figures, measured side by side with their peers.
+    #[command(subcommand)]
+    Bench(BenchCommand),
+}
+
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// Cost of one FMU communication step (set inputs, doStep, get outputs)
+    /// from a Rust master, against the PassThrough FMU and in process. Builds
+    /// both FMUs (release) first.
+    FmuStep {
+        /// Steps per timed loop.
+        #[arg(long, default_value_t = 1_000_000)]
+        steps: u64,
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 #[derive(Subcommand)]
@@ -133,6 +150,16 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
                 Model::PassThrough => FmuKind::PassThrough,
             };
             println!("{}", fmu::build(kind, release)?.display());
+        }
+        Command::Bench(BenchCommand::FmuStep { steps, json }) => {
+            let controller = fmu::build(FmuKind::BalanceController, true)?;
+            let peer = fmu::build(FmuKind::PassThrough, true)?;
+            let b = bench::fmu_step(&controller, &peer, steps.max(1))?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&b).expect("json"));
+            } else {
+                print!("{}", b.table());
+            }
         }
         Command::Fmu(FmuCommand::Check { fmu: path, json }) => {
             if !path.is_file() {

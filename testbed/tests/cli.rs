@@ -209,3 +209,29 @@ fn compare_json_has_the_documented_shape_and_no_nan() {
     assert!(falls["rms_m_per_trial"].as_array().unwrap().iter().all(|v| v.is_null()));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_scenario_naming_a_missing_fmu_is_refused() {
+    refused(
+        "missing-fmu",
+        "name = \"x\"\n[controller]\nfmu = \"no/such/BalanceController.fmu\"\n",
+        &["scenario.toml:3:7", "controller.fmu", "is not a file", "testbed fmu build"],
+    );
+}
+
+#[test]
+fn fmu_check_refuses_what_is_not_an_fmu() {
+    let dir = scratch("fmu-check");
+    let missing = dir.join("none.fmu");
+    let out = testbed(&["fmu", "check", missing.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no such FMU file"));
+    let junk = dir.join("junk.fmu");
+    std::fs::write(&junk, b"this is not a zip archive").unwrap();
+    let out = testbed(&["fmu", "check", junk.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{stdout}");
+    assert!(stdout.contains("FAIL load") && stdout.contains("FMU check FAILED"), "{stdout}");
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

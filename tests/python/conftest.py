@@ -1,5 +1,39 @@
+import json
 import pathlib
+import subprocess
 import sys
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 # The test helpers and fixture generators sit beside the tests.
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+
+
+def run_testbed(*args):
+    """Runs the testbed CLI (built by bin/testbed) and returns its stdout."""
+    out = subprocess.run([str(ROOT / "bin" / "testbed"), *map(str, args)], check=True, capture_output=True, text=True, cwd=ROOT)
+    return out.stdout
+
+
+@pytest.fixture(scope="session")
+def fmu_path():
+    """target/fmu/BalanceController.fmu, freshly built (release)."""
+    path = pathlib.Path(run_testbed("fmu", "build", "--release").strip())
+    assert path.is_file(), path
+    return path
+
+
+@pytest.fixture(scope="session")
+def passthrough_fmu_path():
+    path = pathlib.Path(run_testbed("fmu", "build", "--release", "--model", "pass-through").strip())
+    assert path.is_file(), path
+    return path
+
+
+@pytest.fixture(scope="session")
+def seed_table2_rows():
+    """The Foundation issue's figures, from `testbed compare` in process."""
+    rows = json.loads(run_testbed("compare", "scenarios/seed_table2.toml", "--json"))["rows"]
+    return {r["variant"]: r for r in rows}

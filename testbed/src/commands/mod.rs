@@ -1,5 +1,6 @@
 //! The subcommands, as library functions the CLI and the tests share.
 
+pub mod bench;
 pub mod check;
 pub mod compare;
 pub mod fmu;

@@ -1,0 +1,20 @@
+"""A Kp sweep on dask: one FMU instance per partition, reset between runs.
+
+    .venv/bin/python python/examples/sweep_kp.py target/fmu/BalanceController.fmu
+    # on a cluster: start a dask scheduler and workers, then
+    DASK_SCHEDULER=tcp://host:8786 .venv/bin/python python/examples/sweep_kp.py /shared/BalanceController.fmu
+"""
+import os
+import sys
+
+from balance_fmu import sweep_kp
+
+path = sys.argv[1] if len(sys.argv) > 1 else "target/fmu/BalanceController.fmu"
+scheduler = "processes"
+if os.environ.get("DASK_SCHEDULER"):
+    from dask.distributed import Client
+
+    Client(os.environ["DASK_SCHEDULER"])
+    scheduler = None
+for kp, rms in sweep_kp(path, [2, 4, 6, 8, 10, 12, 16, 20], npartitions=4, scheduler=scheduler, duration_s=30.0):
+    print(f"Kp = {kp:>4} 1/s²: " + ("fell" if rms is None else f"RMS {rms:.3e} m"))

@@ -1,0 +1,141 @@
+//! `testbed bench`: speed figures measured side by side in one invocation,
+//! so that the ratios hold on a shared, noisy machine.
+
+use std::path::Path;
+use std::time::Instant;
+
+use controllers::{BalanceController, BalanceControllerConfig, StateMeasurement};
+use fmi::fmi2::import::Fmi2Import;
+use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
+use fmi::traits::FmiImport;
+use serde::Serialize;
+
+use super::CommandError;
+
+/// One timed loop.
+#[derive(Debug, Clone, Serialize)]
+pub struct Timing {
+    pub name: String,
+    pub steps: u64,
+    /// Whole step: set the 3 inputs, doStep, get the 10 outputs.
+    pub ns_per_step: f64,
+    /// `fmi2DoStep` (or `do_step`) alone.
+    pub ns_per_do_step: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct FmuStepBench {
+    pub timings: Vec<Timing>,
+    /// BalanceController's whole step over PassThrough's.
+    pub ratio_to_pass_through: f64,
+}
+
+fn measurement(k: u64) -> [f64; 3] {
+    let t = k as f64 * 0.01;
+    [0.1 * (-(t % 10.0)).exp(), -0.01, 1e-3 * (t % 6.0)]
+}
+
+fn time_fmu(path: &Path, name: &str, steps: u64) -> Result<Timing, CommandError> {
+    let fail = |e: String| CommandError::Run(format!("{}: {e}", path.display()));
+    let import: Fmi2Import = fmi::import::from_path(path).map_err(|e| fail(e.to_string()))?;
+    let md = import.model_description();
+    let vr = |n: &str| md.model_variable_by_name(n).map(|v| v.value_reference).map_err(|e| fail(e.to_string()));
+    let ins = [vr("x_cm_meas_m")?, vr("x_cm_dot_meas_m_per_s")?, vr("x_zmp_meas_m")?];
+    let out_names = [
+        "u_m_per_s",
+        "x_cm_est_m",
+        "x_cm_dot_est_m_per_s",
+        "x_zmp_est_m",
+        "x_zmp_des_m",
+        "x_cm_dd_des_m_per_s2",
+        "innovation_x_cm_m",
+        "innovation_x_cm_dot_m_per_s",
+        "innovation_x_zmp_m",
+        "nis",
+    ];
+    let outs: Vec<u32> = out_names.iter().map(|n| vr(n)).collect::<Result<_, _>>()?;
+    let mut inst: InstanceCS = import.instantiate_cs("bench", false, false).map_err(|e| fail(e.to_string()))?;
+    Common::setup_experiment(&mut inst, None, 0.0, None).map_err(|e| fail(e.to_string()))?;
+    Common::enter_initialization_mode(&mut inst).map_err(|e| fail(e.to_string()))?;
+    Common::exit_initialization_mode(&mut inst).map_err(|e| fail(e.to_string()))?;
+    let mut y = [0.0; 10];
+    let mut in_do_step = 0.0;
+    let start = Instant::now();
+    for k in 0..steps {
+        inst.set_real(&ins, &measurement(k)).map_err(|e| fail(e.to_string()))?;
+        let t0 = Instant::now();
+        inst.do_step(k as f64 * 0.01, 0.01, true).map_err(|e| fail(e.to_string()))?;
+        in_do_step += t0.elapsed().as_secs_f64();
+        inst.get_real(&outs, &mut y).map_err(|e| fail(e.to_string()))?;
+    }
+    let total = start.elapsed().as_secs_f64();
+    std::hint::black_box(y);
+    Ok(Timing {
+        name: name.into(),
+        steps,
+        ns_per_step: total / steps as f64 * 1e9,
+        ns_per_do_step: in_do_step / steps as f64 * 1e9,
+    })
+}
+
+fn time_in_process(steps: u64) -> Timing {
+    let mut c = BalanceController::new(BalanceControllerConfig::default()).expect("the seed's configuration builds");
+    let mut in_do_step = 0.0;
+    let start = Instant::now();
+    for k in 0..steps {
+        let [a, b, z] = measurement(k);
+        c.set_measurement(StateMeasurement::new(a, b, z)).expect("finite");
+        let t0 = Instant::now();
+        c.do_step(k as f64 * 0.01, 0.01).expect("valid step");
+        in_do_step += t0.elapsed().as_secs_f64();
+        std::hint::black_box(c.outputs());
+    }
+    let total = start.elapsed().as_secs_f64();
+    Timing {
+        name: "in-process BalanceController".into(),
+        steps,
+        ns_per_step: total / steps as f64 * 1e9,
+        ns_per_do_step: in_do_step / steps as f64 * 1e9,
+    }
+}
+
+/// The cost of one communication step of the BalanceController FMU in
+/// steady-state-KF mode, from a Rust master (the `fmi` crate), beside the
+/// PassThrough FMU and the in-process controller.
+pub fn fmu_step(controller: &Path, pass_through: &Path, steps: u64) -> Result<FmuStepBench, CommandError> {
+    // Interleave two rounds so that load on a shared machine hits all alike;
+    // keep each loop's faster round.
+    let mut best: Vec<Timing> = Vec::new();
+    for _ in 0..2 {
+        let round = [
+            time_fmu(controller, "BalanceController FMU (steady-state KF)", steps)?,
+            time_fmu(pass_through, "PassThrough FMU (peer)", steps)?,
+            time_in_process(steps),
+        ];
+        if best.is_empty() {
+            best = round.to_vec();
+        } else {
+            for (b, r) in best.iter_mut().zip(round) {
+                if r.ns_per_step < b.ns_per_step {
+                    *b = r;
+                }
+            }
+        }
+    }
+    let ratio = best[0].ns_per_step / best[1].ns_per_step;
+    Ok(FmuStepBench { timings: best, ratio_to_pass_through: ratio })
+}
+
+impl FmuStepBench {
+    pub fn table(&self) -> String {
+        let mut out = format!("{:<42} {:>10} {:>14} {:>16}\n", "loop", "steps", "ns/step", "ns/doStep");
+        for t in &self.timings {
+            out.push_str(&format!(
+                "{:<42} {:>10} {:>14.0} {:>16.0}\n",
+                t.name, t.steps, t.ns_per_step, t.ns_per_do_step
+            ));
+        }
+        out.push_str(&format!("BalanceController / PassThrough, whole step: {:.2}x\n", self.ratio_to_pass_through));
+        out
+    }
+}

@@ -1,0 +1,156 @@
+"""The BalanceController FMU in fmpy, the FMI master engineers already use."""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu
+from fmpy.validation import validate_fmu
+
+from balance_fmu import BalanceControllerFMU, closed_loop_rms, sweep_kp
+from conftest import run_testbed
+
+
+def test_validate_fmu_finds_no_problems(fmu_path, passthrough_fmu_path):
+    assert validate_fmu(str(fmu_path)) == []
+    assert validate_fmu(str(passthrough_fmu_path)) == []
+
+
+def test_model_description_exposes_the_variable_table(fmu_path):
+    md = read_model_description(str(fmu_path))
+    by_name = {v.name: v for v in md.modelVariables}
+    assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
+    assert md.coSimulation.canHandleVariableCommunicationStepSize
+    assert by_name["estimator"].type == "Enumeration" and by_name["estimator"].start == "2"
+    assert by_name["u_m_per_s"].causality == "output" and by_name["u_m_per_s"].unit == "m/s"
+    assert float(by_name["kp_per_s2"].start) == 8.0
+
+
+def recorded_run(tmp_path):
+    """A 20-s nonlinear-KF run of the testbed, recorded to CSV."""
+    scenario = tmp_path / "recorded.toml"
+    scenario.write_text('name = "recorded"\nduration_s = 20.0\nseed = 3\n')
+    run_testbed("run", scenario, "--out", tmp_path / "runs")
+    with open(tmp_path / "runs" / "recorded" / "timeseries.csv") as f:
+        return list(csv.DictReader(f))
+
+
+def test_simulate_fmu_replays_recorded_measurements(fmu_path, tmp_path):
+    rows = recorded_run(tmp_path)
+    names = ["x_cm_meas_m", "x_cm_dot_meas_m_per_s", "x_zmp_meas_m"]
+    unused = ["imu_pitch_rad", "imu_pitch_rate_rad_per_s", "tread_position_m", "tread_speed_m_per_s"]
+    table = np.zeros(len(rows), dtype=[("time", np.float64)] + [(n, np.float64) for n in names + unused])
+    table["time"] = [float(r["t_s"]) for r in rows]
+    for n in names:
+        table[n] = [float(r[n]) for r in rows]
+    result = simulate_fmu(
+        str(fmu_path),
+        start_time=0.0,
+        stop_time=float(rows[-1]["t_s"]),
+        output_interval=0.01,
+        input=table,
+        output=["u_m_per_s", "x_cm_est_m", "nis"],
+    )
+    recorded_u = np.array([float(r["u_m_per_s"]) for r in rows])
+    recorded_est = np.array([float(r["x_cm_est_m"]) for r in rows])
+    assert len(result) == len(rows)
+    np.testing.assert_allclose(result["time"], table["time"], rtol=0, atol=1e-9)
+    # The FMU, fed the measurements the in-process controller saw, commands
+    # what it commanded: the same controller through fmpy.
+    np.testing.assert_allclose(result["u_m_per_s"], recorded_u, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(result["x_cm_est_m"], recorded_est, rtol=1e-9, atol=1e-12)
+    assert np.all(result["nis"] >= 0)
+
+
+def mean_rms(fmu, trials, **kw):
+    values = [closed_loop_rms(fmu, seed=s, **kw) for s in range(trials)]
+    assert all(v is not None for v in values), values
+    return float(np.mean(values))
+
+
+def test_python_closed_loop_reproduces_the_kf_vs_raw_ratio(fmu_path, seed_table2_rows):
+    """NumPy linear plant + FMU2Slave: KF cuts the error as the Rust rows do."""
+    rust = seed_table2_rows
+    with BalanceControllerFMU(fmu_path) as fmu:
+        raw = mean_rms(fmu, 10, estimator="raw")
+        kf_uniform = mean_rms(fmu, 10, estimator="steady_state_kf", noise="seed_uniform")
+        kf_gaussian = mean_rms(fmu, 10, estimator="steady_state_kf")
+    rust_ratio = rust["linear_raw"]["rms_m"] / rust["linear_kf"]["rms_m"]
+    rust_ratio_gaussian = rust["linear_raw"]["rms_m"] / rust["linear_kf_gaussian"]["rms_m"]
+    # 10-trial means scatter by a few percent each; the ratios by <10 %.
+    assert raw / kf_uniform == pytest.approx(rust_ratio, rel=0.15), (raw, kf_uniform, rust_ratio)
+    assert raw / kf_gaussian == pytest.approx(rust_ratio_gaussian, rel=0.15), (raw, kf_gaussian, rust_ratio_gaussian)
+    # ...and the seed's own figure, ×15 (5.66e-3 / 3.75e-4), within 25 %.
+    assert raw / kf_uniform == pytest.approx(15.1, rel=0.25)
+
+
+def test_kp_sweep_on_dask_matches_direct_runs(fmu_path):
+    kps = [4.0, 6.0, 8.0, 12.0]
+    args = dict(duration_s=20.0, seed=5)
+    two = sweep_kp(fmu_path, kps, npartitions=2, scheduler="processes", **args)
+    one = sweep_kp(fmu_path, kps, npartitions=1, scheduler="synchronous", **args)
+    # Reset between runs: neither the partitioning nor the order of runs in
+    # one instance changes a result.
+    assert two == one
+    assert [kp for kp, _ in two] == kps
+    with BalanceControllerFMU(fmu_path) as fmu:
+        direct = closed_loop_rms(fmu, kp_per_s2=8.0, **args)
+    assert dict(two)[8.0] == direct
+    assert all(r is not None and 0 < r < 0.02 for _, r in two), two
+    # Kp changes the result: the sweep is not running one configuration.
+    assert len({r for _, r in two}) == len(kps)
+
+
+def stepped(slave, vr_in, vr_out, start, n):
+    trace = []
+    for k in range(start, start + n):
+        t = k * 0.01
+        slave.setReal(vr_in, [0.1 * np.exp(-t), -0.05, 0.002 * np.sin(t)])
+        slave.doStep(t, 0.01)
+        trace.append(tuple(slave.getReal(vr_out)))
+    return trace
+
+
+def test_state_round_trips_through_fmpy(fmu_path):
+    fmu = BalanceControllerFMU(fmu_path)
+    vr_in = [fmu.vr(n) for n in ("x_cm_meas_m", "x_cm_dot_meas_m_per_s", "x_zmp_meas_m")]
+    vr_out = [fmu.vr(n) for n in ("u_m_per_s", "x_cm_est_m", "x_cm_dot_est_m_per_s", "x_zmp_est_m", "nis")]
+    fmu.start()
+    stepped(fmu.slave, vr_in, vr_out, 0, 150)
+    state = fmu.slave.getFMUstate()
+    first = stepped(fmu.slave, vr_in, vr_out, 150, 120)
+    fmu.slave.setFMUstate(state)
+    assert stepped(fmu.slave, vr_in, vr_out, 150, 120) == first
+    blob = fmu.slave.serializeFMUstate(state)
+    fmu.slave.freeFMUstate(state)
+    other = BalanceControllerFMU(fmu_path, instance_name="other")
+    restored = other.slave.deSerializeFMUstate(blob)
+    other.slave.setFMUstate(restored)
+    assert stepped(other.slave, vr_in, vr_out, 150, 120) == first
+    other.slave.freeFMUstate(restored)
+    other.close()
+    fmu.close()
+
+
+def test_errors_reach_fmpys_logger_verbatim(fmu_path, capfd):
+    """fmpy's logger treats the message as a printf format; ours escapes '%'."""
+    fmu = BalanceControllerFMU(fmu_path, instance_name="pct")
+    fmu.slave.setDebugLogging(True, ["100%s%d"])
+    out = capfd.readouterr().out
+    assert "unknown categories" in out and "100%s%d" in out, out
+    fmu.start()
+    with pytest.raises(Exception, match="status 3"):
+        fmu.slave.doStep(0.0, -1.0)
+    assert "communicationStepSize = -1 must be finite and > 0" in capfd.readouterr().out
+    fmu.close()
+
+
+def test_fmpy_reaches_the_same_figures_as_the_testbed_for_a_short_run(fmu_path, tmp_path):
+    """testbed run --controller-fmu gives the in-process figures exactly."""
+    scenario = tmp_path / "short.toml"
+    scenario.write_text('name = "short"\nduration_s = 10.0\nseed = 9\n')
+    a = json.loads(run_testbed("run", scenario, "--out", tmp_path / "a", "--json"))
+    b = json.loads(run_testbed("run", scenario, "--out", tmp_path / "b", "--json", "--controller-fmu", fmu_path))
+    assert a["rms_m"] == b["rms_m"] and b["controller_fmu"] == str(fmu_path)
+    assert (tmp_path / "a/short/timeseries.csv").read_bytes() == (tmp_path / "b/short/timeseries.csv").read_bytes()

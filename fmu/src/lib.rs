@@ -89,3 +89,71 @@ mod abi {
         );
     }
 }
+
+/// A panic inside a model never crosses the C boundary.
+#[cfg(test)]
+mod panics {
+    use crate::fmi2::exports as x;
+    use crate::fmi2::ffi::*;
+    use crate::fmi2::{Fmi2Model, ModelInfo, Variable, guid};
+    use std::ffi::CString;
+
+    #[derive(Clone, serde::Serialize, serde::Deserialize)]
+    struct Panicky;
+
+    static INFO: ModelInfo = ModelInfo {
+        model_name: "Panicky",
+        model_identifier: "Panicky",
+        description: "panics in doStep",
+        version: "0",
+        author: "",
+        default_experiment: (0.0, 1.0, 0.1),
+        enum_types: &[],
+    };
+
+    impl Fmi2Model for Panicky {
+        fn info() -> &'static ModelInfo {
+            &INFO
+        }
+        fn variables() -> &'static [Variable<Self>] {
+            &[]
+        }
+        fn new() -> Self {
+            Panicky
+        }
+        fn exit_initialization(&mut self, _: f64) -> Result<(), String> {
+            Ok(())
+        }
+        fn update_calculated(&mut self) -> Result<(), String> {
+            Ok(())
+        }
+        fn do_step(&mut self, _: f64, _: f64) -> Result<(), String> {
+            panic!("a bug in the model")
+        }
+    }
+
+    #[test]
+    fn a_panicking_step_returns_error_and_leaves_the_instance_in_error() {
+        let name = CString::new("p").unwrap();
+        let guid = CString::new(guid::<Panicky>()).unwrap();
+        let callbacks = fmi2CallbackFunctions {
+            logger: None,
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: std::ptr::null_mut(),
+        };
+        unsafe {
+            let c = x::instantiate::<Panicky>(name.as_ptr(), fmi2CoSimulation, guid.as_ptr(), std::ptr::null(), &callbacks, 0, 0);
+            assert!(!c.is_null());
+            assert_eq!(x::enter_initialization_mode::<Panicky>(c), fmi2OK);
+            assert_eq!(x::exit_initialization_mode::<Panicky>(c), fmi2OK);
+            assert_eq!(x::do_step::<Panicky>(c, 0.0, 0.1), fmi2Error);
+            // The instance is now in the error state: stepping is refused,
+            // terminating and freeing still work.
+            assert_eq!(x::do_step::<Panicky>(c, 0.0, 0.1), fmi2Error);
+            assert_eq!(x::terminate::<Panicky>(c), fmi2OK);
+            x::free_instance::<Panicky>(c);
+        }
+    }
+}

@@ -9,7 +9,7 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
 from balance_fmu import BalanceControllerFMU, closed_loop_rms, sweep_kp
-from conftest import run_testbed
+from conftest import ROOT, run_testbed
 
 
 def test_validate_fmu_finds_no_problems(fmu_path, passthrough_fmu_path):
@@ -154,3 +154,71 @@ def test_fmpy_reaches_the_same_figures_as_the_testbed_for_a_short_run(fmu_path, 
     b = json.loads(run_testbed("run", scenario, "--out", tmp_path / "b", "--json", "--controller-fmu", fmu_path))
     assert a["rms_m"] == b["rms_m"] and b["controller_fmu"] == str(fmu_path)
     assert (tmp_path / "a/short/timeseries.csv").read_bytes() == (tmp_path / "b/short/timeseries.csv").read_bytes()
+
+
+FRESH_PROCESS = r"""
+import pickle, sys
+import numpy as np
+from balance_fmu import BalanceControllerFMU
+from test_fmu_fmpy import stepped
+
+mode, path, blob_file = sys.argv[1:4]
+fmu = BalanceControllerFMU(path, instance_name=mode)
+ins = [fmu.vr(n) for n in ("x_cm_meas_m", "x_cm_dot_meas_m_per_s", "x_zmp_meas_m")]
+outs = [fmu.vr(n) for n in ("u_m_per_s", "x_cm_est_m", "x_cm_dot_est_m_per_s", "x_zmp_est_m", "nis")]
+if mode == "save":
+    fmu.start()
+    stepped(fmu.slave, ins, outs, 0, 170)
+    state = fmu.slave.getFMUstate()
+    blob = fmu.slave.serializeFMUstate(state)
+    after = stepped(fmu.slave, ins, outs, 170, 90)
+    pickle.dump((blob, after), open(blob_file, "wb"))
+else:
+    blob, after = pickle.load(open(blob_file, "rb"))
+    fmu.slave.setFMUstate(fmu.slave.deSerializeFMUstate(blob))
+    assert stepped(fmu.slave, ins, outs, 170, 90) == after, "restored state stepped differently"
+    print("identical")
+fmu.close()
+"""
+
+
+def test_a_serialized_state_continues_identically_in_a_fresh_process(fmu_path, tmp_path):
+    import subprocess
+    import sys
+
+    script = tmp_path / "fresh.py"
+    script.write_text(FRESH_PROCESS)
+    env = dict(__import__("os").environ, PYTHONPATH=str(ROOT / "tests" / "python"))
+    blob = tmp_path / "state.pickle"
+    subprocess.run([sys.executable, script, "save", fmu_path, blob], check=True, env=env)
+    out = subprocess.run([sys.executable, script, "load", fmu_path, blob], check=True, env=env, capture_output=True, text=True)
+    assert "identical" in out.stdout
+
+
+def test_variable_communication_step_sizes_give_the_same_controller(fmu_path):
+    """Half steps, or a 30-ms step, sample at the same instants as 10-ms steps."""
+    a = BalanceControllerFMU(fmu_path, instance_name="fixed")
+    b = BalanceControllerFMU(fmu_path, instance_name="variable")
+    a.start()
+    b.start()
+    t = 0.0
+    for k in range(300):
+        y = (0.1 * np.exp(-k * 0.01), -0.01, 0.001)
+        a.step(k * 0.01, 0.01, y)
+        b.step(t, 0.004, y)
+        b.step(t + 0.004, 0.006, y)
+        t += 0.01
+        assert a.outputs() == b.outputs(), k
+    a.close()
+    b.close()
+
+
+def test_a_scenario_can_name_the_fmu(fmu_path, tmp_path):
+    plain = tmp_path / "plain.toml"
+    plain.write_text('name = "plain"\nduration_s = 10.0\nseed = 4\n')
+    via = tmp_path / "via.toml"
+    via.write_text(f'name = "via"\nduration_s = 10.0\nseed = 4\ncontroller = {{ fmu = "{fmu_path}" }}\n')
+    a = json.loads(run_testbed("run", plain, "--out", tmp_path / "runs", "--json"))
+    b = json.loads(run_testbed("run", via, "--out", tmp_path / "runs", "--json"))
+    assert b["controller_fmu"] == str(fmu_path) and a["controller_fmu"] is None
+    assert a["rms_m"] == b["rms_m"]

@@ -108,7 +108,7 @@ impl<M: Fmi2Model> Inner<M> {
 
     fn variable(&self, vr: u32, want: BaseType, call: &str) -> CallResult<&'static Variable<M>> {
         let v = M::variables().get(vr as usize).ok_or_else(|| {
-            format!("{call}: unknown value reference {vr} (this FMU has 0 ..= {})", M::variables().len() - 1)
+            format!("{call}: unknown value reference {vr} (this FMU has {} variables)", M::variables().len())
         })?;
         if v.base_type() != want {
             return Err(format!(

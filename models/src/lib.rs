@@ -13,6 +13,7 @@
 
 pub mod balance;
 pub mod params;
+pub mod rig;
 pub mod sensors;
 
 pub use balance::{BalancePlant, BalanceState, LinearPlant, NonlinearPendulum, PendulumParams};

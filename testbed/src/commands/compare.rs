@@ -19,6 +19,12 @@ pub struct CompareOptions {
 }
 
 pub fn compare(scenario: &Scenario, opts: &CompareOptions) -> Result<CompareReport, CommandError> {
+    if scenario.rig.is_some() {
+        return Err(CommandError::Usage(format!(
+            "{}: compare runs balance scenarios over seeded trials; run a pendulum_rig scenario with `testbed run`",
+            scenario.path.display()
+        )));
+    }
     let trials = opts.trials.unwrap_or(scenario.trials);
     if trials == 0 {
         return Err(CommandError::Usage("--trials must be at least 1".into()));

@@ -4,10 +4,10 @@
 use std::path::{Path, PathBuf};
 
 use super::{CommandError, Controllers};
-use crate::cosim::run_trial;
+use crate::cosim::{RigRecorder, run_rig, run_trial};
 use crate::progress;
 use crate::record::Recorder;
-use crate::report::{RunSummary, plot};
+use crate::report::{RigSummary, RunSummary, plot};
 use crate::scenario::Scenario;
 
 #[derive(Debug, Clone)]
@@ -53,6 +53,52 @@ fn fresh_dir(dir: &Path, overwrite: bool) -> Result<(), CommandError> {
         removed.map_err(|e| CommandError::Run(format!("cannot clear {}: {e}", dir.display())))?;
     }
     std::fs::create_dir_all(dir).map_err(|e| CommandError::Run(format!("cannot create {}: {e}", dir.display())))
+}
+
+/// Runs a pendulum-rig scenario into `<out>/<name>/`.
+pub fn run_rig_scenario(scenario: &Scenario, opts: &RunOptions) -> Result<RigSummary, CommandError> {
+    let rig = scenario.rig.as_ref().ok_or_else(|| CommandError::Usage("not a pendulum_rig scenario".into()))?;
+    if opts.variant.is_some() || opts.controller_fmu.is_some() {
+        return Err(CommandError::Usage(format!(
+            "{}: a pendulum_rig scenario has no variants and no controller; drop --variant and --controller-fmu",
+            scenario.path.display()
+        )));
+    }
+    let dir = opts.out.join(&scenario.name);
+    fresh_dir(&dir, opts.overwrite)?;
+    let csv_path = dir.join("timeseries.csv");
+    let plot_path = dir.join("angle.svg");
+    let mut recorder =
+        RigRecorder::create(&csv_path).map_err(|e| CommandError::Run(format!("cannot write {}: {e}", csv_path.display())))?;
+    let out = run_rig(rig, scenario.duration_s, Some(&mut recorder))
+        .map_err(|e| CommandError::Run(format!("{}: {e}; the recording so far is in {}", scenario.name, csv_path.display())))?;
+    let tr = &out.trace;
+    let upto = tr.t_s.iter().position(|t| *t > scenario.plot_window_s).unwrap_or(tr.t_s.len());
+    plot::rig_angle(&plot_path, &scenario.name, &tr.t_s[..upto], &tr.theta_true_deg[..upto], &tr.theta_encoder_deg[..upto])
+        .map_err(|e| CommandError::Run(format!("cannot draw {}: {e}", plot_path.display())))?;
+    let i = out.impact;
+    let summary = RigSummary {
+        scenario: scenario.name.clone(),
+        experiment: "pendulum_rig",
+        duration_s: scenario.duration_s,
+        link_mass_kg: out.link.mass_kg,
+        link_com_distance_m: out.link.com_distance_m,
+        link_inertia_kg_m2: out.link.inertia_kg_m2,
+        release_time_s: rig.first_release().map(|(t, _)| t),
+        impact_time_s: i.map(|i| i.impact_time_s),
+        fall_time_analytic_s: i.map(|i| i.fall_time_analytic_s),
+        impact_impulse_ns: i.map(|i| i.impact_impulse_ns),
+        rest_angle_deg: i.and_then(|i| i.rest_angle_deg),
+        rest_encoder_deg: i.and_then(|i| i.rest_encoder_deg),
+        rebound_ratio: i.map(|i| i.rebound_ratio),
+        steps: tr.t_s.len() as u64,
+        timeseries: csv_path.display().to_string(),
+        plot: plot_path.display().to_string(),
+    };
+    let summary_path = dir.join("summary.json");
+    std::fs::write(&summary_path, serde_json::to_string_pretty(&summary).expect("summary serialises") + "\n")
+        .map_err(|e| CommandError::Run(format!("cannot write {}: {e}", summary_path.display())))?;
+    Ok(summary)
 }
 
 pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Vec<RunSummary>, CommandError> {

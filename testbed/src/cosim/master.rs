@@ -34,6 +34,8 @@ pub struct TrialResult {
 pub enum RunError {
     #[error("the plant state became non-finite at t = {time_s} s; the run stopped there")]
     Unstable { time_s: f64 },
+    #[error("the energy grew from {from_j:.6} J to {to_j:.6} J at t = {time_s} s without any input: the integration is unstable; the run stopped there")]
+    EnergyGrew { time_s: f64, from_j: f64, to_j: f64 },
     #[error("at t = {time_s} s: {source}")]
     Controller { time_s: f64, source: UnitError },
     #[error("the plant refused its parameters: {0}")]

@@ -8,9 +8,11 @@
 
 mod fmu_unit;
 mod master;
+mod rig_master;
 
 pub use fmu_unit::{ControllerFmu, FmuUnit};
 pub use master::{Fall, RunError, TrialResult, run_trial};
+pub use rig_master::{Impact, RIG_COLUMNS, RigOutcome, RigRecorder, RigTrace, run_rig};
 
 use controllers::{BalanceController, ControllerOutputs, StateMeasurement};
 

@@ -32,6 +32,53 @@ pub struct RunSummary {
     pub plot: String,
 }
 
+/// `summary.json` of a pendulum-rig run.
+#[derive(Debug, Clone, Serialize)]
+pub struct RigSummary {
+    pub scenario: String,
+    pub experiment: &'static str,
+    pub duration_s: f64,
+    /// The link as Rapier computed it from its dimensions.
+    pub link_mass_kg: f64,
+    pub link_com_distance_m: f64,
+    pub link_inertia_kg_m2: f64,
+    pub release_time_s: Option<f64>,
+    pub impact_time_s: Option<f64>,
+    pub fall_time_analytic_s: Option<f64>,
+    #[serde(rename = "impact_impulse_Ns")]
+    pub impact_impulse_ns: Option<f64>,
+    pub rest_angle_deg: Option<f64>,
+    pub rest_encoder_deg: Option<f64>,
+    pub rebound_ratio: Option<f64>,
+    pub steps: u64,
+    pub timeseries: String,
+    pub plot: String,
+}
+
+impl RigSummary {
+    /// The short table of a rig run.
+    pub fn table(&self) -> String {
+        let f = |v: Option<f64>, unit: &str| v.map_or_else(|| "—".to_string(), |x| format!("{x:.4} {unit}"));
+        let mut out = format!(
+            "{}: link {:.4} kg, centre of mass {:.4} m from the pivot, {:.3e} kg·m² about it\n",
+            self.scenario, self.link_mass_kg, self.link_com_distance_m, self.link_inertia_kg_m2
+        );
+        for (label, value) in [
+            ("release_time_s", f(self.release_time_s, "s")),
+            ("impact_time_s", f(self.impact_time_s, "s")),
+            ("fall_time_analytic_s", f(self.fall_time_analytic_s, "s (after release)")),
+            ("impact_impulse_Ns", f(self.impact_impulse_ns, "N·s")),
+            ("rest_angle_deg", f(self.rest_angle_deg, "°")),
+            ("rest_encoder_deg", f(self.rest_encoder_deg, "°")),
+            ("rebound_ratio", f(self.rebound_ratio, "")),
+        ] {
+            out.push_str(&format!("  {label:<22} {value}\n"));
+        }
+        out.push_str(&format!("  output                 {}\n", std::path::Path::new(&self.timeseries).parent().map(|p| p.display().to_string()).unwrap_or_default()));
+        out
+    }
+}
+
 /// One row of `testbed compare`.
 #[derive(Debug, Clone, Serialize)]
 pub struct CompareRow {

@@ -45,3 +45,29 @@ pub fn cm_position(path: &Path, title: &str, s: &PlotSeries) -> Result<(), Strin
     }
     root.present().map_err(|e| e.to_string())
 }
+
+/// The rig's angle against time, true (red) and encoder (black), as seed
+/// Figs. 4.8–4.9 show the encoder and the IMU.
+pub fn rig_angle(path: &Path, title: &str, t_s: &[f64], true_deg: &[f64], encoder_deg: &[f64]) -> Result<(), String> {
+    let root = SVGBackend::new(path, (900, 420)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let t_max = t_s.last().copied().unwrap_or(1.0).max(1e-9);
+    let all = true_deg.iter().chain(encoder_deg).copied().filter(|v| v.is_finite());
+    let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    let (lo, hi) = if lo.is_finite() && hi > lo { (lo, hi) } else { (-1.0, 1.0) };
+    let pad = 0.05 * (hi - lo);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("{title}: encoder (black) and true (red) link angle"), ("sans-serif", 16))
+        .margin(12)
+        .x_label_area_size(36)
+        .y_label_area_size(56)
+        .build_cartesian_2d(0.0..t_max, (lo - pad)..(hi + pad))
+        .map_err(|e| e.to_string())?;
+    chart.configure_mesh().x_desc("time (s)").y_desc("angle (deg)").draw().map_err(|e| e.to_string())?;
+    // Every millisecond is more than an SVG needs: thin to ~4000 points.
+    let every = (t_s.len() / 4000).max(1);
+    let pts = |v: &[f64]| -> Vec<(f64, f64)> { t_s.iter().zip(v).step_by(every).map(|(t, y)| (*t, *y)).collect() };
+    chart.draw_series(LineSeries::new(pts(encoder_deg), BLACK.stroke_width(1))).map_err(|e| e.to_string())?;
+    chart.draw_series(LineSeries::new(pts(true_deg), RED.stroke_width(1))).map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())
+}

@@ -18,12 +18,18 @@ macro_rules! layer {
             $($(#[$fmeta])* pub $field: Option<Spanned<$ty>>,)*
         }
 
+        #[allow(dead_code)]
         impl $name {
             /// This layer with every field that `over` sets replaced by
             /// `over`'s.
             pub fn overlaid(&self, over: Option<&Self>) -> Self {
                 let Some(o) = over else { return self.clone() };
                 Self { $($field: o.$field.clone().or_else(|| self.$field.clone()),)* }
+            }
+
+            /// Whether any field is set.
+            pub fn is_set(&self) -> bool {
+                false $(|| self.$field.is_some())*
             }
 
             /// Where `field` was set, if it was.
@@ -143,6 +149,76 @@ layer! {
     }
 }
 
+/// What a scenario simulates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ExperimentName {
+    /// A balance controller on a plant (the default).
+    Balance,
+    /// The IMU pendulum test bed: holds, releases, pins and impacts.
+    PendulumRig,
+}
+
+layer! {
+    /// `[rig]`: the pendulum test bed's dimensions and contact.
+    RigLayer {
+        dt_s: f64,
+        gravity_m_per_s2: f64,
+        link_length_m: f64,
+        link_width_m: f64,
+        link_thickness_m: f64,
+        density_kg_per_m3: f64,
+        shelf_length_m: f64,
+        shelf_depth_m: f64,
+        imu_mass_kg: f64,
+        imu_size_m: Vec<f64>,
+        bearing_friction_n_m: f64,
+        hole_radius_m: f64,
+        pin_radius_m: f64,
+        restitution: f64,
+        friction: f64,
+    }
+}
+
+layer! {
+    /// `[encoder]`: the rig's angle encoder.
+    EncoderLayer {
+        /// 0 reads a continuous angle.
+        counts_per_rev: i64,
+        systematic_error: bool,
+        sample_period_s: f64,
+    }
+}
+
+/// What a rig event does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ActionName {
+    Hold,
+    Release,
+    InsertPin,
+    RemovePin,
+    Sweep,
+}
+
+/// One `[[events]]` entry of a rig schedule.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EventLayer {
+    pub t_s: Spanned<f64>,
+    pub action: Spanned<ActionName>,
+    /// `hold`: the angle, 0° hanging, 90° horizontal.
+    pub angle_deg: Option<Spanned<f64>>,
+    /// `insert_pin`, `remove_pin`: the hole.
+    pub hole_deg: Option<Spanned<f64>>,
+    /// `sweep`: holds from `from_deg` to `to_deg` every `step_deg`, `dwell_s`
+    /// each.
+    pub from_deg: Option<Spanned<f64>>,
+    pub to_deg: Option<Spanned<f64>>,
+    pub step_deg: Option<Spanned<f64>>,
+    pub dwell_s: Option<Spanned<f64>>,
+}
+
 /// One `[[variants]]` entry.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -162,6 +238,7 @@ pub struct VariantLayer {
 #[serde(deny_unknown_fields)]
 pub struct ScenarioFile {
     pub name: Spanned<String>,
+    pub experiment: Option<Spanned<ExperimentName>>,
     pub description: Option<String>,
     pub seed: Option<Spanned<i64>>,
     pub duration_s: Option<Spanned<f64>>,
@@ -181,4 +258,8 @@ pub struct ScenarioFile {
     pub controller: ControllerLayer,
     #[serde(default)]
     pub variants: Vec<VariantLayer>,
+    pub rig: Option<Spanned<RigLayer>>,
+    pub encoder: Option<Spanned<EncoderLayer>>,
+    #[serde(default)]
+    pub events: Vec<EventLayer>,
 }

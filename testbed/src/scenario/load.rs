@@ -13,7 +13,8 @@ use toml::Spanned;
 
 use super::error::{ScenarioError, Source};
 use super::layers::{
-    ControllerLayer, EstimatorLayer, EstimatorName, NoiseName, PlantLayer, ScenarioFile, SensorLayer, Truth, value,
+    ControllerLayer, EstimatorLayer, EstimatorName, ExperimentName, NoiseName, PlantLayer, ScenarioFile, SensorLayer,
+    Truth, value,
 };
 use super::{Scenario, Variant};
 
@@ -121,6 +122,49 @@ impl Resolver<'_> {
                 format!("{plot_window_s} is out of range; allowed: a finite number > 0"),
             ));
         }
+        let experiment = value(&f.experiment, ExperimentName::Balance);
+        if experiment == ExperimentName::PendulumRig {
+            let balance_tables = [
+                ("plant", f.plant.is_set()),
+                ("sensor", f.sensor.is_set()),
+                ("estimator", f.estimator.is_set()),
+                ("controller", f.controller.is_set()),
+                ("variants", !f.variants.is_empty()),
+                ("seed_rms_m", f.seed_rms_m.is_some()),
+            ];
+            if let Some((table, _)) = balance_tables.iter().find(|(_, set)| *set) {
+                return Err(self.err(
+                    span(&f.experiment),
+                    "experiment",
+                    format!("`{table}` belongs to balance experiments; a pendulum_rig scenario takes [rig], [encoder] and [[events]]"),
+                ));
+            }
+            let rig = super::rig::resolve(self.src, f.rig.as_ref(), f.encoder.as_ref(), &f.events)?;
+            return Ok(Scenario {
+                path: self.src.path.clone(),
+                name,
+                description: f.description.clone(),
+                seed: seed as u64,
+                trials: trials as u32,
+                duration_s,
+                rms_window_s: [rms_start_s, rms_end_s],
+                plot_window_s: value(&f.plot_window_s, duration_s),
+                has_variants: false,
+                variants: Vec::new(),
+                rig: Some(rig),
+            });
+        }
+        if let Some(table) = [("rig", f.rig.is_some()), ("encoder", f.encoder.is_some()), ("events", !f.events.is_empty())]
+            .iter()
+            .find(|(_, set)| *set)
+            .map(|(t, _)| t)
+        {
+            return Err(self.src.error(
+                Some(f.name.span()),
+                *table,
+                format!("`{table}` belongs to pendulum_rig experiments; add `experiment = \"pendulum_rig\"`"),
+            ));
+        }
         let base_fallback = Some(f.name.span());
         let mut variants = Vec::new();
         if f.variants.is_empty() {
@@ -174,6 +218,7 @@ impl Resolver<'_> {
             plot_window_s,
             has_variants: !f.variants.is_empty(),
             variants,
+            rig: None,
         })
     }
 

@@ -8,10 +8,12 @@
 mod error;
 mod layers;
 mod load;
+mod rig;
 
 pub use error::{ScenarioError, Source};
 pub use layers::{NoiseName, Truth};
 pub use load::{load, parse};
+pub use rig::{RigAction, RigEvent, RigScenario};
 
 use std::path::PathBuf;
 
@@ -39,7 +41,10 @@ pub struct Scenario {
     /// holds one variant named `default` and a run writes straight into
     /// `runs/<name>/`.
     pub has_variants: bool,
+    /// The balance configurations (empty for a pendulum-rig scenario).
     pub variants: Vec<Variant>,
+    /// `experiment = "pendulum_rig"`: the test bed and its schedule.
+    pub rig: Option<RigScenario>,
 }
 
 impl Scenario {

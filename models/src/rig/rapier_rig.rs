@@ -1,0 +1,293 @@
+//! The pendulum test bed in Rapier: a link with its shelf and IMU on a
+//! revolute multibody joint, pins as colliders, impacts from contact forces.
+
+use std::sync::Mutex;
+
+use rapier3d_f64::prelude::*;
+
+use super::analytic::CompoundPendulum;
+use super::params::RigParams;
+use crate::params::ParamError;
+
+/// Contact forces between the link and the pins during one step.
+#[derive(Default)]
+struct ForceLog {
+    link: Mutex<Option<ColliderHandle>>,
+    total_n: Mutex<f64>,
+}
+
+impl EventHandler for ForceLog {
+    fn handle_collision_event(&self, _: &RigidBodySet, _: &ColliderSet, _: CollisionEvent, _: Option<&ContactPair>) {}
+
+    fn handle_contact_force_event(
+        &self,
+        _dt: Real,
+        _: &RigidBodySet,
+        _: &ColliderSet,
+        pair: &ContactPair,
+        total_force_magnitude: Real,
+    ) {
+        let link = *self.link.lock().expect("force log");
+        if link.is_some_and(|l| pair.collider1 == l || pair.collider2 == l) {
+            *self.total_n.lock().expect("force log") += total_force_magnitude;
+        }
+    }
+
+    fn handle_soft_body_tear_event(&self, _: &SoftBodySet, _: &SoftBodyTearEvent) {}
+}
+
+/// What one step did.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RigStep {
+    /// Total normal force of the link on the pins, N. Rapier reports it as
+    /// impulse over dt, so `contact_force_n · dt` is the step's impulse.
+    pub contact_force_n: f64,
+}
+
+/// The rig. Angles are the seed's: 0 hanging straight down, positive
+/// toward +x, 90° horizontal.
+pub struct PendulumRig {
+    params: RigParams,
+    world: PhysicsWorld,
+    link_body: RigidBodyHandle,
+    /// The arc plate holding the pins: a fixed body of its own, because the
+    /// joint disables contacts between the two bodies it connects.
+    arc_body: RigidBodyHandle,
+    joint: MultibodyJointHandle,
+    pins: Vec<(f64, ColliderHandle)>,
+    held: Option<f64>,
+    forces: ForceLog,
+    time_s: f64,
+}
+
+impl PendulumRig {
+    pub fn new(params: RigParams) -> Result<Self, ParamError> {
+        params.validate()?;
+        let p = &params;
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, -p.gravity_m_per_s2, 0.0);
+        world.integration_parameters.dt = p.dt_s;
+
+        let base_body = world.insert_body(RigidBodyBuilder::fixed());
+        let arc_body = world.insert_body(RigidBodyBuilder::fixed());
+        // The link's frame has its origin at the pivot; it hangs along −y.
+        let link_body = world.insert_body(RigidBodyBuilder::dynamic().can_sleep(false));
+        let link = world.insert_collider(
+            ColliderBuilder::cuboid(p.link_width_m / 2.0, p.link_length_m / 2.0, p.link_thickness_m / 2.0)
+                .translation(Vector::new(0.0, -p.link_length_m / 2.0, 0.0))
+                .density(p.density_kg_per_m3)
+                .friction(p.friction)
+                .restitution(p.restitution)
+                .restitution_combine_rule(CoefficientCombineRule::Max)
+                .friction_combine_rule(CoefficientCombineRule::Min)
+                .active_events(ActiveEvents::CONTACT_FORCE_EVENTS)
+                .contact_force_event_threshold(0.0),
+            Some(link_body),
+        );
+        // The shelf and the IMU stand out of the swing plane, clear of the
+        // pins: they carry mass but never touch anything.
+        let z_shelf = p.link_thickness_m / 2.0 + p.shelf_depth_m / 2.0;
+        let y_shelf = -p.link_length_m + p.link_thickness_m / 2.0;
+        world.insert_collider(
+            ColliderBuilder::cuboid(p.shelf_length_m / 2.0, p.link_thickness_m / 2.0, p.shelf_depth_m / 2.0)
+                .translation(Vector::new(0.0, y_shelf, z_shelf))
+                .density(p.density_kg_per_m3)
+                .collision_groups(InteractionGroups::none()),
+            Some(link_body),
+        );
+        let [ix, iy, iz] = p.imu_size_m;
+        world.insert_collider(
+            ColliderBuilder::cuboid(ix / 2.0, iy / 2.0, iz / 2.0)
+                .translation(Vector::new(0.0, y_shelf + p.link_thickness_m / 2.0 + iy / 2.0, z_shelf))
+                .mass(p.imu_mass_kg)
+                .collision_groups(InteractionGroups::none()),
+            Some(link_body),
+        );
+        let hinge = RevoluteJointBuilder::new(Vector::Z)
+            .local_anchor1(Vector::ZERO)
+            .local_anchor2(Vector::ZERO)
+            .contacts_enabled(false);
+        let joint = world.multibody_joints.insert(base_body, link_body, hinge, true).expect("a new two-body chain");
+        {
+            let (mb, _) = world.multibody_joints.get_mut(joint).expect("just inserted");
+            // Multibody joints add 0.1 damping per DoF by default; the real
+            // bearing's loss is the friction parameter.
+            mb.damping_mut().fill(0.0);
+            if p.bearing_friction_n_m > 0.0 {
+                mb.frictions_mut().fill(p.bearing_friction_n_m);
+            }
+        }
+        let forces = ForceLog::default();
+        *forces.link.lock().expect("force log") = Some(link);
+        let mut rig = Self { params, world, link_body, arc_body, joint, pins: Vec::new(), held: None, forces, time_s: 0.0 };
+        rig.set_state(0.0, 0.0);
+        Ok(rig)
+    }
+
+    pub fn params(&self) -> &RigParams {
+        &self.params
+    }
+
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+
+    /// Places the link at `angle_rad` turning at `rate_rad_per_s`.
+    fn set_state(&mut self, angle_rad: f64, rate_rad_per_s: f64) {
+        let (mb, id) = self.world.multibody_joints.get_mut(self.joint).expect("the rig's joint");
+        // Until the first step the root of a new multibody is free; resolve it
+        // so the link's coordinate is the revolute angle alone.
+        mb.forward_kinematics(&self.world.bodies, true);
+        let i = dof_index(mb, id);
+        let current = mb.link(id).expect("link").joint().coords()[3];
+        let mut displacement = vec![0.0; mb.ndofs()];
+        displacement[i] = angle_rad - current;
+        mb.apply_displacements(&displacement);
+        mb.generalized_velocity_mut()[i] = rate_rad_per_s;
+        mb.forward_kinematics(&self.world.bodies, false);
+        mb.update_rigid_bodies(&mut self.world.bodies, true);
+    }
+
+    /// The link angle, rad.
+    pub fn angle_rad(&self) -> f64 {
+        let (mb, id) = self.world.multibody_joints.get(self.joint).expect("the rig's joint");
+        mb.link(id).expect("link").joint().coords()[3]
+    }
+
+    /// The link rate, rad/s.
+    pub fn rate_rad_per_s(&self) -> f64 {
+        let (mb, id) = self.world.multibody_joints.get(self.joint).expect("the rig's joint");
+        mb.joint_velocity(mb.link(id).expect("link"))[0]
+    }
+
+    /// Whether a pin holds the link.
+    pub fn is_held(&self) -> bool {
+        self.held.is_some()
+    }
+
+    /// Pins the link at `angle_rad`: a pin through the link and the arc, so it
+    /// stays there exactly, at rest.
+    pub fn hold(&mut self, angle_rad: f64) {
+        self.held = Some(angle_rad);
+        self.set_state(angle_rad, 0.0);
+    }
+
+    /// Lets the link swing from where it is held, at rest.
+    pub fn release(&mut self) {
+        if let Some(a) = self.held.take() {
+            self.set_state(a, 0.0);
+        }
+    }
+
+    /// Stands a pin in the hole at `hole_deg` (a multiple of 10°).
+    pub fn insert_pin(&mut self, hole_deg: f64) {
+        let p = &self.params;
+        let h = hole_deg.to_radians();
+        let centre = Vector::new(p.hole_radius_m * h.sin(), -p.hole_radius_m * h.cos(), 0.0);
+        let pin = ColliderBuilder::cylinder(p.link_thickness_m, p.pin_radius_m)
+            // A cylinder's axis is its local y; turn it onto z, the shaft's.
+            .rotation(Vector::new(std::f64::consts::FRAC_PI_2, 0.0, 0.0))
+            .translation(centre)
+            .friction(p.friction)
+            .restitution(p.restitution)
+            .restitution_combine_rule(CoefficientCombineRule::Max)
+            .friction_combine_rule(CoefficientCombineRule::Min);
+        let handle = self.world.insert_collider(pin, Some(self.arc_body));
+        self.pins.push((hole_deg, handle));
+    }
+
+    pub fn remove_pin(&mut self, hole_deg: f64) -> bool {
+        let Some(i) = self.pins.iter().position(|(h, _)| *h == hole_deg) else { return false };
+        let (_, handle) = self.pins.remove(i);
+        self.world.remove_collider(handle);
+        true
+    }
+
+    /// The holes with a pin in them, degrees.
+    pub fn pin_holes(&self) -> Vec<f64> {
+        self.pins.iter().map(|(h, _)| *h).collect()
+    }
+
+    pub fn pin_count(&self) -> usize {
+        self.pins.len()
+    }
+
+    /// Advances one step. A held link does not move.
+    pub fn step(&mut self) -> RigStep {
+        self.time_s += self.params.dt_s;
+        if let Some(a) = self.held {
+            self.set_state(a, 0.0);
+            return RigStep::default();
+        }
+        *self.forces.total_n.lock().expect("force log") = 0.0;
+        self.world.step_with_events(&(), &self.forces);
+        RigStep { contact_force_n: *self.forces.total_n.lock().expect("force log") }
+    }
+
+    /// The link as a compound pendulum, from the mass properties Rapier
+    /// computed from the colliders' shapes and densities.
+    pub fn compound(&self) -> CompoundPendulum {
+        let rb = &self.world.bodies[self.link_body];
+        let mp = rb.mass_properties().local_mprops;
+        let m = mp.mass();
+        let c = mp.local_com;
+        let i_com = mp.reconstruct_inertia_matrix();
+        // Parallel axes: the inertia about the pivot's z axis.
+        let i_pivot = i_com.z_axis.z + m * (c.x * c.x + c.y * c.y);
+        CompoundPendulum {
+            mass_kg: m,
+            com_distance_m: (c.x * c.x + c.y * c.y).sqrt(),
+            inertia_kg_m2: i_pivot,
+            gravity_m_per_s2: self.params.gravity_m_per_s2,
+        }
+    }
+
+    /// The link's mechanical energy, J (zero hanging at rest).
+    pub fn energy_j(&self) -> f64 {
+        self.compound().energy_j(self.angle_rad(), self.rate_rad_per_s())
+    }
+}
+
+/// The index of a link's first degree of freedom in its multibody's
+/// generalized coordinates: the DoFs of the links before it.
+fn dof_index(mb: &Multibody, link_id: usize) -> usize {
+    mb.links().take(link_id).map(|l| l.joint().ndofs()).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn free(params: RigParams, from_deg: f64) -> PendulumRig {
+        let mut rig = PendulumRig::new(params).unwrap();
+        rig.hold(from_deg.to_radians());
+        rig.release();
+        rig
+    }
+
+    #[test]
+    fn mass_properties_come_from_the_dimensions() {
+        let rig = PendulumRig::new(RigParams::default()).unwrap();
+        let c = rig.compound();
+        let p = RigParams::default();
+        let link = p.link_length_m * p.link_width_m * p.link_thickness_m * p.density_kg_per_m3;
+        let shelf = p.shelf_length_m * p.link_thickness_m * p.shelf_depth_m * p.density_kg_per_m3;
+        assert!((c.mass_kg - (link + shelf + p.imu_mass_kg)).abs() < 1e-9, "{}", c.mass_kg);
+        assert!(c.com_distance_m > 0.1 && c.com_distance_m < p.link_length_m, "{}", c.com_distance_m);
+    }
+
+    #[test]
+    fn a_released_link_swings_down_and_a_held_one_does_not() {
+        let mut rig = free(RigParams::default(), 90.0);
+        for _ in 0..50 {
+            rig.step();
+        }
+        assert!(rig.angle_rad() < 85f64.to_radians() && rig.rate_rad_per_s() < 0.0);
+        rig.hold(0.5);
+        for _ in 0..50 {
+            rig.step();
+        }
+        assert_eq!(rig.angle_rad(), 0.5);
+        assert_eq!(rig.rate_rad_per_s(), 0.0);
+    }
+}

@@ -1,0 +1,264 @@
+//! Pendulum-rig scenarios: the test bed, its encoder, and a schedule of
+//! holds, releases and pins.
+
+use std::ops::Range;
+
+use models::rig::{Encoder, RigParams, SineError, is_hole};
+use toml::Spanned;
+
+use super::error::{ScenarioError, Source};
+use super::layers::{ActionName, EncoderLayer, EventLayer, RigLayer, value};
+
+/// What happens at a scheduled time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RigAction {
+    /// Lock the link at this angle (a pin through the link and the arc).
+    Hold { angle_deg: f64 },
+    /// Let the link swing freely.
+    Release,
+    /// Stand a pin in a hole, where the falling link will strike it.
+    InsertPin { hole_deg: f64 },
+    RemovePin { hole_deg: f64 },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RigEvent {
+    pub t_s: f64,
+    pub action: RigAction,
+}
+
+/// A validated pendulum-rig experiment.
+#[derive(Debug, Clone)]
+pub struct RigScenario {
+    pub params: RigParams,
+    pub encoder: Encoder,
+    pub encoder_sample_period_s: f64,
+    /// In time order; a sweep is expanded into its holds.
+    pub events: Vec<RigEvent>,
+}
+
+impl RigScenario {
+    /// The first release and the hold angle it releases from, if any.
+    pub fn first_release(&self) -> Option<(f64, f64)> {
+        let mut held = None;
+        for e in &self.events {
+            match e.action {
+                RigAction::Hold { angle_deg } => held = Some(angle_deg),
+                RigAction::Release => return held.map(|a| (e.t_s, a)),
+                _ => {}
+            }
+        }
+        None
+    }
+
+    /// Whether the schedule lets the link strike a pin (an impact scenario).
+    pub fn has_impact(&self) -> bool {
+        self.events.iter().any(|e| matches!(e.action, RigAction::InsertPin { .. })) && self.first_release().is_some()
+    }
+}
+
+fn err_at(src: &Source, span: Option<Range<usize>>, field: &str, message: String) -> ScenarioError {
+    let path = span.clone().map(|s| src.key_path_at(s.start)).filter(|p| p.ends_with(field));
+    src.error(span, path.unwrap_or_else(|| field.to_string()), message)
+}
+
+fn span<T>(f: &Option<Spanned<T>>) -> Option<Range<usize>> {
+    f.as_ref().map(|s| s.span())
+}
+
+pub fn resolve(
+    src: &Source,
+    rig: Option<&Spanned<RigLayer>>,
+    encoder: Option<&Spanned<EncoderLayer>>,
+    events: &[EventLayer],
+) -> Result<RigScenario, ScenarioError> {
+    let empty = RigLayer::default();
+    let r = rig.map_or(&empty, |s| s.get_ref());
+    let d = RigParams::default();
+    let imu_size = value(&r.imu_size_m, d.imu_size_m.to_vec());
+    if imu_size.len() != 3 {
+        return Err(err_at(src, span(&r.imu_size_m), "imu_size_m", format!("has {} entries; allowed: 3 lengths [x, y, z] in metres", imu_size.len())));
+    }
+    let params = RigParams {
+        dt_s: value(&r.dt_s, d.dt_s),
+        gravity_m_per_s2: value(&r.gravity_m_per_s2, d.gravity_m_per_s2),
+        link_length_m: value(&r.link_length_m, d.link_length_m),
+        link_width_m: value(&r.link_width_m, d.link_width_m),
+        link_thickness_m: value(&r.link_thickness_m, d.link_thickness_m),
+        density_kg_per_m3: value(&r.density_kg_per_m3, d.density_kg_per_m3),
+        shelf_length_m: value(&r.shelf_length_m, d.shelf_length_m),
+        shelf_depth_m: value(&r.shelf_depth_m, d.shelf_depth_m),
+        imu_mass_kg: value(&r.imu_mass_kg, d.imu_mass_kg),
+        imu_size_m: [imu_size[0], imu_size[1], imu_size[2]],
+        bearing_friction_n_m: value(&r.bearing_friction_n_m, d.bearing_friction_n_m),
+        hole_radius_m: value(&r.hole_radius_m, d.hole_radius_m),
+        pin_radius_m: value(&r.pin_radius_m, d.pin_radius_m),
+        restitution: value(&r.restitution, d.restitution),
+        friction: value(&r.friction, d.friction),
+    };
+    params.validate().map_err(|e| {
+        let fallback = rig.map(|s| s.span());
+        let field_span = r.span_of(e.field).or(fallback);
+        err_at(src, field_span, e.field, format!("{} is out of range; allowed: {}", e.value, e.allowed))
+    })?;
+
+    let empty_enc = EncoderLayer::default();
+    let en = encoder.map_or(&empty_enc, |s| s.get_ref());
+    let counts = value(&en.counts_per_rev, 4096);
+    if !(0..=1 << 24).contains(&counts) {
+        return Err(err_at(src, span(&en.counts_per_rev), "counts_per_rev", format!("{counts} is out of range; allowed: 0 (continuous) ..= 16777216")));
+    }
+    let encoder_model = Encoder {
+        counts_per_rev: (counts > 0).then_some(counts as u32),
+        systematic: value(&en.systematic_error, true).then_some(SineError::SEED),
+    };
+    let encoder_sample_period_s = value(&en.sample_period_s, 0.01);
+    let ratio = encoder_sample_period_s / params.dt_s;
+    if !(encoder_sample_period_s.is_finite() && ratio.round() >= 1.0 && (ratio - ratio.round()).abs() < 1e-9 * ratio) {
+        return Err(err_at(
+            src,
+            span(&en.sample_period_s),
+            "sample_period_s",
+            format!("{encoder_sample_period_s} is out of range; allowed: a whole multiple (>= 1) of rig.dt_s ({})", params.dt_s),
+        ));
+    }
+
+    let events = schedule(src, events, &params)?;
+    Ok(RigScenario { params, encoder: encoder_model, encoder_sample_period_s, events })
+}
+
+fn need(src: &Source, e: &EventLayer, f: &Option<Spanned<f64>>, field: &str) -> Result<f64, ScenarioError> {
+    let v = f.as_ref().ok_or_else(|| {
+        err_at(src, Some(e.action.span()), "action", format!("`{:?}` needs `{field}`", e.action.get_ref()).to_lowercase())
+    })?;
+    if !v.get_ref().is_finite() {
+        return Err(err_at(src, Some(v.span()), field, format!("{} is out of range; allowed: a finite number", v.get_ref())));
+    }
+    Ok(*v.get_ref())
+}
+
+fn hole(src: &Source, e: &EventLayer) -> Result<f64, ScenarioError> {
+    let h = need(src, e, &e.hole_deg, "hole_deg")?;
+    if !is_hole(h) {
+        return Err(err_at(src, span(&e.hole_deg), "hole_deg", format!("{h}° is not a hole; allowed: multiples of 10° from -90° to 90°")));
+    }
+    Ok(h)
+}
+
+/// Expands sweeps, checks order and that no release leaves the link inside
+/// a pin.
+fn schedule(src: &Source, layers: &[EventLayer], p: &RigParams) -> Result<Vec<RigEvent>, ScenarioError> {
+    let mut out: Vec<RigEvent> = Vec::new();
+    let mut last_t = f64::NEG_INFINITY;
+    for e in layers {
+        let t = *e.t_s.get_ref();
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(err_at(src, Some(e.t_s.span()), "t_s", format!("{t} is out of range; allowed: a finite time >= 0")));
+        }
+        if t < last_t {
+            return Err(err_at(
+                src,
+                Some(e.t_s.span()),
+                "t_s",
+                format!("{t} s comes before the previous event ({last_t} s); allowed: events in time order"),
+            ));
+        }
+        match e.action.get_ref() {
+            ActionName::Hold => {
+                let a = need(src, e, &e.angle_deg, "angle_deg")?;
+                if !(-180.0..=180.0).contains(&a) {
+                    return Err(err_at(src, span(&e.angle_deg), "angle_deg", format!("{a} is out of range; allowed: -180 ..= 180")));
+                }
+                out.push(RigEvent { t_s: t, action: RigAction::Hold { angle_deg: a } });
+                last_t = t;
+            }
+            ActionName::Release => {
+                out.push(RigEvent { t_s: t, action: RigAction::Release });
+                last_t = t;
+            }
+            ActionName::InsertPin => {
+                out.push(RigEvent { t_s: t, action: RigAction::InsertPin { hole_deg: hole(src, e)? } });
+                last_t = t;
+            }
+            ActionName::RemovePin => {
+                out.push(RigEvent { t_s: t, action: RigAction::RemovePin { hole_deg: hole(src, e)? } });
+                last_t = t;
+            }
+            ActionName::Sweep => {
+                let from = need(src, e, &e.from_deg, "from_deg")?;
+                let to = need(src, e, &e.to_deg, "to_deg")?;
+                let step = need(src, e, &e.step_deg, "step_deg")?;
+                let dwell = need(src, e, &e.dwell_s, "dwell_s")?;
+                if step <= 0.0 {
+                    return Err(err_at(src, span(&e.step_deg), "step_deg", format!("{step} is out of range; allowed: > 0")));
+                }
+                if dwell <= 0.0 {
+                    return Err(err_at(src, span(&e.dwell_s), "dwell_s", format!("{dwell} is out of range; allowed: > 0")));
+                }
+                for (a, bound) in [(from, &e.from_deg), (to, &e.to_deg)] {
+                    if !(-180.0..=180.0).contains(&a) {
+                        return Err(err_at(src, span(bound), "deg", format!("{a} is out of range; allowed: -180 ..= 180")));
+                    }
+                }
+                let n = ((to - from).abs() / step).round() as usize;
+                let dir = if to >= from { 1.0 } else { -1.0 };
+                for i in 0..=n {
+                    let angle_deg = from + dir * step * i as f64;
+                    out.push(RigEvent { t_s: t + dwell * i as f64, action: RigAction::Hold { angle_deg } });
+                }
+                last_t = t + dwell * n as f64;
+            }
+        }
+    }
+    // Walk the schedule: pins in and out, and what each release lets go of.
+    let delta = p.pin_contact_offset_rad().to_degrees();
+    let mut pins: Vec<f64> = Vec::new();
+    let mut held: Option<f64> = None;
+    for (e, layer) in out.iter().zip(event_layers(layers)) {
+        match e.action {
+            RigAction::Hold { angle_deg } => held = Some(angle_deg),
+            RigAction::InsertPin { hole_deg } => {
+                if pins.contains(&hole_deg) {
+                    return Err(err_at(src, span(&layer.hole_deg), "hole_deg", format!("a pin already stands at {hole_deg}°")));
+                }
+                pins.push(hole_deg);
+            }
+            RigAction::RemovePin { hole_deg } => {
+                let Some(i) = pins.iter().position(|h| *h == hole_deg) else {
+                    return Err(err_at(src, span(&layer.hole_deg), "hole_deg", format!("no pin stands at {hole_deg}° to remove")));
+                };
+                pins.remove(i);
+            }
+            RigAction::Release => {
+                let Some(a) = held.take() else {
+                    return Err(err_at(src, Some(layer.action.span()), "action", "release: the link is not held; hold it first".into()));
+                };
+                if let Some(h) = pins.iter().find(|h| (a - **h).abs() < delta) {
+                    return Err(err_at(
+                        src,
+                        Some(layer.action.span()),
+                        "action",
+                        format!(
+                            "releasing at {a}° puts the link inside the pin at {h}° (the link's side touches a pin {delta:.2}° from its hole); hold the link at least that far from every pin"
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The layer each expanded event came from (a sweep's holds share one).
+fn event_layers(layers: &[EventLayer]) -> impl Iterator<Item = &EventLayer> {
+    layers.iter().flat_map(|l| {
+        let n = match l.action.get_ref() {
+            ActionName::Sweep => {
+                let get = |f: &Option<Spanned<f64>>| f.as_ref().map_or(0.0, |s| *s.get_ref());
+                ((get(&l.to_deg) - get(&l.from_deg)).abs() / get(&l.step_deg)).round() as usize + 1
+            }
+            _ => 1,
+        };
+        std::iter::repeat_n(l, n)
+    })
+}

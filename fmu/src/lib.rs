@@ -144,7 +144,15 @@ mod panics {
             componentEnvironment: std::ptr::null_mut(),
         };
         unsafe {
-            let c = x::instantiate::<Panicky>(name.as_ptr(), fmi2CoSimulation, guid.as_ptr(), std::ptr::null(), &callbacks, 0, 0);
+            let c = x::instantiate::<Panicky>(
+                name.as_ptr(),
+                fmi2CoSimulation,
+                guid.as_ptr(),
+                std::ptr::null(),
+                &callbacks,
+                0,
+                0,
+            );
             assert!(!c.is_null());
             assert_eq!(x::enter_initialization_mode::<Panicky>(c), fmi2OK);
             assert_eq!(x::exit_initialization_mode::<Panicky>(c), fmi2OK);

@@ -25,7 +25,13 @@ fn main() {
         let periods: Vec<f64> = crossings.windows(2).map(|w| w[1] - w[0]).collect();
         let mean = periods.iter().sum::<f64>() / periods.len() as f64;
         let exact = c.period_s(from.to_radians());
-        println!("from {from}: m {:.4} d {:.4} I {:.6}; period {mean:.6} exact {exact:.6} rel {:.2e}; energy drift max {emax:.2e}", c.mass_kg, c.com_distance_m, c.inertia_kg_m2, mean / exact - 1.0);
+        println!(
+            "from {from}: m {:.4} d {:.4} I {:.6}; period {mean:.6} exact {exact:.6} rel {:.2e}; energy drift max {emax:.2e}",
+            c.mass_kg,
+            c.com_distance_m,
+            c.inertia_kg_m2,
+            mean / exact - 1.0
+        );
     }
     for e in [0.0, 0.3, 0.5, 0.9] {
         let mut rig = PendulumRig::new(RigParams { restitution: e, ..Default::default() }).unwrap();
@@ -49,14 +55,26 @@ fn main() {
             rig2.insert_pin(0.0);
             rig2.hold(90f64.to_radians());
             rig2.release();
-            for k in 1..=400 { rig2.step(); if k % 20 == 0 { println!("t {} angle {:.2}", k, rig2.angle_rad().to_degrees()); } }
+            for k in 1..=400 {
+                rig2.step();
+                if k % 20 == 0 {
+                    println!("t {} angle {:.2}", k, rig2.angle_rad().to_degrees());
+                }
+            }
             return;
         };
         let before = ws[k - 2];
         let analytic = rig.compound().fall_time_s(90f64.to_radians(), delta);
         let impulse: f64 = fs[k - 1..k + 3].iter().sum::<f64>() * 0.001;
-        println!("e {e}: impact at {:.4} s (analytic {analytic:.4}); w before {before:.3}, after: {:.3} {:.3} {:.3}; forces {:?}; impulse {impulse:.4}; angle after 1.5 s {:.3} deg",
-            k as f64 * 0.001, ws[k - 1], ws[k], ws[k + 1], &fs[k - 1..k + 3], rig.angle_rad().to_degrees());
+        println!(
+            "e {e}: impact at {:.4} s (analytic {analytic:.4}); w before {before:.3}, after: {:.3} {:.3} {:.3}; forces {:?}; impulse {impulse:.4}; angle after 1.5 s {:.3} deg",
+            k as f64 * 0.001,
+            ws[k - 1],
+            ws[k],
+            ws[k + 1],
+            &fs[k - 1..k + 3],
+            rig.angle_rad().to_degrees()
+        );
     }
 }
 

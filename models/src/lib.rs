@@ -16,5 +16,7 @@ pub mod params;
 pub mod rig;
 pub mod sensors;
 
-pub use balance::{BalancePlant, BalanceState, LinearPlant, NonlinearPendulum, PendulumParams};
+pub use balance::{
+    BalancePlant, BalanceState, BearParams, BearPlant, Disturbance, LinearPlant, NonlinearPendulum, PendulumParams,
+};
 pub use params::ParamError;

@@ -7,14 +7,15 @@ use std::path::Path;
 
 use controllers::ControllerOutputs;
 use models::BalanceState;
-use models::sensors::DirectStateMeasurement;
+use models::sensors::{DirectStateMeasurement, OdometryReading};
 
 /// The CSV header, in column order.
-pub const COLUMNS: [&str; 17] = [
+pub const COLUMNS: [&str; 21] = [
     "t_s",
     "x_cm_true_m",
     "x_cm_dot_true_m_per_s",
     "x_zmp_true_m",
+    "x_zmp_dot_true_m_per_s",
     "theta_true_deg",
     "x_cm_meas_m",
     "x_cm_dot_meas_m_per_s",
@@ -28,15 +29,24 @@ pub const COLUMNS: [&str; 17] = [
     "innovation_x_cm_dot_m_per_s",
     "innovation_x_zmp_m",
     "nis",
+    "odometry_position_m",
+    "odometry_speed_m_per_s",
+    "contact_force_n",
 ];
 
 /// Everything known at one step.
 pub struct Row {
     pub t_s: f64,
     pub truth: BalanceState,
+    /// The base's (ZMP's) speed, m/s.
+    pub zmp_speed_m_per_s: f64,
     pub theta_rad: f64,
     /// The latest sample (held between samples).
     pub measured: DirectStateMeasurement,
+    /// The latest tread-odometry sample.
+    pub odometry: OdometryReading,
+    /// Force of a striking object on the body during the last step, N.
+    pub contact_force_n: f64,
     pub out: ControllerOutputs,
 }
 
@@ -73,6 +83,7 @@ impl Recorder {
             Some(r.truth.x_cm_m),
             Some(r.truth.x_cm_dot_m_per_s),
             Some(r.truth.x_zmp_m),
+            Some(r.zmp_speed_m_per_s),
             Some(r.theta_rad.to_degrees()),
             Some(m.x_cm_m),
             m.x_cm_dot_m_per_s,
@@ -86,6 +97,9 @@ impl Recorder {
             Some(o.innovation[1]),
             Some(o.innovation[2]),
             Some(o.nis),
+            Some(r.odometry.position_m),
+            Some(r.odometry.speed_m_per_s),
+            Some(r.contact_force_n),
         ];
         self.fields.clear();
         // Rust's shortest round-trip formatting: exact and deterministic.

@@ -17,13 +17,14 @@ use crate::params::ParamError;
 pub struct LinearPlant {
     params: PendulumParams,
     state: BalanceState,
+    last_u_m_per_s: f64,
 }
 
 impl LinearPlant {
     pub fn new(params: PendulumParams, initial: BalanceState) -> Result<Self, ParamError> {
         params.validate()?;
         check_initial_state(&params, &initial)?;
-        Ok(Self { params, state: initial })
+        Ok(Self { params, state: initial, last_u_m_per_s: 0.0 })
     }
 
     pub fn params(&self) -> &PendulumParams {
@@ -52,6 +53,11 @@ impl BalancePlant for LinearPlant {
             x_cm_dot_m_per_s: s.x_cm_dot_m_per_s + p.dt_s * omega2 * (s.x_cm_m - s.x_zmp_m),
             x_zmp_m: s.x_zmp_m + p.dt_s * u_m_per_s,
         };
+        self.last_u_m_per_s = u_m_per_s;
+    }
+
+    fn zmp_speed_m_per_s(&self) -> f64 {
+        self.last_u_m_per_s
     }
 
     fn dt_s(&self) -> f64 {

@@ -4,9 +4,11 @@
 //! input `u = ẋ_zmp`, the tread speed of the BEAR base. Each advances by one
 //! step of `dt_s` with `u` held over the step.
 
+mod bear;
 mod linear;
 mod pendsim;
 
+pub use bear::{BearParams, BearPlant, Disturbance};
 pub use linear::LinearPlant;
 pub use pendsim::NonlinearPendulum;
 
@@ -99,6 +101,8 @@ pub trait BalancePlant {
     fn step(&mut self, u_m_per_s: f64);
     /// The integration step, s.
     fn dt_s(&self) -> f64;
+    /// The ZMP's (the base's) speed, m/s: the tread speed actually achieved.
+    fn zmp_speed_m_per_s(&self) -> f64;
 }
 
 /// Checks that an initial state puts the CM within one link length of the

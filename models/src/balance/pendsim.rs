@@ -95,6 +95,10 @@ impl BalancePlant for NonlinearPendulum {
     fn dt_s(&self) -> f64 {
         self.params.dt_s
     }
+
+    fn zmp_speed_m_per_s(&self) -> f64 {
+        self.u_prev_m_per_s
+    }
 }
 
 #[cfg(test)]

@@ -15,7 +15,8 @@ pub struct SineError {
 
 impl SineError {
     /// The coefficients of Eq. 24.
-    pub const SEED: SineError = SineError { amplitude_deg: 7.07, frequency_per_deg: 0.0350, phase_rad: 1.43, offset_deg: -6.23 };
+    pub const SEED: SineError =
+        SineError { amplitude_deg: 7.07, frequency_per_deg: 0.0350, phase_rad: 1.43, offset_deg: -6.23 };
 
     pub fn error_deg(&self, theta_deg: f64) -> f64 {
         self.amplitude_deg * (self.frequency_per_deg * theta_deg + self.phase_rad).sin() + self.offset_deg

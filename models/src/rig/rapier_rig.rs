@@ -119,7 +119,8 @@ impl PendulumRig {
         }
         let forces = ForceLog::default();
         *forces.link.lock().expect("force log") = Some(link);
-        let mut rig = Self { params, world, link_body, arc_body, joint, pins: Vec::new(), held: None, forces, time_s: 0.0 };
+        let mut rig =
+            Self { params, world, link_body, arc_body, joint, pins: Vec::new(), held: None, forces, time_s: 0.0 };
         rig.set_state(0.0, 0.0);
         Ok(rig)
     }
@@ -145,6 +146,13 @@ impl PendulumRig {
         mb.apply_displacements(&displacement);
         mb.generalized_velocity_mut()[i] = rate_rad_per_s;
         mb.forward_kinematics(&self.world.bodies, false);
+        // `set_position` flags the pose as changed, so the colliders move with
+        // the link before the next collision detection; `update_rigid_bodies`
+        // alone would leave them at the old pose (phantom contacts after a
+        // hold). It is a no-op for an unchanged pose, so it goes first.
+        for l in mb.links() {
+            self.world.bodies[l.rigid_body_handle()].set_position(*l.local_to_world(), true);
+        }
         mb.update_rigid_bodies(&mut self.world.bodies, true);
     }
 

@@ -67,7 +67,12 @@ mod tests {
     #[test]
     fn quantizes_and_adds_noise() {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
-        let clean = TreadOdometry { sigma_position_m: 0.0, sigma_speed_m_per_s: 0.0, position_lsb_m: 0.01, speed_lsb_m_per_s: 0.0 };
+        let clean = TreadOdometry {
+            sigma_position_m: 0.0,
+            sigma_speed_m_per_s: 0.0,
+            position_lsb_m: 0.01,
+            speed_lsb_m_per_s: 0.0,
+        };
         let r = clean.sample(0.123, 0.5, &mut rng);
         assert!((r.position_m - 0.12).abs() < 1e-12);
         assert_eq!(r.speed_m_per_s, 0.5);

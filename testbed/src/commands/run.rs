@@ -68,14 +68,21 @@ pub fn run_rig_scenario(scenario: &Scenario, opts: &RunOptions) -> Result<RigSum
     fresh_dir(&dir, opts.overwrite)?;
     let csv_path = dir.join("timeseries.csv");
     let plot_path = dir.join("angle.svg");
-    let mut recorder =
-        RigRecorder::create(&csv_path).map_err(|e| CommandError::Run(format!("cannot write {}: {e}", csv_path.display())))?;
-    let out = run_rig(rig, scenario.duration_s, Some(&mut recorder))
-        .map_err(|e| CommandError::Run(format!("{}: {e}; the recording so far is in {}", scenario.name, csv_path.display())))?;
+    let mut recorder = RigRecorder::create(&csv_path)
+        .map_err(|e| CommandError::Run(format!("cannot write {}: {e}", csv_path.display())))?;
+    let out = run_rig(rig, scenario.duration_s, Some(&mut recorder)).map_err(|e| {
+        CommandError::Run(format!("{}: {e}; the recording so far is in {}", scenario.name, csv_path.display()))
+    })?;
     let tr = &out.trace;
     let upto = tr.t_s.iter().position(|t| *t > scenario.plot_window_s).unwrap_or(tr.t_s.len());
-    plot::rig_angle(&plot_path, &scenario.name, &tr.t_s[..upto], &tr.theta_true_deg[..upto], &tr.theta_encoder_deg[..upto])
-        .map_err(|e| CommandError::Run(format!("cannot draw {}: {e}", plot_path.display())))?;
+    plot::rig_angle(
+        &plot_path,
+        &scenario.name,
+        &tr.t_s[..upto],
+        &tr.theta_true_deg[..upto],
+        &tr.theta_encoder_deg[..upto],
+    )
+    .map_err(|e| CommandError::Run(format!("cannot draw {}: {e}", plot_path.display())))?;
     let i = out.impact;
     let summary = RigSummary {
         scenario: scenario.name.clone(),

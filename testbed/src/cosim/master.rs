@@ -1,8 +1,8 @@
 //! The master loop: plant at its step, sensor at its sample period, the
 //! controller through [`ControllerUnit`], every step recorded.
 
-use models::balance::{BalancePlant, LinearPlant, NonlinearPendulum};
-use models::sensors::DirectStateMeasurement;
+use models::balance::{BalancePlant, BearPlant, LinearPlant, NonlinearPendulum};
+use models::sensors::{DirectStateMeasurement, OdometryReading};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
 
@@ -34,7 +34,9 @@ pub struct TrialResult {
 pub enum RunError {
     #[error("the plant state became non-finite at t = {time_s} s; the run stopped there")]
     Unstable { time_s: f64 },
-    #[error("the energy grew from {from_j:.6} J to {to_j:.6} J at t = {time_s} s without any input: the integration is unstable; the run stopped there")]
+    #[error(
+        "the energy grew from {from_j:.6} J to {to_j:.6} J at t = {time_s} s without any input: the integration is unstable; the run stopped there"
+    )]
     EnergyGrew { time_s: f64, from_j: f64, to_j: f64 },
     #[error("at t = {time_s} s: {source}")]
     Controller { time_s: f64, source: UnitError },
@@ -55,11 +57,46 @@ pub fn trial_rng(seed: u64, trial: u64) -> ChaCha8Rng {
     rng
 }
 
-fn plant_for(v: &Variant) -> Result<Box<dyn BalancePlant>, models::ParamError> {
+/// A plant and, for Rapier, a view of the strike force on the body.
+enum Plant {
+    Analytic(Box<dyn BalancePlant>),
+    Rapier(Box<BearPlant>),
+}
+
+impl Plant {
+    fn as_plant(&mut self) -> &mut dyn BalancePlant {
+        match self {
+            Plant::Analytic(p) => p.as_mut(),
+            Plant::Rapier(p) => p.as_mut(),
+        }
+    }
+
+    fn contact_force_n(&self) -> f64 {
+        match self {
+            Plant::Analytic(_) => 0.0,
+            Plant::Rapier(p) => p.contact_force_n(),
+        }
+    }
+}
+
+fn plant_for(v: &Variant) -> Result<Plant, models::ParamError> {
     Ok(match v.truth {
-        Truth::Linear => Box::new(LinearPlant::new(v.plant, v.initial_state)?),
-        Truth::Nonlinear => Box::new(NonlinearPendulum::new(v.plant, v.initial_state)?),
+        Truth::Linear => Plant::Analytic(Box::new(LinearPlant::new(v.plant, v.initial_state)?)),
+        Truth::Nonlinear => Plant::Analytic(Box::new(NonlinearPendulum::new(v.plant, v.initial_state)?)),
+        Truth::Rapier => {
+            let params =
+                v.bear.clone().ok_or(models::ParamError { field: "truth", value: 0.0, allowed: "a resolved BEAR" })?;
+            Plant::Rapier(Box::new(BearPlant::new(params, v.initial_state)?))
+        }
     })
+}
+
+/// The odometry's own random stream, apart from the state sensor's, so that
+/// recording odometry changes no other number.
+fn odometry_rng(seed: u64, trial: u64) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6f64_6f6d_6574_7279);
+    rng.set_stream(trial);
+    rng
 }
 
 fn to_controller(y: &DirectStateMeasurement) -> StateMeasurement {
@@ -93,8 +130,11 @@ fn trial_loop(
     controller: &mut dyn ControllerUnit,
     mut recorder: Option<&mut Recorder>,
 ) -> Result<TrialResult, RunError> {
-    let mut plant = plant_for(variant)?;
+    let mut plant_box = plant_for(variant)?;
     let mut rng = trial_rng(seed, trial);
+    let mut odo_rng = odometry_rng(seed, trial);
+    let odometry_every = (variant.odometry_sample_period_s / variant.plant.dt_s).round().max(1.0) as u64;
+    let mut odometry = OdometryReading::default();
     let dt = variant.plant.dt_s;
     let steps = (scenario.duration_s / dt).round() as u64;
     let steps_per_sample = (variant.controller.model.dt_s / dt).round().max(1.0) as u64;
@@ -109,6 +149,8 @@ fn trial_loop(
     let mut recorded = 0u64;
     for k in 0..=steps {
         let t = k as f64 * dt;
+        let contact_force_n = plant_box.contact_force_n();
+        let plant = plant_box.as_plant();
         let truth = plant.state();
         if !truth.is_finite() {
             return Err(RunError::Unstable { time_s: t });
@@ -118,9 +160,21 @@ fn trial_loop(
             y = variant.sensor.sample(&truth, t, &mut rng);
             controller.set_measurement(&to_controller(&y)).map_err(ctl)?;
         }
+        if k % odometry_every == 0 {
+            odometry = variant.odometry.sample(truth.x_zmp_m, plant.zmp_speed_m_per_s(), &mut odo_rng);
+        }
         let out = controller.outputs().map_err(ctl)?;
         if let Some(r) = recorder.as_deref_mut() {
-            r.row(&Row { t_s: t, truth, theta_rad: plant.theta_rad(), measured: y, out })?;
+            r.row(&Row {
+                t_s: t,
+                truth,
+                zmp_speed_m_per_s: plant.zmp_speed_m_per_s(),
+                theta_rad: plant.theta_rad(),
+                measured: y,
+                odometry,
+                contact_force_n,
+                out,
+            })?;
         }
         recorded += 1;
         if t >= rms_start - tol && t <= rms_end + tol {

@@ -85,7 +85,11 @@ impl RigRecorder {
 
 /// Runs the schedule for `duration_s`. The recording is flushed whatever
 /// the outcome; an unstable run stops with the time and the cause.
-pub fn run_rig(s: &RigScenario, duration_s: f64, mut recorder: Option<&mut RigRecorder>) -> Result<RigOutcome, RunError> {
+pub fn run_rig(
+    s: &RigScenario,
+    duration_s: f64,
+    mut recorder: Option<&mut RigRecorder>,
+) -> Result<RigOutcome, RunError> {
     let result = rig_loop(s, duration_s, recorder.as_deref_mut());
     if let Some(r) = recorder {
         r.csv.flush()?;
@@ -151,7 +155,17 @@ fn rig_loop(s: &RigScenario, duration_s: f64, mut recorder: Option<&mut RigRecor
         trace.contact_force_n.push(force);
         if let Some(r) = recorder.as_deref_mut() {
             let held = if rig.is_held() { 1.0 } else { 0.0 };
-            r.row([t, theta.to_degrees(), omega.to_degrees(), encoder, force, force * dt, energy, held, rig.pin_count() as f64])?;
+            r.row([
+                t,
+                theta.to_degrees(),
+                omega.to_degrees(),
+                encoder,
+                force,
+                force * dt,
+                energy,
+                held,
+                rig.pin_count() as f64,
+            ])?;
         }
         if k == steps {
             break;

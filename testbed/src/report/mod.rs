@@ -74,7 +74,10 @@ impl RigSummary {
         ] {
             out.push_str(&format!("  {label:<22} {value}\n"));
         }
-        out.push_str(&format!("  output                 {}\n", std::path::Path::new(&self.timeseries).parent().map(|p| p.display().to_string()).unwrap_or_default()));
+        out.push_str(&format!(
+            "  output                 {}\n",
+            std::path::Path::new(&self.timeseries).parent().map(|p| p.display().to_string()).unwrap_or_default()
+        ));
         out
     }
 }

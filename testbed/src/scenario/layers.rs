@@ -56,6 +56,8 @@ pub enum Truth {
     Linear,
     /// The appendix's `pendsim` (Eq. 16–23).
     Nonlinear,
+    /// The BEAR body on a tracked base in Rapier.
+    Rapier,
 }
 
 impl Truth {
@@ -63,6 +65,7 @@ impl Truth {
         match self {
             Truth::Linear => "linear",
             Truth::Nonlinear => "nonlinear",
+            Truth::Rapier => "rapier",
         }
     }
 }
@@ -97,7 +100,46 @@ layer! {
         x_cm_0_m: f64,
         x_cm_dot_0_m_per_s: f64,
         x_zmp_0_m: f64,
+        /// `truth = "rapier"`: the tracked base and its motor.
+        base_mass_kg: f64,
+        tread_speed_limit_m_per_s: f64,
+        tread_accel_limit_m_per_s2: f64,
+        motor_factor: f64,
     }
+}
+
+layer! {
+    /// `[odometry]`: tread odometry, recorded beside the states.
+    OdometryLayer {
+        sigma_position_m: f64,
+        sigma_speed_m_per_s: f64,
+        position_lsb_m: f64,
+        speed_lsb_m_per_s: f64,
+        sample_period_s: f64,
+    }
+}
+
+/// What a disturbance is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DisturbanceName {
+    Impulse,
+    Force,
+    Strike,
+}
+
+/// One `[[disturbances]]` entry (Rapier truth only).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DisturbanceLayer {
+    pub kind: Spanned<DisturbanceName>,
+    pub time_s: Spanned<f64>,
+    pub impulse_ns: Option<Spanned<f64>>,
+    pub duration_s: Option<Spanned<f64>>,
+    pub force_n: Option<Spanned<f64>>,
+    pub mass_kg: Option<Spanned<f64>>,
+    pub speed_m_per_s: Option<Spanned<f64>>,
+    pub restitution: Option<Spanned<f64>>,
 }
 
 layer! {
@@ -258,6 +300,9 @@ pub struct ScenarioFile {
     pub controller: ControllerLayer,
     #[serde(default)]
     pub variants: Vec<VariantLayer>,
+    pub odometry: Option<Spanned<OdometryLayer>>,
+    #[serde(default)]
+    pub disturbances: Vec<DisturbanceLayer>,
     pub rig: Option<Spanned<RigLayer>>,
     pub encoder: Option<Spanned<EncoderLayer>>,
     #[serde(default)]

@@ -6,15 +6,15 @@ use std::path::Path;
 use controllers::config::{ConfigError, ParamGroup, samples_per_control};
 use controllers::estimators::KalmanNoise;
 use controllers::{BalanceControllerConfig, EstimatorConfig, EstimatorKind, LipModel, MeasuredChannels, PdZmpGains};
-use models::sensors::{DirectStateSensor, ImpactOffset, NoiseDistribution};
-use models::{BalanceState, ParamError, PendulumParams};
+use models::sensors::{DirectStateSensor, ImpactOffset, NoiseDistribution, TreadOdometry};
+use models::{BalanceState, BearParams, Disturbance, ParamError, PendulumParams};
 use nalgebra::Vector3;
 use toml::Spanned;
 
 use super::error::{ScenarioError, Source};
 use super::layers::{
-    ControllerLayer, EstimatorLayer, EstimatorName, ExperimentName, NoiseName, PlantLayer, ScenarioFile, SensorLayer,
-    Truth, value,
+    ControllerLayer, DisturbanceLayer, DisturbanceName, EstimatorLayer, EstimatorName, ExperimentName, NoiseName,
+    OdometryLayer, PlantLayer, ScenarioFile, SensorLayer, Truth, value,
 };
 use super::{Scenario, Variant};
 
@@ -154,10 +154,11 @@ impl Resolver<'_> {
                 rig: Some(rig),
             });
         }
-        if let Some(table) = [("rig", f.rig.is_some()), ("encoder", f.encoder.is_some()), ("events", !f.events.is_empty())]
-            .iter()
-            .find(|(_, set)| *set)
-            .map(|(t, _)| t)
+        if let Some(table) =
+            [("rig", f.rig.is_some()), ("encoder", f.encoder.is_some()), ("events", !f.events.is_empty())]
+                .iter()
+                .find(|(_, set)| *set)
+                .map(|(t, _)| t)
         {
             return Err(self.src.error(
                 Some(f.name.span()),
@@ -175,6 +176,7 @@ impl Resolver<'_> {
                 seed_rms,
                 Layers { plant: &f.plant, sensor: &f.sensor, estimator: &f.estimator, controller: &f.controller },
                 base_fallback,
+                f,
             )?);
         } else {
             if let Some(s) = &f.seed_rms_m {
@@ -204,6 +206,7 @@ impl Resolver<'_> {
                     seed_rms,
                     Layers { plant: &plant, sensor: &sensor, estimator: &estimator, controller: &controller },
                     Some(v.name.span()),
+                    f,
                 )?);
             }
         }
@@ -241,6 +244,7 @@ impl Resolver<'_> {
         seed_rms_m: Option<f64>,
         layers: Layers,
         fallback: Option<Range<usize>>,
+        file: &ScenarioFile,
     ) -> Result<Variant, ScenarioError> {
         let Layers { plant: p, sensor: s, estimator: e, controller: c } = layers;
         let plant_site = Site { span_of: &|f| p.span_of(f), section: "plant", fallback: fallback.clone() };
@@ -248,8 +252,9 @@ impl Resolver<'_> {
         let estimator_site = Site { span_of: &|f| e.span_of(f), section: "estimator", fallback: fallback.clone() };
         let controller_site = Site { span_of: &|f| c.span_of(f), section: "controller", fallback: fallback.clone() };
 
-        // Plant.
-        let d = PendulumParams::default();
+        // Plant. Rapier steps at 1 ms; the seed's analytic plants at 10 ms.
+        let truth = value(&p.truth, Truth::Nonlinear);
+        let d = PendulumParams { dt_s: if truth == Truth::Rapier { 0.001 } else { 0.01 }, ..PendulumParams::default() };
         let plant = PendulumParams {
             mass_kg: value(&p.mass_kg, d.mass_kg),
             link_length_m: value(&p.link_length_m, d.link_length_m),
@@ -264,7 +269,7 @@ impl Resolver<'_> {
         // The plants check the initial state on construction; build one here
         // so a bad one is reported against the file.
         models::LinearPlant::new(plant, initial_state).map_err(|e| self.param(&plant_site, e))?;
-        let truth = value(&p.truth, Truth::Nonlinear);
+        let bear = self.bear(truth, plant, p, &file.disturbances, &plant_site)?;
 
         // Sensor.
         let ds = DirectStateSensor::default();
@@ -288,7 +293,7 @@ impl Resolver<'_> {
         sensor.validate().map_err(|e| self.param(&sensor_site, e))?;
 
         // Controller and estimator.
-        let sample_period_s = value(&c.sample_period_s, plant.dt_s);
+        let sample_period_s = value(&c.sample_period_s, if truth == Truth::Rapier { 0.01 } else { plant.dt_s });
         if !(sample_period_s.is_finite() && sample_period_s > 0.0) {
             return Err(self.at_site(
                 &controller_site,
@@ -389,7 +394,137 @@ impl Resolver<'_> {
             }
             None => None,
         };
-        Ok(Variant { name, description, seed_rms_m, truth, plant, initial_state, sensor, controller, controller_fmu })
+        let (odometry, odometry_sample_period_s) =
+            self.odometry(file.odometry.as_ref(), plant.dt_s, sample_period_s)?;
+        Ok(Variant {
+            name,
+            description,
+            seed_rms_m,
+            truth,
+            plant,
+            initial_state,
+            sensor,
+            controller,
+            controller_fmu,
+            bear,
+            odometry,
+            odometry_sample_period_s,
+        })
+    }
+
+    /// The BEAR's base and disturbances, for `truth = "rapier"`; refused for
+    /// the analytic plants, which have neither.
+    fn bear(
+        &self,
+        truth: Truth,
+        plant: PendulumParams,
+        p: &PlantLayer,
+        disturbances: &[DisturbanceLayer],
+        site: &Site,
+    ) -> Result<Option<BearParams>, ScenarioError> {
+        if truth != Truth::Rapier {
+            for field in ["base_mass_kg", "tread_speed_limit_m_per_s", "tread_accel_limit_m_per_s2", "motor_factor"] {
+                if let Some(span) = p.span_of(field) {
+                    return Err(self.err(
+                        Some(span),
+                        field,
+                        format!("applies to truth = \"rapier\" only; this plant is {}", truth.name()),
+                    ));
+                }
+            }
+            if let Some(d) = disturbances.first() {
+                return Err(self.err(Some(d.kind.span()), "kind", "disturbances need truth = \"rapier\"".into()));
+            }
+            return Ok(None);
+        }
+        let mut b = BearParams::seed(plant);
+        b.base_mass_kg = value(&p.base_mass_kg, b.base_mass_kg);
+        b.tread_speed_limit_m_per_s = value(&p.tread_speed_limit_m_per_s, b.tread_speed_limit_m_per_s);
+        b.tread_accel_limit_m_per_s2 = value(&p.tread_accel_limit_m_per_s2, b.tread_accel_limit_m_per_s2);
+        b.motor_factor = value(&p.motor_factor, b.motor_factor);
+        for d in disturbances {
+            let need = |f: &Option<Spanned<f64>>, name: &str| -> Result<f64, ScenarioError> {
+                f.as_ref().map(|s| *s.get_ref()).ok_or_else(|| {
+                    self.err(
+                        Some(d.kind.span()),
+                        "kind",
+                        format!("a {:?} disturbance needs `{name}`", d.kind.get_ref()).to_lowercase(),
+                    )
+                })
+            };
+            let time_s = *d.time_s.get_ref();
+            let disturbance = match d.kind.get_ref() {
+                DisturbanceName::Impulse => {
+                    Disturbance::Impulse { time_s, impulse_ns: need(&d.impulse_ns, "impulse_ns")? }
+                }
+                DisturbanceName::Force => Disturbance::Force {
+                    time_s,
+                    duration_s: need(&d.duration_s, "duration_s")?,
+                    force_n: need(&d.force_n, "force_n")?,
+                },
+                DisturbanceName::Strike => Disturbance::Strike {
+                    time_s,
+                    mass_kg: need(&d.mass_kg, "mass_kg")?,
+                    speed_m_per_s: need(&d.speed_m_per_s, "speed_m_per_s")?,
+                    restitution: value(&d.restitution, 0.5),
+                },
+            };
+            let one = BearParams { disturbances: vec![disturbance], ..b.clone() };
+            one.validate().map_err(|e| {
+                let span = match e.field {
+                    "disturbance_time_s" => Some(d.time_s.span()),
+                    "impulse_ns" => span(&d.impulse_ns),
+                    "duration_s" => span(&d.duration_s),
+                    "force_n" => span(&d.force_n),
+                    "mass_kg" => span(&d.mass_kg),
+                    "speed_m_per_s" => span(&d.speed_m_per_s),
+                    "restitution" => span(&d.restitution),
+                    _ => None,
+                };
+                self.err(
+                    span.or(Some(d.kind.span())),
+                    e.field,
+                    format!("{} is out of range; allowed: {}", e.value, e.allowed),
+                )
+            })?;
+            b.disturbances.push(disturbance);
+        }
+        b.validate().map_err(|e| self.param(site, e))?;
+        Ok(Some(b))
+    }
+
+    fn odometry(
+        &self,
+        layer: Option<&Spanned<OdometryLayer>>,
+        dt_s: f64,
+        default_period_s: f64,
+    ) -> Result<(TreadOdometry, f64), ScenarioError> {
+        let empty = OdometryLayer::default();
+        let o = layer.map_or(&empty, |l| l.get_ref());
+        let d = TreadOdometry::default();
+        let odo = TreadOdometry {
+            sigma_position_m: value(&o.sigma_position_m, d.sigma_position_m),
+            sigma_speed_m_per_s: value(&o.sigma_speed_m_per_s, d.sigma_speed_m_per_s),
+            position_lsb_m: value(&o.position_lsb_m, d.position_lsb_m),
+            speed_lsb_m_per_s: value(&o.speed_lsb_m_per_s, d.speed_lsb_m_per_s),
+        };
+        odo.validate().map_err(|e| {
+            let field = e.field.trim_start_matches("odometry_");
+            self.err(
+                o.span_of(field).or(layer.map(|l| l.span())),
+                field,
+                format!("{} is out of range; allowed: {}", e.value, e.allowed),
+            )
+        })?;
+        let period = value(&o.sample_period_s, default_period_s);
+        if samples_per_control(period, dt_s).is_none() {
+            return Err(self.err(
+                o.span_of("sample_period_s").or(layer.map(|l| l.span())),
+                "sample_period_s",
+                format!("{period} is out of range; allowed: a whole multiple (>= 1) of plant.dt_s ({dt_s})"),
+            ));
+        }
+        Ok((odo, period))
     }
 }
 

@@ -18,8 +18,8 @@ pub use rig::{RigAction, RigEvent, RigScenario};
 use std::path::PathBuf;
 
 use controllers::BalanceControllerConfig;
-use models::sensors::DirectStateSensor;
-use models::{BalanceState, PendulumParams};
+use models::sensors::{DirectStateSensor, TreadOdometry};
+use models::{BalanceState, BearParams, PendulumParams};
 
 /// A validated scenario.
 #[derive(Debug, Clone)]
@@ -73,4 +73,9 @@ pub struct Variant {
     /// process (`[controller] fmu = "..."`, relative to the working
     /// directory).
     pub controller_fmu: Option<PathBuf>,
+    /// `truth = "rapier"`: the BEAR's base, treads and disturbances.
+    pub bear: Option<BearParams>,
+    /// Tread odometry, sampled every `odometry_sample_period_s`.
+    pub odometry: TreadOdometry,
+    pub odometry_sample_period_s: f64,
 }

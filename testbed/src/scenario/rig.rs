@@ -13,12 +13,18 @@ use super::layers::{ActionName, EncoderLayer, EventLayer, RigLayer, value};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum RigAction {
     /// Lock the link at this angle (a pin through the link and the arc).
-    Hold { angle_deg: f64 },
+    Hold {
+        angle_deg: f64,
+    },
     /// Let the link swing freely.
     Release,
     /// Stand a pin in a hole, where the falling link will strike it.
-    InsertPin { hole_deg: f64 },
-    RemovePin { hole_deg: f64 },
+    InsertPin {
+        hole_deg: f64,
+    },
+    RemovePin {
+        hole_deg: f64,
+    },
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -77,7 +83,12 @@ pub fn resolve(
     let d = RigParams::default();
     let imu_size = value(&r.imu_size_m, d.imu_size_m.to_vec());
     if imu_size.len() != 3 {
-        return Err(err_at(src, span(&r.imu_size_m), "imu_size_m", format!("has {} entries; allowed: 3 lengths [x, y, z] in metres", imu_size.len())));
+        return Err(err_at(
+            src,
+            span(&r.imu_size_m),
+            "imu_size_m",
+            format!("has {} entries; allowed: 3 lengths [x, y, z] in metres", imu_size.len()),
+        ));
     }
     let params = RigParams {
         dt_s: value(&r.dt_s, d.dt_s),
@@ -106,7 +117,12 @@ pub fn resolve(
     let en = encoder.map_or(&empty_enc, |s| s.get_ref());
     let counts = value(&en.counts_per_rev, 4096);
     if !(0..=1 << 24).contains(&counts) {
-        return Err(err_at(src, span(&en.counts_per_rev), "counts_per_rev", format!("{counts} is out of range; allowed: 0 (continuous) ..= 16777216")));
+        return Err(err_at(
+            src,
+            span(&en.counts_per_rev),
+            "counts_per_rev",
+            format!("{counts} is out of range; allowed: 0 (continuous) ..= 16777216"),
+        ));
     }
     let encoder_model = Encoder {
         counts_per_rev: (counts > 0).then_some(counts as u32),
@@ -119,7 +135,10 @@ pub fn resolve(
             src,
             span(&en.sample_period_s),
             "sample_period_s",
-            format!("{encoder_sample_period_s} is out of range; allowed: a whole multiple (>= 1) of rig.dt_s ({})", params.dt_s),
+            format!(
+                "{encoder_sample_period_s} is out of range; allowed: a whole multiple (>= 1) of rig.dt_s ({})",
+                params.dt_s
+            ),
         ));
     }
 
@@ -129,10 +148,20 @@ pub fn resolve(
 
 fn need(src: &Source, e: &EventLayer, f: &Option<Spanned<f64>>, field: &str) -> Result<f64, ScenarioError> {
     let v = f.as_ref().ok_or_else(|| {
-        err_at(src, Some(e.action.span()), "action", format!("`{:?}` needs `{field}`", e.action.get_ref()).to_lowercase())
+        err_at(
+            src,
+            Some(e.action.span()),
+            "action",
+            format!("`{:?}` needs `{field}`", e.action.get_ref()).to_lowercase(),
+        )
     })?;
     if !v.get_ref().is_finite() {
-        return Err(err_at(src, Some(v.span()), field, format!("{} is out of range; allowed: a finite number", v.get_ref())));
+        return Err(err_at(
+            src,
+            Some(v.span()),
+            field,
+            format!("{} is out of range; allowed: a finite number", v.get_ref()),
+        ));
     }
     Ok(*v.get_ref())
 }
@@ -140,7 +169,12 @@ fn need(src: &Source, e: &EventLayer, f: &Option<Spanned<f64>>, field: &str) -> 
 fn hole(src: &Source, e: &EventLayer) -> Result<f64, ScenarioError> {
     let h = need(src, e, &e.hole_deg, "hole_deg")?;
     if !is_hole(h) {
-        return Err(err_at(src, span(&e.hole_deg), "hole_deg", format!("{h}° is not a hole; allowed: multiples of 10° from -90° to 90°")));
+        return Err(err_at(
+            src,
+            span(&e.hole_deg),
+            "hole_deg",
+            format!("{h}° is not a hole; allowed: multiples of 10° from -90° to 90°"),
+        ));
     }
     Ok(h)
 }
@@ -153,7 +187,12 @@ fn schedule(src: &Source, layers: &[EventLayer], p: &RigParams) -> Result<Vec<Ri
     for e in layers {
         let t = *e.t_s.get_ref();
         if !(t.is_finite() && t >= 0.0) {
-            return Err(err_at(src, Some(e.t_s.span()), "t_s", format!("{t} is out of range; allowed: a finite time >= 0")));
+            return Err(err_at(
+                src,
+                Some(e.t_s.span()),
+                "t_s",
+                format!("{t} is out of range; allowed: a finite time >= 0"),
+            ));
         }
         if t < last_t {
             return Err(err_at(
@@ -167,7 +206,12 @@ fn schedule(src: &Source, layers: &[EventLayer], p: &RigParams) -> Result<Vec<Ri
             ActionName::Hold => {
                 let a = need(src, e, &e.angle_deg, "angle_deg")?;
                 if !(-180.0..=180.0).contains(&a) {
-                    return Err(err_at(src, span(&e.angle_deg), "angle_deg", format!("{a} is out of range; allowed: -180 ..= 180")));
+                    return Err(err_at(
+                        src,
+                        span(&e.angle_deg),
+                        "angle_deg",
+                        format!("{a} is out of range; allowed: -180 ..= 180"),
+                    ));
                 }
                 out.push(RigEvent { t_s: t, action: RigAction::Hold { angle_deg: a } });
                 last_t = t;
@@ -190,14 +234,29 @@ fn schedule(src: &Source, layers: &[EventLayer], p: &RigParams) -> Result<Vec<Ri
                 let step = need(src, e, &e.step_deg, "step_deg")?;
                 let dwell = need(src, e, &e.dwell_s, "dwell_s")?;
                 if step <= 0.0 {
-                    return Err(err_at(src, span(&e.step_deg), "step_deg", format!("{step} is out of range; allowed: > 0")));
+                    return Err(err_at(
+                        src,
+                        span(&e.step_deg),
+                        "step_deg",
+                        format!("{step} is out of range; allowed: > 0"),
+                    ));
                 }
                 if dwell <= 0.0 {
-                    return Err(err_at(src, span(&e.dwell_s), "dwell_s", format!("{dwell} is out of range; allowed: > 0")));
+                    return Err(err_at(
+                        src,
+                        span(&e.dwell_s),
+                        "dwell_s",
+                        format!("{dwell} is out of range; allowed: > 0"),
+                    ));
                 }
                 for (a, bound) in [(from, &e.from_deg), (to, &e.to_deg)] {
                     if !(-180.0..=180.0).contains(&a) {
-                        return Err(err_at(src, span(bound), "deg", format!("{a} is out of range; allowed: -180 ..= 180")));
+                        return Err(err_at(
+                            src,
+                            span(bound),
+                            "deg",
+                            format!("{a} is out of range; allowed: -180 ..= 180"),
+                        ));
                     }
                 }
                 let n = ((to - from).abs() / step).round() as usize;
@@ -219,19 +278,34 @@ fn schedule(src: &Source, layers: &[EventLayer], p: &RigParams) -> Result<Vec<Ri
             RigAction::Hold { angle_deg } => held = Some(angle_deg),
             RigAction::InsertPin { hole_deg } => {
                 if pins.contains(&hole_deg) {
-                    return Err(err_at(src, span(&layer.hole_deg), "hole_deg", format!("a pin already stands at {hole_deg}°")));
+                    return Err(err_at(
+                        src,
+                        span(&layer.hole_deg),
+                        "hole_deg",
+                        format!("a pin already stands at {hole_deg}°"),
+                    ));
                 }
                 pins.push(hole_deg);
             }
             RigAction::RemovePin { hole_deg } => {
                 let Some(i) = pins.iter().position(|h| *h == hole_deg) else {
-                    return Err(err_at(src, span(&layer.hole_deg), "hole_deg", format!("no pin stands at {hole_deg}° to remove")));
+                    return Err(err_at(
+                        src,
+                        span(&layer.hole_deg),
+                        "hole_deg",
+                        format!("no pin stands at {hole_deg}° to remove"),
+                    ));
                 };
                 pins.remove(i);
             }
             RigAction::Release => {
                 let Some(a) = held.take() else {
-                    return Err(err_at(src, Some(layer.action.span()), "action", "release: the link is not held; hold it first".into()));
+                    return Err(err_at(
+                        src,
+                        Some(layer.action.span()),
+                        "action",
+                        "release: the link is not held; hold it first".into(),
+                    ));
                 };
                 if let Some(h) = pins.iter().find(|h| (a - **h).abs() < delta) {
                     return Err(err_at(

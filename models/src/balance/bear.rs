@@ -1,0 +1,391 @@
+//! The BEAR robot in Rapier: a tracked base on a prismatic joint along x,
+//! driven by a velocity motor, and a 100 kg body 1 m up a link on a revolute
+//! joint (robot-balance seed §3.3's geometry).
+
+use std::sync::Mutex;
+
+use rapier3d_f64::prelude::*;
+
+use super::{BalancePlant, BalanceState, PendulumParams, check_initial_state};
+use crate::params::{self, ParamError};
+
+/// Something that happens to the body during a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Disturbance {
+    /// An impulse along x on the body's centre of mass at `time_s`, N·s.
+    Impulse { time_s: f64, impulse_ns: f64 },
+    /// A force along x on the body's centre of mass from `time_s` for
+    /// `duration_s`, N.
+    Force { time_s: f64, duration_s: f64, force_n: f64 },
+    /// A ball of `mass_kg` launched along x at `speed_m_per_s` (negative
+    /// comes from +x) so that it reaches the body at `time_s`, striking it at
+    /// the centre of mass with restitution `restitution`.
+    Strike { time_s: f64, mass_kg: f64, speed_m_per_s: f64, restitution: f64 },
+}
+
+impl Disturbance {
+    fn time_s(&self) -> f64 {
+        match *self {
+            Disturbance::Impulse { time_s, .. }
+            | Disturbance::Force { time_s, .. }
+            | Disturbance::Strike { time_s, .. } => time_s,
+        }
+    }
+}
+
+/// The BEAR beyond the seed's point mass: its base and treads.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BearParams {
+    /// Mass, link length, gravity and dt of the point-mass pendulum.
+    pub pendulum: PendulumParams,
+    /// The tracked base, kg. The motor moves it whatever its mass.
+    pub base_mass_kg: f64,
+    /// Tread speed limit, m/s: commands beyond it are clipped.
+    pub tread_speed_limit_m_per_s: f64,
+    /// Tread acceleration limit, m/s²: the motor's target speed ramps
+    /// toward the command no faster.
+    pub tread_accel_limit_m_per_s2: f64,
+    /// Velocity-motor gain (Rapier's `factor`); large for tight tracking.
+    pub motor_factor: f64,
+    pub disturbances: Vec<Disturbance>,
+}
+
+impl BearParams {
+    /// The seed's robot with 3 m/s and 200 m/s² treads, the latter enough to
+    /// pass the 180 m/s² kicks of the seed's first commands.
+    pub fn seed(pendulum: PendulumParams) -> Self {
+        Self {
+            pendulum,
+            base_mass_kg: 50.0,
+            tread_speed_limit_m_per_s: 3.0,
+            tread_accel_limit_m_per_s2: 200.0,
+            motor_factor: 1e4,
+            disturbances: Vec::new(),
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.pendulum.validate()?;
+        params::positive("base_mass_kg", self.base_mass_kg)?;
+        params::positive("tread_speed_limit_m_per_s", self.tread_speed_limit_m_per_s)?;
+        params::positive("tread_accel_limit_m_per_s2", self.tread_accel_limit_m_per_s2)?;
+        params::positive("motor_factor", self.motor_factor)?;
+        for d in &self.disturbances {
+            params::non_negative("disturbance_time_s", d.time_s())?;
+            match *d {
+                Disturbance::Impulse { impulse_ns, .. } => {
+                    params::finite("impulse_ns", impulse_ns)?;
+                }
+                Disturbance::Force { duration_s, force_n, .. } => {
+                    params::positive("duration_s", duration_s)?;
+                    params::finite("force_n", force_n)?;
+                }
+                Disturbance::Strike { mass_kg, speed_m_per_s, restitution, .. } => {
+                    params::positive("mass_kg", mass_kg)?;
+                    params::finite("speed_m_per_s", speed_m_per_s)?;
+                    if speed_m_per_s == 0.0 {
+                        return Err(ParamError { field: "speed_m_per_s", value: 0.0, allowed: "non-zero" });
+                    }
+                    if !(0.0..=1.0).contains(&restitution) {
+                        return Err(ParamError { field: "restitution", value: restitution, allowed: "0 ..= 1" });
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Contact forces on the body (a strike) during one step.
+#[derive(Default)]
+struct StrikeLog(Mutex<f64>);
+
+impl EventHandler for StrikeLog {
+    fn handle_collision_event(&self, _: &RigidBodySet, _: &ColliderSet, _: CollisionEvent, _: Option<&ContactPair>) {}
+    fn handle_contact_force_event(&self, _: Real, _: &RigidBodySet, _: &ColliderSet, _: &ContactPair, f: Real) {
+        *self.0.lock().expect("strike log") += f;
+    }
+    fn handle_soft_body_tear_event(&self, _: &SoftBodySet, _: &SoftBodyTearEvent) {}
+}
+
+/// Radius of the body's collider and of a striking ball, m.
+const BODY_RADIUS_M: f64 = 0.15;
+const BALL_RADIUS_M: f64 = 0.05;
+
+/// The BEAR on Rapier, behind [`BalancePlant`]. The ZMP is the base's
+/// position; the lean is the link's angle from vertical.
+pub struct BearPlant {
+    params: BearParams,
+    world: PhysicsWorld,
+    body: RigidBodyHandle,
+    slide: MultibodyJointHandle,
+    hinge: MultibodyJointHandle,
+    /// The motor's ramped target speed.
+    target_m_per_s: f64,
+    time_s: f64,
+    /// Balls not launched yet: (launch time, disturbance).
+    pending: Vec<(f64, Disturbance)>,
+    strikes: StrikeLog,
+    last_contact_force_n: f64,
+}
+
+fn dof_index(mb: &Multibody, link_id: usize) -> usize {
+    mb.links().take(link_id).map(|l| l.joint().ndofs()).sum()
+}
+
+impl BearPlant {
+    pub fn new(params: BearParams, initial: BalanceState) -> Result<Self, ParamError> {
+        params.validate()?;
+        check_initial_state(&params.pendulum, &initial)?;
+        let p = &params.pendulum;
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, -p.gravity_m_per_s2, 0.0);
+        world.integration_parameters.dt = p.dt_s;
+        let ground = world.insert_body(RigidBodyBuilder::fixed());
+        let base =
+            world.insert_body(RigidBodyBuilder::dynamic().can_sleep(false).additional_mass_properties(
+                MassProperties::new(Vector::ZERO, params.base_mass_kg, Vector::splat(1.0)),
+            ));
+        // The body: a point mass at the top of a massless link, so that its
+        // inertia about the pivot is m·l², the seed's J.
+        let body = world.insert_body(RigidBodyBuilder::dynamic().can_sleep(false).additional_mass_properties(
+            MassProperties::new(Vector::new(0.0, p.link_length_m, 0.0), p.mass_kg, Vector::splat(1e-6)),
+        ));
+        let strikes = params.disturbances.iter().any(|d| matches!(d, Disturbance::Strike { .. }));
+        if strikes {
+            // Only a strike needs the body to collide with anything.
+            world.insert_collider(
+                ColliderBuilder::ball(BODY_RADIUS_M)
+                    .translation(Vector::new(0.0, p.link_length_m, 0.0))
+                    .density(0.0)
+                    .restitution_combine_rule(CoefficientCombineRule::Max)
+                    .active_events(ActiveEvents::CONTACT_FORCE_EVENTS)
+                    .contact_force_event_threshold(0.0),
+                Some(body),
+            );
+        }
+        let slide_joint = PrismaticJointBuilder::new(Vector::X)
+            .local_anchor1(Vector::ZERO)
+            .local_anchor2(Vector::ZERO)
+            .motor_velocity(0.0, params.motor_factor);
+        let slide = world.multibody_joints.insert(ground, base, slide_joint, true).expect("a new chain");
+        let hinge_joint = RevoluteJointBuilder::new(Vector::Z)
+            .local_anchor1(Vector::ZERO)
+            .local_anchor2(Vector::ZERO)
+            .contacts_enabled(false);
+        let hinge = world.multibody_joints.insert(base, body, hinge_joint, true).expect("a new chain");
+        {
+            let (mb, _) = world.multibody_joints.get_mut(hinge).expect("just inserted");
+            mb.damping_mut().fill(0.0);
+        }
+        let mut pending: Vec<(f64, Disturbance)> = Vec::new();
+        for d in &params.disturbances {
+            if let Disturbance::Strike { time_s, speed_m_per_s, .. } = *d {
+                // Launch the ball 0.2 s before contact, from where it will be
+                // then (the body barely moves in 0.2 s).
+                pending.push(((time_s - 0.2).max(0.0), *d));
+                let _ = speed_m_per_s;
+            }
+        }
+        let mut plant = Self {
+            params,
+            world,
+            body,
+            slide,
+            hinge,
+            target_m_per_s: 0.0,
+            time_s: 0.0,
+            pending,
+            strikes: StrikeLog::default(),
+            last_contact_force_n: 0.0,
+        };
+        plant.set_initial(initial);
+        Ok(plant)
+    }
+
+    fn set_initial(&mut self, x0: BalanceState) {
+        let l = self.params.pendulum.link_length_m;
+        let lean = ((x0.x_cm_m - x0.x_zmp_m) / l).asin();
+        let lean_rate = x0.x_cm_dot_m_per_s / (l * lean.cos());
+        let (mb, id_slide) = self.world.multibody_joints.get_mut(self.slide).expect("slide");
+        mb.forward_kinematics(&self.world.bodies, true);
+        let (_, id_hinge) = (0, self.hinge);
+        let _ = id_hinge;
+        let i_slide = dof_index(mb, id_slide);
+        let mut displacement = vec![0.0; mb.ndofs()];
+        displacement[i_slide] = x0.x_zmp_m;
+        // The hinge is the next link of the same multibody.
+        let i_hinge = i_slide + 1;
+        // A positive rotation about z swings the body toward −x.
+        displacement[i_hinge] = -lean;
+        mb.apply_displacements(&displacement);
+        mb.generalized_velocity_mut()[i_hinge] = -lean_rate;
+        mb.forward_kinematics(&self.world.bodies, false);
+        for link in mb.links() {
+            self.world.bodies[link.rigid_body_handle()].set_position(*link.local_to_world(), true);
+        }
+        mb.update_rigid_bodies(&mut self.world.bodies, true);
+    }
+
+    /// (base x, base ẋ, lean, lean rate); lean is positive with the body
+    /// toward +x.
+    fn coordinates(&self) -> (f64, f64, f64, f64) {
+        let (mb, id_s) = self.world.multibody_joints.get(self.slide).expect("slide");
+        let (_, id_h) = self.world.multibody_joints.get(self.hinge).expect("hinge");
+        let ls = mb.link(id_s).expect("slide link");
+        let lh = mb.link(id_h).expect("hinge link");
+        (ls.joint().coords()[0], mb.joint_velocity(ls)[0], -lh.joint().coords()[3], -mb.joint_velocity(lh)[0])
+    }
+
+    /// Base speed, m/s (what tread odometry reads).
+    pub fn base_speed_m_per_s(&self) -> f64 {
+        self.coordinates().1
+    }
+
+    /// Contact force of a striking ball on the body during the last step, N.
+    pub fn contact_force_n(&self) -> f64 {
+        self.last_contact_force_n
+    }
+
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+
+    fn apply_disturbances(&mut self, t0: f64, t1: f64) {
+        let dt = t1 - t0;
+        let eps = 1e-9 * dt;
+        for d in self.params.disturbances.clone() {
+            match d {
+                // A multibody link's velocity comes from its joint coordinates,
+                // so an impulse goes in as the force that delivers it in one
+                // step; Rapier's multibody dynamics take the links' forces.
+                Disturbance::Impulse { time_s, impulse_ns } if time_s >= t0 - eps && time_s < t1 - eps => {
+                    self.world.bodies[self.body].add_force(Vector::new(impulse_ns / dt, 0.0, 0.0), true);
+                }
+                Disturbance::Force { time_s, duration_s, force_n } => {
+                    // The share of the step inside the force's window.
+                    let overlap = (t1.min(time_s + duration_s) - t0.max(time_s)).max(0.0);
+                    if overlap > 0.0 {
+                        self.world.bodies[self.body].add_force(Vector::new(force_n * overlap / dt, 0.0, 0.0), true);
+                    }
+                }
+                _ => {}
+            }
+        }
+        let due: Vec<Disturbance> =
+            self.pending.iter().filter(|(launch, _)| *launch < t1 - eps).map(|(_, d)| *d).collect();
+        self.pending.retain(|(launch, _)| *launch >= t1 - eps);
+        for d in due {
+            if let Disturbance::Strike { time_s, mass_kg, speed_m_per_s, restitution } = d {
+                let (x_base, _, lean, _) = self.coordinates();
+                let l = self.params.pendulum.link_length_m;
+                let (x_cm, y_cm) = (x_base + l * lean.sin(), l * lean.cos());
+                let gap = BODY_RADIUS_M + BALL_RADIUS_M;
+                let flight = (time_s - t0).max(0.0);
+                let start_x = x_cm - speed_m_per_s.signum() * gap - speed_m_per_s * flight;
+                let ball = self.world.insert_body(
+                    RigidBodyBuilder::dynamic()
+                        .translation(Vector::new(start_x, y_cm, 0.0))
+                        .linvel(Vector::new(speed_m_per_s, 0.0, 0.0))
+                        .gravity_scale(0.0)
+                        .ccd_enabled(true),
+                );
+                let volume = 4.0 / 3.0 * std::f64::consts::PI * BALL_RADIUS_M.powi(3);
+                self.world.insert_collider(
+                    ColliderBuilder::ball(BALL_RADIUS_M)
+                        .density(mass_kg / volume)
+                        .restitution(restitution)
+                        .restitution_combine_rule(CoefficientCombineRule::Max),
+                    Some(ball),
+                );
+            }
+        }
+    }
+}
+
+impl BalancePlant for BearPlant {
+    fn state(&self) -> BalanceState {
+        let (x, x_dot, lean, lean_rate) = self.coordinates();
+        let l = self.params.pendulum.link_length_m;
+        BalanceState { x_cm_m: x + l * lean.sin(), x_cm_dot_m_per_s: x_dot + l * lean.cos() * lean_rate, x_zmp_m: x }
+    }
+
+    fn theta_rad(&self) -> f64 {
+        std::f64::consts::FRAC_PI_2 - self.coordinates().2
+    }
+
+    fn step(&mut self, u_m_per_s: f64) {
+        let p = &self.params;
+        let dt = p.pendulum.dt_s;
+        let command = u_m_per_s.clamp(-p.tread_speed_limit_m_per_s, p.tread_speed_limit_m_per_s);
+        let max_change = p.tread_accel_limit_m_per_s2 * dt;
+        self.target_m_per_s += (command - self.target_m_per_s).clamp(-max_change, max_change);
+        let (factor, target) = (p.motor_factor, self.target_m_per_s);
+        {
+            let (mb, id) = self.world.multibody_joints.get_mut(self.slide).expect("slide");
+            mb.link_mut(id).expect("slide link").joint.data.set_motor_velocity(JointAxis::LinX, target, factor);
+        }
+        let t0 = self.time_s;
+        self.apply_disturbances(t0, t0 + dt);
+        *self.strikes.0.lock().expect("strike log") = 0.0;
+        self.world.step_with_events(&(), &self.strikes);
+        self.world.bodies[self.body].reset_forces(false);
+        self.last_contact_force_n = *self.strikes.0.lock().expect("strike log");
+        self.time_s = t0 + dt;
+    }
+
+    fn dt_s(&self) -> f64 {
+        self.params.pendulum.dt_s
+    }
+
+    fn zmp_speed_m_per_s(&self) -> f64 {
+        self.base_speed_m_per_s()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn seed_bear() -> BearParams {
+        BearParams::seed(PendulumParams { dt_s: 0.001, ..Default::default() })
+    }
+
+    #[test]
+    fn starts_where_it_is_told() {
+        let b = BearPlant::new(seed_bear(), BalanceState::new(0.1, 0.05, 0.2)).unwrap();
+        let s = b.state();
+        assert!((s.x_cm_m - 0.1).abs() < 1e-12, "{s:?}");
+        assert!((s.x_zmp_m - 0.2).abs() < 1e-12);
+        assert!((s.x_cm_dot_m_per_s - 0.05).abs() < 1e-9, "{s:?}");
+    }
+
+    #[test]
+    fn the_base_tracks_the_tread_speed_and_a_lean_falls() {
+        let mut b = BearPlant::new(seed_bear(), BalanceState::new(0.01, 0.0, 0.0)).unwrap();
+        // x_cm grows like cosh(√(g/l)·t): ×11.6 in 1 s.
+        for _ in 0..1000 {
+            b.step(0.0);
+        }
+        assert!(b.state().x_cm_m > 0.08, "it falls the way it leans: {:?}", b.state());
+        let mut b = BearPlant::new(seed_bear(), BalanceState::new(0.0, 0.0, 0.0)).unwrap();
+        for _ in 0..100 {
+            b.step(0.5);
+        }
+        assert!((b.base_speed_m_per_s() - 0.5).abs() < 0.01, "{}", b.base_speed_m_per_s());
+    }
+
+    #[test]
+    fn an_impulse_pushes_the_body() {
+        let mut p = seed_bear();
+        p.disturbances.push(Disturbance::Impulse { time_s: 0.05, impulse_ns: 10.0 });
+        let mut b = BearPlant::new(p, BalanceState::default()).unwrap();
+        for _ in 0..60 {
+            b.step(0.0);
+        }
+        // 10 N·s on 100 kg: about 0.1 m/s at the CM (the link shares it with
+        // the base).
+        let v = b.state().x_cm_dot_m_per_s;
+        assert!(v > 0.05 && v < 0.15, "{v}");
+    }
+}

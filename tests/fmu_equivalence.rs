@@ -4,12 +4,11 @@
 use closed_loop_tests::{built_fmu, load};
 use testbed::commands::compare::{CompareOptions, compare};
 
-#[test]
-fn seed_table2_through_the_fmu_equals_in_process() {
+fn same_figures(scenario: &str, trials: Option<u32>) {
     let fmu = built_fmu();
-    let s = load("seed_table2.toml");
-    let in_process = compare(&s, &CompareOptions::default()).unwrap();
-    let via_fmu = compare(&s, &CompareOptions { controller_fmu: Some(fmu.clone()), ..Default::default() }).unwrap();
+    let s = load(scenario);
+    let in_process = compare(&s, &CompareOptions { trials, ..Default::default() }).unwrap();
+    let via_fmu = compare(&s, &CompareOptions { trials, controller_fmu: Some(fmu.clone()), ..Default::default() }).unwrap();
     assert_eq!(in_process.rows.len(), via_fmu.rows.len());
     for (a, b) in in_process.rows.iter().zip(&via_fmu.rows) {
         assert_eq!(a.variant, b.variant);
@@ -25,4 +24,15 @@ fn seed_table2_through_the_fmu_equals_in_process() {
             }
         }
     }
+}
+
+#[test]
+fn seed_table2_through_the_fmu_equals_in_process() {
+    same_figures("seed_table2.toml", None);
+}
+
+#[test]
+fn bear_balance_through_the_fmu_equals_in_process() {
+    // Two trials of each variant: 400 s of Rapier through the FMU.
+    same_figures("bear_balance.toml", Some(2));
 }

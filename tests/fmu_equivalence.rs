@@ -8,7 +8,8 @@ fn same_figures(scenario: &str, trials: Option<u32>) {
     let fmu = built_fmu();
     let s = load(scenario);
     let in_process = compare(&s, &CompareOptions { trials, ..Default::default() }).unwrap();
-    let via_fmu = compare(&s, &CompareOptions { trials, controller_fmu: Some(fmu.clone()), ..Default::default() }).unwrap();
+    let via_fmu =
+        compare(&s, &CompareOptions { trials, controller_fmu: Some(fmu.clone()), ..Default::default() }).unwrap();
     assert_eq!(in_process.rows.len(), via_fmu.rows.len());
     for (a, b) in in_process.rows.iter().zip(&via_fmu.rows) {
         assert_eq!(a.variant, b.variant);

@@ -75,7 +75,11 @@ fn the_fall_from_90_degrees_to_the_pin_takes_the_compound_pendulum_time() {
     let i = out.impact.expect("the link strikes the pin");
     let measured = i.impact_time_s - i.release_time_s;
     // Within one physics step (contact is seen at the end of a step) plus 0.3 %.
-    assert!((measured - i.fall_time_analytic_s).abs() <= 1e-3 + 3e-3 * i.fall_time_analytic_s, "{measured} vs {}", i.fall_time_analytic_s);
+    assert!(
+        (measured - i.fall_time_analytic_s).abs() <= 1e-3 + 3e-3 * i.fall_time_analytic_s,
+        "{measured} vs {}",
+        i.fall_time_analytic_s
+    );
     // Table 1: the link rests at 5.82–6.20° and the encoder reads 6.65–7.03°.
     let rest = i.rest_angle_deg.expect("it rests on the pin");
     let enc = i.rest_encoder_deg.unwrap();
@@ -114,7 +118,11 @@ fn open_loop(x0: BalanceState, steps: u32, command: impl Fn(u32) -> f64) -> (f64
 
 /// Treads that follow every command at once, as the seed's model assumes.
 fn ideal_treads() -> BearParams {
-    BearParams { tread_accel_limit_m_per_s2: 1e6, tread_speed_limit_m_per_s: 100.0, ..BearParams::seed(seed_pendulum(0.001)) }
+    BearParams {
+        tread_accel_limit_m_per_s2: 1e6,
+        tread_speed_limit_m_per_s: 100.0,
+        ..BearParams::seed(seed_pendulum(0.001))
+    }
 }
 
 #[test]
@@ -172,7 +180,9 @@ fn bear_closed_loop_response_follows_the_nonlinear_model() {
     // a few millimetres more, nothing else.
     let worst_limited = limited.iter().zip(&fine).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     assert!(worst_limited < 5e-3, "limited treads vs pendsim at 1 ms: {worst_limited} m");
-    eprintln!("closed loop, worst |Δx_cm|: ideal treads {worst_fine:.2e} m, default treads {worst_limited:.2e} m, vs 10 ms pendsim {worst_seed:.2e} m");
+    eprintln!(
+        "closed loop, worst |Δx_cm|: ideal treads {worst_fine:.2e} m, default treads {worst_limited:.2e} m, vs 10 ms pendsim {worst_seed:.2e} m"
+    );
 }
 
 #[test]

@@ -85,6 +85,18 @@ enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Real-time factors of bear_balance and impact_at_0deg on Rapier at
+    /// 1 ms, beside the analytic pendulum in the same loop.
+    Rtf {
+        /// Folder holding bear_balance.toml and impact_at_0deg.toml.
+        #[arg(long, default_value = "scenarios")]
+        scenarios: PathBuf,
+        /// Rounds per run; the fastest counts.
+        #[arg(long, default_value_t = 3)]
+        rounds: usize,
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 #[derive(Subcommand)]
@@ -165,6 +177,14 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
             let controller = fmu::build(FmuKind::BalanceController, true)?;
             let peer = fmu::build(FmuKind::PassThrough, true)?;
             let b = bench::fmu_step(&controller, &peer, steps.max(1))?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&b).expect("json"));
+            } else {
+                print!("{}", b.table());
+            }
+        }
+        Command::Bench(BenchCommand::Rtf { scenarios, rounds, json }) => {
+            let b = bench::rtf(&scenarios, rounds.max(1))?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&b).expect("json"));
             } else {

@@ -265,7 +265,9 @@ fn a_release_that_puts_the_link_inside_a_pin() {
 
 #[test]
 fn zero_or_negative_lengths_and_masses() {
-    for (field, value) in [("link_length_m", "0.0"), ("link_width_m", "-0.01"), ("imu_mass_kg", "-1.0"), ("density_kg_per_m3", "0")] {
+    for (field, value) in
+        [("link_length_m", "0.0"), ("link_width_m", "-0.01"), ("imu_mass_kg", "-1.0"), ("density_kg_per_m3", "0")]
+    {
         refused(
             &format!("rig-{field}"),
             &format!("{RIG_HEAD}[rig]\n{field} = {value}\n"),
@@ -281,14 +283,20 @@ fn zero_or_negative_lengths_and_masses() {
 
 #[test]
 fn a_restitution_outside_0_1() {
-    refused("restitution", &format!("{RIG_HEAD}[rig]\nrestitution = 1.5\n"), &["scenario.toml:5:15", "rig.restitution", "0 ..= 1"]);
+    refused(
+        "restitution",
+        &format!("{RIG_HEAD}[rig]\nrestitution = 1.5\n"),
+        &["scenario.toml:5:15", "rig.restitution", "0 ..= 1"],
+    );
 }
 
 #[test]
 fn a_schedule_out_of_order() {
     refused(
         "order",
-        &format!("{RIG_HEAD}[[events]]\nt_s = 2.0\naction = \"hold\"\nangle_deg = 10.0\n[[events]]\nt_s = 1.0\naction = \"release\"\n"),
+        &format!(
+            "{RIG_HEAD}[[events]]\nt_s = 2.0\naction = \"hold\"\nangle_deg = 10.0\n[[events]]\nt_s = 1.0\naction = \"release\"\n"
+        ),
         &["scenario.toml:9:7", "events[1].t_s", "comes before the previous event", "time order"],
     );
 }
@@ -317,12 +325,21 @@ fn a_rig_run_writes_the_impact_summary() {
     let out = testbed(&["run", path.to_str().unwrap(), "--out", out_dir.to_str().unwrap(), "--json"]);
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let s: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON summary");
-    for key in ["release_time_s", "impact_time_s", "fall_time_analytic_s", "impact_impulse_Ns", "rest_angle_deg", "rebound_ratio"] {
+    for key in [
+        "release_time_s",
+        "impact_time_s",
+        "fall_time_analytic_s",
+        "impact_impulse_Ns",
+        "rest_angle_deg",
+        "rebound_ratio",
+    ] {
         assert!(s.get(key).is_some(), "summary lacks {key}: {s}");
     }
     assert!(s["impact_time_s"].as_f64().unwrap() > 0.2);
     let csv = std::fs::read_to_string(out_dir.join("r/timeseries.csv")).unwrap();
-    assert!(csv.starts_with("t_s,theta_true_deg,omega_true_deg_per_s,theta_encoder_deg,contact_force_n,contact_impulse_Ns"));
+    assert!(
+        csv.starts_with("t_s,theta_true_deg,omega_true_deg_per_s,theta_encoder_deg,contact_force_n,contact_impulse_Ns")
+    );
     assert!(out_dir.join("r/angle.svg").is_file() && out_dir.join("r/summary.json").is_file());
     let _ = std::fs::remove_dir_all(&dir);
 }

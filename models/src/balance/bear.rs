@@ -47,6 +47,8 @@ pub struct BearParams {
     pub tread_accel_limit_m_per_s2: f64,
     /// Velocity-motor gain (Rapier's `factor`); large for tight tracking.
     pub motor_factor: f64,
+    /// Rapier's solver substeps per step (`num_solver_iterations`).
+    pub solver_substeps: usize,
     pub disturbances: Vec<Disturbance>,
 }
 
@@ -59,7 +61,8 @@ impl BearParams {
             base_mass_kg: 50.0,
             tread_speed_limit_m_per_s: 3.0,
             tread_accel_limit_m_per_s2: 200.0,
-            motor_factor: 1e4,
+            motor_factor: 1e6,
+            solver_substeps: 1,
             disturbances: Vec::new(),
         }
     }
@@ -70,6 +73,13 @@ impl BearParams {
         params::positive("tread_speed_limit_m_per_s", self.tread_speed_limit_m_per_s)?;
         params::positive("tread_accel_limit_m_per_s2", self.tread_accel_limit_m_per_s2)?;
         params::positive("motor_factor", self.motor_factor)?;
+        if !(1..=64).contains(&self.solver_substeps) {
+            return Err(ParamError {
+                field: "solver_substeps",
+                value: self.solver_substeps as f64,
+                allowed: "1 ..= 64",
+            });
+        }
         for d in &self.disturbances {
             params::non_negative("disturbance_time_s", d.time_s())?;
             match *d {
@@ -141,6 +151,7 @@ impl BearPlant {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, -p.gravity_m_per_s2, 0.0);
         world.integration_parameters.dt = p.dt_s;
+        world.integration_parameters.num_solver_iterations = params.solver_substeps;
         let ground = world.insert_body(RigidBodyBuilder::fixed());
         let base =
             world.insert_body(RigidBodyBuilder::dynamic().can_sleep(false).additional_mass_properties(

@@ -139,3 +139,89 @@ impl FmuStepBench {
         out
     }
 }
+
+/// One real-time-factor measurement.
+#[derive(Debug, Clone, Serialize)]
+pub struct RealTime {
+    pub name: String,
+    pub simulated_s: f64,
+    pub wall_s: f64,
+    pub real_time_factor: f64,
+    pub us_per_physics_step: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct RtfBench {
+    pub runs: Vec<RealTime>,
+}
+
+impl RtfBench {
+    pub fn table(&self) -> String {
+        let mut out = format!("{:<58} {:>10} {:>9} {:>8} {:>10}\n", "run", "sim_s", "wall_s", "RTF", "us/step");
+        for r in &self.runs {
+            out.push_str(&format!(
+                "{:<58} {:>10.1} {:>9.4} {:>8.0} {:>10.2}\n",
+                r.name, r.simulated_s, r.wall_s, r.real_time_factor, r.us_per_physics_step
+            ));
+        }
+        out
+    }
+}
+
+fn best_of<F: FnMut() -> Result<(), CommandError>>(rounds: usize, mut f: F) -> Result<f64, CommandError> {
+    let mut best = f64::INFINITY;
+    for _ in 0..rounds {
+        let t0 = Instant::now();
+        f()?;
+        best = best.min(t0.elapsed().as_secs_f64());
+    }
+    Ok(best)
+}
+
+/// Real-time factors of one `bear_balance` trial (100 s at 1 ms, the KF
+/// variant, no recording) and of `impact_at_0deg`, beside the same balance
+/// loop on the analytic nonlinear plant at the same 1 ms step (the peer:
+/// everything but the physics engine).
+pub fn rtf(scenarios_dir: &Path, rounds: usize) -> Result<RtfBench, CommandError> {
+    use crate::cosim::{run_rig, run_trial};
+    use crate::scenario::{self, Truth};
+    let bear = scenario::load(&scenarios_dir.join("bear_balance.toml"))?;
+    let v =
+        bear.variant("rapier_kf").ok_or_else(|| CommandError::Usage("bear_balance has no rapier_kf".into()))?.clone();
+    let mut analytic = v.clone();
+    analytic.truth = Truth::Nonlinear;
+    analytic.bear = None;
+    let mut runs = Vec::new();
+    for (name, variant) in [
+        ("bear_balance rapier_kf (Rapier BEAR, 1 ms)", &v),
+        ("peer: the same loop on the analytic pendulum (1 ms)", &analytic),
+    ] {
+        let wall = best_of(rounds, || {
+            let mut c = BalanceController::new(variant.controller).map_err(|e| CommandError::Run(e.to_string()))?;
+            run_trial(&bear, variant, bear.seed, 0, &mut c, None).map_err(|e| CommandError::Run(e.to_string()))?;
+            Ok(())
+        })?;
+        let steps = bear.duration_s / variant.plant.dt_s;
+        runs.push(RealTime {
+            name: name.into(),
+            simulated_s: bear.duration_s,
+            wall_s: wall,
+            real_time_factor: bear.duration_s / wall,
+            us_per_physics_step: wall / steps * 1e6,
+        });
+    }
+    let impact = scenario::load(&scenarios_dir.join("impact_at_0deg.toml"))?;
+    let rig = impact.rig.as_ref().expect("a rig scenario");
+    let wall = best_of(rounds, || {
+        run_rig(rig, impact.duration_s, None).map_err(|e| CommandError::Run(e.to_string()))?;
+        Ok(())
+    })?;
+    runs.push(RealTime {
+        name: "impact_at_0deg (Rapier rig, 1 ms)".into(),
+        simulated_s: impact.duration_s,
+        wall_s: wall,
+        real_time_factor: impact.duration_s / wall,
+        us_per_physics_step: wall / (impact.duration_s / rig.params.dt_s) * 1e6,
+    });
+    Ok(RtfBench { runs })
+}

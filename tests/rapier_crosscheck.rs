@@ -218,3 +218,22 @@ fn disturbances_push_the_body() {
     assert!(peak > 0.0, "the ball never touched the body");
     assert!(struck.state().x_cm_dot_m_per_s < -0.05, "{:?}", struck.state());
 }
+
+#[test]
+fn bearing_friction_takes_energy_out_and_none_is_added_without_it() {
+    let swing = |friction: f64| {
+        let mut rig = PendulumRig::new(RigParams { bearing_friction_n_m: friction, ..Default::default() }).unwrap();
+        rig.hold(30f64.to_radians());
+        rig.release();
+        let e0 = rig.energy_j();
+        for _ in 0..5000 {
+            rig.step();
+        }
+        rig.energy_j() / e0
+    };
+    let free = swing(0.0);
+    let rubbing = swing(1e-3);
+    assert!((free - 1.0).abs() < 5e-3, "frictionless: {free}");
+    // Coulomb friction of 1 mN·m on a 0.24 kg link: most of the swing gone in 5 s.
+    assert!(rubbing < 0.8, "with friction: {rubbing}");
+}

@@ -343,3 +343,27 @@ fn a_rig_run_writes_the_impact_summary() {
     assert!(out_dir.join("r/angle.svg").is_file() && out_dir.join("r/summary.json").is_file());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn an_unstable_run_stops_naming_time_and_cause_and_keeps_the_csv() {
+    // A 50-ms step with a perfectly elastic pin gains energy at every strike.
+    let dir = scratch("unstable");
+    let path = write(
+        &dir,
+        &format!(
+            "{RIG_HEAD}[rig]\ndt_s = 0.05\nrestitution = 1.0\n[encoder]\nsample_period_s = 0.05\n[[events]]\nt_s = 0.0\naction = \"hold\"\nangle_deg = 90.0\n[[events]]\nt_s = 0.0\naction = \"insert_pin\"\nhole_deg = 0.0\n[[events]]\nt_s = 0.1\naction = \"release\"\n"
+        ),
+    );
+    let out_dir = dir.join("runs");
+    let out = testbed(&["run", path.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("energy grew") && stderr.contains("at t = ") && stderr.contains("timeseries.csv"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("panicked"));
+    let csv = std::fs::read_to_string(out_dir.join("r/timeseries.csv")).unwrap();
+    assert!(csv.lines().count() > 3, "the rows up to the failure are kept");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -9,8 +9,10 @@ use closed_loop_tests::{built_fmu, scratch_dir};
 use fmu::balance::BalanceControllerModel;
 use fmu::fmi2::{Fmi2Model, description, symbols};
 
-fn unpacked() -> std::path::PathBuf {
-    let dir = scratch_dir("package");
+/// The built FMU unpacked into a folder of the caller's own (the tests run
+/// in parallel).
+fn unpacked(tag: &str) -> std::path::PathBuf {
+    let dir = scratch_dir(&format!("package-{tag}"));
     zip::ZipArchive::new(std::fs::File::open(built_fmu()).unwrap()).unwrap().extract(&dir).unwrap();
     dir
 }
@@ -26,7 +28,7 @@ fn the_archive_holds_description_library_and_documentation() {
 
 #[test]
 fn the_library_needs_only_the_c_runtime() {
-    let so = unpacked().join("binaries/linux64/BalanceController.so");
+    let so = unpacked("ldd").join("binaries/linux64/BalanceController.so");
     let out = Command::new("ldd").arg(&so).output().expect("ldd");
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
@@ -42,7 +44,7 @@ fn the_library_needs_only_the_c_runtime() {
 
 #[test]
 fn the_library_exports_exactly_the_fmi_functions() {
-    let so = unpacked().join("binaries/linux64/BalanceController.so");
+    let so = unpacked("nm").join("binaries/linux64/BalanceController.so");
     let out = Command::new("nm").args(["-D", "--defined-only"]).arg(&so).output().expect("nm");
     let exported: BTreeSet<String> = String::from_utf8_lossy(&out.stdout)
         .lines()
@@ -56,7 +58,7 @@ fn the_library_exports_exactly_the_fmi_functions() {
 
 #[test]
 fn the_description_is_the_table_and_the_guid_follows_it() {
-    let xml = std::fs::read_to_string(unpacked().join("modelDescription.xml")).unwrap();
+    let xml = std::fs::read_to_string(unpacked("xml").join("modelDescription.xml")).unwrap();
     assert_eq!(xml, description::model_description::<BalanceControllerModel>());
     assert!(xml.contains(&format!("guid=\"{}\"", description::guid::<BalanceControllerModel>())));
     for v in BalanceControllerModel::variables() {

@@ -94,7 +94,18 @@ fn a_strike_with_restitution_e_rebounds_with_ratio_e() {
         let i = run_rig(s.rig.as_ref().unwrap(), s.duration_s, None).unwrap().impact.unwrap();
         // Gravity slows the rebound by g·dt·(d/I)… within the step we read.
         assert!((i.rebound_ratio - e).abs() < 0.01 + 0.01 * e, "e = {e}: rebound {}", i.rebound_ratio);
-        assert!(i.impact_impulse_ns > 0.0);
+        // The impulse is the angular momentum the strike reverses, over the
+        // lever arm of the contact: I·ω·(1 + e) / (R·cos δ), within 0.5 %.
+        let rig = PendulumRig::new(s.rig.as_ref().unwrap().params).unwrap();
+        let c = rig.compound();
+        let delta = rig.params().pin_contact_offset_rad();
+        let omega = (2.0 * c.mass_kg * c.gravity_m_per_s2 * c.com_distance_m * delta.cos() / c.inertia_kg_m2).sqrt();
+        let expected = c.inertia_kg_m2 * omega * (1.0 + i.rebound_ratio) / (rig.params().hole_radius_m * delta.cos());
+        assert!(
+            (i.impact_impulse_ns / expected - 1.0).abs() < 5e-3,
+            "e = {e}: impulse {} vs {expected}",
+            i.impact_impulse_ns
+        );
     }
 }
 

@@ -12,6 +12,7 @@
 //!   scenario loader can point at the offending field.
 
 pub mod balance;
+mod multibody;
 pub mod params;
 pub mod rig;
 pub mod sensors;

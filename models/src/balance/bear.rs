@@ -7,6 +7,7 @@ use std::sync::Mutex;
 use rapier3d_f64::prelude::*;
 
 use super::{BalancePlant, BalanceState, PendulumParams, check_initial_state};
+use crate::multibody::{dof_index, place_links, resolve_root};
 use crate::params::{self, ParamError};
 
 /// Something that happens to the body during a run.
@@ -139,10 +140,6 @@ pub struct BearPlant {
     last_contact_force_n: f64,
 }
 
-fn dof_index(mb: &Multibody, link_id: usize) -> usize {
-    mb.links().take(link_id).map(|l| l.joint().ndofs()).sum()
-}
-
 impl BearPlant {
     pub fn new(params: BearParams, initial: BalanceState) -> Result<Self, ParamError> {
         params.validate()?;
@@ -219,9 +216,7 @@ impl BearPlant {
         let lean = ((x0.x_cm_m - x0.x_zmp_m) / l).asin();
         let lean_rate = x0.x_cm_dot_m_per_s / (l * lean.cos());
         let (mb, id_slide) = self.world.multibody_joints.get_mut(self.slide).expect("slide");
-        mb.forward_kinematics(&self.world.bodies, true);
-        let (_, id_hinge) = (0, self.hinge);
-        let _ = id_hinge;
+        resolve_root(mb, &self.world.bodies);
         let i_slide = dof_index(mb, id_slide);
         let mut displacement = vec![0.0; mb.ndofs()];
         displacement[i_slide] = x0.x_zmp_m;
@@ -231,11 +226,7 @@ impl BearPlant {
         displacement[i_hinge] = -lean;
         mb.apply_displacements(&displacement);
         mb.generalized_velocity_mut()[i_hinge] = -lean_rate;
-        mb.forward_kinematics(&self.world.bodies, false);
-        for link in mb.links() {
-            self.world.bodies[link.rigid_body_handle()].set_position(*link.local_to_world(), true);
-        }
-        mb.update_rigid_bodies(&mut self.world.bodies, true);
+        place_links(mb, &mut self.world.bodies);
     }
 
     /// (base x, base ẋ, lean, lean rate); lean is positive with the body

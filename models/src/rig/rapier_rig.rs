@@ -7,6 +7,7 @@ use rapier3d_f64::prelude::*;
 
 use super::analytic::CompoundPendulum;
 use super::params::RigParams;
+use crate::multibody::{dof_index, place_links, resolve_root};
 use crate::params::ParamError;
 
 /// Contact forces between the link and the pins during one step.
@@ -71,6 +72,11 @@ impl PendulumRig {
         // rebound stay exact (tests/rapier_crosscheck.rs) at a third of the
         // cost of Rapier's default four.
         world.integration_parameters.num_solver_iterations = 1;
+        // Rapier freezes a contact's normal when it first predicts it; at the
+        // default 0.02 that is 4–11 ms before the strike, tilting the reported
+        // impulse 1–3 % high. 2 mm of prediction still exceeds the link's
+        // travel per step (≈1.9 mm at the strike) and keeps it within 0.1 %.
+        world.integration_parameters.normalized_prediction_distance = 0.002;
 
         let base_body = world.insert_body(RigidBodyBuilder::fixed());
         let arc_body = world.insert_body(RigidBodyBuilder::fixed());
@@ -140,24 +146,14 @@ impl PendulumRig {
     /// Places the link at `angle_rad` turning at `rate_rad_per_s`.
     fn set_state(&mut self, angle_rad: f64, rate_rad_per_s: f64) {
         let (mb, id) = self.world.multibody_joints.get_mut(self.joint).expect("the rig's joint");
-        // Until the first step the root of a new multibody is free; resolve it
-        // so the link's coordinate is the revolute angle alone.
-        mb.forward_kinematics(&self.world.bodies, true);
+        resolve_root(mb, &self.world.bodies);
         let i = dof_index(mb, id);
         let current = mb.link(id).expect("link").joint().coords()[3];
         let mut displacement = vec![0.0; mb.ndofs()];
         displacement[i] = angle_rad - current;
         mb.apply_displacements(&displacement);
         mb.generalized_velocity_mut()[i] = rate_rad_per_s;
-        mb.forward_kinematics(&self.world.bodies, false);
-        // `set_position` flags the pose as changed, so the colliders move with
-        // the link before the next collision detection; `update_rigid_bodies`
-        // alone would leave them at the old pose (phantom contacts after a
-        // hold). It is a no-op for an unchanged pose, so it goes first.
-        for l in mb.links() {
-            self.world.bodies[l.rigid_body_handle()].set_position(*l.local_to_world(), true);
-        }
-        mb.update_rigid_bodies(&mut self.world.bodies, true);
+        place_links(mb, &mut self.world.bodies);
     }
 
     /// The link angle, rad.
@@ -258,12 +254,6 @@ impl PendulumRig {
     pub fn energy_j(&self) -> f64 {
         self.compound().energy_j(self.angle_rad(), self.rate_rad_per_s())
     }
-}
-
-/// The index of a link's first degree of freedom in its multibody's
-/// generalized coordinates: the DoFs of the links before it.
-fn dof_index(mb: &Multibody, link_id: usize) -> usize {
-    mb.links().take(link_id).map(|l| l.joint().ndofs()).sum()
 }
 
 #[cfg(test)]

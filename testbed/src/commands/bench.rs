@@ -40,20 +40,8 @@ fn time_fmu(path: &Path, name: &str, steps: u64) -> Result<Timing, CommandError>
     let import: Fmi2Import = fmi::import::from_path(path).map_err(|e| fail(e.to_string()))?;
     let md = import.model_description();
     let vr = |n: &str| md.model_variable_by_name(n).map(|v| v.value_reference).map_err(|e| fail(e.to_string()));
-    let ins = [vr("x_cm_meas_m")?, vr("x_cm_dot_meas_m_per_s")?, vr("x_zmp_meas_m")?];
-    let out_names = [
-        "u_m_per_s",
-        "x_cm_est_m",
-        "x_cm_dot_est_m_per_s",
-        "x_zmp_est_m",
-        "x_zmp_des_m",
-        "x_cm_dd_des_m_per_s2",
-        "innovation_x_cm_m",
-        "innovation_x_cm_dot_m_per_s",
-        "innovation_x_zmp_m",
-        "nis",
-    ];
-    let outs: Vec<u32> = out_names.iter().map(|n| vr(n)).collect::<Result<_, _>>()?;
+    let ins: Vec<u32> = crate::cosim::FMU_INPUTS.iter().map(|n| vr(n)).collect::<Result<_, _>>()?;
+    let outs: Vec<u32> = crate::cosim::FMU_OUTPUTS.iter().map(|n| vr(n)).collect::<Result<_, _>>()?;
     let mut inst: InstanceCS = import.instantiate_cs("bench", false, false).map_err(|e| fail(e.to_string()))?;
     Common::setup_experiment(&mut inst, None, 0.0, None).map_err(|e| fail(e.to_string()))?;
     Common::enter_initialization_mode(&mut inst).map_err(|e| fail(e.to_string()))?;

@@ -16,9 +16,9 @@ use super::{ControllerUnit, UnitError};
 use crate::fmu_log;
 
 /// The measurement inputs the master drives, in this order.
-const INPUTS: [&str; 3] = ["x_cm_meas_m", "x_cm_dot_meas_m_per_s", "x_zmp_meas_m"];
+pub const INPUTS: [&str; 3] = ["x_cm_meas_m", "x_cm_dot_meas_m_per_s", "x_zmp_meas_m"];
 /// The outputs the master reads, in this order.
-const OUTPUTS: [&str; 10] = [
+pub const OUTPUTS: [&str; 10] = [
     "u_m_per_s",
     "x_cm_est_m",
     "x_cm_dot_est_m_per_s",

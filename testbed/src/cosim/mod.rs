@@ -10,7 +10,7 @@ mod fmu_unit;
 mod master;
 mod rig_master;
 
-pub use fmu_unit::{ControllerFmu, FmuUnit};
+pub use fmu_unit::{ControllerFmu, FmuUnit, INPUTS as FMU_INPUTS, OUTPUTS as FMU_OUTPUTS};
 pub use master::{Fall, RunError, TrialResult, run_trial};
 pub use rig_master::{Impact, RIG_COLUMNS, RigOutcome, RigRecorder, RigTrace, run_rig};
 

@@ -66,6 +66,14 @@ impl Source {
         ScenarioError { file: self.path.clone(), line, column, field: field.into(), message: message.into() }
     }
 
+    /// An error about `field` at `span`, named by the dotted path where it
+    /// was written (`variants[2].plant.dt_s`) when that path ends in the
+    /// field, else by the field alone.
+    pub fn field_error(&self, span: Option<Range<usize>>, field: &str, message: String) -> ScenarioError {
+        let path = span.clone().map(|s| self.key_path_at(s.start)).filter(|p| p.ends_with(field));
+        self.error(span, path.unwrap_or_else(|| field.to_string()), message)
+    }
+
     /// The dotted key path of the key or value at `offset`: the nearest table
     /// header above it plus the key on its line. Used to name the field of a
     /// parse or type error, which `toml` reports by position only.

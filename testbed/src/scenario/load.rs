@@ -55,10 +55,7 @@ struct Site<'l> {
 
 impl Resolver<'_> {
     fn err(&self, span: Option<Range<usize>>, field: &str, message: String) -> ScenarioError {
-        // Name the field by where it was written (`variants[2].plant.dt_s`)
-        // when it was written, else by its section.
-        let path = span.clone().map(|s| self.src.key_path_at(s.start)).filter(|p| p.ends_with(field));
-        self.src.error(span, path.unwrap_or_else(|| field.to_string()), message)
+        self.src.field_error(span, field, message)
     }
 
     fn at_site(&self, site: &Site, field: &str, message: String) -> ScenarioError {

@@ -64,8 +64,7 @@ impl RigScenario {
 }
 
 fn err_at(src: &Source, span: Option<Range<usize>>, field: &str, message: String) -> ScenarioError {
-    let path = span.clone().map(|s| src.key_path_at(s.start)).filter(|p| p.ends_with(field));
-    src.error(span, path.unwrap_or_else(|| field.to_string()), message)
+    src.field_error(span, field, message)
 }
 
 fn span<T>(f: &Option<Spanned<T>>) -> Option<Range<usize>> {

@@ -97,6 +97,16 @@ enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Emulate a static IMU recording with the xsens-mti error model,
+    /// beside the ideal IMU in the same loop.
+    Imu {
+        #[arg(long, default_value_t = 3.0)]
+        hours: f64,
+        #[arg(long, default_value_t = 100.0)]
+        rate_hz: f64,
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 #[derive(Subcommand)]
@@ -185,6 +195,19 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
         }
         Command::Bench(BenchCommand::Rtf { scenarios, rounds, json }) => {
             let b = bench::rtf(&scenarios, rounds.max(1))?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&b).expect("json"));
+            } else {
+                print!("{}", b.table());
+            }
+        }
+        Command::Bench(BenchCommand::Imu { hours, rate_hz, json }) => {
+            if !(hours.is_finite() && hours > 0.0 && rate_hz.is_finite() && rate_hz > 0.0) {
+                return Err(CommandError::Usage(format!(
+                    "--hours {hours} and --rate-hz {rate_hz} must be finite and > 0"
+                )));
+            }
+            let b = bench::imu(hours, rate_hz)?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&b).expect("json"));
             } else {

@@ -106,8 +106,7 @@ fn normal<R: Rng + ?Sized>(rng: &mut R) -> f64 {
 }
 
 impl TriadErrors {
-    pub fn validate(&self, unit: &'static str) -> Result<(), ParamError> {
-        let _ = unit;
+    pub fn validate(&self) -> Result<(), ParamError> {
         for a in &self.axes {
             params::non_negative("scale_random_constant_sigma", a.scale_random_constant_sigma)?;
             params::non_negative("scale_random_walk_per_sqrt_s", a.scale_random_walk_per_sqrt_s)?;
@@ -191,11 +190,11 @@ impl TriadErrors {
             }
             s.scale_rw[i] += a.scale_random_walk_per_sqrt_s * dt_s.sqrt() * n[2];
             s.bias_rw[i] += a.bias_random_walk_per_sqrt_s * dt_s.sqrt() * n[3];
-            if let Some(bi) = a.bias_instability {
-                if t_s >= s.next_bi_s[i] {
-                    s.bias_bi[i] = bi.sigma * n[4];
-                    s.next_bi_s[i] = (t_s / bi.period_s).floor() * bi.period_s + bi.period_s;
-                }
+            if let Some(bi) = a.bias_instability
+                && t_s >= s.next_bi_s[i]
+            {
+                s.bias_bi[i] = bi.sigma * n[4];
+                s.next_bi_s[i] = (t_s / bi.period_s).floor() * bi.period_s + bi.period_s;
             }
         }
         // The sensing element: M·SF·w (Eq. 48), then its bandwidth.

@@ -127,8 +127,8 @@ mod tests {
         for p in Preset::ALL {
             assert_eq!(Preset::from_name(p.name()), Some(p));
             let e = p.errors();
-            e.gyro.validate("rad/s").unwrap();
-            e.accel.validate("m/s2").unwrap();
+            e.gyro.validate().unwrap();
+            e.accel.validate().unwrap();
         }
         assert_eq!(Preset::from_name("mpu-6050"), None);
         assert_eq!(Preset::Ideal.errors(), ImuErrors::default());

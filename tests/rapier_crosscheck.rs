@@ -71,7 +71,7 @@ action = "release"
 #[test]
 fn the_fall_from_90_degrees_to_the_pin_takes_the_compound_pendulum_time() {
     let s = load("impact_at_0deg.toml");
-    let out = run_rig(s.rig.as_ref().unwrap(), s.duration_s, None).unwrap();
+    let out = run_rig(s.rig.as_ref().unwrap(), s.duration_s, s.seed, None).unwrap();
     let i = out.impact.expect("the link strikes the pin");
     let measured = i.impact_time_s - i.release_time_s;
     // Within one physics step (contact is seen at the end of a step) plus 0.3 %.
@@ -91,7 +91,7 @@ fn the_fall_from_90_degrees_to_the_pin_takes_the_compound_pendulum_time() {
 fn a_strike_with_restitution_e_rebounds_with_ratio_e() {
     for e in [0.1, 0.3, 0.5, 0.9] {
         let s = rig_scenario(&STRIKE.replace("RESTITUTION", &e.to_string()));
-        let i = run_rig(s.rig.as_ref().unwrap(), s.duration_s, None).unwrap().impact.unwrap();
+        let i = run_rig(s.rig.as_ref().unwrap(), s.duration_s, s.seed, None).unwrap().impact.unwrap();
         // Gravity slows the rebound by g·dt·(d/I)… within the step we read.
         assert!((i.rebound_ratio - e).abs() < 0.01 + 0.01 * e, "e = {e}: rebound {}", i.rebound_ratio);
         // The impulse is the angular momentum the strike reverses, over the

@@ -31,6 +31,9 @@ pub struct RigParams {
     pub imu_size_m: [f64; 3],
     /// Coulomb friction torque of the bearing, N·m; 0 for none.
     pub bearing_friction_n_m: f64,
+    /// How fast a hold carries the link to its new angle, °/s (by hand, in
+    /// the seed's static tests).
+    pub hold_move_rate_deg_per_s: f64,
     /// Radius of the arc of pin holes, m.
     pub hole_radius_m: f64,
     /// Pin radius: a 1/4-inch pin, m.
@@ -55,6 +58,7 @@ impl Default for RigParams {
             imu_mass_kg: 0.075,
             imu_size_m: [0.065, 0.025, 0.090],
             bearing_friction_n_m: 0.0,
+            hold_move_rate_deg_per_s: 60.0,
             hole_radius_m: 0.1524,
             pin_radius_m: 0.003175,
             restitution: 0.3,
@@ -84,6 +88,7 @@ impl RigParams {
             params::positive("imu_size_m", v)?;
         }
         params::non_negative("bearing_friction_n_m", self.bearing_friction_n_m)?;
+        params::positive("hold_move_rate_deg_per_s", self.hold_move_rate_deg_per_s)?;
         params::positive("hole_radius_m", self.hole_radius_m)?;
         params::positive("pin_radius_m", self.pin_radius_m)?;
         if !(0.0..=1.0).contains(&self.restitution) {

@@ -56,7 +56,9 @@ pub struct PendulumRig {
     arc_body: RigidBodyHandle,
     joint: MultibodyJointHandle,
     pins: Vec<(f64, ColliderHandle)>,
+    /// Where a hold keeps the link, and where it is on its way there.
     held: Option<f64>,
+    held_at: f64,
     forces: ForceLog,
     time_s: f64,
 }
@@ -129,8 +131,18 @@ impl PendulumRig {
         }
         let forces = ForceLog::default();
         *forces.link.lock().expect("force log") = Some(link);
-        let mut rig =
-            Self { params, world, link_body, arc_body, joint, pins: Vec::new(), held: None, forces, time_s: 0.0 };
+        let mut rig = Self {
+            params,
+            world,
+            link_body,
+            arc_body,
+            joint,
+            pins: Vec::new(),
+            held: None,
+            held_at: 0.0,
+            forces,
+            time_s: 0.0,
+        };
         rig.set_state(0.0, 0.0);
         Ok(rig)
     }
@@ -174,16 +186,24 @@ impl PendulumRig {
     }
 
     /// Pins the link at `angle_rad`: a pin through the link and the arc, so it
-    /// stays there exactly, at rest.
+    /// stays there exactly, at rest. Before the first step the link is simply
+    /// placed there; later it is carried there by hand, turning at
+    /// `hold_move_rate_deg_per_s`, so that an IMU on it feels the move.
     pub fn hold(&mut self, angle_rad: f64) {
+        if self.time_s == 0.0 {
+            self.held_at = angle_rad;
+            self.set_state(angle_rad, 0.0);
+        } else if self.held.is_none() {
+            self.held_at = self.angle_rad();
+        }
         self.held = Some(angle_rad);
-        self.set_state(angle_rad, 0.0);
     }
 
     /// Lets the link swing from where it is held, at rest.
     pub fn release(&mut self) {
-        if let Some(a) = self.held.take() {
-            self.set_state(a, 0.0);
+        if self.held.take().is_some() {
+            let at = self.held_at;
+            self.set_state(at, 0.0);
         }
     }
 
@@ -223,8 +243,11 @@ impl PendulumRig {
     /// Advances one step. A held link does not move.
     pub fn step(&mut self) -> RigStep {
         self.time_s += self.params.dt_s;
-        if let Some(a) = self.held {
-            self.set_state(a, 0.0);
+        if let Some(target) = self.held {
+            let max_step = self.params.hold_move_rate_deg_per_s.to_radians() * self.params.dt_s;
+            let step = (target - self.held_at).clamp(-max_step, max_step);
+            self.held_at += step;
+            self.set_state(self.held_at, step / self.params.dt_s);
             return RigStep::default();
         }
         *self.forces.total_n.lock().expect("force log") = 0.0;
@@ -286,10 +309,10 @@ mod tests {
         }
         assert!(rig.angle_rad() < 85f64.to_radians() && rig.rate_rad_per_s() < 0.0);
         rig.hold(0.5);
-        for _ in 0..50 {
+        for _ in 0..1000 {
             rig.step();
         }
-        assert_eq!(rig.angle_rad(), 0.5);
+        assert!((rig.angle_rad() - 0.5).abs() < 1e-12);
         assert_eq!(rig.rate_rad_per_s(), 0.0);
     }
 }

@@ -201,7 +201,7 @@ pub fn rtf(scenarios_dir: &Path, rounds: usize) -> Result<RtfBench, CommandError
     let impact = scenario::load(&scenarios_dir.join("impact_at_0deg.toml"))?;
     let rig = impact.rig.as_ref().expect("a rig scenario");
     let wall = best_of(rounds, || {
-        run_rig(rig, impact.duration_s, None).map_err(|e| CommandError::Run(e.to_string()))?;
+        run_rig(rig, impact.duration_s, impact.seed, None).map_err(|e| CommandError::Run(e.to_string()))?;
         Ok(())
     })?;
     runs.push(RealTime {

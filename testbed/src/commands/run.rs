@@ -70,9 +70,10 @@ pub fn run_rig_scenario(scenario: &Scenario, opts: &RunOptions) -> Result<RigSum
     let plot_path = dir.join("angle.svg");
     let mut recorder = RigRecorder::create(&csv_path)
         .map_err(|e| CommandError::Run(format!("cannot write {}: {e}", csv_path.display())))?;
-    let out = run_rig(rig, scenario.duration_s, Some(&mut recorder)).map_err(|e| {
-        CommandError::Run(format!("{}: {e}; the recording so far is in {}", scenario.name, csv_path.display()))
-    })?;
+    let out =
+        run_rig(rig, scenario.duration_s, opts.seed.unwrap_or(scenario.seed), Some(&mut recorder)).map_err(|e| {
+            CommandError::Run(format!("{}: {e}; the recording so far is in {}", scenario.name, csv_path.display()))
+        })?;
     let tr = &out.trace;
     let upto = tr.t_s.iter().position(|t| *t > scenario.plot_window_s).unwrap_or(tr.t_s.len());
     plot::rig_angle(
@@ -81,6 +82,7 @@ pub fn run_rig_scenario(scenario: &Scenario, opts: &RunOptions) -> Result<RigSum
         &tr.t_s[..upto],
         &tr.theta_true_deg[..upto],
         &tr.theta_encoder_deg[..upto],
+        &tr.theta_imu_deg[..upto],
     )
     .map_err(|e| CommandError::Run(format!("cannot draw {}: {e}", plot_path.display())))?;
     let i = out.impact;
@@ -98,6 +100,8 @@ pub fn run_rig_scenario(scenario: &Scenario, opts: &RunOptions) -> Result<RigSum
         rest_angle_deg: i.and_then(|i| i.rest_angle_deg),
         rest_encoder_deg: i.and_then(|i| i.rest_encoder_deg),
         rebound_ratio: i.map(|i| i.rebound_ratio),
+        max_imu_error_deg: i.and_then(|i| i.max_imu_error_deg),
+        post_impact_slope_deg_per_s: i.and_then(|i| i.post_impact_slope_deg_per_s),
         steps: tr.t_s.len() as u64,
         timeseries: csv_path.display().to_string(),
         plot: plot_path.display().to_string(),

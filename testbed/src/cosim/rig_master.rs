@@ -7,16 +7,24 @@ use std::io::BufWriter;
 use std::path::Path;
 
 use models::rig::PendulumRig;
+use models::sensors::imu::TiltEstimate;
+use models::sensors::imu::strapdown::planar_reading;
+use rand_chacha::ChaCha8Rng;
+use rand_chacha::rand_core::SeedableRng;
 
 use super::RunError;
 use crate::scenario::{RigAction, RigScenario};
 
 /// The CSV header of a rig run.
-pub const RIG_COLUMNS: [&str; 9] = [
+pub const RIG_COLUMNS: [&str; 13] = [
     "t_s",
     "theta_true_deg",
     "omega_true_deg_per_s",
     "theta_encoder_deg",
+    "theta_imu_deg",
+    "gyro_z_deg_per_s",
+    "accel_x_m_per_s2",
+    "accel_y_m_per_s2",
     "contact_force_n",
     "contact_impulse_Ns",
     "energy_j",
@@ -31,6 +39,11 @@ pub struct RigTrace {
     pub theta_true_deg: Vec<f64>,
     pub omega_true_deg_per_s: Vec<f64>,
     pub theta_encoder_deg: Vec<f64>,
+    /// The IMU's orientation output (NaN without an IMU), held between its
+    /// samples.
+    pub theta_imu_deg: Vec<f64>,
+    /// Whether the IMU sampled at this row.
+    pub imu_sampled: Vec<bool>,
     /// Contact force of the step that ended at this row, N.
     pub contact_force_n: Vec<f64>,
 }
@@ -53,6 +66,10 @@ pub struct Impact {
     pub rest_angle_deg: Option<f64>,
     /// Mean encoder reading over the same stretch.
     pub rest_encoder_deg: Option<f64>,
+    /// Largest |IMU − true| angle from the strike to the next event, °.
+    pub max_imu_error_deg: Option<f64>,
+    /// Least-squares slope of the IMU error while resting, °/s.
+    pub post_impact_slope_deg_per_s: Option<f64>,
 }
 
 /// What a rig run measured.
@@ -78,7 +95,7 @@ impl RigRecorder {
         Ok(Self { csv })
     }
 
-    fn row(&mut self, values: [f64; 9]) -> Result<(), csv::Error> {
+    fn row(&mut self, values: [f64; 13]) -> Result<(), csv::Error> {
         self.csv.write_record(values.iter().map(|v| v.to_string()))
     }
 }
@@ -88,17 +105,34 @@ impl RigRecorder {
 pub fn run_rig(
     s: &RigScenario,
     duration_s: f64,
+    seed: u64,
     mut recorder: Option<&mut RigRecorder>,
 ) -> Result<RigOutcome, RunError> {
-    let result = rig_loop(s, duration_s, recorder.as_deref_mut());
+    let result = rig_loop(s, duration_s, seed, recorder.as_deref_mut());
     if let Some(r) = recorder {
         r.csv.flush()?;
     }
     result
 }
 
-fn rig_loop(s: &RigScenario, duration_s: f64, mut recorder: Option<&mut RigRecorder>) -> Result<RigOutcome, RunError> {
+fn rig_loop(
+    s: &RigScenario,
+    duration_s: f64,
+    seed: u64,
+    mut recorder: Option<&mut RigRecorder>,
+) -> Result<RigOutcome, RunError> {
     let mut rig = PendulumRig::new(s.params)?;
+    let p = s.params;
+    // The IMU sits on the shelf: its centre in the link's frame.
+    let lever = [0.0, -p.link_length_m + p.link_thickness_m + p.imu_size_m[1] / 2.0];
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut imu_state = s.imu.map(|i| (i.errors.gyro.start(&mut rng), i.errors.accel.start(&mut rng)));
+    let imu_every = s.imu.map_or(1, |i| (i.sample_period_s / p.dt_s).round().max(1.0) as u64);
+    let mut tilt = TiltEstimate::default();
+    let (mut theta_imu, mut gyro_z, mut accel_xy) = (f64::NAN, f64::NAN, [f64::NAN; 2]);
+    let mut prev_omega = 0.0;
+    let mut theta_at_sample = rig.angle_rad();
+    let mut f_sum = [0.0f64; 2];
     let dt = s.params.dt_s;
     let steps = (duration_s / dt).round() as u64;
     let encoder_every = (s.encoder_sample_period_s / dt).round().max(1.0) as u64;
@@ -148,10 +182,42 @@ fn rig_loop(s: &RigScenario, duration_s: f64, mut recorder: Option<&mut RigRecor
         if k % encoder_every == 0 {
             encoder = s.encoder.read_deg(theta.to_degrees());
         }
+        // Inverse strapdown over each sample interval (Eq. 47: ω = Δθ/Δt): the
+        // gyro reads the angle turned since the last sample over the
+        // interval, the accelerometers the mean specific force, as an IMU's
+        // integrating front end does; a strike inside an interval is not
+        // missed.
+        let alpha = if k == 0 { 0.0 } else { (omega - prev_omega) / dt };
+        prev_omega = omega;
+        let (_, f_now) = planar_reading(theta, omega, alpha, lever, p.gravity_m_per_s2);
+        if k > 0 {
+            f_sum[0] += f_now[0] * dt;
+            f_sum[1] += f_now[1] * dt;
+        }
+        let sampled = s.imu.is_some() && k % imu_every == 0;
+        if let (Some(imu), Some((g_state, a_state))) = (s.imu, imu_state.as_mut())
+            && sampled
+        {
+            let h = imu.sample_period_s;
+            let (w, f) = if k == 0 {
+                planar_reading(theta, omega, 0.0, lever, p.gravity_m_per_s2)
+            } else {
+                ([0.0, 0.0, (theta - theta_at_sample) / h], [f_sum[0] / h, f_sum[1] / h, 0.0])
+            };
+            theta_at_sample = theta;
+            f_sum = [0.0; 2];
+            let gyro = imu.errors.gyro.sample(g_state, w, f, t, h, &mut rng);
+            let accel = imu.errors.accel.sample(a_state, f, f, t, h, &mut rng);
+            theta_imu = imu.filter.update(&mut tilt, gyro[2], accel, p.gravity_m_per_s2, h).to_degrees();
+            gyro_z = gyro[2].to_degrees();
+            accel_xy = [accel[0], accel[1]];
+        }
         trace.t_s.push(t);
         trace.theta_true_deg.push(theta.to_degrees());
         trace.omega_true_deg_per_s.push(omega.to_degrees());
         trace.theta_encoder_deg.push(encoder);
+        trace.theta_imu_deg.push(theta_imu);
+        trace.imu_sampled.push(sampled);
         trace.contact_force_n.push(force);
         if let Some(r) = recorder.as_deref_mut() {
             let held = if rig.is_held() { 1.0 } else { 0.0 };
@@ -160,6 +226,10 @@ fn rig_loop(s: &RigScenario, duration_s: f64, mut recorder: Option<&mut RigRecor
                 theta.to_degrees(),
                 omega.to_degrees(),
                 encoder,
+                theta_imu,
+                gyro_z,
+                accel_xy[0],
+                accel_xy[1],
                 force,
                 force * dt,
                 energy,
@@ -218,7 +288,25 @@ fn analyse_impact(
     let window: Vec<usize> = (k..tr.t_s.len()).filter(|&i| tr.t_s[i] >= rest_from && tr.t_s[i] < rest_to).collect();
     let resting = window.len() as f64 * dt >= 0.5 && window.iter().all(|&i| tr.omega_true_deg_per_s[i].abs() < 1.0);
     let mean = |v: &[f64]| window.iter().map(|&i| v[i]).sum::<f64>() / window.len() as f64;
+    // The IMU after the strike: its worst error until the next event, and
+    // how fast the error falls while the link rests.
+    let has_imu = tr.theta_imu_deg.iter().any(|v| v.is_finite());
+    // Compared where the IMU sampled: between samples its output is held.
+    let until_next: Vec<usize> = (k..tr.t_s.len()).filter(|&i| tr.t_s[i] < rest_to && tr.imu_sampled[i]).collect();
+    let error = |i: usize| tr.theta_imu_deg[i] - tr.theta_true_deg[i];
+    let max_imu_error_deg = has_imu.then(|| until_next.iter().map(|&i| error(i).abs()).fold(0.0, f64::max));
+    let sampled_rest: Vec<usize> = window.iter().copied().filter(|&i| tr.imu_sampled[i]).collect();
+    let post_impact_slope_deg_per_s = (has_imu && resting && sampled_rest.len() > 2).then(|| {
+        let n = sampled_rest.len() as f64;
+        let mt = sampled_rest.iter().map(|&i| tr.t_s[i]).sum::<f64>() / n;
+        let me = sampled_rest.iter().map(|&i| error(i)).sum::<f64>() / n;
+        let sxy: f64 = sampled_rest.iter().map(|&i| (tr.t_s[i] - mt) * (error(i) - me)).sum();
+        let sxx: f64 = sampled_rest.iter().map(|&i| (tr.t_s[i] - mt).powi(2)).sum();
+        sxy / sxx
+    });
     Some(Impact {
+        max_imu_error_deg,
+        post_impact_slope_deg_per_s,
         release_time_s: t_release,
         impact_time_s,
         fall_time_analytic_s,

@@ -50,6 +50,10 @@ pub struct RigSummary {
     pub rest_angle_deg: Option<f64>,
     pub rest_encoder_deg: Option<f64>,
     pub rebound_ratio: Option<f64>,
+    /// With an `[imu]`: the orientation output's worst error after the
+    /// strike, and its slope while resting (seed Table 1).
+    pub max_imu_error_deg: Option<f64>,
+    pub post_impact_slope_deg_per_s: Option<f64>,
     pub steps: u64,
     pub timeseries: String,
     pub plot: String,
@@ -71,8 +75,10 @@ impl RigSummary {
             ("rest_angle_deg", f(self.rest_angle_deg, "°")),
             ("rest_encoder_deg", f(self.rest_encoder_deg, "°")),
             ("rebound_ratio", f(self.rebound_ratio, "")),
+            ("max_imu_error_deg", f(self.max_imu_error_deg, "°")),
+            ("post_impact_slope_deg_per_s", f(self.post_impact_slope_deg_per_s, "°/s")),
         ] {
-            out.push_str(&format!("  {label:<22} {value}\n"));
+            out.push_str(&format!("  {label:<28} {value}\n"));
         }
         out.push_str(&format!(
             "  output                 {}\n",

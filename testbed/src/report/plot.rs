@@ -46,18 +46,31 @@ pub fn cm_position(path: &Path, title: &str, s: &PlotSeries) -> Result<(), Strin
     root.present().map_err(|e| e.to_string())
 }
 
-/// The rig's angle against time, true (red) and encoder (black), as seed
-/// Figs. 4.8–4.9 show the encoder and the IMU.
-pub fn rig_angle(path: &Path, title: &str, t_s: &[f64], true_deg: &[f64], encoder_deg: &[f64]) -> Result<(), String> {
+/// The rig's angle against time, true (red), encoder (black) and IMU (blue,
+/// when there is one), as seed Figs. 4.8–4.9 show the encoder and the IMU.
+pub fn rig_angle(
+    path: &Path,
+    title: &str,
+    t_s: &[f64],
+    true_deg: &[f64],
+    encoder_deg: &[f64],
+    imu_deg: &[f64],
+) -> Result<(), String> {
     let root = SVGBackend::new(path, (900, 420)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let t_max = t_s.last().copied().unwrap_or(1.0).max(1e-9);
-    let all = true_deg.iter().chain(encoder_deg).copied().filter(|v| v.is_finite());
+    let all = true_deg.iter().chain(encoder_deg).chain(imu_deg).copied().filter(|v| v.is_finite());
     let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
     let (lo, hi) = if lo.is_finite() && hi > lo { (lo, hi) } else { (-1.0, 1.0) };
     let pad = 0.05 * (hi - lo);
+    let has_imu = imu_deg.iter().any(|v| v.is_finite());
+    let caption = if has_imu {
+        format!("{title}: IMU (blue), encoder (black) and true (red) link angle")
+    } else {
+        format!("{title}: encoder (black) and true (red) link angle")
+    };
     let mut chart = ChartBuilder::on(&root)
-        .caption(format!("{title}: encoder (black) and true (red) link angle"), ("sans-serif", 16))
+        .caption(caption, ("sans-serif", 16))
         .margin(12)
         .x_label_area_size(36)
         .y_label_area_size(56)
@@ -68,6 +81,9 @@ pub fn rig_angle(path: &Path, title: &str, t_s: &[f64], true_deg: &[f64], encode
     let every = (t_s.len() / 4000).max(1);
     let pts = |v: &[f64]| -> Vec<(f64, f64)> { t_s.iter().zip(v).step_by(every).map(|(t, y)| (*t, *y)).collect() };
     chart.draw_series(LineSeries::new(pts(encoder_deg), BLACK.stroke_width(1))).map_err(|e| e.to_string())?;
+    if has_imu {
+        chart.draw_series(LineSeries::new(pts(imu_deg), BLUE.stroke_width(1))).map_err(|e| e.to_string())?;
+    }
     chart.draw_series(LineSeries::new(pts(true_deg), RED.stroke_width(1))).map_err(|e| e.to_string())?;
     root.present().map_err(|e| e.to_string())
 }

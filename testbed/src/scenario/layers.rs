@@ -215,6 +215,7 @@ layer! {
         imu_mass_kg: f64,
         imu_size_m: Vec<f64>,
         bearing_friction_n_m: f64,
+        hold_move_rate_deg_per_s: f64,
         hole_radius_m: f64,
         pin_radius_m: f64,
         restitution: f64,
@@ -229,6 +230,20 @@ layer! {
         counts_per_rev: i64,
         systematic_error: bool,
         sample_period_s: f64,
+    }
+}
+
+layer! {
+    /// `[imu]`: a virtual IMU on the rig's shelf.
+    ImuLayer {
+        preset: String,
+        sample_period_s: f64,
+        /// Overrides of the preset.
+        gyro_range_deg_per_s: f64,
+        gyro_bandwidth_hz: f64,
+        correction_gain_per_s: f64,
+        max_correction_deg_per_s: f64,
+        accel_trust_fraction: f64,
     }
 }
 
@@ -305,6 +320,7 @@ pub struct ScenarioFile {
     pub disturbances: Vec<DisturbanceLayer>,
     pub rig: Option<Spanned<RigLayer>>,
     pub encoder: Option<Spanned<EncoderLayer>>,
+    pub imu: Option<Spanned<ImuLayer>>,
     #[serde(default)]
     pub events: Vec<EventLayer>,
 }

@@ -136,7 +136,7 @@ impl Resolver<'_> {
                     format!("`{table}` belongs to balance experiments; a pendulum_rig scenario takes [rig], [encoder] and [[events]]"),
                 ));
             }
-            let rig = super::rig::resolve(self.src, f.rig.as_ref(), f.encoder.as_ref(), &f.events)?;
+            let rig = super::rig::resolve(self.src, f.rig.as_ref(), f.encoder.as_ref(), f.imu.as_ref(), &f.events)?;
             return Ok(Scenario {
                 path: self.src.path.clone(),
                 name,

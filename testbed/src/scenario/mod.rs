@@ -13,7 +13,7 @@ mod rig;
 pub use error::{ScenarioError, Source};
 pub use layers::{NoiseName, Truth};
 pub use load::{load, parse};
-pub use rig::{RigAction, RigEvent, RigScenario};
+pub use rig::{RigAction, RigEvent, RigImu, RigScenario};
 
 use std::path::PathBuf;
 

@@ -7,7 +7,8 @@ use models::rig::{Encoder, RigParams, SineError, is_hole};
 use toml::Spanned;
 
 use super::error::{ScenarioError, Source};
-use super::layers::{ActionName, EncoderLayer, EventLayer, RigLayer, value};
+use super::layers::{ActionName, EncoderLayer, EventLayer, ImuLayer, RigLayer, value};
+use models::sensors::imu::{ImuErrors, Preset, TiltFilter};
 
 /// What happens at a scheduled time.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -33,12 +34,23 @@ pub struct RigEvent {
     pub action: RigAction,
 }
 
+/// A virtual IMU on the rig's shelf.
+#[derive(Debug, Clone, Copy)]
+pub struct RigImu {
+    pub preset: Preset,
+    pub errors: ImuErrors,
+    pub sample_period_s: f64,
+    pub filter: TiltFilter,
+}
+
 /// A validated pendulum-rig experiment.
 #[derive(Debug, Clone)]
 pub struct RigScenario {
     pub params: RigParams,
     pub encoder: Encoder,
     pub encoder_sample_period_s: f64,
+    /// `[imu]`, if the scenario mounts one.
+    pub imu: Option<RigImu>,
     /// In time order; a sweep is expanded into its holds.
     pub events: Vec<RigEvent>,
 }
@@ -75,6 +87,7 @@ pub fn resolve(
     src: &Source,
     rig: Option<&Spanned<RigLayer>>,
     encoder: Option<&Spanned<EncoderLayer>>,
+    imu: Option<&Spanned<ImuLayer>>,
     events: &[EventLayer],
 ) -> Result<RigScenario, ScenarioError> {
     let empty = RigLayer::default();
@@ -101,6 +114,7 @@ pub fn resolve(
         imu_mass_kg: value(&r.imu_mass_kg, d.imu_mass_kg),
         imu_size_m: [imu_size[0], imu_size[1], imu_size[2]],
         bearing_friction_n_m: value(&r.bearing_friction_n_m, d.bearing_friction_n_m),
+        hold_move_rate_deg_per_s: value(&r.hold_move_rate_deg_per_s, d.hold_move_rate_deg_per_s),
         hole_radius_m: value(&r.hole_radius_m, d.hole_radius_m),
         pin_radius_m: value(&r.pin_radius_m, d.pin_radius_m),
         restitution: value(&r.restitution, d.restitution),
@@ -141,8 +155,61 @@ pub fn resolve(
         ));
     }
 
+    let imu = match imu {
+        Some(layer) => Some(resolve_imu(src, layer, params.dt_s)?),
+        None => None,
+    };
     let events = schedule(src, events, &params)?;
-    Ok(RigScenario { params, encoder: encoder_model, encoder_sample_period_s, events })
+    Ok(RigScenario { params, encoder: encoder_model, encoder_sample_period_s, imu, events })
+}
+
+fn resolve_imu(src: &Source, layer: &Spanned<ImuLayer>, dt_s: f64) -> Result<RigImu, ScenarioError> {
+    let l = layer.get_ref();
+    let name = value(&l.preset, "3dm-gx1".to_string());
+    let preset = Preset::from_name(&name).ok_or_else(|| {
+        let names: Vec<&str> = Preset::ALL.iter().map(|p| p.name()).collect();
+        err_at(src, span(&l.preset), "preset", format!("no preset `{name}`; allowed: {}", names.join(", ")))
+    })?;
+    let mut errors = preset.errors();
+    let positive = |f: &Option<Spanned<f64>>, field: &str| -> Result<Option<f64>, ScenarioError> {
+        match f {
+            Some(v) if !(v.get_ref().is_finite() && *v.get_ref() > 0.0) => Err(err_at(
+                src,
+                Some(v.span()),
+                field,
+                format!("{} is out of range; allowed: a finite number > 0", v.get_ref()),
+            )),
+            Some(v) => Ok(Some(*v.get_ref())),
+            None => Ok(None),
+        }
+    };
+    if let Some(r) = positive(&l.gyro_range_deg_per_s, "gyro_range_deg_per_s")? {
+        errors.gyro.range = r.to_radians();
+        errors.gyro.quantization_lsb = 2.0 * errors.gyro.range / 65536.0;
+    }
+    if let Some(b) = positive(&l.gyro_bandwidth_hz, "gyro_bandwidth_hz")? {
+        errors.gyro.bandwidth_hz = b;
+    }
+    let d = TiltFilter::default();
+    let filter = TiltFilter {
+        correction_gain_per_s: positive(&l.correction_gain_per_s, "correction_gain_per_s")?
+            .unwrap_or(d.correction_gain_per_s),
+        max_correction_deg_per_s: positive(&l.max_correction_deg_per_s, "max_correction_deg_per_s")?
+            .unwrap_or(d.max_correction_deg_per_s),
+        accel_trust_fraction: positive(&l.accel_trust_fraction, "accel_trust_fraction")?
+            .unwrap_or(d.accel_trust_fraction),
+    };
+    let sample_period_s = value(&l.sample_period_s, 0.01);
+    let ratio = sample_period_s / dt_s;
+    if !(sample_period_s.is_finite() && ratio.round() >= 1.0 && (ratio - ratio.round()).abs() < 1e-9 * ratio) {
+        return Err(err_at(
+            src,
+            span(&l.sample_period_s),
+            "sample_period_s",
+            format!("{sample_period_s} is out of range; allowed: a whole multiple (>= 1) of rig.dt_s ({dt_s})"),
+        ));
+    }
+    Ok(RigImu { preset, errors, sample_period_s, filter })
 }
 
 fn need(src: &Source, e: &EventLayer, f: &Option<Spanned<f64>>, field: &str) -> Result<f64, ScenarioError> {

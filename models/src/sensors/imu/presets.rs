@@ -86,20 +86,24 @@ fn xsens_mti() -> ImuErrors {
     }
 }
 
-/// The MicroStrain 3DM-GX1 of the robot-balance seed, from its datasheet:
-/// ±300 °/s gyros, ±5 g accelerometers, 100 Hz bandwidth, 16-bit converter,
-/// ≈0.7 °/s and ≈4 mg of noise at full bandwidth. Provisional: the
-/// calibration of the on-board attitude output to the seed's static and
-/// impact figures (the virtual-IMU issue) will fix them.
+/// The MicroStrain 3DM-GX1 of the robot-balance seed: ±5 g accelerometers,
+/// 100 Hz bandwidth, 16-bit converter, ≈0.7 °/s and ≈4 mg of noise at full
+/// bandwidth, from its datasheet. The gyro range is calibrated, not the
+/// datasheet's ±300 °/s: the falling link passes 680 °/s, and clipping at
+/// 480 °/s loses the ≈10.9° that the attitude output then shows after the
+/// strike (Table 1: 9.66–12.46°); at 300 °/s it would lose 33°.
 fn gx1() -> ImuErrors {
-    let gyro_range = 300.0 * DEG;
+    let gyro_range = 480.0 * DEG;
     let accel_range = 5.0 * 9.80665;
     let gyro_axis = AxisErrors {
         white_noise_density: 0.07 * DEG,
         bias_instability: Some(BiasInstability { sigma: 0.02 * DEG, period_s: 100.0 }),
         ..Default::default()
     };
-    let accel_axis = AxisErrors { white_noise_density: 4e-3, ..Default::default() };
+    // A ±1.6 % scale mismatch between the x and y accelerometers tilts the
+    // static attitude by 0.016·sin 2θ rad: the 1.85° systematic span the
+    // seed measured over −90…90° (§4.1).
+    let accel_axis = |scale: f64| AxisErrors { white_noise_density: 4e-3, scale_constant: scale, ..Default::default() };
     ImuErrors {
         gyro: TriadErrors {
             axes: [gyro_axis; 3],
@@ -109,7 +113,7 @@ fn gx1() -> ImuErrors {
             ..Default::default()
         },
         accel: TriadErrors {
-            axes: [accel_axis; 3],
+            axes: [accel_axis(0.016), accel_axis(-0.016), accel_axis(0.0)],
             bandwidth_hz: 100.0,
             range: accel_range,
             quantization_lsb: 2.0 * accel_range / 65536.0,

@@ -1,0 +1,52 @@
+//! The virtual 3DM-GX1 on the Rapier rig against the robot-balance seed's
+//! IMU measurements (§4.1): its static noise and systematic error, and the
+//! error after a strike, which comes out of the mechanism (the gyro clipping
+//! as the link falls and strikes, the accelerometer correction bounded).
+
+use closed_loop_tests::load;
+use testbed::cosim::run_rig;
+
+#[test]
+fn static_holds_show_the_seeds_noise_and_systematic_span() {
+    let s = load("static_sweep.toml");
+    let tr = run_rig(s.rig.as_ref().unwrap(), s.duration_s, s.seed, None).unwrap().trace;
+    let (mut means, mut stds) = (Vec::new(), Vec::new());
+    for i in 0..19 {
+        // The last 5 s of each 7-s hold.
+        let (t0, t1) = (7.0 * i as f64 + 2.0, 7.0 * i as f64 + 7.0);
+        let e: Vec<f64> = (0..tr.t_s.len())
+            .filter(|&k| tr.t_s[k] >= t0 && tr.t_s[k] < t1)
+            .map(|k| tr.theta_imu_deg[k] - tr.theta_true_deg[k])
+            .collect();
+        let m = e.iter().sum::<f64>() / e.len() as f64;
+        means.push(m);
+        stds.push((e.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (e.len() - 1) as f64).sqrt());
+    }
+    let mean_std = stds.iter().sum::<f64>() / stds.len() as f64;
+    let span = means.iter().cloned().fold(f64::MIN, f64::max) - means.iter().cloned().fold(f64::MAX, f64::min);
+    // Seed: 0.0315° mean std per step, 1.848° systematic span; ±40 % and ±15 %.
+    assert!((0.019..=0.044).contains(&mean_std), "mean std per step {mean_std}°");
+    assert!((1.57..=2.13).contains(&span), "systematic span {span}°");
+}
+
+#[test]
+fn the_strike_leaves_the_error_table_1_reports() {
+    let s = load("impact_at_0deg.toml");
+    let i = run_rig(s.rig.as_ref().unwrap(), s.duration_s, s.seed, None).unwrap().impact.unwrap();
+    let max = i.max_imu_error_deg.unwrap();
+    let slope = i.post_impact_slope_deg_per_s.unwrap();
+    // Table 1: maximum IMU error 9.66–12.46°, slope at rest −0.79…−1.08 °/s.
+    assert!((9.66..=12.46).contains(&max), "max IMU error {max}°");
+    assert!((-1.08..=-0.79).contains(&slope), "slope at rest {slope} °/s");
+}
+
+#[test]
+fn an_ideal_imu_shows_no_post_impact_error() {
+    // The same strike with the ideal preset: the error is the mechanism's.
+    let text = std::fs::read_to_string(closed_loop_tests::scenario_path("impact_at_0deg.toml"))
+        .unwrap()
+        .replace("preset = \"3dm-gx1\"", "preset = \"ideal\"");
+    let s = testbed::scenario::parse(std::path::Path::new("ideal.toml"), &text).unwrap();
+    let i = run_rig(s.rig.as_ref().unwrap(), s.duration_s, s.seed, None).unwrap().impact.unwrap();
+    assert!(i.max_imu_error_deg.unwrap() < 1.0, "{:?}", i.max_imu_error_deg);
+}

@@ -50,3 +50,18 @@ fn an_ideal_imu_shows_no_post_impact_error() {
     let i = run_rig(s.rig.as_ref().unwrap(), s.duration_s, s.seed, None).unwrap().impact.unwrap();
     assert!(i.max_imu_error_deg.unwrap() < 1.0, "{:?}", i.max_imu_error_deg);
 }
+
+#[test]
+fn a_scenario_overrides_any_field_of_the_preset() {
+    // Clip the gyros at the datasheet's ±300 °/s instead of the calibrated
+    // 480: the strike loses far more.
+    let text = std::fs::read_to_string(closed_loop_tests::scenario_path("impact_at_0deg.toml")).unwrap().replacen(
+        "[[events]]",
+        "[imu.gyro]\nrange = 5.235987755982989\n\n[[events]]",
+        1,
+    );
+    let s = testbed::scenario::parse(std::path::Path::new("override.toml"), &text).unwrap();
+    assert!((s.rig.as_ref().unwrap().imu.unwrap().errors.gyro.range - 300f64.to_radians()).abs() < 1e-12);
+    let i = run_rig(s.rig.as_ref().unwrap(), s.duration_s, s.seed, None).unwrap().impact.unwrap();
+    assert!(i.max_imu_error_deg.unwrap() > 25.0, "{:?}", i.max_imu_error_deg);
+}

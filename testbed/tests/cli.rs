@@ -367,3 +367,27 @@ fn an_unstable_run_stops_naming_time_and_cause_and_keeps_the_csv() {
     assert!(csv.lines().count() > 3, "the rows up to the failure are kept");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn imu_presets_and_their_overrides_are_checked() {
+    refused(
+        "imu-preset",
+        &format!("{RIG_HEAD}[imu]\npreset = \"mpu-6050\"\n"),
+        &["scenario.toml:5:10", "imu.preset", "no preset `mpu-6050`", "xsens-mti, 3dm-gx1, ideal"],
+    );
+    refused(
+        "imu-density",
+        &format!("{RIG_HEAD}[imu]\npreset = \"xsens-mti\"\n[imu.gyro]\nwhite_noise_density = -1e-3\n"),
+        &["scenario.toml:7:23", "imu.gyro.white_noise_density", "out of range", ">= 0"],
+    );
+    refused(
+        "imu-axes",
+        &format!("{RIG_HEAD}[imu]\n[imu.accel]\nbias_constant = [0.1, 0.2]\n"),
+        &["scenario.toml:6:17", "imu.accel.bias_constant", "an array of 3 numbers"],
+    );
+    refused(
+        "imu-period",
+        &format!("{RIG_HEAD}[imu]\n[imu.accel]\nbias_instability_period_s = 0.0\n"),
+        &["imu.accel", "bias_instability_period_s", "out of range"],
+    );
+}

@@ -233,6 +233,76 @@ layer! {
     }
 }
 
+/// One number for all three axes, or one per axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PerAxis {
+    All(f64),
+    Each([f64; 3]),
+}
+
+impl<'de> Deserialize<'de> for PerAxis {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = PerAxis;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number for all three axes, or an array of 3 numbers [x, y, z]")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<PerAxis, E> {
+                Ok(PerAxis::All(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<PerAxis, E> {
+                Ok(PerAxis::All(v as f64))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<PerAxis, A::Error> {
+                let mut v = Vec::new();
+                while let Some(x) = seq.next_element::<f64>()? {
+                    v.push(x);
+                }
+                match v.as_slice() {
+                    [x, y, z] => Ok(PerAxis::Each([*x, *y, *z])),
+                    _ => Err(serde::de::Error::invalid_length(v.len(), &self)),
+                }
+            }
+        }
+        d.deserialize_any(Visitor)
+    }
+}
+
+impl PerAxis {
+    pub fn values(self) -> [f64; 3] {
+        match self {
+            PerAxis::All(v) => [v; 3],
+            PerAxis::Each(v) => v,
+        }
+    }
+}
+
+layer! {
+    /// `[imu.gyro]`, `[imu.accel]`: overrides of any field of the preset's
+    /// error model (Eq. 48–55), in SI units (rad/s for gyros, m/s² for
+    /// accelerometers).
+    TriadLayer {
+        white_noise_density: PerAxis,
+        bias_constant: PerAxis,
+        bias_random_constant_sigma: PerAxis,
+        bias_random_walk_per_sqrt_s: PerAxis,
+        bias_instability_sigma: PerAxis,
+        bias_instability_period_s: PerAxis,
+        bias_gauss_markov_sigma: PerAxis,
+        bias_gauss_markov_tau_s: PerAxis,
+        scale_constant: PerAxis,
+        scale_random_constant_sigma: PerAxis,
+        scale_random_walk_per_sqrt_s: PerAxis,
+        scale_gauss_markov_sigma: PerAxis,
+        scale_gauss_markov_tau_s: PerAxis,
+        misalignment_rad: [f64; 6],
+        bandwidth_hz: f64,
+        range: f64,
+        quantization_lsb: f64,
+    }
+}
+
 layer! {
     /// `[imu]`: a virtual IMU on the rig's shelf.
     ImuLayer {
@@ -244,6 +314,8 @@ layer! {
         correction_gain_per_s: f64,
         max_correction_deg_per_s: f64,
         accel_trust_fraction: f64,
+        gyro: TriadLayer,
+        accel: TriadLayer,
     }
 }
 

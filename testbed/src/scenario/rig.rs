@@ -7,8 +7,8 @@ use models::rig::{Encoder, RigParams, SineError, is_hole};
 use toml::Spanned;
 
 use super::error::{ScenarioError, Source};
-use super::layers::{ActionName, EncoderLayer, EventLayer, ImuLayer, RigLayer, value};
-use models::sensors::imu::{ImuErrors, Preset, TiltFilter};
+use super::layers::{ActionName, EncoderLayer, EventLayer, ImuLayer, RigLayer, TriadLayer, value};
+use models::sensors::imu::{BiasInstability, GaussMarkov, ImuErrors, Preset, TiltFilter, TriadErrors};
 
 /// What happens at a scheduled time.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -190,6 +190,16 @@ fn resolve_imu(src: &Source, layer: &Spanned<ImuLayer>, dt_s: f64) -> Result<Rig
     if let Some(b) = positive(&l.gyro_bandwidth_hz, "gyro_bandwidth_hz")? {
         errors.gyro.bandwidth_hz = b;
     }
+    for (triad, over, name) in [(&mut errors.gyro, &l.gyro, "gyro"), (&mut errors.accel, &l.accel, "accel")] {
+        if let Some(o) = over {
+            overlay_triad(triad, o.get_ref());
+            triad.validate().map_err(|e| {
+                let field = e.field;
+                let span = o.get_ref().span_of(field).or(Some(o.span()));
+                err_at(src, span, field, format!("imu.{name}: {} is out of range; allowed: {}", e.value, e.allowed))
+            })?;
+        }
+    }
     let d = TiltFilter::default();
     let filter = TiltFilter {
         correction_gain_per_s: positive(&l.correction_gain_per_s, "correction_gain_per_s")?
@@ -210,6 +220,64 @@ fn resolve_imu(src: &Source, layer: &Spanned<ImuLayer>, dt_s: f64) -> Result<Rig
         ));
     }
     Ok(RigImu { preset, errors, sample_period_s, filter })
+}
+
+/// Replaces every field `o` sets.
+fn overlay_triad(t: &mut TriadErrors, o: &TriadLayer) {
+    let get = |f: &Option<Spanned<super::layers::PerAxis>>| f.as_ref().map(|v| v.get_ref().values());
+    for i in 0..3 {
+        let a = &mut t.axes[i];
+        if let Some(v) = get(&o.white_noise_density) {
+            a.white_noise_density = v[i];
+        }
+        if let Some(v) = get(&o.bias_constant) {
+            a.bias_constant = v[i];
+        }
+        if let Some(v) = get(&o.bias_random_constant_sigma) {
+            a.bias_random_constant_sigma = v[i];
+        }
+        if let Some(v) = get(&o.bias_random_walk_per_sqrt_s) {
+            a.bias_random_walk_per_sqrt_s = v[i];
+        }
+        if let Some(v) = get(&o.scale_constant) {
+            a.scale_constant = v[i];
+        }
+        if let Some(v) = get(&o.scale_random_constant_sigma) {
+            a.scale_random_constant_sigma = v[i];
+        }
+        if let Some(v) = get(&o.scale_random_walk_per_sqrt_s) {
+            a.scale_random_walk_per_sqrt_s = v[i];
+        }
+        // A process is on when either of its two numbers is given; the other
+        // keeps the preset's (or a neutral default).
+        if o.bias_instability_sigma.is_some() || o.bias_instability_period_s.is_some() {
+            let d = a.bias_instability.unwrap_or(BiasInstability { sigma: 0.0, period_s: 1.0 });
+            a.bias_instability = Some(BiasInstability {
+                sigma: get(&o.bias_instability_sigma).map_or(d.sigma, |v| v[i]),
+                period_s: get(&o.bias_instability_period_s).map_or(d.period_s, |v| v[i]),
+            });
+        }
+        if o.bias_gauss_markov_sigma.is_some() || o.bias_gauss_markov_tau_s.is_some() {
+            let d = a.bias_gauss_markov.unwrap_or(GaussMarkov { sigma: 0.0, tau_s: 1.0 });
+            a.bias_gauss_markov = Some(GaussMarkov {
+                sigma: get(&o.bias_gauss_markov_sigma).map_or(d.sigma, |v| v[i]),
+                tau_s: get(&o.bias_gauss_markov_tau_s).map_or(d.tau_s, |v| v[i]),
+            });
+        }
+        if o.scale_gauss_markov_sigma.is_some() || o.scale_gauss_markov_tau_s.is_some() {
+            let d = a.scale_gauss_markov.unwrap_or(GaussMarkov { sigma: 0.0, tau_s: 1.0 });
+            a.scale_gauss_markov = Some(GaussMarkov {
+                sigma: get(&o.scale_gauss_markov_sigma).map_or(d.sigma, |v| v[i]),
+                tau_s: get(&o.scale_gauss_markov_tau_s).map_or(d.tau_s, |v| v[i]),
+            });
+        }
+    }
+    if let Some(m) = &o.misalignment_rad {
+        t.misalignment_rad = *m.get_ref();
+    }
+    t.bandwidth_hz = value(&o.bandwidth_hz, t.bandwidth_hz);
+    t.range = value(&o.range, t.range);
+    t.quantization_lsb = value(&o.quantization_lsb, t.quantization_lsb);
 }
 
 fn need(src: &Source, e: &EventLayer, f: &Option<Spanned<f64>>, field: &str) -> Result<f64, ScenarioError> {

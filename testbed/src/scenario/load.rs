@@ -119,6 +119,19 @@ impl Resolver<'_> {
                 format!("{plot_window_s} is out of range; allowed: a finite number > 0"),
             ));
         }
+        let common = Scenario {
+            path: self.src.path.clone(),
+            name,
+            description: f.description.clone(),
+            seed: seed as u64,
+            trials: trials as u32,
+            duration_s,
+            rms_window_s: [rms_start_s, rms_end_s],
+            plot_window_s,
+            has_variants: false,
+            variants: Vec::new(),
+            rig: None,
+        };
         let experiment = value(&f.experiment, ExperimentName::Balance);
         if experiment == ExperimentName::PendulumRig {
             let balance_tables = [
@@ -137,19 +150,9 @@ impl Resolver<'_> {
                 ));
             }
             let rig = super::rig::resolve(self.src, f.rig.as_ref(), f.encoder.as_ref(), f.imu.as_ref(), &f.events)?;
-            return Ok(Scenario {
-                path: self.src.path.clone(),
-                name,
-                description: f.description.clone(),
-                seed: seed as u64,
-                trials: trials as u32,
-                duration_s,
-                rms_window_s: [rms_start_s, rms_end_s],
-                plot_window_s: value(&f.plot_window_s, duration_s),
-                has_variants: false,
-                variants: Vec::new(),
-                rig: Some(rig),
-            });
+            // A rig run is plotted whole unless told otherwise.
+            let plot_window_s = value(&f.plot_window_s, duration_s);
+            return Ok(Scenario { plot_window_s, has_variants: false, variants: Vec::new(), rig: Some(rig), ..common });
         }
         if let Some(table) =
             [("rig", f.rig.is_some()), ("encoder", f.encoder.is_some()), ("events", !f.events.is_empty())]
@@ -207,19 +210,7 @@ impl Resolver<'_> {
                 )?);
             }
         }
-        Ok(Scenario {
-            path: self.src.path.clone(),
-            name,
-            description: f.description.clone(),
-            seed: seed as u64,
-            trials: trials as u32,
-            duration_s,
-            rms_window_s: [rms_start_s, rms_end_s],
-            plot_window_s,
-            has_variants: !f.variants.is_empty(),
-            variants,
-            rig: None,
-        })
+        Ok(Scenario { has_variants: !f.variants.is_empty(), variants, ..common })
     }
 
     fn seed_rms(&self, f: &Option<Spanned<f64>>) -> Result<Option<f64>, ScenarioError> {

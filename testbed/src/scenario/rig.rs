@@ -3,6 +3,7 @@
 
 use std::ops::Range;
 
+use controllers::config::samples_per_control;
 use models::rig::{Encoder, RigParams, SineError, is_hole};
 use toml::Spanned;
 
@@ -142,8 +143,7 @@ pub fn resolve(
         systematic: value(&en.systematic_error, true).then_some(SineError::SEED),
     };
     let encoder_sample_period_s = value(&en.sample_period_s, 0.01);
-    let ratio = encoder_sample_period_s / params.dt_s;
-    if !(encoder_sample_period_s.is_finite() && ratio.round() >= 1.0 && (ratio - ratio.round()).abs() < 1e-9 * ratio) {
+    if samples_per_control(encoder_sample_period_s, params.dt_s).is_none() {
         return Err(err_at(
             src,
             span(&en.sample_period_s),
@@ -210,8 +210,7 @@ fn resolve_imu(src: &Source, layer: &Spanned<ImuLayer>, dt_s: f64) -> Result<Rig
             .unwrap_or(d.accel_trust_fraction),
     };
     let sample_period_s = value(&l.sample_period_s, 0.01);
-    let ratio = sample_period_s / dt_s;
-    if !(sample_period_s.is_finite() && ratio.round() >= 1.0 && (ratio - ratio.round()).abs() < 1e-9 * ratio) {
+    if samples_per_control(sample_period_s, dt_s).is_none() {
         return Err(err_at(
             src,
             span(&l.sample_period_s),

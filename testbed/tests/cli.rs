@@ -391,3 +391,14 @@ fn imu_presets_and_their_overrides_are_checked() {
         &["imu.accel", "bias_instability_period_s", "out of range"],
     );
 }
+
+#[test]
+fn a_run_too_long_to_record_is_refused_up_front() {
+    refused("too-long", "name = \"x\"\nduration_s = 1e308\n", &["plant.dt_s", "steps; allowed: at most 1e8 steps"]);
+    refused(
+        "too-fine",
+        "name = \"x\"\n[plant]\ndt_s = 1e-12\n",
+        &["scenario.toml:3:8", "plant.dt_s", "at most 1e8 steps"],
+    );
+    refused("rig-too-long", &format!("{RIG_HEAD}[rig]\ndt_s = 1e-9\n"), &["rig.dt_s", "at most 1e8 steps"]);
+}

@@ -149,7 +149,14 @@ impl Resolver<'_> {
                     format!("`{table}` belongs to balance experiments; a pendulum_rig scenario takes [rig], [encoder] and [[events]]"),
                 ));
             }
-            let rig = super::rig::resolve(self.src, f.rig.as_ref(), f.encoder.as_ref(), f.imu.as_ref(), &f.events)?;
+            let rig = super::rig::resolve(
+                self.src,
+                f.rig.as_ref(),
+                f.encoder.as_ref(),
+                f.imu.as_ref(),
+                &f.events,
+                duration_s,
+            )?;
             // A rig run is plotted whole unless told otherwise.
             let plot_window_s = value(&f.plot_window_s, duration_s);
             return Ok(Scenario { plot_window_s, has_variants: false, variants: Vec::new(), rig: Some(rig), ..common });
@@ -252,6 +259,8 @@ impl Resolver<'_> {
             dt_s: value(&p.dt_s, d.dt_s),
         };
         plant.validate().map_err(|e| self.param(&plant_site, e))?;
+        let duration_s = value(&file.duration_s, 100.0);
+        check_steps(duration_s, plant.dt_s).map_err(|m| self.at_site(&plant_site, "dt_s", m))?;
         let initial_state =
             BalanceState::new(value(&p.x_cm_0_m, 0.1), value(&p.x_cm_dot_0_m_per_s, 0.0), value(&p.x_zmp_0_m, 0.0));
         // The plants check the initial state on construction; build one here
@@ -521,6 +530,19 @@ struct Layers<'l> {
     sensor: &'l SensorLayer,
     estimator: &'l EstimatorLayer,
     controller: &'l ControllerLayer,
+}
+
+/// A run records every step; keep it to a size a machine can hold.
+pub(super) const MAX_STEPS: f64 = 1e8;
+
+pub(super) fn check_steps(duration_s: f64, dt_s: f64) -> Result<(), String> {
+    let steps = duration_s / dt_s;
+    if steps > MAX_STEPS {
+        return Err(format!(
+            "{duration_s:e} s at dt_s = {dt_s:e} s is {steps:.3e} steps; allowed: at most {MAX_STEPS:e} steps (raise dt_s or shorten duration_s)"
+        ));
+    }
+    Ok(())
 }
 
 fn span<T>(f: &Option<Spanned<T>>) -> Option<Range<usize>> {

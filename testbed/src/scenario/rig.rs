@@ -90,6 +90,7 @@ pub fn resolve(
     encoder: Option<&Spanned<EncoderLayer>>,
     imu: Option<&Spanned<ImuLayer>>,
     events: &[EventLayer],
+    duration_s: f64,
 ) -> Result<RigScenario, ScenarioError> {
     let empty = RigLayer::default();
     let r = rig.map_or(&empty, |s| s.get_ref());
@@ -126,6 +127,8 @@ pub fn resolve(
         let field_span = r.span_of(e.field).or(fallback);
         err_at(src, field_span, e.field, format!("{} is out of range; allowed: {}", e.value, e.allowed))
     })?;
+    super::load::check_steps(duration_s, params.dt_s)
+        .map_err(|m| err_at(src, r.span_of("dt_s").or(rig.map(|s| s.span())), "dt_s", m))?;
 
     let empty_enc = EncoderLayer::default();
     let en = encoder.map_or(&empty_enc, |s| s.get_ref());

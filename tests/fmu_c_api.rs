@@ -154,6 +154,10 @@ fn bad_parameter_values_are_refused_before_initialization() {
         let mass = [lib.vr("mass_kg")];
         assert_eq!(lib.binding.fmi2SetReal(c, mass.as_ptr(), 1, [-100.0].as_ptr()), ERROR);
         logged(&cb, "out of range");
+        let sp = [lib.vr("sample_period_s")];
+        assert_eq!(lib.binding.fmi2SetReal(c, sp.as_ptr(), 1, [1e-9].as_ptr()), ERROR);
+        let line = logged(&cb, "allowed: [1e-6, inf]");
+        assert!(line.message.len() < 200, "{}", line.message);
         let mode = [lib.vr("estimator")];
         assert_eq!(lib.binding.fmi2SetInteger(c, mode.as_ptr(), 1, [7].as_ptr()), ERROR);
         logged(&cb, "is not a EstimatorKind");
@@ -201,6 +205,16 @@ fn do_step_with_a_bad_step_or_time_is_refused() {
         }
         assert_eq!(lib.binding.fmi2DoStep(c, 0.5, 0.01, 1), ERROR);
         logged(&cb, "but the FMU is at t = 0");
+        // A step spanning more samples than one call may take is refused, not
+        // run for hours.
+        assert_eq!(lib.binding.fmi2DoStep(c, 0.0, 1e300, 1), ERROR);
+        logged(&cb, "samples; allowed: at most");
+        // The model refused that step: the instance is in the error state and
+        // starts again from a reset.
+        assert_eq!(lib.binding.fmi2Reset(c), OK);
+        assert_eq!(lib.binding.fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
+        assert_eq!(lib.binding.fmi2EnterInitializationMode(c), OK);
+        assert_eq!(lib.binding.fmi2ExitInitializationMode(c), OK);
         assert_eq!(lib.binding.fmi2DoStep(c, 0.0, 0.01, 1), OK, "a good step still works");
         let mut t = 0.0;
         assert_eq!(lib.binding.fmi2GetRealStatus(c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut t), OK);

@@ -131,7 +131,7 @@ impl BalanceControllerConfig {
         check(C, "mass_kg", m.mass_kg, m.mass_kg > 0.0, "> 0")?;
         check(C, "vertical_force_n", m.vertical_force_n, m.vertical_force_n > 0.0, "> 0")?;
         check(C, "z_cm_m", m.z_cm_m, m.z_cm_m > 0.0, "> 0")?;
-        check(C, "sample_period_s", m.dt_s, m.dt_s > 0.0, "> 0")?;
+        check(C, "sample_period_s", m.dt_s, m.dt_s >= 1e-6, ">= 1e-6 s")?;
         check(C, "control_period_s", self.control_period_s, self.control_period_s > 0.0, "> 0")?;
         if samples_per_control(self.control_period_s, m.dt_s).is_none() {
             return Err(ConfigError::Range {

@@ -38,7 +38,15 @@ pub enum StepError {
     TimeMismatch { expected: f64, got: f64 },
     #[error("measurement {field} = {value} is not finite")]
     NonFiniteInput { field: &'static str, value: f64 },
+    #[error(
+        "communication step h = {h_s} s spans {samples:.3e} samples; allowed: at most {MAX_SAMPLES_PER_STEP:e} per step"
+    )]
+    TooManySamples { h_s: f64, samples: f64 },
 }
+
+/// The most samples one `do_step` may take: a bound on the time one call
+/// can spend.
+pub const MAX_SAMPLES_PER_STEP: f64 = 1e7;
 
 /// The estimator and the PD→ZMP→P law on a sample clock.
 ///
@@ -152,6 +160,9 @@ impl BalanceController {
             return Err(StepError::TimeMismatch { expected: self.time_s, got: t_s });
         }
         let dt = self.config.model.dt_s;
+        if h_s / dt > MAX_SAMPLES_PER_STEP {
+            return Err(StepError::TooManySamples { h_s, samples: h_s / dt });
+        }
         // Sample instants are k·dt; a master that accumulates t += h drifts
         // from them by rounding, ~1e-11 s after 1e4 steps. Instants within
         // eps of the step's end count as reached, and a clock that lands

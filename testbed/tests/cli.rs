@@ -71,7 +71,7 @@ fn non_positive_or_nan_dt() {
         refused(
             &format!("dt-{i}"),
             &format!("name = \"x\"\n[plant]\ndt_s = {dt}\n"),
-            &["scenario.toml:3:8", "plant.dt_s", "allowed: a finite number > 0"],
+            &["scenario.toml:3:8", "plant.dt_s", "allowed: 0 < dt_s <= 1 s"],
         );
     }
 }
@@ -99,7 +99,7 @@ fn negative_mass_in_a_variant() {
     refused(
         "negative-mass",
         "name = \"x\"\n[[variants]]\nname = \"a\"\n[[variants]]\nname = \"b\"\n[variants.plant]\nmass_kg = -100.0\n",
-        &["scenario.toml:7:11", "variants[1].plant.mass_kg", "allowed: a finite number > 0"],
+        &["scenario.toml:7:11", "variants[1].plant.mass_kg", "allowed: 0 < mass_kg <= 1e6"],
     );
 }
 
@@ -401,4 +401,32 @@ fn a_run_too_long_to_record_is_refused_up_front() {
         &["scenario.toml:3:8", "plant.dt_s", "at most 1e8 steps"],
     );
     refused("rig-too-long", &format!("{RIG_HEAD}[rig]\ndt_s = 1e-9\n"), &["rig.dt_s", "at most 1e8 steps"]);
+}
+
+#[test]
+fn absurd_sizes_are_refused_with_readable_numbers() {
+    refused(
+        "huge-link",
+        "name = \"x\"\n[plant]\nlink_length_m = 1e300\n",
+        &["scenario.toml:3:17", "plant.link_length_m", "1e300 is out of range", "<= 1000"],
+    );
+    let dir = scratch("trials");
+    let path = write(&dir, "name = \"x\"\nduration_s = 1.0\n");
+    let out = testbed(&["compare", path.to_str().unwrap(), "--trials", "1000000"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("allowed: 1 ..= 100000"));
+}
+
+#[test]
+fn a_folder_that_is_not_a_run_is_never_removed() {
+    let dir = scratch("not-a-run");
+    let path = write(&dir, "name = \"x\"\nduration_s = 1.0\n");
+    let out_dir = dir.join("runs");
+    std::fs::create_dir_all(out_dir.join("x")).unwrap();
+    std::fs::write(out_dir.join("x").join("notes.txt"), "precious").unwrap();
+    let out = testbed(&["run", path.to_str().unwrap(), "--out", out_dir.to_str().unwrap(), "--overwrite"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("is not a run folder"));
+    assert_eq!(std::fs::read_to_string(out_dir.join("x").join("notes.txt")).unwrap(), "precious");
+    let _ = std::fs::remove_dir_all(&dir);
 }

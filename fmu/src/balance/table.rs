@@ -189,7 +189,7 @@ static TABLE: [Variable<M>; 40] = [
     param(
         "sample_period_s",
         "s",
-        POSITIVE,
+        Some(1e-6),
         "Measurement sample period (the seed's dt)",
         |m| m.params.sample_period_s,
         |m, v| m.params.sample_period_s = v,
@@ -197,7 +197,7 @@ static TABLE: [Variable<M>; 40] = [
     param(
         "control_period_s",
         "s",
-        POSITIVE,
+        Some(1e-6),
         "Command hold, a whole multiple of sample_period_s (the seed's control dt)",
         |m| m.params.control_period_s,
         |m, v| m.params.control_period_s = v,

@@ -192,8 +192,8 @@ impl<M: Fmi2Model> Inner<M> {
                 return Err(format!(
                     "{call}: `{}` = {value} is out of range; allowed: [{}, {}]",
                     v.name,
-                    min.map_or("-inf".into(), |m| m.to_string()),
-                    max.map_or("inf".into(), |m| m.to_string())
+                    min.map_or("-inf".into(), |m| format!("{m:e}")),
+                    max.map_or("inf".into(), |m| format!("{m:e}"))
                 ));
             }
             setters.push((set, value));

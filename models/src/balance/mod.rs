@@ -74,12 +74,12 @@ impl Default for PendulumParams {
 impl PendulumParams {
     /// Checks every constant against its physical range.
     pub fn validate(&self) -> Result<(), ParamError> {
-        params::positive("mass_kg", self.mass_kg)?;
-        params::positive("link_length_m", self.link_length_m)?;
-        params::positive("z_cm_m", self.z_cm_m)?;
+        params::positive_at_most("mass_kg", self.mass_kg, 1e6, "0 < mass_kg <= 1e6")?;
+        params::positive_at_most("link_length_m", self.link_length_m, 1e3, "0 < link_length_m <= 1000")?;
+        params::positive_at_most("z_cm_m", self.z_cm_m, 1e3, "0 < z_cm_m <= 1000")?;
         params::positive("vertical_force_n", self.vertical_force_n)?;
         params::non_negative("gravity_m_per_s2", self.gravity_m_per_s2)?;
-        params::positive("dt_s", self.dt_s)?;
+        params::positive_at_most("dt_s", self.dt_s, 1.0, "0 < dt_s <= 1 s")?;
         Ok(())
     }
 

@@ -26,8 +26,8 @@ pub fn compare(scenario: &Scenario, opts: &CompareOptions) -> Result<CompareRepo
         )));
     }
     let trials = opts.trials.unwrap_or(scenario.trials);
-    if trials == 0 {
-        return Err(CommandError::Usage("--trials must be at least 1".into()));
+    if !(1..=100_000).contains(&trials) {
+        return Err(CommandError::Usage(format!("--trials {trials} is out of range; allowed: 1 ..= 100000")));
     }
     let seed = opts.seed.unwrap_or(scenario.seed);
     let mut controllers = Controllers::new(opts.controller_fmu.clone());

@@ -38,24 +38,41 @@ impl Default for RunOptions {
     }
 }
 
+/// Whether `dir` holds a run this tool wrote: a `summary.json` in it or in
+/// one of its variant folders.
+fn is_run_folder(dir: &Path) -> bool {
+    if dir.join("summary.json").is_file() {
+        return true;
+    }
+    std::fs::read_dir(dir)
+        .map(|entries| entries.flatten().any(|e| e.path().join("summary.json").is_file()))
+        .unwrap_or(false)
+}
+
 /// Makes `dir` an empty folder. An existing non-empty folder is never mixed
-/// with a new run: it is refused, or with `overwrite` removed first.
+/// with a new run: it is refused, or, if it holds a previous run and
+/// `overwrite` is given, removed first. A folder that is not a run is never
+/// removed.
 fn fresh_dir(dir: &Path, overwrite: bool) -> Result<(), CommandError> {
     let occupied = dir.exists() && (!dir.is_dir() || std::fs::read_dir(dir).map_or(true, |mut d| d.next().is_some()));
     if occupied {
+        if !dir.is_dir() || !is_run_folder(dir) {
+            return Err(CommandError::Usage(format!(
+                "{} exists and is not a run folder of this tool; choose another --out DIR (nothing was removed)",
+                dir.display()
+            )));
+        }
         if !overwrite {
             return Err(CommandError::Usage(format!(
                 "{} already holds a run; pass --overwrite to replace it, or --out DIR to write elsewhere",
                 dir.display()
             )));
         }
-        let removed = if dir.is_dir() { std::fs::remove_dir_all(dir) } else { std::fs::remove_file(dir) };
-        removed.map_err(|e| CommandError::Run(format!("cannot clear {}: {e}", dir.display())))?;
+        std::fs::remove_dir_all(dir).map_err(|e| CommandError::Run(format!("cannot clear {}: {e}", dir.display())))?;
     }
     std::fs::create_dir_all(dir).map_err(|e| CommandError::Run(format!("cannot create {}: {e}", dir.display())))
 }
 
-/// Runs a pendulum-rig scenario into `<out>/<name>/`.
 pub fn run_rig_scenario(scenario: &Scenario, opts: &RunOptions) -> Result<RigSummary, CommandError> {
     let rig = scenario.rig.as_ref().ok_or_else(|| CommandError::Usage("not a pendulum_rig scenario".into()))?;
     if opts.variant.is_some() || opts.controller_fmu.is_some() {

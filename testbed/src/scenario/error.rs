@@ -34,6 +34,12 @@ impl fmt::Display for ScenarioError {
 
 impl std::error::Error for ScenarioError {}
 
+/// A number as an error message shows it: plain when readable, in
+/// scientific notation when very large or very small.
+pub fn show(v: f64) -> String {
+    if v == 0.0 || (1e-4..1e15).contains(&v.abs()) || !v.is_finite() { v.to_string() } else { format!("{v:e}") }
+}
+
 /// The source text of a scenario, for turning byte spans into positions.
 #[derive(Debug, Clone)]
 pub struct Source {

@@ -11,7 +11,7 @@ use models::{BalanceState, BearParams, Disturbance, ParamError, PendulumParams};
 use nalgebra::Vector3;
 use toml::Spanned;
 
-use super::error::{ScenarioError, Source};
+use super::error::{ScenarioError, Source, show};
 use super::layers::{
     ControllerLayer, DisturbanceLayer, DisturbanceName, EstimatorLayer, EstimatorName, ExperimentName, NoiseName,
     OdometryLayer, PlantLayer, ScenarioFile, SensorLayer, Truth, value,
@@ -68,7 +68,7 @@ impl Resolver<'_> {
     }
 
     fn param(&self, site: &Site, e: ParamError) -> ScenarioError {
-        self.at_site(site, e.field, format!("{} is out of range; allowed: {}", e.value, e.allowed))
+        self.at_site(site, e.field, format!("{} is out of range; allowed: {}", show(e.value), e.allowed))
     }
 
     fn scenario(&self, f: &ScenarioFile) -> Result<Scenario, ScenarioError> {
@@ -361,9 +361,21 @@ impl Resolver<'_> {
                     ParamGroup::Controller => &controller_site,
                     ParamGroup::Estimator => &estimator_site,
                 };
-                let mut message = format!("{value} is out of range; allowed: {allowed}");
+                let mut message = format!("{} is out of range; allowed: {allowed}", show(value));
                 if field == "control_period_s" {
                     message.push_str(&format!(" ({sample_period_s} s)"));
+                    // A default period against a sample period that was set:
+                    // point at what the user wrote.
+                    if c.span_of(field).is_none() {
+                        let written = c.span_of("sample_period_s").or_else(|| p.span_of("dt_s"));
+                        if let Some(span) = written {
+                            message = format!(
+                                "the default control_period_s = {value} s does not fit the sample period set here; allowed: {allowed} ({sample_period_s} s)"
+                            );
+                            let path = self.src.key_path_at(span.start);
+                            return self.src.error(Some(span), path, message);
+                        }
+                    }
                 }
                 self.at_site(site, field, message)
             }

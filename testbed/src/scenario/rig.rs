@@ -125,7 +125,12 @@ pub fn resolve(
     params.validate().map_err(|e| {
         let fallback = rig.map(|s| s.span());
         let field_span = r.span_of(e.field).or(fallback);
-        err_at(src, field_span, e.field, format!("{} is out of range; allowed: {}", e.value, e.allowed))
+        err_at(
+            src,
+            field_span,
+            e.field,
+            format!("{} is out of range; allowed: {}", super::error::show(e.value), e.allowed),
+        )
     })?;
     super::load::check_steps(duration_s, params.dt_s)
         .map_err(|m| err_at(src, r.span_of("dt_s").or(rig.map(|s| s.span())), "dt_s", m))?;

@@ -37,6 +37,11 @@ pub fn finite(field: &'static str, value: f64) -> Result<f64, ParamError> {
     if value.is_finite() { Ok(value) } else { Err(ParamError { field, value, allowed: "a finite number" }) }
 }
 
+/// Requires a finite value in `(0, max]`.
+pub fn positive_at_most(field: &'static str, value: f64, max: f64, allowed: &'static str) -> Result<f64, ParamError> {
+    if value.is_finite() && value > 0.0 && value <= max { Ok(value) } else { Err(ParamError { field, value, allowed }) }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -51,9 +56,4 @@ mod tests {
         assert_eq!(non_negative("s", 0.0), Ok(0.0));
         assert!(finite("x", f64::INFINITY).is_err());
     }
-}
-
-/// Requires a finite value in `(0, max]`.
-pub fn positive_at_most(field: &'static str, value: f64, max: f64, allowed: &'static str) -> Result<f64, ParamError> {
-    if value.is_finite() && value > 0.0 && value <= max { Ok(value) } else { Err(ParamError { field, value, allowed }) }
 }

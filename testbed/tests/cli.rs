@@ -430,3 +430,19 @@ fn a_folder_that_is_not_a_run_is_never_removed() {
     assert_eq!(std::fs::read_to_string(out_dir.join("x").join("notes.txt")).unwrap(), "precious");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn check_describes_a_rig_scenario() {
+    let dir = scratch("check-rig");
+    let path = write(
+        &dir,
+        &format!(
+            "{RIG_HEAD}[[events]]\nt_s = 0.0\naction = \"hold\"\nangle_deg = 30.0\n[[events]]\nt_s = 0.5\naction = \"release\"\n"
+        ),
+    );
+    let out = testbed(&["check", path.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0));
+    assert!(stdout.contains("pendulum rig") && stdout.contains("2 event(s)") && stdout.contains("Release"), "{stdout}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

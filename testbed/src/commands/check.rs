@@ -11,6 +11,21 @@ pub fn check(path: &Path) -> Result<Scenario, CommandError> {
 
 /// A short description of what the scenario would run.
 pub fn describe(s: &Scenario) -> String {
+    if let Some(rig) = &s.rig {
+        let mut out = format!(
+            "{}: ok — pendulum rig, {} s at dt = {} s, {} event(s), encoder every {} s{}\n",
+            s.path.display(),
+            s.duration_s,
+            rig.params.dt_s,
+            rig.events.len(),
+            rig.encoder_sample_period_s,
+            rig.imu.map_or(String::new(), |i| format!(", IMU {} every {} s", i.preset.name(), i.sample_period_s)),
+        );
+        for e in &rig.events {
+            out.push_str(&format!("  t = {:>8.3} s  {:?}\n", e.t_s, e.action));
+        }
+        return out;
+    }
     let mut out = format!(
         "{}: ok — {} variant(s), {} s at dt = {} s, {} trial(s) for compare, seed {}\n",
         s.path.display(),

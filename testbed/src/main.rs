@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use testbed::commands::{CommandError, bench, check, compare, fmu, run};
+use testbed::commands::{CommandError, allan, bench, characterize, check, compare, fmu, run};
 use testbed::packaging::FmuKind;
 use testbed::report;
 use testbed::scenario;
@@ -65,6 +65,12 @@ enum Command {
     },
     /// Validate a scenario without running it.
     Check { scenario: PathBuf },
+    /// The robot-balance seed's static-step and impact analysis (§4.1) of a
+    /// run folder or a CSV with a time column.
+    Characterize(characterize::CharacterizeArgs),
+    /// Overlapping Allan deviation of one CSV column, and the noise terms it
+    /// identifies (redundant-IMU seed §5.5).
+    Allan(allan::AllanArgs),
     /// Build or check the BalanceController FMU.
     #[command(subcommand)]
     Fmu(FmuCommand),
@@ -176,6 +182,8 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
             let s = check::check(&path)?;
             print!("{}", check::describe(&s));
         }
+        Command::Characterize(args) => characterize::execute(&args)?,
+        Command::Allan(args) => allan::execute(&args)?,
         Command::Fmu(FmuCommand::Build { release, model }) => {
             let kind = match model {
                 Model::BalanceController => FmuKind::BalanceController,

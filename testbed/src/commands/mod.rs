@@ -1,6 +1,8 @@
 //! The subcommands, as library functions the CLI and the tests share.
 
+pub mod allan;
 pub mod bench;
+pub mod characterize;
 pub mod check;
 pub mod compare;
 pub mod fmu;

@@ -1,0 +1,1 @@
+//! The robot-balance seed's static-step and impact analysis (§4.1).

@@ -1,0 +1,225 @@
+//! A recording's columns, read from CSV and checked before any analysis.
+//!
+//! Every check names the file, the column and, where one exists, the row
+//! (1-based, the header being row 1, as a spreadsheet shows it), and says
+//! what to do.
+
+use std::path::{Path, PathBuf};
+
+/// Column names taken as the time base, in order of preference.
+pub const TIME_COLUMNS: [&str; 4] = ["t_s", "time_s", "time", "t"];
+
+/// How far a sample interval may stray from the median one, relative, before
+/// the time base counts as uneven. Generous for times printed with few
+/// digits, far below any real dropout or jitter.
+pub const EVEN_TOLERANCE: f64 = 1e-3;
+
+#[derive(Debug, thiserror::Error)]
+pub enum SeriesError {
+    #[error("{path}: {source}")]
+    Read { path: PathBuf, source: csv::Error },
+    #[error("{path}: no column `{column}`; the file has: {available}")]
+    MissingColumn { path: PathBuf, column: String, available: String },
+    #[error("{path}: no time column (one of {candidates}); name one with --time-column or give --rate")]
+    NoTimeColumn { path: PathBuf, candidates: String },
+    #[error("{path}, row {row}, column `{column}`: `{text}` is not a number")]
+    NotANumber { path: PathBuf, row: usize, column: String, text: String },
+    #[error(
+        "{path}, row {row}, column `{column}`: the sample is NaN or missing; \
+         remove or fill the gap first (a gap would bias every statistic)"
+    )]
+    NanSample { path: PathBuf, row: usize, column: String },
+    #[error("{path}, column `{column}`: {len} samples, fewer than the {min} this analysis needs")]
+    TooShort { path: PathBuf, column: String, len: usize, min: usize },
+    #[error("{path}, column `{column}`: every sample equals {value}; a constant series carries no noise to analyse")]
+    Constant { path: PathBuf, column: String, value: f64 },
+    #[error(
+        "{path}, column `{column}`: the time base is uneven (row {row}: interval {interval_s} s against the \
+         median {median_s} s); refused, not resampled, because resampling would reshape the noise. \
+         Record at a fixed rate, or pass --rate to treat the samples as evenly spaced"
+    )]
+    Uneven { path: PathBuf, column: String, row: usize, interval_s: f64, median_s: f64 },
+    #[error("{path}, column `{column}`: time does not increase at row {row}")]
+    NotIncreasing { path: PathBuf, column: String, row: usize },
+    #[error("sample rate {0} Hz: it must be finite and > 0")]
+    BadRate(f64),
+}
+
+/// A CSV file's numeric columns, by name.
+#[derive(Debug, Clone)]
+pub struct Table {
+    pub path: PathBuf,
+    pub headers: Vec<String>,
+    /// `columns[j][i]`: column j, data row i. Empty cells are NaN.
+    pub columns: Vec<Vec<f64>>,
+}
+
+impl Table {
+    /// Reads every column of `path`. Empty cells become NaN (a column with
+    /// gaps is refused only when an analysis asks for it); text that is not
+    /// a number is refused at once, naming the cell.
+    pub fn read(path: &Path) -> Result<Self, SeriesError> {
+        let read_err = |source| SeriesError::Read { path: path.to_path_buf(), source };
+        let mut reader = csv::Reader::from_path(path).map_err(read_err)?;
+        let headers: Vec<String> = reader.headers().map_err(read_err)?.iter().map(|h| h.trim().to_string()).collect();
+        let mut columns = vec![Vec::new(); headers.len()];
+        let mut record = csv::StringRecord::new();
+        let mut row = 1;
+        while reader.read_record(&mut record).map_err(read_err)? {
+            row += 1;
+            for (j, cell) in record.iter().enumerate().take(headers.len()) {
+                let cell = cell.trim();
+                let value = if cell.is_empty() {
+                    f64::NAN
+                } else {
+                    cell.parse::<f64>().map_err(|_| SeriesError::NotANumber {
+                        path: path.to_path_buf(),
+                        row,
+                        column: headers[j].clone(),
+                        text: cell.to_string(),
+                    })?
+                };
+                columns[j].push(value);
+            }
+        }
+        Ok(Self { path: path.to_path_buf(), headers, columns })
+    }
+
+    /// The column called `name`, unchecked.
+    pub fn column(&self, name: &str) -> Result<&[f64], SeriesError> {
+        match self.headers.iter().position(|h| h == name) {
+            Some(j) => Ok(&self.columns[j]),
+            None => Err(SeriesError::MissingColumn {
+                path: self.path.clone(),
+                column: name.to_string(),
+                available: self.headers.join(", "),
+            }),
+        }
+    }
+
+    /// The column called `name`, checked: no NaN or empty cell, at least
+    /// `min_len` samples, not constant.
+    pub fn samples(&self, name: &str, min_len: usize) -> Result<&[f64], SeriesError> {
+        let values = self.column(name)?;
+        check_samples(&self.path, name, values, min_len)?;
+        Ok(values)
+    }
+
+    /// The time column: `name` if given, else the first of [`TIME_COLUMNS`].
+    pub fn time_column(&self, name: Option<&str>) -> Result<(&str, &[f64]), SeriesError> {
+        let name = match name {
+            Some(n) => n,
+            None => TIME_COLUMNS.iter().copied().find(|c| self.headers.iter().any(|h| h == c)).ok_or_else(|| {
+                SeriesError::NoTimeColumn { path: self.path.clone(), candidates: TIME_COLUMNS.join(", ") }
+            })?,
+        };
+        let t = self.column(name)?;
+        Ok((self.headers.iter().find(|h| *h == name).expect("found above").as_str(), t))
+    }
+
+    /// The sample rate of an evenly spaced time column, Hz. See
+    /// [`even_rate_hz`].
+    pub fn even_rate_hz(&self, time_column: Option<&str>) -> Result<f64, SeriesError> {
+        let (name, t) = self.time_column(time_column)?;
+        even_rate_hz(&self.path, name, t)
+    }
+}
+
+/// Refuses NaN, too-short and constant series.
+pub fn check_samples(path: &Path, column: &str, values: &[f64], min_len: usize) -> Result<(), SeriesError> {
+    if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+        return Err(SeriesError::NanSample { path: path.to_path_buf(), row: i + 2, column: column.to_string() });
+    }
+    if values.len() < min_len {
+        return Err(SeriesError::TooShort {
+            path: path.to_path_buf(),
+            column: column.to_string(),
+            len: values.len(),
+            min: min_len,
+        });
+    }
+    if values.iter().all(|v| *v == values[0]) {
+        return Err(SeriesError::Constant { path: path.to_path_buf(), column: column.to_string(), value: values[0] });
+    }
+    Ok(())
+}
+
+/// The rate of an evenly spaced time base, from its median interval: every
+/// interval must lie within [`EVEN_TOLERANCE`] of the median, or the series
+/// is refused (never silently resampled).
+pub fn even_rate_hz(path: &Path, column: &str, t: &[f64]) -> Result<f64, SeriesError> {
+    check_samples(path, column, t, 2)?;
+    let mut intervals: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    if let Some(i) = intervals.iter().position(|d| *d <= 0.0) {
+        return Err(SeriesError::NotIncreasing { path: path.to_path_buf(), column: column.to_string(), row: i + 3 });
+    }
+    let mut sorted = intervals.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median_s = sorted[sorted.len() / 2];
+    if let Some(i) = intervals.iter().position(|d| ((d - median_s) / median_s).abs() > EVEN_TOLERANCE) {
+        return Err(SeriesError::Uneven {
+            path: path.to_path_buf(),
+            column: column.to_string(),
+            row: i + 3,
+            interval_s: intervals[i],
+            median_s,
+        });
+    }
+    let rate = 1.0 / median_s;
+    check_rate(rate)?;
+    Ok(rate)
+}
+
+/// A sample rate given by the user.
+pub fn check_rate(rate_hz: f64) -> Result<f64, SeriesError> {
+    if rate_hz.is_finite() && rate_hz > 0.0 { Ok(rate_hz) } else { Err(SeriesError::BadRate(rate_hz)) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(text: &str) -> Table {
+        let dir = std::env::temp_dir().join(format!("analysis-series-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(format!("{:x}.csv", text.len() * 31 + text.bytes().map(usize::from).sum::<usize>()));
+        std::fs::write(&path, text).unwrap();
+        Table::read(&path).unwrap()
+    }
+
+    #[test]
+    fn reads_columns_and_rate() {
+        let t = table("t_s,gyro\n0,1\n0.01,2\n0.02,1.5\n0.03,1\n");
+        assert_eq!(t.column("gyro").unwrap(), &[1.0, 2.0, 1.5, 1.0]);
+        assert!((t.even_rate_hz(None).unwrap() - 100.0).abs() < 1e-9);
+        assert_eq!(t.samples("gyro", 4).unwrap().len(), 4);
+    }
+
+    #[test]
+    fn refuses_bad_series_naming_the_place() {
+        let t = table("time,a,b,c\n0,1,5,\n1,2,5,1\n2,3,5,2\n4,4,5,3\n");
+        let e = t.column("z").unwrap_err().to_string();
+        assert!(e.contains("no column `z`") && e.contains("time, a, b, c"), "{e}");
+        let e = t.samples("b", 2).unwrap_err().to_string();
+        assert!(e.contains("every sample equals 5"), "{e}");
+        let e = t.samples("c", 2).unwrap_err().to_string();
+        assert!(e.contains("row 2") && e.contains("NaN"), "{e}");
+        let e = t.samples("a", 10).unwrap_err().to_string();
+        assert!(e.contains("4 samples, fewer than the 10"), "{e}");
+        let e = t.even_rate_hz(None).unwrap_err().to_string();
+        assert!(e.contains("uneven") && e.contains("row 5") && e.contains("refused, not resampled"), "{e}");
+    }
+
+    #[test]
+    fn refuses_text_and_backwards_time() {
+        let dir = std::env::temp_dir();
+        let path = dir.join(format!("analysis-series-text-{}.csv", std::process::id()));
+        std::fs::write(&path, "t_s,a\n0,1\n0.1,oops\n").unwrap();
+        let e = Table::read(&path).unwrap_err().to_string();
+        assert!(e.contains("row 3, column `a`: `oops` is not a number"), "{e}");
+        let t = table("t_s,a\n0,1\n0.1,2\n0.1,3\n");
+        let e = t.even_rate_hz(None).unwrap_err().to_string();
+        assert!(e.contains("does not increase at row 4"), "{e}");
+        assert!(check_rate(-1.0).is_err() && check_rate(f64::NAN).is_err());
+    }
+}

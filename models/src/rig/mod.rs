@@ -11,4 +11,4 @@ pub mod params;
 pub use params::{RigParams, is_hole};
 pub mod rapier_rig;
 
-pub use rapier_rig::{PendulumRig, RigStep};
+pub use rapier_rig::{PendulumRig, RigBody, RigStep};

@@ -74,6 +74,14 @@ pub fn is_hole(angle_deg: f64) -> bool {
 }
 
 impl RigParams {
+    /// The centre of the IMU box on the shelf, in the link's frame (origin at
+    /// the pivot, hanging along −y), m: where the seed's IMU sat.
+    pub fn shelf_imu_center_m(&self) -> [f64; 3] {
+        let z_shelf = self.link_thickness_m / 2.0 + self.shelf_depth_m / 2.0;
+        let y_shelf = -self.link_length_m + self.link_thickness_m / 2.0;
+        [0.0, y_shelf + self.link_thickness_m / 2.0 + self.imu_size_m[1] / 2.0, z_shelf]
+    }
+
     pub fn validate(&self) -> Result<(), ParamError> {
         params::positive("dt_s", self.dt_s)?;
         params::non_negative("gravity_m_per_s2", self.gravity_m_per_s2)?;

@@ -6,6 +6,7 @@ use std::sync::Mutex;
 use rapier3d_f64::prelude::*;
 
 use super::analytic::CompoundPendulum;
+use crate::sensors::imu::BodyMotion;
 use super::params::RigParams;
 use crate::multibody::{dof_index, place_links, resolve_root};
 use crate::params::ParamError;
@@ -43,6 +44,31 @@ pub struct RigStep {
     /// Total normal force of the link on the pins, N. Rapier reports it as
     /// impulse over dt, so `contact_force_n · dt` is the step's impulse.
     pub contact_force_n: f64,
+}
+
+/// The rig's bodies, by the names scenarios use to mount an IMU on one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RigBody {
+    /// The swinging link with its shelf; its frame has the origin at the
+    /// pivot, x along the swing, y up the link (hanging: −y is down).
+    Link,
+    /// The fixed arc plate holding the pins (an IMU there never moves).
+    Arc,
+}
+
+impl RigBody {
+    pub const ALL: [RigBody; 2] = [RigBody::Link, RigBody::Arc];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            RigBody::Link => "link",
+            RigBody::Arc => "arc",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|b| b.name() == name)
+    }
 }
 
 /// The rig. Angles are the seed's: 0 hanging straight down, positive
@@ -180,6 +206,15 @@ impl PendulumRig {
         mb.joint_velocity(mb.link(id).expect("link"))[0]
     }
 
+    /// A body's motion now, for the IMUs mounted on it.
+    pub fn motion(&self, body: RigBody) -> BodyMotion {
+        let handle = match body {
+            RigBody::Link => self.link_body,
+            RigBody::Arc => self.arc_body,
+        };
+        BodyMotion::of(&self.world.bodies[handle])
+    }
+
     /// Whether a pin holds the link.
     pub fn is_held(&self) -> bool {
         self.held.is_some()
@@ -314,5 +349,29 @@ mod tests {
         }
         assert!((rig.angle_rad() - 0.5).abs() < 1e-12);
         assert_eq!(rig.rate_rad_per_s(), 0.0);
+    }
+
+    #[test]
+    fn the_link_body_moves_with_the_joint() {
+        // What a mounted IMU sees must be the joint's own motion, free or
+        // carried by a hold. Rapier writes a multibody link's body velocity
+        // before the step's last position update: it lags the joint rate by
+        // at most one step's change.
+        let mut rig = free(RigParams::default(), 60.0);
+        for _ in 0..99 {
+            rig.step();
+        }
+        let before = rig.rate_rad_per_s();
+        rig.step();
+        let m = rig.motion(RigBody::Link);
+        let change = (rig.rate_rad_per_s() - before).abs();
+        assert!(change > 0.0 && (m.angvel_rad_per_s.z - rig.rate_rad_per_s()).abs() <= 1.5 * change, "{m:?}");
+        let (axis, angle) = m.pose.rotation.to_axis_angle();
+        assert!((axis.z.signum() * angle - rig.angle_rad()).abs() < 1e-9);
+        rig.hold(0.0);
+        rig.step();
+        let m = rig.motion(RigBody::Link);
+        assert!(m.angvel_rad_per_s.z.abs() > 0.5, "a hold carries the link at its move rate: {m:?}");
+        assert_eq!(rig.motion(RigBody::Arc).angvel_rad_per_s.length(), 0.0);
     }
 }

@@ -6,9 +6,8 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
 
-use models::rig::PendulumRig;
-use models::sensors::imu::TiltEstimate;
-use models::sensors::imu::strapdown::planar_reading;
+use models::rig::{PendulumRig, RigBody};
+use models::sensors::imu::VirtualImu;
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
 
@@ -16,15 +15,18 @@ use super::RunError;
 use crate::scenario::{RigAction, RigScenario};
 
 /// The CSV header of a rig run.
-pub const RIG_COLUMNS: [&str; 13] = [
+pub const RIG_COLUMNS: [&str; 16] = [
     "t_s",
     "theta_true_deg",
     "omega_true_deg_per_s",
     "theta_encoder_deg",
     "theta_imu_deg",
+    "gyro_x_deg_per_s",
+    "gyro_y_deg_per_s",
     "gyro_z_deg_per_s",
     "accel_x_m_per_s2",
     "accel_y_m_per_s2",
+    "accel_z_m_per_s2",
     "contact_force_n",
     "contact_impulse_Ns",
     "energy_j",
@@ -95,7 +97,7 @@ impl RigRecorder {
         Ok(Self { csv })
     }
 
-    fn row(&mut self, values: [f64; 13]) -> Result<(), csv::Error> {
+    fn row(&mut self, values: [f64; 16]) -> Result<(), csv::Error> {
         self.csv.write_record(values.iter().map(|v| v.to_string()))
     }
 }
@@ -123,16 +125,17 @@ fn rig_loop(
 ) -> Result<RigOutcome, RunError> {
     let mut rig = PendulumRig::new(s.params)?;
     let p = s.params;
-    // The IMU sits on the shelf: its centre in the link's frame.
-    let lever = [0.0, -p.link_length_m + p.link_thickness_m + p.imu_size_m[1] / 2.0];
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut imu_state = s.imu.map(|i| (i.errors.gyro.start(&mut rng), i.errors.accel.start(&mut rng)));
-    let imu_every = s.imu.map_or(1, |i| (i.sample_period_s / p.dt_s).round().max(1.0) as u64);
-    let mut tilt = TiltEstimate::default();
-    let (mut theta_imu, mut gyro_z, mut accel_xy) = (f64::NAN, f64::NAN, [f64::NAN; 2]);
-    let mut prev_omega = 0.0;
-    let mut theta_at_sample = rig.angle_rad();
-    let mut f_sum = [0.0f64; 2];
+    let gravity = [0.0, -p.gravity_m_per_s2, 0.0];
+    let mut imu = match s.imu {
+        Some(m) => {
+            let body = RigBody::from_name(m.body).expect("resolved against RigBody::ALL");
+            Some((VirtualImu::new(m.config, gravity, &mut rng)?, body))
+        }
+        None => None,
+    };
+    let imu_every = s.imu.map_or(1, |i| (i.config.sample_period_s / p.dt_s).round().max(1.0) as u64);
+    let (mut theta_imu, mut gyro_deg, mut accel) = (f64::NAN, [f64::NAN; 3], [f64::NAN; 3]);
     let dt = s.params.dt_s;
     let steps = (duration_s / dt).round() as u64;
     let encoder_every = (s.encoder_sample_period_s / dt).round().max(1.0) as u64;
@@ -182,35 +185,16 @@ fn rig_loop(
         if k % encoder_every == 0 {
             encoder = s.encoder.read_deg(theta.to_degrees());
         }
-        // Inverse strapdown over each sample interval (Eq. 47: ω = Δθ/Δt): the
-        // gyro reads the angle turned since the last sample over the
-        // interval, the accelerometers the mean specific force, as an IMU's
-        // integrating front end does; a strike inside an interval is not
-        // missed.
-        let alpha = if k == 0 { 0.0 } else { (omega - prev_omega) / dt };
-        prev_omega = omega;
-        let (_, f_now) = planar_reading(theta, omega, alpha, lever, p.gravity_m_per_s2);
-        if k > 0 {
-            f_sum[0] += f_now[0] * dt;
-            f_sum[1] += f_now[1] * dt;
-        }
-        let sampled = s.imu.is_some() && k % imu_every == 0;
-        if let (Some(imu), Some((g_state, a_state))) = (s.imu, imu_state.as_mut())
+        // The IMU samples at its own rate; between samples its strapdown
+        // integrates every physics step (models::sensors::imu::strapdown).
+        let sampled = imu.is_some() && k % imu_every == 0;
+        if let Some((unit, body)) = imu.as_mut()
             && sampled
         {
-            let h = imu.sample_period_s;
-            let (w, f) = if k == 0 {
-                planar_reading(theta, omega, 0.0, lever, p.gravity_m_per_s2)
-            } else {
-                ([0.0, 0.0, (theta - theta_at_sample) / h], [f_sum[0] / h, f_sum[1] / h, 0.0])
-            };
-            theta_at_sample = theta;
-            f_sum = [0.0; 2];
-            let gyro = imu.errors.gyro.sample(g_state, w, f, t, h, &mut rng);
-            let accel = imu.errors.accel.sample(a_state, f, f, t, h, &mut rng);
-            theta_imu = imu.filter.update(&mut tilt, gyro[2], accel, p.gravity_m_per_s2, h).to_degrees();
-            gyro_z = gyro[2].to_degrees();
-            accel_xy = [accel[0], accel[1]];
+            let out = unit.sample(&rig.motion(*body), t, &mut rng);
+            theta_imu = out.tilt_rad.to_degrees();
+            gyro_deg = out.gyro_rad_per_s.map(f64::to_degrees);
+            accel = out.accel_m_per_s2;
         }
         trace.t_s.push(t);
         trace.theta_true_deg.push(theta.to_degrees());
@@ -227,9 +211,12 @@ fn rig_loop(
                 omega.to_degrees(),
                 encoder,
                 theta_imu,
-                gyro_z,
-                accel_xy[0],
-                accel_xy[1],
+                gyro_deg[0],
+                gyro_deg[1],
+                gyro_deg[2],
+                accel[0],
+                accel[1],
+                accel[2],
                 force,
                 force * dt,
                 energy,
@@ -241,6 +228,9 @@ fn rig_loop(
             break;
         }
         force = rig.step().contact_force_n;
+        if let Some((unit, body)) = imu.as_mut() {
+            unit.advance(&rig.motion(*body), dt);
+        }
     }
     let impact = release_time.and_then(|t_release| {
         let (_, from_deg) = s.first_release()?;

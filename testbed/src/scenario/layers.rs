@@ -199,6 +199,9 @@ pub enum ExperimentName {
     Balance,
     /// The IMU pendulum test bed: holds, releases, pins and impacts.
     PendulumRig,
+    /// An IMU alone on a body that follows a reference trajectory (the
+    /// redundant-IMU seed §5.7's emulation); `static` holds it still.
+    ImuEmulation,
 }
 
 layer! {
@@ -304,10 +307,38 @@ layer! {
 }
 
 layer! {
-    /// `[imu]`: a virtual IMU on the rig's shelf.
+    /// `[imu.orientation]`: one of R(λ, φ) (Eq. 39), Z-Y-X Euler angles, or
+    /// a quaternion `[w, x, y, z]`.
+    OrientationLayer {
+        lambda_deg: f64,
+        phi_deg: f64,
+        roll_deg: f64,
+        pitch_deg: f64,
+        yaw_deg: f64,
+        quaternion: Vec<f64>,
+    }
+}
+
+layer! {
+    /// `[imu.shock]`: the parametric post-impact model (switchable
+    /// fallback to the emergent one).
+    ShockLayer {
+        threshold_m_per_s2: f64,
+        offset_deg_per_m_per_s: f64,
+        decay_deg_per_s: f64,
+    }
+}
+
+layer! {
+    /// `[imu]`: a virtual IMU mounted on a body.
     ImuLayer {
         preset: String,
         sample_period_s: f64,
+        /// Which body it sits on, and where and how.
+        body: String,
+        lever_arm_m: Vec<f64>,
+        orientation: OrientationLayer,
+        shock: ShockLayer,
         /// Overrides of the preset.
         gyro_range_deg_per_s: f64,
         gyro_bandwidth_hz: f64,

@@ -6,6 +6,7 @@
 //! format".
 
 mod error;
+mod imu;
 mod layers;
 mod load;
 mod rig;
@@ -13,7 +14,8 @@ mod rig;
 pub use error::{ScenarioError, Source};
 pub use layers::{NoiseName, Truth};
 pub use load::{load, parse};
-pub use rig::{RigAction, RigEvent, RigImu, RigScenario};
+pub use imu::MountedImu;
+pub use rig::{RigAction, RigEvent, RigScenario};
 
 use std::path::PathBuf;
 

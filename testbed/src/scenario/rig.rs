@@ -8,8 +8,9 @@ use models::rig::{Encoder, RigParams, SineError, is_hole};
 use toml::Spanned;
 
 use super::error::{ScenarioError, Source};
-use super::layers::{ActionName, EncoderLayer, EventLayer, ImuLayer, RigLayer, TriadLayer, value};
-use models::sensors::imu::{BiasInstability, GaussMarkov, ImuErrors, Preset, TiltFilter, TriadErrors};
+use super::imu::MountedImu;
+use super::layers::{ActionName, EncoderLayer, EventLayer, ImuLayer, RigLayer, value};
+use models::rig::RigBody;
 
 /// What happens at a scheduled time.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -35,15 +36,6 @@ pub struct RigEvent {
     pub action: RigAction,
 }
 
-/// A virtual IMU on the rig's shelf.
-#[derive(Debug, Clone, Copy)]
-pub struct RigImu {
-    pub preset: Preset,
-    pub errors: ImuErrors,
-    pub sample_period_s: f64,
-    pub filter: TiltFilter,
-}
-
 /// A validated pendulum-rig experiment.
 #[derive(Debug, Clone)]
 pub struct RigScenario {
@@ -51,7 +43,7 @@ pub struct RigScenario {
     pub encoder: Encoder,
     pub encoder_sample_period_s: f64,
     /// `[imu]`, if the scenario mounts one.
-    pub imu: Option<RigImu>,
+    pub imu: Option<MountedImu>,
     /// In time order; a sweep is expanded into its holds.
     pub events: Vec<RigEvent>,
 }
@@ -164,127 +156,15 @@ pub fn resolve(
     }
 
     let imu = match imu {
-        Some(layer) => Some(resolve_imu(src, layer, params.dt_s)?),
+        Some(layer) => {
+            let bodies: Vec<&'static str> = RigBody::ALL.iter().map(|b| b.name()).collect();
+            let shelf = params.shelf_imu_center_m();
+            Some(super::imu::resolve(src, layer, params.dt_s, &bodies, shelf)?)
+        }
         None => None,
     };
     let events = schedule(src, events, &params)?;
     Ok(RigScenario { params, encoder: encoder_model, encoder_sample_period_s, imu, events })
-}
-
-fn resolve_imu(src: &Source, layer: &Spanned<ImuLayer>, dt_s: f64) -> Result<RigImu, ScenarioError> {
-    let l = layer.get_ref();
-    let name = value(&l.preset, "3dm-gx1".to_string());
-    let preset = Preset::from_name(&name).ok_or_else(|| {
-        let names: Vec<&str> = Preset::ALL.iter().map(|p| p.name()).collect();
-        err_at(src, span(&l.preset), "preset", format!("no preset `{name}`; allowed: {}", names.join(", ")))
-    })?;
-    let mut errors = preset.errors();
-    let positive = |f: &Option<Spanned<f64>>, field: &str| -> Result<Option<f64>, ScenarioError> {
-        match f {
-            Some(v) if !(v.get_ref().is_finite() && *v.get_ref() > 0.0) => Err(err_at(
-                src,
-                Some(v.span()),
-                field,
-                format!("{} is out of range; allowed: a finite number > 0", v.get_ref()),
-            )),
-            Some(v) => Ok(Some(*v.get_ref())),
-            None => Ok(None),
-        }
-    };
-    if let Some(r) = positive(&l.gyro_range_deg_per_s, "gyro_range_deg_per_s")? {
-        errors.gyro.range = r.to_radians();
-        errors.gyro.quantization_lsb = 2.0 * errors.gyro.range / 65536.0;
-    }
-    if let Some(b) = positive(&l.gyro_bandwidth_hz, "gyro_bandwidth_hz")? {
-        errors.gyro.bandwidth_hz = b;
-    }
-    for (triad, over, name) in [(&mut errors.gyro, &l.gyro, "gyro"), (&mut errors.accel, &l.accel, "accel")] {
-        if let Some(o) = over {
-            overlay_triad(triad, o.get_ref());
-            triad.validate().map_err(|e| {
-                let field = e.field;
-                let span = o.get_ref().span_of(field).or(Some(o.span()));
-                err_at(src, span, field, format!("imu.{name}: {} is out of range; allowed: {}", e.value, e.allowed))
-            })?;
-        }
-    }
-    let d = TiltFilter::default();
-    let filter = TiltFilter {
-        correction_gain_per_s: positive(&l.correction_gain_per_s, "correction_gain_per_s")?
-            .unwrap_or(d.correction_gain_per_s),
-        max_correction_deg_per_s: positive(&l.max_correction_deg_per_s, "max_correction_deg_per_s")?
-            .unwrap_or(d.max_correction_deg_per_s),
-        accel_trust_fraction: positive(&l.accel_trust_fraction, "accel_trust_fraction")?
-            .unwrap_or(d.accel_trust_fraction),
-    };
-    let sample_period_s = value(&l.sample_period_s, 0.01);
-    if samples_per_control(sample_period_s, dt_s).is_none() {
-        return Err(err_at(
-            src,
-            span(&l.sample_period_s),
-            "sample_period_s",
-            format!("{sample_period_s} is out of range; allowed: a whole multiple (>= 1) of rig.dt_s ({dt_s})"),
-        ));
-    }
-    Ok(RigImu { preset, errors, sample_period_s, filter })
-}
-
-/// Replaces every field `o` sets.
-fn overlay_triad(t: &mut TriadErrors, o: &TriadLayer) {
-    let get = |f: &Option<Spanned<super::layers::PerAxis>>| f.as_ref().map(|v| v.get_ref().values());
-    for i in 0..3 {
-        let a = &mut t.axes[i];
-        if let Some(v) = get(&o.white_noise_density) {
-            a.white_noise_density = v[i];
-        }
-        if let Some(v) = get(&o.bias_constant) {
-            a.bias_constant = v[i];
-        }
-        if let Some(v) = get(&o.bias_random_constant_sigma) {
-            a.bias_random_constant_sigma = v[i];
-        }
-        if let Some(v) = get(&o.bias_random_walk_per_sqrt_s) {
-            a.bias_random_walk_per_sqrt_s = v[i];
-        }
-        if let Some(v) = get(&o.scale_constant) {
-            a.scale_constant = v[i];
-        }
-        if let Some(v) = get(&o.scale_random_constant_sigma) {
-            a.scale_random_constant_sigma = v[i];
-        }
-        if let Some(v) = get(&o.scale_random_walk_per_sqrt_s) {
-            a.scale_random_walk_per_sqrt_s = v[i];
-        }
-        // A process is on when either of its two numbers is given; the other
-        // keeps the preset's (or a neutral default).
-        if o.bias_instability_sigma.is_some() || o.bias_instability_period_s.is_some() {
-            let d = a.bias_instability.unwrap_or(BiasInstability { sigma: 0.0, period_s: 1.0 });
-            a.bias_instability = Some(BiasInstability {
-                sigma: get(&o.bias_instability_sigma).map_or(d.sigma, |v| v[i]),
-                period_s: get(&o.bias_instability_period_s).map_or(d.period_s, |v| v[i]),
-            });
-        }
-        if o.bias_gauss_markov_sigma.is_some() || o.bias_gauss_markov_tau_s.is_some() {
-            let d = a.bias_gauss_markov.unwrap_or(GaussMarkov { sigma: 0.0, tau_s: 1.0 });
-            a.bias_gauss_markov = Some(GaussMarkov {
-                sigma: get(&o.bias_gauss_markov_sigma).map_or(d.sigma, |v| v[i]),
-                tau_s: get(&o.bias_gauss_markov_tau_s).map_or(d.tau_s, |v| v[i]),
-            });
-        }
-        if o.scale_gauss_markov_sigma.is_some() || o.scale_gauss_markov_tau_s.is_some() {
-            let d = a.scale_gauss_markov.unwrap_or(GaussMarkov { sigma: 0.0, tau_s: 1.0 });
-            a.scale_gauss_markov = Some(GaussMarkov {
-                sigma: get(&o.scale_gauss_markov_sigma).map_or(d.sigma, |v| v[i]),
-                tau_s: get(&o.scale_gauss_markov_tau_s).map_or(d.tau_s, |v| v[i]),
-            });
-        }
-    }
-    if let Some(m) = &o.misalignment_rad {
-        t.misalignment_rad = *m.get_ref();
-    }
-    t.bandwidth_hz = value(&o.bandwidth_hz, t.bandwidth_hz);
-    t.range = value(&o.range, t.range);
-    t.quantization_lsb = value(&o.quantization_lsb, t.quantization_lsb);
 }
 
 fn need(src: &Source, e: &EventLayer, f: &Option<Spanned<f64>>, field: &str) -> Result<f64, ScenarioError> {

@@ -1,12 +1,17 @@
-//! Virtual IMUs: the redundant-IMU seed's MEMS error model (§5.3) and its
-//! presets. Mounting on Rapier bodies, inverse strapdown and the
-//! orientation output follow.
+//! Virtual IMUs: mounted on Rapier bodies (lever arm and orientation), the
+//! ideal readings by inverse strapdown (redundant-IMU seed §5.2), the MEMS
+//! error model (§5.3) and its presets, and an on-board attitude output.
 
 pub mod attitude;
 mod error_model;
+pub mod mount;
 mod presets;
 pub mod strapdown;
+mod virtual_imu;
 
 pub use attitude::{TiltEstimate, TiltFilter};
 pub use error_model::{AxisErrors, BiasInstability, GaussMarkov, TriadErrors, TriadState};
+pub use mount::{ImuMount, MountOrientation};
 pub use presets::{ImuErrors, Preset};
+pub use strapdown::{BodyMotion, IdealReading};
+pub use virtual_imu::{ImuConfig, ImuSample, ShockModel, VirtualImu};

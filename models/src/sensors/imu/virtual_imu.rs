@@ -1,0 +1,173 @@
+//! A virtual IMU on a body: inverse strapdown at its mount, the error model
+//! of each triad, and the on-board attitude output.
+//!
+//! The master calls [`VirtualImu::advance`] after every physics step and
+//! [`VirtualImu::sample`] at the sensor's own sample times.
+
+use rand::Rng;
+use rapier3d_f64::math::Vector;
+
+use super::attitude::{TiltEstimate, TiltFilter};
+use super::mount::ImuMount;
+use super::presets::ImuErrors;
+use super::strapdown::{BodyMotion, IdealReading, Strapdown};
+use super::TriadState;
+use crate::params::{self, ParamError};
+
+/// The switchable parametric post-impact model, for when the emergent one
+/// (gyro clipping) cannot produce the error a user needs: a shock is
+/// detected on the accelerometers, it offsets the attitude output in
+/// proportion to its size, and the offset decays at a fixed rate. Robot-
+/// balance seed §4.1: ≈10° after a strike, falling ≈1 °/s.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShockModel {
+    /// A shock is a sample whose measured specific force departs from g by
+    /// more than this, m/s².
+    pub threshold_m_per_s2: f64,
+    /// Attitude offset per m/s of velocity change the shock delivered above
+    /// the threshold, °/(m/s); its sign follows the shock's direction along
+    /// the sensor's x axis.
+    pub offset_deg_per_m_per_s: f64,
+    /// How fast the offset decays toward zero, °/s.
+    pub decay_deg_per_s: f64,
+}
+
+impl ShockModel {
+    pub fn validate(&self) -> Result<(), ParamError> {
+        params::positive("threshold_m_per_s2", self.threshold_m_per_s2)?;
+        params::finite("offset_deg_per_m_per_s", self.offset_deg_per_m_per_s)?;
+        params::non_negative("decay_deg_per_s", self.decay_deg_per_s)?;
+        Ok(())
+    }
+}
+
+/// Everything that defines one virtual IMU.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImuConfig {
+    pub errors: ImuErrors,
+    pub mount: ImuMount,
+    /// The sensor's sample period, s.
+    pub sample_period_s: f64,
+    pub filter: TiltFilter,
+    pub shock: Option<ShockModel>,
+}
+
+impl ImuConfig {
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.errors.gyro.validate()?;
+        self.errors.accel.validate()?;
+        self.mount.validate()?;
+        params::positive("sample_period_s", self.sample_period_s)?;
+        if let Some(s) = &self.shock {
+            s.validate()?;
+        }
+        Ok(())
+    }
+}
+
+/// One sample of the IMU's outputs.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ImuSample {
+    /// What a perfect IMU would have read.
+    pub ideal: IdealReading,
+    /// The gyros, rad/s, sensor frame.
+    pub gyro_rad_per_s: [f64; 3],
+    /// The accelerometers, m/s², sensor frame.
+    pub accel_m_per_s2: [f64; 3],
+    /// The attitude output: tilt about the sensor's z axis, rad.
+    pub tilt_rad: f64,
+    /// The parametric shock offset inside `tilt_rad`, rad (0 without it).
+    pub shock_offset_rad: f64,
+}
+
+/// The parametric model's running state.
+#[derive(Debug, Clone, Copy, Default)]
+struct ShockState {
+    in_shock: bool,
+    /// ∫ (|f| − g − threshold) dt and ∫ f_x dt over the current shock.
+    excess_m_per_s: f64,
+    along_x_m_per_s: f64,
+    offset_deg: f64,
+}
+
+pub struct VirtualImu {
+    config: ImuConfig,
+    gravity_m_per_s2: f64,
+    strapdown: Strapdown,
+    gyro: TriadState,
+    accel: TriadState,
+    tilt: TiltEstimate,
+    shock: ShockState,
+}
+
+impl VirtualImu {
+    /// `gravity_m_per_s2`: the world's gravity vector. Draws the triads' random
+    /// constants from `rng`, gyros first.
+    pub fn new<R: Rng + ?Sized>(config: ImuConfig, gravity_m_per_s2: [f64; 3], rng: &mut R) -> Result<Self, ParamError> {
+        config.validate()?;
+        let gravity = Vector::from_array(gravity_m_per_s2);
+        let gyro = config.errors.gyro.start(rng);
+        let accel = config.errors.accel.start(rng);
+        Ok(Self {
+            config,
+            gravity_m_per_s2: gravity.length(),
+            strapdown: Strapdown::new(&config.mount, gravity),
+            gyro,
+            accel,
+            tilt: TiltEstimate::default(),
+            shock: ShockState::default(),
+        })
+    }
+
+    pub fn config(&self) -> &ImuConfig {
+        &self.config
+    }
+
+    /// After each physics step of `dt_s`.
+    pub fn advance(&mut self, motion: &BodyMotion, dt_s: f64) {
+        self.strapdown.advance(motion, dt_s);
+    }
+
+    /// A sample at time `t_s` (the first one starts the strapdown).
+    pub fn sample<R: Rng + ?Sized>(&mut self, motion: &BodyMotion, t_s: f64, rng: &mut R) -> ImuSample {
+        let ideal = self.strapdown.sample(motion);
+        let h = self.config.sample_period_s;
+        let e = &self.config.errors;
+        let f = ideal.specific_force_m_per_s2;
+        let gyro = e.gyro.sample(&mut self.gyro, ideal.gyro_rad_per_s, f, t_s, h, rng);
+        let accel = e.accel.sample(&mut self.accel, f, f, t_s, h, rng);
+        let filtered = self.config.filter.update(&mut self.tilt, gyro[2], accel, self.gravity_m_per_s2, h);
+        let shock_offset_rad = self.shock_offset(accel, h).to_radians();
+        ImuSample {
+            ideal,
+            gyro_rad_per_s: gyro,
+            accel_m_per_s2: accel,
+            tilt_rad: filtered + shock_offset_rad,
+            shock_offset_rad,
+        }
+    }
+
+    /// The parametric model: offset on a shock's end, decaying at its rate.
+    fn shock_offset(&mut self, accel: [f64; 3], h: f64) -> f64 {
+        let Some(m) = self.config.shock else { return 0.0 };
+        let s = &mut self.shock;
+        let magnitude = accel.iter().map(|a| a * a).sum::<f64>().sqrt();
+        let excess = (magnitude - self.gravity_m_per_s2).abs() - m.threshold_m_per_s2;
+        if excess > 0.0 {
+            s.in_shock = true;
+            s.excess_m_per_s += excess * h;
+            s.along_x_m_per_s += accel[0] * h;
+        } else {
+            if s.in_shock {
+                let sign = if s.along_x_m_per_s < 0.0 { -1.0 } else { 1.0 };
+                s.offset_deg += sign * m.offset_deg_per_m_per_s * s.excess_m_per_s;
+                s.in_shock = false;
+                s.excess_m_per_s = 0.0;
+                s.along_x_m_per_s = 0.0;
+            }
+            let decay = m.decay_deg_per_s * h;
+            s.offset_deg = s.offset_deg.signum() * (s.offset_deg.abs() - decay).max(0.0);
+        }
+        s.offset_deg
+    }
+}

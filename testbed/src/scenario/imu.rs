@@ -1,0 +1,241 @@
+//! `[imu]`: a virtual IMU, its preset and overrides, and where it is
+//! mounted. Shared by every experiment that carries one.
+
+use std::ops::Range;
+
+use controllers::config::samples_per_control;
+use models::sensors::imu::{
+    BiasInstability, GaussMarkov, ImuConfig, ImuMount, MountOrientation, Preset, ShockModel, TiltFilter, TriadErrors,
+};
+use toml::Spanned;
+
+use super::error::{ScenarioError, Source};
+use super::layers::{ImuLayer, OrientationLayer, ShockLayer, TriadLayer, value};
+
+/// A resolved `[imu]`.
+#[derive(Debug, Clone, Copy)]
+pub struct MountedImu {
+    pub preset: Preset,
+    /// The body it sits on, by the experiment's name for it.
+    pub body: &'static str,
+    pub config: ImuConfig,
+}
+
+fn span<T>(f: &Option<Spanned<T>>) -> Option<Range<usize>> {
+    f.as_ref().map(|s| s.span())
+}
+
+/// Resolves `[imu]` for an experiment whose bodies are `bodies` (the first
+/// is the default) and whose default mount point on it is `default_lever_m`.
+pub fn resolve(
+    src: &Source,
+    layer: &Spanned<ImuLayer>,
+    dt_s: f64,
+    bodies: &[&'static str],
+    default_lever_m: [f64; 3],
+) -> Result<MountedImu, ScenarioError> {
+    let l = layer.get_ref();
+    let name = value(&l.preset, "3dm-gx1".to_string());
+    let preset = Preset::from_name(&name).ok_or_else(|| {
+        let names: Vec<&str> = Preset::ALL.iter().map(|p| p.name()).collect();
+        src.field_error(span(&l.preset), "preset", format!("no preset `{name}`; allowed: {}", names.join(", ")))
+    })?;
+    let body_name = value(&l.body, bodies[0].to_string());
+    let body = bodies.iter().copied().find(|b| *b == body_name).ok_or_else(|| {
+        src.field_error(
+            span(&l.body).or(Some(layer.span())),
+            "body",
+            format!("no body `{body_name}` to mount the IMU on; allowed: {}", bodies.join(", ")),
+        )
+    })?;
+    let lever = value(&l.lever_arm_m, default_lever_m.to_vec());
+    if lever.len() != 3 || lever.iter().any(|v| !v.is_finite()) {
+        return Err(src.field_error(
+            span(&l.lever_arm_m),
+            "lever_arm_m",
+            format!("{lever:?} is out of range; allowed: 3 finite lengths [x, y, z] in metres, in the body's frame"),
+        ));
+    }
+    let orientation = match &l.orientation {
+        Some(o) => orientation(src, o)?,
+        None => MountOrientation::Aligned,
+    };
+    let mount = ImuMount { lever_arm_m: [lever[0], lever[1], lever[2]], orientation };
+    let mut errors = preset.errors();
+    let positive = |f: &Option<Spanned<f64>>, field: &str| -> Result<Option<f64>, ScenarioError> {
+        match f {
+            Some(v) if !(v.get_ref().is_finite() && *v.get_ref() > 0.0) => Err(src.field_error(
+                Some(v.span()),
+                field,
+                format!("{} is out of range; allowed: a finite number > 0", v.get_ref()),
+            )),
+            Some(v) => Ok(Some(*v.get_ref())),
+            None => Ok(None),
+        }
+    };
+    if let Some(r) = positive(&l.gyro_range_deg_per_s, "gyro_range_deg_per_s")? {
+        errors.gyro.range = r.to_radians();
+        errors.gyro.quantization_lsb = 2.0 * errors.gyro.range / 65536.0;
+    }
+    if let Some(b) = positive(&l.gyro_bandwidth_hz, "gyro_bandwidth_hz")? {
+        errors.gyro.bandwidth_hz = b;
+    }
+    for (triad, over, name) in [(&mut errors.gyro, &l.gyro, "gyro"), (&mut errors.accel, &l.accel, "accel")] {
+        if let Some(o) = over {
+            overlay_triad(triad, o.get_ref());
+            triad.validate().map_err(|e| {
+                let field = e.field;
+                let span = o.get_ref().span_of(field).or(Some(o.span()));
+                src.field_error(span, field, format!("imu.{name}: {} is out of range; allowed: {}", e.value, e.allowed))
+            })?;
+        }
+    }
+    let d = TiltFilter::default();
+    let filter = TiltFilter {
+        correction_gain_per_s: positive(&l.correction_gain_per_s, "correction_gain_per_s")?
+            .unwrap_or(d.correction_gain_per_s),
+        max_correction_deg_per_s: positive(&l.max_correction_deg_per_s, "max_correction_deg_per_s")?
+            .unwrap_or(d.max_correction_deg_per_s),
+        accel_trust_fraction: positive(&l.accel_trust_fraction, "accel_trust_fraction")?
+            .unwrap_or(d.accel_trust_fraction),
+    };
+    let shock = match &l.shock {
+        Some(s) => Some(shock_model(src, s)?),
+        None => None,
+    };
+    let sample_period_s = value(&l.sample_period_s, 0.01);
+    if samples_per_control(sample_period_s, dt_s).is_none() {
+        return Err(src.field_error(
+            span(&l.sample_period_s),
+            "sample_period_s",
+            format!("{sample_period_s} is out of range; allowed: a whole multiple (>= 1) of the physics dt_s ({dt_s})"),
+        ));
+    }
+    let config = ImuConfig { errors, mount, sample_period_s, filter, shock };
+    Ok(MountedImu { preset, body, config })
+}
+
+fn orientation(src: &Source, o: &Spanned<OrientationLayer>) -> Result<MountOrientation, ScenarioError> {
+    let l = o.get_ref();
+    let eq39 = l.lambda_deg.is_some() || l.phi_deg.is_some();
+    let euler = l.roll_deg.is_some() || l.pitch_deg.is_some() || l.yaw_deg.is_some();
+    let quat = l.quaternion.is_some();
+    if [eq39, euler, quat].iter().filter(|b| **b).count() > 1 {
+        return Err(src.field_error(
+            Some(o.span()),
+            "orientation",
+            "mixes forms; allowed: one of { lambda_deg, phi_deg } (Eq. 39), { roll_deg, pitch_deg, yaw_deg }, or { quaternion = [w, x, y, z] }".into(),
+        ));
+    }
+    let deg = |f: &Option<Spanned<f64>>, field: &str| -> Result<f64, ScenarioError> {
+        let v = value(f, 0.0);
+        if v.is_finite() {
+            Ok(v.to_radians())
+        } else {
+            Err(src.field_error(span(f), field, format!("{v} is out of range; allowed: a finite angle in degrees")))
+        }
+    };
+    Ok(if eq39 {
+        MountOrientation::Eq39 { lambda_rad: deg(&l.lambda_deg, "lambda_deg")?, phi_rad: deg(&l.phi_deg, "phi_deg")? }
+    } else if euler {
+        MountOrientation::Euler {
+            roll_rad: deg(&l.roll_deg, "roll_deg")?,
+            pitch_rad: deg(&l.pitch_deg, "pitch_deg")?,
+            yaw_rad: deg(&l.yaw_deg, "yaw_deg")?,
+        }
+    } else if let Some(q) = &l.quaternion {
+        let v = q.get_ref();
+        let norm = v.iter().map(|c| c * c).sum::<f64>().sqrt();
+        if v.len() != 4 || !(norm.is_finite() && norm > 1e-9) {
+            return Err(src.field_error(
+                Some(q.span()),
+                "quaternion",
+                format!("{v:?} is out of range; allowed: 4 finite numbers [w, x, y, z], not all zero"),
+            ));
+        }
+        MountOrientation::Quaternion { w: v[0], x: v[1], y: v[2], z: v[3] }
+    } else {
+        MountOrientation::Aligned
+    })
+}
+
+fn shock_model(src: &Source, s: &Spanned<ShockLayer>) -> Result<ShockModel, ScenarioError> {
+    let l = s.get_ref();
+    let need = |f: &Option<Spanned<f64>>, field: &str| -> Result<f64, ScenarioError> {
+        f.as_ref().map(|v| *v.get_ref()).ok_or_else(|| {
+            src.field_error(Some(s.span()), field, format!("[imu.shock] needs `{field}`"))
+        })
+    };
+    let m = ShockModel {
+        threshold_m_per_s2: need(&l.threshold_m_per_s2, "threshold_m_per_s2")?,
+        offset_deg_per_m_per_s: need(&l.offset_deg_per_m_per_s, "offset_deg_per_m_per_s")?,
+        decay_deg_per_s: need(&l.decay_deg_per_s, "decay_deg_per_s")?,
+    };
+    m.validate().map_err(|e| {
+        src.field_error(
+            l.span_of(e.field).or(Some(s.span())),
+            e.field,
+            format!("imu.shock: {} is out of range; allowed: {}", e.value, e.allowed),
+        )
+    })?;
+    Ok(m)
+}
+
+/// Replaces every field `o` sets.
+fn overlay_triad(t: &mut TriadErrors, o: &TriadLayer) {
+    let get = |f: &Option<Spanned<super::layers::PerAxis>>| f.as_ref().map(|v| v.get_ref().values());
+    for i in 0..3 {
+        let a = &mut t.axes[i];
+        if let Some(v) = get(&o.white_noise_density) {
+            a.white_noise_density = v[i];
+        }
+        if let Some(v) = get(&o.bias_constant) {
+            a.bias_constant = v[i];
+        }
+        if let Some(v) = get(&o.bias_random_constant_sigma) {
+            a.bias_random_constant_sigma = v[i];
+        }
+        if let Some(v) = get(&o.bias_random_walk_per_sqrt_s) {
+            a.bias_random_walk_per_sqrt_s = v[i];
+        }
+        if let Some(v) = get(&o.scale_constant) {
+            a.scale_constant = v[i];
+        }
+        if let Some(v) = get(&o.scale_random_constant_sigma) {
+            a.scale_random_constant_sigma = v[i];
+        }
+        if let Some(v) = get(&o.scale_random_walk_per_sqrt_s) {
+            a.scale_random_walk_per_sqrt_s = v[i];
+        }
+        // A process is on when either of its two numbers is given; the other
+        // keeps the preset's (or a neutral default).
+        if o.bias_instability_sigma.is_some() || o.bias_instability_period_s.is_some() {
+            let d = a.bias_instability.unwrap_or(BiasInstability { sigma: 0.0, period_s: 1.0 });
+            a.bias_instability = Some(BiasInstability {
+                sigma: get(&o.bias_instability_sigma).map_or(d.sigma, |v| v[i]),
+                period_s: get(&o.bias_instability_period_s).map_or(d.period_s, |v| v[i]),
+            });
+        }
+        if o.bias_gauss_markov_sigma.is_some() || o.bias_gauss_markov_tau_s.is_some() {
+            let d = a.bias_gauss_markov.unwrap_or(GaussMarkov { sigma: 0.0, tau_s: 1.0 });
+            a.bias_gauss_markov = Some(GaussMarkov {
+                sigma: get(&o.bias_gauss_markov_sigma).map_or(d.sigma, |v| v[i]),
+                tau_s: get(&o.bias_gauss_markov_tau_s).map_or(d.tau_s, |v| v[i]),
+            });
+        }
+        if o.scale_gauss_markov_sigma.is_some() || o.scale_gauss_markov_tau_s.is_some() {
+            let d = a.scale_gauss_markov.unwrap_or(GaussMarkov { sigma: 0.0, tau_s: 1.0 });
+            a.scale_gauss_markov = Some(GaussMarkov {
+                sigma: get(&o.scale_gauss_markov_sigma).map_or(d.sigma, |v| v[i]),
+                tau_s: get(&o.scale_gauss_markov_tau_s).map_or(d.tau_s, |v| v[i]),
+            });
+        }
+    }
+    if let Some(m) = &o.misalignment_rad {
+        t.misalignment_rad = *m.get_ref();
+    }
+    t.bandwidth_hz = value(&o.bandwidth_hz, t.bandwidth_hz);
+    t.range = value(&o.range, t.range);
+    t.quantization_lsb = value(&o.quantization_lsb, t.quantization_lsb);
+}
+

@@ -146,6 +146,16 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
     match cli.command {
         Command::Run { scenario: path, out, seed, variant, overwrite, controller_fmu, json } => {
             let s = scenario::load(&path)?;
+            if s.emulation.is_some() {
+                let opts = run::RunOptions { out, seed, variant, overwrite, json, controller_fmu };
+                let summary = run::run_emulation_scenario(&s, &opts)?;
+                if json {
+                    println!("{}", serde_json::to_string_pretty(&summary).expect("json"));
+                } else {
+                    print!("{}", summary.table());
+                }
+                return Ok(());
+            }
             if s.rig.is_some() {
                 let opts = run::RunOptions { out, seed, variant, overwrite, json, controller_fmu };
                 let summary = run::run_rig_scenario(&s, &opts)?;

@@ -7,7 +7,7 @@ use super::{CommandError, Controllers};
 use crate::cosim::{RigRecorder, run_rig, run_trial};
 use crate::progress;
 use crate::record::Recorder;
-use crate::report::{RigSummary, RunSummary, plot};
+use crate::report::{EmulationSummary, GivenAxis, RigSummary, RunSummary, plot};
 use crate::scenario::Scenario;
 
 #[derive(Debug, Clone)]
@@ -122,6 +122,58 @@ pub fn run_rig_scenario(scenario: &Scenario, opts: &RunOptions) -> Result<RigSum
         steps: tr.t_s.len() as u64,
         timeseries: csv_path.display().to_string(),
         plot: plot_path.display().to_string(),
+    };
+    let summary_path = dir.join("summary.json");
+    std::fs::write(&summary_path, serde_json::to_string_pretty(&summary).expect("summary serialises") + "\n")
+        .map_err(|e| CommandError::Run(format!("cannot write {}: {e}", summary_path.display())))?;
+    Ok(summary)
+}
+
+/// Runs an `imu_emulation` scenario into `<out>/<name>/imu.csv` and
+/// `summary.json`.
+pub fn run_emulation_scenario(scenario: &Scenario, opts: &RunOptions) -> Result<EmulationSummary, CommandError> {
+    use crate::cosim::{IMU_COLUMNS, ImuRecorder, run_emulation};
+    let e = scenario.emulation.as_ref().ok_or_else(|| CommandError::Usage("not an imu_emulation scenario".into()))?;
+    if opts.variant.is_some() || opts.controller_fmu.is_some() {
+        return Err(CommandError::Usage(format!(
+            "{}: an imu_emulation scenario has no variants and no controller; drop --variant and --controller-fmu",
+            scenario.path.display()
+        )));
+    }
+    let dir = opts.out.join(&scenario.name);
+    fresh_dir(&dir, opts.overwrite)?;
+    let csv_path = dir.join("imu.csv");
+    let mut recorder = ImuRecorder::create(&csv_path)
+        .map_err(|e| CommandError::Run(format!("cannot write {}: {e}", csv_path.display())))?;
+    let seed = opts.seed.unwrap_or(scenario.seed);
+    let out = run_emulation(e, scenario.duration_s, seed, Some(&mut recorder))
+        .map_err(|err| CommandError::Run(format!("{}: {err}", scenario.name)))?;
+    let errors = e.imu.config.errors;
+    let mut given = Vec::new();
+    for (triad, columns, to_column) in [
+        (&errors.gyro, &IMU_COLUMNS[1..4], f64::to_degrees as fn(f64) -> f64),
+        (&errors.accel, &IMU_COLUMNS[4..7], (|x| x) as fn(f64) -> f64),
+    ] {
+        for (axis, column) in triad.axes.iter().zip(columns) {
+            given.push(GivenAxis {
+                column: column.to_string(),
+                white_noise: to_column(axis.white_noise_density),
+                bias_instability: axis.bias_instability.map(|b| to_column(b.sigma)),
+                bias_instability_tau_s: axis.bias_instability.map(|b| b.period_s),
+                random_walk: to_column(axis.bias_random_walk_per_sqrt_s),
+            });
+        }
+    }
+    let summary = EmulationSummary {
+        scenario: scenario.name.clone(),
+        experiment: "imu_emulation",
+        preset: e.imu.preset.name(),
+        duration_s: scenario.duration_s,
+        sample_rate_hz: out.sample_rate_hz,
+        samples: out.samples,
+        seed,
+        given,
+        timeseries: csv_path.display().to_string(),
     };
     let summary_path = dir.join("summary.json");
     std::fs::write(&summary_path, serde_json::to_string_pretty(&summary).expect("summary serialises") + "\n")

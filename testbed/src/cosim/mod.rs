@@ -6,10 +6,12 @@
 //! [`controllers::BalanceController`] implements it here, and [`FmuUnit`]
 //! drives the same controller packaged as an FMU.
 
+mod emulation;
 mod fmu_unit;
 mod master;
 mod rig_master;
 
+pub use emulation::{EmulationOutcome, GRAVITY_M_PER_S2, IMU_COLUMNS, ImuRecorder, run_emulation};
 pub use fmu_unit::{ControllerFmu, FmuUnit, INPUTS as FMU_INPUTS, OUTPUTS as FMU_OUTPUTS};
 pub use master::{Fall, RunError, TrialResult, run_trial};
 pub use rig_master::{Impact, RIG_COLUMNS, RigOutcome, RigRecorder, RigTrace, run_rig};

@@ -32,6 +32,60 @@ pub struct RunSummary {
     pub plot: String,
 }
 
+/// The noise terms an emulated axis was given, in its column's units (°/s
+/// for gyros, m/s² for accelerometers), for comparison with what Allan
+/// variance identifies from the recording.
+#[derive(Debug, Clone, Serialize)]
+pub struct GivenAxis {
+    pub column: String,
+    /// Per √Hz.
+    pub white_noise: f64,
+    /// σ of Eq. 54's held value, and how long each is held.
+    pub bias_instability: Option<f64>,
+    pub bias_instability_tau_s: Option<f64>,
+    /// Per √s: the Allan deviation's +½ slope, read at τ = 3 s.
+    pub random_walk: f64,
+}
+
+/// `summary.json` of an IMU emulation.
+#[derive(Debug, Clone, Serialize)]
+pub struct EmulationSummary {
+    pub scenario: String,
+    pub experiment: &'static str,
+    pub preset: &'static str,
+    pub duration_s: f64,
+    pub sample_rate_hz: f64,
+    pub samples: u64,
+    pub seed: u64,
+    pub given: Vec<GivenAxis>,
+    pub timeseries: String,
+}
+
+impl EmulationSummary {
+    pub fn table(&self) -> String {
+        let mut out = format!(
+            "{}: {} IMU, {} samples at {} Hz ({} s) -> {}\n",
+            self.scenario, self.preset, self.samples, self.sample_rate_hz, self.duration_s, self.timeseries
+        );
+        out.push_str(&format!(
+            "{:<20} {:>12} {:>12} {:>10} {:>12}\n",
+            "column", "white/√Hz", "bias inst.", "T_BI (s)", "rand. walk"
+        ));
+        for g in &self.given {
+            let opt = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.3e}"));
+            out.push_str(&format!(
+                "{:<20} {:>12.3e} {:>12} {:>10} {:>12.3e}\n",
+                g.column,
+                g.white_noise,
+                opt(g.bias_instability),
+                g.bias_instability_tau_s.map_or("-".to_string(), |t| format!("{t}")),
+                g.random_walk
+            ));
+        }
+        out
+    }
+}
+
 /// `summary.json` of a pendulum-rig run.
 #[derive(Debug, Clone, Serialize)]
 pub struct RigSummary {

@@ -330,6 +330,16 @@ layer! {
 }
 
 layer! {
+    /// `[trajectory]`: what an emulated IMU's platform does.
+    TrajectoryLayer {
+        kind: String,
+        roll_deg: f64,
+        pitch_deg: f64,
+        yaw_deg: f64,
+    }
+}
+
+layer! {
     /// `[imu]`: a virtual IMU mounted on a body.
     ImuLayer {
         preset: String,
@@ -426,4 +436,5 @@ pub struct ScenarioFile {
     pub imu: Option<Spanned<ImuLayer>>,
     #[serde(default)]
     pub events: Vec<EventLayer>,
+    pub trajectory: Option<Spanned<TrajectoryLayer>>,
 }

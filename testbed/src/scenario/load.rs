@@ -131,8 +131,39 @@ impl Resolver<'_> {
             has_variants: false,
             variants: Vec::new(),
             rig: None,
+            emulation: None,
         };
         let experiment = value(&f.experiment, ExperimentName::Balance);
+        if experiment == ExperimentName::ImuEmulation {
+            let foreign = [
+                ("plant", f.plant.is_set()),
+                ("sensor", f.sensor.is_set()),
+                ("estimator", f.estimator.is_set()),
+                ("controller", f.controller.is_set()),
+                ("variants", !f.variants.is_empty()),
+                ("rig", f.rig.is_some()),
+                ("encoder", f.encoder.is_some()),
+                ("events", !f.events.is_empty()),
+                ("odometry", f.odometry.is_some()),
+                ("disturbances", !f.disturbances.is_empty()),
+            ];
+            if let Some((table, _)) = foreign.iter().find(|(_, set)| *set) {
+                return Err(self.err(
+                    span(&f.experiment),
+                    "experiment",
+                    format!("`{table}` does not belong to an imu_emulation scenario; it takes [trajectory] and [imu]"),
+                ));
+            }
+            let e = super::emulation::resolve(self.src, f.trajectory.as_ref(), f.imu.as_ref(), f.name.span())?;
+            return Ok(Scenario { emulation: Some(e), ..common });
+        }
+        if let Some(t) = &f.trajectory {
+            return Err(self.err(
+                Some(t.span()),
+                "trajectory",
+                "`trajectory` belongs to imu_emulation experiments; add `experiment = \"imu_emulation\"`".into(),
+            ));
+        }
         if experiment == ExperimentName::PendulumRig {
             let balance_tables = [
                 ("plant", f.plant.is_set()),

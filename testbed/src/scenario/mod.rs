@@ -5,6 +5,7 @@
 //! those tables, whose fields override the base's. See README, "Scenario
 //! format".
 
+mod emulation;
 mod error;
 mod imu;
 mod layers;
@@ -14,6 +15,7 @@ mod rig;
 pub use error::{ScenarioError, Source};
 pub use layers::{NoiseName, Truth};
 pub use load::{load, parse};
+pub use emulation::{EmulationScenario, PLATFORM};
 pub use imu::MountedImu;
 pub use rig::{RigAction, RigEvent, RigScenario};
 
@@ -47,6 +49,8 @@ pub struct Scenario {
     pub variants: Vec<Variant>,
     /// `experiment = "pendulum_rig"`: the test bed and its schedule.
     pub rig: Option<RigScenario>,
+    /// `experiment = "imu_emulation"`: an IMU on a reference trajectory.
+    pub emulation: Option<EmulationScenario>,
 }
 
 impl Scenario {

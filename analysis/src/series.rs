@@ -149,7 +149,7 @@ pub fn check_samples(path: &Path, column: &str, values: &[f64], min_len: usize) 
 /// is refused (never silently resampled).
 pub fn even_rate_hz(path: &Path, column: &str, t: &[f64]) -> Result<f64, SeriesError> {
     check_samples(path, column, t, 2)?;
-    let mut intervals: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    let intervals: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
     if let Some(i) = intervals.iter().position(|d| *d <= 0.0) {
         return Err(SeriesError::NotIncreasing { path: path.to_path_buf(), column: column.to_string(), row: i + 3 });
     }

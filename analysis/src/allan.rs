@@ -9,7 +9,7 @@
 
 mod fit;
 
-pub use fit::{Identified, IdentifyOptions, Term, TermFit, bias_instability_avar, identify};
+pub use fit::{Identified, IdentifyOptions, Term, TermFit, bias_instability_avar, identify, term_avar};
 
 /// The fewest samples the CLI and [`identify`] accept: 32 give five octave
 /// taus, about the least a five-term model can be weighed against.

@@ -171,6 +171,12 @@ pub fn bias_instability_avar(m: f64, period: f64) -> f64 {
     (4.0 * v(m) - v(2.0 * m)) / (2.0 * m * m)
 }
 
+/// Term `t`'s Allan variance per unit coefficient at a cluster of `m`
+/// samples: the model's column, for checks and plots.
+pub fn term_avar(t: Term, m: f64, rate_hz: f64, bandwidth_hz: Option<f64>, t_bi_s: f64) -> f64 {
+    Basis { rate_hz, bandwidth_hz }.value(t, m, t_bi_s)
+}
+
 /// The model's columns at one tau.
 #[derive(Debug, Clone, Copy)]
 struct Basis {

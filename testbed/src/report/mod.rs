@@ -1,6 +1,7 @@
 //! What a run or a comparison reports: `summary.json`, the terminal table,
 //! `--json`.
 
+pub mod characterize;
 pub mod plot;
 
 use serde::Serialize;

@@ -1,102 +1,98 @@
-//! Allan-variance identification of the Xsens MT-i error model (redundant-IMU
-//! seed §5.5–5.6, Table 3): three hours static at 100 Hz through the
-//! testbed's IMU model, every gyro and accelerometer axis, then
-//! `analysis::allan::identify` against the parameters that made the data.
+//! The Allan-variance round trip (issue #6, redundant-IMU seed §5.5–5.6,
+//! Table 3): `scenarios/allan_static_3h.toml` records three hours static at
+//! 100 Hz through the `xsens-mti` IMU model; `testbed allan` then
+//! identifies, from the CSV alone, the terms that model was given.
+//!
+//! What three hours can show. With Table 3's values the bias-instability
+//! bump of the Eq. 54 held process lies under the white noise on every axis,
+//! and the random walk stays below it at all but the last taus. The record
+//! resolves the bias instability of accel x (T = 0.6 s) and accel z
+//! (T = 35 s); for the gyros and accel y it only bounds it, and for most
+//! axes it bounds the random walk. So the test asks, per axis:
+//!
+//! - white noise: identified, and the given value inside the reported
+//!   interval;
+//! - random walk and bias instability: the given value inside the reported
+//!   interval, which for a term not identified is `[0, upper limit]`;
+//! - bias instability, where identified: within a factor of 1.5;
+//! - accel x and accel z: bias instability identified.
+//!
+//! The intervals are taken at 3 sigma (99.7 %), so that the 18 checks hold
+//! together for about 95 % of seeds, not only for this one.
 
-use analysis::allan::{self, IdentifyOptions, Identified};
-use models::sensors::imu::Preset;
-use rand_chacha::ChaCha8Rng;
-use rand_chacha::rand_core::SeedableRng;
+use std::path::PathBuf;
 
-const RATE_HZ: f64 = 100.0;
-const HOURS: f64 = 3.0;
+use closed_loop_tests::load;
+use testbed::commands::allan::{AllanArgs, analyse};
+use testbed::commands::run::{RunOptions, run_emulation_scenario};
+use testbed::report::allan::AllanReport;
 
-/// Six static series, `[gyro x, y, z, accel x, y, z]`, gravity on +z as
-/// the specific force (as `testbed bench imu` records them).
-fn static_recording(seed: u64) -> [Vec<f64>; 6] {
-    let e = Preset::XsensMti.errors();
-    let n = (HOURS * 3600.0 * RATE_HZ).round() as usize;
-    let dt = 1.0 / RATE_HZ;
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let (mut g, mut a) = (e.gyro.start(&mut rng), e.accel.start(&mut rng));
-    let gravity = [0.0, 0.0, 9.80665];
-    let mut out: [Vec<f64>; 6] = Default::default();
-    for v in out.iter_mut() {
-        v.reserve(n);
-    }
-    for k in 0..n {
-        let t = k as f64 * dt;
-        let w = e.gyro.sample(&mut g, [0.0; 3], gravity, t, dt, &mut rng);
-        let f = e.accel.sample(&mut a, gravity, gravity, t, dt, &mut rng);
-        for i in 0..3 {
-            out[i].push(w[i]);
-            out[3 + i].push(f[i]);
-        }
-    }
-    out
+const COLUMNS: [&str; 6] =
+    ["gyro_x_deg_per_s", "gyro_y_deg_per_s", "gyro_z_deg_per_s", "accel_x_m_per_s2", "accel_y_m_per_s2", "accel_z_m_per_s2"];
+
+fn scratch(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("allan-identify-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
 }
 
-/// What the preset put in: (name, white noise /√Hz, σ_BI, T_BI s, random walk /√s).
-fn given() -> Vec<(&'static str, f64, f64, f64, f64)> {
-    let e = Preset::XsensMti.errors();
-    let names = ["gyro x", "gyro y", "gyro z", "accel x", "accel y", "accel z"];
-    let axes = e.gyro.axes.iter().chain(&e.accel.axes);
-    names
-        .iter()
-        .zip(axes)
-        .map(|(name, a)| {
-            let bi = a.bias_instability.unwrap();
-            (*name, a.white_noise_density, bi.sigma, bi.period_s, a.bias_random_walk_per_sqrt_s)
-        })
-        .collect()
-}
-
-fn fmt(x: Option<f64>) -> String {
-    x.map_or("—".into(), |v| format!("{v:.3e}"))
+fn inside(v: f64, [lo, hi]: [f64; 2]) -> bool {
+    lo <= v && v <= hi
 }
 
 #[test]
-fn identifies_table_3_from_three_hours_static() {
-    let data = static_recording(2008);
-    let mut ids: Vec<Identified> = Vec::new();
-    for y in &data {
-        let curve = allan::oadev(y, RATE_HZ);
-        ids.push(allan::identify(&curve, &IdentifyOptions::default()));
-    }
-    println!("axis      N given   N fit ± se        σBI given σBI fit   T given T fit    K given   K fit ± se");
-    for ((name, wn, bi, t_bi, rw), id) in given().iter().zip(&ids) {
-        let se = |f: Option<&allan::TermFit>| f.map(|f| format!("{:.3e} ± {:.1e}", f.value, f.value_std_err)).unwrap_or("—".into());
+fn three_hours_static_identifies_what_table_3_gave() {
+    let out = scratch("3h");
+    let scenario = load("allan_static_3h.toml");
+    let opts = RunOptions { out: out.clone(), ..RunOptions::default() };
+    let summary = run_emulation_scenario(&scenario, &opts).expect("emulation runs");
+    assert_eq!(summary.samples, 1_080_001);
+    let mut args = AllanArgs::new(out.join("allan_static_3h"), COLUMNS.map(String::from).to_vec());
+    args.interval_sigmas = 3.0;
+    let reports: Vec<AllanReport> = analyse(&args).expect("allan analyses").into_iter().map(|(r, _)| r).collect();
+    let mut failures = Vec::new();
+    for r in &reports {
+        let g = r.given.as_ref().expect("summary.json says what the column was given");
+        let p = &r.params;
+        let iv = &r.params_interval;
         println!(
-            "{name:8} {wn:.3e} {:20} {bi:.3e} {:9} {t_bi:6.1} {:8} {rw:.3e} {:20} chi2 {:.1}/{}",
-            se(id.white_noise.as_ref()),
-            fmt(id.bias_instability.map(|f| f.value)),
-            fmt(id.bias_instability_tau_s),
-            se(id.random_walk.as_ref()),
-            id.chi2,
-            id.dof
+            "{:18} N {:.4e} (given {:.4e}) {:?} | σBI {:?} T {:?} (given {:?}, {:?}) {:?} | K {:?} (given {:.3e}) {:?}",
+            r.column,
+            p.white_noise.unwrap_or(f64::NAN),
+            g.white_noise,
+            iv.white_noise,
+            p.bias_instability,
+            p.bias_instability_tau_s,
+            g.bias_instability,
+            g.bias_instability_tau_s,
+            iv.bias_instability,
+            p.random_walk,
+            g.random_walk,
+            iv.random_walk
         );
-    }
-}
-
-#[test]
-fn debug_chi2() {
-    use allan::{Term, term_avar};
-    let data = static_recording(2008);
-    for (k, (name, wn, bi, t_bi, rw)) in given().iter().enumerate() {
-        let c = allan::oadev(&data[k], RATE_HZ);
-        print!("{name}: ");
-        let mut chi2 = 0.0;
-        for j in 0..c.m.len() {
-            let m = c.m[j] as f64;
-            let model = wn * wn * term_avar(Term::WhiteNoise, m, RATE_HZ, None, 0.0)
-                + bi * bi * term_avar(Term::BiasInstability, m, RATE_HZ, None, *t_bi)
-                + rw * rw * term_avar(Term::RandomWalk, m, RATE_HZ, None, 0.0);
-            let a = c.adev[j] * c.adev[j];
-            let sig = 2.0 * model * c.adev_err[j] / c.adev[j];
-            let r = (a - model) / sig;
-            chi2 += r * r;
-            print!("{:+.1} ", r);
+        match (p.white_noise, iv.white_noise) {
+            (Some(_), Some(i)) if inside(g.white_noise, i) => {}
+            _ => failures.push(format!("{}: white noise {:?} {:?} vs {}", r.column, p.white_noise, iv.white_noise, g.white_noise)),
         }
-        println!(" chi2 {chi2:.1}");
+        if !iv.random_walk.is_some_and(|i| inside(g.random_walk, i)) {
+            failures.push(format!("{}: random walk {:?} vs {}", r.column, iv.random_walk, g.random_walk));
+        }
+        let bi = g.bias_instability.expect("Table 3 gives every axis a bias instability");
+        if !iv.bias_instability.is_some_and(|i| inside(bi, i)) {
+            failures.push(format!("{}: bias instability {:?} vs {bi}", r.column, iv.bias_instability));
+        }
+        if let Some(fit) = p.bias_instability {
+            if !(fit / bi <= 1.5 && bi / fit <= 1.5) {
+                failures.push(format!("{}: bias instability {fit} vs {bi}, beyond a factor of 1.5", r.column));
+            }
+        }
     }
+    for column in ["accel_x_m_per_s2", "accel_z_m_per_s2"] {
+        let r = reports.iter().find(|r| r.column == column).unwrap();
+        if r.params.bias_instability.is_none() {
+            failures.push(format!("{column}: bias instability not identified"));
+        }
+    }
+    let _ = std::fs::remove_dir_all(&out);
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

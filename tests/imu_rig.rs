@@ -61,7 +61,7 @@ fn a_scenario_overrides_any_field_of_the_preset() {
         1,
     );
     let s = testbed::scenario::parse(std::path::Path::new("override.toml"), &text).unwrap();
-    assert!((s.rig.as_ref().unwrap().imu.unwrap().errors.gyro.range - 300f64.to_radians()).abs() < 1e-12);
+    assert!((s.rig.as_ref().unwrap().imu.unwrap().config.errors.gyro.range - 300f64.to_radians()).abs() < 1e-12);
     let i = run_rig(s.rig.as_ref().unwrap(), s.duration_s, s.seed, None).unwrap().impact.unwrap();
     assert!(i.max_imu_error_deg.unwrap() > 25.0, "{:?}", i.max_imu_error_deg);
 }

@@ -338,7 +338,7 @@ fn a_rig_run_writes_the_impact_summary() {
     assert!(s["impact_time_s"].as_f64().unwrap() > 0.2);
     let csv = std::fs::read_to_string(out_dir.join("r/timeseries.csv")).unwrap();
     assert!(
-        csv.starts_with("t_s,theta_true_deg,omega_true_deg_per_s,theta_encoder_deg,theta_imu_deg,gyro_z_deg_per_s,accel_x_m_per_s2,accel_y_m_per_s2,contact_force_n,contact_impulse_Ns")
+        csv.starts_with("t_s,theta_true_deg,omega_true_deg_per_s,theta_encoder_deg,theta_imu_deg,gyro_x_deg_per_s,gyro_y_deg_per_s,gyro_z_deg_per_s,accel_x_m_per_s2,accel_y_m_per_s2,accel_z_m_per_s2,contact_force_n,contact_impulse_Ns")
     );
     assert!(out_dir.join("r/angle.svg").is_file() && out_dir.join("r/summary.json").is_file());
     let _ = std::fs::remove_dir_all(&dir);
@@ -426,7 +426,7 @@ fn a_folder_that_is_not_a_run_is_never_removed() {
     std::fs::write(out_dir.join("x").join("notes.txt"), "precious").unwrap();
     let out = testbed(&["run", path.to_str().unwrap(), "--out", out_dir.to_str().unwrap(), "--overwrite"]);
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("is not a run folder"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("holds no run of this tool"));
     assert_eq!(std::fs::read_to_string(out_dir.join("x").join("notes.txt")).unwrap(), "precious");
     let _ = std::fs::remove_dir_all(&dir);
 }

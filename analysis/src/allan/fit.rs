@@ -63,14 +63,18 @@ pub struct IdentifyOptions {
     /// for white noise added after the filter (as the testbed's IMU model
     /// does) or a bandwidth far above the rate.
     pub bandwidth_hz: Option<f64>,
-    /// A term counts as identified when its coefficient exceeds this many
-    /// standard errors.
+    /// A term (or the hold time with the bias instability) is kept only if
+    /// it lowers the deviance by more than the square of this: a
+    /// likelihood-ratio test at this many sigma.
     pub significance_sigmas: f64,
+    /// The width of the reported intervals, in sigma (deviance within its
+    /// square of the best fit): 2 ≈ 95 %, 3 ≈ 99.7 %.
+    pub interval_sigmas: f64,
 }
 
 impl Default for IdentifyOptions {
     fn default() -> Self {
-        Self { min_m: 1, bandwidth_hz: None, significance_sigmas: 2.0 }
+        Self { min_m: 1, bandwidth_hz: None, significance_sigmas: 2.0, interval_sigmas: 2.0 }
     }
 }
 
@@ -109,8 +113,15 @@ pub struct Identified {
     pub bias_instability_flat: Option<f64>,
     pub random_walk: Option<TermFit>,
     pub rate_ramp: Option<TermFit>,
-    /// Weighted residual sum of squares and its degrees of freedom.
+    /// Each term's profile-likelihood interval, in `value` units: the values
+    /// the data allow at `significance_sigmas` (deviance within `k²` of the
+    /// best fit). A term the fit leaves out gets `[0, upper limit]`: buried
+    /// under the others, not shown absent.
+    pub intervals: Vec<(Term, [f64; 2])>,
+    /// Weighted residual sum of squares under the fit's own bars, the gamma
+    /// deviance, and the degrees of freedom.
     pub chi2: f64,
+    pub deviance: f64,
     pub dof: usize,
     /// The taus the fit used, s.
     pub fitted_taus_s: Vec<f64>,
@@ -119,6 +130,11 @@ pub struct Identified {
 }
 
 impl Identified {
+    /// Term `t`'s interval (see [`Identified::intervals`]).
+    pub fn interval(&self, t: Term) -> Option<[f64; 2]> {
+        self.intervals.iter().find(|(x, _)| *x == t).map(|(_, i)| *i)
+    }
+
     pub fn term(&self, t: Term) -> Option<&TermFit> {
         match t {
             Term::Quantization => self.quantization.as_ref(),
@@ -214,19 +230,64 @@ fn filtered_white_avar(m: f64, phi: f64) -> f64 {
     (4.0 * v(m) - v(2.0 * m)) / (2.0 * m * m)
 }
 
-/// One weighted least-squares solution on a subset of the terms.
+/// A term held at a given coefficient while the others are fitted: how a
+/// profile likelihood is traced.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Fixed {
+    term: Term,
+    coef: f64,
+}
+
+/// One fit of a subset of the terms.
 #[derive(Debug, Clone)]
 struct Solution {
     terms: Vec<Term>,
     t_bi_s: f64,
     coef: Vec<f64>,
     std_err: Vec<f64>,
+    fixed: Option<Fixed>,
+    /// Weighted residual sum of squares under the bars it was fitted with.
     chi2: f64,
+    /// The gamma deviance of the measured curve under this model (see
+    /// [`candidate`]); 0 until computed.
+    deviance: f64,
 }
 
-/// Unconstrained weighted LS of `avar ≈ Σ c_k·basis_k` on `terms`, or
-/// `None` when the normal matrix is singular.
-fn solve(rows: &[Row], basis: &Basis, terms: &[Term], t_bi_s: f64) -> Option<Solution> {
+impl Solution {
+    /// The model's Allan variance at `m` samples, the fixed term included.
+    fn model(&self, basis: &Basis, m: f64) -> f64 {
+        let free: f64 = self.terms.iter().zip(&self.coef).map(|(t, c)| c * basis.value(*t, m, self.t_bi_s)).sum();
+        free + self.fixed.map_or(0.0, |f| f.coef * basis.value(f.term, m, self.t_bi_s))
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Row {
+    m: f64,
+    /// The measured Allan variance.
+    avar: f64,
+    /// The Eq. 74 relative error of the deviation, `δ = 1/√(2(N/m − 1))`.
+    rel: f64,
+}
+
+impl Row {
+    /// The degrees of freedom behind `rel`: `δ = 1/√(2ν)`.
+    fn nu(&self) -> f64 {
+        1.0 / (2.0 * self.rel * self.rel)
+    }
+}
+
+/// Weighted LS of `avar − fixed ≈ Σ c_k·basis_k` on `terms`, each row with
+/// the one-sigma bar `sigma[i]` in variance; `None` when the normal matrix
+/// is singular.
+fn solve(
+    rows: &[Row],
+    sigma: &[f64],
+    basis: &Basis,
+    terms: &[Term],
+    t_bi_s: f64,
+    fixed: Option<Fixed>,
+) -> Option<Solution> {
     let (n, p) = (rows.len(), terms.len());
     if n <= p {
         return None;
@@ -235,9 +296,23 @@ fn solve(rows: &[Row], basis: &Basis, terms: &[Term], t_bi_s: f64) -> Option<Sol
     let mut b = DVector::<f64>::zeros(n);
     for (i, r) in rows.iter().enumerate() {
         for (k, &t) in terms.iter().enumerate() {
-            a[(i, k)] = basis.value(t, r.m, t_bi_s) / r.sigma;
+            a[(i, k)] = basis.value(t, r.m, t_bi_s) / sigma[i];
         }
-        b[i] = r.avar / r.sigma;
+        let offset = fixed.map_or(0.0, |f| f.coef * basis.value(f.term, r.m, t_bi_s));
+        b[i] = (r.avar - offset) / sigma[i];
+    }
+    let mut s = Solution {
+        terms: terms.to_vec(),
+        t_bi_s,
+        coef: Vec::new(),
+        std_err: Vec::new(),
+        fixed,
+        chi2: 0.0,
+        deviance: 0.0,
+    };
+    if p == 0 {
+        s.chi2 = b.norm_squared();
+        return Some(s);
     }
     // Columns span many decades (1/τ² against τ²): scale them to unit norm
     // before forming the normal equations.
@@ -248,46 +323,117 @@ fn solve(rows: &[Row], basis: &Basis, terms: &[Term], t_bi_s: f64) -> Option<Sol
     for (k, s) in scale.iter().enumerate() {
         a.column_mut(k).scale_mut(1.0 / s);
     }
-    let normal = a.transpose() * &a;
-    let chol = normal.clone().cholesky()?;
+    let chol = (a.transpose() * &a).cholesky()?;
     let x = chol.solve(&(a.transpose() * &b));
     let cov = chol.inverse();
-    let resid = &a * &x - &b;
-    let coef: Vec<f64> = (0..p).map(|k| x[k] / scale[k]).collect();
-    let std_err: Vec<f64> = (0..p).map(|k| cov[(k, k)].max(0.0).sqrt() / scale[k]).collect();
-    if coef.iter().chain(&std_err).any(|v| !v.is_finite()) {
-        return None;
-    }
-    Some(Solution { terms: terms.to_vec(), t_bi_s, coef, std_err, chi2: resid.norm_squared() })
+    s.chi2 = (&a * &x - &b).norm_squared();
+    s.coef = (0..p).map(|k| x[k] / scale[k]).collect();
+    s.std_err = (0..p).map(|k| cov[(k, k)].max(0.0).sqrt() / scale[k]).collect();
+    s.coef.iter().chain(&s.std_err).all(|v| v.is_finite()).then_some(s)
 }
 
-#[derive(Debug, Clone, Copy)]
-struct Row {
-    m: f64,
-    avar: f64,
-    /// One-sigma error of `avar`.
-    sigma: f64,
-}
-
-/// The bias-instability periods scanned: 24 per decade from two samples to
-/// half the longest tau fitted (beyond it the held process's rising flank
-/// is a random walk's, and the two trade off).
+/// The bias-instability hold times scanned: 24 per decade from 8 samples
+/// (shorter holds are white noise by another name) to an eighth of the
+/// longest tau fitted (beyond, the held process's rising flank is a random
+/// walk's, and the two trade off).
 fn period_grid(rate_hz: f64, tau_max_s: f64) -> Vec<f64> {
-    let (lo, hi) = ((2.0 / rate_hz).ln(), (tau_max_s / 2.0).ln());
+    let (lo, hi) = ((8.0 / rate_hz).ln(), (tau_max_s / 8.0).ln());
+    if hi <= lo {
+        return vec![8.0 / rate_hz];
+    }
     let steps = ((hi - lo) / std::f64::consts::LN_10 * 24.0).ceil().max(1.0) as usize;
     (0..=steps).map(|i| (lo + (hi - lo) * i as f64 / steps as f64).exp()).collect()
 }
 
-/// The best non-negative, significant solution for the given weights.
+/// One candidate, `terms` with the hold time `t_bi_s` (and `fixed`, if
+/// any), fitted by maximum likelihood.
+///
+/// Why: an Allan-variance estimate from `ν` degrees of freedom is
+/// `AVAR·χ²_ν/ν`, skewed where few clusters fit, and its bar is the true
+/// AVAR's, not the measured one's. Taking `ν = N/m − 1`, the count behind
+/// the Eq. 74 bar, the likelihood's stationary point is the weighted LS fit
+/// whose bars `2·M·δ` come from its own model `M`: the reweighting below,
+/// iterated to convergence from bars of the measured curve (a gamma GLM
+/// with identity link). Candidates are then compared by their deviance
+/// `Σ ν (a/M − 1 − ln(a/M))`, −2·log-likelihood up to a constant, which
+/// weighs a long-tau point that falls low as the χ² distribution does.
+fn candidate(rows: &[Row], basis: &Basis, terms: &[Term], t_bi_s: f64, fixed: Option<Fixed>) -> Option<Solution> {
+    let measured: Vec<f64> = rows.iter().map(|r| 2.0 * r.avar * r.rel).collect();
+    let mut s = solve(rows, &measured, basis, terms, t_bi_s, fixed)?;
+    for _ in 0..50 {
+        let own: Option<Vec<f64>> = rows
+            .iter()
+            .map(|r| {
+                let m = s.model(basis, r.m);
+                (m > 0.0).then_some(2.0 * m * r.rel)
+            })
+            .collect();
+        let next = solve(rows, &own?, basis, terms, t_bi_s, fixed)?;
+        let change = next
+            .coef
+            .iter()
+            .zip(&s.coef)
+            .map(|(a, b)| (a - b).abs() / a.abs().max(b.abs()).max(f64::MIN_POSITIVE))
+            .fold(0.0, f64::max);
+        s = next;
+        if change < 1e-9 {
+            break;
+        }
+    }
+    let mut deviance = 0.0;
+    for r in rows {
+        let m = s.model(basis, r.m);
+        if !(m > 0.0) {
+            return None;
+        }
+        let q = r.avar / m;
+        deviance += r.nu() * (q - 1.0 - q.ln());
+    }
+    s.deviance = deviance;
+    s.deviance.is_finite().then_some(s)
+}
+
+/// [`candidate`] with every free coefficient positive: a term that comes
+/// out negative is dropped (the most negative first) and the rest refitted.
+fn positive_candidate(
+    rows: &[Row],
+    basis: &Basis,
+    terms: &[Term],
+    t_bi_s: f64,
+    fixed: Option<Fixed>,
+) -> Option<Solution> {
+    let mut terms = terms.to_vec();
+    loop {
+        let s = candidate(rows, basis, &terms, t_bi_s, fixed)?;
+        let worst = s.coef.iter().enumerate().filter(|(_, c)| **c <= 0.0).min_by(|a, b| a.1.total_cmp(b.1));
+        match worst {
+            None => return Some(s),
+            Some((k, _)) => {
+                terms.remove(k);
+            }
+        }
+    }
+}
+
+/// Free parameters of a solution: its coefficients, and T when it holds
+/// the bias instability.
+fn parameters(s: &Solution) -> usize {
+    s.terms.len() + usize::from(s.terms.contains(&Term::BiasInstability))
+}
+
+/// The best candidate with every coefficient positive.
 ///
 /// Why enumerate subsets: with five terms, trying all 31 active sets and
 /// keeping the best one whose coefficients are all positive is exactly
-/// non-negative least squares (the optimum is the unconstrained optimum on
-/// its active set), simpler to trust than an active-set iteration or a QP
-/// solver. Requiring every coefficient of the set to clear
-/// `significance_sigmas` standard errors makes the same search the model
-/// selection: a term is kept only if the data need it.
+/// non-negative fitting (the optimum is the unconstrained optimum on its
+/// active set), simpler to trust than an active-set iteration or a QP
+/// solver. Scoring each by its deviance plus `k²` per free parameter (`k` =
+/// `significance_sigmas`) makes the same search the model selection: a term
+/// (or the hold time with it) is kept only if it lowers the deviance by more
+/// than `k²`, a likelihood-ratio test at `k` sigma.
 fn best(rows: &[Row], basis: &Basis, opts: &IdentifyOptions, periods: &[f64]) -> Option<Solution> {
+    let penalty = opts.significance_sigmas * opts.significance_sigmas;
+    let score = |s: &Solution| s.deviance + penalty * parameters(s) as f64;
     let mut best: Option<Solution> = None;
     for mask in 1u32..32 {
         let terms: Vec<Term> =
@@ -295,9 +441,8 @@ fn best(rows: &[Row], basis: &Basis, opts: &IdentifyOptions, periods: &[f64]) ->
         let with_bi = terms.contains(&Term::BiasInstability);
         let candidates: &[f64] = if with_bi { periods } else { &[1.0] };
         for &t_bi in candidates {
-            let Some(s) = solve(rows, basis, &terms, t_bi) else { continue };
-            let ok = s.coef.iter().zip(&s.std_err).all(|(c, se)| *c > 0.0 && *c > opts.significance_sigmas * se);
-            if ok && best.as_ref().is_none_or(|b| s.chi2 < b.chi2) {
+            let Some(s) = candidate(rows, basis, &terms, t_bi, None) else { continue };
+            if s.coef.iter().all(|c| *c > 0.0) && best.as_ref().is_none_or(|b| score(&s) < score(b)) {
                 best = Some(s);
             }
         }
@@ -305,23 +450,94 @@ fn best(rows: &[Row], basis: &Basis, opts: &IdentifyOptions, periods: &[f64]) ->
     best
 }
 
+/// The profile-likelihood interval of term `t`'s coefficient: every value
+/// at which, with the other terms of `chosen` refitted (and, for the bias
+/// instability, its hold time rescanned), the deviance stays within `k²` of
+/// `chosen`'s, `k` = `interval_sigmas`. For a term `chosen` leaves out
+/// this is `[0, upper limit]`: buried under the others, not absent.
+fn interval(
+    rows: &[Row],
+    basis: &Basis,
+    opts: &IdentifyOptions,
+    periods: &[f64],
+    chosen: &Solution,
+    t: Term,
+) -> Option<[f64; 2]> {
+    let others: Vec<Term> = chosen.terms.iter().copied().filter(|x| *x != t).collect();
+    // The hold time is a parameter too: rescan it wherever the bias
+    // instability is in play, or its trade with the random walk would make
+    // the interval of either look tighter than the data allow.
+    let with_bi = t == Term::BiasInstability || chosen.terms.contains(&Term::BiasInstability);
+    let holds: Vec<f64> = if with_bi { periods.to_vec() } else { vec![chosen.t_bi_s] };
+    let limit = chosen.deviance + opts.interval_sigmas * opts.interval_sigmas;
+    let inside = |c: f64| {
+        holds
+            .iter()
+            .filter_map(|&h| positive_candidate(rows, basis, &others, h, Some(Fixed { term: t, coef: c })))
+            .any(|s| s.deviance <= limit)
+    };
+    let c_hat = chosen.terms.iter().position(|x| *x == t).map_or(0.0, |k| chosen.coef[k]);
+    // A coefficient at which the term alone reaches some measured point:
+    // far outside any interval, the scale the search starts from.
+    let reach = rows
+        .iter()
+        .map(|r| {
+            r.avar / basis.value(t, r.m, if t == Term::BiasInstability { r.m / basis.rate_hz } else { chosen.t_bi_s })
+        })
+        .filter(|c| c.is_finite() && *c > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    if !reach.is_finite() {
+        return None;
+    }
+    // Upper end: grow geometrically past it, then bisect (in log).
+    let mut ok = if c_hat > 0.0 { c_hat } else { reach * 1e-12 };
+    let mut bad = ok * 4.0;
+    let mut steps = 0;
+    while inside(bad) {
+        ok = bad;
+        bad *= 4.0;
+        steps += 1;
+        if steps > 60 {
+            return None;
+        }
+    }
+    for _ in 0..30 {
+        let mid = (ok * bad).sqrt();
+        if inside(mid) { ok = mid } else { bad = mid }
+    }
+    let upper = ok;
+    // Lower end: 0 when the term may vanish, else bisect below c_hat.
+    let lower = if c_hat == 0.0 || inside(0.0) {
+        0.0
+    } else {
+        let (mut out, mut inn) = (0.0, c_hat);
+        for _ in 0..40 {
+            let mid = 0.5 * (out + inn);
+            if inside(mid) { inn = mid } else { out = mid }
+        }
+        inn
+    };
+    Some([lower, upper])
+}
+
 /// Identifies the noise terms of `curve` (see the module docs). Returns
 /// every term `None` when fewer taus than terms remain.
 ///
 /// The weights are the Eq. 74 bars in variance, `2·AVAR·δ`: first from the
-/// measured curve, then twice from the fitted model, because weighting by
-/// the measured value favours the points that happen to fall low. The
+/// measured curve, then from each candidate's own first fit, because
+/// weighting by the measured value favours the points that happen to fall
+/// low (see [`candidate`]). The
 /// standard errors treat the taus as independent, which they are not quite
 /// (overlapping clusters share samples), and the Eq. 74 bars are those of
 /// non-overlapping clusters, larger than the overlapping estimator's: the
 /// two roughly offset, and the figures are stated as such.
 pub fn identify(curve: &AllanCurve, opts: &IdentifyOptions) -> Identified {
     let basis = Basis { rate_hz: curve.rate_hz, bandwidth_hz: opts.bandwidth_hz };
-    let mut rows: Vec<Row> = (0..curve.m.len())
+    let rows: Vec<Row> = (0..curve.m.len())
         .filter(|&j| curve.m[j] >= opts.min_m && curve.adev[j] > 0.0 && curve.adev_err[j].is_finite())
         .map(|j| {
             let avar = curve.adev[j] * curve.adev[j];
-            Row { m: curve.m[j] as f64, avar, sigma: 2.0 * avar * curve.adev_err[j] / curve.adev[j] }
+            Row { m: curve.m[j] as f64, avar, rel: curve.adev_err[j] / curve.adev[j] }
         })
         .collect();
     let mut out = Identified {
@@ -332,6 +548,8 @@ pub fn identify(curve: &AllanCurve, opts: &IdentifyOptions) -> Identified {
         bias_instability_flat: None,
         random_walk: None,
         rate_ramp: None,
+        intervals: Vec::new(),
+        deviance: 0.0,
         chi2: 0.0,
         dof: 0,
         fitted_taus_s: rows.iter().map(|r| r.m / curve.rate_hz).collect(),
@@ -340,21 +558,33 @@ pub fn identify(curve: &AllanCurve, opts: &IdentifyOptions) -> Identified {
     };
     let Some(tau_max_s) = out.fitted_taus_s.last().copied() else { return out };
     let periods = period_grid(curve.rate_hz, tau_max_s);
-    let mut solution = None;
-    for _ in 0..3 {
-        let Some(s) = best(&rows, &basis, opts, &periods) else { break };
-        for r in rows.iter_mut() {
-            let model: f64 = s.terms.iter().zip(&s.coef).map(|(t, c)| c * basis.value(*t, r.m, s.t_bi_s)).sum();
-            let rel = r.sigma / (2.0 * r.avar);
-            r.sigma = 2.0 * model * rel;
-        }
-        solution = Some(s);
-    }
-    let Some(s) = solution else { return out };
+    let Some(s) = best(&rows, &basis, opts, &periods) else { return out };
+    out.intervals = Term::ALL
+        .iter()
+        .filter_map(|&t| interval(&rows, &basis, opts, &periods, &s, t).map(|[lo, hi]| (t, [lo.sqrt(), hi.sqrt()])))
+        .collect();
     out.chi2 = s.chi2;
+    out.deviance = s.deviance;
     out.dof = rows.len() - s.terms.len() - usize::from(s.terms.contains(&Term::BiasInstability));
     for (k, t) in s.terms.iter().enumerate() {
-        let fit = Some(TermFit::new(s.coef[k], s.std_err[k]));
+        let mut fit = TermFit::new(s.coef[k], s.std_err[k]);
+        if *t == Term::WhiteNoise {
+            // The fit treats the taus as independent, but the short ones
+            // share their samples, so it can claim more than N samples hold:
+            // no estimate of a white level beats the sample variance's
+            // relative error 1/√(2N) (the Cramér–Rao bound), and neither
+            // error nor interval is let below it.
+            let floor = fit.value / (2.0 * curve.n_samples as f64).sqrt();
+            fit.value_std_err = fit.value_std_err.max(floor);
+            let w = opts.interval_sigmas * floor;
+            for (term, [lo, hi]) in out.intervals.iter_mut() {
+                if *term == Term::WhiteNoise {
+                    *lo = lo.min(fit.value - w).max(0.0);
+                    *hi = hi.max(fit.value + w);
+                }
+            }
+        }
+        let fit = Some(fit);
         match t {
             Term::Quantization => out.quantization = fit,
             Term::WhiteNoise => out.white_noise = fit,

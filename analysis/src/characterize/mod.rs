@@ -17,7 +17,7 @@ pub mod sine_fit;
 pub mod steps;
 
 pub use bootstrap::{Bootstrap, bootstrap_slopes};
-pub use impact::{ImpactOptions, ImpactRow, detect_impacts};
+pub use impact::{ImpactOptions, ImpactRow, ImpactSignals, detect_impacts};
 pub use sine_fit::{SineFit, fit_sine};
 pub use steps::{Step, StepOptions, StepStats, StepSummary, detect_steps, step_stats, summarize};
 

@@ -6,10 +6,10 @@ use std::sync::Mutex;
 use rapier3d_f64::prelude::*;
 
 use super::analytic::CompoundPendulum;
-use crate::sensors::imu::BodyMotion;
 use super::params::RigParams;
 use crate::multibody::{dof_index, place_links, resolve_root};
 use crate::params::ParamError;
+use crate::sensors::imu::BodyMotion;
 
 /// Contact forces between the link and the pins during one step.
 #[derive(Default)]

@@ -1,12 +1,206 @@
-//! `testbed allan`: placeholder until the command lands (issue #6).
+//! `testbed allan`: the overlapping Allan deviation of recorded rate columns
+//! and the noise terms it identifies (redundant-IMU seed §5.5–5.6). The
+//! algorithms live in `analysis::allan`; this reads, checks, wires and
+//! reports.
+
+use std::path::{Path, PathBuf};
+
+use analysis::allan::{self, Identified, IdentifyOptions};
+use analysis::series::{self, SeriesError, Table};
 
 use super::CommandError;
+use crate::report::GivenAxis;
+use crate::report::allan::{AllanReport, RateSource, adev_plot};
 
-#[derive(Debug, clap::Args)]
+#[derive(Debug, Clone, clap::Args)]
 pub struct AllanArgs {
-    pub input: std::path::PathBuf,
+    /// A CSV file, or a run folder of `testbed run` (its imu.csv, else its
+    /// timeseries.csv).
+    pub input: PathBuf,
+    /// The rate column to analyse, e.g. gyro_x_deg_per_s; repeat for more.
+    #[arg(long = "column", required = true)]
+    pub columns: Vec<String>,
+    /// Sample rate, Hz: treats the rows as evenly spaced at this rate and
+    /// ignores any time column. Without it the rate comes from the time
+    /// column, which must be evenly spaced.
+    #[arg(long)]
+    pub rate: Option<f64>,
+    /// Time column, seconds (default: the first of t_s, time_s, time, t).
+    #[arg(long)]
+    pub time_column: Option<String>,
+    /// The sensor's first-order bandwidth, Hz, when its low-pass colours the
+    /// white noise (the fit then models the filter at short taus).
+    #[arg(long)]
+    pub bandwidth_hz: Option<f64>,
+    /// Leave taus shorter than this many samples out of the fit.
+    #[arg(long, default_value_t = IdentifyOptions::default().min_m)]
+    pub min_tau_samples: usize,
+    /// A term is kept only if it lowers the fit's deviance by more than the
+    /// square of this (a likelihood-ratio test at this many sigma).
+    #[arg(long, default_value_t = IdentifyOptions::default().significance_sigmas)]
+    pub significance_sigmas: f64,
+    /// Width of the reported intervals, sigma: 2 ≈ 95 %, 3 ≈ 99.7 %.
+    #[arg(long, default_value_t = IdentifyOptions::default().interval_sigmas)]
+    pub interval_sigmas: f64,
+    /// Folder for allan.json and the plots (default: allan/ beside the CSV).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Replace an existing allan folder instead of refusing.
+    #[arg(long)]
+    pub overwrite: bool,
+    /// Print the result as JSON on stdout instead of the table: one object
+    /// for one column, an array for several.
+    #[arg(long)]
+    pub json: bool,
 }
 
-pub fn execute(_args: &AllanArgs) -> Result<(), CommandError> {
-    Err(CommandError::Usage("testbed allan is not built yet".into()))
+impl AllanArgs {
+    /// The arguments with every option at its default.
+    pub fn new(input: PathBuf, columns: Vec<String>) -> Self {
+        let d = IdentifyOptions::default();
+        Self {
+            input,
+            columns,
+            rate: None,
+            time_column: None,
+            bandwidth_hz: None,
+            min_tau_samples: d.min_m,
+            significance_sigmas: d.significance_sigmas,
+            interval_sigmas: d.interval_sigmas,
+            out: None,
+            overwrite: false,
+            json: false,
+        }
+    }
+
+    fn identify_options(&self) -> Result<IdentifyOptions, CommandError> {
+        if let Some(f) = self.bandwidth_hz {
+            if !(f.is_finite() && f > 0.0) {
+                return Err(CommandError::Usage(format!("--bandwidth-hz {f}: it must be finite and > 0")));
+            }
+        }
+        for (flag, v) in
+            [("--significance-sigmas", self.significance_sigmas), ("--interval-sigmas", self.interval_sigmas)]
+        {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(CommandError::Usage(format!("{flag} {v}: it must be finite and > 0")));
+            }
+        }
+        Ok(IdentifyOptions {
+            min_m: self.min_tau_samples.max(1),
+            bandwidth_hz: self.bandwidth_hz,
+            significance_sigmas: self.significance_sigmas,
+            interval_sigmas: self.interval_sigmas,
+        })
+    }
+}
+
+fn usage(e: SeriesError) -> CommandError {
+    CommandError::Usage(e.to_string())
+}
+
+/// The CSV of a run folder (imu.csv of an emulation, else timeseries.csv),
+/// or the file itself.
+fn csv_of(input: &Path) -> Result<PathBuf, CommandError> {
+    if input.is_dir() {
+        for name in ["imu.csv", "timeseries.csv"] {
+            if input.join(name).is_file() {
+                return Ok(input.join(name));
+            }
+        }
+        return Err(CommandError::Usage(format!(
+            "{}: a folder without imu.csv or timeseries.csv; give a run folder of `testbed run` or a CSV file",
+            input.display()
+        )));
+    }
+    if input.is_file() {
+        return Ok(input.to_path_buf());
+    }
+    Err(CommandError::Usage(format!("{}: no such file or folder", input.display())))
+}
+
+/// What the run that wrote `csv` gave each axis, from its summary.json,
+/// when there is one (an emulation's `given`).
+fn given_of(csv: &Path) -> Vec<GivenAxis> {
+    let Some(summary) = csv.parent().map(|d| d.join("summary.json")) else { return Vec::new() };
+    let Ok(text) = std::fs::read_to_string(summary) else { return Vec::new() };
+    let Ok(json) = serde_json::from_str::<serde_json::Value>(&text) else { return Vec::new() };
+    json.get("given").and_then(|g| serde_json::from_value(g.clone()).ok()).unwrap_or_default()
+}
+
+/// Computes and identifies every requested column; writes nothing.
+pub fn analyse(args: &AllanArgs) -> Result<Vec<(AllanReport, Identified)>, CommandError> {
+    let opts = args.identify_options()?;
+    let path = csv_of(&args.input)?;
+    let table = Table::read(&path).map_err(usage)?;
+    let (rate_hz, rate_from) = match args.rate {
+        Some(r) => (series::check_rate(r).map_err(usage)?, RateSource::Given),
+        None => {
+            // Refused, not resampled: resampling would reshape the noise
+            // the curve is meant to show (the message says so).
+            let (name, _) = table.time_column(args.time_column.as_deref()).map_err(usage)?;
+            let name = name.to_string();
+            (table.even_rate_hz(Some(&name)).map_err(usage)?, RateSource::TimeColumn(name))
+        }
+    };
+    let given = given_of(&path);
+    let mut reports = Vec::new();
+    for column in &args.columns {
+        let y = table.samples(column, allan::MIN_SAMPLES).map_err(usage)?;
+        let curve = allan::oadev(y, rate_hz);
+        let id = allan::identify(&curve, &opts);
+        let given = given.iter().find(|g| g.column == *column).cloned();
+        reports
+            .push((AllanReport::new(&path, column, rate_from.clone(), &curve, &id, opts.interval_sigmas, given), id));
+    }
+    Ok(reports)
+}
+
+/// The output folder: `--out`, else `allan/` beside the CSV.
+fn out_dir(args: &AllanArgs) -> Result<PathBuf, CommandError> {
+    if let Some(out) = &args.out {
+        return Ok(out.clone());
+    }
+    let csv = csv_of(&args.input)?;
+    Ok(csv.parent().map_or_else(|| PathBuf::from("allan"), |p| p.join("allan")))
+}
+
+/// Analyses, writes allan.json and one log-log plot per column, and
+/// returns the reports.
+pub fn allan(args: &AllanArgs) -> Result<Vec<AllanReport>, CommandError> {
+    let analysed = analyse(args)?;
+    let dir = out_dir(args)?;
+    super::fresh_dir(&dir, args.overwrite, |d| d.join("allan.json").is_file(), "Allan analysis")?;
+    let mut reports = Vec::with_capacity(analysed.len());
+    for (mut r, id) in analysed {
+        let p = dir.join(format!("adev_{}.svg", r.column));
+        adev_plot(&p, &r, &id).map_err(|e| CommandError::Run(format!("cannot draw {}: {e}", p.display())))?;
+        r.plot = Some(p.display().to_string());
+        reports.push(r);
+    }
+    let json_path = dir.join("allan.json");
+    std::fs::write(&json_path, json_text(&reports) + "\n")
+        .map_err(|e| CommandError::Run(format!("cannot write {}: {e}", json_path.display())))?;
+    Ok(reports)
+}
+
+/// One object for one column, an array for several.
+pub fn json_text(reports: &[AllanReport]) -> String {
+    match reports {
+        [one] => serde_json::to_string_pretty(one),
+        many => serde_json::to_string_pretty(many),
+    }
+    .expect("report serialises")
+}
+
+pub fn execute(args: &AllanArgs) -> Result<(), CommandError> {
+    let reports = allan(args)?;
+    if args.json {
+        println!("{}", json_text(&reports));
+    } else {
+        for r in &reports {
+            print!("{}", r.table());
+        }
+    }
+    Ok(())
 }

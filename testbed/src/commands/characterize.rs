@@ -153,7 +153,9 @@ fn static_analysis(steps: &[StepRow], args: &CharacterizeArgs) -> StaticResult {
     } else {
         let x: Vec<f64> = imu.iter().map(|s| s.angle_deg).collect();
         let y: Vec<f64> = imu.iter().map(|s| s.std_error_deg).collect();
-        bootstrap_slopes(&x, &y, args.resamples.max(1), args.seed).map_err(|e| notes.push(format!("bootstrap: {e}"))).ok()
+        bootstrap_slopes(&x, &y, args.resamples.max(1), args.seed)
+            .map_err(|e| notes.push(format!("bootstrap: {e}")))
+            .ok()
     };
     if let Some(f) = &encoder_fit {
         // Over −90…90° a sine of ω = 0.035 rad/° spans one period: enough to
@@ -211,9 +213,15 @@ fn analyse_input(input: &Path, args: &CharacterizeArgs) -> Result<InputResult, C
     let mut steps = Vec::new();
     let step_name = args.step_column.clone().or_else(|| truth.as_ref().map(|_| args.truth.clone()));
     match (&truth, &step_name) {
-        (None, _) => notes.push(format!("no truth column `{}`: no static analysis (the error needs the true angle)", args.truth)),
+        (None, _) => {
+            notes.push(format!("no truth column `{}`: no static analysis (the error needs the true angle)", args.truth))
+        }
         (Some(truth), Some(name)) => {
-            let reference = if *name == args.truth { truth.clone() } else { table.samples(name, MIN_ROWS).map_err(usage)?.to_vec() };
+            let reference = if *name == args.truth {
+                truth.clone()
+            } else {
+                table.samples(name, MIN_ROWS).map_err(usage)?.to_vec()
+            };
             let found = detect_steps(&t, &reference, &args.step_options());
             let imu_stats = imu.as_ref().map(|v| step_stats(&found, truth, v));
             let enc_stats = encoder.as_ref().map(|v| step_stats(&found, truth, v));
@@ -253,10 +261,7 @@ fn analyse_input(input: &Path, args: &CharacterizeArgs) -> Result<InputResult, C
     };
     let impacts = detect_impacts(&signals, reference, &args.impact_options());
     if impacts.is_empty() {
-        notes.push(format!(
-            "no impact found (no turn entered faster than {} °/s)",
-            args.strike_rate_deg_per_s
-        ));
+        notes.push(format!("no impact found (no turn entered faster than {} °/s)", args.strike_rate_deg_per_s));
     }
     Ok(InputResult {
         path: path.display().to_string(),
@@ -324,27 +329,9 @@ fn out_dir(args: &CharacterizeArgs) -> Result<PathBuf, CommandError> {
     Ok(csv.parent().map_or_else(|| PathBuf::from("characterize"), |p| p.join("characterize")))
 }
 
-/// Makes `dir` empty, as `testbed run` treats its run folders: an occupied
-/// folder is refused unless it holds an earlier characterize.json and
-/// `--overwrite` is given; a folder that is not ours is never removed.
+/// Makes `dir` empty for a characterization (see [`super::fresh_dir`]).
 fn fresh_dir(dir: &Path, overwrite: bool) -> Result<(), CommandError> {
-    let occupied = dir.exists() && (!dir.is_dir() || std::fs::read_dir(dir).map_or(true, |mut d| d.next().is_some()));
-    if occupied {
-        if !dir.is_dir() || !dir.join("characterize.json").is_file() {
-            return Err(CommandError::Usage(format!(
-                "{} exists and holds no characterize.json; choose another --out DIR (nothing was removed)",
-                dir.display()
-            )));
-        }
-        if !overwrite {
-            return Err(CommandError::Usage(format!(
-                "{} already holds a characterization; pass --overwrite to replace it, or --out DIR",
-                dir.display()
-            )));
-        }
-        std::fs::remove_dir_all(dir).map_err(|e| CommandError::Run(format!("cannot clear {}: {e}", dir.display())))?;
-    }
-    std::fs::create_dir_all(dir).map_err(|e| CommandError::Run(format!("cannot create {}: {e}", dir.display())))
+    super::fresh_dir(dir, overwrite, |d| d.join("characterize.json").is_file(), "characterization")
 }
 
 /// Analyses, writes characterize.json and the plots into the output folder,

@@ -19,7 +19,12 @@ pub fn describe(s: &Scenario) -> String {
             rig.params.dt_s,
             rig.events.len(),
             rig.encoder_sample_period_s,
-            rig.imu.map_or(String::new(), |i| format!(", IMU {} on the {} every {} s", i.preset.name(), i.body, i.config.sample_period_s)),
+            rig.imu.map_or(String::new(), |i| format!(
+                ", IMU {} on the {} every {} s",
+                i.preset.name(),
+                i.body,
+                i.config.sample_period_s
+            )),
         );
         for e in &rig.events {
             out.push_str(&format!("  t = {:>8.3} s  {:?}\n", e.t_s, e.action));

@@ -27,6 +27,35 @@ pub enum CommandError {
     Run(String),
 }
 
+/// Makes `dir` an empty output folder. An existing non-empty folder is never
+/// mixed with new output: it is refused, or, when `ours` says this tool
+/// wrote it (`what` names that output) and `overwrite` is given, removed
+/// first. A folder that is not ours is never removed.
+pub(crate) fn fresh_dir(
+    dir: &Path,
+    overwrite: bool,
+    ours: impl Fn(&Path) -> bool,
+    what: &str,
+) -> Result<(), CommandError> {
+    let occupied = dir.exists() && (!dir.is_dir() || std::fs::read_dir(dir).map_or(true, |mut d| d.next().is_some()));
+    if occupied {
+        if !dir.is_dir() || !ours(dir) {
+            return Err(CommandError::Usage(format!(
+                "{} exists and holds no {what} of this tool; choose another --out DIR (nothing was removed)",
+                dir.display()
+            )));
+        }
+        if !overwrite {
+            return Err(CommandError::Usage(format!(
+                "{} already holds a {what}; pass --overwrite to replace it, or --out DIR to write elsewhere",
+                dir.display()
+            )));
+        }
+        std::fs::remove_dir_all(dir).map_err(|e| CommandError::Run(format!("cannot clear {}: {e}", dir.display())))?;
+    }
+    std::fs::create_dir_all(dir).map_err(|e| CommandError::Run(format!("cannot create {}: {e}", dir.display())))
+}
+
 impl CommandError {
     pub fn exit_code(&self) -> i32 {
         match self {

@@ -49,28 +49,9 @@ fn is_run_folder(dir: &Path) -> bool {
         .unwrap_or(false)
 }
 
-/// Makes `dir` an empty folder. An existing non-empty folder is never mixed
-/// with a new run: it is refused, or, if it holds a previous run and
-/// `overwrite` is given, removed first. A folder that is not a run is never
-/// removed.
+/// Makes `dir` an empty folder for a run (see [`super::fresh_dir`]).
 fn fresh_dir(dir: &Path, overwrite: bool) -> Result<(), CommandError> {
-    let occupied = dir.exists() && (!dir.is_dir() || std::fs::read_dir(dir).map_or(true, |mut d| d.next().is_some()));
-    if occupied {
-        if !dir.is_dir() || !is_run_folder(dir) {
-            return Err(CommandError::Usage(format!(
-                "{} exists and is not a run folder of this tool; choose another --out DIR (nothing was removed)",
-                dir.display()
-            )));
-        }
-        if !overwrite {
-            return Err(CommandError::Usage(format!(
-                "{} already holds a run; pass --overwrite to replace it, or --out DIR to write elsewhere",
-                dir.display()
-            )));
-        }
-        std::fs::remove_dir_all(dir).map_err(|e| CommandError::Run(format!("cannot clear {}: {e}", dir.display())))?;
-    }
-    std::fs::create_dir_all(dir).map_err(|e| CommandError::Run(format!("cannot create {}: {e}", dir.display())))
+    super::fresh_dir(dir, overwrite, is_run_folder, "run")
 }
 
 pub fn run_rig_scenario(scenario: &Scenario, opts: &RunOptions) -> Result<RigSummary, CommandError> {

@@ -15,8 +15,12 @@ pub const SEED_IMU_SPAN_DEG: f64 = 1.848;
 pub const SEED_EQ24: [f64; 4] = [7.07, 0.0350, 1.43, -6.23];
 /// Table 1: mean encoder (°), pendulum angle (°), max IMU error (°), IMU
 /// slope at rest (°/s).
-pub const SEED_TABLE_1: [[f64; 4]; 4] =
-    [[6.88, 6.05, 12.46, -0.7884], [6.71, 5.88, 10.99, -0.8058], [6.65, 5.82, 11.77, -1.0810], [7.03, 6.20, 9.66, -0.8766]];
+pub const SEED_TABLE_1: [[f64; 4]; 4] = [
+    [6.88, 6.05, 12.46, -0.7884],
+    [6.71, 5.88, 10.99, -0.8058],
+    [6.65, 5.82, 11.77, -1.0810],
+    [7.03, 6.20, 9.66, -0.8766],
+];
 pub const SEED_TABLE_1_MEAN_SLOPE: f64 = -0.8875;
 
 /// The columns one input was analysed with; `None` where it was skipped.
@@ -128,9 +132,24 @@ impl CharacterizeReport {
                 out.push_str(&format!("  {label:<46} {ours:>12} {seed:>12}\n"));
             };
             if let Some(imu) = &s.imu {
-                row(&mut out, "IMU error std per step, mean (°)", format!("{:.4}", imu.mean_std_deg), format!("{SEED_IMU_MEAN_STD_DEG}"));
-                row(&mut out, "IMU systematic span, max − min step mean (°)", format!("{:.3}", imu.span_deg), format!("{SEED_IMU_SPAN_DEG}"));
-                row(&mut out, "  IMU step mean error from (°)", format!("{:.3}", imu.min_mean_error_deg), "-1.712".into());
+                row(
+                    &mut out,
+                    "IMU error std per step, mean (°)",
+                    format!("{:.4}", imu.mean_std_deg),
+                    format!("{SEED_IMU_MEAN_STD_DEG}"),
+                );
+                row(
+                    &mut out,
+                    "IMU systematic span, max − min step mean (°)",
+                    format!("{:.3}", imu.span_deg),
+                    format!("{SEED_IMU_SPAN_DEG}"),
+                );
+                row(
+                    &mut out,
+                    "  IMU step mean error from (°)",
+                    format!("{:.3}", imu.min_mean_error_deg),
+                    "-1.712".into(),
+                );
                 row(&mut out, "  to (°)", format!("{:.3}", imu.max_mean_error_deg), "0.1359".into());
             }
             if let Some(enc) = &s.encoder {
@@ -143,7 +162,12 @@ impl CharacterizeReport {
                 let got = [f.amplitude_deg, f.frequency_per_deg, f.phase_rad, f.offset_deg];
                 for d in 0..4 {
                     let prec = if d == 1 { 5 } else { 3 };
-                    row(&mut out, &format!("    {}", names[d]), format!("{:.prec$} ± {:.prec$}", got[d], f.std_errors[d]), format!("{}", SEED_EQ24[d]));
+                    row(
+                        &mut out,
+                        &format!("    {}", names[d]),
+                        format!("{:.prec$} ± {:.prec$}", got[d], f.std_errors[d]),
+                        format!("{}", SEED_EQ24[d]),
+                    );
                 }
                 row(&mut out, "    residual RMS (°)", format!("{:.4}", f.residual_rms_deg), "—".into());
                 out.push_str(&format!(
@@ -218,7 +242,10 @@ impl CharacterizeReport {
                     s[3]
                 ));
             }
-            out.push_str(&format!("  {:<28} {:>9} {:>9} {:>12} {:>11} {:>12.4}\n", "seed mean", "", "", "", "", SEED_TABLE_1_MEAN_SLOPE));
+            out.push_str(&format!(
+                "  {:<28} {:>9} {:>9} {:>12} {:>11} {:>12.4}\n",
+                "seed mean", "", "", "", "", SEED_TABLE_1_MEAN_SLOPE
+            ));
         }
         if !self.files.is_empty() {
             out.push_str(&format!("\nwritten: {}\n", self.files.join(", ")));
@@ -233,12 +260,18 @@ pub fn steps_plot(path: &Path, title: &str, steps: &[StepRow], fit: Option<&Sine
     let root = SVGBackend::new(path, (900, 720)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let (top, bottom) = root.split_vertically(360);
-    let (a_lo, a_hi) = steps.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), s| (l.min(s.angle_deg), h.max(s.angle_deg)));
+    let (a_lo, a_hi) =
+        steps.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), s| (l.min(s.angle_deg), h.max(s.angle_deg)));
     let (a_lo, a_hi) = if a_hi > a_lo { (a_lo - 5.0, a_hi + 5.0) } else { (a_lo - 10.0, a_lo + 10.0) };
     type Pick = fn(&StepRow) -> Option<StepStats>;
     let panels: [(_, String, Pick, bool); 2] = [
         (top, format!("{title}: IMU error per step, mean ± std (seed Fig. 4.3)"), |s| s.imu, false),
-        (bottom, format!("{title}: encoder error per step, mean ± std, and the fitted sine (Eq. 24, red)"), |s| s.encoder, true),
+        (
+            bottom,
+            format!("{title}: encoder error per step, mean ± std, and the fitted sine (Eq. 24, red)"),
+            |s| s.encoder,
+            true,
+        ),
     ];
     for (area, caption, pick, with_fit) in panels {
         let pts: Vec<(f64, StepStats)> = steps.iter().filter_map(|s| pick(s).map(|p| (s.angle_deg, p))).collect();
@@ -249,7 +282,9 @@ pub fn steps_plot(path: &Path, title: &str, steps: &[StepRow], fit: Option<&Sine
         let mut lo = pts.iter().map(|(_, p)| p.mean_error_deg - p.std_error_deg).fold(f64::INFINITY, f64::min);
         let mut hi = pts.iter().map(|(_, p)| p.mean_error_deg + p.std_error_deg).fold(f64::NEG_INFINITY, f64::max);
         let curve: Vec<(f64, f64)> = match (with_fit, fit) {
-            (true, Some(f)) => (0..=200).map(|k| a_lo + (a_hi - a_lo) * k as f64 / 200.0).map(|a| (a, f.eval(a))).collect(),
+            (true, Some(f)) => {
+                (0..=200).map(|k| a_lo + (a_hi - a_lo) * k as f64 / 200.0).map(|a| (a, f.eval(a))).collect()
+            }
             _ => Vec::new(),
         };
         for (_, y) in &curve {
@@ -266,7 +301,10 @@ pub fn steps_plot(path: &Path, title: &str, steps: &[StepRow], fit: Option<&Sine
         chart.configure_mesh().x_desc("angle (deg)").y_desc("error (deg)").draw().map_err(|e| e.to_string())?;
         chart
             .draw_series(pts.iter().map(|(a, p)| {
-                PathElement::new(vec![(*a, p.mean_error_deg - p.std_error_deg), (*a, p.mean_error_deg + p.std_error_deg)], BLACK)
+                PathElement::new(
+                    vec![(*a, p.mean_error_deg - p.std_error_deg), (*a, p.mean_error_deg + p.std_error_deg)],
+                    BLACK,
+                )
             }))
             .map_err(|e| e.to_string())?;
         chart
@@ -295,7 +333,10 @@ pub fn bootstrap_histogram(path: &Path, title: &str, b: &Bootstrap) -> Result<()
     let top = counts.iter().copied().max().unwrap_or(1) as f64 * 1.1;
     let mut chart = ChartBuilder::on(&root)
         .caption(
-            format!("{title}: {} bootstrap slopes of IMU std vs angle (seed Fig. 4.7); 95 % interval in red", b.resamples),
+            format!(
+                "{title}: {} bootstrap slopes of IMU std vs angle (seed Fig. 4.7); 95 % interval in red",
+                b.resamples
+            ),
             ("sans-serif", 15),
         )
         .margin(12)
@@ -319,6 +360,8 @@ pub fn bootstrap_histogram(path: &Path, title: &str, b: &Bootstrap) -> Result<()
     for x in b.interval_95 {
         chart.draw_series(LineSeries::new(vec![(x, 0.0), (x, top)], RED.stroke_width(2))).map_err(|e| e.to_string())?;
     }
-    chart.draw_series(LineSeries::new(vec![(0.0, 0.0), (0.0, top)], BLACK.stroke_width(1))).map_err(|e| e.to_string())?;
+    chart
+        .draw_series(LineSeries::new(vec![(0.0, 0.0), (0.0, top)], BLACK.stroke_width(1)))
+        .map_err(|e| e.to_string())?;
     root.present().map_err(|e| e.to_string())
 }

@@ -1,6 +1,7 @@
 //! What a run or a comparison reports: `summary.json`, the terminal table,
 //! `--json`.
 
+pub mod allan;
 pub mod characterize;
 pub mod plot;
 
@@ -36,7 +37,7 @@ pub struct RunSummary {
 /// The noise terms an emulated axis was given, in its column's units (°/s
 /// for gyros, m/s² for accelerometers), for comparison with what Allan
 /// variance identifies from the recording.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
 pub struct GivenAxis {
     pub column: String,
     /// Per √Hz.

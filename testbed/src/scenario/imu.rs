@@ -162,9 +162,9 @@ fn orientation(src: &Source, o: &Spanned<OrientationLayer>) -> Result<MountOrien
 fn shock_model(src: &Source, s: &Spanned<ShockLayer>) -> Result<ShockModel, ScenarioError> {
     let l = s.get_ref();
     let need = |f: &Option<Spanned<f64>>, field: &str| -> Result<f64, ScenarioError> {
-        f.as_ref().map(|v| *v.get_ref()).ok_or_else(|| {
-            src.field_error(Some(s.span()), field, format!("[imu.shock] needs `{field}`"))
-        })
+        f.as_ref()
+            .map(|v| *v.get_ref())
+            .ok_or_else(|| src.field_error(Some(s.span()), field, format!("[imu.shock] needs `{field}`")))
     };
     let m = ShockModel {
         threshold_m_per_s2: need(&l.threshold_m_per_s2, "threshold_m_per_s2")?,
@@ -238,4 +238,3 @@ fn overlay_triad(t: &mut TriadErrors, o: &TriadLayer) {
     t.range = value(&o.range, t.range);
     t.quantization_lsb = value(&o.quantization_lsb, t.quantization_lsb);
 }
-

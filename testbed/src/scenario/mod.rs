@@ -12,11 +12,11 @@ mod layers;
 mod load;
 mod rig;
 
+pub use emulation::{EmulationScenario, PLATFORM};
 pub use error::{ScenarioError, Source};
+pub use imu::MountedImu;
 pub use layers::{NoiseName, Truth};
 pub use load::{load, parse};
-pub use emulation::{EmulationScenario, PLATFORM};
-pub use imu::MountedImu;
 pub use rig::{RigAction, RigEvent, RigScenario};
 
 use std::path::PathBuf;

@@ -31,7 +31,8 @@ impl MountOrientation {
         Ok(match *self {
             MountOrientation::Aligned => Rotation::IDENTITY,
             MountOrientation::Eq39 { lambda_rad, phi_rad } => {
-                Rotation::from_rotation_z(finite("phi", phi_rad)?) * Rotation::from_rotation_y(finite("lambda", lambda_rad)?)
+                Rotation::from_rotation_z(finite("phi", phi_rad)?)
+                    * Rotation::from_rotation_y(finite("lambda", lambda_rad)?)
             }
             MountOrientation::Euler { roll_rad, pitch_rad, yaw_rad } => {
                 Rotation::from_rotation_z(finite("yaw", yaw_rad)?)

@@ -7,11 +7,11 @@
 use rand::Rng;
 use rapier3d_f64::math::Vector;
 
+use super::TriadState;
 use super::attitude::{TiltEstimate, TiltFilter};
 use super::mount::ImuMount;
 use super::presets::ImuErrors;
 use super::strapdown::{BodyMotion, IdealReading, Strapdown};
-use super::TriadState;
 use crate::params::{self, ParamError};
 
 /// The switchable parametric post-impact model, for when the emergent one
@@ -103,7 +103,11 @@ pub struct VirtualImu {
 impl VirtualImu {
     /// `gravity_m_per_s2`: the world's gravity vector. Draws the triads' random
     /// constants from `rng`, gyros first.
-    pub fn new<R: Rng + ?Sized>(config: ImuConfig, gravity_m_per_s2: [f64; 3], rng: &mut R) -> Result<Self, ParamError> {
+    pub fn new<R: Rng + ?Sized>(
+        config: ImuConfig,
+        gravity_m_per_s2: [f64; 3],
+        rng: &mut R,
+    ) -> Result<Self, ParamError> {
         config.validate()?;
         let gravity = Vector::from_array(gravity_m_per_s2);
         let gyro = config.errors.gyro.start(rng);

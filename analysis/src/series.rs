@@ -144,9 +144,9 @@ pub fn check_samples(path: &Path, column: &str, values: &[f64], min_len: usize) 
     Ok(())
 }
 
-/// The rate of an evenly spaced time base, from its median interval: every
-/// interval must lie within [`EVEN_TOLERANCE`] of the median, or the series
-/// is refused (never silently resampled).
+/// The rate of an evenly spaced time base, from its span: every interval
+/// must lie within [`EVEN_TOLERANCE`] of the median one, or the series is
+/// refused (never silently resampled).
 pub fn even_rate_hz(path: &Path, column: &str, t: &[f64]) -> Result<f64, SeriesError> {
     check_samples(path, column, t, 2)?;
     let intervals: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
@@ -165,7 +165,10 @@ pub fn even_rate_hz(path: &Path, column: &str, t: &[f64]) -> Result<f64, SeriesE
             median_s,
         });
     }
-    let rate = 1.0 / median_s;
+    // The rate from the whole span, not the median interval: printed times
+    // round each interval, the span only once (3 h at 100 Hz: 1e-16 instead
+    // of 2e-11 relative, which would shift every tau).
+    let rate = (t.len() - 1) as f64 / (t[t.len() - 1] - t[0]);
     check_rate(rate)?;
     Ok(rate)
 }

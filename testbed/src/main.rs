@@ -103,6 +103,21 @@ enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Overlapping Allan deviation of 1,080,000 samples at octave taus,
+    /// beside allantools (the peer, run with --python) on the same series,
+    /// times and values compared.
+    Allan {
+        #[arg(long, default_value_t = 1_080_000)]
+        samples: usize,
+        /// Timed rounds of each; best and median reported.
+        #[arg(long, default_value_t = 20)]
+        rounds: usize,
+        /// The Python with allantools (bin/setup makes .venv).
+        #[arg(long, default_value = ".venv/bin/python")]
+        python: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
     /// Emulate a static IMU recording with the xsens-mti error model,
     /// beside the ideal IMU in the same loop.
     Imu {
@@ -213,6 +228,20 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
         }
         Command::Bench(BenchCommand::Rtf { scenarios, rounds, json }) => {
             let b = bench::rtf(&scenarios, rounds.max(1))?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&b).expect("json"));
+            } else {
+                print!("{}", b.table());
+            }
+        }
+        Command::Bench(BenchCommand::Allan { samples, rounds, python, json }) => {
+            if samples < analysis::allan::MIN_SAMPLES {
+                return Err(CommandError::Usage(format!(
+                    "--samples {samples}: at least {} are needed",
+                    analysis::allan::MIN_SAMPLES
+                )));
+            }
+            let b = bench::allan(samples, rounds.max(1), &python)?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&b).expect("json"));
             } else {

@@ -249,3 +249,138 @@ pub fn imu(hours: f64, rate_hz: f64) -> Result<RtfBench, CommandError> {
     }
     Ok(RtfBench { runs })
 }
+
+/// `testbed bench allan`: our overlapping Allan deviation against
+/// allantools' on the same series, in one invocation.
+#[derive(Debug, Clone, Serialize)]
+pub struct AllanBench {
+    pub samples: usize,
+    pub rate_hz: f64,
+    pub rounds: usize,
+    pub ours_best_s: f64,
+    pub ours_median_s: f64,
+    /// `analysis::allan::identify` on the curve (no peer; for the record).
+    pub identify_best_s: f64,
+    pub peer: String,
+    pub peer_best_s: f64,
+    pub peer_median_s: f64,
+    /// Peer's best over ours.
+    pub speedup: f64,
+    /// The largest relative difference between the two deviations, and
+    /// whether the taus are the same.
+    pub max_relative_difference: f64,
+    pub same_taus: bool,
+}
+
+impl AllanBench {
+    pub fn table(&self) -> String {
+        format!(
+            "overlapping ADEV at octave taus, {} samples at {} Hz, {} rounds\n\
+             {:<44} {:>10} {:>10}\n{:<44} {:>10.4} {:>10.4}\n{:<44} {:>10.4} {:>10.4}\n\
+             speed-up (peer best / ours best): {:.1}×\n\
+             values: max relative difference {:.2e}, taus {}\n\
+             identify (the fit, no peer): {:.3} s\n",
+            self.samples,
+            self.rate_hz,
+            self.rounds,
+            "",
+            "best_s",
+            "median_s",
+            "ours: analysis::allan::oadev",
+            self.ours_best_s,
+            self.ours_median_s,
+            format!("peer: {}", self.peer),
+            self.peer_best_s,
+            self.peer_median_s,
+            self.speedup,
+            self.max_relative_difference,
+            if self.same_taus { "identical" } else { "DIFFER" },
+            self.identify_best_s
+        )
+    }
+}
+
+/// Times `analysis::allan::oadev` on `samples` of an emulated xsens-mti gyro
+/// (white noise, bias instability, random walk: the shape the tool meets),
+/// then runs `bench/peers/allantools_oadev.py` with `python` on the same
+/// series and compares times and values.
+pub fn allan(samples: usize, rounds: usize, python: &Path) -> Result<AllanBench, CommandError> {
+    use analysis::allan::{self, IdentifyOptions};
+    use models::sensors::imu::Preset;
+    use rand_chacha::ChaCha8Rng;
+    use rand_chacha::rand_core::SeedableRng;
+    let rate_hz = 100.0;
+    let dt = 1.0 / rate_hz;
+    let e = Preset::XsensMti.errors();
+    let mut rng = ChaCha8Rng::seed_from_u64(2008);
+    let mut g = e.gyro.start(&mut rng);
+    let y: Vec<f64> = (0..samples)
+        .map(|k| e.gyro.sample(&mut g, [0.0; 3], [0.0, 0.0, 9.80665], k as f64 * dt, dt, &mut rng)[0].to_degrees())
+        .collect();
+    let mut times = Vec::with_capacity(rounds);
+    let mut curve = allan::oadev(&y, rate_hz);
+    for _ in 0..rounds {
+        let t0 = Instant::now();
+        curve = std::hint::black_box(allan::oadev(std::hint::black_box(&y), rate_hz));
+        times.push(t0.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    let identify_best_s = best_of(3, || {
+        std::hint::black_box(allan::identify(&curve, &IdentifyOptions::default()));
+        Ok(())
+    })?;
+    let series = std::env::temp_dir().join(format!("testbed-bench-allan-{}.f64", std::process::id()));
+    let bytes: Vec<u8> = y.iter().flat_map(|v| v.to_le_bytes()).collect();
+    std::fs::write(&series, bytes).map_err(|e| CommandError::Run(format!("cannot write {}: {e}", series.display())))?;
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../bench/peers/allantools_oadev.py");
+    let out = std::process::Command::new(python)
+        .arg(&script)
+        .arg(&series)
+        .arg(rate_hz.to_string())
+        .arg(rounds.to_string())
+        .output();
+    let _ = std::fs::remove_file(&series);
+    let out = out.map_err(|e| {
+        CommandError::Run(format!("cannot run the peer with {}: {e}; run bin/setup to create .venv", python.display()))
+    })?;
+    if !out.status.success() {
+        return Err(CommandError::Run(format!(
+            "the peer {} failed: {}; run bin/setup to install allantools",
+            script.display(),
+            String::from_utf8_lossy(&out.stderr).trim()
+        )));
+    }
+    let peer: serde_json::Value = serde_json::from_slice(&out.stdout)
+        .map_err(|e| CommandError::Run(format!("the peer printed no JSON ({e})")))?;
+    let list = |k: &str| -> Vec<f64> {
+        peer[k].as_array().map(|a| a.iter().filter_map(|v| v.as_f64()).collect()).unwrap_or_default()
+    };
+    let (peer_taus, peer_adev) = (list("taus_s"), list("adev"));
+    let same_taus = peer_taus.len() == curve.taus_s.len()
+        && peer_taus.iter().zip(&curve.taus_s).all(|(a, b)| (a - b).abs() <= 1e-12 * b.abs());
+    let max_relative_difference = if peer_adev.len() == curve.adev.len() {
+        peer_adev.iter().zip(&curve.adev).map(|(p, o)| (p - o).abs() / p.abs()).fold(0.0, f64::max)
+    } else {
+        f64::INFINITY
+    };
+    let peer_best_s = peer["best_s"].as_f64().unwrap_or(f64::NAN);
+    let ours_best_s = times[0];
+    Ok(AllanBench {
+        samples,
+        rate_hz,
+        rounds,
+        ours_best_s,
+        ours_median_s: times[times.len() / 2],
+        identify_best_s,
+        peer: format!(
+            "allantools {} oadev (numpy {})",
+            peer["allantools"].as_str().unwrap_or("?"),
+            peer["numpy"].as_str().unwrap_or("?")
+        ),
+        peer_best_s,
+        peer_median_s: peer["median_s"].as_f64().unwrap_or(f64::NAN),
+        speedup: peer_best_s / ours_best_s,
+        max_relative_difference,
+        same_taus,
+    })
+}

@@ -27,8 +27,14 @@ use testbed::commands::allan::{AllanArgs, analyse};
 use testbed::commands::run::{RunOptions, run_emulation_scenario};
 use testbed::report::allan::AllanReport;
 
-const COLUMNS: [&str; 6] =
-    ["gyro_x_deg_per_s", "gyro_y_deg_per_s", "gyro_z_deg_per_s", "accel_x_m_per_s2", "accel_y_m_per_s2", "accel_z_m_per_s2"];
+const COLUMNS: [&str; 6] = [
+    "gyro_x_deg_per_s",
+    "gyro_y_deg_per_s",
+    "gyro_z_deg_per_s",
+    "accel_x_m_per_s2",
+    "accel_y_m_per_s2",
+    "accel_z_m_per_s2",
+];
 
 fn scratch(tag: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("allan-identify-{tag}-{}", std::process::id()));
@@ -72,7 +78,10 @@ fn three_hours_static_identifies_what_table_3_gave() {
         );
         match (p.white_noise, iv.white_noise) {
             (Some(_), Some(i)) if inside(g.white_noise, i) => {}
-            _ => failures.push(format!("{}: white noise {:?} {:?} vs {}", r.column, p.white_noise, iv.white_noise, g.white_noise)),
+            _ => failures.push(format!(
+                "{}: white noise {:?} {:?} vs {}",
+                r.column, p.white_noise, iv.white_noise, g.white_noise
+            )),
         }
         if !iv.random_walk.is_some_and(|i| inside(g.random_walk, i)) {
             failures.push(format!("{}: random walk {:?} vs {}", r.column, iv.random_walk, g.random_walk));

@@ -446,3 +446,136 @@ fn check_describes_a_rig_scenario() {
     assert!(stdout.contains("pendulum rig") && stdout.contains("2 event(s)") && stdout.contains("Release"), "{stdout}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Writes `text` as `<name>.csv` in a fresh scratch folder.
+fn csv(name: &str, text: &str) -> (PathBuf, PathBuf) {
+    let dir = scratch(name);
+    let path = dir.join(format!("{name}.csv"));
+    std::fs::write(&path, text).unwrap();
+    (dir, path)
+}
+
+/// A clean 100 Hz series of `n` rows: `t_s,g` with an irregular `g`.
+fn series_text(n: usize) -> String {
+    let mut s = String::from("t_s,g\n");
+    for i in 0..n {
+        s.push_str(&format!("{},{}\n", i as f64 / 100.0, ((i * 7919) % 101) as f64 / 101.0));
+    }
+    s
+}
+
+/// `testbed <cmd> ...` exits 2 with every `expected` piece in its message,
+/// writes no output folder, and does not panic.
+fn tool_refuses(args: &[&str], out: &Path, expected: &[&str]) {
+    let mut all: Vec<&str> = args.to_vec();
+    let out_s = out.to_str().unwrap();
+    all.extend(["--out", out_s]);
+    let o = testbed(&all);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    for e in expected {
+        assert!(stderr.contains(e), "{args:?}: `{e}` not in: {stderr}");
+    }
+    assert!(!out.exists(), "{args:?} wrote {}", out.display());
+}
+
+/// `t_s,g` at 100 Hz, `n` rows; `cell(i)` writes row `i`'s `g` (and may
+/// shift its time to make the base uneven).
+fn series_with(n: usize, cell: impl Fn(usize) -> (f64, String)) -> String {
+    let mut s = String::from("t_s,g\n");
+    for i in 0..n {
+        let (t, g) = cell(i);
+        s.push_str(&format!("{t},{g}\n"));
+    }
+    s
+}
+
+fn irregular(i: usize) -> String {
+    (((i * 7919) % 101) as f64 / 101.0).to_string()
+}
+
+#[test]
+fn allan_refuses_bad_series_saying_what_and_where() {
+    let (dir, good) = csv("allan-good", &series_text(200));
+    let good_s = good.to_str().unwrap();
+    let out = dir.join("out");
+    let refuses = |name: &str, text: &str, extra: &[&str], expected: &[&str]| {
+        let (_, p) = csv(name, text);
+        let mut args = vec!["allan", p.to_str().unwrap(), "--column", "g"];
+        args.extend(extra);
+        tool_refuses(&args, &out, expected);
+    };
+    tool_refuses(&["allan", good_s, "--column", "gyro"], &out, &["no column `gyro`", "the file has: t_s, g"]);
+    let t = |i: usize| i as f64 / 100.0;
+    refuses("allan-constant", &series_with(200, |i| (t(i), "0.5".into())), &[], &["every sample equals 0.5"]);
+    refuses("allan-short", &series_text(20), &[], &["20 samples", "fewer than the 32"]);
+    let nan = |i: usize| (t(i), if i == 50 { "NaN".into() } else { irregular(i) });
+    refuses("allan-nan", &series_with(200, nan), &[], &["row 52", "column `g`", "NaN or missing"]);
+    let gap = |i: usize| (t(i), if i == 70 { String::new() } else { irregular(i) });
+    refuses("allan-gap", &series_with(200, gap), &[], &["row 72", "NaN or missing"]);
+    let text = |i: usize| (t(i), if i == 9 { "abc".into() } else { irregular(i) });
+    refuses("allan-text", &series_with(200, text), &[], &["row 11", "`abc` is not a number"]);
+    let shifted = |i: usize| (if i < 100 { t(i) } else { t(i) + 0.004 }, irregular(i));
+    let uneven = series_with(200, shifted);
+    refuses("allan-uneven", &uneven, &[], &["uneven", "row 102", "refused, not resampled", "--rate"]);
+    tool_refuses(&["allan", good_s, "--column", "g", "--rate=-5"], &out, &["sample rate -5 Hz", "> 0"]);
+    tool_refuses(&["allan", "/nonexistent/x.csv", "--column", "g"], &out, &["no such file or folder"]);
+    // --rate takes the rows as evenly spaced: the uneven file then analyses.
+    let (_, p) = csv("allan-uneven-rate", &uneven);
+    let o = testbed(&[
+        "allan",
+        p.to_str().unwrap(),
+        "--column",
+        "g",
+        "--rate",
+        "100",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v["adev"].as_array().is_some_and(|a| !a.is_empty()) && v["params"].get("bias_instability_tau_s").is_some());
+    assert_eq!(v["rate_from"], "--rate");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn characterize_refuses_bad_recordings_saying_what_and_where() {
+    let dir = scratch("char-bad");
+    let out = dir.join("out");
+    let row = |i: usize, imu: &str| format!("{},{},{}\n", i as f64 / 1000.0, 10.0 + (i % 7) as f64 * 1e-3, imu);
+    let mut no_sensor = String::from("t_s,theta_true_deg,other\n");
+    for i in 0..200 {
+        no_sensor.push_str(&row(i, "1"));
+    }
+    let (_, p) = csv("char-nosensor", &no_sensor);
+    tool_refuses(&["characterize", p.to_str().unwrap()], &out, &["neither the encoder column", "--encoder / --imu"]);
+    let mut nan = String::from("t_s,theta_true_deg,theta_imu_deg\n");
+    for i in 0..200 {
+        nan.push_str(&row(i, if i == 10 { "NaN" } else { "10.01" }));
+    }
+    let (_, p) = csv("char-nan", &nan);
+    tool_refuses(&["characterize", p.to_str().unwrap()], &out, &["row 12", "theta_imu_deg", "NaN or missing"]);
+    let mut short = String::from("t_s,theta_true_deg,theta_imu_deg\n");
+    for i in 0..20 {
+        short.push_str(&row(i, "10.01"));
+    }
+    let (_, p) = csv("char-short", &short);
+    tool_refuses(&["characterize", p.to_str().unwrap()], &out, &["fewer than the 100"]);
+    let mut uneven = String::from("t_s,theta_true_deg,theta_imu_deg\n");
+    for i in 0..200 {
+        let t = if i < 50 { i as f64 / 1000.0 } else { i as f64 / 1000.0 + 0.0005 };
+        uneven.push_str(&format!("{t},{},10.01\n", 10.0 + (i % 7) as f64 * 1e-3));
+    }
+    let (_, p) = csv("char-uneven", &uneven);
+    tool_refuses(&["characterize", p.to_str().unwrap()], &out, &["uneven", "row 52", "refused, not resampled"]);
+    let mut constant = String::from("t_s,theta_true_deg,theta_imu_deg\n");
+    for i in 0..200 {
+        constant.push_str(&row(i, "10.01"));
+    }
+    let (_, p) = csv("char-constant", &constant);
+    tool_refuses(&["characterize", p.to_str().unwrap()], &out, &["every sample equals"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -36,6 +36,29 @@ impl EstimatorKind {
     }
 }
 
+/// A window in which the Kalman filters are told a larger measurement
+/// variance: the robot-balance seed's remedy after an impact (§4.2, Fig.
+/// 4.13), which raised R for the CM position to (10°)² so that the filter
+/// leans on its model while the IMU reads a known-bad angle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct RaisedR {
+    /// The first sample time it applies to, s.
+    pub from_s: f64,
+    /// The first sample time it no longer applies to, s.
+    pub until_s: f64,
+    /// The measurement variance per state inside the window, as
+    /// [`KalmanNoise::r`].
+    pub r: Vector3<f64>,
+}
+
+impl RaisedR {
+    /// Whether a sample at `t_s` lies inside the window.
+    pub fn covers(&self, t_s: f64) -> bool {
+        t_s >= self.from_s && t_s < self.until_s
+    }
+}
+
 /// The estimator's settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -46,11 +69,18 @@ pub struct EstimatorConfig {
     /// Prior covariance of the initial estimate per state (time-varying KF),
     /// m², (m/s)², m².
     pub p0_diag: Vector3<f64>,
+    /// A window of raised measurement variance (ignored by the raw path).
+    pub raised_r: Option<RaisedR>,
 }
 
 impl Default for EstimatorConfig {
     fn default() -> Self {
-        Self { kind: EstimatorKind::default(), noise: KalmanNoise::default(), p0_diag: Vector3::repeat(1e-2) }
+        Self {
+            kind: EstimatorKind::default(),
+            noise: KalmanNoise::default(),
+            p0_diag: Vector3::repeat(1e-2),
+            raised_r: None,
+        }
     }
 }
 
@@ -159,6 +189,18 @@ impl BalanceControllerConfig {
         let p0 = &self.estimator.p0_diag;
         for (i, field) in ["p0_x_cm_m2", "p0_x_cm_dot_m2_per_s2", "p0_x_zmp_m2"].into_iter().enumerate() {
             check(E, field, p0[i], p0[i] >= 0.0, ">= 0")?;
+        }
+        if let Some(w) = &self.estimator.raised_r {
+            check(E, "raised_r_from_s", w.from_s, w.from_s >= 0.0, ">= 0 s")?;
+            check(E, "raised_r_until_s", w.until_s, w.until_s > w.from_s, "> raised_r_from_s")?;
+            for (i, field) in
+                ["raised_r_x_cm_m2", "raised_r_x_cm_dot_m2_per_s2", "raised_r_x_zmp_m2"].into_iter().enumerate()
+            {
+                if i == 1 && !n.channels.x_cm_dot {
+                    continue;
+                }
+                check(E, field, w.r[i], w.r[i] > 0.0, "> 0")?;
+            }
         }
         Ok(())
     }

@@ -8,7 +8,7 @@ use thiserror::Error;
 use crate::balance_law::{PdZmpLaw, ZmpCommand};
 use crate::config::{BalanceControllerConfig, ConfigError, EstimatorKind, samples_per_control};
 use crate::estimators::{Estimator, Innovation, RawEstimator, StateEstimator, SteadyStateKf, TimeVaryingKf};
-use crate::model::StateMeasurement;
+use crate::model::{ImuOdometryMeasurement, StateMeasurement};
 
 /// What the controller publishes at the current communication point.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -83,9 +83,19 @@ impl BalanceController {
         let e = &config.estimator;
         let estimator = match e.kind {
             EstimatorKind::Raw => Estimator::Raw(RawEstimator::new(e.noise.channels, config.model.dt_s, x0)),
-            EstimatorKind::SteadyStateKf => Estimator::SteadyStateKf(SteadyStateKf::new(&config.model, &e.noise, x0)?),
+            EstimatorKind::SteadyStateKf => {
+                let kf = SteadyStateKf::new(&config.model, &e.noise, x0)?;
+                Estimator::SteadyStateKf(match e.raised_r {
+                    Some(w) => kf.with_raised_r(&config.model, &e.noise, w.r)?,
+                    None => kf,
+                })
+            }
             EstimatorKind::TimeVaryingKf => {
-                Estimator::TimeVaryingKf(TimeVaryingKf::new(&config.model, &e.noise, x0, e.p0_diag))
+                let kf = TimeVaryingKf::new(&config.model, &e.noise, x0, e.p0_diag);
+                Estimator::TimeVaryingKf(match e.raised_r {
+                    Some(w) => kf.with_raised_r(&e.noise, w.r),
+                    None => kf,
+                })
             }
         };
         let law = PdZmpLaw {
@@ -147,6 +157,25 @@ impl BalanceController {
         Ok(())
     }
 
+    /// The readings of a pitch IMU and tread odometry, converted to the
+    /// states by the measurement model of a point mass on a link of
+    /// `link_length_m` ([`ImuOdometryMeasurement::to_states`]); held as
+    /// [`BalanceController::set_measurement`] holds a direct one.
+    pub fn set_imu_odometry(&mut self, m: ImuOdometryMeasurement, link_length_m: f64) -> Result<(), StepError> {
+        for (field, value) in [
+            ("imu_pitch_rad", m.pitch_rad),
+            ("imu_pitch_rate_rad_per_s", m.pitch_rate_rad_per_s),
+            ("tread_position_m", m.tread_position_m),
+            ("tread_speed_m_per_s", m.tread_speed_m_per_s),
+            ("link_length_m", link_length_m),
+        ] {
+            if !value.is_finite() {
+                return Err(StepError::NonFiniteInput { field, value });
+            }
+        }
+        self.set_measurement(m.to_states(link_length_m))
+    }
+
     /// Advances from `t_s` to `t_s + h_s`, taking every sample due in
     /// `[t_s, t_s + h_s)` and evaluating every control tick due by
     /// `t_s + h_s`. Any `h_s > 0` works; the held measurement is used for all
@@ -176,6 +205,9 @@ impl BalanceController {
         }
         while (self.next_sample as f64) * dt < t_end - eps {
             self.tick_if_due(self.next_sample);
+            if let Some(w) = &self.config.estimator.raised_r {
+                self.estimator.set_raised_r(w.covers(self.next_sample as f64 * dt));
+            }
             self.innovation = self.estimator.update(&self.measurement, self.command.u_m_per_s);
             self.next_sample += 1;
         }
@@ -302,5 +334,57 @@ mod tests {
         c.reset();
         assert_eq!(c.outputs(), first);
         assert_eq!(c.time_s(), 0.0);
+    }
+
+    /// Inside the window the filter trusts an offset CM reading less, and
+    /// outside it behaves exactly as the nominal one (seed §4.2's remedy).
+    #[test]
+    fn a_raised_r_window_weighs_an_offset_reading_less_only_inside_it() {
+        for kind in [EstimatorKind::SteadyStateKf, EstimatorKind::TimeVaryingKf] {
+            let mut cfg = BalanceControllerConfig::default();
+            cfg.estimator.kind = kind;
+            let nominal_r = cfg.estimator.noise.r;
+            let mut raised_cfg = cfg;
+            let r = Vector3::new(3.0461742e-2, nominal_r[1], nominal_r[2]);
+            raised_cfg.estimator.raised_r = Some(crate::RaisedR { from_s: 0.5, until_s: 2.0, r });
+            let (mut a, mut b) = (BalanceController::new(cfg).unwrap(), BalanceController::new(raised_cfg).unwrap());
+            for k in 0..100u32 {
+                let t = f64::from(k) * 0.01;
+                // The truth stays at the initial estimate; from 0.5 s the CM
+                // reading carries the seed's +0.1736 m (10°) offset.
+                let offset = if t >= 0.5 { 0.1736 } else { 0.0 };
+                for c in [&mut a, &mut b] {
+                    c.set_measurement(StateMeasurement::new(0.1 + offset, 0.0, 0.0)).unwrap();
+                    c.do_step(t, 0.01).unwrap();
+                }
+                if t < 0.5 {
+                    assert_eq!(a.outputs(), b.outputs(), "{kind:?} differs before the window at {t}");
+                }
+            }
+            let (xa, xb) = (a.outputs().x_hat[0], b.outputs().x_hat[0]);
+            assert!(xb < xa - 0.02, "{kind:?}: raised {xb} vs nominal {xa}");
+        }
+    }
+
+    #[test]
+    fn imu_odometry_readings_reach_the_estimator_as_states() {
+        let mut direct = unit(EstimatorKind::SteadyStateKf);
+        let mut imu = unit(EstimatorKind::SteadyStateKf);
+        let m = ImuOdometryMeasurement {
+            pitch_rad: 0.05,
+            pitch_rate_rad_per_s: -0.1,
+            tread_position_m: 0.02,
+            tread_speed_m_per_s: 0.3,
+        };
+        direct.set_measurement(m.to_states(1.0)).unwrap();
+        imu.set_imu_odometry(m, 1.0).unwrap();
+        direct.do_step(0.0, 0.01).unwrap();
+        imu.do_step(0.0, 0.01).unwrap();
+        assert_eq!(direct.outputs(), imu.outputs());
+        let bad = ImuOdometryMeasurement { pitch_rad: f64::NAN, ..m };
+        assert!(matches!(
+            imu.set_imu_odometry(bad, 1.0),
+            Err(StepError::NonFiniteInput { field: "imu_pitch_rad", .. })
+        ));
     }
 }

@@ -10,7 +10,7 @@ use models::BalanceState;
 use models::sensors::{DirectStateMeasurement, OdometryReading};
 
 /// The CSV header, in column order.
-pub const COLUMNS: [&str; 21] = [
+pub const COLUMNS: [&str; 23] = [
     "t_s",
     "x_cm_true_m",
     "x_cm_dot_true_m_per_s",
@@ -32,6 +32,8 @@ pub const COLUMNS: [&str; 21] = [
     "odometry_position_m",
     "odometry_speed_m_per_s",
     "contact_force_n",
+    "pitch_imu_deg",
+    "pitch_rate_imu_deg_per_s",
 ];
 
 /// Everything known at one step.
@@ -48,6 +50,9 @@ pub struct Row {
     /// Force of a striking object on the body during the last step, N.
     pub contact_force_n: f64,
     pub out: ControllerOutputs,
+    /// The body IMU's latest pitch and pitch rate (rad, rad/s), when the
+    /// controller measures with one.
+    pub imu_pitch: Option<(f64, f64)>,
 }
 
 /// The CM position traces of seed Figs. 4.10–4.15.
@@ -100,6 +105,8 @@ impl Recorder {
             Some(r.odometry.position_m),
             Some(r.odometry.speed_m_per_s),
             Some(r.contact_force_n),
+            r.imu_pitch.map(|p| p.0.to_degrees()),
+            r.imu_pitch.map(|p| p.1.to_degrees()),
         ];
         self.fields.clear();
         // Rust's shortest round-trip formatting: exact and deterministic.

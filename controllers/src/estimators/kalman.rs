@@ -38,8 +38,17 @@ impl KalmanNoise {
     /// R with a unit placeholder on unmeasured channels (see
     /// [`MeasuredChannels::mask`]).
     fn r_masked(&self) -> Matrix3<f64> {
+        self.masked(&self.r)
+    }
+
+    fn masked(&self, r: &Vector3<f64>) -> Matrix3<f64> {
         let mask = self.channels.mask();
-        Matrix3::from_diagonal(&Vector3::from_fn(|i, _| if mask[i] > 0.0 { self.r[i] } else { 1.0 }))
+        Matrix3::from_diagonal(&Vector3::from_fn(|i, _| if mask[i] > 0.0 { r[i] } else { 1.0 }))
+    }
+
+    /// The same noise with the measurement variance `r`.
+    pub fn with_r(&self, r: Vector3<f64>) -> Self {
+        Self { r, ..*self }
     }
 }
 
@@ -59,19 +68,47 @@ pub struct SteadyStateKf {
     mask: Vector3<f64>,
     gains: SteadyStateGains<3>,
     s_inv: Matrix3<f64>,
+    /// The steady state for a raised R, and whether it is in use.
+    raised: Option<(SteadyStateGains<3>, Matrix3<f64>)>,
+    use_raised: bool,
     x_prior: Vector3<f64>,
     x_post: Vector3<f64>,
 }
 
 impl SteadyStateKf {
     pub fn new(model: &LipModel, noise: &KalmanNoise, x0: Vector3<f64>) -> Result<Self, DareError> {
-        let c = noise.channels.c();
-        let gains = kalman_steady_state(&model.a(), &c, &noise.q_bar(model), &noise.r_masked())?;
-        let s_inv = gains.s.try_inverse().ok_or(DareError::Singular)?;
-        Ok(Self { a: model.a(), b: model.b(), mask: noise.channels.mask(), gains, s_inv, x_prior: x0, x_post: x0 })
+        let (gains, s_inv) = Self::steady_state(model, noise)?;
+        Ok(Self {
+            a: model.a(),
+            b: model.b(),
+            mask: noise.channels.mask(),
+            gains,
+            s_inv,
+            raised: None,
+            use_raised: false,
+            x_prior: x0,
+            x_post: x0,
+        })
     }
 
-    /// `P`, `L`, `M` and `S` as MATLAB's `kalman` returns them.
+    fn steady_state(model: &LipModel, noise: &KalmanNoise) -> Result<(SteadyStateGains<3>, Matrix3<f64>), DareError> {
+        let gains = kalman_steady_state(&model.a(), &noise.channels.c(), &noise.q_bar(model), &noise.r_masked())?;
+        let s_inv = gains.s.try_inverse().ok_or(DareError::Singular)?;
+        Ok((gains, s_inv))
+    }
+
+    /// Also solves the steady state for the measurement variance `r`, which
+    /// [`StateEstimator::set_raised_r`] switches to. Why a second steady
+    /// state rather than a time-varying filter: the seed ran the fixed gain
+    /// of MATLAB's `kalman` and changed R between runs; switching between
+    /// the two fixed gains is that, applied within one run.
+    pub fn with_raised_r(mut self, model: &LipModel, noise: &KalmanNoise, r: Vector3<f64>) -> Result<Self, DareError> {
+        self.raised = Some(Self::steady_state(model, &noise.with_r(r))?);
+        Ok(self)
+    }
+
+    /// `P`, `L`, `M` and `S` as MATLAB's `kalman` returns them (for the
+    /// nominal R).
     pub fn gains(&self) -> &SteadyStateGains<3> {
         &self.gains
     }
@@ -88,15 +125,24 @@ impl StateEstimator for SteadyStateKf {
     }
 
     fn update(&mut self, y: &StateMeasurement, u_m_per_s: f64) -> Innovation {
+        let (gains, s_inv) = match (&self.raised, self.use_raised) {
+            (Some((g, s)), true) => (g, s),
+            _ => (&self.gains, &self.s_inv),
+        };
         let nu = innovation(y, &self.x_prior, &self.mask);
-        self.x_post = self.x_prior + self.gains.m * nu;
-        self.x_prior = self.a * self.x_prior + self.b * u_m_per_s + self.gains.l * nu;
-        Innovation { nu, nis: nu.dot(&(self.s_inv * nu)) }
+        self.x_post = self.x_prior + gains.m * nu;
+        self.x_prior = self.a * self.x_prior + self.b * u_m_per_s + gains.l * nu;
+        Innovation { nu, nis: nu.dot(&(s_inv * nu)) }
     }
 
     fn reset(&mut self, x0: Vector3<f64>) {
         self.x_prior = x0;
         self.x_post = x0;
+        self.use_raised = false;
+    }
+
+    fn set_raised_r(&mut self, on: bool) {
+        self.use_raised = on && self.raised.is_some();
     }
 }
 
@@ -111,6 +157,9 @@ pub struct TimeVaryingKf {
     mask: Vector3<f64>,
     q_bar: Matrix3<f64>,
     r: Matrix3<f64>,
+    /// R inside a raised window, and whether it is in use.
+    r_raised: Option<Matrix3<f64>>,
+    use_raised: bool,
     p0: Matrix3<f64>,
     p_prior: Matrix3<f64>,
     x_prior: Vector3<f64>,
@@ -128,11 +177,20 @@ impl TimeVaryingKf {
             mask: noise.channels.mask(),
             q_bar: noise.q_bar(model),
             r: noise.r_masked(),
+            r_raised: None,
+            use_raised: false,
             p0,
             p_prior: p0,
             x_prior: x0,
             x_post: x0,
         }
+    }
+
+    /// Also holds the measurement variance `r`, which
+    /// [`StateEstimator::set_raised_r`] switches to.
+    pub fn with_raised_r(mut self, noise: &KalmanNoise, r: Vector3<f64>) -> Self {
+        self.r_raised = Some(noise.masked(&r));
+        self
     }
 
     /// The prior covariance `P[k|k−1]`.
@@ -154,7 +212,11 @@ impl StateEstimator for TimeVaryingKf {
     fn update(&mut self, y: &StateMeasurement, u_m_per_s: f64) -> Innovation {
         let nu = innovation(y, &self.x_prior, &self.mask);
         let p = self.p_prior;
-        let s = self.c * p * self.c.transpose() + self.r;
+        let r = match (self.r_raised, self.use_raised) {
+            (Some(r), true) => r,
+            _ => self.r,
+        };
+        let s = self.c * p * self.c.transpose() + r;
         // S is symmetric positive definite whenever R is; fall back to a
         // prediction-only step rather than divide by a broken S.
         let Some(s_inv) = s.try_inverse() else {
@@ -167,7 +229,7 @@ impl StateEstimator for TimeVaryingKf {
         self.x_post = self.x_prior + k * nu;
         // Joseph form keeps P symmetric and positive through rounding.
         let i_kc = Matrix3::identity() - k * self.c;
-        let p_post = i_kc * p * i_kc.transpose() + k * self.r * k.transpose();
+        let p_post = i_kc * p * i_kc.transpose() + k * r * k.transpose();
         self.x_prior = self.a * self.x_post + self.b * u_m_per_s;
         let p_next = self.a * p_post * self.a.transpose() + self.q_bar;
         self.p_prior = (p_next + p_next.transpose()) * 0.5;
@@ -178,6 +240,11 @@ impl StateEstimator for TimeVaryingKf {
         self.x_prior = x0;
         self.x_post = x0;
         self.p_prior = self.p0;
+        self.use_raised = false;
+    }
+
+    fn set_raised_r(&mut self, on: bool) {
+        self.use_raised = on && self.r_raised.is_some();
     }
 }
 

@@ -41,6 +41,10 @@ pub trait StateEstimator {
     fn update(&mut self, y: &StateMeasurement, u_m_per_s: f64) -> Innovation;
     /// Restarts from `x0` as if no sample had been taken.
     fn reset(&mut self, x0: Vector3<f64>);
+    /// Switches to (or back from) the raised measurement variance the
+    /// estimator was built with; without one, nothing changes. The raw path
+    /// has no R.
+    fn set_raised_r(&mut self, _on: bool) {}
 }
 
 /// The estimators a controller can run, dispatched without allocation.
@@ -74,6 +78,14 @@ impl StateEstimator for Estimator {
             Estimator::Raw(e) => e.reset(x0),
             Estimator::SteadyStateKf(e) => e.reset(x0),
             Estimator::TimeVaryingKf(e) => e.reset(x0),
+        }
+    }
+
+    fn set_raised_r(&mut self, on: bool) {
+        match self {
+            Estimator::Raw(e) => e.set_raised_r(on),
+            Estimator::SteadyStateKf(e) => e.set_raised_r(on),
+            Estimator::TimeVaryingKf(e) => e.set_raised_r(on),
         }
     }
 }

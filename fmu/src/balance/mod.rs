@@ -8,7 +8,7 @@ pub use table::{ESTIMATOR_KIND, MEASUREMENT_MODE};
 use controllers::estimators::KalmanNoise;
 use controllers::{
     BalanceController, BalanceControllerConfig, ControllerOutputs, EstimatorConfig, EstimatorKind,
-    ImuOdometryMeasurement, LipModel, MeasuredChannels, PdZmpGains, StateMeasurement,
+    ImuOdometryMeasurement, LipModel, MeasuredChannels, PdZmpGains, RaisedR, StateMeasurement,
 };
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -72,6 +72,9 @@ pub struct Params {
     pub control_period_s: f64,
     pub q: f64,
     pub r: [f64; 3],
+    /// `[from, until]` of the raised-R window, s; none while until <= from.
+    pub raised_r_window_s: [f64; 2],
+    pub raised_r: [f64; 3],
     pub p0: [f64; 3],
     pub x0_est: [f64; 3],
     pub estimator: i32,
@@ -96,6 +99,8 @@ impl Params {
             control_period_s: cfg.control_period_s,
             q: n.q,
             r: n.r.into(),
+            raised_r_window_s: cfg.estimator.raised_r.map_or([0.0, 0.0], |w| [w.from_s, w.until_s]),
+            raised_r: cfg.estimator.raised_r.map_or(n.r, |w| w.r).into(),
             p0: cfg.estimator.p0_diag.into(),
             x0_est: cfg.x0_estimate.into(),
             estimator: estimator_code(cfg.estimator.kind),
@@ -125,6 +130,11 @@ impl Params {
                     channels: MeasuredChannels { x_cm_dot: self.measure_velocity },
                 },
                 p0_diag: Vector3::from(self.p0),
+                raised_r: (self.raised_r_window_s[1] > self.raised_r_window_s[0]).then(|| RaisedR {
+                    from_s: self.raised_r_window_s[0],
+                    until_s: self.raised_r_window_s[1],
+                    r: Vector3::from(self.raised_r),
+                }),
             },
             control_period_s: self.control_period_s,
             x0_estimate: Vector3::from(self.x0_est),

@@ -77,7 +77,7 @@ const fn param(
 const POSITIVE: Option<f64> = Some(f64::MIN_POSITIVE);
 const NON_NEGATIVE: Option<f64> = Some(0.0);
 
-static TABLE: [Variable<M>; 40] = [
+static TABLE: [Variable<M>; 45] = [
     // Inputs: the seed's direct-state measurement.
     input("x_cm_meas_m", "m", "Measured CM position", |m| m.inputs.direct.x_cm_m, |m, v| m.inputs.direct.x_cm_m = v),
     input(
@@ -251,6 +251,48 @@ static TABLE: [Variable<M>; 40] = [
         "Initial covariance of the ZMP position (time-varying KF)",
         |m| m.params.p0[2],
         |m, v| m.params.p0[2] = v,
+    ),
+    // Parameters: a window of raised measurement variance (seed §4.2's
+    // remedy after an impact); none while until <= from.
+    param(
+        "raised_r_from_s",
+        "s",
+        NON_NEGATIVE,
+        "Start of the raised-R window, s (no window while raised_r_until_s <= raised_r_from_s)",
+        |m| m.params.raised_r_window_s[0],
+        |m, v| m.params.raised_r_window_s[0] = v,
+    ),
+    param(
+        "raised_r_until_s",
+        "s",
+        NON_NEGATIVE,
+        "End of the raised-R window, s",
+        |m| m.params.raised_r_window_s[1],
+        |m, v| m.params.raised_r_window_s[1] = v,
+    ),
+    param(
+        "raised_r_x_cm_m2",
+        "m2",
+        POSITIVE,
+        "Measurement variance of the CM position inside the window",
+        |m| m.params.raised_r[0],
+        |m, v| m.params.raised_r[0] = v,
+    ),
+    param(
+        "raised_r_x_cm_dot_m2_per_s2",
+        "m2/s2",
+        POSITIVE,
+        "Measurement variance of the CM velocity inside the window",
+        |m| m.params.raised_r[1],
+        |m, v| m.params.raised_r[1] = v,
+    ),
+    param(
+        "raised_r_x_zmp_m2",
+        "m2",
+        POSITIVE,
+        "Measurement variance of the ZMP position inside the window",
+        |m| m.params.raised_r[2],
+        |m, v| m.params.raised_r[2] = v,
     ),
     // Parameters: the initial estimate.
     param(

@@ -9,6 +9,7 @@ use rapier3d_f64::prelude::*;
 use super::{BalancePlant, BalanceState, PendulumParams, check_initial_state};
 use crate::multibody::{dof_index, place_links, resolve_root};
 use crate::params::{self, ParamError};
+use crate::sensors::imu::BodyMotion;
 
 /// Something that happens to the body during a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -117,6 +118,75 @@ impl EventHandler for StrikeLog {
         *self.0.lock().expect("strike log") += f;
     }
     fn handle_soft_body_tear_event(&self, _: &SoftBodySet, _: &SoftBodyTearEvent) {}
+}
+
+/// The BEAR's bodies a sensor can ride on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BearBody {
+    /// The 100 kg body; its frame has the origin at the hinge, y up the
+    /// link (the point mass at `(0, l, 0)`), z along the hinge axis.
+    Body,
+    /// The tracked base on its prismatic joint.
+    Base,
+}
+
+impl BearBody {
+    pub const ALL: [BearBody; 2] = [BearBody::Body, BearBody::Base];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            BearBody::Body => "body",
+            BearBody::Base => "base",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|b| b.name() == name)
+    }
+}
+
+/// How an IMU on the BEAR body reads the body's pitch: its attitude output is
+/// the tilt about the sensor's z axis, so that axis must lie along the hinge
+/// (the body's z, either way round).
+///
+/// Upright, the body frame is the world's (gravity −y); a lean toward +x
+/// turns the body by −pitch about z, and the sensor's tilt by `−s·pitch`
+/// with `s = ±1` the sensor z's direction along body z. So
+/// `pitch = −s·(tilt − tilt_upright)` and `pitch rate = −s·ω_z`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PitchReadout {
+    sign: f64,
+    tilt_upright_rad: f64,
+}
+
+impl PitchReadout {
+    /// `body_from_sensor`: the mount's rotation (see
+    /// [`crate::sensors::imu::MountOrientation::body_from_sensor`]).
+    pub fn new(body_from_sensor: Rotation) -> Result<Self, ParamError> {
+        let z = body_from_sensor * Vector::Z;
+        if z.z.abs() < 1.0 - 1e-9 {
+            return Err(ParamError {
+                field: "orientation",
+                value: z.z,
+                allowed: "a mount whose sensor z axis lies along the BEAR's hinge (the body's z, ±)",
+            });
+        }
+        // The specific force upright, +g along world (= body) y, in the
+        // sensor frame.
+        let f = body_from_sensor.inverse() * Vector::Y;
+        Ok(Self { sign: z.z.signum(), tilt_upright_rad: f.x.atan2(f.y) })
+    }
+
+    pub fn pitch_rad(&self, tilt_rad: f64) -> f64 {
+        let d = tilt_rad - self.tilt_upright_rad;
+        // Wrapped to (−π, π]: the readout of a body that cannot turn over.
+        let wrapped = (d + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI;
+        -self.sign * wrapped
+    }
+
+    pub fn pitch_rate_rad_per_s(&self, gyro_z_rad_per_s: f64) -> f64 {
+        -self.sign * gyro_z_rad_per_s
+    }
 }
 
 /// Radius of the body's collider and of a striking ball, m.
@@ -237,6 +307,43 @@ impl BearPlant {
         let ls = mb.link(id_s).expect("slide link");
         let lh = mb.link(id_h).expect("hinge link");
         (ls.joint().coords()[0], mb.joint_velocity(ls)[0], -lh.joint().coords()[3], -mb.joint_velocity(lh)[0])
+    }
+
+    /// The motion of one of the BEAR's bodies, for a sensor riding it.
+    ///
+    /// Why from the joint coordinates and not the link bodies: a multibody
+    /// link's rigid-body velocity can trail its joint rates by a step (see
+    /// `tests/imu_rig.rs`), and an IMU differences velocities; the chain's
+    /// own coordinates are current and consistent with the pose. A body IMU
+    /// does see real spikes along the link when the treads jerk: the rigid
+    /// link passes on the part of the base's acceleration along it
+    /// (`a·sin(lean)`, 20 m/s² for a 200 m/s² kick at 0.1 rad).
+    pub fn motion(&self, which: BearBody) -> BodyMotion {
+        let (x, x_dot, lean, lean_rate) = self.coordinates();
+        match which {
+            BearBody::Base => BodyMotion {
+                pose: Pose::from_translation(Vector::new(x, 0.0, 0.0)),
+                linvel_m_per_s: Vector::new(x_dot, 0.0, 0.0),
+                angvel_rad_per_s: Vector::ZERO,
+                center_of_mass_m: Vector::new(x, 0.0, 0.0),
+            },
+            BearBody::Body => {
+                let l = self.params.pendulum.link_length_m;
+                let (s, c) = lean.sin_cos();
+                // A lean toward +x is a rotation by −lean about z.
+                BodyMotion {
+                    pose: Pose::from_parts(Vector::new(x, 0.0, 0.0), Rotation::from_rotation_z(-lean)),
+                    linvel_m_per_s: Vector::new(x_dot + l * c * lean_rate, -l * s * lean_rate, 0.0),
+                    angvel_rad_per_s: Vector::new(0.0, 0.0, -lean_rate),
+                    center_of_mass_m: Vector::new(x + l * s, l * c, 0.0),
+                }
+            }
+        }
+    }
+
+    /// The world's gravity, m/s² (for a sensor's specific force).
+    pub fn gravity_m_per_s2(&self) -> [f64; 3] {
+        self.world.gravity.to_array()
     }
 
     /// Base speed, m/s (what tread odometry reads).
@@ -389,5 +496,44 @@ mod tests {
         // the base).
         let v = b.state().x_cm_dot_m_per_s;
         assert!(v > 0.05 && v < 0.15, "{v}");
+    }
+
+    /// The body's motion agrees with the balance state, and an aligned IMU's
+    /// tilt (the rotation about z) reads back as the lean.
+    #[test]
+    fn body_motion_and_pitch_readout_agree_with_the_state() {
+        let mut b = BearPlant::new(seed_bear(), BalanceState::new(0.1, 0.05, 0.02)).unwrap();
+        for _ in 0..50 {
+            b.step(0.3);
+        }
+        let s = b.state();
+        let m = b.motion(BearBody::Body);
+        assert!((m.center_of_mass_m.x - s.x_cm_m).abs() < 1e-12);
+        assert!((m.linvel_m_per_s.x - s.x_cm_dot_m_per_s).abs() < 1e-12);
+        let lean = ((s.x_cm_m - s.x_zmp_m) / 1.0).asin();
+        let (axis, angle) = m.pose.rotation.to_axis_angle();
+        let tilt = angle * axis.z;
+        let aligned = PitchReadout::new(Rotation::IDENTITY).unwrap();
+        assert!((aligned.pitch_rad(tilt) - lean).abs() < 1e-9, "{} vs {lean}", aligned.pitch_rad(tilt));
+        assert!((aligned.pitch_rate_rad_per_s(m.angvel_rad_per_s.z) + m.angvel_rad_per_s.z).abs() < 1e-15);
+        let base = b.motion(BearBody::Base);
+        assert!((base.center_of_mass_m.x - s.x_zmp_m).abs() < 1e-12);
+    }
+
+    #[test]
+    fn pitch_readout_follows_the_mount() {
+        // Upside down (turned π about x: sensor z = −body z, y = −body y):
+        // upright reads a tilt of π, and the tilt turns with the pitch.
+        let flipped = PitchReadout::new(Rotation::from_rotation_x(std::f64::consts::PI)).unwrap();
+        assert!((flipped.pitch_rad(std::f64::consts::PI + 0.1) - 0.1).abs() < 1e-12);
+        assert!((flipped.pitch_rate_rad_per_s(0.2) - 0.2).abs() < 1e-12);
+        // Turned 30° about the hinge: upright reads a tilt of 30° (the
+        // attitude filter's convention), which is pitch 0.
+        let turned = PitchReadout::new(Rotation::from_rotation_z(30f64.to_radians())).unwrap();
+        assert!(turned.pitch_rad(30f64.to_radians()).abs() < 1e-12);
+        assert!((turned.pitch_rad(20f64.to_radians()) - 10f64.to_radians()).abs() < 1e-12);
+        // z across the hinge cannot read the pitch.
+        let e = PitchReadout::new(Rotation::from_rotation_x(std::f64::consts::FRAC_PI_2)).unwrap_err();
+        assert_eq!(e.field, "orientation");
     }
 }

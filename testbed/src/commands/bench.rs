@@ -185,7 +185,8 @@ pub fn rtf(scenarios_dir: &Path, rounds: usize) -> Result<RtfBench, CommandError
         ("peer: the same loop on the analytic pendulum (1 ms)", &analytic),
     ] {
         let wall = best_of(rounds, || {
-            let mut c = BalanceController::new(variant.controller).map_err(|e| CommandError::Run(e.to_string()))?;
+            let c = BalanceController::new(variant.controller).map_err(|e| CommandError::Run(e.to_string()))?;
+            let mut c = crate::cosim::InProcessUnit::new(c, variant.plant.link_length_m);
             run_trial(&bear, variant, bear.seed, 0, &mut c, None).map_err(|e| CommandError::Run(e.to_string()))?;
             Ok(())
         })?;

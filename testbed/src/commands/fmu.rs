@@ -16,7 +16,13 @@ pub fn build(kind: FmuKind, release: bool) -> Result<std::path::PathBuf, Command
         // The XML came from this binary, the library from the fresh build: a
         // stale testbed would pack a GUID the library refuses.
         let fmu = ControllerFmu::load(&path).map_err(|e| CommandError::Run(e.to_string()))?;
-        fmu.instantiate("build_check", &controllers::BalanceControllerConfig::default(), 1.0).map_err(|e| {
+        fmu.instantiate(
+            "build_check",
+            &controllers::BalanceControllerConfig::default(),
+            1.0,
+            ::fmu::balance::MeasurementMode::DirectStates,
+        )
+        .map_err(|e| {
             CommandError::Run(format!(
                 "the packed FMU does not instantiate ({e}); rebuild the testbed (bin/testbed rebuilds it) and retry"
             ))
@@ -93,7 +99,9 @@ pub fn check(path: &Path) -> Result<FmuCheck, CommandError> {
 
     let round_trip = (|| -> Result<String, String> {
         let cfg = controllers::BalanceControllerConfig::default();
-        let mut unit = fmu.instantiate("check_state", &cfg, 1.0).map_err(|e| e.to_string())?;
+        let mut unit = fmu
+            .instantiate("check_state", &cfg, 1.0, ::fmu::balance::MeasurementMode::DirectStates)
+            .map_err(|e| e.to_string())?;
         let run = |u: &mut FmuUnit, from: usize, n: usize| -> Result<Vec<f64>, String> {
             let mut trace = Vec::new();
             for k in from..from + n {
@@ -115,7 +123,9 @@ pub fn check(path: &Path) -> Result<FmuCheck, CommandError> {
             return Err("get/set FMU state: stepping again from a restored state gave other outputs".into());
         }
         let bytes = unit.serialize_state(&state).map_err(|e| e.to_string())?;
-        let mut fresh = fmu.instantiate("check_restore", &cfg, 1.0).map_err(|e| e.to_string())?;
+        let mut fresh = fmu
+            .instantiate("check_restore", &cfg, 1.0, ::fmu::balance::MeasurementMode::DirectStates)
+            .map_err(|e| e.to_string())?;
         let restored = fresh.deserialize_state(&bytes).map_err(|e| e.to_string())?;
         fresh.restore_state(&restored).map_err(|e| e.to_string())?;
         let third = run(&mut fresh, 250, 100)?;
@@ -128,7 +138,12 @@ pub fn check(path: &Path) -> Result<FmuCheck, CommandError> {
 
     let refusal = (|| -> Result<String, String> {
         let mut unit = fmu
-            .instantiate("check_refusal", &controllers::BalanceControllerConfig::default(), 1.0)
+            .instantiate(
+                "check_refusal",
+                &controllers::BalanceControllerConfig::default(),
+                1.0,
+                ::fmu::balance::MeasurementMode::DirectStates,
+            )
             .map_err(|e| e.to_string())?;
         match unit.do_step(0.0, 0.0) {
             Err(e) => Ok(format!("doStep with h = 0 refused: {e}")),

@@ -11,8 +11,9 @@ pub mod run;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use crate::cosim::{ControllerFmu, ControllerUnit};
+use crate::cosim::{ControllerFmu, ControllerUnit, InProcessUnit};
 use crate::scenario::{ScenarioError, Variant};
+use ::fmu::balance::MeasurementMode;
 
 /// Why a command failed, and so which exit code it gets.
 #[derive(Debug, thiserror::Error)]
@@ -65,6 +66,14 @@ impl CommandError {
     }
 }
 
+/// The FMU's `measurement_mode` for a variant's measurement.
+pub fn measurement_mode(v: &Variant) -> MeasurementMode {
+    match v.measurement {
+        crate::scenario::Measurement::DirectStates => MeasurementMode::DirectStates,
+        crate::scenario::Measurement::ImuOdometry(_) => MeasurementMode::ImuOdometry,
+    }
+}
+
 /// Makes the controller each variant runs with: in process, or from an FMU
 /// (the variant's `[controller] fmu`, or `--controller-fmu` for all).
 /// Each FMU file is unpacked once and instantiated per trial.
@@ -87,7 +96,7 @@ impl Controllers {
         let fail = |e: String| CommandError::Run(format!("variant `{}`: {e}", v.name));
         let Some(path) = self.override_fmu.clone().or_else(|| v.controller_fmu.clone()) else {
             let unit = controllers::BalanceController::new(v.controller).map_err(|e| fail(e.to_string()))?;
-            return Ok(Box::new(unit));
+            return Ok(Box::new(InProcessUnit::new(unit, v.plant.link_length_m)));
         };
         if !self.loaded.contains_key(&path) {
             let fmu = ControllerFmu::load(&path).map_err(|e| CommandError::Usage(e.to_string()))?;
@@ -95,7 +104,7 @@ impl Controllers {
         }
         let name = format!("{}_{trial}", v.name);
         let unit = self.loaded[&path]
-            .instantiate(&name, &v.controller, v.plant.link_length_m)
+            .instantiate(&name, &v.controller, v.plant.link_length_m, measurement_mode(v))
             .map_err(|e| fail(e.to_string()))?;
         Ok(Box::new(unit))
     }

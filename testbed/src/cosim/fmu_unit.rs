@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use controllers::{BalanceControllerConfig, ControllerOutputs, StateMeasurement};
+use controllers::{BalanceControllerConfig, ControllerOutputs, ImuOdometryMeasurement, StateMeasurement};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::fmi2::schema::{Causality, ScalarVariableElement};
@@ -17,6 +17,9 @@ use crate::fmu_log;
 
 /// The measurement inputs the master drives, in this order.
 pub const INPUTS: [&str; 3] = ["x_cm_meas_m", "x_cm_dot_meas_m_per_s", "x_zmp_meas_m"];
+/// The inputs of the IMU measurement mode, in this order.
+pub const IMU_INPUTS: [&str; 4] =
+    ["imu_pitch_rad", "imu_pitch_rate_rad_per_s", "tread_position_m", "tread_speed_m_per_s"];
 /// The outputs the master reads, in this order.
 pub const OUTPUTS: [&str; 10] = [
     "u_m_per_s",
@@ -36,6 +39,7 @@ pub struct ControllerFmu {
     path: PathBuf,
     import: Arc<Fmi2Import>,
     inputs: [u32; 3],
+    imu_inputs: [u32; 4],
     outputs: [u32; 10],
 }
 
@@ -73,24 +77,29 @@ impl ControllerFmu {
         for (slot, name) in inputs.iter_mut().zip(INPUTS) {
             *slot = vr(name, Causality::Input)?;
         }
+        let mut imu_inputs = [0; 4];
+        for (slot, name) in imu_inputs.iter_mut().zip(IMU_INPUTS) {
+            *slot = vr(name, Causality::Input)?;
+        }
         let mut outputs = [0; 10];
         for (slot, name) in outputs.iter_mut().zip(OUTPUTS) {
             *slot = vr(name, Causality::Output)?;
         }
-        Ok(Self { path: path.to_path_buf(), import: Arc::new(import), inputs, outputs })
+        Ok(Self { path: path.to_path_buf(), import: Arc::new(import), inputs, imu_inputs, outputs })
     }
 
     pub fn path(&self) -> &Path {
         &self.path
     }
 
-    /// A new instance running the controller `cfg` describes, initialized
-    /// and ready to step from t = 0.
+    /// A new instance running the controller `cfg` describes, reading its
+    /// measurement in `mode`, initialized and ready to step from t = 0.
     pub fn instantiate(
         &self,
         name: &str,
         cfg: &BalanceControllerConfig,
         link_length_m: f64,
+        mode: MeasurementMode,
     ) -> Result<FmuUnit, UnitError> {
         let shown = self.path.display();
         let mut inst: InstanceCS = self
@@ -100,7 +109,7 @@ impl ControllerFmu {
         let md = self.import.model_description();
         Common::setup_experiment(&mut inst, None, 0.0, None)
             .map_err(|e| failed(format!("{shown}: fmi2SetupExperiment: {e}")))?;
-        for (pname, value) in parameter_values(cfg, link_length_m, MeasurementMode::DirectStates) {
+        for (pname, value) in parameter_values(cfg, link_length_m, mode) {
             let v = md.model_variable_by_name(pname).map_err(|_| {
                 UnitError(format!("{shown} has no parameter `{pname}`; is it an older BalanceController?"))
             })?;
@@ -116,7 +125,13 @@ impl ControllerFmu {
             .map_err(|e| failed(format!("{shown}: fmi2EnterInitializationMode: {e}")))?;
         Common::exit_initialization_mode(&mut inst)
             .map_err(|e| failed(format!("{shown}: fmi2ExitInitializationMode: {e}")))?;
-        Ok(FmuUnit { inst, inputs: self.inputs, outputs: self.outputs, _import: Arc::clone(&self.import) })
+        Ok(FmuUnit {
+            inst,
+            inputs: self.inputs,
+            imu_inputs: self.imu_inputs,
+            outputs: self.outputs,
+            _import: Arc::clone(&self.import),
+        })
     }
 }
 
@@ -125,6 +140,7 @@ pub struct FmuUnit {
     // Dropped first: the instance frees itself before the unpacked FMU goes.
     inst: InstanceCS,
     inputs: [u32; 3],
+    imu_inputs: [u32; 4],
     outputs: [u32; 10],
     _import: Arc<Fmi2Import>,
 }
@@ -133,6 +149,11 @@ impl ControllerUnit for FmuUnit {
     fn set_measurement(&mut self, y: &StateMeasurement) -> Result<(), UnitError> {
         let values = [y.x_cm_m, y.x_cm_dot_m_per_s, y.x_zmp_m];
         self.inst.set_real(&self.inputs, &values).map(|_| ()).map_err(|e| failed(format!("fmi2SetReal: {e}")))
+    }
+
+    fn set_imu_odometry(&mut self, m: &ImuOdometryMeasurement) -> Result<(), UnitError> {
+        let values = [m.pitch_rad, m.pitch_rate_rad_per_s, m.tread_position_m, m.tread_speed_m_per_s];
+        self.inst.set_real(&self.imu_inputs, &values).map(|_| ()).map_err(|e| failed(format!("fmi2SetReal: {e}")))
     }
 
     fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), UnitError> {

@@ -1,15 +1,16 @@
 //! The master loop: plant at its step, sensor at its sample period, the
 //! controller through [`ControllerUnit`], every step recorded.
 
-use models::balance::{BalancePlant, BearPlant, LinearPlant, NonlinearPendulum};
+use models::balance::{BalancePlant, BearBody, BearPlant, LinearPlant, NonlinearPendulum, PitchReadout};
+use models::sensors::imu::VirtualImu;
 use models::sensors::{DirectStateMeasurement, OdometryReading};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
 
 use super::{ControllerUnit, UnitError};
 use crate::record::{Recorder, Row};
-use crate::scenario::{Scenario, Truth, Variant};
-use controllers::StateMeasurement;
+use crate::scenario::{Measurement, Scenario, Truth, Variant};
+use controllers::{ImuOdometryMeasurement, StateMeasurement};
 
 /// The robot fell: `|x_cm − x_zmp|` passed `l·sin 30°`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -76,6 +77,44 @@ impl Plant {
             Plant::Analytic(_) => 0.0,
             Plant::Rapier(p) => p.contact_force_n(),
         }
+    }
+
+    fn bear(&self) -> Option<&BearPlant> {
+        match self {
+            Plant::Analytic(_) => None,
+            Plant::Rapier(p) => Some(p),
+        }
+    }
+}
+
+/// A virtual IMU riding a BEAR body, read as the body's pitch.
+struct BearImu {
+    unit: VirtualImu,
+    body: BearBody,
+    readout: PitchReadout,
+    rng: ChaCha8Rng,
+    /// Physics steps per IMU sample.
+    every: u64,
+    /// The latest sample: pitch, pitch rate (rad, rad/s).
+    pitch: Option<(f64, f64)>,
+}
+
+impl BearImu {
+    fn new(variant: &Variant, plant: &BearPlant, seed: u64, trial: u64) -> Result<Option<Self>, RunError> {
+        let Some(m) = variant.measurement.imu() else { return Ok(None) };
+        let body = BearBody::from_name(m.body).ok_or(models::ParamError {
+            field: "imu.body",
+            value: 0.0,
+            allowed: "body or base",
+        })?;
+        let readout = PitchReadout::new(m.config.mount.orientation.body_from_sensor()?)?;
+        // The IMU's own stream, apart from the state sensor's and the
+        // odometry's, so that adding it changes no other number.
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x696d_755f_6265_6172);
+        rng.set_stream(trial);
+        let unit = VirtualImu::new(m.config, plant.gravity_m_per_s2(), &mut rng)?;
+        let every = (m.config.sample_period_s / variant.plant.dt_s).round().max(1.0) as u64;
+        Ok(Some(Self { unit, body, readout, rng, every, pitch: None }))
     }
 }
 
@@ -146,22 +185,59 @@ fn trial_loop(
     let mut sum_sq = 0.0;
     let mut n_rms = 0u64;
     let mut y = DirectStateMeasurement { x_cm_m: f64::NAN, x_cm_dot_m_per_s: None, x_zmp_m: f64::NAN };
+    let mut imu = match (&variant.measurement, plant_box.bear()) {
+        (Measurement::DirectStates, _) => None,
+        (Measurement::ImuOdometry(_), Some(bear)) => BearImu::new(variant, bear, seed, trial)?,
+        (Measurement::ImuOdometry(_), None) => {
+            return Err(RunError::Plant(models::ParamError {
+                field: "measurement",
+                value: 0.0,
+                allowed: "imu_odometry only with truth = rapier",
+            }));
+        }
+    };
     let mut recorded = 0u64;
     for k in 0..=steps {
         let t = k as f64 * dt;
         let contact_force_n = plant_box.contact_force_n();
+        if let (Some(i), Some(bear)) = (imu.as_mut(), plant_box.bear()) {
+            if k % i.every == 0 {
+                let out = i.unit.sample(&bear.motion(i.body), t, &mut i.rng);
+                i.pitch =
+                    Some((i.readout.pitch_rad(out.tilt_rad), i.readout.pitch_rate_rad_per_s(out.gyro_rad_per_s[2])));
+            }
+        }
         let plant = plant_box.as_plant();
         let truth = plant.state();
         if !truth.is_finite() {
             return Err(RunError::Unstable { time_s: t });
         }
         let ctl = |source| RunError::Controller { time_s: t, source };
-        if k % steps_per_sample == 0 {
-            y = variant.sensor.sample(&truth, t, &mut rng);
-            controller.set_measurement(&to_controller(&y)).map_err(ctl)?;
-        }
         if k % odometry_every == 0 {
             odometry = variant.odometry.sample(truth.x_zmp_m, plant.zmp_speed_m_per_s(), &mut odo_rng);
+        }
+        if k % steps_per_sample == 0 {
+            match imu.as_ref().and_then(|i| i.pitch) {
+                Some((pitch_rad, pitch_rate_rad_per_s)) => {
+                    let m = ImuOdometryMeasurement {
+                        pitch_rad,
+                        pitch_rate_rad_per_s,
+                        tread_position_m: odometry.position_m,
+                        tread_speed_m_per_s: odometry.speed_m_per_s,
+                    };
+                    controller.set_imu_odometry(&m).map_err(ctl)?;
+                    let states = m.to_states(variant.plant.link_length_m);
+                    y = DirectStateMeasurement {
+                        x_cm_m: states.x_cm_m,
+                        x_cm_dot_m_per_s: Some(states.x_cm_dot_m_per_s),
+                        x_zmp_m: states.x_zmp_m,
+                    };
+                }
+                None => {
+                    y = variant.sensor.sample(&truth, t, &mut rng);
+                    controller.set_measurement(&to_controller(&y)).map_err(ctl)?;
+                }
+            }
         }
         let out = controller.outputs().map_err(ctl)?;
         if let Some(r) = recorder.as_deref_mut() {
@@ -174,6 +250,7 @@ fn trial_loop(
                 odometry,
                 contact_force_n,
                 out,
+                imu_pitch: imu.as_ref().and_then(|i| i.pitch),
             })?;
         }
         recorded += 1;
@@ -189,6 +266,10 @@ fn trial_loop(
             break;
         }
         plant.step(out.u_m_per_s);
+        if let (Some(i), Some(bear)) = (imu.as_mut(), plant_box.bear()) {
+            // The strapdown integrates every physics step.
+            i.unit.advance(&bear.motion(i.body), dt);
+        }
         controller.do_step(t, dt).map_err(ctl)?;
     }
     let rms_m = (n_rms > 0).then(|| (sum_sq / n_rms as f64).sqrt());

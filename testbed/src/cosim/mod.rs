@@ -12,11 +12,13 @@ mod master;
 mod rig_master;
 
 pub use emulation::{EmulationOutcome, GRAVITY_M_PER_S2, IMU_COLUMNS, ImuRecorder, run_emulation};
-pub use fmu_unit::{ControllerFmu, FmuUnit, INPUTS as FMU_INPUTS, OUTPUTS as FMU_OUTPUTS};
+pub use fmu_unit::{
+    ControllerFmu, FmuUnit, IMU_INPUTS as FMU_IMU_INPUTS, INPUTS as FMU_INPUTS, OUTPUTS as FMU_OUTPUTS,
+};
 pub use master::{Fall, RunError, TrialResult, run_trial};
 pub use rig_master::{Impact, RIG_COLUMNS, RigOutcome, RigRecorder, RigTrace, run_rig};
 
-use controllers::{BalanceController, ControllerOutputs, StateMeasurement};
+use controllers::{BalanceController, ControllerOutputs, ImuOdometryMeasurement, StateMeasurement};
 
 /// A controller failed a co-simulation call.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -27,22 +29,42 @@ pub struct UnitError(pub String);
 pub trait ControllerUnit {
     /// The measurement the controller's next sample takes.
     fn set_measurement(&mut self, y: &StateMeasurement) -> Result<(), UnitError>;
+    /// The same from a body IMU and tread odometry, which the controller's
+    /// measurement model converts to the states.
+    fn set_imu_odometry(&mut self, m: &ImuOdometryMeasurement) -> Result<(), UnitError>;
     /// Advances the controller from `t_s` to `t_s + h_s`.
     fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), UnitError>;
     /// The outputs at the current communication point.
     fn outputs(&mut self) -> Result<ControllerOutputs, UnitError>;
 }
 
-impl ControllerUnit for BalanceController {
+/// The in-process controller with the link length of its measurement model
+/// (the FMU takes the same as its `link_length_m` parameter).
+pub struct InProcessUnit {
+    pub controller: BalanceController,
+    pub link_length_m: f64,
+}
+
+impl InProcessUnit {
+    pub fn new(controller: BalanceController, link_length_m: f64) -> Self {
+        Self { controller, link_length_m }
+    }
+}
+
+impl ControllerUnit for InProcessUnit {
     fn set_measurement(&mut self, y: &StateMeasurement) -> Result<(), UnitError> {
-        BalanceController::set_measurement(self, *y).map_err(|e| UnitError(e.to_string()))
+        self.controller.set_measurement(*y).map_err(|e| UnitError(e.to_string()))
+    }
+
+    fn set_imu_odometry(&mut self, m: &ImuOdometryMeasurement) -> Result<(), UnitError> {
+        self.controller.set_imu_odometry(*m, self.link_length_m).map_err(|e| UnitError(e.to_string()))
     }
 
     fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), UnitError> {
-        BalanceController::do_step(self, t_s, h_s).map_err(|e| UnitError(e.to_string()))
+        self.controller.do_step(t_s, h_s).map_err(|e| UnitError(e.to_string()))
     }
 
     fn outputs(&mut self) -> Result<ControllerOutputs, UnitError> {
-        Ok(BalanceController::outputs(self))
+        Ok(self.controller.outputs())
     }
 }

@@ -78,6 +78,18 @@ pub enum NoiseName {
     SeedUniform,
 }
 
+/// What the controller measures its states with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum MeasurementName {
+    /// The seed's direct-state sensor: the three states with noise.
+    #[default]
+    DirectStates,
+    /// The `[imu]` on the BEAR body (pitch, pitch rate) and tread odometry,
+    /// converted to the states inside the controller (Rapier truth only).
+    ImuOdometry,
+}
+
 /// The estimator, by name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -145,6 +157,7 @@ pub struct DisturbanceLayer {
 layer! {
     /// `[sensor]`: the direct-state measurement model.
     SensorLayer {
+        measurement: MeasurementName,
         noise: NoiseName,
         sigma_x_cm_m: f64,
         sigma_x_cm_dot_m_per_s: f64,
@@ -167,6 +180,11 @@ layer! {
         p0_x_cm_m2: f64,
         p0_x_cm_dot_m2_per_s2: f64,
         p0_x_zmp_m2: f64,
+        raised_r_from_s: f64,
+        raised_r_until_s: f64,
+        raised_r_x_cm_m2: f64,
+        raised_r_x_cm_dot_m2_per_s2: f64,
+        raised_r_x_zmp_m2: f64,
     }
 }
 
@@ -401,6 +419,9 @@ pub struct VariantLayer {
     pub sensor: Option<SensorLayer>,
     pub estimator: Option<EstimatorLayer>,
     pub controller: Option<ControllerLayer>,
+    /// Overrides of the file's `[imu]`, field by field (a nested table such
+    /// as `shock` as a whole).
+    pub imu: Option<Spanned<ImuLayer>>,
 }
 
 /// The whole file.

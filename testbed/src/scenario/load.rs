@@ -5,7 +5,10 @@ use std::path::Path;
 
 use controllers::config::{ConfigError, ParamGroup, samples_per_control};
 use controllers::estimators::KalmanNoise;
-use controllers::{BalanceControllerConfig, EstimatorConfig, EstimatorKind, LipModel, MeasuredChannels, PdZmpGains};
+use controllers::{
+    BalanceControllerConfig, EstimatorConfig, EstimatorKind, LipModel, MeasuredChannels, PdZmpGains, RaisedR,
+};
+use models::balance::{BearBody, PitchReadout};
 use models::sensors::{DirectStateSensor, ImpactOffset, NoiseDistribution, TreadOdometry};
 use models::{BalanceState, BearParams, Disturbance, ParamError, PendulumParams};
 use nalgebra::Vector3;
@@ -13,10 +16,10 @@ use toml::Spanned;
 
 use super::error::{ScenarioError, Source, show};
 use super::layers::{
-    ControllerLayer, DisturbanceLayer, DisturbanceName, EstimatorLayer, EstimatorName, ExperimentName, NoiseName,
-    OdometryLayer, PlantLayer, ScenarioFile, SensorLayer, Truth, value,
+    ControllerLayer, DisturbanceLayer, DisturbanceName, EstimatorLayer, EstimatorName, ExperimentName, ImuLayer,
+    MeasurementName, NoiseName, OdometryLayer, PlantLayer, ScenarioFile, SensorLayer, Truth, value,
 };
-use super::{Scenario, Variant};
+use super::{Measurement, MountedImu, Scenario, Variant};
 
 /// Reads and validates the scenario at `path`.
 pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
@@ -215,6 +218,7 @@ impl Resolver<'_> {
                 Layers { plant: &f.plant, sensor: &f.sensor, estimator: &f.estimator, controller: &f.controller },
                 base_fallback,
                 f,
+                f.imu.clone(),
             )?);
         } else {
             if let Some(s) = &f.seed_rms_m {
@@ -238,14 +242,41 @@ impl Resolver<'_> {
                 let estimator = f.estimator.overlaid(v.estimator.as_ref());
                 let controller = f.controller.overlaid(v.controller.as_ref());
                 let seed_rms = self.seed_rms(&v.seed_rms_m)?;
-                variants.push(self.variant(
+                let imu = match (&f.imu, &v.imu) {
+                    (Some(base), Some(over)) => {
+                        Some(Spanned::new(over.span(), base.get_ref().overlaid(Some(over.get_ref()))))
+                    }
+                    (base, over) => over.clone().or_else(|| base.clone()),
+                };
+                let variant = self.variant(
                     v.name.get_ref().clone(),
                     v.description.clone(),
                     seed_rms,
                     Layers { plant: &plant, sensor: &sensor, estimator: &estimator, controller: &controller },
                     Some(v.name.span()),
                     f,
-                )?);
+                    imu,
+                )?;
+                if let (Some(own), None) = (&v.imu, variant.measurement.imu()) {
+                    return Err(self.err(
+                        Some(own.span()),
+                        "imu",
+                        format!(
+                            "variant `{}` measures with `direct_states`; [variants.imu] needs its [variants.sensor] measurement = \"imu_odometry\"",
+                            variant.name
+                        ),
+                    ));
+                }
+                variants.push(variant);
+            }
+        }
+        if let Some(imu) = &f.imu {
+            if variants.iter().all(|v| v.measurement.imu().is_none()) {
+                return Err(self.err(
+                    Some(imu.span()),
+                    "imu",
+                    "no variant measures with it; set [sensor] measurement = \"imu_odometry\" (with plant.truth = \"rapier\") or drop [imu]".into(),
+                ));
             }
         }
         Ok(Scenario { has_variants: !f.variants.is_empty(), variants, ..common })
@@ -271,6 +302,7 @@ impl Resolver<'_> {
         layers: Layers,
         fallback: Option<Range<usize>>,
         file: &ScenarioFile,
+        imu: Option<Spanned<ImuLayer>>,
     ) -> Result<Variant, ScenarioError> {
         let Layers { plant: p, sensor: s, estimator: e, controller: c } = layers;
         let plant_site = Site { span_of: &|f| p.span_of(f), section: "plant", fallback: fallback.clone() };
@@ -346,6 +378,11 @@ impl Resolver<'_> {
             EstimatorName::TimeVaryingKf => EstimatorKind::TimeVaryingKf,
         };
         let default_noise = KalmanNoise::default();
+        let r_nominal = Vector3::new(
+            value(&e.r_x_cm_m2, r_default),
+            value(&e.r_x_cm_dot_m2_per_s2, r_default),
+            value(&e.r_x_zmp_m2, r_default),
+        );
         let controller = BalanceControllerConfig {
             model: LipModel {
                 mass_kg: value(&c.mass_kg, plant.mass_kg),
@@ -366,11 +403,7 @@ impl Resolver<'_> {
                 kind,
                 noise: KalmanNoise {
                     q: value(&e.q, default_noise.q),
-                    r: Vector3::new(
-                        value(&e.r_x_cm_m2, r_default),
-                        value(&e.r_x_cm_dot_m2_per_s2, r_default),
-                        value(&e.r_x_zmp_m2, r_default),
-                    ),
+                    r: r_nominal,
                     channels: MeasuredChannels { x_cm_dot: sensor.measure_velocity },
                 },
                 p0_diag: Vector3::new(
@@ -378,6 +411,7 @@ impl Resolver<'_> {
                     value(&e.p0_x_cm_dot_m2_per_s2, 1e-2),
                     value(&e.p0_x_zmp_m2, 1e-2),
                 ),
+                raised_r: self.raised_r(e, &estimator_site, r_nominal)?,
             },
             control_period_s: value(&c.control_period_s, 0.1),
             x0_estimate: Vector3::new(
@@ -436,6 +470,22 @@ impl Resolver<'_> {
         };
         let (odometry, odometry_sample_period_s) =
             self.odometry(file.odometry.as_ref(), plant.dt_s, sample_period_s)?;
+        let measurement = match value(&s.measurement, MeasurementName::DirectStates) {
+            MeasurementName::DirectStates => Measurement::DirectStates,
+            MeasurementName::ImuOdometry => {
+                if truth != Truth::Rapier {
+                    return Err(self.at_site(
+                        &sensor_site,
+                        "measurement",
+                        format!(
+                            "`imu_odometry` needs plant.truth = \"rapier\" (the IMU rides a Rapier body); this variant's truth is `{}`",
+                            truth.name()
+                        ),
+                    ));
+                }
+                Measurement::ImuOdometry(self.bear_imu(imu.as_ref(), plant, &sensor_site)?)
+            }
+        };
         Ok(Variant {
             name,
             description,
@@ -449,7 +499,66 @@ impl Resolver<'_> {
             bear,
             odometry,
             odometry_sample_period_s,
+            measurement,
         })
+    }
+
+    /// The `[imu]` a BEAR variant measures with: on `body` (default) or
+    /// `base`, by default at the body's centre of mass `(0, l, 0)`, its z
+    /// axis along the hinge. Without `[imu]`, the defaults (the 3dm-gx1).
+    fn bear_imu(
+        &self,
+        imu: Option<&Spanned<ImuLayer>>,
+        plant: PendulumParams,
+        site: &Site,
+    ) -> Result<MountedImu, ScenarioError> {
+        let names: Vec<&'static str> = BearBody::ALL.iter().map(|b| b.name()).collect();
+        let default_layer = Spanned::new(0..0, ImuLayer::default());
+        let layer = imu.unwrap_or(&default_layer);
+        let mounted = super::imu::resolve(self.src, layer, plant.dt_s, &names, [0.0, plant.link_length_m, 0.0])?;
+        let rotation = mounted.config.mount.orientation.body_from_sensor().map_err(|e| self.param(site, e))?;
+        if let Err(e) = PitchReadout::new(rotation) {
+            let span = layer.get_ref().orientation.as_ref().map(|o| o.span()).or(Some(layer.span()));
+            return Err(self.err(span, "orientation", format!("{}; allowed: {}", show(e.value), e.allowed)));
+        }
+        Ok(mounted)
+    }
+
+    /// `raised_r_*`: a window of raised measurement variance, present when
+    /// any of its fields is; it needs `raised_r_until_s`, starts at 0 unless
+    /// told, and keeps the nominal R on the channels it does not name.
+    fn raised_r(
+        &self,
+        e: &EstimatorLayer,
+        site: &Site,
+        r_nominal: Vector3<f64>,
+    ) -> Result<Option<RaisedR>, ScenarioError> {
+        let fields = [
+            &e.raised_r_from_s,
+            &e.raised_r_until_s,
+            &e.raised_r_x_cm_m2,
+            &e.raised_r_x_cm_dot_m2_per_s2,
+            &e.raised_r_x_zmp_m2,
+        ];
+        if fields.iter().all(|f| f.is_none()) {
+            return Ok(None);
+        }
+        let Some(until) = &e.raised_r_until_s else {
+            return Err(self.at_site(
+                site,
+                "raised_r_until_s",
+                "is missing; a raised-R window needs its end: raised_r_until_s > raised_r_from_s (s)".into(),
+            ));
+        };
+        Ok(Some(RaisedR {
+            from_s: value(&e.raised_r_from_s, 0.0),
+            until_s: *until.get_ref(),
+            r: Vector3::new(
+                value(&e.raised_r_x_cm_m2, r_nominal[0]),
+                value(&e.raised_r_x_cm_dot_m2_per_s2, r_nominal[1]),
+                value(&e.raised_r_x_zmp_m2, r_nominal[2]),
+            ),
+        }))
     }
 
     /// The BEAR's base and disturbances, for `truth = "rapier"`; refused for

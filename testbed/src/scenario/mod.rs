@@ -84,4 +84,34 @@ pub struct Variant {
     /// Tread odometry, sampled every `odometry_sample_period_s`.
     pub odometry: TreadOdometry,
     pub odometry_sample_period_s: f64,
+    /// What the controller measures its states with (`[sensor]
+    /// measurement`).
+    pub measurement: Measurement,
+}
+
+/// The controller's measurement.
+#[derive(Debug, Clone, Copy)]
+pub enum Measurement {
+    /// The seed's direct-state sensor (`sensor`).
+    DirectStates,
+    /// The `[imu]` on a BEAR body (pitch and pitch rate from its attitude
+    /// output and gyro) with the tread odometry, converted to the states
+    /// inside the controller.
+    ImuOdometry(MountedImu),
+}
+
+impl Measurement {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Measurement::DirectStates => "direct_states",
+            Measurement::ImuOdometry(_) => "imu_odometry",
+        }
+    }
+
+    pub fn imu(&self) -> Option<&MountedImu> {
+        match self {
+            Measurement::ImuOdometry(m) => Some(m),
+            Measurement::DirectStates => None,
+        }
+    }
 }

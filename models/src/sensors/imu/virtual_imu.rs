@@ -19,14 +19,19 @@ use crate::params::{self, ParamError};
 /// detected on the accelerometers, it offsets the attitude output in
 /// proportion to its size, and the offset decays at a fixed rate. Robot-
 /// balance seed §4.1: ≈10° after a strike, falling ≈1 °/s.
+///
+/// Why along the sensor's x axis and not on |f|: the strikes of both seeds'
+/// rigs hit across the link (the sensor's x), while a tracked base's jerks
+/// reach a body IMU along the link (its y) through the rigid link, as large
+/// as a strike once both clip at the accelerometers' range.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ShockModel {
-    /// A shock is a sample whose measured specific force departs from g by
-    /// more than this, m/s².
+    /// A shock is a sample whose measured specific force along the sensor's
+    /// x axis exceeds this in magnitude, m/s².
     pub threshold_m_per_s2: f64,
-    /// Attitude offset per m/s of velocity change the shock delivered above
-    /// the threshold, °/(m/s); its sign follows the shock's direction along
-    /// the sensor's x axis.
+    /// Attitude offset per m/s of velocity change the shock delivered along
+    /// x above the threshold, °/(m/s); its sign follows the shock's
+    /// direction along x.
     pub offset_deg_per_m_per_s: f64,
     /// How fast the offset decays toward zero, °/s.
     pub decay_deg_per_s: f64,
@@ -84,7 +89,7 @@ pub struct ImuSample {
 #[derive(Debug, Clone, Copy, Default)]
 struct ShockState {
     in_shock: bool,
-    /// ∫ (|f| − g − threshold) dt and ∫ f_x dt over the current shock.
+    /// ∫ (|f_x| − threshold) dt and ∫ f_x dt over the current shock.
     excess_m_per_s: f64,
     along_x_m_per_s: f64,
     offset_deg: f64,
@@ -155,8 +160,7 @@ impl VirtualImu {
     fn shock_offset(&mut self, accel: [f64; 3], h: f64) -> f64 {
         let Some(m) = self.config.shock else { return 0.0 };
         let s = &mut self.shock;
-        let magnitude = accel.iter().map(|a| a * a).sum::<f64>().sqrt();
-        let excess = (magnitude - self.gravity_m_per_s2).abs() - m.threshold_m_per_s2;
+        let excess = accel[0].abs() - m.threshold_m_per_s2;
         if excess > 0.0 {
             s.in_shock = true;
             s.excess_m_per_s += excess * h;
@@ -173,5 +177,67 @@ impl VirtualImu {
             s.offset_deg = s.offset_deg.signum() * (s.offset_deg.abs() - decay).max(0.0);
         }
         s.offset_deg
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    use super::*;
+    use crate::sensors::imu::{MountOrientation, Preset};
+
+    fn imu(shock: Option<ShockModel>) -> VirtualImu {
+        let config = ImuConfig {
+            errors: Preset::Ideal.errors(),
+            mount: ImuMount { lever_arm_m: [0.0; 3], orientation: MountOrientation::Aligned },
+            sample_period_s: 0.01,
+            filter: TiltFilter::default(),
+            shock,
+        };
+        VirtualImu::new(config, [0.0, -9.8, 0.0], &mut ChaCha8Rng::seed_from_u64(1)).unwrap()
+    }
+
+    const MODEL: ShockModel =
+        ShockModel { threshold_m_per_s2: 20.0, offset_deg_per_m_per_s: 30.0, decay_deg_per_s: 1.0 };
+
+    /// A shock along x offsets the output by its velocity change above the
+    /// threshold, signed by its direction, once it ends; then the offset
+    /// decays at its rate.
+    #[test]
+    fn a_shock_across_the_sensor_offsets_and_decays() {
+        let mut u = imu(Some(MODEL));
+        let h = 0.01;
+        assert_eq!(u.shock_offset([0.0, 9.8, 0.0], h), 0.0);
+        // Two samples of −45 m/s² along x: (25 + 25)·0.01 = 0.5 m/s above the
+        // threshold, toward −x.
+        u.shock_offset([-45.0, 9.8, 0.0], h);
+        u.shock_offset([-45.0, 9.8, 0.0], h);
+        let after = u.shock_offset([0.0, 9.8, 0.0], h);
+        // 30 °/(m/s) × 0.5 m/s = 15°, less one sample of decay.
+        assert!((after - (-15.0 + 0.01)).abs() < 1e-9, "{after}");
+        let mut last = after;
+        for _ in 0..100 {
+            last = u.shock_offset([0.0, 9.8, 0.0], h);
+        }
+        assert!((last - (after + 1.0)).abs() < 1e-9, "1 °/s for 1 s: {last}");
+        for _ in 0..2000 {
+            last = u.shock_offset([0.0, 9.8, 0.0], h);
+        }
+        assert_eq!(last, 0.0, "it decays to zero and stays there");
+    }
+
+    /// A jerk along the link (sensor y), as the BEAR's treads give its body
+    /// IMU, is no shock; and without the model nothing is offset.
+    #[test]
+    fn jerks_along_the_link_and_a_switched_off_model_offset_nothing() {
+        let mut u = imu(Some(MODEL));
+        for _ in 0..5 {
+            assert_eq!(u.shock_offset([0.5, 49.0, 0.0], 0.01), 0.0);
+        }
+        let mut off = imu(None);
+        off.shock_offset([-45.0, 9.8, 0.0], 0.01);
+        assert_eq!(off.shock_offset([0.0, 9.8, 0.0], 0.01), 0.0);
     }
 }

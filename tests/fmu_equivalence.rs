@@ -37,3 +37,10 @@ fn bear_balance_through_the_fmu_equals_in_process() {
     // Two trials of each variant: 400 s of Rapier through the FMU.
     same_figures("bear_balance.toml", Some(2));
 }
+
+#[test]
+fn bear_impact_through_the_fmu_equals_in_process() {
+    // The IMU measurement mode and the raised-R window through the FMU's
+    // inputs and parameters: one trial of each variant.
+    same_figures("bear_impact.toml", Some(1));
+}

@@ -579,3 +579,74 @@ fn characterize_refuses_bad_recordings_saying_what_and_where() {
     tool_refuses(&["characterize", p.to_str().unwrap()], &out, &["every sample equals"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+const BEAR_IMU_HEAD: &str =
+    "name = \"b\"\nduration_s = 1.0\n[plant]\ntruth = \"rapier\"\n[sensor]\nmeasurement = \"imu_odometry\"\n";
+
+#[test]
+fn imu_measurement_is_refused_where_it_cannot_work() {
+    refused(
+        "imu-analytic",
+        "name = \"b\"\nduration_s = 1.0\n[sensor]\nmeasurement = \"imu_odometry\"\n",
+        &["sensor.measurement", "needs plant.truth = \"rapier\"", "`nonlinear`"],
+    );
+    refused(
+        "imu-unused",
+        "name = \"b\"\nduration_s = 1.0\n[plant]\ntruth = \"rapier\"\n[imu]\npreset = \"3dm-gx1\"\n",
+        &["scenario.toml:5:1", "no variant measures with it", "measurement = \"imu_odometry\""],
+    );
+    refused(
+        "imu-variant-direct",
+        "name = \"b\"\nduration_s = 1.0\n[plant]\ntruth = \"rapier\"\n[[variants]]\nname = \"v\"\n[variants.imu]\npreset = \"ideal\"\n",
+        &["variants.imu", "variant `v` measures with `direct_states`"],
+    );
+    refused(
+        "imu-measurement-name",
+        "name = \"b\"\n[sensor]\nmeasurement = \"gps\"\n",
+        &["scenario.toml:3:15", "sensor.measurement", "unknown variant `gps`", "`direct_states` or `imu_odometry`"],
+    );
+}
+
+#[test]
+fn a_bear_imu_mount_is_checked() {
+    refused(
+        "imu-body",
+        &format!("{BEAR_IMU_HEAD}[imu]\nbody = \"wheel\"\n"),
+        &["scenario.toml:8:8", "imu.body", "no body `wheel`", "allowed: body, base"],
+    );
+    // Rolled 90°: the sensor's z lies along the link, across the hinge.
+    refused(
+        "imu-orientation",
+        &format!("{BEAR_IMU_HEAD}[imu]\norientation = {{ roll_deg = 90.0, pitch_deg = 0.0, yaw_deg = 0.0 }}\n"),
+        &["imu.orientation", "sensor z axis lies along the BEAR's hinge"],
+    );
+    refused(
+        "imu-bear-noise",
+        &format!("{BEAR_IMU_HEAD}[imu]\n[imu.accel]\nwhite_noise_density = -0.1\n"),
+        &["imu.accel.white_noise_density", "out of range"],
+    );
+    refused(
+        "imu-bear-preset",
+        &format!("{BEAR_IMU_HEAD}[imu]\npreset = \"adxl\"\n"),
+        &["imu.preset", "no preset `adxl`"],
+    );
+}
+
+#[test]
+fn a_raised_r_window_is_checked() {
+    refused(
+        "raised-r-no-end",
+        "name = \"b\"\n[estimator]\nraised_r_x_cm_m2 = 0.03\n",
+        &["estimator.raised_r_until_s", "is missing"],
+    );
+    refused(
+        "raised-r-backwards",
+        "name = \"b\"\n[estimator]\nraised_r_from_s = 5.0\nraised_r_until_s = 2.0\n",
+        &["scenario.toml:4:20", "estimator.raised_r_until_s", "> raised_r_from_s"],
+    );
+    refused(
+        "raised-r-negative",
+        "name = \"b\"\n[estimator]\nraised_r_until_s = 2.0\nraised_r_x_cm_m2 = -1.0\n",
+        &["estimator.raised_r_x_cm_m2", "> 0"],
+    );
+}

@@ -65,3 +65,35 @@ fn a_scenario_overrides_any_field_of_the_preset() {
     let i = run_rig(s.rig.as_ref().unwrap(), s.duration_s, s.seed, None).unwrap().impact.unwrap();
     assert!(i.max_imu_error_deg.unwrap() > 25.0, "{:?}", i.max_imu_error_deg);
 }
+
+/// Mean IMU error (IMU − truth) and mean true angle over `[t0, t1)`.
+fn release_means(file: &str, t0: f64, t1: f64) -> (f64, f64) {
+    let s = load(file);
+    let tr = run_rig(s.rig.as_ref().unwrap(), s.duration_s, s.seed, None).unwrap().trace;
+    let rows: Vec<usize> = (0..tr.t_s.len()).filter(|&k| tr.t_s[k] >= t0 && tr.t_s[k] < t1).collect();
+    let n = rows.len() as f64;
+    let err = rows.iter().map(|&k| tr.theta_imu_deg[k] - tr.theta_true_deg[k]).sum::<f64>() / n;
+    let truth = rows.iter().map(|&k| tr.theta_true_deg[k]).sum::<f64>() / n;
+    (err, truth)
+}
+
+/// Fig. 4.9 (the pin pulled at once): the link swings about 0° while the
+/// IMU's output swings about an offset. The emergent mechanism gives the
+/// offset the strike leaves at rest, ≈10.8°, decaying slowly while the link
+/// swings; the seed saw ≈20° falling to ≈15° (documented as not reached).
+/// The parametric fallback on top of it gives the seed's picture.
+#[test]
+fn impact_release_swings_about_an_offset() {
+    let (first, truth) = release_means("impact_release.toml", 1.3, 2.3);
+    let (later, _) = release_means("impact_release.toml", 6.3, 7.3);
+    let (_, swing) = release_means("impact_release.toml", 1.3, 9.3);
+    assert!((9.5..=12.0).contains(&first), "emergent offset at first {first}° (truth {truth}°)");
+    assert!((8.0..=first - 0.5).contains(&later), "emergent offset 5 s later {later}°");
+    assert!(swing.abs() < 3.0, "the link swings about {swing}°, not 0");
+
+    let (first, _) = release_means("impact_release_parametric.toml", 1.3, 2.3);
+    let (later, _) = release_means("impact_release_parametric.toml", 6.3, 7.3);
+    // Seed: ≈20° at first, ≈15° five seconds later.
+    assert!((18.0..=22.0).contains(&first), "with the fallback, at first {first}°");
+    assert!((13.0..=17.0).contains(&later), "with the fallback, 5 s later {later}°");
+}

@@ -97,3 +97,20 @@ fn impact_release_swings_about_an_offset() {
     assert!((18.0..=22.0).contains(&first), "with the fallback, at first {first}°");
     assert!((13.0..=17.0).contains(&later), "with the fallback, 5 s later {later}°");
 }
+
+/// A 76-Hz IMU (13.16 ms, not a multiple of the 1-ms physics step) samples
+/// at its own rate, and the strike still leaves Table 1's error.
+#[test]
+fn an_imu_rate_that_is_no_multiple_of_the_physics_step() {
+    let text = std::fs::read_to_string(closed_loop_tests::scenario_path("impact_at_0deg.toml")).unwrap().replace(
+        "preset = \"3dm-gx1\"\nsample_period_s = 0.01\n",
+        "preset = \"3dm-gx1\"\nsample_period_s = 0.013157894736842105\n",
+    );
+    assert!(text.contains("0.013157894736842105"), "the scenario sets the IMU's period");
+    let s = testbed::scenario::parse(std::path::Path::new("imu76.toml"), &text).unwrap();
+    let out = run_rig(s.rig.as_ref().unwrap(), s.duration_s, s.seed, None).unwrap();
+    let samples = out.trace.imu_sampled.iter().filter(|x| **x).count() as f64;
+    assert!((samples - 76.0 * s.duration_s).abs() <= 1.0, "{samples} samples in {} s", s.duration_s);
+    let max = out.impact.unwrap().max_imu_error_deg.unwrap();
+    assert!((9.66..=12.46).contains(&max), "max IMU error {max}°");
+}

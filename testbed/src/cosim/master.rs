@@ -2,7 +2,7 @@
 //! controller through [`ControllerUnit`], every step recorded.
 
 use models::balance::{BalancePlant, BearBody, BearPlant, LinearPlant, NonlinearPendulum, PitchReadout};
-use models::sensors::imu::VirtualImu;
+use models::sensors::imu::{SampleClock, VirtualImu};
 use models::sensors::{DirectStateMeasurement, OdometryReading};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
@@ -93,8 +93,7 @@ struct BearImu {
     body: BearBody,
     readout: PitchReadout,
     rng: ChaCha8Rng,
-    /// Physics steps per IMU sample.
-    every: u64,
+    clock: SampleClock,
     /// The latest sample: pitch, pitch rate (rad, rad/s).
     pitch: Option<(f64, f64)>,
 }
@@ -113,8 +112,8 @@ impl BearImu {
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x696d_755f_6265_6172);
         rng.set_stream(trial);
         let unit = VirtualImu::new(m.config, plant.gravity_m_per_s2(), &mut rng)?;
-        let every = (m.config.sample_period_s / variant.plant.dt_s).round().max(1.0) as u64;
-        Ok(Some(Self { unit, body, readout, rng, every, pitch: None }))
+        let clock = SampleClock::new(m.config.sample_period_s, variant.plant.dt_s);
+        Ok(Some(Self { unit, body, readout, rng, clock, pitch: None }))
     }
 }
 
@@ -201,7 +200,7 @@ fn trial_loop(
         let t = k as f64 * dt;
         let contact_force_n = plant_box.contact_force_n();
         if let (Some(i), Some(bear)) = (imu.as_mut(), plant_box.bear()) {
-            if k % i.every == 0 {
+            if i.clock.due(k) {
                 let out = i.unit.sample(&bear.motion(i.body), t, &mut i.rng);
                 i.pitch =
                     Some((i.readout.pitch_rad(out.tilt_rad), i.readout.pitch_rate_rad_per_s(out.gyro_rad_per_s[2])));

@@ -7,7 +7,7 @@ use std::io::BufWriter;
 use std::path::Path;
 
 use models::rig::{PendulumRig, RigBody};
-use models::sensors::imu::VirtualImu;
+use models::sensors::imu::{SampleClock, VirtualImu};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
 
@@ -134,7 +134,7 @@ fn rig_loop(
         }
         None => None,
     };
-    let imu_every = s.imu.map_or(1, |i| (i.config.sample_period_s / p.dt_s).round().max(1.0) as u64);
+    let mut imu_clock = s.imu.map(|i| SampleClock::new(i.config.sample_period_s, p.dt_s));
     let (mut theta_imu, mut gyro_deg, mut accel) = (f64::NAN, [f64::NAN; 3], [f64::NAN; 3]);
     let dt = s.params.dt_s;
     let steps = (duration_s / dt).round() as u64;
@@ -187,7 +187,7 @@ fn rig_loop(
         }
         // The IMU samples at its own rate; between samples its strapdown
         // integrates every physics step (models::sensors::imu::strapdown).
-        let sampled = imu.is_some() && k % imu_every == 0;
+        let sampled = imu_clock.as_mut().is_some_and(|c| c.due(k));
         if let Some((unit, body)) = imu.as_mut()
             && sampled
         {

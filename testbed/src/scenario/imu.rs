@@ -3,7 +3,6 @@
 
 use std::ops::Range;
 
-use controllers::config::samples_per_control;
 use models::sensors::imu::{
     BiasInstability, GaussMarkov, ImuConfig, ImuMount, MountOrientation, Preset, ShockModel, TiltFilter, TriadErrors,
 };
@@ -104,11 +103,13 @@ pub fn resolve(
         None => None,
     };
     let sample_period_s = value(&l.sample_period_s, 0.01);
-    if samples_per_control(sample_period_s, dt_s).is_none() {
+    // Any period of at least one physics step: the sensor samples on the
+    // step at or after each of its instants (models::sensors::imu::SampleClock).
+    if !(sample_period_s.is_finite() && sample_period_s >= dt_s * (1.0 - 1e-9)) {
         return Err(src.field_error(
             span(&l.sample_period_s),
             "sample_period_s",
-            format!("{sample_period_s} is out of range; allowed: a whole multiple (>= 1) of the physics dt_s ({dt_s})"),
+            format!("{sample_period_s} is out of range; allowed: at least the physics dt_s ({dt_s} s)"),
         ));
     }
     let config = ImuConfig { errors, mount, sample_period_s, filter, shock };

@@ -257,7 +257,12 @@ pub fn adev_plot(path: &Path, r: &AllanReport, id: &Identified) -> Result<(), St
         .y_label_formatter(&|v| format!("{v:.0e}"))
         .draw()
         .map_err(|e| e.to_string())?;
-    let grid: Vec<f64> = (0..=300).map(|k| t_lo * (t_hi / t_lo).powf(k as f64 / 300.0)).collect();
+    // The model lives on whole clusters of samples: plot it at distinct
+    // whole m, geometrically spaced, from one sample up.
+    let (m_lo, m_hi) = (1.0, t_hi * r.rate_hz);
+    let mut grid: Vec<f64> =
+        (0..=300).map(|k| (m_lo * (m_hi / m_lo).powf(k as f64 / 300.0)).round() / r.rate_hz).collect();
+    grid.dedup();
     let colours = [
         RGBColor(0, 114, 178),
         RGBColor(213, 94, 0),

@@ -199,6 +199,23 @@ pub fn rtf(scenarios_dir: &Path, rounds: usize) -> Result<RtfBench, CommandError
             us_per_physics_step: wall / steps * 1e6,
         });
     }
+    // The BEAR measuring itself with its body IMU: the strapdown and the
+    // error model every step on top of the physics.
+    let struck = scenario::load(&scenarios_dir.join("bear_impact.toml"))?;
+    let v = struck.variant("imu_kf").ok_or_else(|| CommandError::Usage("bear_impact has no imu_kf".into()))?;
+    let wall = best_of(rounds, || {
+        let c = BalanceController::new(v.controller).map_err(|e| CommandError::Run(e.to_string()))?;
+        let mut c = crate::cosim::InProcessUnit::new(c, v.plant.link_length_m);
+        run_trial(&struck, v, struck.seed, 0, &mut c, None).map_err(|e| CommandError::Run(e.to_string()))?;
+        Ok(())
+    })?;
+    runs.push(RealTime {
+        name: "bear_impact imu_kf (Rapier BEAR + body IMU, 1 ms)".into(),
+        simulated_s: struck.duration_s,
+        wall_s: wall,
+        real_time_factor: struck.duration_s / wall,
+        us_per_physics_step: wall / (struck.duration_s / v.plant.dt_s) * 1e6,
+    });
     let impact = scenario::load(&scenarios_dir.join("impact_at_0deg.toml"))?;
     let rig = impact.rig.as_ref().expect("a rig scenario");
     let wall = best_of(rounds, || {

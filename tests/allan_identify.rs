@@ -25,16 +25,8 @@ use std::path::PathBuf;
 use closed_loop_tests::load;
 use testbed::commands::allan::{AllanArgs, analyse};
 use testbed::commands::run::{RunOptions, run_emulation_scenario};
+use testbed::cosim::IMU_COLUMNS;
 use testbed::report::allan::AllanReport;
-
-const COLUMNS: [&str; 6] = [
-    "gyro_x_deg_per_s",
-    "gyro_y_deg_per_s",
-    "gyro_z_deg_per_s",
-    "accel_x_m_per_s2",
-    "accel_y_m_per_s2",
-    "accel_z_m_per_s2",
-];
 
 fn scratch(tag: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("allan-identify-{tag}-{}", std::process::id()));
@@ -53,7 +45,9 @@ fn three_hours_static_identifies_what_table_3_gave() {
     let opts = RunOptions { out: out.clone(), ..RunOptions::default() };
     let summary = run_emulation_scenario(&scenario, &opts).expect("emulation runs");
     assert_eq!(summary.samples, 1_080_001);
-    let mut args = AllanArgs::new(out.join("allan_static_3h"), COLUMNS.map(String::from).to_vec());
+    // Every column of the recording but its time.
+    let columns = IMU_COLUMNS[1..].iter().map(|c| c.to_string()).collect();
+    let mut args = AllanArgs::new(out.join("allan_static_3h"), columns);
     args.interval_sigmas = 3.0;
     let reports: Vec<AllanReport> = analyse(&args).expect("allan analyses").into_iter().map(|(r, _)| r).collect();
     let mut failures = Vec::new();

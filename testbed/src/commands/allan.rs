@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use analysis::allan::{self, Identified, IdentifyOptions};
 use analysis::series::{self, SeriesError, Table};
 
-use super::CommandError;
+use super::{CommandError, ReportArgs};
 use crate::report::GivenAxis;
 use crate::report::allan::{AllanReport, RateSource, adev_plot};
 
@@ -17,7 +17,8 @@ pub struct AllanArgs {
     /// A CSV file, or a run folder of `testbed run` (its imu.csv, else its
     /// timeseries.csv).
     pub input: PathBuf,
-    /// The rate column to analyse, e.g. gyro_x_deg_per_s; repeat for more.
+    /// The rate column to analyse, e.g. gyro_x_deg_per_s; repeat for more
+    /// (`--json` then prints an array, one object per column).
     #[arg(long = "column", required = true)]
     pub columns: Vec<String>,
     /// Sample rate, Hz: treats the rows as evenly spaced at this rate and
@@ -25,9 +26,6 @@ pub struct AllanArgs {
     /// column, which must be evenly spaced.
     #[arg(long)]
     pub rate: Option<f64>,
-    /// Time column, seconds (default: the first of t_s, time_s, time, t).
-    #[arg(long)]
-    pub time_column: Option<String>,
     /// The sensor's first-order bandwidth, Hz, when its low-pass colours the
     /// white noise (the fit then models the filter at short taus).
     #[arg(long)]
@@ -42,16 +40,8 @@ pub struct AllanArgs {
     /// Width of the reported intervals, sigma: 2 ≈ 95 %, 3 ≈ 99.7 %.
     #[arg(long, default_value_t = IdentifyOptions::default().interval_sigmas)]
     pub interval_sigmas: f64,
-    /// Folder for allan.json and the plots (default: allan/ beside the CSV).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Replace an existing allan folder instead of refusing.
-    #[arg(long)]
-    pub overwrite: bool,
-    /// Print the result as JSON on stdout instead of the table: one object
-    /// for one column, an array for several.
-    #[arg(long)]
-    pub json: bool,
+    #[command(flatten)]
+    pub report: ReportArgs,
 }
 
 impl AllanArgs {
@@ -62,14 +52,11 @@ impl AllanArgs {
             input,
             columns,
             rate: None,
-            time_column: None,
             bandwidth_hz: None,
             min_tau_samples: d.min_m,
             significance_sigmas: d.significance_sigmas,
             interval_sigmas: d.interval_sigmas,
-            out: None,
-            overwrite: false,
-            json: false,
+            report: ReportArgs::default(),
         }
     }
 
@@ -138,7 +125,7 @@ pub fn analyse(args: &AllanArgs) -> Result<Vec<(AllanReport, Identified)>, Comma
         None => {
             // Refused, not resampled: resampling would reshape the noise
             // the curve is meant to show (the message says so).
-            let (name, _) = table.time_column(args.time_column.as_deref()).map_err(usage)?;
+            let (name, _) = table.time_column(args.report.time_column.as_deref()).map_err(usage)?;
             let name = name.to_string();
             (table.even_rate_hz(Some(&name)).map_err(usage)?, RateSource::TimeColumn(name))
         }
@@ -158,7 +145,7 @@ pub fn analyse(args: &AllanArgs) -> Result<Vec<(AllanReport, Identified)>, Comma
 
 /// The output folder: `--out`, else `allan/` beside the CSV.
 fn out_dir(args: &AllanArgs) -> Result<PathBuf, CommandError> {
-    if let Some(out) = &args.out {
+    if let Some(out) = &args.report.out {
         return Ok(out.clone());
     }
     let csv = csv_of(&args.input)?;
@@ -170,7 +157,7 @@ fn out_dir(args: &AllanArgs) -> Result<PathBuf, CommandError> {
 pub fn allan(args: &AllanArgs) -> Result<Vec<AllanReport>, CommandError> {
     let analysed = analyse(args)?;
     let dir = out_dir(args)?;
-    super::fresh_dir(&dir, args.overwrite, |d| d.join("allan.json").is_file(), "Allan analysis")?;
+    super::fresh_dir(&dir, args.report.overwrite, |d| d.join("allan.json").is_file(), "Allan analysis")?;
     let mut reports = Vec::with_capacity(analysed.len());
     for (mut r, id) in analysed {
         let p = dir.join(format!("adev_{}.svg", r.column));
@@ -195,7 +182,7 @@ pub fn json_text(reports: &[AllanReport]) -> String {
 
 pub fn execute(args: &AllanArgs) -> Result<(), CommandError> {
     let reports = allan(args)?;
-    if args.json {
+    if args.report.json {
         println!("{}", json_text(&reports));
     } else {
         for r in &reports {

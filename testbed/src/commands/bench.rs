@@ -166,12 +166,36 @@ fn best_of<F: FnMut() -> Result<(), CommandError>>(rounds: usize, mut f: F) -> R
     Ok(best)
 }
 
+/// One trial of a balance variant in process, no recording, best of
+/// `rounds`.
+fn balance_rtf(
+    name: &str,
+    scenario: &crate::scenario::Scenario,
+    variant: &crate::scenario::Variant,
+    rounds: usize,
+) -> Result<RealTime, CommandError> {
+    let wall = best_of(rounds, || {
+        let c = BalanceController::new(variant.controller).map_err(|e| CommandError::Run(e.to_string()))?;
+        let mut c = crate::cosim::InProcessUnit::new(c, variant.plant.link_length_m);
+        crate::cosim::run_trial(scenario, variant, scenario.seed, 0, &mut c, None)
+            .map_err(|e| CommandError::Run(e.to_string()))?;
+        Ok(())
+    })?;
+    Ok(RealTime {
+        name: name.into(),
+        simulated_s: scenario.duration_s,
+        wall_s: wall,
+        real_time_factor: scenario.duration_s / wall,
+        us_per_physics_step: wall / (scenario.duration_s / variant.plant.dt_s) * 1e6,
+    })
+}
+
 /// Real-time factors of one `bear_balance` trial (100 s at 1 ms, the KF
 /// variant, no recording) and of `impact_at_0deg`, beside the same balance
 /// loop on the analytic nonlinear plant at the same 1 ms step (the peer:
 /// everything but the physics engine).
 pub fn rtf(scenarios_dir: &Path, rounds: usize) -> Result<RtfBench, CommandError> {
-    use crate::cosim::{run_rig, run_trial};
+    use crate::cosim::run_rig;
     use crate::scenario::{self, Truth};
     let bear = scenario::load(&scenarios_dir.join("bear_balance.toml"))?;
     let v =
@@ -179,43 +203,15 @@ pub fn rtf(scenarios_dir: &Path, rounds: usize) -> Result<RtfBench, CommandError
     let mut analytic = v.clone();
     analytic.truth = Truth::Nonlinear;
     analytic.bear = None;
-    let mut runs = Vec::new();
-    for (name, variant) in [
-        ("bear_balance rapier_kf (Rapier BEAR, 1 ms)", &v),
-        ("peer: the same loop on the analytic pendulum (1 ms)", &analytic),
-    ] {
-        let wall = best_of(rounds, || {
-            let c = BalanceController::new(variant.controller).map_err(|e| CommandError::Run(e.to_string()))?;
-            let mut c = crate::cosim::InProcessUnit::new(c, variant.plant.link_length_m);
-            run_trial(&bear, variant, bear.seed, 0, &mut c, None).map_err(|e| CommandError::Run(e.to_string()))?;
-            Ok(())
-        })?;
-        let steps = bear.duration_s / variant.plant.dt_s;
-        runs.push(RealTime {
-            name: name.into(),
-            simulated_s: bear.duration_s,
-            wall_s: wall,
-            real_time_factor: bear.duration_s / wall,
-            us_per_physics_step: wall / steps * 1e6,
-        });
-    }
-    // The BEAR measuring itself with its body IMU: the strapdown and the
-    // error model every step on top of the physics.
     let struck = scenario::load(&scenarios_dir.join("bear_impact.toml"))?;
-    let v = struck.variant("imu_kf").ok_or_else(|| CommandError::Usage("bear_impact has no imu_kf".into()))?;
-    let wall = best_of(rounds, || {
-        let c = BalanceController::new(v.controller).map_err(|e| CommandError::Run(e.to_string()))?;
-        let mut c = crate::cosim::InProcessUnit::new(c, v.plant.link_length_m);
-        run_trial(&struck, v, struck.seed, 0, &mut c, None).map_err(|e| CommandError::Run(e.to_string()))?;
-        Ok(())
-    })?;
-    runs.push(RealTime {
-        name: "bear_impact imu_kf (Rapier BEAR + body IMU, 1 ms)".into(),
-        simulated_s: struck.duration_s,
-        wall_s: wall,
-        real_time_factor: struck.duration_s / wall,
-        us_per_physics_step: wall / (struck.duration_s / v.plant.dt_s) * 1e6,
-    });
+    let imu_kf = struck.variant("imu_kf").ok_or_else(|| CommandError::Usage("bear_impact has no imu_kf".into()))?;
+    let mut runs = vec![
+        balance_rtf("bear_balance rapier_kf (Rapier BEAR, 1 ms)", &bear, &v, rounds)?,
+        balance_rtf("peer: the same loop on the analytic pendulum (1 ms)", &bear, &analytic, rounds)?,
+        // The BEAR measuring itself with its body IMU: the strapdown and the
+        // error model every step on top of the physics.
+        balance_rtf("bear_impact imu_kf (Rapier BEAR + body IMU, 1 ms)", &struck, imu_kf, rounds)?,
+    ];
     let impact = scenario::load(&scenarios_dir.join("impact_at_0deg.toml"))?;
     let rig = impact.rig.as_ref().expect("a rig scenario");
     let wall = best_of(rounds, || {

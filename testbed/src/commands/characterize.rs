@@ -10,7 +10,7 @@ use analysis::characterize::{
 };
 use analysis::series::{SeriesError, Table};
 
-use super::CommandError;
+use super::{CommandError, ReportArgs};
 use crate::report::characterize::{
     CharacterizeReport, Columns, ImpactMean, InputResult, StaticResult, StepRow, bootstrap_histogram, steps_plot,
 };
@@ -29,9 +29,6 @@ pub struct CharacterizeArgs {
     /// Column of the IMU's orientation output, degrees.
     #[arg(long, default_value = "theta_imu_deg")]
     pub imu: String,
-    /// Time column, seconds (default: the first of t_s, time_s, time, t).
-    #[arg(long)]
-    pub time_column: Option<String>,
     /// Column the static steps are found on (default: the truth column).
     #[arg(long)]
     pub step_column: Option<String>,
@@ -52,16 +49,8 @@ pub struct CharacterizeArgs {
     /// Seed of the bootstrap's generator (ChaCha8): same seed, same slopes.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Folder for characterize.json and the plots (default:
-    /// <first input's run folder>/characterize/).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Replace an existing characterize folder instead of refusing.
-    #[arg(long)]
-    pub overwrite: bool,
-    /// Print characterize.json on stdout instead of the table.
-    #[arg(long)]
-    pub json: bool,
+    #[command(flatten)]
+    pub report: ReportArgs,
 }
 
 impl CharacterizeArgs {
@@ -72,16 +61,13 @@ impl CharacterizeArgs {
             truth: "theta_true_deg".into(),
             encoder: "theta_encoder_deg".into(),
             imu: "theta_imu_deg".into(),
-            time_column: None,
             step_column: None,
             jump_deg: StepOptions::default().jump_deg,
             settle_s: StepOptions::default().settle_s,
             strike_rate_deg_per_s: ImpactOptions::default().strike_rate_deg_per_s,
             resamples: 1000,
             seed: 1,
-            out: None,
-            overwrite: false,
-            json: false,
+            report: ReportArgs::default(),
         }
     }
 
@@ -182,7 +168,7 @@ fn static_analysis(steps: &[StepRow], args: &CharacterizeArgs) -> StaticResult {
 fn analyse_input(input: &Path, args: &CharacterizeArgs) -> Result<InputResult, CommandError> {
     let path = csv_of(input)?;
     let table = Table::read(&path).map_err(usage)?;
-    let (time_name, t) = table.time_column(args.time_column.as_deref()).map_err(usage)?;
+    let (time_name, t) = table.time_column(args.report.time_column.as_deref()).map_err(usage)?;
     let time_name = time_name.to_string();
     table.samples(&time_name, MIN_ROWS).map_err(usage)?;
     // Refused, not resampled: every step statistic and the strike timing
@@ -322,7 +308,7 @@ pub fn analyse(args: &CharacterizeArgs) -> Result<CharacterizeReport, CommandErr
 /// The output folder: `--out`, else `characterize/` beside the first
 /// input's CSV (inside its run folder).
 fn out_dir(args: &CharacterizeArgs) -> Result<PathBuf, CommandError> {
-    if let Some(out) = &args.out {
+    if let Some(out) = &args.report.out {
         return Ok(out.clone());
     }
     let csv = csv_of(&args.inputs[0])?;
@@ -339,7 +325,7 @@ fn fresh_dir(dir: &Path, overwrite: bool) -> Result<(), CommandError> {
 pub fn characterize(args: &CharacterizeArgs) -> Result<CharacterizeReport, CommandError> {
     let mut report = analyse(args)?;
     let dir = out_dir(args)?;
-    fresh_dir(&dir, args.overwrite)?;
+    fresh_dir(&dir, args.report.overwrite)?;
     let title = report.inputs.iter().map(|i| run_name(&i.path)).collect::<Vec<_>>().join(", ");
     let fail = |p: &Path, e: String| CommandError::Run(format!("cannot draw {}: {e}", p.display()));
     if let Some(s) = &report.static_result {
@@ -374,7 +360,7 @@ fn run_name(csv: &str) -> String {
 
 pub fn execute(args: &CharacterizeArgs) -> Result<(), CommandError> {
     let report = characterize(args)?;
-    if args.json {
+    if args.report.json {
         println!("{}", serde_json::to_string_pretty(&report).expect("report serialises"));
     } else {
         print!("{}", report.table());

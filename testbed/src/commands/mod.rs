@@ -15,6 +15,25 @@ use crate::cosim::{ControllerFmu, ControllerUnit, InProcessUnit};
 use crate::scenario::{ScenarioError, Variant};
 use ::fmu::balance::MeasurementMode;
 
+/// How an analysis (`allan`, `characterize`) reads time and writes its
+/// report.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct ReportArgs {
+    /// Time column, seconds (default: the first of t_s, time_s, time, t).
+    #[arg(long)]
+    pub time_column: Option<String>,
+    /// Folder for the report (JSON) and the plots (default: a folder beside
+    /// the CSV, named after the tool).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Replace an earlier report there instead of refusing.
+    #[arg(long)]
+    pub overwrite: bool,
+    /// Print the report as JSON on stdout instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}
+
 /// Why a command failed, and so which exit code it gets.
 #[derive(Debug, thiserror::Error)]
 pub enum CommandError {

@@ -74,30 +74,15 @@ fn impact_row_from_the_csv_matches_the_run() {
     let r = &report.impacts[0];
     assert!(r.strike_from_contact_force);
     let close = |a: Option<f64>, b: Option<f64>, tol: f64| matches!((a, b), (Some(a), Some(b)) if (a - b).abs() <= tol);
-    assert!(
-        close(Some(r.strike_time_s), summary.impact_time_s, 0.002),
-        "{} vs {:?}",
-        r.strike_time_s,
-        summary.impact_time_s
-    );
-    assert!(
-        close(r.rest_angle_deg, summary.rest_angle_deg, 0.02),
-        "{:?} vs {:?}",
-        r.rest_angle_deg,
-        summary.rest_angle_deg
-    );
-    assert!(
-        close(r.rest_encoder_deg, summary.rest_encoder_deg, 0.02),
-        "{:?} vs {:?}",
-        r.rest_encoder_deg,
-        summary.rest_encoder_deg
-    );
-    assert!(
-        close(r.max_imu_error_deg, summary.max_imu_error_deg, 0.05),
-        "{:?} vs {:?}",
-        r.max_imu_error_deg,
-        summary.max_imu_error_deg
-    );
+    let pairs = [
+        ("strike time", Some(r.strike_time_s), summary.impact_time_s, 0.002),
+        ("rest angle", r.rest_angle_deg, summary.rest_angle_deg, 0.02),
+        ("rest encoder", r.rest_encoder_deg, summary.rest_encoder_deg, 0.02),
+        ("max IMU error", r.max_imu_error_deg, summary.max_imu_error_deg, 0.05),
+    ];
+    for (what, ours, run, tol) in pairs {
+        assert!(close(ours, run, tol), "{what}: from the CSV {ours:?}, the run logged {run:?} (± {tol})");
+    }
     let (ours, run_slope) = (r.imu_slope_deg_per_s.unwrap(), summary.post_impact_slope_deg_per_s.unwrap());
     assert!((ours - run_slope).abs() <= 0.03 * run_slope.abs(), "{ours} vs {run_slope}");
     // Within Table 1's band, as issue #5 calibrated it.

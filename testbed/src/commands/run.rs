@@ -54,16 +54,24 @@ fn fresh_dir(dir: &Path, overwrite: bool) -> Result<(), CommandError> {
     super::fresh_dir(dir, overwrite, is_run_folder, "run")
 }
 
-pub fn run_rig_scenario(scenario: &Scenario, opts: &RunOptions) -> Result<RigSummary, CommandError> {
-    let rig = scenario.rig.as_ref().ok_or_else(|| CommandError::Usage("not a pendulum_rig scenario".into()))?;
+/// The fresh run folder of an experiment without variants or controller
+/// (`kind`: "a pendulum_rig", "an imu_emulation"), refusing the options
+/// that need them.
+fn single_run_dir(scenario: &Scenario, opts: &RunOptions, kind: &str) -> Result<std::path::PathBuf, CommandError> {
     if opts.variant.is_some() || opts.controller_fmu.is_some() {
         return Err(CommandError::Usage(format!(
-            "{}: a pendulum_rig scenario has no variants and no controller; drop --variant and --controller-fmu",
+            "{}: {kind} scenario has no variants and no controller; drop --variant and --controller-fmu",
             scenario.path.display()
         )));
     }
     let dir = opts.out.join(&scenario.name);
     fresh_dir(&dir, opts.overwrite)?;
+    Ok(dir)
+}
+
+pub fn run_rig_scenario(scenario: &Scenario, opts: &RunOptions) -> Result<RigSummary, CommandError> {
+    let rig = scenario.rig.as_ref().ok_or_else(|| CommandError::Usage("not a pendulum_rig scenario".into()))?;
+    let dir = single_run_dir(scenario, opts, "a pendulum_rig")?;
     let csv_path = dir.join("timeseries.csv");
     let plot_path = dir.join("angle.svg");
     let mut recorder = RigRecorder::create(&csv_path)
@@ -115,14 +123,7 @@ pub fn run_rig_scenario(scenario: &Scenario, opts: &RunOptions) -> Result<RigSum
 pub fn run_emulation_scenario(scenario: &Scenario, opts: &RunOptions) -> Result<EmulationSummary, CommandError> {
     use crate::cosim::{IMU_COLUMNS, ImuRecorder, run_emulation};
     let e = scenario.emulation.as_ref().ok_or_else(|| CommandError::Usage("not an imu_emulation scenario".into()))?;
-    if opts.variant.is_some() || opts.controller_fmu.is_some() {
-        return Err(CommandError::Usage(format!(
-            "{}: an imu_emulation scenario has no variants and no controller; drop --variant and --controller-fmu",
-            scenario.path.display()
-        )));
-    }
-    let dir = opts.out.join(&scenario.name);
-    fresh_dir(&dir, opts.overwrite)?;
+    let dir = single_run_dir(scenario, opts, "an imu_emulation")?;
     let csv_path = dir.join("imu.csv");
     let mut recorder = ImuRecorder::create(&csv_path)
         .map_err(|e| CommandError::Run(format!("cannot write {}: {e}", csv_path.display())))?;

@@ -612,7 +612,7 @@ fn a_bear_imu_mount_is_checked() {
     refused(
         "imu-body",
         &format!("{BEAR_IMU_HEAD}[imu]\nbody = \"wheel\"\n"),
-        &["scenario.toml:8:8", "imu.body", "no body `wheel`", "allowed: body, base"],
+        &["scenario.toml:8:8", "imu.body", "no body `wheel`", "allowed: body"],
     );
     // Rolled 90°: the sensor's z lies along the link, across the hinge.
     refused(

@@ -503,16 +503,17 @@ impl Resolver<'_> {
         })
     }
 
-    /// The `[imu]` a BEAR variant measures with: on `body` (default) or
-    /// `base`, by default at the body's centre of mass `(0, l, 0)`, its z
-    /// axis along the hinge. Without `[imu]`, the defaults (the 3dm-gx1).
+    /// The `[imu]` a BEAR variant measures its pitch with: on the `body`
+    /// (the base does not turn with it), by default at the body's centre of
+    /// mass `(0, l, 0)`, its z axis along the hinge. Without `[imu]`, the
+    /// defaults (the 3dm-gx1).
     fn bear_imu(
         &self,
         imu: Option<&Spanned<ImuLayer>>,
         plant: PendulumParams,
         site: &Site,
     ) -> Result<MountedImu, ScenarioError> {
-        let names: Vec<&'static str> = BearBody::ALL.iter().map(|b| b.name()).collect();
+        let names = [BearBody::Body.name()];
         let default_layer = Spanned::new(0..0, ImuLayer::default());
         let layer = imu.unwrap_or(&default_layer);
         let mounted = super::imu::resolve(self.src, layer, plant.dt_s, &names, [0.0, plant.link_length_m, 0.0])?;

@@ -41,8 +41,24 @@ pub fn describe(s: &Scenario) -> String {
         s.seed
     );
     for v in &s.variants {
+        let measurement = match v.measurement.imu() {
+            Some(i) => format!(
+                "IMU {} on the {} every {} s{} + odometry",
+                i.preset.name(),
+                i.body,
+                i.config.sample_period_s,
+                i.config.shock.map_or(String::new(), |m| format!(
+                    " (shock model {} °/(m/s))",
+                    m.offset_deg_per_m_per_s
+                ))
+            ),
+            None => "direct states".to_string(),
+        };
+        let raised = v.controller.estimator.raised_r.map_or(String::new(), |w| {
+            format!(", R raised over [{}, {}) s", w.from_s, w.until_s)
+        });
         out.push_str(&format!(
-            "  {:<28} truth {:<9} estimator {:<15} velocity {}\n",
+            "  {:<28} truth {:<9} estimator {:<15} velocity {:<12} {measurement}{raised}\n",
             v.name,
             v.truth.name(),
             v.controller.estimator.kind.name(),

@@ -222,3 +222,53 @@ def test_a_scenario_can_name_the_fmu(fmu_path, tmp_path):
     b = json.loads(run_testbed("run", via, "--out", tmp_path / "runs", "--json"))
     assert b["controller_fmu"] == str(fmu_path) and a["controller_fmu"] is None
     assert a["rms_m"] == b["rms_m"]
+
+
+def test_simulate_fmu_replays_the_bear_on_its_imu(fmu_path, tmp_path):
+    """The IMU measurement mode and the raised-R window from fmpy: the BEAR's
+    body-IMU pitch, pitch rate and tread odometry of a recorded `bear_impact`
+    run (R raised over 10.5-21 s), fed to the FMU at the controller's
+    sample instants, give back the commands and estimates the in-process
+    controller produced."""
+    run_testbed("run", ROOT / "scenarios" / "bear_impact.toml", "--variant", "imu_kf_raised_r", "--out", tmp_path)
+    with open(tmp_path / "bear_impact" / "imu_kf_raised_r" / "timeseries.csv") as f:
+        # The controller samples every 10 ms; the recording has every 1-ms step.
+        rows = [r for i, r in enumerate(csv.DictReader(f)) if i % 10 == 0]
+    inputs = ["imu_pitch_rad", "imu_pitch_rate_rad_per_s", "tread_position_m", "tread_speed_m_per_s"]
+    table = np.zeros(len(rows), dtype=[("time", np.float64)] + [(n, np.float64) for n in inputs])
+    table["time"] = [float(r["t_s"]) for r in rows]
+    table["imu_pitch_rad"] = np.radians([float(r["pitch_imu_deg"]) for r in rows])
+    table["imu_pitch_rate_rad_per_s"] = np.radians([float(r["pitch_rate_imu_deg_per_s"]) for r in rows])
+    table["tread_position_m"] = [float(r["odometry_position_m"]) for r in rows]
+    table["tread_speed_m_per_s"] = [float(r["odometry_speed_m_per_s"]) for r in rows]
+    result = simulate_fmu(
+        str(fmu_path),
+        start_time=0.0,
+        stop_time=float(rows[-1]["t_s"]),
+        output_interval=0.01,
+        input=table,
+        start_values={
+            "measurement_mode": 2,
+            "raised_r_from_s": 10.5,
+            "raised_r_until_s": 21.0,
+            "raised_r_x_cm_m2": 3.0461742e-2,
+        },
+        output=["u_m_per_s", "x_cm_est_m"],
+    )
+    assert len(result) == len(rows)
+    recorded_u = np.array([float(r["u_m_per_s"]) for r in rows])
+    recorded_est = np.array([float(r["x_cm_est_m"]) for r in rows])
+    np.testing.assert_allclose(result["u_m_per_s"], recorded_u, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(result["x_cm_est_m"], recorded_est, rtol=1e-9, atol=1e-12)
+    # Without the window the same readings give other estimates inside it.
+    nominal = simulate_fmu(
+        str(fmu_path),
+        start_time=0.0,
+        stop_time=float(rows[-1]["t_s"]),
+        output_interval=0.01,
+        input=table,
+        start_values={"measurement_mode": 2},
+        output=["x_cm_est_m"],
+    )
+    inside = (result["time"] > 11.0) & (result["time"] < 21.0)
+    assert np.max(np.abs(nominal["x_cm_est_m"][inside] - result["x_cm_est_m"][inside])) > 1e-3

@@ -187,13 +187,6 @@ impl BalanceControllerModel {
         let cfg = self.params.to_config()?;
         BalanceController::new(cfg).map_err(|e| e.to_string())
     }
-
-    fn measurement(&self) -> Result<StateMeasurement, String> {
-        Ok(match self.params.mode()? {
-            MeasurementMode::DirectStates => self.inputs.direct,
-            MeasurementMode::ImuOdometry => self.inputs.imu.to_states(self.params.link_length_m),
-        })
-    }
 }
 
 fn names_of(causality: Causality) -> Vec<(&'static str, &'static str)> {
@@ -285,9 +278,16 @@ impl Fmi2Model for BalanceControllerModel {
     }
 
     fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), String> {
-        let y = self.measurement()?;
+        let mode = self.params.mode()?;
+        let (imu, direct, link) = (self.inputs.imu, self.inputs.direct, self.params.link_length_m);
         let c = self.controller.as_mut().ok_or("the controller is not initialized")?;
-        c.set_measurement(y).map_err(|e| e.to_string())?;
+        // Through the controller's own entry for each mode, so that a bad
+        // input is named as the master set it (imu_pitch_rad, not x_cm_m).
+        match mode {
+            MeasurementMode::DirectStates => c.set_measurement(direct),
+            MeasurementMode::ImuOdometry => c.set_imu_odometry(imu, link),
+        }
+        .map_err(|e| e.to_string())?;
         // The controller's clock starts at 0; the master's at its start time.
         c.do_step(t_s - self.start_time_s, h_s).map_err(|e| e.to_string())?;
         self.outputs = c.outputs();
@@ -330,16 +330,25 @@ mod tests {
     }
 
     #[test]
-    fn imu_mode_feeds_converted_states() {
-        let mut m = BalanceControllerModel::new();
-        m.params.measurement_mode = MeasurementMode::ImuOdometry.code();
-        m.inputs.imu = ImuOdometryMeasurement {
+    fn imu_mode_feeds_converted_states_and_names_a_bad_input() {
+        let imu = ImuOdometryMeasurement {
             pitch_rad: 0.1,
-            pitch_rate_rad_per_s: 0.0,
+            pitch_rate_rad_per_s: -0.05,
             tread_position_m: 0.2,
-            tread_speed_m_per_s: 0.0,
+            tread_speed_m_per_s: 0.1,
         };
-        let y = m.measurement().unwrap();
-        assert!((y.x_cm_m - (0.2 + 0.1f64.sin())).abs() < 1e-15);
+        let mut via_imu = BalanceControllerModel::new();
+        via_imu.params.measurement_mode = MeasurementMode::ImuOdometry.code();
+        via_imu.inputs.imu = imu;
+        let mut direct = BalanceControllerModel::new();
+        direct.inputs.direct = imu.to_states(direct.params.link_length_m);
+        for m in [&mut via_imu, &mut direct] {
+            m.exit_initialization(0.0).unwrap();
+            m.do_step(0.0, 0.01).unwrap();
+        }
+        assert_eq!(via_imu.outputs, direct.outputs);
+        via_imu.inputs.imu.pitch_rate_rad_per_s = f64::NAN;
+        let e = via_imu.do_step(0.01, 0.01).unwrap_err();
+        assert!(e.contains("imu_pitch_rate_rad_per_s"), "{e}");
     }
 }

@@ -173,6 +173,29 @@ pub fn even_rate_hz(path: &Path, column: &str, t: &[f64]) -> Result<f64, SeriesE
     Ok(rate)
 }
 
+/// How many rows a sensor slower than its recording holds each sample for:
+/// `Some(k)` when the column changes only every `k > 1` rows from its first
+/// (a 100-Hz IMU in a 1-kHz recording gives `k = 10`; a run may be a
+/// multiple of `k` where two samples happen to be equal, at most one run in
+/// ten), else `None`. Such a
+/// column is the sensor's samples repeated, and its every `k`-th row is the
+/// sensor's own series.
+pub fn hold_period(values: &[f64]) -> Option<usize> {
+    let mut runs = Vec::new();
+    let mut start = 0;
+    for i in 1..values.len() {
+        if values[i] != values[i - 1] {
+            runs.push(i - start);
+            start = i;
+        }
+    }
+    // The last run may be cut short by the end of the recording; a sample
+    // may equal the one before it (quantization), which doubles a run.
+    let k = *runs.iter().min()?;
+    let exact = runs.iter().filter(|&&r| r == k).count();
+    (k > 1 && runs.len() >= 8 && runs.iter().all(|r| r % k == 0) && exact * 10 >= runs.len() * 9).then_some(k)
+}
+
 /// A sample rate given by the user.
 pub fn check_rate(rate_hz: f64) -> Result<f64, SeriesError> {
     if rate_hz.is_finite() && rate_hz > 0.0 { Ok(rate_hz) } else { Err(SeriesError::BadRate(rate_hz)) }
@@ -188,6 +211,24 @@ mod tests {
         let path = dir.join(format!("{:x}.csv", text.len() * 31 + text.bytes().map(usize::from).sum::<usize>()));
         std::fs::write(&path, text).unwrap();
         Table::read(&path).unwrap()
+    }
+
+    #[test]
+    fn a_held_column_is_recognised() {
+        let held: Vec<f64> = (0..200).map(|i| ((i / 10) * 7919 % 101) as f64).collect();
+        assert_eq!(hold_period(&held), Some(10));
+        let fresh: Vec<f64> = (0..200).map(|i| (i * 7919 % 101) as f64).collect();
+        assert_eq!(hold_period(&fresh), None);
+        // A value that happens to repeat once is no hold...
+        let mut once = fresh.clone();
+        once[5] = once[4];
+        assert_eq!(hold_period(&once), None);
+        // ...nor does a held sample equal to the next one break a hold.
+        let mut twice = held.clone();
+        for v in &mut twice[10..20] {
+            *v = held[0];
+        }
+        assert_eq!(hold_period(&twice), Some(10));
     }
 
     #[test]

@@ -650,3 +650,20 @@ fn a_raised_r_window_is_checked() {
         &["estimator.raised_r_x_cm_m2", "> 0"],
     );
 }
+
+/// A sensor slower than its recording (each sample held for 10 rows) is
+/// analysed on its own samples at its own rate, and the report says so.
+#[test]
+fn allan_reads_a_held_column_at_the_sensors_rate() {
+    let text = series_with(800, |i| (i as f64 / 1000.0, irregular(i / 10)));
+    let (dir, p) = csv("allan-held", &text);
+    let out = dir.join("out");
+    let o = testbed(&["allan", p.to_str().unwrap(), "--column", "g", "--json", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["held_rows"], 10);
+    assert_eq!(v["n_samples"], 80);
+    assert!((v["rate_hz"].as_f64().unwrap() - 100.0).abs() < 1e-9, "{}", v["rate_hz"]);
+    assert!((v["taus_s"][0].as_f64().unwrap() - 0.01).abs() < 1e-12);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -134,11 +134,20 @@ pub fn analyse(args: &AllanArgs) -> Result<Vec<(AllanReport, Identified)>, Comma
     let mut reports = Vec::new();
     for column in &args.columns {
         let y = table.samples(column, allan::MIN_SAMPLES).map_err(usage)?;
-        let curve = allan::oadev(y, rate_hz);
+        // A sensor slower than its recording (an IMU in a physics-rate run)
+        // repeats each sample: analyse its own samples, at its own rate,
+        // and say so. Not a resampling: every value kept is a sample.
+        let (y, rate_hz, held_rows) = match series::hold_period(y) {
+            Some(k) => (y.iter().step_by(k).copied().collect::<Vec<f64>>(), rate_hz / k as f64, Some(k)),
+            None => (y.to_vec(), rate_hz, None),
+        };
+        series::check_samples(&table.path, column, &y, allan::MIN_SAMPLES).map_err(usage)?;
+        let curve = allan::oadev(&y, rate_hz);
         let id = allan::identify(&curve, &opts);
         let given = given.iter().find(|g| g.column == *column).cloned();
-        reports
-            .push((AllanReport::new(&path, column, rate_from.clone(), &curve, &id, opts.interval_sigmas, given), id));
+        let mut report = AllanReport::new(&path, column, rate_from.clone(), &curve, &id, opts.interval_sigmas, given);
+        report.held_rows = held_rows;
+        reports.push((report, id));
     }
     Ok(reports)
 }

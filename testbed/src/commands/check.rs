@@ -47,16 +47,17 @@ pub fn describe(s: &Scenario) -> String {
                 i.preset.name(),
                 i.body,
                 i.config.sample_period_s,
-                i.config.shock.map_or(String::new(), |m| format!(
-                    " (shock model {} °/(m/s))",
-                    m.offset_deg_per_m_per_s
-                ))
+                i.config
+                    .shock
+                    .map_or(String::new(), |m| format!(" (shock model {} °/(m/s))", m.offset_deg_per_m_per_s))
             ),
             None => "direct states".to_string(),
         };
-        let raised = v.controller.estimator.raised_r.map_or(String::new(), |w| {
-            format!(", R raised over [{}, {}) s", w.from_s, w.until_s)
-        });
+        let raised = v
+            .controller
+            .estimator
+            .raised_r
+            .map_or(String::new(), |w| format!(", R raised over [{}, {}) s", w.from_s, w.until_s));
         out.push_str(&format!(
             "  {:<28} truth {:<9} estimator {:<15} velocity {:<12} {measurement}{raised}\n",
             v.name,

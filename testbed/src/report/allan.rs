@@ -70,8 +70,12 @@ pub struct ParamIntervals {
 pub struct AllanReport {
     pub path: String,
     pub column: String,
+    /// The sensor's rate, Hz (the recording's over `held_rows`).
     pub rate_hz: f64,
     pub rate_from: RateSource,
+    /// When the column held each sample for this many rows (a sensor slower
+    /// than its recording): every such row was analysed once.
+    pub held_rows: Option<usize>,
     pub n_samples: usize,
     /// Octave taus, s, as allantools' `taus="octave"`.
     pub taus_s: Vec<f64>,
@@ -115,6 +119,7 @@ impl AllanReport {
             column: column.to_string(),
             rate_hz: curve.rate_hz,
             rate_from,
+            held_rows: None,
             n_samples: curve.n_samples,
             taus_s: curve.taus_s.clone(),
             adev: curve.adev.clone(),
@@ -166,6 +171,12 @@ impl AllanReport {
                 RateSource::TimeColumn(c) => format!("from {c}"),
             }
         );
+        if let Some(k) = self.held_rows {
+            out.push_str(&format!(
+                "  the column holds each sample for {k} rows (a sensor slower than its recording): every {k}th row analysed, at {} Hz\n",
+                self.rate_hz
+            ));
+        }
         out.push_str(&format!("  {:>12} {:>12} {:>10} {:>12}\n", "tau_s", "adev", "± (Eq.74)", "model"));
         for k in 0..self.taus_s.len() {
             out.push_str(&format!(

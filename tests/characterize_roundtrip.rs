@@ -110,3 +110,18 @@ fn impact_row_from_the_csv_matches_the_run() {
     assert!(close(h.max_imu_error_deg, r.max_imu_error_deg, 0.2));
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// Released onto a pin at 50°, the pin pulled at 6.2 s: one strike, and
+/// none in the free swing after (a swing turns at rest, however fast it
+/// passes the bottom).
+#[test]
+fn a_free_swing_is_no_strike() {
+    let out = scratch("swing");
+    let summary = run("impact_at_50deg.toml", &out);
+    let report = analyse(&CharacterizeArgs::new(vec![out.join("impact_at_50deg")])).expect("characterizes");
+    assert_eq!(report.impacts.len(), 1, "{:?}", report.impacts);
+    let r = &report.impacts[0];
+    assert!((r.strike_time_s - summary.impact_time_s.unwrap()).abs() <= 0.002);
+    assert!(r.strike_rate_deg_per_s.abs() > 300.0, "{}", r.strike_rate_deg_per_s);
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -9,8 +9,12 @@ use super::ols_slope;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct ImpactOptions {
     /// The speed into a turn (or a stop) above which the turn is a strike,
-    /// °/s. A hand-driven hold moves at ~60 °/s and a free swing turns at
-    /// rest; a link falling from 90° strikes at ~680 °/s.
+    /// °/s. A hand-driven hold moves at ~60 °/s. A free swing turns at rest,
+    /// but the speed is measured over `rate_window_s` of a held sensor with
+    /// Eq. 24's slope in it: gravity decelerates the seed's link by at most
+    /// ≈4,100 °/s² (m·g·d/I), which reads as up to ≈100 °/s into a turn.
+    /// The seed's strikes enter at 360 °/s (released onto a pin at 50°) to
+    /// 680 °/s (onto 0°).
     pub strike_rate_deg_per_s: f64,
     /// Over how long before the turn that speed is measured, s: two samples
     /// of a 100-Hz sensor held between its samples.
@@ -33,7 +37,7 @@ pub struct ImpactOptions {
 impl Default for ImpactOptions {
     fn default() -> Self {
         Self {
-            strike_rate_deg_per_s: 100.0,
+            strike_rate_deg_per_s: 200.0,
             rate_window_s: 0.02,
             still_s: 0.05,
             rest_settle_s: 1.0,
@@ -86,7 +90,8 @@ pub fn detect_strikes(t_s: &[f64], reference_deg: &[f64], opts: &ImpactOptions) 
         }
         // The extreme is first read at `prev`; the speed into it over the
         // window before.
-        let from = (0..=prev).rev().find(|&i| t_s[prev] - t_s[i] >= opts.rate_window_s).unwrap_or(0);
+        // (to 1e-9 s: times printed in a CSV do not difference exactly)
+        let from = (0..=prev).rev().find(|&i| t_s[prev] - t_s[i] >= opts.rate_window_s - 1e-9).unwrap_or(0);
         let rate = if prev > from { (r[prev] - r[from]) / (t_s[prev] - t_s[from]) } else { 0.0 };
         if rate.abs() < opts.strike_rate_deg_per_s || rate.signum() != sign(prev) {
             k += 1;

@@ -50,6 +50,11 @@ pub struct RaisedR {
     /// The measurement variance per state inside the window, as
     /// [`KalmanNoise::r`].
     pub r: Vector3<f64>,
+    /// The process-noise variance inside the window, as [`KalmanNoise::q`]:
+    /// raised, it tells the filter that something it does not model (the
+    /// push of the strike that corrupted the IMU) moves the robot, so that
+    /// it follows the measurements it still trusts.
+    pub q: f64,
 }
 
 impl RaisedR {
@@ -193,6 +198,7 @@ impl BalanceControllerConfig {
         if let Some(w) = &self.estimator.raised_r {
             check(E, "raised_r_from_s", w.from_s, w.from_s >= 0.0, ">= 0 s")?;
             check(E, "raised_r_until_s", w.until_s, w.until_s > w.from_s, "> raised_r_from_s")?;
+            check(E, "raised_q", w.q, w.q >= 0.0, ">= 0")?;
             for (i, field) in
                 ["raised_r_x_cm_m2", "raised_r_x_cm_dot_m2_per_s2", "raised_r_x_zmp_m2"].into_iter().enumerate()
             {

@@ -86,14 +86,14 @@ impl BalanceController {
             EstimatorKind::SteadyStateKf => {
                 let kf = SteadyStateKf::new(&config.model, &e.noise, x0)?;
                 Estimator::SteadyStateKf(match e.raised_r {
-                    Some(w) => kf.with_raised_r(&config.model, &e.noise, w.r)?,
+                    Some(w) => kf.with_raised(&config.model, &e.noise.with(w.r, w.q))?,
                     None => kf,
                 })
             }
             EstimatorKind::TimeVaryingKf => {
                 let kf = TimeVaryingKf::new(&config.model, &e.noise, x0, e.p0_diag);
                 Estimator::TimeVaryingKf(match e.raised_r {
-                    Some(w) => kf.with_raised_r(&e.noise, w.r),
+                    Some(w) => kf.with_raised(&config.model, &e.noise.with(w.r, w.q)),
                     None => kf,
                 })
             }
@@ -346,7 +346,8 @@ mod tests {
             let nominal_r = cfg.estimator.noise.r;
             let mut raised_cfg = cfg;
             let r = Vector3::new(3.0461742e-2, nominal_r[1], nominal_r[2]);
-            raised_cfg.estimator.raised_r = Some(crate::RaisedR { from_s: 0.5, until_s: 2.0, r });
+            raised_cfg.estimator.raised_r =
+                Some(crate::RaisedR { from_s: 0.5, until_s: 2.0, r, q: cfg.estimator.noise.q });
             let (mut a, mut b) = (BalanceController::new(cfg).unwrap(), BalanceController::new(raised_cfg).unwrap());
             for k in 0..100u32 {
                 let t = f64::from(k) * 0.01;

@@ -645,6 +645,11 @@ fn a_raised_r_window_is_checked() {
         &["scenario.toml:4:20", "estimator.raised_r_until_s", "> raised_r_from_s"],
     );
     refused(
+        "raised-q-negative",
+        "name = \"b\"\n[estimator]\nraised_r_until_s = 2.0\nraised_q = -1e-3\n",
+        &["scenario.toml:4:12", "estimator.raised_q", ">= 0"],
+    );
+    refused(
         "raised-r-negative",
         "name = \"b\"\n[estimator]\nraised_r_until_s = 2.0\nraised_r_x_cm_m2 = -1.0\n",
         &["estimator.raised_r_x_cm_m2", "> 0"],

@@ -46,9 +46,10 @@ impl KalmanNoise {
         Matrix3::from_diagonal(&Vector3::from_fn(|i, _| if mask[i] > 0.0 { r[i] } else { 1.0 }))
     }
 
-    /// The same noise with the measurement variance `r`.
-    pub fn with_r(&self, r: Vector3<f64>) -> Self {
-        Self { r, ..*self }
+    /// The same noise with the measurement variance `r` and the process
+    /// variance `q`.
+    pub fn with(&self, r: Vector3<f64>, q: f64) -> Self {
+        Self { r, q, ..*self }
     }
 }
 
@@ -97,13 +98,14 @@ impl SteadyStateKf {
         Ok((gains, s_inv))
     }
 
-    /// Also solves the steady state for the measurement variance `r`, which
-    /// [`StateEstimator::set_raised_r`] switches to. Why a second steady
-    /// state rather than a time-varying filter: the seed ran the fixed gain
-    /// of MATLAB's `kalman` and changed R between runs; switching between
-    /// the two fixed gains is that, applied within one run.
-    pub fn with_raised_r(mut self, model: &LipModel, noise: &KalmanNoise, r: Vector3<f64>) -> Result<Self, DareError> {
-        self.raised = Some(Self::steady_state(model, &noise.with_r(r))?);
+    /// Also solves the steady state for the noise `raised` (R and q of a
+    /// raised window), which [`StateEstimator::set_raised_r`] switches to.
+    /// Why a second steady state rather than a time-varying filter: the
+    /// seed ran the fixed gain of MATLAB's `kalman` and changed R between
+    /// runs; switching between the two fixed gains is that, applied within
+    /// one run.
+    pub fn with_raised(mut self, model: &LipModel, raised: &KalmanNoise) -> Result<Self, DareError> {
+        self.raised = Some(Self::steady_state(model, raised)?);
         Ok(self)
     }
 
@@ -157,8 +159,8 @@ pub struct TimeVaryingKf {
     mask: Vector3<f64>,
     q_bar: Matrix3<f64>,
     r: Matrix3<f64>,
-    /// R inside a raised window, and whether it is in use.
-    r_raised: Option<Matrix3<f64>>,
+    /// Q̄ and R inside a raised window, and whether they are in use.
+    raised: Option<(Matrix3<f64>, Matrix3<f64>)>,
     use_raised: bool,
     p0: Matrix3<f64>,
     p_prior: Matrix3<f64>,
@@ -177,7 +179,7 @@ impl TimeVaryingKf {
             mask: noise.channels.mask(),
             q_bar: noise.q_bar(model),
             r: noise.r_masked(),
-            r_raised: None,
+            raised: None,
             use_raised: false,
             p0,
             p_prior: p0,
@@ -186,10 +188,10 @@ impl TimeVaryingKf {
         }
     }
 
-    /// Also holds the measurement variance `r`, which
+    /// Also holds the noise `raised` (R and q of a raised window), which
     /// [`StateEstimator::set_raised_r`] switches to.
-    pub fn with_raised_r(mut self, noise: &KalmanNoise, r: Vector3<f64>) -> Self {
-        self.r_raised = Some(noise.masked(&r));
+    pub fn with_raised(mut self, model: &LipModel, raised: &KalmanNoise) -> Self {
+        self.raised = Some((raised.q_bar(model), raised.r_masked()));
         self
     }
 
@@ -212,9 +214,9 @@ impl StateEstimator for TimeVaryingKf {
     fn update(&mut self, y: &StateMeasurement, u_m_per_s: f64) -> Innovation {
         let nu = innovation(y, &self.x_prior, &self.mask);
         let p = self.p_prior;
-        let r = match (self.r_raised, self.use_raised) {
-            (Some(r), true) => r,
-            _ => self.r,
+        let (q_bar, r) = match (self.raised, self.use_raised) {
+            (Some(raised), true) => raised,
+            _ => (self.q_bar, self.r),
         };
         let s = self.c * p * self.c.transpose() + r;
         // S is symmetric positive definite whenever R is; fall back to a
@@ -222,7 +224,7 @@ impl StateEstimator for TimeVaryingKf {
         let Some(s_inv) = s.try_inverse() else {
             self.x_post = self.x_prior;
             self.x_prior = self.a * self.x_prior + self.b * u_m_per_s;
-            self.p_prior = self.a * p * self.a.transpose() + self.q_bar;
+            self.p_prior = self.a * p * self.a.transpose() + q_bar;
             return Innovation { nu, nis: 0.0 };
         };
         let k = p * self.c.transpose() * s_inv;
@@ -231,7 +233,7 @@ impl StateEstimator for TimeVaryingKf {
         let i_kc = Matrix3::identity() - k * self.c;
         let p_post = i_kc * p * i_kc.transpose() + k * r * k.transpose();
         self.x_prior = self.a * self.x_post + self.b * u_m_per_s;
-        let p_next = self.a * p_post * self.a.transpose() + self.q_bar;
+        let p_next = self.a * p_post * self.a.transpose() + q_bar;
         self.p_prior = (p_next + p_next.transpose()) * 0.5;
         Innovation { nu, nis: nu.dot(&(s_inv * nu)) }
     }
@@ -244,7 +246,7 @@ impl StateEstimator for TimeVaryingKf {
     }
 
     fn set_raised_r(&mut self, on: bool) {
-        self.use_raised = on && self.r_raised.is_some();
+        self.use_raised = on && self.raised.is_some();
     }
 }
 

@@ -75,6 +75,7 @@ pub struct Params {
     /// `[from, until]` of the raised-R window, s; none while until <= from.
     pub raised_r_window_s: [f64; 2],
     pub raised_r: [f64; 3],
+    pub raised_q: f64,
     pub p0: [f64; 3],
     pub x0_est: [f64; 3],
     pub estimator: i32,
@@ -101,6 +102,7 @@ impl Params {
             r: n.r.into(),
             raised_r_window_s: cfg.estimator.raised_r.map_or([0.0, 0.0], |w| [w.from_s, w.until_s]),
             raised_r: cfg.estimator.raised_r.map_or(n.r, |w| w.r).into(),
+            raised_q: cfg.estimator.raised_r.map_or(n.q, |w| w.q),
             p0: cfg.estimator.p0_diag.into(),
             x0_est: cfg.x0_estimate.into(),
             estimator: estimator_code(cfg.estimator.kind),
@@ -134,6 +136,7 @@ impl Params {
                     from_s: self.raised_r_window_s[0],
                     until_s: self.raised_r_window_s[1],
                     r: Vector3::from(self.raised_r),
+                    q: self.raised_q,
                 }),
             },
             control_period_s: self.control_period_s,

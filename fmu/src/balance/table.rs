@@ -77,7 +77,7 @@ const fn param(
 const POSITIVE: Option<f64> = Some(f64::MIN_POSITIVE);
 const NON_NEGATIVE: Option<f64> = Some(0.0);
 
-static TABLE: [Variable<M>; 45] = [
+static TABLE: [Variable<M>; 46] = [
     // Inputs: the seed's direct-state measurement.
     input("x_cm_meas_m", "m", "Measured CM position", |m| m.inputs.direct.x_cm_m, |m, v| m.inputs.direct.x_cm_m = v),
     input(
@@ -293,6 +293,14 @@ static TABLE: [Variable<M>; 45] = [
         "Measurement variance of the ZMP position inside the window",
         |m| m.params.raised_r[2],
         |m, v| m.params.raised_r[2] = v,
+    ),
+    param(
+        "raised_q",
+        "m2/s2",
+        NON_NEGATIVE,
+        "Process-noise variance inside the window",
+        |m| m.params.raised_q,
+        |m, v| m.params.raised_q = v,
     ),
     // Parameters: the initial estimate.
     param(

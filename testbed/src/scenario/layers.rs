@@ -185,6 +185,7 @@ layer! {
         raised_r_x_cm_m2: f64,
         raised_r_x_cm_dot_m2_per_s2: f64,
         raised_r_x_zmp_m2: f64,
+        raised_q: f64,
     }
 }
 

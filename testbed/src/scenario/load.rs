@@ -411,7 +411,7 @@ impl Resolver<'_> {
                     value(&e.p0_x_cm_dot_m2_per_s2, 1e-2),
                     value(&e.p0_x_zmp_m2, 1e-2),
                 ),
-                raised_r: self.raised_r(e, &estimator_site, r_nominal)?,
+                raised_r: self.raised_r(e, &estimator_site, r_nominal, value(&e.q, default_noise.q))?,
             },
             control_period_s: value(&c.control_period_s, 0.1),
             x0_estimate: Vector3::new(
@@ -525,14 +525,15 @@ impl Resolver<'_> {
         Ok(mounted)
     }
 
-    /// `raised_r_*`: a window of raised measurement variance, present when
-    /// any of its fields is; it needs `raised_r_until_s`, starts at 0 unless
-    /// told, and keeps the nominal R on the channels it does not name.
+    /// `raised_r_*`, `raised_q`: a window of raised noise, present when any
+    /// of its fields is; it needs `raised_r_until_s`, starts at 0 unless
+    /// told, and keeps the nominal R and q where it does not name them.
     fn raised_r(
         &self,
         e: &EstimatorLayer,
         site: &Site,
         r_nominal: Vector3<f64>,
+        q_nominal: f64,
     ) -> Result<Option<RaisedR>, ScenarioError> {
         let fields = [
             &e.raised_r_from_s,
@@ -540,6 +541,7 @@ impl Resolver<'_> {
             &e.raised_r_x_cm_m2,
             &e.raised_r_x_cm_dot_m2_per_s2,
             &e.raised_r_x_zmp_m2,
+            &e.raised_q,
         ];
         if fields.iter().all(|f| f.is_none()) {
             return Ok(None);
@@ -559,6 +561,7 @@ impl Resolver<'_> {
                 value(&e.raised_r_x_cm_dot_m2_per_s2, r_nominal[1]),
                 value(&e.raised_r_x_zmp_m2, r_nominal[2]),
             ),
+            q: value(&e.raised_q, q_nominal),
         }))
     }
 

@@ -62,22 +62,28 @@ fn the_body_imu_reads_the_pitch_and_takes_the_post_impact_error() {
 fn bear_impact_raw_vs_kf_vs_raised_r() {
     let s = load("bear_impact.toml");
     let report = compare_all(&s);
-    let (raw, kf, raised, aware, emergent) = (
+    let (raw, kf, raised, aware, adaptive, emergent) = (
         rms(&report, "imu_raw"),
         rms(&report, "imu_kf"),
         rms(&report, "imu_kf_raised_r"),
         rms(&report, "imu_kf_impact_aware"),
+        rms(&report, "imu_kf_adaptive"),
         rms(&report, "imu_kf_emergent"),
     );
-    println!("raw {raw:.3e} kf {kf:.3e} raised {raised:.3e} aware {aware:.3e} emergent {emergent:.3e}");
+    println!(
+        "raw {raw:.3e} kf {kf:.3e} raised {raised:.3e} aware {aware:.3e} adaptive {adaptive:.3e} emergent {emergent:.3e}"
+    );
     assert!(kf < 0.9 * raw, "KF {kf} vs raw {raw}");
     assert!(emergent < 0.7 * kf, "without the 10° error {emergent} vs with it {kf}");
     assert!(raised > 1.3 * kf, "raised R {raised} vs nominal {kf}");
     // Raising q with R: the filter follows the gyro and the odometry through
     // the push, and ends below even the run without the 10° error.
     assert!(aware < 0.6 * kf && aware < emergent, "R and q raised {aware} vs {kf}, {emergent}");
+    // The filter that opens that window from its own innovations does as
+    // well as the one told when the strike comes.
+    assert!((adaptive - aware).abs() < 0.1 * aware, "NIS-triggered {adaptive} vs scheduled {aware}");
     // Every figure is the robot standing through the strike.
-    for v in [raw, kf, raised, aware, emergent] {
+    for v in [raw, kf, raised, aware, adaptive, emergent] {
         assert!(v < 0.25, "{v}");
     }
 }

@@ -55,10 +55,29 @@ pub struct RaisedR {
     /// push of the strike that corrupted the IMU) moves the robot, so that
     /// it follows the measurements it still trusts.
     pub q: f64,
+    /// Open the window from the filter's own innovations instead of the
+    /// schedule: `[from_s, until_s)` is then when a trigger may fire.
+    pub trigger: Option<NisTrigger>,
+}
+
+/// An impact seen in the innovations: a sample whose normalised innovation
+/// squared exceeds `nis_threshold` (about 3 on average for three channels
+/// when the filter's noise is right) raises the noise from `delay_s` after
+/// it for `hold_s`. Re-armed once that window has closed.
+///
+/// Why a delay: raised at the strike itself, the filter stops weighing the
+/// measurements that show the push, and on `bear_impact` the robot falls;
+/// half a second later the push is in the estimate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct NisTrigger {
+    pub nis_threshold: f64,
+    pub delay_s: f64,
+    pub hold_s: f64,
 }
 
 impl RaisedR {
-    /// Whether a sample at `t_s` lies inside the window.
+    /// Whether a sample at `t_s` lies inside `[from_s, until_s)`.
     pub fn covers(&self, t_s: f64) -> bool {
         t_s >= self.from_s && t_s < self.until_s
     }
@@ -199,6 +218,11 @@ impl BalanceControllerConfig {
             check(E, "raised_r_from_s", w.from_s, w.from_s >= 0.0, ">= 0 s")?;
             check(E, "raised_r_until_s", w.until_s, w.until_s > w.from_s, "> raised_r_from_s")?;
             check(E, "raised_q", w.q, w.q >= 0.0, ">= 0")?;
+            if let Some(t) = &w.trigger {
+                check(E, "raised_r_nis_threshold", t.nis_threshold, t.nis_threshold > 0.0, "> 0")?;
+                check(E, "raised_r_delay_s", t.delay_s, t.delay_s >= 0.0, ">= 0 s")?;
+                check(E, "raised_r_hold_s", t.hold_s, t.hold_s > 0.0, "> 0 s")?;
+            }
             for (i, field) in
                 ["raised_r_x_cm_m2", "raised_r_x_cm_dot_m2_per_s2", "raised_r_x_zmp_m2"].into_iter().enumerate()
             {

@@ -19,7 +19,7 @@ pub mod model;
 pub mod unit;
 
 pub use balance_law::{PdZmpGains, PdZmpLaw, ZmpCommand};
-pub use config::{BalanceControllerConfig, ConfigError, EstimatorConfig, EstimatorKind, RaisedR};
+pub use config::{BalanceControllerConfig, ConfigError, EstimatorConfig, EstimatorKind, NisTrigger, RaisedR};
 pub use estimators::{Estimator, Innovation, StateEstimator};
 pub use model::{ImuOdometryMeasurement, LipModel, MeasuredChannels, StateMeasurement};
 pub use unit::{BalanceController, ControllerOutputs, StepError};

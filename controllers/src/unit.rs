@@ -6,7 +6,7 @@ use nalgebra::Vector3;
 use thiserror::Error;
 
 use crate::balance_law::{PdZmpLaw, ZmpCommand};
-use crate::config::{BalanceControllerConfig, ConfigError, EstimatorKind, samples_per_control};
+use crate::config::{BalanceControllerConfig, ConfigError, EstimatorKind, RaisedR, samples_per_control};
 use crate::estimators::{Estimator, Innovation, RawEstimator, StateEstimator, SteadyStateKf, TimeVaryingKf};
 use crate::model::{ImuOdometryMeasurement, StateMeasurement};
 
@@ -70,6 +70,8 @@ pub struct BalanceController {
     measurement: StateMeasurement,
     command: ZmpCommand,
     innovation: Innovation,
+    /// `[from, until)` of a raised window an NIS trigger opened.
+    triggered: Option<[f64; 2]>,
 }
 
 impl BalanceController {
@@ -116,6 +118,7 @@ impl BalanceController {
             measurement: StateMeasurement::new(x0[0], x0[1], x0[2]),
             command: ZmpCommand::default(),
             innovation: Innovation::default(),
+            triggered: None,
         };
         unit.reset();
         Ok(unit)
@@ -130,6 +133,7 @@ impl BalanceController {
         self.time_s = 0.0;
         self.measurement = StateMeasurement::new(x0[0], x0[1], x0[2]);
         self.innovation = Innovation::default();
+        self.triggered = None;
         self.command = self.law.command(&self.estimator.estimate());
     }
 
@@ -205,10 +209,23 @@ impl BalanceController {
         }
         while (self.next_sample as f64) * dt < t_end - eps {
             self.tick_if_due(self.next_sample);
+            let t_k = self.next_sample as f64 * dt;
             if let Some(w) = &self.config.estimator.raised_r {
-                self.estimator.set_raised_r(w.covers(self.next_sample as f64 * dt));
+                let on = match w.trigger {
+                    None => w.covers(t_k),
+                    Some(_) => self.triggered.is_some_and(|[a, b]| t_k >= a && t_k < b),
+                };
+                self.estimator.set_raised_r(on);
             }
             self.innovation = self.estimator.update(&self.measurement, self.command.u_m_per_s);
+            if let Some(RaisedR { trigger: Some(trig), .. }) = self.config.estimator.raised_r {
+                let armed = self.config.estimator.raised_r.is_some_and(|w| w.covers(t_k))
+                    && self.triggered.is_none_or(|[_, b]| t_k >= b);
+                if armed && self.innovation.nis > trig.nis_threshold {
+                    let from = t_k + trig.delay_s;
+                    self.triggered = Some([from, from + trig.hold_s]);
+                }
+            }
             self.next_sample += 1;
         }
         if (self.next_sample as f64) * dt <= t_end + eps {
@@ -347,7 +364,7 @@ mod tests {
             let mut raised_cfg = cfg;
             let r = Vector3::new(3.0461742e-2, nominal_r[1], nominal_r[2]);
             raised_cfg.estimator.raised_r =
-                Some(crate::RaisedR { from_s: 0.5, until_s: 2.0, r, q: cfg.estimator.noise.q });
+                Some(crate::RaisedR { from_s: 0.5, until_s: 2.0, r, q: cfg.estimator.noise.q, trigger: None });
             let (mut a, mut b) = (BalanceController::new(cfg).unwrap(), BalanceController::new(raised_cfg).unwrap());
             for k in 0..100u32 {
                 let t = f64::from(k) * 0.01;
@@ -387,5 +404,46 @@ mod tests {
             imu.set_imu_odometry(bad, 1.0),
             Err(StepError::NonFiniteInput { field: "imu_pitch_rad", .. })
         ));
+    }
+
+    /// An NIS trigger opens the same window a schedule would have given:
+    /// the offset reading at 0.5 s fires it, and the raised noise applies
+    /// from 0.6 s for 0.5 s, exactly as a window scheduled over [0.6, 1.1);
+    /// then it re-arms.
+    #[test]
+    fn an_nis_trigger_opens_the_window_the_offset_calls_for() {
+        let mut base = BalanceControllerConfig::default();
+        base.estimator.kind = EstimatorKind::SteadyStateKf;
+        let r = Vector3::new(3.0461742e-2, base.estimator.noise.r[1], base.estimator.noise.r[2]);
+        let raised = |from_s, until_s, trigger| crate::RaisedR { from_s, until_s, r, q: 1e-3, trigger };
+        let mut triggered_cfg = base;
+        let trigger = crate::NisTrigger { nis_threshold: 200.0, delay_s: 0.1, hold_s: 0.5 };
+        triggered_cfg.estimator.raised_r = Some(raised(0.0, 10.0, Some(trigger)));
+        let mut scheduled_cfg = base;
+        scheduled_cfg.estimator.raised_r = Some(raised(0.6, 1.1, None));
+        let mut units: Vec<BalanceController> =
+            [base, triggered_cfg, scheduled_cfg].into_iter().map(|c| BalanceController::new(c).unwrap()).collect();
+        for k in 0..200u32 {
+            let t = f64::from(k) * 0.01;
+            // Each unit reads its own estimate (no surprise: NIS ≈ 0), and
+            // from 0.5 s the CM reading carries the seed's 10° (0.1736 m).
+            let offset = if t >= 0.5 { 0.1736 } else { 0.0 };
+            for u in units.iter_mut() {
+                let x = u.outputs().x_hat;
+                u.set_measurement(StateMeasurement::new(x[0] + offset, x[1], x[2])).unwrap();
+                u.do_step(t, 0.01).unwrap();
+            }
+            // Until the window closes at 1.1 s; the offset persists, so the
+            // trigger, re-armed, fires again then and opens a second window
+            // from 1.2 s, which the schedule has not.
+            if t < 1.2 - 1e-9 {
+                assert_eq!(units[1].outputs(), units[2].outputs(), "triggered and scheduled differ at {t}");
+            }
+            if t < 0.6 - 1e-9 {
+                assert_eq!(units[0].outputs(), units[1].outputs(), "the window opened early, at {t}");
+            }
+        }
+        assert_ne!(units[0].outputs(), units[1].outputs());
+        assert_ne!(units[1].outputs(), units[2].outputs(), "re-armed, the trigger fired again");
     }
 }

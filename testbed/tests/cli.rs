@@ -645,6 +645,21 @@ fn a_raised_r_window_is_checked() {
         &["scenario.toml:4:20", "estimator.raised_r_until_s", "> raised_r_from_s"],
     );
     refused(
+        "trigger-no-hold",
+        "name = \"b\"\n[estimator]\nraised_r_until_s = 2.0\nraised_r_nis_threshold = 200.0\n",
+        &["estimator.raised_r_hold_s", "is missing"],
+    );
+    refused(
+        "trigger-bad-threshold",
+        "name = \"b\"\n[estimator]\nraised_r_until_s = 2.0\nraised_r_nis_threshold = -1.0\nraised_r_hold_s = 1.0\n",
+        &["scenario.toml:4:26", "estimator.raised_r_nis_threshold", "> 0"],
+    );
+    refused(
+        "trigger-no-threshold",
+        "name = \"b\"\n[estimator]\nraised_r_until_s = 2.0\nraised_r_delay_s = 0.5\n",
+        &["estimator.raised_r_nis_threshold", "is missing"],
+    );
+    refused(
         "raised-q-negative",
         "name = \"b\"\n[estimator]\nraised_r_until_s = 2.0\nraised_q = -1e-3\n",
         &["scenario.toml:4:12", "estimator.raised_q", ">= 0"],

@@ -8,7 +8,7 @@ pub use table::{ESTIMATOR_KIND, MEASUREMENT_MODE};
 use controllers::estimators::KalmanNoise;
 use controllers::{
     BalanceController, BalanceControllerConfig, ControllerOutputs, EstimatorConfig, EstimatorKind,
-    ImuOdometryMeasurement, LipModel, MeasuredChannels, PdZmpGains, RaisedR, StateMeasurement,
+    ImuOdometryMeasurement, LipModel, MeasuredChannels, NisTrigger, PdZmpGains, RaisedR, StateMeasurement,
 };
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -76,6 +76,8 @@ pub struct Params {
     pub raised_r_window_s: [f64; 2],
     pub raised_r: [f64; 3],
     pub raised_q: f64,
+    /// NIS threshold (0: no trigger), delay and hold of a triggered window.
+    pub raised_trigger: [f64; 3],
     pub p0: [f64; 3],
     pub x0_est: [f64; 3],
     pub estimator: i32,
@@ -103,6 +105,11 @@ impl Params {
             raised_r_window_s: cfg.estimator.raised_r.map_or([0.0, 0.0], |w| [w.from_s, w.until_s]),
             raised_r: cfg.estimator.raised_r.map_or(n.r, |w| w.r).into(),
             raised_q: cfg.estimator.raised_r.map_or(n.q, |w| w.q),
+            raised_trigger: cfg
+                .estimator
+                .raised_r
+                .and_then(|w| w.trigger)
+                .map_or([0.0; 3], |t| [t.nis_threshold, t.delay_s, t.hold_s]),
             p0: cfg.estimator.p0_diag.into(),
             x0_est: cfg.x0_estimate.into(),
             estimator: estimator_code(cfg.estimator.kind),
@@ -137,6 +144,11 @@ impl Params {
                     until_s: self.raised_r_window_s[1],
                     r: Vector3::from(self.raised_r),
                     q: self.raised_q,
+                    trigger: (self.raised_trigger[0] > 0.0).then(|| NisTrigger {
+                        nis_threshold: self.raised_trigger[0],
+                        delay_s: self.raised_trigger[1],
+                        hold_s: self.raised_trigger[2],
+                    }),
                 }),
             },
             control_period_s: self.control_period_s,

@@ -77,7 +77,7 @@ const fn param(
 const POSITIVE: Option<f64> = Some(f64::MIN_POSITIVE);
 const NON_NEGATIVE: Option<f64> = Some(0.0);
 
-static TABLE: [Variable<M>; 46] = [
+static TABLE: [Variable<M>; 49] = [
     // Inputs: the seed's direct-state measurement.
     input("x_cm_meas_m", "m", "Measured CM position", |m| m.inputs.direct.x_cm_m, |m, v| m.inputs.direct.x_cm_m = v),
     input(
@@ -301,6 +301,30 @@ static TABLE: [Variable<M>; 46] = [
         "Process-noise variance inside the window",
         |m| m.params.raised_q,
         |m, v| m.params.raised_q = v,
+    ),
+    param(
+        "raised_r_nis_threshold",
+        "1",
+        NON_NEGATIVE,
+        "Open the raised window when the NIS exceeds this, within [raised_r_from_s, raised_r_until_s); 0: on the schedule",
+        |m| m.params.raised_trigger[0],
+        |m, v| m.params.raised_trigger[0] = v,
+    ),
+    param(
+        "raised_r_delay_s",
+        "s",
+        NON_NEGATIVE,
+        "Triggered window: from this long after the triggering sample",
+        |m| m.params.raised_trigger[1],
+        |m, v| m.params.raised_trigger[1] = v,
+    ),
+    param(
+        "raised_r_hold_s",
+        "s",
+        NON_NEGATIVE,
+        "Triggered window: for this long",
+        |m| m.params.raised_trigger[2],
+        |m, v| m.params.raised_trigger[2] = v,
     ),
     // Parameters: the initial estimate.
     param(

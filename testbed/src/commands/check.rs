@@ -53,11 +53,13 @@ pub fn describe(s: &Scenario) -> String {
             ),
             None => "direct states".to_string(),
         };
-        let raised = v
-            .controller
-            .estimator
-            .raised_r
-            .map_or(String::new(), |w| format!(", R raised over [{}, {}) s", w.from_s, w.until_s));
+        let raised = v.controller.estimator.raised_r.map_or(String::new(), |w| match w.trigger {
+            None => format!(", R raised over [{}, {}) s", w.from_s, w.until_s),
+            Some(t) => format!(
+                ", R raised {} s after NIS > {} for {} s (armed over [{}, {}) s)",
+                t.delay_s, t.nis_threshold, t.hold_s, w.from_s, w.until_s
+            ),
+        });
         out.push_str(&format!(
             "  {:<28} truth {:<9} estimator {:<15} velocity {:<12} {measurement}{raised}\n",
             v.name,

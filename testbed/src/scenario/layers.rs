@@ -186,6 +186,9 @@ layer! {
         raised_r_x_cm_dot_m2_per_s2: f64,
         raised_r_x_zmp_m2: f64,
         raised_q: f64,
+        raised_r_nis_threshold: f64,
+        raised_r_delay_s: f64,
+        raised_r_hold_s: f64,
     }
 }
 

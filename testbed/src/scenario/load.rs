@@ -6,7 +6,8 @@ use std::path::Path;
 use controllers::config::{ConfigError, ParamGroup, samples_per_control};
 use controllers::estimators::KalmanNoise;
 use controllers::{
-    BalanceControllerConfig, EstimatorConfig, EstimatorKind, LipModel, MeasuredChannels, PdZmpGains, RaisedR,
+    BalanceControllerConfig, EstimatorConfig, EstimatorKind, LipModel, MeasuredChannels, NisTrigger, PdZmpGains,
+    RaisedR,
 };
 use models::balance::{BearBody, PitchReadout};
 use models::sensors::{DirectStateSensor, ImpactOffset, NoiseDistribution, TreadOdometry};
@@ -542,6 +543,9 @@ impl Resolver<'_> {
             &e.raised_r_x_cm_dot_m2_per_s2,
             &e.raised_r_x_zmp_m2,
             &e.raised_q,
+            &e.raised_r_nis_threshold,
+            &e.raised_r_delay_s,
+            &e.raised_r_hold_s,
         ];
         if fields.iter().all(|f| f.is_none()) {
             return Ok(None);
@@ -562,6 +566,29 @@ impl Resolver<'_> {
                 value(&e.raised_r_x_zmp_m2, r_nominal[2]),
             ),
             q: value(&e.raised_q, q_nominal),
+            trigger: match (&e.raised_r_nis_threshold, &e.raised_r_hold_s) {
+                (None, None) if e.raised_r_delay_s.is_none() => None,
+                (Some(nis), Some(hold)) => Some(NisTrigger {
+                    nis_threshold: *nis.get_ref(),
+                    delay_s: value(&e.raised_r_delay_s, 0.0),
+                    hold_s: *hold.get_ref(),
+                }),
+                (None, _) => {
+                    return Err(self.at_site(
+                        site,
+                        "raised_r_nis_threshold",
+                        "is missing; a triggered window needs raised_r_nis_threshold > 0 and raised_r_hold_s > 0 (s)"
+                            .into(),
+                    ));
+                }
+                (Some(_), None) => {
+                    return Err(self.at_site(
+                        site,
+                        "raised_r_hold_s",
+                        "is missing; a triggered window needs raised_r_hold_s > 0 (s)".into(),
+                    ));
+                }
+            },
         }))
     }
 

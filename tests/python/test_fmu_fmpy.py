@@ -36,6 +36,28 @@ def recorded_run(tmp_path):
         return list(csv.DictReader(f))
 
 
+def replay(fmu_path, table, output, start_values=None):
+    """simulate_fmu over `table`'s times, a communication point at each row."""
+    return simulate_fmu(
+        str(fmu_path),
+        start_time=0.0,
+        stop_time=float(table["time"][-1]),
+        output_interval=0.01,
+        input=table,
+        start_values=start_values or {},
+        output=output,
+    )
+
+
+def assert_replays(result, rows):
+    """The FMU commanded and estimated what the recorded run did."""
+    assert len(result) == len(rows)
+    recorded_u = np.array([float(r["u_m_per_s"]) for r in rows])
+    recorded_est = np.array([float(r["x_cm_est_m"]) for r in rows])
+    np.testing.assert_allclose(result["u_m_per_s"], recorded_u, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(result["x_cm_est_m"], recorded_est, rtol=1e-9, atol=1e-12)
+
+
 def test_simulate_fmu_replays_recorded_measurements(fmu_path, tmp_path):
     rows = recorded_run(tmp_path)
     names = ["x_cm_meas_m", "x_cm_dot_meas_m_per_s", "x_zmp_meas_m"]
@@ -44,22 +66,11 @@ def test_simulate_fmu_replays_recorded_measurements(fmu_path, tmp_path):
     table["time"] = [float(r["t_s"]) for r in rows]
     for n in names:
         table[n] = [float(r[n]) for r in rows]
-    result = simulate_fmu(
-        str(fmu_path),
-        start_time=0.0,
-        stop_time=float(rows[-1]["t_s"]),
-        output_interval=0.01,
-        input=table,
-        output=["u_m_per_s", "x_cm_est_m", "nis"],
-    )
-    recorded_u = np.array([float(r["u_m_per_s"]) for r in rows])
-    recorded_est = np.array([float(r["x_cm_est_m"]) for r in rows])
-    assert len(result) == len(rows)
+    result = replay(fmu_path, table, ["u_m_per_s", "x_cm_est_m", "nis"])
     np.testing.assert_allclose(result["time"], table["time"], rtol=0, atol=1e-9)
     # The FMU, fed the measurements the in-process controller saw, commands
     # what it commanded: the same controller through fmpy.
-    np.testing.assert_allclose(result["u_m_per_s"], recorded_u, rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(result["x_cm_est_m"], recorded_est, rtol=1e-9, atol=1e-12)
+    assert_replays(result, rows)
     assert np.all(result["nis"] >= 0)
 
 
@@ -241,34 +252,10 @@ def test_simulate_fmu_replays_the_bear_on_its_imu(fmu_path, tmp_path):
     table["imu_pitch_rate_rad_per_s"] = np.radians([float(r["pitch_rate_imu_deg_per_s"]) for r in rows])
     table["tread_position_m"] = [float(r["odometry_position_m"]) for r in rows]
     table["tread_speed_m_per_s"] = [float(r["odometry_speed_m_per_s"]) for r in rows]
-    result = simulate_fmu(
-        str(fmu_path),
-        start_time=0.0,
-        stop_time=float(rows[-1]["t_s"]),
-        output_interval=0.01,
-        input=table,
-        start_values={
-            "measurement_mode": 2,
-            "raised_r_from_s": 10.5,
-            "raised_r_until_s": 21.0,
-            "raised_r_x_cm_m2": 3.0461742e-2,
-        },
-        output=["u_m_per_s", "x_cm_est_m"],
-    )
-    assert len(result) == len(rows)
-    recorded_u = np.array([float(r["u_m_per_s"]) for r in rows])
-    recorded_est = np.array([float(r["x_cm_est_m"]) for r in rows])
-    np.testing.assert_allclose(result["u_m_per_s"], recorded_u, rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(result["x_cm_est_m"], recorded_est, rtol=1e-9, atol=1e-12)
+    window = {"raised_r_from_s": 10.5, "raised_r_until_s": 21.0, "raised_r_x_cm_m2": 3.0461742e-2}
+    result = replay(fmu_path, table, ["u_m_per_s", "x_cm_est_m"], {"measurement_mode": 2, **window})
+    assert_replays(result, rows)
     # Without the window the same readings give other estimates inside it.
-    nominal = simulate_fmu(
-        str(fmu_path),
-        start_time=0.0,
-        stop_time=float(rows[-1]["t_s"]),
-        output_interval=0.01,
-        input=table,
-        start_values={"measurement_mode": 2},
-        output=["x_cm_est_m"],
-    )
+    nominal = replay(fmu_path, table, ["x_cm_est_m"], {"measurement_mode": 2})
     inside = (result["time"] > 11.0) & (result["time"] < 21.0)
     assert np.max(np.abs(nominal["x_cm_est_m"][inside] - result["x_cm_est_m"][inside])) > 1e-3

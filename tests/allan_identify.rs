@@ -54,7 +54,7 @@ fn three_hours_static_identifies_what_table_3_gave() {
     for r in &reports {
         let g = r.given.as_ref().expect("summary.json says what the column was given");
         let p = &r.params;
-        let iv = &r.params_interval;
+        let iv = &r.params_interval.terms;
         println!(
             "{:18} N {:.4e} (given {:.4e}) {:?} | σBI {:?} T {:?} (given {:?}, {:?}) {:?} | K {:?} (given {:.3e}) {:?}",
             r.column,

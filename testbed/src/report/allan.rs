@@ -41,15 +41,26 @@ pub struct Params {
     pub rate_ramp: Option<f64>,
 }
 
-/// The standard errors of [`Params`] (first order, the taus taken as
-/// independent); T has none (it is scanned on a grid).
+/// One value per term of the model, keyed by the term's name in JSON.
 #[derive(Debug, Clone, Default, Serialize)]
-pub struct ParamErrors {
-    pub quantization: Option<f64>,
-    pub white_noise: Option<f64>,
-    pub bias_instability: Option<f64>,
-    pub random_walk: Option<f64>,
-    pub rate_ramp: Option<f64>,
+pub struct PerTerm<T> {
+    pub quantization: Option<T>,
+    pub white_noise: Option<T>,
+    pub bias_instability: Option<T>,
+    pub random_walk: Option<T>,
+    pub rate_ramp: Option<T>,
+}
+
+impl<T> PerTerm<T> {
+    fn of(f: impl Fn(Term) -> Option<T>) -> Self {
+        Self {
+            quantization: f(Term::Quantization),
+            white_noise: f(Term::WhiteNoise),
+            bias_instability: f(Term::BiasInstability),
+            random_walk: f(Term::RandomWalk),
+            rate_ramp: f(Term::RateRamp),
+        }
+    }
 }
 
 /// The profile-likelihood intervals of [`Params`], `[low, high]` in the same
@@ -58,11 +69,8 @@ pub struct ParamErrors {
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct ParamIntervals {
     pub sigmas: f64,
-    pub quantization: Option<[f64; 2]>,
-    pub white_noise: Option<[f64; 2]>,
-    pub bias_instability: Option<[f64; 2]>,
-    pub random_walk: Option<[f64; 2]>,
-    pub rate_ramp: Option<[f64; 2]>,
+    #[serde(flatten)]
+    pub terms: PerTerm<[f64; 2]>,
 }
 
 /// One column's Allan analysis.
@@ -84,7 +92,9 @@ pub struct AllanReport {
     /// One-sigma bars of `adev`, Eq. 74.
     pub adev_err: Vec<f64>,
     pub params: Params,
-    pub params_std_err: ParamErrors,
+    /// The standard errors of [`Params`] (first order, the taus taken as
+    /// independent); T has none (it is scanned on a grid).
+    pub params_std_err: PerTerm<f64>,
     pub params_interval: ParamIntervals,
     /// The bias-instability figure reading the curve's flat part would give
     /// (the fitted term's peak / 0.664, Eq. 68), when it is identified.
@@ -132,21 +142,8 @@ impl AllanReport {
                 random_walk: v(id.random_walk.as_ref()),
                 rate_ramp: v(id.rate_ramp.as_ref()),
             },
-            params_std_err: ParamErrors {
-                quantization: e(id.quantization.as_ref()),
-                white_noise: e(id.white_noise.as_ref()),
-                bias_instability: e(id.bias_instability.as_ref()),
-                random_walk: e(id.random_walk.as_ref()),
-                rate_ramp: e(id.rate_ramp.as_ref()),
-            },
-            params_interval: ParamIntervals {
-                sigmas: interval_sigmas,
-                quantization: id.interval(Term::Quantization),
-                white_noise: id.interval(Term::WhiteNoise),
-                bias_instability: id.interval(Term::BiasInstability),
-                random_walk: id.interval(Term::RandomWalk),
-                rate_ramp: id.interval(Term::RateRamp),
-            },
+            params_std_err: PerTerm::of(|t| e(id.term(t))),
+            params_interval: ParamIntervals { sigmas: interval_sigmas, terms: PerTerm::of(|t| id.interval(t)) },
             bias_instability_flat: id.bias_instability_flat,
             model_adev: curve.taus_s.iter().map(|&t| id.model_adev(t)).collect(),
             chi2: id.chi2,
@@ -188,7 +185,7 @@ impl AllanReport {
         let se = &self.params_std_err;
         let g = self.given.as_ref();
         let cell = |v: Option<f64>| v.map_or("—".to_string(), |x| format!("{x:.4e}"));
-        let iv = &self.params_interval;
+        let iv = &self.params_interval.terms;
         type Row<'a> = (&'a str, &'a str, Option<f64>, Option<f64>, Option<[f64; 2]>, Option<f64>);
         let rows: [Row; 6] = [
             ("quantization", "u·s", p.quantization, se.quantization, iv.quantization, None),
@@ -214,7 +211,7 @@ impl AllanReport {
         ];
         out.push_str(&format!(
             "  identified (u = the column's unit; interval at {} sigma):\n  {:<24} {:>6} {:>12} {:>11} {:>25} {:>12}\n",
-            iv.sigmas, "term", "unit", "value", "± std err", "interval", "given"
+            self.params_interval.sigmas, "term", "unit", "value", "± std err", "interval", "given"
         ));
         for (name, unit, v, e, i, given) in rows {
             out.push_str(&format!(

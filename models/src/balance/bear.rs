@@ -2,12 +2,11 @@
 //! driven by a velocity motor, and a 100 kg body 1 m up a link on a revolute
 //! joint (robot-balance seed §3.3's geometry).
 
-use std::sync::Mutex;
-
 use rapier3d_f64::prelude::*;
 
 use super::{BalancePlant, BalanceState, PendulumParams, check_initial_state};
-use crate::multibody::{dof_index, place_links, resolve_root};
+use crate::contact::ContactForces;
+use crate::multibody::{PRISMATIC, REVOLUTE, dof_index, joint_coord, joint_rate, place_links, resolve_root};
 use crate::params::{self, ParamError};
 use crate::sensors::imu::BodyMotion;
 
@@ -108,18 +107,6 @@ impl BearParams {
     }
 }
 
-/// Contact forces on the body (a strike) during one step.
-#[derive(Default)]
-struct StrikeLog(Mutex<f64>);
-
-impl EventHandler for StrikeLog {
-    fn handle_collision_event(&self, _: &RigidBodySet, _: &ColliderSet, _: CollisionEvent, _: Option<&ContactPair>) {}
-    fn handle_contact_force_event(&self, _: Real, _: &RigidBodySet, _: &ColliderSet, _: &ContactPair, f: Real) {
-        *self.0.lock().expect("strike log") += f;
-    }
-    fn handle_soft_body_tear_event(&self, _: &SoftBodySet, _: &SoftBodyTearEvent) {}
-}
-
 /// The BEAR's bodies a sensor can ride on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum BearBody {
@@ -206,7 +193,9 @@ pub struct BearPlant {
     time_s: f64,
     /// Balls not launched yet: (launch time, disturbance).
     pending: Vec<(f64, Disturbance)>,
-    strikes: StrikeLog,
+    /// Every reported contact: only the body's collider asks for force
+    /// events, and only a ball can reach it.
+    strikes: ContactForces,
     last_contact_force_n: f64,
 }
 
@@ -274,7 +263,7 @@ impl BearPlant {
             target_m_per_s: 0.0,
             time_s: 0.0,
             pending,
-            strikes: StrikeLog::default(),
+            strikes: ContactForces::all(),
             last_contact_force_n: 0.0,
         };
         plant.set_initial(initial);
@@ -285,13 +274,15 @@ impl BearPlant {
         let l = self.params.pendulum.link_length_m;
         let lean = ((x0.x_cm_m - x0.x_zmp_m) / l).asin();
         let lean_rate = x0.x_cm_dot_m_per_s / (l * lean.cos());
+        // The hinge is a link of the slide's multibody: one chain, one
+        // displacement vector.
+        let (_, id_hinge) = self.world.multibody_joints.get(self.hinge).expect("hinge");
         let (mb, id_slide) = self.world.multibody_joints.get_mut(self.slide).expect("slide");
         resolve_root(mb, &self.world.bodies);
-        let i_slide = dof_index(mb, id_slide);
+        let i_slide = dof_index(mb, id_slide, PRISMATIC);
+        let i_hinge = dof_index(mb, id_hinge, REVOLUTE);
         let mut displacement = vec![0.0; mb.ndofs()];
         displacement[i_slide] = x0.x_zmp_m;
-        // The hinge is the next link of the same multibody.
-        let i_hinge = i_slide + 1;
         // A positive rotation about z swings the body toward −x.
         displacement[i_hinge] = -lean;
         mb.apply_displacements(&displacement);
@@ -306,7 +297,12 @@ impl BearPlant {
         let (_, id_h) = self.world.multibody_joints.get(self.hinge).expect("hinge");
         let ls = mb.link(id_s).expect("slide link");
         let lh = mb.link(id_h).expect("hinge link");
-        (ls.joint().coords()[0], mb.joint_velocity(ls)[0], -lh.joint().coords()[3], -mb.joint_velocity(lh)[0])
+        (
+            joint_coord(ls, PRISMATIC),
+            joint_rate(mb, ls, PRISMATIC),
+            -joint_coord(lh, REVOLUTE),
+            -joint_rate(mb, lh, REVOLUTE),
+        )
     }
 
     /// The motion of one of the BEAR's bodies, for a sensor riding it.
@@ -432,14 +428,12 @@ impl BalancePlant for BearPlant {
         let (factor, target) = (p.motor_factor, self.target_m_per_s);
         {
             let (mb, id) = self.world.multibody_joints.get_mut(self.slide).expect("slide");
-            mb.link_mut(id).expect("slide link").joint.data.set_motor_velocity(JointAxis::LinX, target, factor);
+            mb.link_mut(id).expect("slide link").joint.data.set_motor_velocity(PRISMATIC, target, factor);
         }
         let t0 = self.time_s;
         self.apply_disturbances(t0, t0 + dt);
-        *self.strikes.0.lock().expect("strike log") = 0.0;
-        self.world.step_with_events(&(), &self.strikes);
+        self.last_contact_force_n = self.strikes.step(&mut self.world);
         self.world.bodies[self.body].reset_forces(false);
-        self.last_contact_force_n = *self.strikes.0.lock().expect("strike log");
         self.time_s = t0 + dt;
     }
 

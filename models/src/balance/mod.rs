@@ -12,6 +12,7 @@ pub use bear::{BearBody, BearParams, BearPlant, Disturbance, PitchReadout};
 pub use linear::LinearPlant;
 pub use pendsim::NonlinearPendulum;
 
+use crate::PAPER_GRAVITY_M_PER_S2;
 use crate::params::{self, ParamError};
 
 /// The balance state of seed §3.3.
@@ -65,7 +66,7 @@ impl Default for PendulumParams {
             link_length_m: 1.0,
             z_cm_m: 1.0,
             vertical_force_n: 1000.0,
-            gravity_m_per_s2: 9.806,
+            gravity_m_per_s2: PAPER_GRAVITY_M_PER_S2,
             dt_s: 0.01,
         }
     }

@@ -1,5 +1,6 @@
 //! The test bed's dimensions, with the seed's hardware as defaults (§3.1).
 
+use crate::PAPER_GRAVITY_M_PER_S2;
 use crate::params::{self, ParamError};
 
 /// Geometry and materials of the pendulum rig. Lengths in metres.
@@ -48,7 +49,7 @@ impl Default for RigParams {
     fn default() -> Self {
         Self {
             dt_s: 0.001,
-            gravity_m_per_s2: 9.806,
+            gravity_m_per_s2: PAPER_GRAVITY_M_PER_S2,
             link_length_m: 0.1524,
             link_width_m: 0.0254,
             link_thickness_m: 0.00635,

@@ -1,42 +1,14 @@
 //! The pendulum test bed in Rapier: a link with its shelf and IMU on a
 //! revolute multibody joint, pins as colliders, impacts from contact forces.
 
-use std::sync::Mutex;
-
 use rapier3d_f64::prelude::*;
 
 use super::analytic::CompoundPendulum;
 use super::params::RigParams;
-use crate::multibody::{dof_index, place_links, resolve_root};
+use crate::contact::ContactForces;
+use crate::multibody::{REVOLUTE, dof_index, joint_coord, joint_rate, place_links, resolve_root};
 use crate::params::ParamError;
 use crate::sensors::imu::BodyMotion;
-
-/// Contact forces between the link and the pins during one step.
-#[derive(Default)]
-struct ForceLog {
-    link: Mutex<Option<ColliderHandle>>,
-    total_n: Mutex<f64>,
-}
-
-impl EventHandler for ForceLog {
-    fn handle_collision_event(&self, _: &RigidBodySet, _: &ColliderSet, _: CollisionEvent, _: Option<&ContactPair>) {}
-
-    fn handle_contact_force_event(
-        &self,
-        _dt: Real,
-        _: &RigidBodySet,
-        _: &ColliderSet,
-        pair: &ContactPair,
-        total_force_magnitude: Real,
-    ) {
-        let link = *self.link.lock().expect("force log");
-        if link.is_some_and(|l| pair.collider1 == l || pair.collider2 == l) {
-            *self.total_n.lock().expect("force log") += total_force_magnitude;
-        }
-    }
-
-    fn handle_soft_body_tear_event(&self, _: &SoftBodySet, _: &SoftBodyTearEvent) {}
-}
 
 /// What one step did.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -85,7 +57,9 @@ pub struct PendulumRig {
     /// Where a hold keeps the link, and where it is on its way there.
     held: Option<f64>,
     held_at: f64,
-    forces: ForceLog,
+    /// The link's contacts, which are its strikes on the pins (the shelf and
+    /// the IMU collide with nothing).
+    forces: ContactForces,
     time_s: f64,
 }
 
@@ -155,8 +129,6 @@ impl PendulumRig {
                 mb.frictions_mut().fill(p.bearing_friction_n_m);
             }
         }
-        let forces = ForceLog::default();
-        *forces.link.lock().expect("force log") = Some(link);
         let mut rig = Self {
             params,
             world,
@@ -166,7 +138,7 @@ impl PendulumRig {
             pins: Vec::new(),
             held: None,
             held_at: 0.0,
-            forces,
+            forces: ContactForces::involving(link),
             time_s: 0.0,
         };
         rig.set_state(0.0, 0.0);
@@ -185,8 +157,8 @@ impl PendulumRig {
     fn set_state(&mut self, angle_rad: f64, rate_rad_per_s: f64) {
         let (mb, id) = self.world.multibody_joints.get_mut(self.joint).expect("the rig's joint");
         resolve_root(mb, &self.world.bodies);
-        let i = dof_index(mb, id);
-        let current = mb.link(id).expect("link").joint().coords()[3];
+        let i = dof_index(mb, id, REVOLUTE);
+        let current = joint_coord(mb.link(id).expect("link"), REVOLUTE);
         let mut displacement = vec![0.0; mb.ndofs()];
         displacement[i] = angle_rad - current;
         mb.apply_displacements(&displacement);
@@ -197,13 +169,13 @@ impl PendulumRig {
     /// The link angle, rad.
     pub fn angle_rad(&self) -> f64 {
         let (mb, id) = self.world.multibody_joints.get(self.joint).expect("the rig's joint");
-        mb.link(id).expect("link").joint().coords()[3]
+        joint_coord(mb.link(id).expect("link"), REVOLUTE)
     }
 
     /// The link rate, rad/s.
     pub fn rate_rad_per_s(&self) -> f64 {
         let (mb, id) = self.world.multibody_joints.get(self.joint).expect("the rig's joint");
-        mb.joint_velocity(mb.link(id).expect("link"))[0]
+        joint_rate(mb, mb.link(id).expect("link"), REVOLUTE)
     }
 
     /// A body's motion now, for the IMUs mounted on it.
@@ -285,9 +257,7 @@ impl PendulumRig {
             self.set_state(self.held_at, step / self.params.dt_s);
             return RigStep::default();
         }
-        *self.forces.total_n.lock().expect("force log") = 0.0;
-        self.world.step_with_events(&(), &self.forces);
-        RigStep { contact_force_n: *self.forces.total_n.lock().expect("force log") }
+        RigStep { contact_force_n: self.forces.step(&mut self.world) }
     }
 
     /// The link as a compound pendulum, from the mass properties Rapier

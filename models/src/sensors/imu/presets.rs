@@ -3,6 +3,7 @@
 //! 3DM-GX1, and an ideal IMU.
 
 use super::error_model::{AxisErrors, BiasInstability, TriadErrors};
+use crate::STANDARD_GRAVITY_M_PER_S2;
 
 /// A whole IMU: its gyro triad (rad/s) and accelerometer triad (m/s²).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -94,7 +95,7 @@ fn xsens_mti() -> ImuErrors {
 /// strike (Table 1: 9.66–12.46°); at 300 °/s it would lose 33°.
 fn gx1() -> ImuErrors {
     let gyro_range = 480.0 * DEG;
-    let accel_range = 5.0 * 9.80665;
+    let accel_range = 5.0 * STANDARD_GRAVITY_M_PER_S2;
     let gyro_axis = AxisErrors {
         white_noise_density: 0.07 * DEG,
         bias_instability: Some(BiasInstability { sigma: 0.02 * DEG, period_s: 100.0 }),

@@ -140,7 +140,7 @@ mod tests {
     use super::*;
     use crate::sensors::imu::mount::MountOrientation;
 
-    const G: f64 = 9.806;
+    const G: f64 = crate::PAPER_GRAVITY_M_PER_S2;
 
     /// A point on a body turning about the world z axis through the origin
     /// at `angle`, `rate` (a pendulum's link): its motion.

@@ -158,9 +158,12 @@ mod panics {
             assert_eq!(x::exit_initialization_mode::<Panicky>(c), fmi2OK);
             assert_eq!(x::do_step::<Panicky>(c, 0.0, 0.1), fmi2Error);
             // The instance is now in the error state: stepping is refused,
-            // terminating and freeing still work.
+            // and so is terminating (FMI 2.0 §2.1.6); a reset starts over
+            // and freeing works.
             assert_eq!(x::do_step::<Panicky>(c, 0.0, 0.1), fmi2Error);
-            assert_eq!(x::terminate::<Panicky>(c), fmi2OK);
+            assert_eq!(x::terminate::<Panicky>(c), fmi2Error);
+            assert_eq!(x::reset::<Panicky>(c), fmi2OK);
+            assert_eq!(x::enter_initialization_mode::<Panicky>(c), fmi2OK);
             x::free_instance::<Panicky>(c);
         }
     }

@@ -3,6 +3,7 @@
 import shutil
 
 from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
 #: The ``estimator`` enumeration of the FMU (its EstimatorKind type).
@@ -90,7 +91,12 @@ class BalanceControllerFMU:
         return dict(zip(OUTPUTS, self.slave.getReal(self._out)))
 
     def close(self):
-        self.slave.terminate()
+        try:
+            self.slave.terminate()
+        except FMICallException:
+            # A failed call left the instance in the error state, where FMI
+            # 2.0 §2.1.6 forbids fmi2Terminate; freeing it is still allowed.
+            pass
         self.slave.freeInstance()
         shutil.rmtree(self._unzipdir, ignore_errors=True)
 

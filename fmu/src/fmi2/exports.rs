@@ -15,7 +15,7 @@ use super::description;
 use super::instance::{INSTANCE_MAGIC, Inner, Instance, SNAPSHOT_MAGIC, Snapshot, resource_dir};
 use super::logging::{CATEGORIES, Logger};
 use super::model::Fmi2Model;
-use super::variables::Phase;
+use super::state_machine::{Function, Phase, check};
 
 const OK: fmi2Status = fmi2OK;
 const ERROR: fmi2Status = fmi2Error;
@@ -44,13 +44,35 @@ unsafe fn instance<'a, M: Fmi2Model>(c: fmi2Component) -> Option<&'a Instance<M>
     (inst.magic == INSTANCE_MAGIC).then_some(inst)
 }
 
-/// Runs `f` on the instance behind `c` and turns its result into a status.
+/// Runs `function`'s body `f` on the instance behind `c`, if the state
+/// machine allows `function` in the instance's state, and turns the result
+/// into a status. Every function with an instance goes through here, so none
+/// can forget the table.
 ///
 /// # Safety
 /// As [`instance`].
 unsafe fn call<M: Fmi2Model>(
     c: fmi2Component,
-    name: &str,
+    function: Function,
+    f: impl FnOnce(&mut Inner<M>) -> Result<fmi2Status, String>,
+) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        run::<M>(c, function, |i| {
+            check(function, i.core.phase)?;
+            f(i)
+        })
+    }
+}
+
+/// [`call`] without the table: for [`unsupported`], which refuses whatever
+/// the state.
+///
+/// # Safety
+/// As [`instance`].
+unsafe fn run<M: Fmi2Model>(
+    c: fmi2Component,
+    function: Function,
     f: impl FnOnce(&mut Inner<M>) -> Result<fmi2Status, String>,
 ) -> fmi2Status {
     // SAFETY: forwarded contract.
@@ -66,7 +88,8 @@ unsafe fn call<M: Fmi2Model>(
         let mut inner = inst.lock();
         inner.core.phase = Phase::Error;
         inner.fail(&format!(
-            "{name}: internal error ({}); the instance is now in the error state",
+            "{}: internal error ({}); the instance is now in the error state",
+            function.name(),
             panic_text(&*payload)
         ))
     })
@@ -109,6 +132,11 @@ unsafe fn text<'a>(s: fmi2String) -> Option<&'a str> {
     // SAFETY: per the contract above.
     unsafe { CStr::from_ptr(s) }.to_str().ok()
 }
+
+// fmi2GetTypesPlatform, fmi2GetVersion and fmi2Instantiate take no instance,
+// so there is no state to check: the table allows the first two in every
+// state but fatal, which this FMU never enters, and fmi2Instantiate only
+// where no instance exists yet, which is the only place it can be called.
 
 pub fn get_types_platform() -> *const c_char {
     c"default".as_ptr()
@@ -179,7 +207,12 @@ pub unsafe fn instantiate<M: Fmi2Model>(
 /// `c` is NULL or a live instance; it is invalid afterwards.
 pub unsafe fn free_instance<M: Fmi2Model>(c: fmi2Component) {
     // SAFETY: forwarded contract.
-    if unsafe { instance::<M>(c) }.is_none() {
+    let Some(inst) = (unsafe { instance::<M>(c) }) else { return };
+    let refused = {
+        let inner = inst.lock();
+        check(Function::FreeInstance, inner.core.phase).map_err(|e| inner.fail(&e)).is_err()
+    };
+    if refused {
         return;
     }
     let _ = catch_unwind(AssertUnwindSafe(|| {
@@ -200,7 +233,7 @@ pub unsafe fn set_debug_logging<M: Fmi2Model>(
 ) -> fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        call::<M>(c, "fmi2SetDebugLogging", |i| {
+        call::<M>(c, Function::SetDebugLogging, |i| {
             let on = logging_on != 0;
             let cats = slice(categories, n, "categories")?;
             if cats.is_empty() {
@@ -233,28 +266,28 @@ pub unsafe fn set_debug_logging<M: Fmi2Model>(
 /// FMI 2.0's contract on the arguments.
 pub unsafe fn setup_experiment<M: Fmi2Model>(c: fmi2Component, start_time: fmi2Real) -> fmi2Status {
     // SAFETY: forwarded contract.
-    unsafe { call::<M>(c, "fmi2SetupExperiment", |i| i.setup_experiment(start_time).map(|_| OK)) }
+    unsafe { call::<M>(c, Function::SetupExperiment, |i| i.setup_experiment(start_time).map(|_| OK)) }
 }
 
 /// # Safety
 /// `c` is NULL or a live instance.
 pub unsafe fn enter_initialization_mode<M: Fmi2Model>(c: fmi2Component) -> fmi2Status {
     // SAFETY: forwarded contract.
-    unsafe { call::<M>(c, "fmi2EnterInitializationMode", |i| i.enter_initialization().map(|_| OK)) }
+    unsafe { call::<M>(c, Function::EnterInitializationMode, |i| i.enter_initialization().map(|_| OK)) }
 }
 
 /// # Safety
 /// `c` is NULL or a live instance.
 pub unsafe fn exit_initialization_mode<M: Fmi2Model>(c: fmi2Component) -> fmi2Status {
     // SAFETY: forwarded contract.
-    unsafe { call::<M>(c, "fmi2ExitInitializationMode", |i| i.exit_initialization().map(|_| OK)) }
+    unsafe { call::<M>(c, Function::ExitInitializationMode, |i| i.exit_initialization().map(|_| OK)) }
 }
 
 /// # Safety
 /// `c` is NULL or a live instance.
 pub unsafe fn terminate<M: Fmi2Model>(c: fmi2Component) -> fmi2Status {
     // SAFETY: forwarded contract.
-    unsafe { call::<M>(c, "fmi2Terminate", |i| i.terminate().map(|_| OK)) }
+    unsafe { call::<M>(c, Function::Terminate, |i| i.terminate().map(|_| OK)) }
 }
 
 /// # Safety
@@ -262,7 +295,7 @@ pub unsafe fn terminate<M: Fmi2Model>(c: fmi2Component) -> fmi2Status {
 pub unsafe fn reset<M: Fmi2Model>(c: fmi2Component) -> fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        call::<M>(c, "fmi2Reset", |i| {
+        call::<M>(c, Function::Reset, |i| {
             i.reset();
             Ok(OK)
         })
@@ -270,14 +303,14 @@ pub unsafe fn reset<M: Fmi2Model>(c: fmi2Component) -> fmi2Status {
 }
 
 macro_rules! getter {
-    ($(#[$m:meta])* $name:ident, $c_name:literal, $t:ty, $inner:ident, $conv_out:expr) => {
+    ($(#[$m:meta])* $name:ident, $function:ident, $t:ty, $inner:ident, $conv_out:expr) => {
         $(#[$m])*
         /// # Safety
         /// FMI 2.0's contract on the arguments.
         pub unsafe fn $name<M: Fmi2Model>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut $t) -> fmi2Status {
             // SAFETY: forwarded contract.
             unsafe {
-                call::<M>(c, $c_name, |i| {
+                call::<M>(c, Function::$function, |i| {
                     let vrs = slice(vr, nvr, "vr")?;
                     let out = slice_mut(value, nvr, "value")?;
                     let mut tmp = vec![Default::default(); nvr];
@@ -292,9 +325,9 @@ macro_rules! getter {
     };
 }
 
-getter!(get_real, "fmi2GetReal", fmi2Real, get_real, |v: f64| v);
-getter!(get_integer, "fmi2GetInteger", fmi2Integer, get_integer, |v: i32| v);
-getter!(get_boolean, "fmi2GetBoolean", fmi2Boolean, get_boolean, |v: bool| v as fmi2Boolean);
+getter!(get_real, GetReal, fmi2Real, get_real, |v: f64| v);
+getter!(get_integer, GetInteger, fmi2Integer, get_integer, |v: i32| v);
+getter!(get_boolean, GetBoolean, fmi2Boolean, get_boolean, |v: bool| v as fmi2Boolean);
 
 /// # Safety
 /// FMI 2.0's contract on the arguments.
@@ -306,7 +339,7 @@ pub unsafe fn set_real<M: Fmi2Model>(
 ) -> fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        call::<M>(c, "fmi2SetReal", |i| i.set_real(slice(vr, nvr, "vr")?, slice(value, nvr, "value")?).map(|_| OK))
+        call::<M>(c, Function::SetReal, |i| i.set_real(slice(vr, nvr, "vr")?, slice(value, nvr, "value")?).map(|_| OK))
     }
 }
 
@@ -320,7 +353,7 @@ pub unsafe fn set_integer<M: Fmi2Model>(
 ) -> fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        call::<M>(c, "fmi2SetInteger", |i| {
+        call::<M>(c, Function::SetInteger, |i| {
             i.set_integer(slice(vr, nvr, "vr")?, slice(value, nvr, "value")?).map(|_| OK)
         })
     }
@@ -336,7 +369,7 @@ pub unsafe fn set_boolean<M: Fmi2Model>(
 ) -> fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        call::<M>(c, "fmi2SetBoolean", |i| {
+        call::<M>(c, Function::SetBoolean, |i| {
             let values: Vec<bool> = slice(value, nvr, "value")?.iter().map(|&b| b != 0).collect();
             i.set_boolean(slice(vr, nvr, "vr")?, &values).map(|_| OK)
         })
@@ -349,17 +382,19 @@ pub unsafe fn set_boolean<M: Fmi2Model>(
 /// FMI 2.0's contract on the arguments.
 pub unsafe fn strings<M: Fmi2Model>(
     c: fmi2Component,
-    call_name: &str,
+    function: Function,
     vr: *const fmi2ValueReference,
     nvr: usize,
 ) -> fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        call::<M>(c, call_name, |_| {
+        call::<M>(c, function, |_| {
             let vrs = slice(vr, nvr, "vr")?;
             match vrs.first() {
                 None => Ok(OK),
-                Some(v) => Err(format!("{call_name}: unknown value reference {v}: this FMU has no String variables")),
+                Some(v) => {
+                    Err(format!("{}: unknown value reference {v}: this FMU has no String variables", function.name()))
+                }
             }
         })
     }
@@ -369,7 +404,7 @@ pub unsafe fn strings<M: Fmi2Model>(
 /// FMI 2.0's contract on the arguments.
 pub unsafe fn do_step<M: Fmi2Model>(c: fmi2Component, t: fmi2Real, h: fmi2Real) -> fmi2Status {
     // SAFETY: forwarded contract.
-    unsafe { call::<M>(c, "fmi2DoStep", |i| i.do_step(t, h).map(|_| OK)) }
+    unsafe { call::<M>(c, Function::DoStep, |i| i.do_step(t, h).map(|_| OK)) }
 }
 
 /// # Safety
@@ -391,7 +426,7 @@ unsafe fn snapshot<'a, M: Fmi2Model>(s: fmi2FMUstate) -> Result<&'a mut Snapshot
 pub unsafe fn get_fmu_state<M: Fmi2Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        call::<M>(c, "fmi2GetFMUstate", |i| {
+        call::<M>(c, Function::GetFmuState, |i| {
             if state.is_null() {
                 return Err("fmi2GetFMUstate: FMUstate is NULL".into());
             }
@@ -410,7 +445,7 @@ pub unsafe fn get_fmu_state<M: Fmi2Model>(c: fmi2Component, state: *mut fmi2FMUs
 pub unsafe fn set_fmu_state<M: Fmi2Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        call::<M>(c, "fmi2SetFMUstate", |i| {
+        call::<M>(c, Function::SetFmuState, |i| {
             let snap = snapshot::<M>(state).map_err(|e| format!("fmi2SetFMUstate: {e}"))?;
             i.restore(snap);
             Ok(OK)
@@ -423,7 +458,7 @@ pub unsafe fn set_fmu_state<M: Fmi2Model>(c: fmi2Component, state: fmi2FMUstate)
 pub unsafe fn free_fmu_state<M: Fmi2Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        call::<M>(c, "fmi2FreeFMUstate", |_| {
+        call::<M>(c, Function::FreeFmuState, |_| {
             if state.is_null() || (*state).is_null() {
                 return Ok(OK);
             }
@@ -446,7 +481,7 @@ pub unsafe fn serialized_fmu_state_size<M: Fmi2Model>(
 ) -> fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        call::<M>(c, "fmi2SerializedFMUstateSize", |i| {
+        call::<M>(c, Function::SerializedFmuStateSize, |i| {
             if size.is_null() {
                 return Err("fmi2SerializedFMUstateSize: size is NULL".into());
             }
@@ -467,7 +502,7 @@ pub unsafe fn serialize_fmu_state<M: Fmi2Model>(
 ) -> fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        call::<M>(c, "fmi2SerializeFMUstate", |i| {
+        call::<M>(c, Function::SerializeFmuState, |i| {
             let snap = snapshot::<M>(state).map_err(|e| format!("fmi2SerializeFMUstate: {e}"))?;
             let bytes = i.serialize(snap)?;
             if size < bytes.len() {
@@ -493,7 +528,7 @@ pub unsafe fn deserialize_fmu_state<M: Fmi2Model>(
 ) -> fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        call::<M>(c, "fmi2DeSerializeFMUstate", |i| {
+        call::<M>(c, Function::DeSerializeFmuState, |i| {
             if state.is_null() {
                 return Err("fmi2DeSerializeFMUstate: FMUstate is NULL".into());
             }
@@ -511,11 +546,23 @@ pub unsafe fn deserialize_fmu_state<M: Fmi2Model>(
 
 /// A capability this FMU does not declare.
 ///
+/// The missing capability is named first: no state would make the call
+/// work, and the modelDescription.xml already told the master not to make it
+/// (FMI 2.0 §4.3.1). The table's verdict follows when it objects too.
+///
 /// # Safety
 /// `c` is NULL or a live instance.
-pub unsafe fn unsupported<M: Fmi2Model>(c: fmi2Component, call_name: &str, why: &str) -> fmi2Status {
+pub unsafe fn unsupported<M: Fmi2Model>(c: fmi2Component, function: Function, why: &str) -> fmi2Status {
     // SAFETY: forwarded contract.
-    unsafe { call::<M>(c, call_name, |_| Err(format!("{call_name} is not supported: {why}"))) }
+    unsafe {
+        run::<M>(c, function, |i| {
+            let refused = format!("{} is not supported: {why}", function.name());
+            Err(match check(function, i.core.phase) {
+                Ok(()) => refused,
+                Err(also) => format!("{refused}; besides, {also}"),
+            })
+        })
+    }
 }
 
 /// # Safety
@@ -527,7 +574,7 @@ pub unsafe fn get_real_status<M: Fmi2Model>(
 ) -> fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        call::<M>(c, "fmi2GetRealStatus", |i| {
+        call::<M>(c, Function::GetRealStatus, |i| {
             if kind != fmi2LastSuccessfulTime {
                 return Err(format!("fmi2GetRealStatus: only fmi2LastSuccessfulTime is a Real status (kind = {kind})"));
             }
@@ -549,7 +596,7 @@ pub unsafe fn get_boolean_status<M: Fmi2Model>(
 ) -> fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        call::<M>(c, "fmi2GetBooleanStatus", |i| {
+        call::<M>(c, Function::GetBooleanStatus, |i| {
             if kind != fmi2Terminated {
                 return Err(format!("fmi2GetBooleanStatus: only fmi2Terminated is a Boolean status (kind = {kind})"));
             }
@@ -577,6 +624,7 @@ macro_rules! fmi2_exports {
             use super::*;
             use $crate::fmi2::exports as x;
             use $crate::fmi2::ffi::*;
+            use $crate::fmi2::state_machine::Function;
             type M = $model;
 
             #[unsafe(no_mangle)]
@@ -673,7 +721,7 @@ macro_rules! fmi2_exports {
                 n: usize,
                 _v: *mut fmi2String,
             ) -> fmi2Status {
-                unsafe { x::strings::<M>(c, "fmi2GetString", vr, n) }
+                unsafe { x::strings::<M>(c, Function::GetString, vr, n) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetReal(
@@ -709,7 +757,7 @@ macro_rules! fmi2_exports {
                 n: usize,
                 _v: *const fmi2String,
             ) -> fmi2Status {
-                unsafe { x::strings::<M>(c, "fmi2SetString", vr, n) }
+                unsafe { x::strings::<M>(c, Function::SetString, vr, n) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status {
@@ -760,7 +808,7 @@ macro_rules! fmi2_exports {
                 _du: *mut fmi2Real,
             ) -> fmi2Status {
                 unsafe {
-                    x::unsupported::<M>(c, "fmi2GetDirectionalDerivative", "providesDirectionalDerivative is false")
+                    x::unsupported::<M>(c, Function::GetDirectionalDerivative, "providesDirectionalDerivative is false")
                 }
             }
             #[unsafe(no_mangle)]
@@ -774,7 +822,7 @@ macro_rules! fmi2_exports {
                 unsafe {
                     x::unsupported::<M>(
                         c,
-                        "fmi2SetRealInputDerivatives",
+                        Function::SetRealInputDerivatives,
                         "canInterpolateInputs is false; inputs are held over each step",
                     )
                 }
@@ -787,7 +835,7 @@ macro_rules! fmi2_exports {
                 _o: *const fmi2Integer,
                 _v: *mut fmi2Real,
             ) -> fmi2Status {
-                unsafe { x::unsupported::<M>(c, "fmi2GetRealOutputDerivatives", "maxOutputDerivativeOrder is 0") }
+                unsafe { x::unsupported::<M>(c, Function::GetRealOutputDerivatives, "maxOutputDerivativeOrder is 0") }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2DoStep(
@@ -801,7 +849,11 @@ macro_rules! fmi2_exports {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
                 unsafe {
-                    x::unsupported::<M>(c, "fmi2CancelStep", "fmi2DoStep is synchronous and never returns fmi2Pending")
+                    x::unsupported::<M>(
+                        c,
+                        Function::CancelStep,
+                        "fmi2DoStep is synchronous and never returns fmi2Pending",
+                    )
                 }
             }
             #[unsafe(no_mangle)]
@@ -813,7 +865,7 @@ macro_rules! fmi2_exports {
                 unsafe {
                     x::unsupported::<M>(
                         c,
-                        "fmi2GetStatus",
+                        Function::GetStatus,
                         "fmi2DoStep never returns fmi2Pending, so there is no pending status",
                     )
                 }
@@ -832,7 +884,7 @@ macro_rules! fmi2_exports {
                 _s: fmi2StatusKind,
                 _v: *mut fmi2Integer,
             ) -> fmi2Status {
-                unsafe { x::unsupported::<M>(c, "fmi2GetIntegerStatus", "FMI 2.0 defines no Integer status") }
+                unsafe { x::unsupported::<M>(c, Function::GetIntegerStatus, "FMI 2.0 defines no Integer status") }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetBooleanStatus(
@@ -851,11 +903,64 @@ macro_rules! fmi2_exports {
                 unsafe {
                     x::unsupported::<M>(
                         c,
-                        "fmi2GetStringStatus",
+                        Function::GetStringStatus,
                         "fmi2DoStep never returns fmi2Pending, so there is no pending status",
                     )
                 }
             }
         }
     };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fmi2::guid;
+    use crate::passthrough::PassThroughModel as P;
+    use std::ffi::CString;
+    use std::ptr::null;
+
+    /// A PassThrough instance with no logger: only the statuses are seen
+    /// here; the messages are `state_machine`'s and tested there.
+    unsafe fn instance() -> fmi2Component {
+        let name = CString::new("calls").unwrap();
+        let guid = CString::new(guid::<P>()).unwrap();
+        let callbacks = fmi2CallbackFunctions {
+            logger: None,
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: std::ptr::null_mut(),
+        };
+        let c = unsafe { instantiate::<P>(name.as_ptr(), fmi2CoSimulation, guid.as_ptr(), null(), &callbacks, 0, 0) };
+        assert!(!c.is_null());
+        c
+    }
+
+    #[test]
+    fn calls_and_variables_the_standard_rules_out_are_refused() {
+        let input = [0u32];
+        let output = [P::variables().iter().position(|v| v.name == "u_m_per_s").unwrap() as u32];
+        let mut v = [0.0];
+        unsafe {
+            let c = instance();
+            assert_eq!(set_real::<P>(c, input.as_ptr(), 1, [1.0].as_ptr()), ERROR, "an input before initialization");
+            assert_eq!(get_real_status::<P>(c, fmi2LastSuccessfulTime, &mut v[0]), ERROR, "no step yet");
+            assert_eq!(strings::<P>(c, Function::GetString, null(), 0), ERROR, "nothing to read yet");
+            assert_eq!(enter_initialization_mode::<P>(c), OK);
+            assert_eq!(set_real::<P>(c, input.as_ptr(), 1, [1.0].as_ptr()), OK);
+            assert_eq!(get_real::<P>(c, input.as_ptr(), 1, v.as_mut_ptr()), ERROR, "not an initial unknown");
+            assert_eq!(get_real::<P>(c, output.as_ptr(), 1, v.as_mut_ptr()), OK);
+            assert_eq!(exit_initialization_mode::<P>(c), OK);
+            assert_eq!(get_real::<P>(c, input.as_ptr(), 1, v.as_mut_ptr()), OK);
+            assert_eq!(v[0], 1.0);
+            assert_eq!(get_real_status::<P>(c, fmi2LastSuccessfulTime, &mut v[0]), OK);
+            assert_eq!(terminate::<P>(c), OK);
+            assert_eq!(set_real::<P>(c, null(), 0, null()), ERROR, "even an empty set after the end");
+            assert_eq!(get_real::<P>(c, output.as_ptr(), 1, v.as_mut_ptr()), OK, "final values stay readable");
+            assert_eq!(terminate::<P>(c), ERROR, "terminated once");
+            assert_eq!(reset::<P>(c), OK);
+            free_instance::<P>(c);
+        }
+    }
 }

@@ -1,5 +1,8 @@
-//! One FMU instance: the FMI 2.0 co-simulation state machine around a model,
-//! in safe Rust. `exports` turns C calls into calls on this type.
+//! One FMU instance: a model, the state it is in and what each call does to
+//! that state, in safe Rust. `exports` turns C calls into calls on this type
+//! and refuses, before any of them runs, a call the state does not allow
+//! ([`super::state_machine::check`]); what is left to check here is which
+//! variables a get or set may touch.
 
 use std::path::PathBuf;
 use std::sync::{Mutex, MutexGuard};
@@ -10,7 +13,8 @@ use serde::{Deserialize, Serialize};
 use super::logging::Logger;
 use super::model::Fmi2Model;
 use super::state;
-use super::variables::{BaseType, Causality, Kind, Phase, Variable};
+use super::state_machine::{self, Function, Phase};
+use super::variables::{BaseType, Causality, Kind, Variable};
 
 /// A failed call: the message the master's logger receives.
 pub type CallResult<T = ()> = Result<T, String>;
@@ -79,18 +83,8 @@ pub fn resource_dir(uri: Option<&str>) -> CallResult<Option<PathBuf>> {
     Ok(Some(PathBuf::from(if trimmed.is_empty() { "/" } else { trimmed })))
 }
 
-fn require(phase: Phase, allowed: &[Phase], call: &str) -> CallResult {
-    if allowed.contains(&phase) {
-        Ok(())
-    } else {
-        let names: Vec<&str> = allowed.iter().map(|p| p.as_str()).collect();
-        Err(format!("{call} is not allowed in state `{}`; allowed in: {}", phase.as_str(), names.join(", ")))
-    }
-}
-
-/// Phases in which values may be read (FMI 2.0 §4.2.4).
-const READABLE: [Phase; 4] = [Phase::InitializationMode, Phase::StepComplete, Phase::Terminated, Phase::Error];
-
+// The calls below run only once `exports` has found them allowed in the
+// current state; none checks the state machine's table again.
 impl<M: Fmi2Model> Inner<M> {
     pub fn warn(&self, message: &str) {
         self.logger.log(fmi2Warning, "logStatusWarning", message);
@@ -121,43 +115,63 @@ impl<M: Fmi2Model> Inner<M> {
         Ok(v)
     }
 
+    /// The table has let the call through, but footnote 2 still limits what
+    /// initialization mode can serve.
     fn before_read(&mut self, vrs: &[u32], call: &str) -> CallResult {
-        require(self.core.phase, &READABLE, call)?;
+        let phase = self.core.phase;
+        for &vr in vrs {
+            // An unknown value reference is reported by the read itself.
+            let Some(v) = M::variables().get(vr as usize) else { continue };
+            if !state_machine::gettable(v.causality, phase) {
+                return Err(format!(
+                    "{call}: cannot read `{}` (value reference {vr}) in state `{}`: only outputs are computed \
+                     there; read it after fmi2ExitInitializationMode",
+                    v.name,
+                    phase.as_str()
+                ));
+            }
+        }
         let reads_output =
             vrs.iter().any(|&vr| M::variables().get(vr as usize).is_some_and(|v| v.causality == Causality::Output));
-        if self.core.phase == Phase::InitializationMode && reads_output {
+        if phase == Phase::InitializationMode && reads_output {
             self.core.model.update_calculated()?;
         }
         Ok(())
     }
 
     fn check_settable(&self, v: &Variable<M>, vr: u32, call: &str) -> CallResult {
-        if v.settable_in(self.core.phase) {
+        let phase = self.core.phase;
+        if v.has_setter() && state_machine::settable(v.causality, v.variability, v.initial, phase) {
             return Ok(());
         }
-        let why = match (v.causality, self.core.phase) {
+        let why = match (v.causality, phase) {
             (Causality::Output | Causality::Local, _) => "it is an output, computed by the FMU".to_string(),
             (Causality::Parameter, Phase::StepComplete) => {
                 "it is a fixed parameter; set it before fmi2ExitInitializationMode".to_string()
             }
-            (_, phase) => format!("no variable can be set in state `{}`", phase.as_str()),
+            (Causality::Input, Phase::Instantiated) => {
+                "an input can be set from fmi2EnterInitializationMode on (FMI 2.0 §2.2.7)".to_string()
+            }
+            (_, phase) => format!("it cannot be set in state `{}`", phase.as_str()),
         };
         Err(format!("{call}: cannot set `{}` (value reference {vr}): {why}", v.name))
     }
 
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> CallResult {
-        self.before_read(vrs, "fmi2GetReal")?;
+        let call = Function::GetReal.name();
+        self.before_read(vrs, call)?;
         for (i, &vr) in vrs.iter().enumerate() {
-            let Kind::Real { get, .. } = self.variable(vr, BaseType::Real, "fmi2GetReal")?.kind else { unreachable!() };
+            let Kind::Real { get, .. } = self.variable(vr, BaseType::Real, call)?.kind else { unreachable!() };
             out[i] = get(&self.core.model);
         }
         Ok(())
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> CallResult {
-        self.before_read(vrs, "fmi2GetInteger")?;
+        let call = Function::GetInteger.name();
+        self.before_read(vrs, call)?;
         for (i, &vr) in vrs.iter().enumerate() {
-            out[i] = match self.variable(vr, BaseType::Integer, "fmi2GetInteger")?.kind {
+            out[i] = match self.variable(vr, BaseType::Integer, call)?.kind {
                 Kind::Integer { get, .. } | Kind::Enumeration { get, .. } => get(&self.core.model),
                 _ => unreachable!(),
             };
@@ -166,11 +180,10 @@ impl<M: Fmi2Model> Inner<M> {
     }
 
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> CallResult {
-        self.before_read(vrs, "fmi2GetBoolean")?;
+        let call = Function::GetBoolean.name();
+        self.before_read(vrs, call)?;
         for (i, &vr) in vrs.iter().enumerate() {
-            let Kind::Boolean { get, .. } = self.variable(vr, BaseType::Boolean, "fmi2GetBoolean")?.kind else {
-                unreachable!()
-            };
+            let Kind::Boolean { get, .. } = self.variable(vr, BaseType::Boolean, call)?.kind else { unreachable!() };
             out[i] = get(&self.core.model);
         }
         Ok(())
@@ -179,7 +192,7 @@ impl<M: Fmi2Model> Inner<M> {
     /// Every value is checked before any is applied, so a refused call
     /// changes nothing.
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> CallResult {
-        let call = "fmi2SetReal";
+        let call = Function::SetReal.name();
         let mut setters = Vec::with_capacity(vrs.len());
         for (&vr, &value) in vrs.iter().zip(values) {
             let v = self.variable(vr, BaseType::Real, call)?;
@@ -205,7 +218,7 @@ impl<M: Fmi2Model> Inner<M> {
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> CallResult {
-        let call = "fmi2SetInteger";
+        let call = Function::SetInteger.name();
         let mut setters = Vec::with_capacity(vrs.len());
         for (&vr, &value) in vrs.iter().zip(values) {
             let v = self.variable(vr, BaseType::Integer, call)?;
@@ -240,7 +253,7 @@ impl<M: Fmi2Model> Inner<M> {
     }
 
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> CallResult {
-        let call = "fmi2SetBoolean";
+        let call = Function::SetBoolean.name();
         let mut setters = Vec::with_capacity(vrs.len());
         for (&vr, &value) in vrs.iter().zip(values) {
             let v = self.variable(vr, BaseType::Boolean, call)?;
@@ -255,7 +268,6 @@ impl<M: Fmi2Model> Inner<M> {
     }
 
     pub fn setup_experiment(&mut self, start_time_s: f64) -> CallResult {
-        require(self.core.phase, &[Phase::Instantiated], "fmi2SetupExperiment")?;
         if !start_time_s.is_finite() {
             return Err(format!("fmi2SetupExperiment: startTime = {start_time_s} is not finite"));
         }
@@ -265,14 +277,12 @@ impl<M: Fmi2Model> Inner<M> {
     }
 
     pub fn enter_initialization(&mut self) -> CallResult {
-        require(self.core.phase, &[Phase::Instantiated], "fmi2EnterInitializationMode")?;
         self.core.phase = Phase::InitializationMode;
         self.event("entered initialization mode");
         Ok(())
     }
 
     pub fn exit_initialization(&mut self) -> CallResult {
-        require(self.core.phase, &[Phase::InitializationMode], "fmi2ExitInitializationMode")?;
         self.core
             .model
             .exit_initialization(self.core.start_time_s)
@@ -283,7 +293,6 @@ impl<M: Fmi2Model> Inner<M> {
     }
 
     pub fn do_step(&mut self, t_s: f64, h_s: f64) -> CallResult {
-        require(self.core.phase, &[Phase::StepComplete], "fmi2DoStep")?;
         if !(h_s.is_finite() && h_s > 0.0) {
             return Err(format!("fmi2DoStep: communicationStepSize = {h_s} must be finite and > 0"));
         }
@@ -300,7 +309,6 @@ impl<M: Fmi2Model> Inner<M> {
     }
 
     pub fn terminate(&mut self) -> CallResult {
-        require(self.core.phase, &[Phase::StepComplete, Phase::Error], "fmi2Terminate")?;
         self.core.phase = Phase::Terminated;
         self.event("terminated");
         Ok(())
@@ -328,6 +336,14 @@ impl<M: Fmi2Model> Inner<M> {
         let payload = state::unframe(&self.guid, bytes).map_err(|e| format!("fmi2DeSerializeFMUstate: {e}"))?;
         let core: Core<M> = postcard::from_bytes(payload)
             .map_err(|e| format!("fmi2DeSerializeFMUstate: the state does not decode: {e}"))?;
+        // Only a crafted buffer can get here with such a phase; restored, it
+        // would leave the instance where the table lets nothing out.
+        if !Phase::ENTERED.contains(core.phase) {
+            return Err(format!(
+                "fmi2DeSerializeFMUstate: the saved instance was in state `{}`, which this FMU never enters",
+                core.phase.as_str()
+            ));
+        }
         Ok(Snapshot { magic: SNAPSHOT_MAGIC, core })
     }
 

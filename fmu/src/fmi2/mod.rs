@@ -1,6 +1,7 @@
 //! Generic FMI 2.0 Co-Simulation plumbing, apart from any model: the
-//! variable table and the XML made from it, the instance state machine,
-//! logging, status handling, FMU states and the exported C functions.
+//! variable table and the XML made from it, the state machine's table of
+//! legal calls, the instance, logging, status handling, FMU states and the
+//! exported C functions.
 //!
 //! A model implements [`Fmi2Model`] and a `cdylib` crate invokes
 //! [`crate::fmi2_exports!`] once.
@@ -12,9 +13,11 @@ pub mod instance;
 pub mod logging;
 pub mod model;
 pub mod state;
+pub mod state_machine;
 pub mod symbols;
 pub mod variables;
 
 pub use description::{guid, model_description};
 pub use model::{Fmi2Model, ModelInfo};
-pub use variables::{Causality, EnumType, Initial, Kind, Phase, Start, Variability, Variable};
+pub use state_machine::{Function, Phase, PhaseMask};
+pub use variables::{Causality, EnumType, Initial, Kind, Start, Variability, Variable};

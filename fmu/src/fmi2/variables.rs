@@ -171,44 +171,13 @@ impl<M> Variable<M> {
         })
     }
 
-    /// Whether the variable may be set in the FMI state `phase`
-    /// (FMI 2.0 §4.2.4, the co-simulation state machine).
-    pub fn settable_in(&self, phase: Phase) -> bool {
-        let has_setter = match &self.kind {
+    /// Whether any `fmi2Set*` can write the variable; in which states it may
+    /// is [`super::state_machine::settable`].
+    pub fn has_setter(&self) -> bool {
+        match &self.kind {
             Kind::Real { set, .. } => set.is_some(),
             Kind::Integer { set, .. } | Kind::Enumeration { set, .. } => set.is_some(),
             Kind::Boolean { set, .. } => set.is_some(),
-        };
-        if !has_setter {
-            return false;
-        }
-        match (self.causality, phase) {
-            (Causality::Input, Phase::Instantiated | Phase::InitializationMode | Phase::StepComplete) => true,
-            (Causality::Parameter, Phase::Instantiated | Phase::InitializationMode) => true,
-            (Causality::Parameter, Phase::StepComplete) => self.variability == Variability::Tunable,
-            _ => false,
-        }
-    }
-}
-
-/// The FMI 2.0 co-simulation states an instance moves through.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub enum Phase {
-    Instantiated,
-    InitializationMode,
-    StepComplete,
-    Terminated,
-    Error,
-}
-
-impl Phase {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Phase::Instantiated => "instantiated",
-            Phase::InitializationMode => "initialization mode",
-            Phase::StepComplete => "step complete",
-            Phase::Terminated => "terminated",
-            Phase::Error => "error",
         }
     }
 }

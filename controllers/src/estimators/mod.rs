@@ -48,6 +48,10 @@ pub trait StateEstimator {
 }
 
 /// The estimators a controller can run, dispatched without allocation.
+// One lives in each controller, never in bulk, so the raw variant's unused
+// bytes cost nothing; boxing the Kalman filters would cost a pointer chase
+// on every sample.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Estimator {

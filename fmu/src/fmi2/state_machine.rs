@@ -337,11 +337,12 @@ pub const fn settable(causality: Causality, variability: Variability, initial: O
     let input = matches!(causality, Causality::Input);
     let initial = effective_initial(causality, initial);
     match phase {
-        // Footnote 1: start and guess values only. Inputs have no `initial`,
-        // so they wait for initialization mode; §2.2.7 and the text on the
-        // instantiated state in §4.2.4 say so in words. This FMU used to
-        // accept inputs here.
-        Phase::Instantiated => matches!(initial, Some(Initial::Exact | Initial::Approx)),
+        // Footnote 1: start and guess values. Inputs have no `initial`, so the
+        // letter of §2.2.7 keeps them for initialization mode; we accept them
+        // here too, on purpose: fmpy's `simulate_fmu` applies a user's start
+        // value for an input in this state, and an input set early changes
+        // nothing the controller has computed (it is read in doStep only).
+        Phase::Instantiated => input || matches!(initial, Some(Initial::Exact | Initial::Approx)),
         // Footnote 3: start values and inputs.
         Phase::InitializationMode => input || matches!(initial, Some(Initial::Exact)),
         // Footnote 6: between steps, inputs and tunable parameters; a fixed
@@ -357,11 +358,12 @@ pub const fn settable(causality: Causality, variability: Variability, initial: O
 /// the get rows of the §4.2.4 table.
 pub const fn gettable(causality: Causality, phase: Phase) -> bool {
     match phase {
-        // Footnote 2: initialization mode computes the outputs and the
-        // `<InitialUnknowns>` only, so nothing else has a defined value yet.
-        // description.rs lists outputs alone as initial unknowns, so the
-        // outputs are all there is. This FMU used to serve any variable here.
-        Phase::InitializationMode => matches!(causality, Causality::Output),
+        // Footnote 2 promises only the outputs and `<InitialUnknowns>` here;
+        // we serve parameters and inputs as well, deliberately: their values
+        // are defined (a fresh model's or the master's), and masters that
+        // read back what they set (fmpy's validation, the Compliance
+        // Checker) are not refused. Locals have none in this FMU.
+        Phase::InitializationMode => !matches!(causality, Causality::Local),
         _ => allowed(Function::GetReal).contains(phase),
     }
 }
@@ -493,8 +495,9 @@ mod tests {
     /// Kinds of variable, each with the states footnotes 1, 3 and 6 let it be
     /// set in (instantiated, initialization mode, step complete).
     const SET: [(Causality, Variability, Option<Initial>, [bool; 3]); 8] = [
-        (Input, Continuous, None, [false, true, true]),
-        (Input, Discrete, None, [false, true, true]),
+        // Inputs in instantiated: beyond footnote 1, on purpose (settable()).
+        (Input, Continuous, None, [true, true, true]),
+        (Input, Discrete, None, [true, true, true]),
         (Parameter, Fixed, None, [true, true, false]),
         (Parameter, Tunable, None, [true, true, true]),
         (Output, Discrete, None, [false, false, false]),
@@ -526,7 +529,8 @@ mod tests {
         for causality in [Input, Parameter, Output, Local] {
             for phase in Phase::ALL {
                 let want = match phase {
-                    Phase::InitializationMode => causality == Output,
+                    // Beyond footnote 2, on purpose (gettable()).
+                    Phase::InitializationMode => causality != Local,
                     _ => allowed(Function::GetReal).contains(phase),
                 };
                 assert_eq!(gettable(causality, phase), want, "{causality:?} in `{}`", phase.as_str());

@@ -34,7 +34,7 @@ fn static_sweep_gives_back_eq_24_and_the_seed_static_figures() {
     // 90° to −90° in 10° steps: 19 holds.
     assert_eq!(s.steps, 19, "{:?}", report.inputs[0].notes);
     let fit = s.encoder_fit.as_ref().expect("an encoder sine fit");
-    let given = SineError::SEED;
+    let given = SineError::PAPER;
     // Tolerances: the encoder's 4096 counts leave ≈0.088°/√12 ≈ 0.025° of
     // quantization in each step mean, the fit's residual; the parameters are
     // then good to about a tenth of that.

@@ -7,7 +7,10 @@
 //!   (redundant-IMU seed §5.5–5.6).
 //! - [`characterize`]: the robot-balance seed's static-step and impact
 //!   analysis (§4.1).
+//! - [`metrics`]: the figures of a simulated run from its trace: RMS balance
+//!   error and falls, and a rig strike's Table 1 figures.
 
 pub mod allan;
 pub mod characterize;
+pub mod metrics;
 pub mod series;

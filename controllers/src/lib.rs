@@ -9,17 +9,23 @@
 //! - [`estimators`]: raw pass-through, steady-state Kalman filter (the gain
 //!   MATLAB's `kalman` computes), time-varying Kalman filter.
 //! - [`balance_law`]: PD → ZMP → P (Eq. 13–15).
+//! - [`params`]: every parameter declared once ([`PARAMS`]); a
+//!   [`ControllerParams`] is what a controller is built from.
+//! - [`interface`]: the inputs and outputs a master sees.
 //! - [`unit`]: [`BalanceController`], the sampled controller a master steps:
 //!   set a measurement, `do_step(t, h)`, read the outputs.
 
 pub mod balance_law;
 pub mod config;
 pub mod estimators;
+pub mod interface;
 pub mod model;
+pub mod params;
 pub mod unit;
 
 pub use balance_law::{PdZmpGains, PdZmpLaw, ZmpCommand};
-pub use config::{BalanceControllerConfig, ConfigError, EstimatorConfig, EstimatorKind, NisTrigger, RaisedR};
+pub use config::{BalanceControllerConfig, EstimatorConfig, EstimatorKind, NisTrigger, RaisedR, RaisedWindow};
 pub use estimators::{Estimator, Innovation, StateEstimator};
-pub use model::{ImuOdometryMeasurement, LipModel, MeasuredChannels, StateMeasurement};
+pub use model::{ImuOdometryMeasurement, LipModel, MeasuredChannels, MeasurementMode, StateMeasurement};
+pub use params::{ConfigError, ControllerParams, PARAMS, ParamEnum, ParamKey, ParamSpec, Value};
 pub use unit::{BalanceController, ControllerOutputs, StepError};

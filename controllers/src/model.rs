@@ -3,6 +3,8 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+use crate::params::{EnumDef, ParamEnum};
+
 /// Constants of the discrete model `x[k+1] = A·x[k] + B·u[k] + G·w[k]` over
 /// the state `[x_cm, ẋ_cm, x_zmp]` and the input `u = ẋ_zmp`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -102,6 +104,30 @@ impl MeasuredChannels {
     pub fn count(&self) -> usize {
         if self.x_cm_dot { 3 } else { 2 }
     }
+}
+
+/// Which inputs carry the controller's measurement.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum MeasurementMode {
+    /// The paper's direct-state measurement, [`StateMeasurement`].
+    #[default]
+    DirectStates,
+    /// A pitch IMU and tread odometry, [`ImuOdometryMeasurement`],
+    /// converted to the states by [`ImuOdometryMeasurement::to_states`].
+    ImuOdometry,
+}
+
+impl ParamEnum for MeasurementMode {
+    const DEF: &'static EnumDef = &EnumDef {
+        name: "MeasurementMode",
+        doc: "Which inputs carry the measurement",
+        items: &[
+            ("direct_states", 1, "x_cm_meas_m, x_cm_dot_meas_m_per_s, x_zmp_meas_m"),
+            ("imu_odometry", 2, "imu_pitch_rad, imu_pitch_rate_rad_per_s, tread_position_m, tread_speed_m_per_s"),
+        ],
+    };
+    const ALL: &'static [Self] = &[MeasurementMode::DirectStates, MeasurementMode::ImuOdometry];
 }
 
 /// What a pitch IMU on the body and tread odometry report: the inputs of the

@@ -6,9 +6,10 @@ use nalgebra::Vector3;
 use thiserror::Error;
 
 use crate::balance_law::{PdZmpLaw, ZmpCommand};
-use crate::config::{BalanceControllerConfig, ConfigError, EstimatorKind, RaisedR, samples_per_control};
+use crate::config::{BalanceControllerConfig, EstimatorKind, RaisedR, samples_per_control};
 use crate::estimators::{Estimator, Innovation, RawEstimator, StateEstimator, SteadyStateKf, TimeVaryingKf};
-use crate::model::{ImuOdometryMeasurement, StateMeasurement};
+use crate::model::{ImuOdometryMeasurement, MeasurementMode, StateMeasurement};
+use crate::params::{ConfigError, ControllerParams};
 
 /// What the controller publishes at the current communication point.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -38,6 +39,8 @@ pub enum StepError {
     TimeMismatch { expected: f64, got: f64 },
     #[error("measurement {field} = {value} is not finite")]
     NonFiniteInput { field: &'static str, value: f64 },
+    #[error("the controller reads its measurement in mode {mode:?}; this input belongs to the other mode")]
+    WrongMode { mode: MeasurementMode },
     #[error(
         "communication step h = {h_s} s spans {samples:.3e} samples; allowed: at most {MAX_SAMPLES_PER_STEP:e} per step"
     )]
@@ -75,12 +78,12 @@ pub struct BalanceController {
 }
 
 impl BalanceController {
-    /// Builds the controller at t = 0 and evaluates its first command on
-    /// `x0_estimate`.
-    pub fn new(config: BalanceControllerConfig) -> Result<Self, ConfigError> {
-        config.validate()?;
+    /// Builds the controller `params` describe at t = 0 and evaluates its
+    /// first command on the initial estimate.
+    pub fn new(params: &ControllerParams) -> Result<Self, ConfigError> {
+        let config = params.to_config()?;
         let spc = samples_per_control(config.control_period_s, config.model.dt_s)
-            .expect("validate() checked the control period");
+            .expect("to_config() checked the control period");
         let x0 = config.x0_estimate;
         let e = &config.estimator;
         let estimator = match e.kind {
@@ -152,7 +155,11 @@ impl BalanceController {
 
     /// The measurement the next sample will take. Held until replaced.
     pub fn set_measurement(&mut self, y: StateMeasurement) -> Result<(), StepError> {
-        for (field, value) in [("x_cm_m", y.x_cm_m), ("x_cm_dot_m_per_s", y.x_cm_dot_m_per_s), ("x_zmp_m", y.x_zmp_m)] {
+        if self.config.measurement_mode != MeasurementMode::DirectStates {
+            return Err(StepError::WrongMode { mode: self.config.measurement_mode });
+        }
+        for (input, value) in crate::interface::DIRECT_STATE_INPUTS.iter().zip(y.to_array()) {
+            let field = input.name;
             if !value.is_finite() {
                 return Err(StepError::NonFiniteInput { field, value });
             }
@@ -162,22 +169,21 @@ impl BalanceController {
     }
 
     /// The readings of a pitch IMU and tread odometry, converted to the
-    /// states by the measurement model of a point mass on a link of
-    /// `link_length_m` ([`ImuOdometryMeasurement::to_states`]); held as
-    /// [`BalanceController::set_measurement`] holds a direct one.
-    pub fn set_imu_odometry(&mut self, m: ImuOdometryMeasurement, link_length_m: f64) -> Result<(), StepError> {
-        for (field, value) in [
-            ("imu_pitch_rad", m.pitch_rad),
-            ("imu_pitch_rate_rad_per_s", m.pitch_rate_rad_per_s),
-            ("tread_position_m", m.tread_position_m),
-            ("tread_speed_m_per_s", m.tread_speed_m_per_s),
-            ("link_length_m", link_length_m),
-        ] {
+    /// states by the measurement model of a point mass on the configured
+    /// link ([`ImuOdometryMeasurement::to_states`]): the one place the
+    /// conversion happens. Held as [`BalanceController::set_measurement`]
+    /// holds a direct one.
+    pub fn set_imu_odometry(&mut self, m: ImuOdometryMeasurement) -> Result<(), StepError> {
+        if self.config.measurement_mode != MeasurementMode::ImuOdometry {
+            return Err(StepError::WrongMode { mode: self.config.measurement_mode });
+        }
+        for (input, value) in crate::interface::IMU_ODOMETRY_INPUTS.iter().zip(m.to_array()) {
             if !value.is_finite() {
-                return Err(StepError::NonFiniteInput { field, value });
+                return Err(StepError::NonFiniteInput { field: input.name, value });
             }
         }
-        self.set_measurement(m.to_states(link_length_m))
+        self.measurement = m.to_states(self.config.link_length_m);
+        Ok(())
     }
 
     /// Advances from `t_s` to `t_s + h_s`, taking every sample due in
@@ -261,10 +267,11 @@ impl BalanceController {
 mod tests {
     use super::*;
 
+    use crate::config::RaisedWindow;
+    use crate::model::MeasurementMode;
+
     fn unit(kind: EstimatorKind) -> BalanceController {
-        let mut cfg = BalanceControllerConfig::default();
-        cfg.estimator.kind = kind;
-        BalanceController::new(cfg).unwrap()
+        BalanceController::new(&ControllerParams { estimator: kind, ..Default::default() }).unwrap()
     }
 
     #[test]
@@ -333,7 +340,7 @@ mod tests {
         assert!(matches!(c.do_step(0.5, 0.01), Err(StepError::TimeMismatch { .. })));
         assert!(matches!(
             c.set_measurement(StateMeasurement::new(f64::NAN, 0.0, 0.0)),
-            Err(StepError::NonFiniteInput { field: "x_cm_m", .. })
+            Err(StepError::NonFiniteInput { field: "x_cm_meas_m", .. })
         ));
         // A rejected call changes nothing.
         assert_eq!(c.time_s(), 0.0);
@@ -358,14 +365,15 @@ mod tests {
     #[test]
     fn a_raised_r_window_weighs_an_offset_reading_less_only_inside_it() {
         for kind in [EstimatorKind::SteadyStateKf, EstimatorKind::TimeVaryingKf] {
-            let mut cfg = BalanceControllerConfig::default();
-            cfg.estimator.kind = kind;
-            let nominal_r = cfg.estimator.noise.r;
-            let mut raised_cfg = cfg;
-            let r = Vector3::new(3.0461742e-2, nominal_r[1], nominal_r[2]);
-            raised_cfg.estimator.raised_r =
-                Some(crate::RaisedR { from_s: 0.5, until_s: 2.0, r, q: cfg.estimator.noise.q, trigger: None });
-            let (mut a, mut b) = (BalanceController::new(cfg).unwrap(), BalanceController::new(raised_cfg).unwrap());
+            let cfg = ControllerParams { estimator: kind, ..Default::default() };
+            let raised_cfg = ControllerParams {
+                raised_window: RaisedWindow::Scheduled,
+                raised_r_from_s: 0.5,
+                raised_r_until_s: 2.0,
+                raised_r_x_cm_m2: 3.0461742e-2,
+                ..cfg
+            };
+            let (mut a, mut b) = (BalanceController::new(&cfg).unwrap(), BalanceController::new(&raised_cfg).unwrap());
             for k in 0..100u32 {
                 let t = f64::from(k) * 0.01;
                 // The truth stays at the initial estimate; from 0.5 s the CM
@@ -387,7 +395,8 @@ mod tests {
     #[test]
     fn imu_odometry_readings_reach_the_estimator_as_states() {
         let mut direct = unit(EstimatorKind::SteadyStateKf);
-        let mut imu = unit(EstimatorKind::SteadyStateKf);
+        let imu_mode = ControllerParams { measurement_mode: MeasurementMode::ImuOdometry, ..Default::default() };
+        let mut imu = BalanceController::new(&imu_mode).unwrap();
         let m = ImuOdometryMeasurement {
             pitch_rad: 0.05,
             pitch_rate_rad_per_s: -0.1,
@@ -395,15 +404,15 @@ mod tests {
             tread_speed_m_per_s: 0.3,
         };
         direct.set_measurement(m.to_states(1.0)).unwrap();
-        imu.set_imu_odometry(m, 1.0).unwrap();
+        imu.set_imu_odometry(m).unwrap();
         direct.do_step(0.0, 0.01).unwrap();
         imu.do_step(0.0, 0.01).unwrap();
         assert_eq!(direct.outputs(), imu.outputs());
         let bad = ImuOdometryMeasurement { pitch_rad: f64::NAN, ..m };
-        assert!(matches!(
-            imu.set_imu_odometry(bad, 1.0),
-            Err(StepError::NonFiniteInput { field: "imu_pitch_rad", .. })
-        ));
+        assert!(matches!(imu.set_imu_odometry(bad), Err(StepError::NonFiniteInput { field: "imu_pitch_rad", .. })));
+        // Each mode takes its own inputs only.
+        assert!(matches!(imu.set_measurement(m.to_states(1.0)), Err(StepError::WrongMode { .. })));
+        assert!(matches!(direct.set_imu_odometry(m), Err(StepError::WrongMode { .. })));
     }
 
     /// An NIS trigger opens the same window a schedule would have given:
@@ -412,17 +421,22 @@ mod tests {
     /// then it re-arms.
     #[test]
     fn an_nis_trigger_opens_the_window_the_offset_calls_for() {
-        let mut base = BalanceControllerConfig::default();
-        base.estimator.kind = EstimatorKind::SteadyStateKf;
-        let r = Vector3::new(3.0461742e-2, base.estimator.noise.r[1], base.estimator.noise.r[2]);
-        let raised = |from_s, until_s, trigger| crate::RaisedR { from_s, until_s, r, q: 1e-3, trigger };
-        let mut triggered_cfg = base;
-        let trigger = crate::NisTrigger { nis_threshold: 200.0, delay_s: 0.1, hold_s: 0.5 };
-        triggered_cfg.estimator.raised_r = Some(raised(0.0, 10.0, Some(trigger)));
-        let mut scheduled_cfg = base;
-        scheduled_cfg.estimator.raised_r = Some(raised(0.6, 1.1, None));
+        let base = ControllerParams::default();
+        let raised = |window, from_s, until_s| ControllerParams {
+            raised_window: window,
+            raised_r_from_s: from_s,
+            raised_r_until_s: until_s,
+            raised_r_x_cm_m2: 3.0461742e-2,
+            raised_q: 1e-3,
+            raised_r_nis_threshold: 200.0,
+            raised_r_delay_s: 0.1,
+            raised_r_hold_s: 0.5,
+            ..base
+        };
+        let triggered_cfg = raised(RaisedWindow::NisTriggered, 0.0, 10.0);
+        let scheduled_cfg = raised(RaisedWindow::Scheduled, 0.6, 1.1);
         let mut units: Vec<BalanceController> =
-            [base, triggered_cfg, scheduled_cfg].into_iter().map(|c| BalanceController::new(c).unwrap()).collect();
+            [base, triggered_cfg, scheduled_cfg].iter().map(|c| BalanceController::new(c).unwrap()).collect();
         for k in 0..200u32 {
             let t = f64::from(k) * 0.01;
             // Each unit reads its own estimate (no surprise: NIS ≈ 0), and

@@ -4,10 +4,12 @@
 
 use serde::{Deserialize, Serialize};
 
+use controllers::interface::{DIRECT_STATE_INPUTS, IMU_ODOMETRY_INPUTS, OUTPUTS, Signal};
+
 use crate::fmi2::{Causality, Fmi2Model, Kind, ModelInfo, Variability, Variable};
 
-const N_IN: usize = 7;
-const N_OUT: usize = 10;
+const N_IN: usize = DIRECT_STATE_INPUTS.len() + IMU_ODOMETRY_INPUTS.len();
+const N_OUT: usize = OUTPUTS.len();
 
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct PassThroughModel {
@@ -27,49 +29,59 @@ static INFO: ModelInfo = ModelInfo {
 
 type P = PassThroughModel;
 
-const fn input(name: &'static str, unit: &'static str, get: fn(&P) -> f64, set: fn(&mut P, f64)) -> Variable<P> {
+const fn input(s: &Signal, index: usize) -> Variable<P> {
     Variable {
-        name,
+        name: s.name,
         description: "input",
         causality: Causality::Input,
         variability: Variability::Continuous,
         initial: None,
-        kind: Kind::Real { unit: Some(unit), min: None, max: None, get, set: Some(set) },
+        index,
+        kind: Kind::Real {
+            unit: Some(s.unit),
+            min: None,
+            max: None,
+            get: |m, i| m.inputs[i],
+            set: Some(|m, i, v| m.inputs[i] = v),
+        },
     }
 }
 
-const fn output(name: &'static str, unit: &'static str, get: fn(&P) -> f64) -> Variable<P> {
+const fn output(s: &Signal, index: usize) -> Variable<P> {
     Variable {
-        name,
+        name: s.name,
         description: "output: a copy of an input",
         causality: Causality::Output,
         variability: Variability::Discrete,
         initial: None,
-        kind: Kind::Real { unit: Some(unit), min: None, max: None, get, set: None },
+        index,
+        kind: Kind::Real { unit: Some(s.unit), min: None, max: None, get: |m, i| m.outputs[i], set: None },
     }
 }
 
-/// BalanceController's inputs and outputs, names and units (a test checks
-/// they match).
-static TABLE: [Variable<P>; N_IN + N_OUT] = [
-    input("x_cm_meas_m", "m", |m| m.inputs[0], |m, v| m.inputs[0] = v),
-    input("x_cm_dot_meas_m_per_s", "m/s", |m| m.inputs[1], |m, v| m.inputs[1] = v),
-    input("x_zmp_meas_m", "m", |m| m.inputs[2], |m, v| m.inputs[2] = v),
-    input("imu_pitch_rad", "rad", |m| m.inputs[3], |m, v| m.inputs[3] = v),
-    input("imu_pitch_rate_rad_per_s", "rad/s", |m| m.inputs[4], |m, v| m.inputs[4] = v),
-    input("tread_position_m", "m", |m| m.inputs[5], |m, v| m.inputs[5] = v),
-    input("tread_speed_m_per_s", "m/s", |m| m.inputs[6], |m, v| m.inputs[6] = v),
-    output("u_m_per_s", "m/s", |m| m.outputs[0]),
-    output("x_cm_est_m", "m", |m| m.outputs[1]),
-    output("x_cm_dot_est_m_per_s", "m/s", |m| m.outputs[2]),
-    output("x_zmp_est_m", "m", |m| m.outputs[3]),
-    output("x_zmp_des_m", "m", |m| m.outputs[4]),
-    output("x_cm_dd_des_m_per_s2", "m/s2", |m| m.outputs[5]),
-    output("innovation_x_cm_m", "m", |m| m.outputs[6]),
-    output("innovation_x_cm_dot_m_per_s", "m/s", |m| m.outputs[7]),
-    output("innovation_x_zmp_m", "m", |m| m.outputs[8]),
-    output("nis", "1", |m| m.outputs[9]),
-];
+/// BalanceController's inputs and outputs: the controller's interface.
+const fn build() -> [Variable<P>; N_IN + N_OUT] {
+    const PLACEHOLDER: Variable<P> = output(&OUTPUTS[0], 0);
+    let mut table = [PLACEHOLDER; N_IN + N_OUT];
+    let mut i = 0;
+    while i < DIRECT_STATE_INPUTS.len() {
+        table[i] = input(&DIRECT_STATE_INPUTS[i], i);
+        i += 1;
+    }
+    let mut j = 0;
+    while j < IMU_ODOMETRY_INPUTS.len() {
+        table[i + j] = input(&IMU_ODOMETRY_INPUTS[j], i + j);
+        j += 1;
+    }
+    let mut k = 0;
+    while k < N_OUT {
+        table[N_IN + k] = output(&OUTPUTS[k], k);
+        k += 1;
+    }
+    table
+}
+
+static TABLE: [Variable<P>; N_IN + N_OUT] = build();
 
 impl Fmi2Model for PassThroughModel {
     fn info() -> &'static ModelInfo {
@@ -103,21 +115,27 @@ impl Fmi2Model for PassThroughModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::balance::BalanceControllerModel;
     use crate::fmi2::Causality;
 
     #[test]
     fn mirrors_balance_controller_inputs_and_outputs() {
-        let names = |c: Causality| -> Vec<(&str, &str)> {
-            TABLE
-                .iter()
+        let names = |vars: &[Variable<_>], c: Causality| -> Vec<(&str, Option<&str>)> {
+            vars.iter()
                 .filter(|v| v.causality == c)
                 .map(|v| match &v.kind {
-                    Kind::Real { unit, .. } => (v.name, unit.unwrap_or("1")),
-                    _ => unreachable!(),
+                    Kind::Real { unit, .. } => (v.name, *unit),
+                    _ => (v.name, None),
                 })
                 .collect()
         };
-        assert_eq!(names(Causality::Input), crate::balance::input_names());
-        assert_eq!(names(Causality::Output), crate::balance::output_names());
+        let ours = BalanceControllerModel::variables();
+        for c in [Causality::Input, Causality::Output] {
+            let theirs: Vec<_> = TABLE.iter().filter(|v| v.causality == c).map(|v| match &v.kind {
+                Kind::Real { unit, .. } => (v.name, *unit),
+                _ => (v.name, None),
+            }).collect();
+            assert_eq!(theirs, names(ours, c));
+        }
     }
 }

@@ -1,14 +1,15 @@
-//! The testbed: scenarios in, co-simulated runs, recordings and reports out.
+//! The `testbed` CLI's library: scenarios in, runs through the `cosim`
+//! engine, reports out.
 //!
 //! Thin on purpose: the plants and sensors live in `models`, the estimators
-//! and the balance law in `controllers`. This crate parses, wires, runs and
-//! reports.
+//! and balance laws in `controllers`, the engine in `cosim`, the metrics and
+//! the characterisation pipelines in `analysis`. This crate parses, wires,
+//! runs and reports.
 
 pub mod commands;
-pub mod cosim;
-pub mod fmu_log;
+pub mod error;
+pub mod output;
 pub mod packaging;
 pub mod progress;
-pub mod record;
 pub mod report;
 pub mod scenario;

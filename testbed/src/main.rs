@@ -1,12 +1,17 @@
-//! `testbed`: run, compare and check balance scenarios.
+//! `testbed`: run, compare and check scenarios, characterize recordings,
+//! build and check the FMU, and measure speed. Each subcommand parses its
+//! arguments and calls one library function; the experiment is matched once,
+//! inside it.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use std::io::Write;
+
 use clap::{Parser, Subcommand};
 use testbed::commands::{CommandError, allan, bench, characterize, check, compare, fmu, run};
+use testbed::output::{emit, print_text};
 use testbed::packaging::FmuKind;
-use testbed::report;
 use testbed::scenario;
 
 #[derive(Parser)]
@@ -22,9 +27,9 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run one trial of each variant (or of --variant), recording each into
-    /// <out>/<scenario name>/[<variant>/]: timeseries.csv, summary.json and
-    /// cm_position.svg.
+    /// Run the scenario, recording it into <out>/<scenario name>/: one trial
+    /// of each balance variant (or of --variant) into [<variant>/], a rig
+    /// schedule, or an IMU emulation.
     Run {
         scenario: PathBuf,
         /// Parent folder of the run folder.
@@ -46,8 +51,8 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Run every variant over seeded trials and tabulate the RMS balance
-    /// error beside the seed's figure.
+    /// Run every variant of a balance scenario over seeded trials and
+    /// tabulate the RMS balance error beside the paper's figure.
     Compare {
         scenario: PathBuf,
         /// Trials per variant, replacing the scenario's.
@@ -161,105 +166,22 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
     match cli.command {
         Command::Run { scenario: path, out, seed, variant, overwrite, controller_fmu, json } => {
             let s = scenario::load(&path)?;
-            if s.emulation.is_some() {
-                let opts = run::RunOptions { out, seed, variant, overwrite, json, controller_fmu };
-                let summary = run::run_emulation_scenario(&s, &opts)?;
-                if json {
-                    println!("{}", serde_json::to_string_pretty(&summary).expect("json"));
-                } else {
-                    print!("{}", summary.table());
-                }
-                return Ok(());
-            }
-            if s.rig.is_some() {
-                let opts = run::RunOptions { out, seed, variant, overwrite, json, controller_fmu };
-                let summary = run::run_rig_scenario(&s, &opts)?;
-                if json {
-                    println!("{}", serde_json::to_string_pretty(&summary).expect("json"));
-                } else {
-                    print!("{}", summary.table());
-                }
-                return Ok(());
-            }
             let opts = run::RunOptions { out, seed, variant, overwrite, json, controller_fmu };
-            let summaries = run::run(&s, &opts)?;
-            if json {
-                let value = if s.has_variants {
-                    serde_json::json!({ "scenario": s.name, "runs": summaries })
-                } else {
-                    serde_json::to_value(&summaries[0]).expect("summary serialises")
-                };
-                println!("{}", serde_json::to_string_pretty(&value).expect("json"));
-            } else {
-                print!("{}", report::run_table(&summaries));
-            }
+            emit(&run::execute(&s, &opts)?, json)
         }
         Command::Compare { scenario: path, trials, seed, controller_fmu, json } => {
             let s = scenario::load(&path)?;
-            let r = compare::compare(&s, &compare::CompareOptions { trials, seed, json, controller_fmu })?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&r).expect("json"));
-            } else {
-                print!("{}", r.table());
-            }
+            emit(&compare::compare(&s, &compare::CompareOptions { trials, seed, json, controller_fmu })?, json)
         }
-        Command::Check { scenario: path } => {
-            let s = check::check(&path)?;
-            print!("{}", check::describe(&s));
-        }
-        Command::Characterize(args) => characterize::execute(&args)?,
-        Command::Allan(args) => allan::execute(&args)?,
+        Command::Check { scenario: path } => print_text(&check::describe(&check::check(&path)?)),
+        Command::Characterize(args) => characterize::execute(&args),
+        Command::Allan(args) => allan::execute(&args),
         Command::Fmu(FmuCommand::Build { release, model }) => {
             let kind = match model {
                 Model::BalanceController => FmuKind::BalanceController,
                 Model::PassThrough => FmuKind::PassThrough,
             };
-            println!("{}", fmu::build(kind, release)?.display());
-        }
-        Command::Bench(BenchCommand::FmuStep { steps, json }) => {
-            let controller = fmu::build(FmuKind::BalanceController, true)?;
-            let peer = fmu::build(FmuKind::PassThrough, true)?;
-            let b = bench::fmu_step(&controller, &peer, steps.max(1))?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&b).expect("json"));
-            } else {
-                print!("{}", b.table());
-            }
-        }
-        Command::Bench(BenchCommand::Rtf { scenarios, rounds, json }) => {
-            let b = bench::rtf(&scenarios, rounds.max(1))?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&b).expect("json"));
-            } else {
-                print!("{}", b.table());
-            }
-        }
-        Command::Bench(BenchCommand::Allan { samples, rounds, python, json }) => {
-            if samples < analysis::allan::MIN_SAMPLES {
-                return Err(CommandError::Usage(format!(
-                    "--samples {samples}: at least {} are needed",
-                    analysis::allan::MIN_SAMPLES
-                )));
-            }
-            let b = bench::allan(samples, rounds.max(1), &python)?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&b).expect("json"));
-            } else {
-                print!("{}", b.table());
-            }
-        }
-        Command::Bench(BenchCommand::Imu { hours, rate_hz, json }) => {
-            if !(hours.is_finite() && hours > 0.0 && rate_hz.is_finite() && rate_hz > 0.0) {
-                return Err(CommandError::Usage(format!(
-                    "--hours {hours} and --rate-hz {rate_hz} must be finite and > 0"
-                )));
-            }
-            let b = bench::imu(hours, rate_hz)?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&b).expect("json"));
-            } else {
-                print!("{}", b.table());
-            }
+            print_text(&format!("{}\n", fmu::build(kind, release)?.display()))
         }
         Command::Fmu(FmuCommand::Check { fmu: path, json }) => {
             if !path.is_file() {
@@ -269,26 +191,48 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
                 )));
             }
             let report = fmu::check(&path)?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&report).expect("json"));
-            } else {
-                print!("{}", report.table());
-            }
+            emit(&report, json)?;
             if !report.passed {
-                return Err(CommandError::Run(format!("{}: FMU check failed", path.display())));
+                return Err(CommandError::run(format!("{}: FMU check failed", path.display())));
             }
+            Ok(())
+        }
+        Command::Bench(BenchCommand::FmuStep { steps, json }) => {
+            let controller = fmu::build(FmuKind::BalanceController, true)?;
+            let peer = fmu::build(FmuKind::PassThrough, true)?;
+            emit(&bench::fmu_step(&controller, &peer, steps.max(1))?, json)
+        }
+        Command::Bench(BenchCommand::Rtf { scenarios, rounds, json }) => emit(&bench::rtf(&scenarios, rounds.max(1))?, json),
+        Command::Bench(BenchCommand::Allan { samples, rounds, python, json }) => {
+            if samples < analysis::allan::MIN_SAMPLES {
+                return Err(CommandError::Usage(format!(
+                    "--samples {samples}: at least {} are needed",
+                    analysis::allan::MIN_SAMPLES
+                )));
+            }
+            emit(&bench::allan(samples, rounds.max(1), &python)?, json)
+        }
+        Command::Bench(BenchCommand::Imu { hours, rate_hz, json }) => {
+            if !(hours.is_finite() && hours > 0.0 && rate_hz.is_finite() && rate_hz > 0.0) {
+                return Err(CommandError::Usage(format!(
+                    "--hours {hours} and --rate-hz {rate_hz} must be finite and > 0"
+                )));
+            }
+            emit(&bench::imu(hours, rate_hz)?, json)
         }
     }
-    Ok(())
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match execute(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        // The reader went away (`| head`): nothing more to say, as ripgrep.
+        Err(e) if e.is_broken_pipe() => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(e.exit_code() as u8)
+            // Stderr closed too: nobody to tell, but the exit code still says.
+            let _ = writeln!(std::io::stderr(), "error: {}", e.chain());
+            ExitCode::from(e.exit_code())
         }
     }
 }

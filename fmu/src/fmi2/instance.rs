@@ -161,8 +161,9 @@ impl<M: Fmi2Model> Inner<M> {
         let call = Function::GetReal.name();
         self.before_read(vrs, call)?;
         for (i, &vr) in vrs.iter().enumerate() {
-            let Kind::Real { get, .. } = self.variable(vr, BaseType::Real, call)?.kind else { unreachable!() };
-            out[i] = get(&self.core.model);
+            let v = self.variable(vr, BaseType::Real, call)?;
+            let Kind::Real { get, .. } = v.kind else { unreachable!() };
+            out[i] = get(&self.core.model, v.index);
         }
         Ok(())
     }
@@ -171,8 +172,9 @@ impl<M: Fmi2Model> Inner<M> {
         let call = Function::GetInteger.name();
         self.before_read(vrs, call)?;
         for (i, &vr) in vrs.iter().enumerate() {
-            out[i] = match self.variable(vr, BaseType::Integer, call)?.kind {
-                Kind::Integer { get, .. } | Kind::Enumeration { get, .. } => get(&self.core.model),
+            let v = self.variable(vr, BaseType::Integer, call)?;
+            out[i] = match v.kind {
+                Kind::Integer { get, .. } | Kind::Enumeration { get, .. } => get(&self.core.model, v.index),
                 _ => unreachable!(),
             };
         }
@@ -183,8 +185,9 @@ impl<M: Fmi2Model> Inner<M> {
         let call = Function::GetBoolean.name();
         self.before_read(vrs, call)?;
         for (i, &vr) in vrs.iter().enumerate() {
-            let Kind::Boolean { get, .. } = self.variable(vr, BaseType::Boolean, call)?.kind else { unreachable!() };
-            out[i] = get(&self.core.model);
+            let v = self.variable(vr, BaseType::Boolean, call)?;
+            let Kind::Boolean { get, .. } = v.kind else { unreachable!() };
+            out[i] = get(&self.core.model, v.index);
         }
         Ok(())
     }
@@ -209,10 +212,10 @@ impl<M: Fmi2Model> Inner<M> {
                     max.map_or("inf".into(), |m| format!("{m:e}"))
                 ));
             }
-            setters.push((set, value));
+            setters.push((set, v.index, value));
         }
-        for (set, value) in setters {
-            set(&mut self.core.model, value);
+        for (set, index, value) in setters {
+            set(&mut self.core.model, index, value);
         }
         Ok(())
     }
@@ -228,7 +231,7 @@ impl<M: Fmi2Model> Inner<M> {
                     if min.is_some_and(|m| value < m) || max.is_some_and(|m| value > m) {
                         return Err(format!("{call}: `{}` = {value} is out of range", v.name));
                     }
-                    setters.push((set, value));
+                    setters.push((set, v.index, value));
                 }
                 Kind::Enumeration { set: Some(set), declared_type, .. } => {
                     if !declared_type.contains(value) {
@@ -241,13 +244,13 @@ impl<M: Fmi2Model> Inner<M> {
                             items.join(", ")
                         ));
                     }
-                    setters.push((set, value));
+                    setters.push((set, v.index, value));
                 }
                 _ => unreachable!(),
             }
         }
-        for (set, value) in setters {
-            set(&mut self.core.model, value);
+        for (set, index, value) in setters {
+            set(&mut self.core.model, index, value);
         }
         Ok(())
     }
@@ -259,10 +262,10 @@ impl<M: Fmi2Model> Inner<M> {
             let v = self.variable(vr, BaseType::Boolean, call)?;
             self.check_settable(v, vr, call)?;
             let Kind::Boolean { set: Some(set), .. } = v.kind else { unreachable!() };
-            setters.push((set, value));
+            setters.push((set, v.index, value));
         }
-        for (set, value) in setters {
-            set(&mut self.core.model, value);
+        for (set, index, value) in setters {
+            set(&mut self.core.model, index, value);
         }
         Ok(())
     }

@@ -91,24 +91,24 @@ pub enum Kind<M: 'static> {
         /// Inclusive bounds checked on every set.
         min: Option<f64>,
         max: Option<f64>,
-        get: fn(&M) -> f64,
-        set: Option<fn(&mut M, f64)>,
+        get: fn(&M, usize) -> f64,
+        set: Option<fn(&mut M, usize, f64)>,
     },
     Integer {
         min: Option<i32>,
         max: Option<i32>,
-        get: fn(&M) -> i32,
-        set: Option<fn(&mut M, i32)>,
+        get: fn(&M, usize) -> i32,
+        set: Option<fn(&mut M, usize, i32)>,
     },
     /// Set and read through `fmi2SetInteger` / `fmi2GetInteger`.
     Enumeration {
         declared_type: &'static EnumType,
-        get: fn(&M) -> i32,
-        set: Option<fn(&mut M, i32)>,
+        get: fn(&M, usize) -> i32,
+        set: Option<fn(&mut M, usize, i32)>,
     },
     Boolean {
-        get: fn(&M) -> bool,
-        set: Option<fn(&mut M, bool)>,
+        get: fn(&M, usize) -> bool,
+        set: Option<fn(&mut M, usize, bool)>,
     },
 }
 
@@ -146,6 +146,10 @@ pub struct Variable<M: 'static> {
     pub variability: Variability,
     /// `None` leaves `initial` to the spec's default for the combination.
     pub initial: Option<Initial>,
+    /// What the accessors in `kind` receive besides the model: lets a table
+    /// generated from a list (a model's parameters) share one accessor that
+    /// looks its row up. Hand-written rows leave it 0.
+    pub index: usize,
     pub kind: Kind<M>,
 }
 
@@ -164,10 +168,11 @@ impl<M> Variable<M> {
         if !matches!(self.causality, Causality::Parameter | Causality::Input) {
             return None;
         }
+        let i = self.index;
         Some(match &self.kind {
-            Kind::Real { get, .. } => Start::Real(get(fresh)),
-            Kind::Integer { get, .. } | Kind::Enumeration { get, .. } => Start::Integer(get(fresh)),
-            Kind::Boolean { get, .. } => Start::Boolean(get(fresh)),
+            Kind::Real { get, .. } => Start::Real(get(fresh, i)),
+            Kind::Integer { get, .. } | Kind::Enumeration { get, .. } => Start::Integer(get(fresh, i)),
+            Kind::Boolean { get, .. } => Start::Boolean(get(fresh, i)),
         })
     }
 

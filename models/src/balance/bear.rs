@@ -14,7 +14,7 @@ use crate::sensors::imu::BodyMotion;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Disturbance {
     /// An impulse along x on the body's centre of mass at `time_s`, N·s.
-    Impulse { time_s: f64, impulse_ns: f64 },
+    Impulse { time_s: f64, impulse_n_s: f64 },
     /// A force along x on the body's centre of mass from `time_s` for
     /// `duration_s`, N.
     Force { time_s: f64, duration_s: f64, force_n: f64 },
@@ -54,9 +54,14 @@ pub struct BearParams {
 }
 
 impl BearParams {
-    /// The seed's robot with 3 m/s and 200 m/s² treads, the latter enough to
-    /// pass the 180 m/s² kicks of the seed's first commands.
-    pub fn seed(pendulum: PendulumParams) -> Self {
+    /// The step the BEAR is simulated at unless told otherwise, s: one
+    /// Rapier step per millisecond keeps its closed loop on the paper's
+    /// nonlinear model to 1e-6 m (README, "The Rapier test bed").
+    pub const DEFAULT_DT_S: f64 = 0.001;
+
+    /// The paper's robot with 3 m/s and 200 m/s² treads, the latter enough to
+    /// pass the 180 m/s² kicks of the paper's first commands.
+    pub fn paper(pendulum: PendulumParams) -> Self {
         Self {
             pendulum,
             base_mass_kg: 50.0,
@@ -84,8 +89,8 @@ impl BearParams {
         for d in &self.disturbances {
             params::non_negative("disturbance_time_s", d.time_s())?;
             match *d {
-                Disturbance::Impulse { impulse_ns, .. } => {
-                    params::finite("impulse_ns", impulse_ns)?;
+                Disturbance::Impulse { impulse_n_s, .. } => {
+                    params::finite("impulse_n_s", impulse_n_s)?;
                 }
                 Disturbance::Force { duration_s, force_n, .. } => {
                     params::positive("duration_s", duration_s)?;
@@ -364,8 +369,8 @@ impl BearPlant {
                 // A multibody link's velocity comes from its joint coordinates,
                 // so an impulse goes in as the force that delivers it in one
                 // step; Rapier's multibody dynamics take the links' forces.
-                Disturbance::Impulse { time_s, impulse_ns } if time_s >= t0 - eps && time_s < t1 - eps => {
-                    self.world.bodies[self.body].add_force(Vector::new(impulse_ns / dt, 0.0, 0.0), true);
+                Disturbance::Impulse { time_s, impulse_n_s } if time_s >= t0 - eps && time_s < t1 - eps => {
+                    self.world.bodies[self.body].add_force(Vector::new(impulse_n_s / dt, 0.0, 0.0), true);
                 }
                 Disturbance::Force { time_s, duration_s, force_n } => {
                     // The share of the step inside the force's window.
@@ -450,13 +455,13 @@ impl BalancePlant for BearPlant {
 mod tests {
     use super::*;
 
-    fn seed_bear() -> BearParams {
-        BearParams::seed(PendulumParams { dt_s: 0.001, ..Default::default() })
+    fn paper_bear() -> BearParams {
+        BearParams::paper(PendulumParams { dt_s: BearParams::DEFAULT_DT_S, ..Default::default() })
     }
 
     #[test]
     fn starts_where_it_is_told() {
-        let b = BearPlant::new(seed_bear(), BalanceState::new(0.1, 0.05, 0.2)).unwrap();
+        let b = BearPlant::new(paper_bear(), BalanceState::new(0.1, 0.05, 0.2)).unwrap();
         let s = b.state();
         assert!((s.x_cm_m - 0.1).abs() < 1e-12, "{s:?}");
         assert!((s.x_zmp_m - 0.2).abs() < 1e-12);
@@ -465,13 +470,13 @@ mod tests {
 
     #[test]
     fn the_base_tracks_the_tread_speed_and_a_lean_falls() {
-        let mut b = BearPlant::new(seed_bear(), BalanceState::new(0.01, 0.0, 0.0)).unwrap();
+        let mut b = BearPlant::new(paper_bear(), BalanceState::new(0.01, 0.0, 0.0)).unwrap();
         // x_cm grows like cosh(√(g/l)·t): ×11.6 in 1 s.
         for _ in 0..1000 {
             b.step(0.0);
         }
         assert!(b.state().x_cm_m > 0.08, "it falls the way it leans: {:?}", b.state());
-        let mut b = BearPlant::new(seed_bear(), BalanceState::new(0.0, 0.0, 0.0)).unwrap();
+        let mut b = BearPlant::new(paper_bear(), BalanceState::new(0.0, 0.0, 0.0)).unwrap();
         for _ in 0..100 {
             b.step(0.5);
         }
@@ -480,8 +485,8 @@ mod tests {
 
     #[test]
     fn an_impulse_pushes_the_body() {
-        let mut p = seed_bear();
-        p.disturbances.push(Disturbance::Impulse { time_s: 0.05, impulse_ns: 10.0 });
+        let mut p = paper_bear();
+        p.disturbances.push(Disturbance::Impulse { time_s: 0.05, impulse_n_s: 10.0 });
         let mut b = BearPlant::new(p, BalanceState::default()).unwrap();
         for _ in 0..60 {
             b.step(0.0);
@@ -496,7 +501,7 @@ mod tests {
     /// tilt (the rotation about z) reads back as the lean.
     #[test]
     fn body_motion_and_pitch_readout_agree_with_the_state() {
-        let mut b = BearPlant::new(seed_bear(), BalanceState::new(0.1, 0.05, 0.02)).unwrap();
+        let mut b = BearPlant::new(paper_bear(), BalanceState::new(0.1, 0.05, 0.02)).unwrap();
         for _ in 0..50 {
             b.step(0.3);
         }

@@ -15,7 +15,7 @@ pub struct SineError {
 
 impl SineError {
     /// The coefficients of Eq. 24.
-    pub const SEED: SineError =
+    pub const PAPER: SineError =
         SineError { amplitude_deg: 7.07, frequency_per_deg: 0.0350, phase_rad: 1.43, offset_deg: -6.23 };
 
     pub fn error_deg(&self, theta_deg: f64) -> f64 {
@@ -37,7 +37,7 @@ impl Default for Encoder {
     /// The seed's encoder: Eq. 24 and a 12-bit (4096-count) Hall-effect
     /// sensor, 0.088° per count.
     fn default() -> Self {
-        Self { counts_per_rev: Some(4096), systematic: Some(SineError::SEED) }
+        Self { counts_per_rev: Some(4096), systematic: Some(SineError::PAPER) }
     }
 }
 
@@ -62,12 +62,12 @@ mod tests {
     #[test]
     fn eq24_matches_the_seeds_table_1() {
         // Table 1: the link at rest at 6.05° read 6.88° on the encoder.
-        let e = Encoder { counts_per_rev: None, systematic: Some(SineError::SEED) };
+        let e = Encoder { counts_per_rev: None, systematic: Some(SineError::PAPER) };
         assert!((e.read_deg(6.05) - 6.88).abs() < 0.01, "{}", e.read_deg(6.05));
         // Largest error near ±90°, about −13°, symmetric.
-        let err90 = SineError::SEED.error_deg(90.0);
+        let err90 = SineError::PAPER.error_deg(90.0);
         assert!((-13.5..-12.9).contains(&err90), "{err90}");
-        assert!((SineError::SEED.error_deg(-90.0) - err90).abs() < 0.3);
+        assert!((SineError::PAPER.error_deg(-90.0) - err90).abs() < 0.3);
     }
 
     #[test]

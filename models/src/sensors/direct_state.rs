@@ -10,7 +10,7 @@ use crate::params::{self, ParamError};
 
 /// The seed's static IMU error, 1.848° over the whole range taken as ±3σ,
 /// σ = 1.848°/6 = 0.308° (§4.1), read as metres through the 1 m link.
-pub const SEED_SIGMA_RAD: f64 = 1.848 / 6.0 * std::f64::consts::PI / 180.0;
+pub const PAPER_SIGMA_RAD: f64 = 1.848 / 6.0 * std::f64::consts::PI / 180.0;
 
 /// The shape of the additive noise.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -22,7 +22,7 @@ pub enum NoiseDistribution {
     /// σ/√12. The appendix draws its first measurement this way
     /// (`(rand(1,3) - 0.5) * sqrt(R)`); the seed's linear-KF row of Table 2
     /// is reproduced only with this noise (see README, "Table 2").
-    SeedUniform,
+    PaperUniform,
 }
 
 /// A CM-position offset that appears at an impact, as the seed's IMU read
@@ -79,9 +79,9 @@ impl Default for DirectStateSensor {
     /// The seed's sensor: σ = 0.308° on every state, Gaussian, all measured.
     fn default() -> Self {
         Self {
-            sigma_x_cm_m: SEED_SIGMA_RAD,
-            sigma_x_cm_dot_m_per_s: SEED_SIGMA_RAD,
-            sigma_x_zmp_m: SEED_SIGMA_RAD,
+            sigma_x_cm_m: PAPER_SIGMA_RAD,
+            sigma_x_cm_dot_m_per_s: PAPER_SIGMA_RAD,
+            sigma_x_zmp_m: PAPER_SIGMA_RAD,
             distribution: NoiseDistribution::Gaussian,
             measure_velocity: true,
             impact: None,
@@ -105,7 +105,7 @@ impl DirectStateSensor {
     fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
         match self.distribution {
             NoiseDistribution::Gaussian => StandardNormal.sample(rng),
-            NoiseDistribution::SeedUniform => rng.random::<f64>() - 0.5,
+            NoiseDistribution::PaperUniform => rng.random::<f64>() - 0.5,
         }
     }
 
@@ -147,15 +147,15 @@ mod tests {
     #[test]
     fn gaussian_noise_has_the_given_sigma() {
         let (mean, sd) = stats(&DirectStateSensor::default(), 200_000);
-        assert!(mean.abs() < 3.0 * SEED_SIGMA_RAD / (200_000f64).sqrt() * 2.0);
-        assert!((sd / SEED_SIGMA_RAD - 1.0).abs() < 0.01, "sd {sd}");
+        assert!(mean.abs() < 3.0 * PAPER_SIGMA_RAD / (200_000f64).sqrt() * 2.0);
+        assert!((sd / PAPER_SIGMA_RAD - 1.0).abs() < 0.01, "sd {sd}");
     }
 
     #[test]
     fn seed_uniform_noise_has_sigma_over_root_twelve() {
-        let s = DirectStateSensor { distribution: NoiseDistribution::SeedUniform, ..Default::default() };
+        let s = DirectStateSensor { distribution: NoiseDistribution::PaperUniform, ..Default::default() };
         let (_, sd) = stats(&s, 200_000);
-        assert!((sd / (SEED_SIGMA_RAD / 12f64.sqrt()) - 1.0).abs() < 0.01, "sd {sd}");
+        assert!((sd / (PAPER_SIGMA_RAD / 12f64.sqrt()) - 1.0).abs() < 0.01, "sd {sd}");
     }
 
     #[test]

@@ -170,13 +170,13 @@ pub fn allan(args: &AllanArgs) -> Result<Vec<AllanReport>, CommandError> {
     let mut reports = Vec::with_capacity(analysed.len());
     for (mut r, id) in analysed {
         let p = dir.join(format!("adev_{}.svg", r.column));
-        adev_plot(&p, &r, &id).map_err(|e| CommandError::Run(format!("cannot draw {}: {e}", p.display())))?;
+        adev_plot(&p, &r, &id).map_err(|e| CommandError::run(format!("cannot draw {}: {e}", p.display())))?;
         r.plot = Some(p.display().to_string());
         reports.push(r);
     }
     let json_path = dir.join("allan.json");
     std::fs::write(&json_path, json_text(&reports) + "\n")
-        .map_err(|e| CommandError::Run(format!("cannot write {}: {e}", json_path.display())))?;
+        .map_err(|e| CommandError::run(format!("cannot write {}: {e}", json_path.display())))?;
     Ok(reports)
 }
 
@@ -192,11 +192,8 @@ pub fn json_text(reports: &[AllanReport]) -> String {
 pub fn execute(args: &AllanArgs) -> Result<(), CommandError> {
     let reports = allan(args)?;
     if args.report.json {
-        println!("{}", json_text(&reports));
+        crate::output::print_text(&(json_text(&reports) + "\n"))
     } else {
-        for r in &reports {
-            print!("{}", r.table());
-        }
+        crate::output::print_text(&reports.iter().map(|r| r.table()).collect::<String>())
     }
-    Ok(())
 }

@@ -4,13 +4,17 @@
 use std::path::Path;
 use std::time::Instant;
 
-use controllers::{BalanceController, BalanceControllerConfig, StateMeasurement};
+use controllers::interface::{DIRECT_STATE_INPUTS, OUTPUTS};
+use controllers::{BalanceController, ControllerParams, StateMeasurement};
+use cosim::experiments::balance::{BalanceExperiment, BalanceTrial, Truth, Variant, run_trial};
+use cosim::{Experiment, InProcessUnit, Trial};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::traits::FmiImport;
 use serde::Serialize;
 
 use super::CommandError;
+use crate::output::Report;
 
 /// One timed loop.
 #[derive(Debug, Clone, Serialize)]
@@ -36,12 +40,12 @@ fn measurement(k: u64) -> [f64; 3] {
 }
 
 fn time_fmu(path: &Path, name: &str, steps: u64) -> Result<Timing, CommandError> {
-    let fail = |e: String| CommandError::Run(format!("{}: {e}", path.display()));
+    let fail = |e: String| CommandError::run(format!("{}: {e}", path.display()));
     let import: Fmi2Import = fmi::import::from_path(path).map_err(|e| fail(e.to_string()))?;
     let md = import.model_description();
     let vr = |n: &str| md.model_variable_by_name(n).map(|v| v.value_reference).map_err(|e| fail(e.to_string()));
-    let ins: Vec<u32> = crate::cosim::FMU_INPUTS.iter().map(|n| vr(n)).collect::<Result<_, _>>()?;
-    let outs: Vec<u32> = crate::cosim::FMU_OUTPUTS.iter().map(|n| vr(n)).collect::<Result<_, _>>()?;
+    let ins: Vec<u32> = DIRECT_STATE_INPUTS.iter().map(|s| vr(s.name)).collect::<Result<_, _>>()?;
+    let outs: Vec<u32> = OUTPUTS.iter().map(|s| vr(s.name)).collect::<Result<_, _>>()?;
     let mut inst: InstanceCS = import.instantiate_cs("bench", false, false).map_err(|e| fail(e.to_string()))?;
     Common::setup_experiment(&mut inst, None, 0.0, None).map_err(|e| fail(e.to_string()))?;
     Common::enter_initialization_mode(&mut inst).map_err(|e| fail(e.to_string()))?;
@@ -67,7 +71,7 @@ fn time_fmu(path: &Path, name: &str, steps: u64) -> Result<Timing, CommandError>
 }
 
 fn time_in_process(steps: u64) -> Timing {
-    let mut c = BalanceController::new(BalanceControllerConfig::default()).expect("the seed's configuration builds");
+    let mut c = BalanceController::new(&ControllerParams::default()).expect("the paper's configuration builds");
     let mut in_do_step = 0.0;
     let start = Instant::now();
     for k in 0..steps {
@@ -114,8 +118,8 @@ pub fn fmu_step(controller: &Path, pass_through: &Path, steps: u64) -> Result<Fm
     Ok(FmuStepBench { timings: best, ratio_to_pass_through: ratio })
 }
 
-impl FmuStepBench {
-    pub fn table(&self) -> String {
+impl Report for FmuStepBench {
+    fn table(&self) -> String {
         let mut out = format!("{:<42} {:>10} {:>14} {:>16}\n", "loop", "steps", "ns/step", "ns/doStep");
         for t in &self.timings {
             out.push_str(&format!(
@@ -143,8 +147,8 @@ pub struct RtfBench {
     pub runs: Vec<RealTime>,
 }
 
-impl RtfBench {
-    pub fn table(&self) -> String {
+impl Report for RtfBench {
+    fn table(&self) -> String {
         let mut out = format!("{:<58} {:>10} {:>9} {:>8} {:>10}\n", "run", "sim_s", "wall_s", "RTF", "us/step");
         for r in &self.runs {
             out.push_str(&format!(
@@ -170,24 +174,35 @@ fn best_of<F: FnMut() -> Result<(), CommandError>>(rounds: usize, mut f: F) -> R
 /// `rounds`.
 fn balance_rtf(
     name: &str,
-    scenario: &crate::scenario::Scenario,
-    variant: &crate::scenario::Variant,
+    seed: u64,
+    experiment: &BalanceExperiment,
+    variant: &Variant,
     rounds: usize,
 ) -> Result<RealTime, CommandError> {
+    let trial = BalanceTrial { experiment, variant, trial: Trial::new(seed, 0) };
     let wall = best_of(rounds, || {
-        let c = BalanceController::new(variant.controller).map_err(|e| CommandError::Run(e.to_string()))?;
-        let mut c = crate::cosim::InProcessUnit::new(c, variant.plant.link_length_m);
-        crate::cosim::run_trial(scenario, variant, scenario.seed, 0, &mut c, None)
-            .map_err(|e| CommandError::Run(e.to_string()))?;
+        let c = BalanceController::new(&variant.controller_params()).map_err(|e| CommandError::because(name, e))?;
+        run_trial(&trial, &mut InProcessUnit(c), None).map_err(|e| CommandError::because(name, e))?;
         Ok(())
     })?;
+    let duration = experiment.duration_s;
     Ok(RealTime {
         name: name.into(),
-        simulated_s: scenario.duration_s,
+        simulated_s: duration,
         wall_s: wall,
-        real_time_factor: scenario.duration_s / wall,
-        us_per_physics_step: wall / (scenario.duration_s / variant.plant.dt_s) * 1e6,
+        real_time_factor: duration / wall,
+        us_per_physics_step: wall / (duration / variant.dt_s()) * 1e6,
     })
+}
+
+/// The balance experiment of the scenario `file` and its variant `name`.
+fn balance_variant(dir: &Path, file: &str, name: &str) -> Result<(u64, BalanceExperiment, Variant), CommandError> {
+    let s = crate::scenario::load(&dir.join(file))?;
+    let Experiment::Balance(b) = s.experiment else {
+        return Err(CommandError::Usage(format!("{file} is not a balance scenario")));
+    };
+    let v = b.variants.get(name).ok_or_else(|| CommandError::Usage(format!("{file} has no variant `{name}`")))?.clone();
+    Ok((s.seed, b, v))
 }
 
 /// Real-time factors of one `bear_balance` trial (100 s at 1 ms, the KF
@@ -195,35 +210,32 @@ fn balance_rtf(
 /// loop on the analytic nonlinear plant at the same 1 ms step (the peer:
 /// everything but the physics engine).
 pub fn rtf(scenarios_dir: &Path, rounds: usize) -> Result<RtfBench, CommandError> {
-    use crate::cosim::run_rig;
-    use crate::scenario::{self, Truth};
-    let bear = scenario::load(&scenarios_dir.join("bear_balance.toml"))?;
-    let v =
-        bear.variant("rapier_kf").ok_or_else(|| CommandError::Usage("bear_balance has no rapier_kf".into()))?.clone();
+    let (seed, bear, v) = balance_variant(scenarios_dir, "bear_balance.toml", "rapier_kf")?;
     let mut analytic = v.clone();
-    analytic.truth = Truth::Nonlinear;
-    analytic.bear = None;
-    let struck = scenario::load(&scenarios_dir.join("bear_impact.toml"))?;
-    let imu_kf = struck.variant("imu_kf").ok_or_else(|| CommandError::Usage("bear_impact has no imu_kf".into()))?;
+    analytic.truth = Truth::Nonlinear(*v.truth.pendulum());
+    let (struck_seed, struck, imu_kf) = balance_variant(scenarios_dir, "bear_impact.toml", "imu_kf")?;
     let mut runs = vec![
-        balance_rtf("bear_balance rapier_kf (Rapier BEAR, 1 ms)", &bear, &v, rounds)?,
-        balance_rtf("peer: the same loop on the analytic pendulum (1 ms)", &bear, &analytic, rounds)?,
+        balance_rtf("bear_balance rapier_kf (Rapier BEAR, 1 ms)", seed, &bear, &v, rounds)?,
+        balance_rtf("peer: the same loop on the analytic pendulum (1 ms)", seed, &bear, &analytic, rounds)?,
         // The BEAR measuring itself with its body IMU: the strapdown and the
         // error model every step on top of the physics.
-        balance_rtf("bear_impact imu_kf (Rapier BEAR + body IMU, 1 ms)", &struck, imu_kf, rounds)?,
+        balance_rtf("bear_impact imu_kf (Rapier BEAR + body IMU, 1 ms)", struck_seed, &struck, &imu_kf, rounds)?,
     ];
-    let impact = scenario::load(&scenarios_dir.join("impact_at_0deg.toml"))?;
-    let rig = impact.rig.as_ref().expect("a rig scenario");
+    let impact = crate::scenario::load(&scenarios_dir.join("impact_at_0deg.toml"))?;
+    let Experiment::PendulumRig(rig) = &impact.experiment else {
+        return Err(CommandError::Usage("impact_at_0deg.toml is not a pendulum_rig scenario".into()));
+    };
     let wall = best_of(rounds, || {
-        run_rig(rig, impact.duration_s, impact.seed, None).map_err(|e| CommandError::Run(e.to_string()))?;
+        cosim::experiments::rig::run(rig, Trial::new(impact.seed, 0), None)
+            .map_err(|e| CommandError::because("impact_at_0deg", e))?;
         Ok(())
     })?;
     runs.push(RealTime {
         name: "impact_at_0deg (Rapier rig, 1 ms)".into(),
-        simulated_s: impact.duration_s,
+        simulated_s: rig.duration_s,
         wall_s: wall,
-        real_time_factor: impact.duration_s / wall,
-        us_per_physics_step: wall / (impact.duration_s / rig.params.dt_s) * 1e6,
+        real_time_factor: rig.duration_s / wall,
+        us_per_physics_step: wall / (rig.duration_s / rig.params.dt_s) * 1e6,
     });
     Ok(RtfBench { runs })
 }
@@ -242,7 +254,7 @@ pub fn imu(hours: f64, rate_hz: f64) -> Result<RtfBench, CommandError> {
         let e = preset.errors();
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let (mut g, mut a) = (e.gyro.start(&mut rng), e.accel.start(&mut rng));
-        let gravity = [0.0, 0.0, 9.80665];
+        let gravity = [0.0, 0.0, models::STANDARD_GRAVITY_M_PER_S2];
         let t0 = Instant::now();
         let mut sum = 0.0;
         for k in 0..n {
@@ -286,8 +298,8 @@ pub struct AllanBench {
     pub same_taus: bool,
 }
 
-impl AllanBench {
-    pub fn table(&self) -> String {
+impl Report for AllanBench {
+    fn table(&self) -> String {
         format!(
             "overlapping ADEV at octave taus, {} samples at {} Hz, {} rounds\n\
              {:<44} {:>10} {:>10}\n{:<44} {:>10.4} {:>10.4}\n{:<44} {:>10.4} {:>10.4}\n\
@@ -329,7 +341,7 @@ pub fn allan(samples: usize, rounds: usize, python: &Path) -> Result<AllanBench,
     let mut rng = ChaCha8Rng::seed_from_u64(2008);
     let mut g = e.gyro.start(&mut rng);
     let y: Vec<f64> = (0..samples)
-        .map(|k| e.gyro.sample(&mut g, [0.0; 3], [0.0, 0.0, 9.80665], k as f64 * dt, dt, &mut rng)[0].to_degrees())
+        .map(|k| e.gyro.sample(&mut g, [0.0; 3], [0.0, 0.0, models::STANDARD_GRAVITY_M_PER_S2], k as f64 * dt, dt, &mut rng)[0].to_degrees())
         .collect();
     let mut times = Vec::with_capacity(rounds);
     let mut curve = allan::oadev(&y, rate_hz);
@@ -345,7 +357,7 @@ pub fn allan(samples: usize, rounds: usize, python: &Path) -> Result<AllanBench,
     })?;
     let series = std::env::temp_dir().join(format!("testbed-bench-allan-{}.f64", std::process::id()));
     let bytes: Vec<u8> = y.iter().flat_map(|v| v.to_le_bytes()).collect();
-    std::fs::write(&series, bytes).map_err(|e| CommandError::Run(format!("cannot write {}: {e}", series.display())))?;
+    std::fs::write(&series, bytes).map_err(|e| CommandError::run(format!("cannot write {}: {e}", series.display())))?;
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../bench/peers/allantools_oadev.py");
     let out = std::process::Command::new(python)
         .arg(&script)
@@ -355,17 +367,17 @@ pub fn allan(samples: usize, rounds: usize, python: &Path) -> Result<AllanBench,
         .output();
     let _ = std::fs::remove_file(&series);
     let out = out.map_err(|e| {
-        CommandError::Run(format!("cannot run the peer with {}: {e}; run bin/setup to create .venv", python.display()))
+        CommandError::run(format!("cannot run the peer with {}: {e}; run bin/setup to create .venv", python.display()))
     })?;
     if !out.status.success() {
-        return Err(CommandError::Run(format!(
+        return Err(CommandError::run(format!(
             "the peer {} failed: {}; run bin/setup to install allantools",
             script.display(),
             String::from_utf8_lossy(&out.stderr).trim()
         )));
     }
     let peer: serde_json::Value = serde_json::from_slice(&out.stdout)
-        .map_err(|e| CommandError::Run(format!("the peer printed no JSON ({e})")))?;
+        .map_err(|e| CommandError::run(format!("the peer printed no JSON ({e})")))?;
     let list = |k: &str| -> Vec<f64> {
         peer[k].as_array().map(|a| a.iter().filter_map(|v| v.as_f64()).collect()).unwrap_or_default()
     };

@@ -327,7 +327,7 @@ pub fn characterize(args: &CharacterizeArgs) -> Result<CharacterizeReport, Comma
     let dir = out_dir(args)?;
     fresh_dir(&dir, args.report.overwrite)?;
     let title = report.inputs.iter().map(|i| run_name(&i.path)).collect::<Vec<_>>().join(", ");
-    let fail = |p: &Path, e: String| CommandError::Run(format!("cannot draw {}: {e}", p.display()));
+    let fail = |p: &Path, e: String| CommandError::run(format!("cannot draw {}: {e}", p.display()));
     if let Some(s) = &report.static_result {
         let pooled: Vec<StepRow> =
             report.inputs.iter().filter(|i| i.static_result.is_some()).flat_map(|i| i.steps.iter().cloned()).collect();
@@ -343,7 +343,7 @@ pub fn characterize(args: &CharacterizeArgs) -> Result<CharacterizeReport, Comma
     let json_path = dir.join("characterize.json");
     report.files.insert(0, json_path.display().to_string());
     std::fs::write(&json_path, serde_json::to_string_pretty(&report).expect("report serialises") + "\n")
-        .map_err(|e| CommandError::Run(format!("cannot write {}: {e}", json_path.display())))?;
+        .map_err(|e| CommandError::run(format!("cannot write {}: {e}", json_path.display())))?;
     Ok(report)
 }
 
@@ -359,11 +359,5 @@ fn run_name(csv: &str) -> String {
 }
 
 pub fn execute(args: &CharacterizeArgs) -> Result<(), CommandError> {
-    let report = characterize(args)?;
-    if args.report.json {
-        println!("{}", serde_json::to_string_pretty(&report).expect("report serialises"));
-    } else {
-        print!("{}", report.table());
-    }
-    Ok(())
+    crate::output::emit(&characterize(args)?, args.report.json)
 }

@@ -1,6 +1,14 @@
-//! `testbed check`: validate a scenario without running it.
+//! `testbed check`: validate a scenario without running it, and say what it
+//! would run.
 
 use std::path::Path;
+
+use controllers::{ParamEnum, RaisedWindow};
+use cosim::Experiment;
+use cosim::experiments::balance::BalanceExperiment;
+use cosim::experiments::emulation::EmulationExperiment;
+use cosim::experiments::rig::RigExperiment;
+use models::sensors::imu::MountOrientation;
 
 use super::CommandError;
 use crate::scenario::{self, Scenario};
@@ -11,62 +19,92 @@ pub fn check(path: &Path) -> Result<Scenario, CommandError> {
 
 /// A short description of what the scenario would run.
 pub fn describe(s: &Scenario) -> String {
-    if let Some(rig) = &s.rig {
-        let mut out = format!(
-            "{}: ok — pendulum rig, {} s at dt = {} s, {} event(s), encoder every {} s{}\n",
-            s.path.display(),
-            s.duration_s,
-            rig.params.dt_s,
-            rig.events.len(),
-            rig.encoder_sample_period_s,
-            rig.imu.map_or(String::new(), |i| format!(
-                ", IMU {} on the {} every {} s",
-                i.preset.name(),
-                i.body,
-                i.config.sample_period_s
-            )),
-        );
-        for e in &rig.events {
-            out.push_str(&format!("  t = {:>8.3} s  {:?}\n", e.t_s, e.action));
-        }
-        return out;
+    let head = format!("{}: ok — {}", s.path.display(), s.experiment.kind_name());
+    match &s.experiment {
+        Experiment::Balance(b) => balance(&head, s, b),
+        Experiment::PendulumRig(r) => rig(&head, r),
+        Experiment::ImuEmulation(e) => emulation(&head, s, e),
     }
+}
+
+fn balance(head: &str, s: &Scenario, b: &BalanceExperiment) -> String {
+    let variants = b.variants.as_slice();
     let mut out = format!(
-        "{}: ok — {} variant(s), {} s at dt = {} s, {} trial(s) for compare, seed {}\n",
-        s.path.display(),
-        s.variants.len(),
-        s.duration_s,
-        s.variants.first().map_or(0.0, |v| v.plant.dt_s),
-        s.trials,
+        "{head}, {} variant(s), {} s, {} trial(s) for compare, seed {}\n",
+        variants.len(),
+        b.duration_s,
+        b.trials,
         s.seed
     );
-    for v in &s.variants {
-        let measurement = match v.measurement.imu() {
+    for v in variants {
+        let c = &v.controller;
+        let measurement = match v.truth.body_imu() {
             Some(i) => format!(
                 "IMU {} on the {} every {} s{} + odometry",
                 i.preset.name(),
-                i.body,
+                i.body.name(),
                 i.config.sample_period_s,
-                i.config
-                    .shock
-                    .map_or(String::new(), |m| format!(" (shock model {} °/(m/s))", m.offset_deg_per_m_per_s))
+                i.config.shock.map_or(String::new(), |m| format!(" (shock model {} °/(m/s))", m.offset_deg_per_m_per_s))
             ),
             None => "direct states".to_string(),
         };
-        let raised = v.controller.estimator.raised_r.map_or(String::new(), |w| match w.trigger {
-            None => format!(", R raised over [{}, {}) s", w.from_s, w.until_s),
-            Some(t) => format!(
+        let raised = match c.raised_window {
+            RaisedWindow::None => String::new(),
+            RaisedWindow::Scheduled => format!(", R raised over [{}, {}) s", c.raised_r_from_s, c.raised_r_until_s),
+            RaisedWindow::NisTriggered => format!(
                 ", R raised {} s after NIS > {} for {} s (armed over [{}, {}) s)",
-                t.delay_s, t.nis_threshold, t.hold_s, w.from_s, w.until_s
+                c.raised_r_delay_s, c.raised_r_nis_threshold, c.raised_r_hold_s, c.raised_r_from_s, c.raised_r_until_s
             ),
-        });
+        };
         out.push_str(&format!(
-            "  {:<28} truth {:<9} estimator {:<15} velocity {:<12} {measurement}{raised}\n",
+            "  {:<28} truth {:<9} dt {:<6} estimator {:<15} velocity {:<12} {measurement}{raised}\n",
             v.name,
             v.truth.name(),
-            v.controller.estimator.kind.name(),
+            format!("{} s", v.dt_s()),
+            c.estimator.name(),
             if v.sensor.measure_velocity { "measured" } else { "not measured" }
         ));
     }
     out
+}
+
+fn rig(head: &str, r: &RigExperiment) -> String {
+    let mut out = format!(
+        "{head} (pendulum rig), {} s at dt = {} s, {} event(s), encoder every {} s{}\n",
+        r.duration_s,
+        r.params.dt_s,
+        r.events.len(),
+        r.encoder_sample_period_s,
+        r.imu.map_or(String::new(), |i| format!(
+            ", IMU {} on the {} every {} s",
+            i.preset.name(),
+            i.body.name(),
+            i.config.sample_period_s
+        )),
+    );
+    for e in &r.events {
+        out.push_str(&format!("  t = {:>8.3} s  {:?}\n", e.t_s, e.action));
+    }
+    out
+}
+
+fn emulation(head: &str, s: &Scenario, e: &EmulationExperiment) -> String {
+    let h = e.imu.config.sample_period_s;
+    let attitude = match e.attitude {
+        MountOrientation::Euler { roll_rad, pitch_rad, yaw_rad } => format!(
+            "roll {}°, pitch {}°, yaw {}°",
+            roll_rad.to_degrees(),
+            pitch_rad.to_degrees(),
+            yaw_rad.to_degrees()
+        ),
+        other => format!("{other:?}"),
+    };
+    format!(
+        "{head}, {} s of a {} IMU at {} Hz ({} samples), the platform static at {attitude}, seed {}\n",
+        e.duration_s,
+        e.imu.preset.name(),
+        1.0 / h,
+        (e.duration_s / h).round() as u64 + 1,
+        s.seed
+    )
 }

@@ -1,8 +1,12 @@
-//! `testbed compare`: every variant × seeded trials, with the seed's figure
-//! beside each row.
+//! `testbed compare`: every variant × seeded trials, with the source paper's
+//! figure beside each row.
+
+use cosim::Experiment;
+use cosim::Trial;
+use cosim::experiments::balance::{BalanceTrial, run_trial};
+use controllers::ParamEnum;
 
 use super::{CommandError, Controllers};
-use crate::cosim::run_trial;
 use crate::progress;
 use crate::report::{CompareReport, CompareRow};
 use crate::scenario::Scenario;
@@ -19,26 +23,32 @@ pub struct CompareOptions {
 }
 
 pub fn compare(scenario: &Scenario, opts: &CompareOptions) -> Result<CompareReport, CommandError> {
-    if scenario.rig.is_some() {
-        return Err(CommandError::Usage(format!(
-            "{}: compare runs balance scenarios over seeded trials; run a pendulum_rig scenario with `testbed run`",
-            scenario.path.display()
-        )));
-    }
-    let trials = opts.trials.unwrap_or(scenario.trials);
+    let b = match &scenario.experiment {
+        Experiment::Balance(b) => b,
+        other => {
+            return Err(CommandError::Usage(format!(
+                "{}: compare runs balance experiments over seeded trials; this is a {} scenario: run it with `testbed run`",
+                scenario.path.display(),
+                other.kind_name()
+            )));
+        }
+    };
+    let trials = opts.trials.unwrap_or(b.trials);
     if !(1..=100_000).contains(&trials) {
         return Err(CommandError::Usage(format!("--trials {trials} is out of range; allowed: 1 ..= 100000")));
     }
     let seed = opts.seed.unwrap_or(scenario.seed);
-    let mut controllers = Controllers::new(opts.controller_fmu.clone());
-    let bar = progress::bar(scenario.variants.len() as u64 * trials as u64, "compare", opts.json);
+    let mut units = Controllers::new(opts.controller_fmu.clone());
+    let variants = b.variants.as_slice();
+    let bar = progress::bar(variants.len() as u64 * trials as u64, "compare", opts.json);
     let mut rows = Vec::new();
-    for v in &scenario.variants {
+    for v in variants {
         let mut per_trial = Vec::with_capacity(trials as usize);
-        for trial in 0..trials as u64 {
-            let mut controller = controllers.make(v, trial)?;
-            let r = run_trial(scenario, v, seed, trial, controller.as_mut(), None)
-                .map_err(|e| CommandError::Run(format!("variant `{}`, trial {trial}: {e}", v.name)))?;
+        for index in 0..trials as u64 {
+            let mut controller = units.make(v, index)?;
+            let trial = BalanceTrial { experiment: b, variant: v, trial: Trial::new(seed, index) };
+            let r = run_trial(&trial, controller.as_mut(), None)
+                .map_err(|e| CommandError::because(format!("variant `{}`, trial {index}", v.name), e))?;
             per_trial.push(r.rms_m);
             bar.inc(1);
         }
@@ -46,15 +56,15 @@ pub fn compare(scenario: &Scenario, opts: &CompareOptions) -> Result<CompareRepo
         rows.push(CompareRow {
             variant: v.name.clone(),
             truth: v.truth.name(),
-            estimator: v.controller.estimator.kind.name(),
+            estimator: v.controller.estimator.name(),
             measure_velocity: v.sensor.measure_velocity,
             rms_m: (!ok.is_empty()).then(|| ok.iter().sum::<f64>() / ok.len() as f64),
             fell_trials: (per_trial.len() - ok.len()) as u32,
             rms_m_per_trial: per_trial,
-            seed_rms_m: v.seed_rms_m,
-            controller_fmu: controllers.fmu_of(v).map(|p| p.display().to_string()),
+            paper_rms_m: v.paper_rms_m,
+            controller_fmu: units.fmu_of(v).map(|p| p.display().to_string()),
         });
     }
     bar.finish_and_clear();
-    Ok(CompareReport { scenario: scenario.name.clone(), seed, trials, rms_window_s: scenario.rms_window_s, rows })
+    Ok(CompareReport { scenario: scenario.name.clone(), seed, trials, rms_window_s: b.rms_window_s, rows })
 }

@@ -2,30 +2,28 @@
 
 use std::path::Path;
 
-use controllers::StateMeasurement;
+use controllers::{ControllerParams, StateMeasurement};
+use cosim::unit::fmu::{ControllerFmu, FmuUnit};
+use cosim::{ControllerUnit, Experiment, Trial};
+use cosim::experiments::balance::{BalanceTrial, run_trial};
 use serde::Serialize;
 
 use super::{CommandError, Controllers};
-use crate::cosim::{ControllerFmu, ControllerUnit, FmuUnit, run_trial};
+use crate::output::Report;
 use crate::packaging::{self, FmuKind};
 use crate::scenario;
 
 pub fn build(kind: FmuKind, release: bool) -> Result<std::path::PathBuf, CommandError> {
-    let path = packaging::build(kind, release).map_err(CommandError::Run)?;
+    let path = packaging::build(kind, release).map_err(CommandError::run)?;
     if kind == FmuKind::BalanceController {
         // The XML came from this binary, the library from the fresh build: a
         // stale testbed would pack a GUID the library refuses.
-        let fmu = ControllerFmu::load(&path).map_err(|e| CommandError::Run(e.to_string()))?;
-        fmu.instantiate(
-            "build_check",
-            &controllers::BalanceControllerConfig::default(),
-            1.0,
-            ::fmu::balance::MeasurementMode::DirectStates,
-        )
-        .map_err(|e| {
-            CommandError::Run(format!(
-                "the packed FMU does not instantiate ({e}); rebuild the testbed (bin/testbed rebuilds it) and retry"
-            ))
+        let fmu = ControllerFmu::load(&path).map_err(|e| CommandError::because("the packed FMU does not load", e))?;
+        fmu.instantiate("build_check", &ControllerParams::default()).map_err(|e| {
+            CommandError::because(
+                "the packed FMU does not instantiate; rebuild the testbed (bin/testbed rebuilds it) and retry",
+                e,
+            )
         })?;
     }
     Ok(path)
@@ -46,8 +44,8 @@ pub struct FmuCheck {
     pub checks: Vec<CheckLine>,
 }
 
-impl FmuCheck {
-    pub fn table(&self) -> String {
+impl Report for FmuCheck {
+    fn table(&self) -> String {
         let mut out = format!("{}\n", self.fmu);
         for c in &self.checks {
             out.push_str(&format!("  {} {:<24} {}\n", if c.passed { "pass" } else { "FAIL" }, c.check, c.detail));
@@ -57,7 +55,7 @@ impl FmuCheck {
     }
 }
 
-/// A short closed loop: the seed's nonlinear pendulum with the KF, 20 s.
+/// A short closed loop: the paper's nonlinear pendulum with the KF, 20 s.
 const LOOP: &str = "name = \"fmu_check\"\nduration_s = 20.0\ntrials = 1\nseed = 1\n";
 
 /// Loads `path` through FMI import and exercises it: a closed loop against
@@ -82,12 +80,14 @@ pub fn check(path: &Path) -> Result<FmuCheck, CommandError> {
     };
 
     let s = scenario::parse(Path::new("<fmu check>"), LOOP).map_err(CommandError::Scenario)?;
-    let v = &s.variants[0];
+    let Experiment::Balance(b) = &s.experiment else { unreachable!("LOOP is a balance scenario") };
+    let v = &b.variants.as_slice()[0];
+    let trial = BalanceTrial { experiment: b, variant: v, trial: Trial::new(s.seed, 0) };
     let closed_loop = (|| -> Result<String, String> {
-        let mut in_process = Controllers::new(None).make(v, 0).map_err(|e| e.to_string())?;
-        let mut via_fmu = Controllers::new(Some(path.to_path_buf())).make(v, 0).map_err(|e| e.to_string())?;
-        let a = run_trial(&s, v, s.seed, 0, in_process.as_mut(), None).map_err(|e| e.to_string())?;
-        let b = run_trial(&s, v, s.seed, 0, via_fmu.as_mut(), None).map_err(|e| format!("through the FMU: {e}"))?;
+        let mut in_process = Controllers::new(None).make(v, 0).map_err(|e| e.chain())?;
+        let mut via_fmu = Controllers::new(Some(path.to_path_buf())).make(v, 0).map_err(|e| e.chain())?;
+        let a = run_trial(&trial, in_process.as_mut(), None).map_err(|e| e.to_string())?;
+        let b = run_trial(&trial, via_fmu.as_mut(), None).map_err(|e| format!("through the FMU: {e}"))?;
         match (a.rms_m, b.rms_m) {
             (Some(x), Some(y)) if x == y => {
                 Ok(format!("20 s nonlinear KF loop balanced, RMS {y:.4e} m, identical to in process"))
@@ -98,10 +98,8 @@ pub fn check(path: &Path) -> Result<FmuCheck, CommandError> {
     line("closed loop", closed_loop);
 
     let round_trip = (|| -> Result<String, String> {
-        let cfg = controllers::BalanceControllerConfig::default();
-        let mut unit = fmu
-            .instantiate("check_state", &cfg, 1.0, ::fmu::balance::MeasurementMode::DirectStates)
-            .map_err(|e| e.to_string())?;
+        let cfg = ControllerParams::default();
+        let mut unit = fmu.instantiate("check_state", &cfg).map_err(|e| e.to_string())?;
         let run = |u: &mut FmuUnit, from: usize, n: usize| -> Result<Vec<f64>, String> {
             let mut trace = Vec::new();
             for k in from..from + n {
@@ -123,9 +121,7 @@ pub fn check(path: &Path) -> Result<FmuCheck, CommandError> {
             return Err("get/set FMU state: stepping again from a restored state gave other outputs".into());
         }
         let bytes = unit.serialize_state(&state).map_err(|e| e.to_string())?;
-        let mut fresh = fmu
-            .instantiate("check_restore", &cfg, 1.0, ::fmu::balance::MeasurementMode::DirectStates)
-            .map_err(|e| e.to_string())?;
+        let mut fresh = fmu.instantiate("check_restore", &cfg).map_err(|e| e.to_string())?;
         let restored = fresh.deserialize_state(&bytes).map_err(|e| e.to_string())?;
         fresh.restore_state(&restored).map_err(|e| e.to_string())?;
         let third = run(&mut fresh, 250, 100)?;
@@ -137,14 +133,7 @@ pub fn check(path: &Path) -> Result<FmuCheck, CommandError> {
     line("FMU state", round_trip);
 
     let refusal = (|| -> Result<String, String> {
-        let mut unit = fmu
-            .instantiate(
-                "check_refusal",
-                &controllers::BalanceControllerConfig::default(),
-                1.0,
-                ::fmu::balance::MeasurementMode::DirectStates,
-            )
-            .map_err(|e| e.to_string())?;
+        let mut unit = fmu.instantiate("check_refusal", &ControllerParams::default()).map_err(|e| e.to_string())?;
         match unit.do_step(0.0, 0.0) {
             Err(e) => Ok(format!("doStep with h = 0 refused: {e}")),
             Ok(()) => Err("doStep with h = 0 was accepted".into()),

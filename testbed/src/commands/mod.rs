@@ -1,4 +1,5 @@
-//! The subcommands, as library functions the CLI and the tests share.
+//! The subcommands, as library functions the CLI and the tests share. Each
+//! matches the scenario's experiment once, and runs it or refuses it.
 
 pub mod allan;
 pub mod bench;
@@ -11,9 +12,12 @@ pub mod run;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use crate::cosim::{ControllerFmu, ControllerUnit, InProcessUnit};
-use crate::scenario::{ScenarioError, Variant};
-use ::fmu::balance::MeasurementMode;
+use controllers::BalanceController;
+use cosim::experiments::balance::Variant;
+use cosim::unit::fmu::ControllerFmu;
+use cosim::{ControllerUnit, InProcessUnit};
+
+pub use crate::error::CommandError;
 
 /// How an analysis (`allan`, `characterize`) reads time and writes its
 /// report.
@@ -32,19 +36,6 @@ pub struct ReportArgs {
     /// Print the report as JSON on stdout instead of the table.
     #[arg(long)]
     pub json: bool,
-}
-
-/// Why a command failed, and so which exit code it gets.
-#[derive(Debug, thiserror::Error)]
-pub enum CommandError {
-    /// Bad input from the user: exit code 2, nothing run.
-    #[error("{0}")]
-    Scenario(#[from] ScenarioError),
-    #[error("{0}")]
-    Usage(String),
-    /// The run itself failed: exit code 1.
-    #[error("{0}")]
-    Run(String),
 }
 
 /// Makes `dir` an empty output folder. An existing non-empty folder is never
@@ -71,26 +62,9 @@ pub(crate) fn fresh_dir(
                 dir.display()
             )));
         }
-        std::fs::remove_dir_all(dir).map_err(|e| CommandError::Run(format!("cannot clear {}: {e}", dir.display())))?;
+        std::fs::remove_dir_all(dir).map_err(|e| CommandError::because(format!("cannot clear {}", dir.display()), e))?;
     }
-    std::fs::create_dir_all(dir).map_err(|e| CommandError::Run(format!("cannot create {}: {e}", dir.display())))
-}
-
-impl CommandError {
-    pub fn exit_code(&self) -> i32 {
-        match self {
-            CommandError::Scenario(_) | CommandError::Usage(_) => 2,
-            CommandError::Run(_) => 1,
-        }
-    }
-}
-
-/// The FMU's `measurement_mode` for a variant's measurement.
-pub fn measurement_mode(v: &Variant) -> MeasurementMode {
-    match v.measurement {
-        crate::scenario::Measurement::DirectStates => MeasurementMode::DirectStates,
-        crate::scenario::Measurement::ImuOdometry(_) => MeasurementMode::ImuOdometry,
-    }
+    std::fs::create_dir_all(dir).map_err(|e| CommandError::because(format!("cannot create {}", dir.display()), e))
 }
 
 /// Makes the controller each variant runs with: in process, or from an FMU
@@ -112,10 +86,11 @@ impl Controllers {
     }
 
     pub fn make(&mut self, v: &Variant, trial: u64) -> Result<Box<dyn ControllerUnit>, CommandError> {
-        let fail = |e: String| CommandError::Run(format!("variant `{}`: {e}", v.name));
+        let params = v.controller_params();
         let Some(path) = self.override_fmu.clone().or_else(|| v.controller_fmu.clone()) else {
-            let unit = controllers::BalanceController::new(v.controller).map_err(|e| fail(e.to_string()))?;
-            return Ok(Box::new(InProcessUnit::new(unit, v.plant.link_length_m)));
+            let unit = BalanceController::new(&params)
+                .map_err(|e| CommandError::because(format!("variant `{}`", v.name), e))?;
+            return Ok(Box::new(InProcessUnit(unit)));
         };
         if !self.loaded.contains_key(&path) {
             let fmu = ControllerFmu::load(&path).map_err(|e| CommandError::Usage(e.to_string()))?;
@@ -123,8 +98,8 @@ impl Controllers {
         }
         let name = format!("{}_{trial}", v.name);
         let unit = self.loaded[&path]
-            .instantiate(&name, &v.controller, v.plant.link_length_m, measurement_mode(v))
-            .map_err(|e| fail(e.to_string()))?;
+            .instantiate(&name, &params)
+            .map_err(|e| CommandError::because(format!("variant `{}`", v.name), e))?;
         Ok(Box::new(unit))
     }
 }

@@ -1,13 +1,21 @@
-//! `testbed run`: one trial of each variant (or of the one named), each
-//! recorded into a folder of its own.
+//! `testbed run`: one recorded run of the scenario's experiment: a trial of
+//! each balance variant (or of the one named), a rig schedule, or an IMU
+//! emulation.
 
 use std::path::{Path, PathBuf};
 
+use cosim::Experiment;
+use cosim::Trial;
+use cosim::experiments::balance::{BalanceExperiment, BalanceTrial, run_trial};
+use cosim::experiments::emulation::{self, EmulationExperiment};
+use cosim::experiments::rig::{self, RigExperiment};
+use serde::Serialize;
+
 use super::{CommandError, Controllers};
-use crate::cosim::{RigRecorder, run_rig, run_trial};
+use crate::output::Report;
 use crate::progress;
-use crate::record::Recorder;
-use crate::report::{EmulationSummary, GivenAxis, RigSummary, RunSummary, plot};
+use crate::report::plot::{self, PlotSeries};
+use crate::report::{EmulationSummary, GivenAxis, RigSummary, RunSummary, run_table};
 use crate::scenario::Scenario;
 
 #[derive(Debug, Clone)]
@@ -38,6 +46,85 @@ impl Default for RunOptions {
     }
 }
 
+/// What `testbed run` produced.
+#[derive(Debug, Clone, Serialize)]
+#[serde(untagged)]
+pub enum RunReport {
+    Balance(BalanceRuns),
+    Rig(RigSummary),
+    Emulation(EmulationSummary),
+}
+
+/// The runs of a balance scenario: `{"scenario", "runs": [...]}` when it
+/// declares variants, the one summary itself when it does not.
+#[derive(Debug, Clone)]
+pub struct BalanceRuns {
+    pub scenario: String,
+    pub declared_variants: bool,
+    pub runs: Vec<RunSummary>,
+}
+
+impl Serialize for BalanceRuns {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        #[derive(Serialize)]
+        struct Many<'a> {
+            scenario: &'a str,
+            runs: &'a [RunSummary],
+        }
+        match (self.declared_variants, self.runs.as_slice()) {
+            (false, [one]) => one.serialize(s),
+            _ => Many { scenario: &self.scenario, runs: &self.runs }.serialize(s),
+        }
+    }
+}
+
+impl Report for RunReport {
+    fn table(&self) -> String {
+        match self {
+            RunReport::Balance(b) => run_table(&b.runs),
+            RunReport::Rig(r) => r.table(),
+            RunReport::Emulation(e) => e.table(),
+        }
+    }
+}
+
+/// Runs the scenario's experiment.
+pub fn execute(s: &Scenario, opts: &RunOptions) -> Result<RunReport, CommandError> {
+    match &s.experiment {
+        Experiment::Balance(b) => Ok(RunReport::Balance(BalanceRuns {
+            scenario: s.name.clone(),
+            declared_variants: matches!(b.variants, cosim::experiments::balance::Variants::Declared(_)),
+            runs: balance(s, b, opts)?,
+        })),
+        Experiment::PendulumRig(r) => pendulum_rig(s, r, opts).map(RunReport::Rig),
+        Experiment::ImuEmulation(e) => imu_emulation(s, e, opts).map(RunReport::Emulation),
+    }
+}
+
+/// [`execute`] on a balance scenario.
+pub fn run(s: &Scenario, opts: &RunOptions) -> Result<Vec<RunSummary>, CommandError> {
+    match &s.experiment {
+        Experiment::Balance(b) => balance(s, b, opts),
+        other => Err(CommandError::Usage(format!("{}: a {} scenario, not a balance one", s.path.display(), other.kind_name()))),
+    }
+}
+
+/// [`execute`] on a pendulum-rig scenario.
+pub fn run_rig_scenario(s: &Scenario, opts: &RunOptions) -> Result<RigSummary, CommandError> {
+    match &s.experiment {
+        Experiment::PendulumRig(r) => pendulum_rig(s, r, opts),
+        other => Err(CommandError::Usage(format!("{}: a {} scenario, not a pendulum_rig one", s.path.display(), other.kind_name()))),
+    }
+}
+
+/// [`execute`] on an IMU-emulation scenario.
+pub fn run_emulation_scenario(s: &Scenario, opts: &RunOptions) -> Result<EmulationSummary, CommandError> {
+    match &s.experiment {
+        Experiment::ImuEmulation(e) => imu_emulation(s, e, opts),
+        other => Err(CommandError::Usage(format!("{}: a {} scenario, not an imu_emulation one", s.path.display(), other.kind_name()))),
+    }
+}
+
 /// Whether `dir` holds a run this tool wrote: a `summary.json` in it or in
 /// one of its variant folders.
 fn is_run_folder(dir: &Path) -> bool {
@@ -57,7 +144,7 @@ fn fresh_dir(dir: &Path, overwrite: bool) -> Result<(), CommandError> {
 /// The fresh run folder of an experiment without variants or controller
 /// (`kind`: "a pendulum_rig", "an imu_emulation"), refusing the options
 /// that need them.
-fn single_run_dir(scenario: &Scenario, opts: &RunOptions, kind: &str) -> Result<std::path::PathBuf, CommandError> {
+fn single_run_dir(scenario: &Scenario, opts: &RunOptions, kind: &str) -> Result<PathBuf, CommandError> {
     if opts.variant.is_some() || opts.controller_fmu.is_some() {
         return Err(CommandError::Usage(format!(
             "{}: {kind} scenario has no variants and no controller; drop --variant and --controller-fmu",
@@ -69,72 +156,74 @@ fn single_run_dir(scenario: &Scenario, opts: &RunOptions, kind: &str) -> Result<
     Ok(dir)
 }
 
-pub fn run_rig_scenario(scenario: &Scenario, opts: &RunOptions) -> Result<RigSummary, CommandError> {
-    let rig = scenario.rig.as_ref().ok_or_else(|| CommandError::Usage("not a pendulum_rig scenario".into()))?;
+fn write_summary(dir: &Path, summary: &impl Serialize) -> Result<(), CommandError> {
+    let path = dir.join("summary.json");
+    std::fs::write(&path, serde_json::to_string_pretty(summary).expect("summary serialises") + "\n")
+        .map_err(|e| CommandError::because(format!("cannot write {}", path.display()), e))
+}
+
+/// A run that stopped: the cause, and where the recording so far is.
+fn stopped(what: &str, csv: &Path, e: cosim::RunError) -> CommandError {
+    CommandError::because(format!("{what}; the recording so far is in {}", csv.display()), e)
+}
+
+fn pendulum_rig(scenario: &Scenario, rig_e: &RigExperiment, opts: &RunOptions) -> Result<RigSummary, CommandError> {
     let dir = single_run_dir(scenario, opts, "a pendulum_rig")?;
     let csv_path = dir.join("timeseries.csv");
     let plot_path = dir.join("angle.svg");
-    let mut recorder = RigRecorder::create(&csv_path)
-        .map_err(|e| CommandError::Run(format!("cannot write {}: {e}", csv_path.display())))?;
-    let out =
-        run_rig(rig, scenario.duration_s, opts.seed.unwrap_or(scenario.seed), Some(&mut recorder)).map_err(|e| {
-            CommandError::Run(format!("{}: {e}; the recording so far is in {}", scenario.name, csv_path.display()))
-        })?;
+    let trial = Trial::new(opts.seed.unwrap_or(scenario.seed), 0);
+    let out = rig::run(rig_e, trial, Some(&csv_path)).map_err(|e| stopped(&scenario.name, &csv_path, e))?;
     let tr = &out.trace;
-    let upto = tr.t_s.iter().position(|t| *t > scenario.plot_window_s).unwrap_or(tr.t_s.len());
+    let t = tr.col("t_s");
+    let upto = t.iter().position(|t| *t > scenario.plot_window_s).unwrap_or(t.len());
     plot::rig_angle(
         &plot_path,
         &scenario.name,
-        &tr.t_s[..upto],
-        &tr.theta_true_deg[..upto],
-        &tr.theta_encoder_deg[..upto],
-        &tr.theta_imu_deg[..upto],
+        &t[..upto],
+        &tr.col("theta_true_deg")[..upto],
+        &tr.col("theta_encoder_deg")[..upto],
+        &tr.col("theta_imu_deg")[..upto],
     )
-    .map_err(|e| CommandError::Run(format!("cannot draw {}: {e}", plot_path.display())))?;
+    .map_err(|e| CommandError::run(format!("cannot draw {}: {e}", plot_path.display())))?;
     let i = out.impact;
+    let s = i.map(|i| i.strike);
     let summary = RigSummary {
         scenario: scenario.name.clone(),
         experiment: "pendulum_rig",
-        duration_s: scenario.duration_s,
+        duration_s: rig_e.duration_s,
         link_mass_kg: out.link.mass_kg,
         link_com_distance_m: out.link.com_distance_m,
         link_inertia_kg_m2: out.link.inertia_kg_m2,
-        release_time_s: rig.first_release().map(|(t, _)| t),
-        impact_time_s: i.map(|i| i.impact_time_s),
+        release_time_s: rig_e.first_release().map(|(t, _)| t),
+        impact_time_s: s.map(|s| s.impact_time_s),
         fall_time_analytic_s: i.map(|i| i.fall_time_analytic_s),
-        impact_impulse_ns: i.map(|i| i.impact_impulse_ns),
-        rest_angle_deg: i.and_then(|i| i.rest_angle_deg),
-        rest_encoder_deg: i.and_then(|i| i.rest_encoder_deg),
-        rebound_ratio: i.map(|i| i.rebound_ratio),
-        max_imu_error_deg: i.and_then(|i| i.max_imu_error_deg),
-        post_impact_slope_deg_per_s: i.and_then(|i| i.post_impact_slope_deg_per_s),
-        steps: tr.t_s.len() as u64,
+        impact_impulse_n_s: s.map(|s| s.impulse_n_s),
+        rest_angle_deg: s.and_then(|s| s.rest_angle_deg),
+        rest_encoder_deg: s.and_then(|s| s.rest_encoder_deg),
+        rebound_ratio: s.map(|s| s.rebound_ratio),
+        max_imu_error_deg: s.and_then(|s| s.max_imu_error_deg),
+        post_impact_slope_deg_per_s: s.and_then(|s| s.post_impact_slope_deg_per_s),
+        steps: tr.rows() as u64,
         timeseries: csv_path.display().to_string(),
         plot: plot_path.display().to_string(),
     };
-    let summary_path = dir.join("summary.json");
-    std::fs::write(&summary_path, serde_json::to_string_pretty(&summary).expect("summary serialises") + "\n")
-        .map_err(|e| CommandError::Run(format!("cannot write {}: {e}", summary_path.display())))?;
+    write_summary(&dir, &summary)?;
     Ok(summary)
 }
 
 /// Runs an `imu_emulation` scenario into `<out>/<name>/imu.csv` and
 /// `summary.json`.
-pub fn run_emulation_scenario(scenario: &Scenario, opts: &RunOptions) -> Result<EmulationSummary, CommandError> {
-    use crate::cosim::{IMU_COLUMNS, ImuRecorder, run_emulation};
-    let e = scenario.emulation.as_ref().ok_or_else(|| CommandError::Usage("not an imu_emulation scenario".into()))?;
+fn imu_emulation(scenario: &Scenario, e: &EmulationExperiment, opts: &RunOptions) -> Result<EmulationSummary, CommandError> {
     let dir = single_run_dir(scenario, opts, "an imu_emulation")?;
     let csv_path = dir.join("imu.csv");
-    let mut recorder = ImuRecorder::create(&csv_path)
-        .map_err(|e| CommandError::Run(format!("cannot write {}: {e}", csv_path.display())))?;
     let seed = opts.seed.unwrap_or(scenario.seed);
-    let out = run_emulation(e, scenario.duration_s, seed, Some(&mut recorder))
-        .map_err(|err| CommandError::Run(format!("{}: {err}", scenario.name)))?;
+    let out = emulation::run(e, Trial::new(seed, 0), Some(&csv_path)).map_err(|err| stopped(&scenario.name, &csv_path, err))?;
     let errors = e.imu.config.errors;
+    let columns = &emulation::COLUMNS;
     let mut given = Vec::new();
     for (triad, columns, to_column) in [
-        (&errors.gyro, &IMU_COLUMNS[1..4], f64::to_degrees as fn(f64) -> f64),
-        (&errors.accel, &IMU_COLUMNS[4..7], (|x| x) as fn(f64) -> f64),
+        (&errors.gyro, &columns[1..4], f64::to_degrees as fn(f64) -> f64),
+        (&errors.accel, &columns[4..7], (|x| x) as fn(f64) -> f64),
     ] {
         for (axis, column) in triad.axes.iter().zip(columns) {
             given.push(GivenAxis {
@@ -150,76 +239,77 @@ pub fn run_emulation_scenario(scenario: &Scenario, opts: &RunOptions) -> Result<
         scenario: scenario.name.clone(),
         experiment: "imu_emulation",
         preset: e.imu.preset.name(),
-        duration_s: scenario.duration_s,
+        duration_s: e.duration_s,
         sample_rate_hz: out.sample_rate_hz,
         samples: out.samples,
         seed,
         given,
         timeseries: csv_path.display().to_string(),
     };
-    let summary_path = dir.join("summary.json");
-    std::fs::write(&summary_path, serde_json::to_string_pretty(&summary).expect("summary serialises") + "\n")
-        .map_err(|e| CommandError::Run(format!("cannot write {}: {e}", summary_path.display())))?;
+    write_summary(&dir, &summary)?;
     Ok(summary)
 }
 
-pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Vec<RunSummary>, CommandError> {
+fn balance(scenario: &Scenario, b: &BalanceExperiment, opts: &RunOptions) -> Result<Vec<RunSummary>, CommandError> {
     let variants: Vec<_> = match &opts.variant {
-        Some(name) => vec![scenario.variant(name).ok_or_else(|| {
+        Some(name) => vec![b.variants.get(name).ok_or_else(|| {
             CommandError::Usage(format!(
                 "{}: no variant named `{name}`; allowed: {}",
                 scenario.path.display(),
-                scenario.variant_names().join(", ")
+                b.variants.names().join(", ")
             ))
         })?],
-        None => scenario.variants.iter().collect(),
+        None => b.variants.as_slice().iter().collect(),
     };
+    let declared = matches!(b.variants, cosim::experiments::balance::Variants::Declared(_));
     let seed = opts.seed.unwrap_or(scenario.seed);
-    let mut controllers = Controllers::new(opts.controller_fmu.clone());
+    let mut units = Controllers::new(opts.controller_fmu.clone());
     let root = opts.out.join(&scenario.name);
     fresh_dir(&root, opts.overwrite)?;
-    let steps_total: u64 = variants.iter().map(|v| (scenario.duration_s / v.plant.dt_s).round() as u64).sum();
+    let steps_total: u64 = variants.iter().map(|v| (b.duration_s / v.dt_s()).round() as u64).sum();
     let bar = progress::bar(steps_total, "run", opts.json);
     let mut summaries = Vec::new();
     for v in variants {
-        let dir = if scenario.has_variants { root.join(&v.name) } else { root.clone() };
-        std::fs::create_dir_all(&dir)
-            .map_err(|e| CommandError::Run(format!("cannot create {}: {e}", dir.display())))?;
+        let dir = if declared { root.join(&v.name) } else { root.clone() };
+        std::fs::create_dir_all(&dir).map_err(|e| CommandError::because(format!("cannot create {}", dir.display()), e))?;
         let csv_path = dir.join("timeseries.csv");
         let plot_path = dir.join("cm_position.svg");
-        let mut recorder = Recorder::create(&csv_path, scenario.plot_window_s)
-            .map_err(|e| CommandError::Run(format!("cannot write {}: {e}", csv_path.display())))?;
-        let mut controller = controllers.make(v, 0)?;
-        let result = run_trial(scenario, v, seed, 0, controller.as_mut(), Some(&mut recorder)).map_err(|e| {
-            CommandError::Run(format!("variant `{}`: {e}; the recording so far is in {}", v.name, csv_path.display()))
-        })?;
+        let mut controller = units.make(v, 0)?;
+        let trial = BalanceTrial { experiment: b, variant: v, trial: Trial::new(seed, 0) };
+        let result = run_trial(&trial, controller.as_mut(), Some(&csv_path))
+            .map_err(|e| stopped(&format!("variant `{}`", v.name), &csv_path, e))?;
         bar.inc(result.steps.saturating_sub(1));
-        let title = format!("{} / {}", scenario.name, v.name);
-        plot::cm_position(&plot_path, &title, &recorder.plot)
-            .map_err(|e| CommandError::Run(format!("cannot draw {}: {e}", plot_path.display())))?;
+        let tr = &result.trace;
+        let t = tr.col("t_s");
+        let upto = t.iter().position(|t| *t > scenario.plot_window_s).unwrap_or(t.len());
+        let series = PlotSeries {
+            t_s: &t[..upto],
+            x_cm_true_m: &tr.col("x_cm_true_m")[..upto],
+            x_cm_meas_m: &tr.col("x_cm_meas_m")[..upto],
+            x_cm_est_m: &tr.col("x_cm_est_m")[..upto],
+        };
+        plot::cm_position(&plot_path, &format!("{} / {}", scenario.name, v.name), &series)
+            .map_err(|e| CommandError::run(format!("cannot draw {}: {e}", plot_path.display())))?;
         let summary = RunSummary {
             scenario: scenario.name.clone(),
             variant: v.name.clone(),
             seed,
             trial: 0,
             truth: v.truth.name(),
-            estimator: v.controller.estimator.kind.name(),
+            estimator: controllers::ParamEnum::name(v.controller.estimator),
             measure_velocity: v.sensor.measure_velocity,
-            duration_s: scenario.duration_s,
-            rms_window_s: scenario.rms_window_s,
+            duration_s: b.duration_s,
+            rms_window_s: b.rms_window_s,
             rms_m: result.rms_m,
-            seed_rms_m: v.seed_rms_m,
+            paper_rms_m: v.paper_rms_m,
             fell: result.fall.is_some(),
             fall_time_s: result.fall.map(|f| f.time_s),
             steps: result.steps,
-            controller_fmu: controllers.fmu_of(v).map(|p| p.display().to_string()),
+            controller_fmu: units.fmu_of(v).map(|p| p.display().to_string()),
             timeseries: csv_path.display().to_string(),
             plot: plot_path.display().to_string(),
         };
-        let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
-        let summary_path = dir.join("summary.json");
-        std::fs::write(&summary_path, json + "\n")
-            .map_err(|e| CommandError::Run(format!("cannot write {}: {e}", summary_path.display())))?;
+        write_summary(&dir, &summary)?;
         summaries.push(summary);
     }
     bar.finish_and_clear();

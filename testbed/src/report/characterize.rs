@@ -115,9 +115,9 @@ fn opt(v: Option<f64>, prec: usize) -> String {
     v.map_or_else(|| "—".to_string(), |x| format!("{x:.prec$}"))
 }
 
-impl CharacterizeReport {
-    /// The terminal table: our figures beside the seed's.
-    pub fn table(&self) -> String {
+impl crate::output::Report for CharacterizeReport {
+    /// The terminal table: our figures beside the paper's.
+    fn table(&self) -> String {
         let mut out = String::new();
         for i in &self.inputs {
             out.push_str(&format!("{}: {} rows at {:.1} Hz\n", i.path, i.rows, i.rate_hz));

@@ -7,6 +7,8 @@ pub mod plot;
 
 use serde::Serialize;
 
+use crate::output::Report;
+
 /// `summary.json` of one run of one variant.
 #[derive(Debug, Clone, Serialize)]
 pub struct RunSummary {
@@ -22,8 +24,8 @@ pub struct RunSummary {
     /// RMS of the true CM position against the desired one over the
     /// window; null when the robot fell.
     pub rms_m: Option<f64>,
-    /// The source document's figure for this configuration, m.
-    pub seed_rms_m: Option<f64>,
+    /// The source paper's figure for this configuration, m.
+    pub paper_rms_m: Option<f64>,
     pub fell: bool,
     pub fall_time_s: Option<f64>,
     /// Plant steps recorded, t = 0 included.
@@ -63,8 +65,8 @@ pub struct EmulationSummary {
     pub timeseries: String,
 }
 
-impl EmulationSummary {
-    pub fn table(&self) -> String {
+impl Report for EmulationSummary {
+    fn table(&self) -> String {
         let mut out = format!(
             "{}: {} IMU, {} samples at {} Hz ({} s) -> {}\n",
             self.scenario, self.preset, self.samples, self.sample_rate_hz, self.duration_s, self.timeseries
@@ -101,13 +103,12 @@ pub struct RigSummary {
     pub release_time_s: Option<f64>,
     pub impact_time_s: Option<f64>,
     pub fall_time_analytic_s: Option<f64>,
-    #[serde(rename = "impact_impulse_Ns")]
-    pub impact_impulse_ns: Option<f64>,
+    pub impact_impulse_n_s: Option<f64>,
     pub rest_angle_deg: Option<f64>,
     pub rest_encoder_deg: Option<f64>,
     pub rebound_ratio: Option<f64>,
     /// With an `[imu]`: the orientation output's worst error after the
-    /// strike, and its slope while resting (seed Table 1).
+    /// strike, and its slope while resting (the paper's Table 1).
     pub max_imu_error_deg: Option<f64>,
     pub post_impact_slope_deg_per_s: Option<f64>,
     pub steps: u64,
@@ -115,9 +116,9 @@ pub struct RigSummary {
     pub plot: String,
 }
 
-impl RigSummary {
+impl Report for RigSummary {
     /// The short table of a rig run.
-    pub fn table(&self) -> String {
+    fn table(&self) -> String {
         let f = |v: Option<f64>, unit: &str| v.map_or_else(|| "—".to_string(), |x| format!("{x:.4} {unit}"));
         let mut out = format!(
             "{}: link {:.4} kg, centre of mass {:.4} m from the pivot, {:.3e} kg·m² about it\n",
@@ -127,7 +128,7 @@ impl RigSummary {
             ("release_time_s", f(self.release_time_s, "s")),
             ("impact_time_s", f(self.impact_time_s, "s")),
             ("fall_time_analytic_s", f(self.fall_time_analytic_s, "s (after release)")),
-            ("impact_impulse_Ns", f(self.impact_impulse_ns, "N·s")),
+            ("impact_impulse_n_s", f(self.impact_impulse_n_s, "N·s")),
             ("rest_angle_deg", f(self.rest_angle_deg, "°")),
             ("rest_encoder_deg", f(self.rest_encoder_deg, "°")),
             ("rebound_ratio", f(self.rebound_ratio, "")),
@@ -156,8 +157,8 @@ pub struct CompareRow {
     /// Each trial's RMS; null for a trial that fell.
     pub rms_m_per_trial: Vec<Option<f64>>,
     pub fell_trials: u32,
-    /// The source document's figure, null where it has none.
-    pub seed_rms_m: Option<f64>,
+    /// The source paper's figure, null where it has none.
+    pub paper_rms_m: Option<f64>,
     /// The FMU the controller ran from; null when it ran in process.
     pub controller_fmu: Option<String>,
 }
@@ -176,19 +177,19 @@ fn sci(v: Option<f64>) -> String {
     v.map_or_else(|| "—".to_string(), |x| format!("{x:.3e}"))
 }
 
-impl CompareReport {
-    /// The terminal table, the seed's figure beside each row.
-    pub fn table(&self) -> String {
+impl Report for CompareReport {
+    /// The terminal table, the paper's figure beside each row.
+    fn table(&self) -> String {
         let mut out = format!(
             "{}: RMS of the true CM position over t ∈ [{}, {}] s, mean of {} trial(s), seed {}\n\n",
             self.scenario, self.rms_window_s[0], self.rms_window_s[1], self.trials, self.seed
         );
         out.push_str(&format!(
             "{:<28} {:<9} {:<15} {:>4} {:>11} {:>11} {:>7} {:>6}\n",
-            "variant", "truth", "estimator", "vel", "rms_m", "seed_rms_m", "ratio", "fell"
+            "variant", "truth", "estimator", "vel", "rms_m", "paper_rms_m", "ratio", "fell"
         ));
         for r in &self.rows {
-            let ratio = match (r.rms_m, r.seed_rms_m) {
+            let ratio = match (r.rms_m, r.paper_rms_m) {
                 (Some(a), Some(b)) => format!("{:.2}", a / b),
                 _ => "—".to_string(),
             };
@@ -199,7 +200,7 @@ impl CompareReport {
                 r.estimator,
                 if r.measure_velocity { "yes" } else { "no" },
                 sci(r.rms_m),
-                sci(r.seed_rms_m),
+                sci(r.paper_rms_m),
                 ratio,
                 format!("{}/{}", r.fell_trials, r.rms_m_per_trial.len()),
             ));
@@ -212,7 +213,7 @@ impl CompareReport {
 pub fn run_table(summaries: &[RunSummary]) -> String {
     let mut out = format!(
         "{:<28} {:<9} {:<15} {:>11} {:>11} {:>12}  {}\n",
-        "variant", "truth", "estimator", "rms_m", "seed_rms_m", "fell_at_s", "output"
+        "variant", "truth", "estimator", "rms_m", "paper_rms_m", "fell_at_s", "output"
     );
     for s in summaries {
         let folder = std::path::Path::new(&s.timeseries).parent().map(|p| p.display().to_string()).unwrap_or_default();
@@ -222,7 +223,7 @@ pub fn run_table(summaries: &[RunSummary]) -> String {
             s.truth,
             s.estimator,
             sci(s.rms_m),
-            sci(s.seed_rms_m),
+            sci(s.paper_rms_m),
             s.fall_time_s.map_or_else(|| "—".to_string(), |t| format!("{t:.2}")),
             folder
         ));

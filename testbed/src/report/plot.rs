@@ -5,7 +5,19 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use crate::record::PlotSeries;
+/// The CM position traces of the paper's Figs. 4.10–4.15, in step order.
+pub struct PlotSeries<'a> {
+    pub t_s: &'a [f64],
+    pub x_cm_true_m: &'a [f64],
+    /// NaN where nothing measured the states directly (the IMU mode).
+    pub x_cm_meas_m: &'a [f64],
+    pub x_cm_est_m: &'a [f64],
+}
+
+/// The points of a trace that have a value.
+fn points<'a>(t: &'a [f64], v: &'a [f64]) -> impl Iterator<Item = (f64, f64)> + 'a {
+    t.iter().copied().zip(v.iter().copied()).filter(|(_, v)| v.is_finite())
+}
 
 /// Writes an SVG of two stacked panels.
 pub fn cm_position(path: &Path, title: &str, s: &PlotSeries) -> Result<(), String> {
@@ -13,13 +25,18 @@ pub fn cm_position(path: &Path, title: &str, s: &PlotSeries) -> Result<(), Strin
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let (top, bottom) = root.split_vertically(360);
     let t_max = s.t_s.last().copied().unwrap_or(1.0).max(1e-9);
-    let all = s.x_cm_true_m.iter().chain(&s.x_cm_meas_m).chain(&s.x_cm_est_m).copied().filter(|v| v.is_finite());
+    let all = s.x_cm_true_m.iter().chain(s.x_cm_meas_m).chain(s.x_cm_est_m).copied().filter(|v| v.is_finite());
     let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
     let (lo, hi) = if lo.is_finite() && hi > lo { (lo, hi) } else { (-0.1, 0.1) };
     let pad = 0.05 * (hi - lo);
+    let measured = if s.x_cm_meas_m.iter().any(|v| v.is_finite()) {
+        format!("{title} (a): measured (black) and true (red) CM position")
+    } else {
+        format!("{title} (a): true CM position (measured as pitch and odometry, converted by the controller)")
+    };
     let panels = [
-        (top, format!("{title} (a): measured (black) and true (red) CM position"), &s.x_cm_meas_m),
-        (bottom, format!("{title} (b): estimated (black) and true (red) CM position"), &s.x_cm_est_m),
+        (top, measured, s.x_cm_meas_m),
+        (bottom, format!("{title} (b): estimated (black) and true (red) CM position"), s.x_cm_est_m),
     ];
     for (area, caption, trace) in panels {
         let mut chart = ChartBuilder::on(&area)
@@ -37,10 +54,10 @@ pub fn cm_position(path: &Path, title: &str, s: &PlotSeries) -> Result<(), Strin
             .draw()
             .map_err(|e| e.to_string())?;
         chart
-            .draw_series(LineSeries::new(s.t_s.iter().copied().zip(trace.iter().copied()), BLACK.stroke_width(1)))
+            .draw_series(LineSeries::new(points(s.t_s, trace), BLACK.stroke_width(1)))
             .map_err(|e| e.to_string())?;
         chart
-            .draw_series(LineSeries::new(s.t_s.iter().copied().zip(s.x_cm_true_m.iter().copied()), RED.stroke_width(2)))
+            .draw_series(LineSeries::new(points(s.t_s, s.x_cm_true_m), RED.stroke_width(2)))
             .map_err(|e| e.to_string())?;
     }
     root.present().map_err(|e| e.to_string())

@@ -1,50 +1,41 @@
 //! `[imu]`: a virtual IMU, its preset and overrides, and where it is
 //! mounted. Shared by every experiment that carries one.
 
-use std::ops::Range;
-
 use models::sensors::imu::{
     BiasInstability, GaussMarkov, ImuConfig, ImuMount, MountOrientation, Preset, ShockModel, TiltFilter, TriadErrors,
 };
 use toml::Spanned;
 
-use super::error::{ScenarioError, Source};
-use super::layers::{ImuLayer, OrientationLayer, ShockLayer, TriadLayer, value};
+use cosim::{MountBody, MountedImu};
 
-/// A resolved `[imu]`.
-#[derive(Debug, Clone, Copy)]
-pub struct MountedImu {
-    pub preset: Preset,
-    /// The body it sits on, by the experiment's name for it.
-    pub body: &'static str,
-    pub config: ImuConfig,
-}
+use super::common::{degrees, positive, span};
+use super::file::{ImuLayer, OrientationLayer, ShockLayer, TriadLayer, value};
+use super::source::{ScenarioError, Source, show};
 
-fn span<T>(f: &Option<Spanned<T>>) -> Option<Range<usize>> {
-    f.as_ref().map(|s| s.span())
-}
+/// An IMU's sample period unless told: the 3DM-GX1's and the MT-i's 100 Hz.
+pub const DEFAULT_SAMPLE_PERIOD_S: f64 = 0.01;
 
-/// Resolves `[imu]` for an experiment whose bodies are `bodies` (the first
-/// is the default) and whose default mount point on it is `default_lever_m`.
-pub fn resolve(
+/// Resolves `[imu]` for an experiment whose bodies are `B` (the first is
+/// the default) and whose default mount point on it is `default_lever_m`.
+pub fn resolve<B: MountBody>(
     src: &Source,
     layer: &Spanned<ImuLayer>,
     dt_s: f64,
-    bodies: &[&'static str],
     default_lever_m: [f64; 3],
-) -> Result<MountedImu, ScenarioError> {
+) -> Result<MountedImu<B>, ScenarioError> {
     let l = layer.get_ref();
     let name = value(&l.preset, "3dm-gx1".to_string());
     let preset = Preset::from_name(&name).ok_or_else(|| {
         let names: Vec<&str> = Preset::ALL.iter().map(|p| p.name()).collect();
         src.field_error(span(&l.preset), "preset", format!("no preset `{name}`; allowed: {}", names.join(", ")))
     })?;
-    let body_name = value(&l.body, bodies[0].to_string());
-    let body = bodies.iter().copied().find(|b| *b == body_name).ok_or_else(|| {
+    let body_name = value(&l.body, B::ALL[0].name().to_string());
+    let body = B::from_name(&body_name).ok_or_else(|| {
+        let names: Vec<&str> = B::ALL.iter().map(|b| b.name()).collect();
         src.field_error(
             span(&l.body).or(Some(layer.span())),
             "body",
-            format!("no body `{body_name}` to mount the IMU on; allowed: {}", bodies.join(", ")),
+            format!("no body `{body_name}` to mount the IMU on; allowed: {}", names.join(", ")),
         )
     })?;
     let lever = value(&l.lever_arm_m, default_lever_m.to_vec());
@@ -61,17 +52,7 @@ pub fn resolve(
     };
     let mount = ImuMount { lever_arm_m: [lever[0], lever[1], lever[2]], orientation };
     let mut errors = preset.errors();
-    let positive = |f: &Option<Spanned<f64>>, field: &str| -> Result<Option<f64>, ScenarioError> {
-        match f {
-            Some(v) if !(v.get_ref().is_finite() && *v.get_ref() > 0.0) => Err(src.field_error(
-                Some(v.span()),
-                field,
-                format!("{} is out of range; allowed: a finite number > 0", v.get_ref()),
-            )),
-            Some(v) => Ok(Some(*v.get_ref())),
-            None => Ok(None),
-        }
-    };
+    let positive = |f: &Option<Spanned<f64>>, field: &str| positive(src, f, field);
     if let Some(r) = positive(&l.gyro_range_deg_per_s, "gyro_range_deg_per_s")? {
         errors.gyro.range = r.to_radians();
         errors.gyro.quantization_lsb = 2.0 * errors.gyro.range / 65536.0;
@@ -85,7 +66,7 @@ pub fn resolve(
             triad.validate().map_err(|e| {
                 let field = e.field;
                 let span = o.get_ref().span_of(field).or(Some(o.span()));
-                src.field_error(span, field, format!("imu.{name}: {} is out of range; allowed: {}", e.value, e.allowed))
+                src.field_error(span, field, format!("imu.{name}: {} is out of range; allowed: {}", show(e.value), e.allowed))
             })?;
         }
     }
@@ -102,7 +83,7 @@ pub fn resolve(
         Some(s) => Some(shock_model(src, s)?),
         None => None,
     };
-    let sample_period_s = value(&l.sample_period_s, 0.01);
+    let sample_period_s = value(&l.sample_period_s, DEFAULT_SAMPLE_PERIOD_S);
     // Any period of at least one physics step: the sensor samples on the
     // step at or after each of its instants (models::sensors::imu::SampleClock).
     if !(sample_period_s.is_finite() && sample_period_s >= dt_s * (1.0 - 1e-9)) {
@@ -128,14 +109,7 @@ fn orientation(src: &Source, o: &Spanned<OrientationLayer>) -> Result<MountOrien
             "mixes forms; allowed: one of { lambda_deg, phi_deg } (Eq. 39), { roll_deg, pitch_deg, yaw_deg }, or { quaternion = [w, x, y, z] }".into(),
         ));
     }
-    let deg = |f: &Option<Spanned<f64>>, field: &str| -> Result<f64, ScenarioError> {
-        let v = value(f, 0.0);
-        if v.is_finite() {
-            Ok(v.to_radians())
-        } else {
-            Err(src.field_error(span(f), field, format!("{v} is out of range; allowed: a finite angle in degrees")))
-        }
-    };
+    let deg = |f: &Option<Spanned<f64>>, field: &str| degrees(src, f, field);
     Ok(if eq39 {
         MountOrientation::Eq39 { lambda_rad: deg(&l.lambda_deg, "lambda_deg")?, phi_rad: deg(&l.phi_deg, "phi_deg")? }
     } else if euler {
@@ -176,7 +150,7 @@ fn shock_model(src: &Source, s: &Spanned<ShockLayer>) -> Result<ShockModel, Scen
         src.field_error(
             l.span_of(e.field).or(Some(s.span())),
             e.field,
-            format!("imu.shock: {} is out of range; allowed: {}", e.value, e.allowed),
+            format!("imu.shock: {} is out of range; allowed: {}", show(e.value), e.allowed),
         )
     })?;
     Ok(m)
@@ -184,7 +158,7 @@ fn shock_model(src: &Source, s: &Spanned<ShockLayer>) -> Result<ShockModel, Scen
 
 /// Replaces every field `o` sets.
 fn overlay_triad(t: &mut TriadErrors, o: &TriadLayer) {
-    let get = |f: &Option<Spanned<super::layers::PerAxis>>| f.as_ref().map(|v| v.get_ref().values());
+    let get = |f: &Option<Spanned<super::file::PerAxis>>| f.as_ref().map(|v| v.get_ref().values());
     for i in 0..3 {
         let a = &mut t.axes[i];
         if let Some(v) = get(&o.white_noise_density) {

@@ -1,117 +1,170 @@
-//! Scenarios: the TOML a user writes, validated into what a run needs.
+//! Scenarios: the TOML a user writes, resolved once into the
+//! [`cosim::Experiment`] it describes.
 //!
-//! A scenario has a base (`[plant]`, `[sensor]`, `[estimator]`,
-//! `[controller]`) and optionally `[[variants]]`, each a name plus any of
-//! those tables, whose fields override the base's. See README, "Scenario
-//! format".
+//! A scenario's `experiment` key picks the kind; each kind's resolver takes
+//! its own sections and refuses the others'. Errors point at file, line,
+//! column and field, and say what is allowed. See README, "Scenario format".
 
+mod balance;
+mod common;
+mod controller;
+mod disturbance;
 mod emulation;
-mod error;
+mod file;
 mod imu;
-mod layers;
-mod load;
+mod odometry;
+mod plant;
 mod rig;
+mod sensor;
+mod source;
 
-pub use emulation::{EmulationScenario, PLATFORM};
-pub use error::{ScenarioError, Source};
-pub use imu::MountedImu;
-pub use layers::{NoiseName, Truth};
-pub use load::{load, parse};
-pub use rig::{RigAction, RigEvent, RigScenario};
+pub use source::{ScenarioError, Source};
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use controllers::BalanceControllerConfig;
-use models::sensors::{DirectStateSensor, TreadOdometry};
-use models::{BalanceState, BearParams, PendulumParams};
+use cosim::Experiment;
+use toml::Spanned;
 
-/// A validated scenario.
+use common::check_name;
+use file::{ExperimentName, ScenarioFile, value};
+use source::show;
+
+/// A validated scenario: what it is called, how it is seeded, and the
+/// experiment it runs.
 #[derive(Debug, Clone)]
 pub struct Scenario {
     pub path: PathBuf,
     /// Folder name under the output directory.
     pub name: String,
     pub description: Option<String>,
-    /// Base seed of every trial's random stream.
+    /// Base seed of every random stream.
     pub seed: u64,
-    /// Trials per variant for `compare`.
-    pub trials: u32,
-    pub duration_s: f64,
-    /// The RMS metric's window `[start, end]`, s (the seed's [5, 100] s).
-    pub rms_window_s: [f64; 2],
     /// Length of the plotted stretch from t = 0, s.
     pub plot_window_s: f64,
-    /// Whether the file declares `[[variants]]`; without them `variants`
-    /// holds one variant named `default` and a run writes straight into
-    /// `runs/<name>/`.
-    pub has_variants: bool,
-    /// The balance configurations (empty for a pendulum-rig scenario).
-    pub variants: Vec<Variant>,
-    /// `experiment = "pendulum_rig"`: the test bed and its schedule.
-    pub rig: Option<RigScenario>,
-    /// `experiment = "imu_emulation"`: an IMU on a reference trajectory.
-    pub emulation: Option<EmulationScenario>,
+    pub experiment: Experiment,
 }
 
 impl Scenario {
-    pub fn variant(&self, name: &str) -> Option<&Variant> {
-        self.variants.iter().find(|v| v.name == name)
-    }
-
-    pub fn variant_names(&self) -> Vec<&str> {
-        self.variants.iter().map(|v| v.name.as_str()).collect()
-    }
-}
-
-/// One fully resolved configuration: a plant, its sensor, a controller.
-#[derive(Debug, Clone)]
-pub struct Variant {
-    pub name: String,
-    pub description: Option<String>,
-    /// The source document's figure for this configuration, m.
-    pub seed_rms_m: Option<f64>,
-    pub truth: Truth,
-    pub plant: PendulumParams,
-    pub initial_state: BalanceState,
-    pub sensor: DirectStateSensor,
-    pub controller: BalanceControllerConfig,
-    /// Run `controller` from this FMU, through FMI import, instead of in
-    /// process (`[controller] fmu = "..."`, relative to the working
-    /// directory).
-    pub controller_fmu: Option<PathBuf>,
-    /// `truth = "rapier"`: the BEAR's base, treads and disturbances.
-    pub bear: Option<BearParams>,
-    /// Tread odometry, sampled every `odometry_sample_period_s`.
-    pub odometry: TreadOdometry,
-    pub odometry_sample_period_s: f64,
-    /// What the controller measures its states with (`[sensor]
-    /// measurement`).
-    pub measurement: Measurement,
-}
-
-/// The controller's measurement.
-#[derive(Debug, Clone, Copy)]
-pub enum Measurement {
-    /// The seed's direct-state sensor (`sensor`).
-    DirectStates,
-    /// The `[imu]` on a BEAR body (pitch and pitch rate from its attitude
-    /// output and gyro) with the tread odometry, converted to the states
-    /// inside the controller.
-    ImuOdometry(MountedImu),
-}
-
-impl Measurement {
-    pub fn name(&self) -> &'static str {
-        match self {
-            Measurement::DirectStates => "direct_states",
-            Measurement::ImuOdometry(_) => "imu_odometry",
+    pub fn duration_s(&self) -> f64 {
+        match &self.experiment {
+            Experiment::Balance(b) => b.duration_s,
+            Experiment::PendulumRig(r) => r.duration_s,
+            Experiment::ImuEmulation(e) => e.duration_s,
         }
     }
+}
 
-    pub fn imu(&self) -> Option<&MountedImu> {
-        match self {
-            Measurement::ImuOdometry(m) => Some(m),
-            Measurement::DirectStates => None,
-        }
+/// Reads and validates the scenario at `path`.
+pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+    let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+        file: path.to_path_buf(),
+        line: 0,
+        column: 0,
+        field: String::new(),
+        message: format!("cannot read the scenario: {e}"),
+    })?;
+    parse(path, &text)
+}
+
+/// Validates scenario text; `path` is only used in messages and results.
+pub fn parse(path: &Path, text: &str) -> Result<Scenario, ScenarioError> {
+    let src = Source::new(path, text.to_string());
+    let file: ScenarioFile = toml::from_str(text).map_err(|e| {
+        let span = e.span();
+        let field = span.clone().map(|s| src.key_path_at(s.start)).unwrap_or_default();
+        src.error(span, field, e.message().trim().to_string())
+    })?;
+    resolve(&src, &file)
+}
+
+/// Which experiment kinds each top-level key or table belongs to.
+fn owners(f: &ScenarioFile) -> [(&'static str, bool, &'static [ExperimentName]); 15] {
+    use ExperimentName::{Balance, ImuEmulation, PendulumRig};
+    [
+        ("plant", f.plant.is_set(), &[Balance]),
+        ("sensor", f.sensor.is_set(), &[Balance]),
+        ("estimator", f.estimator.is_set(), &[Balance]),
+        ("controller", f.controller.is_set(), &[Balance]),
+        ("variants", !f.variants.is_empty(), &[Balance]),
+        ("odometry", f.odometry.is_some(), &[Balance]),
+        ("disturbances", !f.disturbances.is_empty(), &[Balance]),
+        ("trials", f.trials.is_some(), &[Balance]),
+        ("rms_start_s", f.rms_start_s.is_some(), &[Balance]),
+        ("rms_end_s", f.rms_end_s.is_some(), &[Balance]),
+        ("paper_rms_m", f.paper_rms_m.is_some(), &[Balance]),
+        ("rig", f.rig.is_some(), &[PendulumRig]),
+        ("encoder", f.encoder.is_some(), &[PendulumRig]),
+        ("events", !f.events.is_empty(), &[PendulumRig]),
+        ("trajectory", f.trajectory.is_some(), &[ImuEmulation]),
+    ]
+}
+
+/// Refuses a key or table that belongs to another kind of experiment,
+/// saying which kind it belongs to and what this kind takes.
+fn refuse_foreign(src: &Source, f: &ScenarioFile, kind: ExperimentName) -> Result<(), ScenarioError> {
+    let foreign = owners(f).into_iter().find(|(_, set, kinds)| *set && !kinds.contains(&kind));
+    let Some((table, _, kinds)) = foreign else { return Ok(()) };
+    let own: Vec<String> =
+        owners(f).iter().filter(|(_, _, k)| k.contains(&kind)).map(|(t, _, _)| format!("`{t}`")).collect();
+    let hint = if kind == ExperimentName::Balance {
+        format!("add `experiment = \"{}\"`", kinds[0].name())
+    } else {
+        format!("a {} scenario takes {} and [imu]", kind.name(), own.join(", "))
+    };
+    let at = f.experiment.as_ref().map(|e| e.span()).unwrap_or_else(|| f.name.span());
+    Err(src.field_error(Some(at), table, format!("`{table}` belongs to {} experiments; {hint}", kinds[0].name())))
+}
+
+fn resolve(src: &Source, f: &ScenarioFile) -> Result<Scenario, ScenarioError> {
+    check_name(src, &f.name, "name")?;
+    common::renamed(src, &f.seed_rms_m, "seed_rms_m", "paper_rms_m", "`seed` names the random seed only")?;
+    let seed = value(&f.seed, 0);
+    if seed < 0 {
+        return Err(src.field_error(span(&f.seed), "seed", format!("{seed} is out of range; allowed: an integer >= 0")));
     }
+    let duration_s = value(&f.duration_s, DEFAULT_DURATION_S);
+    if !(duration_s.is_finite() && duration_s > 0.0) {
+        return Err(src.field_error(
+            span(&f.duration_s),
+            "duration_s",
+            format!("{} is out of range; allowed: a finite number > 0", show(duration_s)),
+        ));
+    }
+    let kind = value(&f.experiment, ExperimentName::Balance);
+    refuse_foreign(src, f, kind)?;
+    let experiment = match kind {
+        ExperimentName::Balance => Experiment::Balance(balance::resolve(src, f, duration_s)?),
+        ExperimentName::PendulumRig => Experiment::PendulumRig(rig::resolve(src, f, duration_s)?),
+        ExperimentName::ImuEmulation => Experiment::ImuEmulation(emulation::resolve(src, f, duration_s)?),
+    };
+    // A rig run is plotted whole unless told otherwise; a balance run's
+    // first 10 s (the paper's Figs. 4.10–4.15).
+    let default_plot = match kind {
+        ExperimentName::Balance => DEFAULT_PLOT_WINDOW_S.min(duration_s),
+        _ => duration_s,
+    };
+    let plot_window_s = value(&f.plot_window_s, default_plot);
+    if !(plot_window_s.is_finite() && plot_window_s > 0.0) {
+        return Err(src.field_error(
+            span(&f.plot_window_s),
+            "plot_window_s",
+            format!("{} is out of range; allowed: a finite number > 0", show(plot_window_s)),
+        ));
+    }
+    Ok(Scenario {
+        path: src.path.clone(),
+        name: f.name.get_ref().clone(),
+        description: f.description.clone(),
+        seed: seed as u64,
+        plot_window_s,
+        experiment,
+    })
+}
+
+/// The paper's 100 s.
+const DEFAULT_DURATION_S: f64 = 100.0;
+const DEFAULT_PLOT_WINDOW_S: f64 = 10.0;
+
+fn span<T>(f: &Option<Spanned<T>>) -> Option<std::ops::Range<usize>> {
+    common::span(f)
 }

@@ -4,86 +4,20 @@
 use std::ops::Range;
 
 use controllers::config::samples_per_control;
-use models::rig::{Encoder, RigParams, SineError, is_hole};
+use cosim::experiments::rig::{RigAction, RigEvent, RigExperiment};
+use models::rig::{Encoder, RigBody, RigParams, SineError, is_hole};
 use toml::Spanned;
 
-use super::error::{ScenarioError, Source};
-use super::imu::MountedImu;
-use super::layers::{ActionName, EncoderLayer, EventLayer, ImuLayer, RigLayer, value};
-use models::rig::RigBody;
-
-/// What happens at a scheduled time.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum RigAction {
-    /// Lock the link at this angle (a pin through the link and the arc).
-    Hold {
-        angle_deg: f64,
-    },
-    /// Let the link swing freely.
-    Release,
-    /// Stand a pin in a hole, where the falling link will strike it.
-    InsertPin {
-        hole_deg: f64,
-    },
-    RemovePin {
-        hole_deg: f64,
-    },
-}
-
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RigEvent {
-    pub t_s: f64,
-    pub action: RigAction,
-}
-
-/// A validated pendulum-rig experiment.
-#[derive(Debug, Clone)]
-pub struct RigScenario {
-    pub params: RigParams,
-    pub encoder: Encoder,
-    pub encoder_sample_period_s: f64,
-    /// `[imu]`, if the scenario mounts one.
-    pub imu: Option<MountedImu>,
-    /// In time order; a sweep is expanded into its holds.
-    pub events: Vec<RigEvent>,
-}
-
-impl RigScenario {
-    /// The first release and the hold angle it releases from, if any.
-    pub fn first_release(&self) -> Option<(f64, f64)> {
-        let mut held = None;
-        for e in &self.events {
-            match e.action {
-                RigAction::Hold { angle_deg } => held = Some(angle_deg),
-                RigAction::Release => return held.map(|a| (e.t_s, a)),
-                _ => {}
-            }
-        }
-        None
-    }
-
-    /// Whether the schedule lets the link strike a pin (an impact scenario).
-    pub fn has_impact(&self) -> bool {
-        self.events.iter().any(|e| matches!(e.action, RigAction::InsertPin { .. })) && self.first_release().is_some()
-    }
-}
+use super::common::{check_steps, span};
+use super::file::{ActionName, EncoderLayer, EventLayer, RigLayer, ScenarioFile, value};
+use super::source::{ScenarioError, Source, show};
 
 fn err_at(src: &Source, span: Option<Range<usize>>, field: &str, message: String) -> ScenarioError {
     src.field_error(span, field, message)
 }
 
-fn span<T>(f: &Option<Spanned<T>>) -> Option<Range<usize>> {
-    f.as_ref().map(|s| s.span())
-}
-
-pub fn resolve(
-    src: &Source,
-    rig: Option<&Spanned<RigLayer>>,
-    encoder: Option<&Spanned<EncoderLayer>>,
-    imu: Option<&Spanned<ImuLayer>>,
-    events: &[EventLayer],
-    duration_s: f64,
-) -> Result<RigScenario, ScenarioError> {
+pub fn resolve(src: &Source, f: &ScenarioFile, duration_s: f64) -> Result<RigExperiment, ScenarioError> {
+    let (rig, encoder, imu, events) = (f.rig.as_ref(), f.encoder.as_ref(), f.imu.as_ref(), &f.events);
     let empty = RigLayer::default();
     let r = rig.map_or(&empty, |s| s.get_ref());
     let d = RigParams::default();
@@ -121,10 +55,10 @@ pub fn resolve(
             src,
             field_span,
             e.field,
-            format!("{} is out of range; allowed: {}", super::error::show(e.value), e.allowed),
+            format!("{} is out of range; allowed: {}", show(e.value), e.allowed),
         )
     })?;
-    super::load::check_steps(duration_s, params.dt_s)
+    check_steps(duration_s, params.dt_s)
         .map_err(|m| err_at(src, r.span_of("dt_s").or(rig.map(|s| s.span())), "dt_s", m))?;
 
     let empty_enc = EncoderLayer::default();
@@ -140,7 +74,7 @@ pub fn resolve(
     }
     let encoder_model = Encoder {
         counts_per_rev: (counts > 0).then_some(counts as u32),
-        systematic: value(&en.systematic_error, true).then_some(SineError::SEED),
+        systematic: value(&en.systematic_error, true).then_some(SineError::PAPER),
     };
     let encoder_sample_period_s = value(&en.sample_period_s, 0.01);
     if samples_per_control(encoder_sample_period_s, params.dt_s).is_none() {
@@ -156,15 +90,11 @@ pub fn resolve(
     }
 
     let imu = match imu {
-        Some(layer) => {
-            let bodies: Vec<&'static str> = RigBody::ALL.iter().map(|b| b.name()).collect();
-            let shelf = params.shelf_imu_center_m();
-            Some(super::imu::resolve(src, layer, params.dt_s, &bodies, shelf)?)
-        }
+        Some(layer) => Some(super::imu::resolve::<RigBody>(src, layer, params.dt_s, params.shelf_imu_center_m())?),
         None => None,
     };
     let events = schedule(src, events, &params)?;
-    Ok(RigScenario { params, encoder: encoder_model, encoder_sample_period_s, imu, events })
+    Ok(RigExperiment { duration_s, params, encoder: encoder_model, encoder_sample_period_s, imu, events })
 }
 
 fn need(src: &Source, e: &EventLayer, f: &Option<Spanned<f64>>, field: &str) -> Result<f64, ScenarioError> {

@@ -28,7 +28,24 @@ pub struct BodyMotion {
     pub center_of_mass_m: Vector,
 }
 
+impl Default for BodyMotion {
+    /// At rest at the world's origin, unturned.
+    fn default() -> Self {
+        Self::at_rest(Pose::IDENTITY)
+    }
+}
+
 impl BodyMotion {
+    /// A body at rest in `pose`, its centre of mass at the frame's origin.
+    pub fn at_rest(pose: Pose) -> Self {
+        Self {
+            pose,
+            linvel_m_per_s: Vector::ZERO,
+            angvel_rad_per_s: Vector::ZERO,
+            center_of_mass_m: pose.translation,
+        }
+    }
+
     pub fn of(body: &RigidBody) -> Self {
         Self {
             pose: *body.position(),

@@ -1,46 +1,28 @@
 //! A controller FMU as a [`ControllerUnit`], loaded through FMI import (the
-//! `fmi` crate). The master cannot tell it from the in-process controller,
+//! `fmi` crate). The engine cannot tell it from the in-process controller,
 //! and must not: both give the same numbers.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use controllers::{BalanceControllerConfig, ControllerOutputs, ImuOdometryMeasurement, StateMeasurement};
+use controllers::interface::{DIRECT_STATE_INPUTS, IMU_ODOMETRY_INPUTS, OUTPUTS};
+use controllers::{ControllerOutputs, ControllerParams, ImuOdometryMeasurement, PARAMS, StateMeasurement, Value};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::fmi2::schema::{Causality, ScalarVariableElement};
 use fmi::traits::FmiImport;
-use fmu::balance::{MeasurementMode, ParamValue, parameter_values};
 
-use super::{ControllerUnit, UnitError};
-use crate::fmu_log;
+use super::{ControllerUnit, UnitError, fmu_log};
 
-/// The measurement inputs the master drives, in this order.
-pub const INPUTS: [&str; 3] = ["x_cm_meas_m", "x_cm_dot_meas_m_per_s", "x_zmp_meas_m"];
-/// The inputs of the IMU measurement mode, in this order.
-pub const IMU_INPUTS: [&str; 4] =
-    ["imu_pitch_rad", "imu_pitch_rate_rad_per_s", "tread_position_m", "tread_speed_m_per_s"];
-/// The outputs the master reads, in this order.
-pub const OUTPUTS: [&str; 10] = [
-    "u_m_per_s",
-    "x_cm_est_m",
-    "x_cm_dot_est_m_per_s",
-    "x_zmp_est_m",
-    "x_zmp_des_m",
-    "x_cm_dd_des_m_per_s2",
-    "innovation_x_cm_m",
-    "innovation_x_cm_dot_m_per_s",
-    "innovation_x_zmp_m",
-    "nis",
-];
+const N_OUT: usize = OUTPUTS.len();
 
 /// An FMU file, unpacked once and instantiated per trial.
 pub struct ControllerFmu {
     path: PathBuf,
     import: Arc<Fmi2Import>,
-    inputs: [u32; 3],
-    imu_inputs: [u32; 4],
-    outputs: [u32; 10],
+    direct_inputs: [u32; DIRECT_STATE_INPUTS.len()],
+    imu_inputs: [u32; IMU_ODOMETRY_INPUTS.len()],
+    outputs: [u32; N_OUT],
 }
 
 fn failed(what: String) -> UnitError {
@@ -52,7 +34,9 @@ fn failed(what: String) -> UnitError {
 
 impl ControllerFmu {
     /// Unpacks `path` and checks that it is a balance controller FMU: a
-    /// co-simulation FMU with our inputs and outputs.
+    /// co-simulation FMU with the controller interface's inputs and outputs
+    /// (`controllers::interface`), value references read from its
+    /// modelDescription.
     pub fn load(path: &Path) -> Result<Self, UnitError> {
         fmu_log::install();
         let shown = path.display();
@@ -73,34 +57,29 @@ impl ControllerFmu {
             }
             Ok(v.value_reference)
         };
-        let mut inputs = [0; 3];
-        for (slot, name) in inputs.iter_mut().zip(INPUTS) {
-            *slot = vr(name, Causality::Input)?;
-        }
-        let mut imu_inputs = [0; 4];
-        for (slot, name) in imu_inputs.iter_mut().zip(IMU_INPUTS) {
-            *slot = vr(name, Causality::Input)?;
-        }
-        let mut outputs = [0; 10];
-        for (slot, name) in outputs.iter_mut().zip(OUTPUTS) {
-            *slot = vr(name, Causality::Output)?;
-        }
-        Ok(Self { path: path.to_path_buf(), import: Arc::new(import), inputs, imu_inputs, outputs })
+        let refs = |signals: &[controllers::interface::Signal], causality: Causality, out: &mut [u32]| {
+            for (slot, s) in out.iter_mut().zip(signals) {
+                *slot = vr(s.name, causality.clone())?;
+            }
+            Ok::<(), UnitError>(())
+        };
+        let mut direct_inputs = [0; DIRECT_STATE_INPUTS.len()];
+        refs(&DIRECT_STATE_INPUTS, Causality::Input, &mut direct_inputs)?;
+        let mut imu_inputs = [0; IMU_ODOMETRY_INPUTS.len()];
+        refs(&IMU_ODOMETRY_INPUTS, Causality::Input, &mut imu_inputs)?;
+        let mut outputs = [0; N_OUT];
+        refs(&OUTPUTS, Causality::Output, &mut outputs)?;
+        Ok(Self { path: path.to_path_buf(), import: Arc::new(import), direct_inputs, imu_inputs, outputs })
     }
 
     pub fn path(&self) -> &Path {
         &self.path
     }
 
-    /// A new instance running the controller `cfg` describes, reading its
-    /// measurement in `mode`, initialized and ready to step from t = 0.
-    pub fn instantiate(
-        &self,
-        name: &str,
-        cfg: &BalanceControllerConfig,
-        link_length_m: f64,
-        mode: MeasurementMode,
-    ) -> Result<FmuUnit, UnitError> {
+    /// A new instance running the controller `params` describe, initialized
+    /// and ready to step from t = 0. Every parameter of the controller's
+    /// table is set by name, with the type its modelDescription declares.
+    pub fn instantiate(&self, name: &str, params: &ControllerParams) -> Result<FmuUnit, UnitError> {
         let shown = self.path.display();
         let mut inst: InstanceCS = self
             .import
@@ -109,17 +88,27 @@ impl ControllerFmu {
         let md = self.import.model_description();
         Common::setup_experiment(&mut inst, None, 0.0, None)
             .map_err(|e| failed(format!("{shown}: fmi2SetupExperiment: {e}")))?;
-        for (pname, value) in parameter_values(cfg, link_length_m, mode) {
-            let v = md.model_variable_by_name(pname).map_err(|_| {
-                UnitError(format!("{shown} has no parameter `{pname}`; is it an older BalanceController?"))
+        for spec in &PARAMS {
+            let v = md.model_variable_by_name(spec.name).map_err(|_| {
+                UnitError(format!("{shown} has no parameter `{}`; is it an older BalanceController?", spec.name))
             })?;
             let vr = [v.value_reference];
-            let set = match value {
-                ParamValue::Real(x) => inst.set_real(&vr, &[x]),
-                ParamValue::Integer(x) => inst.set_integer(&vr, &[x]),
-                ParamValue::Boolean(x) => inst.set_boolean(&vr, &[x as i32]),
+            let value = spec.get(params);
+            let set = match (value, &v.elem) {
+                (Value::Real(x), ScalarVariableElement::Real(_)) => inst.set_real(&vr, &[x]),
+                (Value::Enum(x), ScalarVariableElement::Enumeration | ScalarVariableElement::Integer(_)) => {
+                    inst.set_integer(&vr, &[x])
+                }
+                (Value::Boolean(x), ScalarVariableElement::Boolean(_)) => inst.set_boolean(&vr, &[x as i32]),
+                (_, elem) => {
+                    return Err(UnitError(format!(
+                        "{shown}: parameter `{}` is declared {elem:?} in its modelDescription; the controller's is {}",
+                        spec.name,
+                        spec.ty.name()
+                    )));
+                }
             };
-            set.map_err(|e| failed(format!("{shown}: setting `{pname}` = {value:?}: {e}")))?;
+            set.map_err(|e| failed(format!("{shown}: setting `{}` = {value}: {e}", spec.name)))?;
         }
         Common::enter_initialization_mode(&mut inst)
             .map_err(|e| failed(format!("{shown}: fmi2EnterInitializationMode: {e}")))?;
@@ -127,7 +116,7 @@ impl ControllerFmu {
             .map_err(|e| failed(format!("{shown}: fmi2ExitInitializationMode: {e}")))?;
         Ok(FmuUnit {
             inst,
-            inputs: self.inputs,
+            direct_inputs: self.direct_inputs,
             imu_inputs: self.imu_inputs,
             outputs: self.outputs,
             _import: Arc::clone(&self.import),
@@ -139,21 +128,19 @@ impl ControllerFmu {
 pub struct FmuUnit {
     // Dropped first: the instance frees itself before the unpacked FMU goes.
     inst: InstanceCS,
-    inputs: [u32; 3],
-    imu_inputs: [u32; 4],
-    outputs: [u32; 10],
+    direct_inputs: [u32; DIRECT_STATE_INPUTS.len()],
+    imu_inputs: [u32; IMU_ODOMETRY_INPUTS.len()],
+    outputs: [u32; N_OUT],
     _import: Arc<Fmi2Import>,
 }
 
 impl ControllerUnit for FmuUnit {
     fn set_measurement(&mut self, y: &StateMeasurement) -> Result<(), UnitError> {
-        let values = [y.x_cm_m, y.x_cm_dot_m_per_s, y.x_zmp_m];
-        self.inst.set_real(&self.inputs, &values).map(|_| ()).map_err(|e| failed(format!("fmi2SetReal: {e}")))
+        self.inst.set_real(&self.direct_inputs, &y.to_array()).map(|_| ()).map_err(|e| failed(format!("fmi2SetReal: {e}")))
     }
 
     fn set_imu_odometry(&mut self, m: &ImuOdometryMeasurement) -> Result<(), UnitError> {
-        let values = [m.pitch_rad, m.pitch_rate_rad_per_s, m.tread_position_m, m.tread_speed_m_per_s];
-        self.inst.set_real(&self.imu_inputs, &values).map(|_| ()).map_err(|e| failed(format!("fmi2SetReal: {e}")))
+        self.inst.set_real(&self.imu_inputs, &m.to_array()).map(|_| ()).map_err(|e| failed(format!("fmi2SetReal: {e}")))
     }
 
     fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), UnitError> {
@@ -161,16 +148,9 @@ impl ControllerUnit for FmuUnit {
     }
 
     fn outputs(&mut self) -> Result<ControllerOutputs, UnitError> {
-        let mut v = [0.0; 10];
+        let mut v = [0.0; N_OUT];
         self.inst.get_real(&self.outputs, &mut v).map_err(|e| failed(format!("fmi2GetReal: {e}")))?;
-        Ok(ControllerOutputs {
-            u_m_per_s: v[0],
-            x_hat: nalgebra::Vector3::new(v[1], v[2], v[3]),
-            x_zmp_des_m: v[4],
-            x_cm_dd_des_m_per_s2: v[5],
-            innovation: nalgebra::Vector3::new(v[6], v[7], v[8]),
-            nis: v[9],
-        })
+        Ok(ControllerOutputs::from_array(v))
     }
 }
 

@@ -2,6 +2,7 @@
 //! it was set, so a variant can override any field of the base and every
 //! error can point at its line.
 
+use std::collections::BTreeMap;
 use std::ops::Range;
 
 use serde::Deserialize;
@@ -51,7 +52,7 @@ pub fn value<T: Clone>(field: &Option<Spanned<T>>, default: T) -> T {
 /// Which plant plays the truth.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "snake_case")]
-pub enum Truth {
+pub enum TruthName {
     /// The linear 3-state plant of Eq. 12.
     Linear,
     /// The appendix's `pendsim` (Eq. 16–23).
@@ -60,12 +61,12 @@ pub enum Truth {
     Rapier,
 }
 
-impl Truth {
+impl TruthName {
     pub fn name(self) -> &'static str {
         match self {
-            Truth::Linear => "linear",
-            Truth::Nonlinear => "nonlinear",
-            Truth::Rapier => "rapier",
+            TruthName::Linear => "linear",
+            TruthName::Nonlinear => "nonlinear",
+            TruthName::Rapier => "rapier",
         }
     }
 }
@@ -75,6 +76,8 @@ impl Truth {
 #[serde(rename_all = "snake_case")]
 pub enum NoiseName {
     Gaussian,
+    PaperUniform,
+    /// The old name of `paper_uniform`, refused with a hint.
     SeedUniform,
 }
 
@@ -90,19 +93,10 @@ pub enum MeasurementName {
     ImuOdometry,
 }
 
-/// The estimator, by name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum EstimatorName {
-    Raw,
-    SteadyStateKf,
-    TimeVaryingKf,
-}
-
 layer! {
     /// `[plant]`: the truth and its physical constants.
     PlantLayer {
-        truth: Truth,
+        truth: TruthName,
         mass_kg: f64,
         link_length_m: f64,
         z_cm_m: f64,
@@ -146,7 +140,10 @@ pub enum DisturbanceName {
 pub struct DisturbanceLayer {
     pub kind: Spanned<DisturbanceName>,
     pub time_s: Spanned<f64>,
-    pub impulse_ns: Option<Spanned<f64>>,
+    pub impulse_n_s: Option<Spanned<f64>>,
+    /// The old name of `impulse_n_s` (it read as nanoseconds), refused with a
+    /// hint.
+    pub impulse_ns: Option<Spanned<toml::Value>>,
     pub duration_s: Option<Spanned<f64>>,
     pub force_n: Option<Spanned<f64>>,
     pub mass_kg: Option<Spanned<f64>>,
@@ -169,47 +166,37 @@ layer! {
     }
 }
 
-layer! {
-    /// `[estimator]`: which estimator, and the noise it is told about.
-    EstimatorLayer {
-        kind: EstimatorName,
-        q: f64,
-        r_x_cm_m2: f64,
-        r_x_cm_dot_m2_per_s2: f64,
-        r_x_zmp_m2: f64,
-        p0_x_cm_m2: f64,
-        p0_x_cm_dot_m2_per_s2: f64,
-        p0_x_zmp_m2: f64,
-        raised_r_from_s: f64,
-        raised_r_until_s: f64,
-        raised_r_x_cm_m2: f64,
-        raised_r_x_cm_dot_m2_per_s2: f64,
-        raised_r_x_zmp_m2: f64,
-        raised_q: f64,
-        raised_r_nis_threshold: f64,
-        raised_r_delay_s: f64,
-        raised_r_hold_s: f64,
+/// `[controller]` or `[estimator]` as written: every key with where it
+/// was set. Their keys are the controller's parameter table's
+/// (`controllers::PARAMS`), so they are checked against it, not declared
+/// here.
+#[derive(Debug, Clone, Default)]
+pub struct ParamTable {
+    /// In the order written.
+    pub entries: Vec<(Spanned<String>, Spanned<toml::Value>)>,
+}
+
+impl<'de> Deserialize<'de> for ParamTable {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let map = BTreeMap::<Spanned<String>, Spanned<toml::Value>>::deserialize(d)?;
+        let mut entries: Vec<_> = map.into_iter().collect();
+        entries.sort_by_key(|(k, _)| k.span().start);
+        Ok(Self { entries })
     }
 }
 
-layer! {
-    /// `[controller]`: the balance law, its timing, and the model it
-    /// assumes.
-    ControllerLayer {
-        /// Run the controller from this FMU instead of in process.
-        fmu: String,
-        kp_per_s2: f64,
-        kv_per_s: f64,
-        k1_per_s: f64,
-        x_cm_des_m: f64,
-        control_period_s: f64,
-        sample_period_s: f64,
-        mass_kg: f64,
-        vertical_force_n: f64,
-        z_cm_m: f64,
-        x_cm_0_est_m: f64,
-        x_cm_dot_0_est_m_per_s: f64,
-        x_zmp_0_est_m: f64,
+impl ParamTable {
+    /// This table with every key `over` sets replaced by `over`'s.
+    pub fn overlaid(&self, over: Option<&Self>) -> Self {
+        let Some(o) = over else { return self.clone() };
+        let mut entries: Vec<_> =
+            self.entries.iter().filter(|(k, _)| !o.entries.iter().any(|(ok, _)| ok.get_ref() == k.get_ref())).cloned().collect();
+        entries.extend(o.entries.iter().cloned());
+        Self { entries }
+    }
+
+    pub fn is_set(&self) -> bool {
+        !self.entries.is_empty()
     }
 }
 
@@ -224,6 +211,16 @@ pub enum ExperimentName {
     /// An IMU alone on a body that follows a reference trajectory (the
     /// redundant-IMU seed §5.7's emulation); `static` holds it still.
     ImuEmulation,
+}
+
+impl ExperimentName {
+    pub fn name(self) -> &'static str {
+        match self {
+            ExperimentName::Balance => "balance",
+            ExperimentName::PendulumRig => "pendulum_rig",
+            ExperimentName::ImuEmulation => "imu_emulation",
+        }
+    }
 }
 
 layer! {
@@ -417,12 +414,14 @@ pub struct EventLayer {
 pub struct VariantLayer {
     pub name: Spanned<String>,
     pub description: Option<String>,
-    /// The seed's figure for this row, printed beside ours, m.
-    pub seed_rms_m: Option<Spanned<f64>>,
+    /// The source paper's figure for this row, printed beside ours, m.
+    pub paper_rms_m: Option<Spanned<f64>>,
+    /// The old name of `paper_rms_m`, refused with a hint.
+    pub seed_rms_m: Option<Spanned<toml::Value>>,
     pub plant: Option<PlantLayer>,
     pub sensor: Option<SensorLayer>,
-    pub estimator: Option<EstimatorLayer>,
-    pub controller: Option<ControllerLayer>,
+    pub estimator: Option<ParamTable>,
+    pub controller: Option<ParamTable>,
     /// Overrides of the file's `[imu]`, field by field (a nested table such
     /// as `shock` as a whole).
     pub imu: Option<Spanned<ImuLayer>>,
@@ -441,16 +440,18 @@ pub struct ScenarioFile {
     pub rms_start_s: Option<Spanned<f64>>,
     pub rms_end_s: Option<Spanned<f64>>,
     pub plot_window_s: Option<Spanned<f64>>,
-    /// The seed's figure for a scenario without variants, m.
-    pub seed_rms_m: Option<Spanned<f64>>,
+    /// The source paper's figure for a scenario without variants, m.
+    pub paper_rms_m: Option<Spanned<f64>>,
+    /// The old name of `paper_rms_m`, refused with a hint.
+    pub seed_rms_m: Option<Spanned<toml::Value>>,
     #[serde(default)]
     pub plant: PlantLayer,
     #[serde(default)]
     pub sensor: SensorLayer,
     #[serde(default)]
-    pub estimator: EstimatorLayer,
+    pub estimator: ParamTable,
     #[serde(default)]
-    pub controller: ControllerLayer,
+    pub controller: ParamTable,
     #[serde(default)]
     pub variants: Vec<VariantLayer>,
     pub odometry: Option<Spanned<OdometryLayer>>,

@@ -1,0 +1,631 @@
+//! The controller's parameters, each declared once: its name, type, unit,
+//! default, range and meaning, in the [`declare_params!`] table below.
+//!
+//! Everything else is read off that table: the scenario keys of
+//! `[controller]` and `[estimator]` and their errors, the FMU's parameter
+//! variables and its modelDescription.xml, and the values an FMU master
+//! sets. Adding a parameter is one row here plus its use (usually in
+//! [`ControllerParams::to_config`]).
+
+use std::fmt;
+
+use nalgebra::Vector3;
+use thiserror::Error;
+
+use crate::balance_law::PdZmpGains;
+use crate::config::{
+    BalanceControllerConfig, EstimatorConfig, EstimatorKind, NisTrigger, RaisedR, RaisedWindow, samples_per_control,
+};
+use crate::estimators::{DareError, KalmanNoise};
+use crate::model::{LipModel, MeasuredChannels, MeasurementMode};
+
+/// The value of one parameter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Value {
+    Real(f64),
+    Boolean(bool),
+    /// An enumeration's item, by its code (see [`EnumDef`]).
+    Enum(i32),
+}
+
+impl fmt::Display for Value {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Value::Real(x) => write!(f, "{x}"),
+            Value::Boolean(b) => write!(f, "{b}"),
+            Value::Enum(c) => write!(f, "{c}"),
+        }
+    }
+}
+
+/// An enumeration as FMI declares it in `<TypeDefinitions>`: a type name,
+/// and for each item its name, code and meaning.
+#[derive(Debug)]
+pub struct EnumDef {
+    pub name: &'static str,
+    pub doc: &'static str,
+    pub items: &'static [(&'static str, i32, &'static str)],
+}
+
+impl EnumDef {
+    pub fn code_of(&self, name: &str) -> Option<i32> {
+        self.items.iter().find(|(n, _, _)| *n == name).map(|(_, c, _)| *c)
+    }
+
+    pub fn name_of(&self, code: i32) -> Option<&'static str> {
+        self.items.iter().find(|(_, c, _)| *c == code).map(|(n, _, _)| *n)
+    }
+
+    /// `"raw", "steady_state_kf", …`, for messages.
+    pub fn item_names(&self) -> String {
+        self.items.iter().map(|(n, _, _)| format!("\"{n}\"")).collect::<Vec<_>>().join(", ")
+    }
+}
+
+/// A parameter's type.
+#[derive(Debug, Clone, Copy)]
+pub enum ParamType {
+    Real,
+    Boolean,
+    Enum(&'static EnumDef),
+}
+
+impl ParamType {
+    pub fn name(self) -> &'static str {
+        match self {
+            ParamType::Real => "a number",
+            ParamType::Boolean => "a boolean",
+            ParamType::Enum(_) => "a name",
+        }
+    }
+}
+
+/// The Rust types a parameter field can have.
+pub trait ParamKind: Sized + Copy {
+    const TYPE: ParamType;
+    fn to_value(self) -> Value;
+    fn from_value(v: Value) -> Option<Self>;
+}
+
+impl ParamKind for f64 {
+    const TYPE: ParamType = ParamType::Real;
+    fn to_value(self) -> Value {
+        Value::Real(self)
+    }
+    fn from_value(v: Value) -> Option<Self> {
+        if let Value::Real(x) = v { Some(x) } else { None }
+    }
+}
+
+impl ParamKind for bool {
+    const TYPE: ParamType = ParamType::Boolean;
+    fn to_value(self) -> Value {
+        Value::Boolean(self)
+    }
+    fn from_value(v: Value) -> Option<Self> {
+        if let Value::Boolean(b) = v { Some(b) } else { None }
+    }
+}
+
+/// A Rust enum a parameter can be: its items and their FMI codes.
+pub trait ParamEnum: Sized + Copy + PartialEq + 'static {
+    const DEF: &'static EnumDef;
+    /// The items in the order of [`EnumDef::items`].
+    const ALL: &'static [Self];
+
+    fn code(self) -> i32 {
+        let i = Self::ALL.iter().position(|x| *x == self).expect("every item is in ALL");
+        Self::DEF.items[i].1
+    }
+
+    fn from_code(code: i32) -> Option<Self> {
+        Self::DEF.items.iter().position(|(_, c, _)| *c == code).map(|i| Self::ALL[i])
+    }
+
+    /// The name scenarios, reports and the FMU's enumeration use.
+    fn name(self) -> &'static str {
+        let i = Self::ALL.iter().position(|x| *x == self).expect("every item is in ALL");
+        Self::DEF.items[i].0
+    }
+}
+
+impl<E: ParamEnum> ParamKind for E {
+    const TYPE: ParamType = ParamType::Enum(E::DEF);
+    fn to_value(self) -> Value {
+        Value::Enum(self.code())
+    }
+    fn from_value(v: Value) -> Option<Self> {
+        if let Value::Enum(c) = v { E::from_code(c) } else { None }
+    }
+}
+
+/// The values a real parameter may take (it must also be finite).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Range {
+    Any,
+    Positive,
+    NonNegative,
+    AtLeast(f64),
+}
+
+impl Range {
+    pub fn admits(self, v: f64) -> bool {
+        v.is_finite()
+            && match self {
+                Range::Any => true,
+                Range::Positive => v > 0.0,
+                Range::NonNegative => v >= 0.0,
+                Range::AtLeast(m) => v >= m,
+            }
+    }
+
+    /// What a message says is allowed.
+    pub fn describe(self) -> String {
+        match self {
+            Range::Any => "a finite number".into(),
+            Range::Positive => "a finite number > 0".into(),
+            Range::NonNegative => "a finite number >= 0".into(),
+            Range::AtLeast(m) => format!("a finite number >= {m:e}"),
+        }
+    }
+
+    /// The inclusive minimum an FMI `<Real min=…>` can state.
+    pub const fn fmi_min(self) -> Option<f64> {
+        match self {
+            Range::Any => None,
+            Range::Positive => Some(f64::MIN_POSITIVE),
+            Range::NonNegative => Some(0.0),
+            Range::AtLeast(m) => Some(m),
+        }
+    }
+}
+
+/// Where a scenario sets a parameter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Section {
+    /// `[controller]`: the balance law, its timing, the model it assumes.
+    Controller,
+    /// `[estimator]`: the estimator and the noise it is told about.
+    Estimator,
+    /// Not a scenario key: the testbed sets it from the plant or the sensor
+    /// (a master of the FMU sets it like any other).
+    Derived,
+}
+
+impl Section {
+    /// The scenario table, if the parameter is a scenario key.
+    pub fn table(self) -> Option<&'static str> {
+        match self {
+            Section::Controller => Some("controller"),
+            Section::Estimator => Some("estimator"),
+            Section::Derived => None,
+        }
+    }
+}
+
+/// One parameter's declaration.
+pub struct ParamSpec {
+    pub key: ParamKey,
+    /// The FMU variable's name, unique among all parameters.
+    pub name: &'static str,
+    /// Its key inside its scenario table (usually `name`).
+    pub toml_key: &'static str,
+    pub section: Section,
+    pub ty: ParamType,
+    /// The FMI unit, `"1"` when dimensionless.
+    pub unit: &'static str,
+    /// For real parameters; ignored for others.
+    pub range: Range,
+    /// A scenario that leaves this parameter unset gives it the value of
+    /// this one (a raised R starts as the nominal one).
+    pub follows: Option<ParamKey>,
+    doc: &'static str,
+    get: fn(&ControllerParams) -> Value,
+    set: fn(&mut ControllerParams, Value) -> bool,
+}
+
+impl ParamSpec {
+    /// What the parameter means, as the FMU's description and the README
+    /// say it.
+    pub const fn doc_const(&self) -> &'static str {
+        self.doc.trim_ascii()
+    }
+
+    pub fn doc(&self) -> &'static str {
+        self.doc_const()
+    }
+
+    /// The value in `p`.
+    pub fn get(&self, p: &ControllerParams) -> Value {
+        (self.get)(p)
+    }
+
+    /// The default: the value in a fresh [`ControllerParams`].
+    pub fn default_value(&self) -> Value {
+        self.get(&ControllerParams::default())
+    }
+
+    /// Whether `v` is of this parameter's type and inside its range.
+    pub fn check(&self, v: Value) -> Result<(), ConfigError> {
+        let bad = |allowed: String| Err(ConfigError::Invalid { key: self.key, value: v, allowed });
+        match (self.ty, v) {
+            (ParamType::Real, Value::Real(x)) if self.range.admits(x) => Ok(()),
+            (ParamType::Real, Value::Real(_)) => bad(self.range.describe()),
+            (ParamType::Boolean, Value::Boolean(_)) => Ok(()),
+            (ParamType::Enum(def), Value::Enum(c)) if def.name_of(c).is_some() => Ok(()),
+            (ParamType::Enum(def), Value::Enum(_)) => bad(format!("one of {}", def.item_names())),
+            (ty, _) => bad(ty.name().into()),
+        }
+    }
+}
+
+impl fmt::Debug for ParamSpec {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("ParamSpec").field("name", &self.name).field("section", &self.section).finish()
+    }
+}
+
+/// Why a set of parameters does not make a controller. Fields are named by
+/// their typed [`ParamKey`].
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ConfigError {
+    #[error("{} = {value} is out of range; allowed: {allowed}", key.name())]
+    Invalid { key: ParamKey, value: Value, allowed: String },
+    #[error("the Kalman filter has no steady state: {0}")]
+    Dare(#[from] DareError),
+}
+
+impl ConfigError {
+    /// The parameter the error is about, if it is about one.
+    pub fn key(&self) -> Option<ParamKey> {
+        match self {
+            ConfigError::Invalid { key, .. } => Some(*key),
+            ConfigError::Dare(_) => None,
+        }
+    }
+}
+
+macro_rules! count {
+    () => { 0 };
+    ($head:ident $($tail:ident)*) => { 1 + count!($($tail)*) };
+}
+
+macro_rules! first_or {
+    ($given:literal, $default:expr) => {
+        $given
+    };
+    (, $default:expr) => {
+        $default
+    };
+}
+
+macro_rules! some_or_none {
+    () => {
+        None
+    };
+    ($key:ident) => {
+        Some(ParamKey::$key)
+    };
+}
+
+/// Declares [`ParamKey`], [`ControllerParams`] (one field per parameter,
+/// with its default) and [`PARAMS`] from one row per parameter:
+/// `Key field: Type = default, Section, "unit", range [, toml "key"]
+/// [, follows Key];` under its doc comment.
+macro_rules! declare_params {
+    ($(
+        $(#[doc = $doc:literal])+
+        $key:ident $field:ident : $ty:ty = $default:expr, $section:ident, $unit:literal, $range:expr
+        $(, toml $toml:literal)? $(, follows $follows:ident)?;
+    )*) => {
+        /// Names one controller parameter: errors carry it instead of a
+        /// string that must match a key.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+        pub enum ParamKey { $($key),* }
+
+        /// Every controller parameter, as plain values.
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+        pub struct ControllerParams {
+            $($(#[doc = $doc])+ pub $field: $ty,)*
+        }
+
+        impl Default for ControllerParams {
+            fn default() -> Self {
+                Self { $($field: $default,)* }
+            }
+        }
+
+        /// The table, in the order the FMU numbers its parameters.
+        pub const PARAMS: [ParamSpec; count!($($key)*)] = [$(
+            ParamSpec {
+                key: ParamKey::$key,
+                name: stringify!($field),
+                toml_key: first_or!($($toml)?, stringify!($field)),
+                section: Section::$section,
+                ty: <$ty as ParamKind>::TYPE,
+                unit: $unit,
+                range: $range,
+                follows: some_or_none!($($follows)?),
+                doc: concat!($($doc),+),
+                get: |p| ParamKind::to_value(p.$field),
+                set: |p, v| match <$ty as ParamKind>::from_value(v) {
+                    Some(x) => {
+                        p.$field = x;
+                        true
+                    }
+                    None => false,
+                },
+            },
+        )*];
+    };
+}
+
+/// `R = (1.848/6·π/180)²` per state: the robot-balance paper's appendix
+/// (0.308° through the 1 m link), its figure for the IMU's σ.
+pub const PAPER_R: f64 = {
+    let sigma = 1.848 / 6.0 * std::f64::consts::PI / 180.0;
+    sigma * sigma
+};
+
+declare_params! {
+    /// PD proportional gain on the CM position (Eq. 13; the paper's 8).
+    KpPerS2 kp_per_s2: f64 = 8.0, Controller, "1/s2", Range::Any;
+    /// PD derivative gain on the CM velocity (Eq. 13; the paper's 5).
+    KvPerS kv_per_s: f64 = 5.0, Controller, "1/s", Range::Any;
+    /// Gain from ZMP error to tread speed (Eq. 15; the paper's 10).
+    K1PerS k1_per_s: f64 = 10.0, Controller, "1/s", Range::Any;
+    /// Desired CM position.
+    XCmDesM x_cm_des_m: f64 = 0.0, Controller, "m", Range::Any;
+    /// Robot mass the controller assumes (Eq. 8).
+    MassKg mass_kg: f64 = 100.0, Controller, "kg", Range::Positive;
+    /// Vertical force on the CM the controller assumes (Eq. 8).
+    VerticalForceN vertical_force_n: f64 = 1000.0, Controller, "N", Range::Positive;
+    /// CM height the controller assumes (Eq. 8).
+    ZCmM z_cm_m: f64 = 1.0, Controller, "m", Range::Positive;
+    /// Measurement sample period, the discretisation step of Eq. 12.
+    SamplePeriodS sample_period_s: f64 = 0.01, Controller, "s", Range::AtLeast(1e-6);
+    /// Command hold, a whole multiple of sample_period_s (the paper's 0.1 s).
+    ControlPeriodS control_period_s: f64 = 0.1, Controller, "s", Range::AtLeast(1e-6);
+    /// Initial estimate of the CM position.
+    XCm0EstM x_cm_0_est_m: f64 = 0.1, Controller, "m", Range::Any;
+    /// Initial estimate of the CM velocity.
+    XCmDot0EstMPerS x_cm_dot_0_est_m_per_s: f64 = 0.0, Controller, "m/s", Range::Any;
+    /// Initial estimate of the ZMP position.
+    XZmp0EstM x_zmp_0_est_m: f64 = 0.0, Controller, "m", Range::Any;
+    /// Estimator feeding the law.
+    Estimator estimator: EstimatorKind = EstimatorKind::SteadyStateKf, Estimator, "1", Range::Any, toml "kind";
+    /// Process-noise variance, entering like u (the paper's 1e-9).
+    Q q: f64 = 1e-9, Estimator, "m2/s2", Range::NonNegative;
+    /// Measurement variance of the CM position told to the filter.
+    RXCmM2 r_x_cm_m2: f64 = PAPER_R, Estimator, "m2", Range::Positive;
+    /// Measurement variance of the CM velocity told to the filter.
+    RXCmDotM2PerS2 r_x_cm_dot_m2_per_s2: f64 = PAPER_R, Estimator, "m2/s2", Range::Positive;
+    /// Measurement variance of the ZMP position told to the filter.
+    RXZmpM2 r_x_zmp_m2: f64 = PAPER_R, Estimator, "m2", Range::Positive;
+    /// Initial covariance of the CM position (time-varying KF).
+    P0XCmM2 p0_x_cm_m2: f64 = 1e-2, Estimator, "m2", Range::NonNegative;
+    /// Initial covariance of the CM velocity (time-varying KF).
+    P0XCmDotM2PerS2 p0_x_cm_dot_m2_per_s2: f64 = 1e-2, Estimator, "m2/s2", Range::NonNegative;
+    /// Initial covariance of the ZMP position (time-varying KF).
+    P0XZmpM2 p0_x_zmp_m2: f64 = 1e-2, Estimator, "m2", Range::NonNegative;
+    /// A window of raised noise (the paper's remedy after an impact, §4.2):
+    /// none, on a schedule, or opened by the filter's innovations.
+    RaisedWindow raised_window: RaisedWindow = RaisedWindow::None, Estimator, "1", Range::Any;
+    /// Start of the raised window (scheduled), or of when a trigger may open
+    /// it (nis_triggered).
+    RaisedRFromS raised_r_from_s: f64 = 0.0, Estimator, "s", Range::NonNegative;
+    /// End of that span; > raised_r_from_s.
+    RaisedRUntilS raised_r_until_s: f64 = 0.0, Estimator, "s", Range::NonNegative;
+    /// Measurement variance of the CM position inside the window.
+    RaisedRXCmM2 raised_r_x_cm_m2: f64 = PAPER_R, Estimator, "m2", Range::Positive, follows RXCmM2;
+    /// Measurement variance of the CM velocity inside the window.
+    RaisedRXCmDotM2PerS2 raised_r_x_cm_dot_m2_per_s2: f64 = PAPER_R, Estimator, "m2/s2", Range::Positive,
+        follows RXCmDotM2PerS2;
+    /// Measurement variance of the ZMP position inside the window.
+    RaisedRXZmpM2 raised_r_x_zmp_m2: f64 = PAPER_R, Estimator, "m2", Range::Positive, follows RXZmpM2;
+    /// Process-noise variance inside the window.
+    RaisedQ raised_q: f64 = 1e-9, Estimator, "m2/s2", Range::NonNegative, follows Q;
+    /// nis_triggered: a sample whose NIS exceeds this opens the window.
+    RaisedRNisThreshold raised_r_nis_threshold: f64 = 0.0, Estimator, "1", Range::NonNegative;
+    /// nis_triggered: the window opens this long after the triggering sample.
+    RaisedRDelayS raised_r_delay_s: f64 = 0.0, Estimator, "s", Range::NonNegative;
+    /// nis_triggered: and stays open this long.
+    RaisedRHoldS raised_r_hold_s: f64 = 0.0, Estimator, "s", Range::NonNegative;
+    /// Base-to-CM link length, for the imu_odometry measurement model.
+    LinkLengthM link_length_m: f64 = 1.0, Derived, "m", Range::Positive;
+    /// Which inputs carry the measurement.
+    MeasurementModeKey measurement_mode: MeasurementMode = MeasurementMode::DirectStates, Derived, "1", Range::Any;
+    /// Whether the CM velocity is measured (the paper's no-velocity case when false).
+    MeasureVelocity measure_velocity: bool = true, Derived, "1", Range::Any;
+}
+
+impl ParamKey {
+    pub fn spec(self) -> &'static ParamSpec {
+        &PARAMS[self as usize]
+    }
+
+    pub fn name(self) -> &'static str {
+        self.spec().name
+    }
+
+    /// The parameter an FMU or a master calls `name`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        PARAMS.iter().find(|s| s.name == name).map(|s| s.key)
+    }
+}
+
+impl ControllerParams {
+    pub fn get(&self, key: ParamKey) -> Value {
+        key.spec().get(self)
+    }
+
+    /// Sets one parameter, refusing a value of the wrong type or out of its
+    /// range (and then changing nothing).
+    pub fn set(&mut self, key: ParamKey, v: Value) -> Result<(), ConfigError> {
+        let spec = key.spec();
+        spec.check(v)?;
+        let typed = (spec.set)(self, v);
+        debug_assert!(typed, "check() admits only values of the parameter's type");
+        Ok(())
+    }
+
+    /// Why `key` has no effect with the other parameters as they are, if it
+    /// has none: a scenario that sets it is told so rather than ignored.
+    pub fn inactive(&self, key: ParamKey) -> Option<String> {
+        use ParamKey as K;
+        let window = |allowed: &str| {
+            format!(
+                "has no effect while raised_window = \"{}\"; set raised_window = {allowed}",
+                self.raised_window.name()
+            )
+        };
+        match key {
+            K::RaisedRFromS
+            | K::RaisedRUntilS
+            | K::RaisedRXCmM2
+            | K::RaisedRXCmDotM2PerS2
+            | K::RaisedRXZmpM2
+            | K::RaisedQ
+                if self.raised_window == RaisedWindow::None =>
+            {
+                Some(window("\"scheduled\" or \"nis_triggered\""))
+            }
+            K::RaisedRNisThreshold | K::RaisedRDelayS | K::RaisedRHoldS if self.raised_window != RaisedWindow::NisTriggered => {
+                Some(window("\"nis_triggered\""))
+            }
+            _ => None,
+        }
+    }
+
+    /// The controller these parameters describe: every value checked
+    /// against its range, then the rules between them.
+    pub fn to_config(&self) -> Result<BalanceControllerConfig, ConfigError> {
+        for spec in &PARAMS {
+            spec.check(spec.get(self))?;
+        }
+        let invalid =
+            |key: ParamKey, value: f64, allowed: String| ConfigError::Invalid { key, value: Value::Real(value), allowed };
+        if samples_per_control(self.control_period_s, self.sample_period_s).is_none() {
+            return Err(invalid(
+                ParamKey::ControlPeriodS,
+                self.control_period_s,
+                format!("a whole multiple (>= 1) of sample_period_s ({} s)", self.sample_period_s),
+            ));
+        }
+        if self.raised_window != RaisedWindow::None && self.raised_r_until_s <= self.raised_r_from_s {
+            return Err(invalid(
+                ParamKey::RaisedRUntilS,
+                self.raised_r_until_s,
+                format!("> raised_r_from_s ({} s) while raised_window = \"{}\"", self.raised_r_from_s, self.raised_window.name()),
+            ));
+        }
+        if self.raised_window == RaisedWindow::NisTriggered {
+            for (key, value) in
+                [(ParamKey::RaisedRNisThreshold, self.raised_r_nis_threshold), (ParamKey::RaisedRHoldS, self.raised_r_hold_s)]
+            {
+                if value <= 0.0 {
+                    return Err(invalid(key, value, "> 0 while raised_window = \"nis_triggered\"".into()));
+                }
+            }
+        }
+        let r = Vector3::new(self.r_x_cm_m2, self.r_x_cm_dot_m2_per_s2, self.r_x_zmp_m2);
+        let raised = |trigger| RaisedR {
+            from_s: self.raised_r_from_s,
+            until_s: self.raised_r_until_s,
+            r: Vector3::new(self.raised_r_x_cm_m2, self.raised_r_x_cm_dot_m2_per_s2, self.raised_r_x_zmp_m2),
+            q: self.raised_q,
+            trigger,
+        };
+        Ok(BalanceControllerConfig {
+            model: LipModel {
+                mass_kg: self.mass_kg,
+                vertical_force_n: self.vertical_force_n,
+                z_cm_m: self.z_cm_m,
+                dt_s: self.sample_period_s,
+            },
+            gains: PdZmpGains { kp_per_s2: self.kp_per_s2, kv_per_s: self.kv_per_s, k1_per_s: self.k1_per_s },
+            x_cm_des_m: self.x_cm_des_m,
+            estimator: EstimatorConfig {
+                kind: self.estimator,
+                noise: KalmanNoise { q: self.q, r, channels: MeasuredChannels { x_cm_dot: self.measure_velocity } },
+                p0_diag: Vector3::new(self.p0_x_cm_m2, self.p0_x_cm_dot_m2_per_s2, self.p0_x_zmp_m2),
+                raised_r: match self.raised_window {
+                    RaisedWindow::None => None,
+                    RaisedWindow::Scheduled => Some(raised(None)),
+                    RaisedWindow::NisTriggered => Some(raised(Some(NisTrigger {
+                        nis_threshold: self.raised_r_nis_threshold,
+                        delay_s: self.raised_r_delay_s,
+                        hold_s: self.raised_r_hold_s,
+                    }))),
+                },
+            },
+            control_period_s: self.control_period_s,
+            x0_estimate: Vector3::new(self.x_cm_0_est_m, self.x_cm_dot_0_est_m_per_s, self.x_zmp_0_est_m),
+            measurement_mode: self.measurement_mode,
+            link_length_m: self.link_length_m,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::RaisedWindow;
+
+    #[test]
+    fn names_are_unique_and_every_default_is_admitted() {
+        for (i, s) in PARAMS.iter().enumerate() {
+            assert_eq!(s.key as usize, i, "{}: the key indexes the table", s.name);
+            assert!(PARAMS[..i].iter().all(|o| o.name != s.name), "{} is declared twice", s.name);
+            s.check(s.default_value()).unwrap_or_else(|e| panic!("{}: default refused: {e}", s.name));
+            assert!(!s.doc().is_empty(), "{} has no doc", s.name);
+        }
+    }
+
+    #[test]
+    fn the_paper_r_is_the_estimators_default() {
+        assert_eq!(Vector3::repeat(PAPER_R), KalmanNoise::default().r);
+    }
+
+    #[test]
+    fn set_refuses_wrong_types_and_ranges_and_changes_nothing() {
+        let mut p = ControllerParams::default();
+        let e = p.set(ParamKey::MassKg, Value::Real(-1.0)).unwrap_err();
+        assert_eq!(e.key(), Some(ParamKey::MassKg));
+        assert!(e.to_string().contains("mass_kg = -1"), "{e}");
+        assert!(p.set(ParamKey::Q, Value::Boolean(true)).is_err());
+        assert!(p.set(ParamKey::Estimator, Value::Enum(9)).is_err());
+        assert!(p.set(ParamKey::RXCmM2, Value::Real(f64::NAN)).is_err());
+        assert_eq!(p, ControllerParams::default());
+        p.set(ParamKey::Estimator, Value::Enum(EstimatorKind::Raw.code())).unwrap();
+        assert_eq!(p.estimator, EstimatorKind::Raw);
+    }
+
+    #[test]
+    fn the_rules_between_parameters_name_the_one_to_change() {
+        let p = ControllerParams { control_period_s: 0.105, ..Default::default() };
+        assert_eq!(p.to_config().unwrap_err().key(), Some(ParamKey::ControlPeriodS));
+        let p = ControllerParams { raised_window: RaisedWindow::Scheduled, raised_r_from_s: 2.0, ..Default::default() };
+        assert_eq!(p.to_config().unwrap_err().key(), Some(ParamKey::RaisedRUntilS));
+        let p = ControllerParams {
+            raised_window: RaisedWindow::NisTriggered,
+            raised_r_until_s: 5.0,
+            raised_r_hold_s: 1.0,
+            ..Default::default()
+        };
+        assert_eq!(p.to_config().unwrap_err().key(), Some(ParamKey::RaisedRNisThreshold));
+        assert!(p.inactive(ParamKey::RaisedRDelayS).is_none());
+        let none = ControllerParams::default();
+        assert!(none.inactive(ParamKey::RaisedRUntilS).unwrap().contains("raised_window"));
+    }
+
+    #[test]
+    fn the_window_mode_decides_what_the_config_holds() {
+        let mut p = ControllerParams { raised_r_until_s: 5.0, ..Default::default() };
+        assert!(p.to_config().unwrap().estimator.raised_r.is_none());
+        p.raised_window = RaisedWindow::Scheduled;
+        let w = p.to_config().unwrap().estimator.raised_r.unwrap();
+        assert!(w.trigger.is_none() && w.until_s == 5.0);
+    }
+}

@@ -1,0 +1,361 @@
+//! The pendulum test bed: the schedule applied at its times, the Rapier rig
+//! stepped at dt, the encoder and an IMU at their own periods, every step
+//! recorded, and the strike measured from the trace (robot-balance paper
+//! §4.1).
+//!
+//! Parts, in order: schedule → rig → encoder → IMU → recorder.
+
+use std::path::Path;
+
+use analysis::metrics::strike::{Strike, StrikeSetup, StrikeSignals, first_strike};
+use models::rig::{CompoundPendulum, Encoder, PendulumRig, RigBody, RigParams};
+use models::sensors::imu::BodyMotion;
+
+use super::MountedImu;
+use crate::engine::{self, Flow, Now, Part, Rate};
+use crate::parts::imu::{CarriesImus, ImuPart, ImuReading};
+use crate::record::{Recordable, Recorder, RecorderPart, Trace};
+use crate::trial::{Stream, Trial};
+use crate::RunError;
+
+/// What happens at a scheduled time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RigAction {
+    /// Lock the link at this angle (a pin through the link and the arc).
+    Hold { angle_deg: f64 },
+    /// Let the link swing freely.
+    Release,
+    /// Stand a pin in a hole, where the falling link will strike it.
+    InsertPin { hole_deg: f64 },
+    RemovePin { hole_deg: f64 },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RigEvent {
+    pub t_s: f64,
+    pub action: RigAction,
+}
+
+/// A pendulum-rig experiment.
+#[derive(Debug, Clone)]
+pub struct RigExperiment {
+    pub duration_s: f64,
+    pub params: RigParams,
+    pub encoder: Encoder,
+    pub encoder_sample_period_s: f64,
+    /// An IMU on the link (or the arc), if the scenario mounts one.
+    pub imu: Option<MountedImu<RigBody>>,
+    /// In time order; a sweep is expanded into its holds.
+    pub events: Vec<RigEvent>,
+}
+
+impl RigExperiment {
+    /// The first release and the hold angle it releases from, if any.
+    pub fn first_release(&self) -> Option<(f64, f64)> {
+        let mut held = None;
+        for e in &self.events {
+            match e.action {
+                RigAction::Hold { angle_deg } => held = Some(angle_deg),
+                RigAction::Release => return held.map(|a| (e.t_s, a)),
+                _ => {}
+            }
+        }
+        None
+    }
+}
+
+/// The CSV header of a rig run.
+pub const COLUMNS: [&str; 17] = [
+    "t_s",
+    "theta_true_deg",
+    "omega_true_deg_per_s",
+    "theta_encoder_deg",
+    "theta_imu_deg",
+    "gyro_x_deg_per_s",
+    "gyro_y_deg_per_s",
+    "gyro_z_deg_per_s",
+    "accel_x_m_per_s2",
+    "accel_y_m_per_s2",
+    "accel_z_m_per_s2",
+    "contact_force_n",
+    "contact_impulse_n_s",
+    "energy_j",
+    "held",
+    "pins",
+    "imu_sampled",
+];
+
+/// The signals the parts exchange.
+pub struct RigBus {
+    now: Now,
+    /// The schedule's actions due now, applied by the rig.
+    pub due: Vec<RigAction>,
+    pub theta_rad: f64,
+    pub omega_rad_per_s: f64,
+    pub energy_j: f64,
+    pub held: bool,
+    pub pins: usize,
+    /// Contact force of the step that ended now, N.
+    pub contact_force_n: f64,
+    motions: [BodyMotion; 2],
+    pub encoder_deg: f64,
+    pub imu: ImuReading,
+}
+
+fn body_index(b: RigBody) -> usize {
+    match b {
+        RigBody::Link => 0,
+        RigBody::Arc => 1,
+    }
+}
+
+impl CarriesImus for RigBus {
+    type Body = RigBody;
+    fn motion(&self, body: RigBody) -> &BodyMotion {
+        &self.motions[body_index(body)]
+    }
+    fn imu_mut(&mut self, _n: usize) -> &mut ImuReading {
+        &mut self.imu
+    }
+}
+
+impl Recordable for RigBus {
+    fn columns(&self) -> &'static [&'static str] {
+        &COLUMNS
+    }
+
+    fn row(&self, out: &mut [Option<f64>]) {
+        let s = self.imu.sample;
+        let gyro = |i: usize| s.map(|s| s.gyro_rad_per_s[i].to_degrees());
+        let accel = |i: usize| s.map(|s| s.accel_m_per_s2[i]);
+        let flag = |b: bool| if b { 1.0 } else { 0.0 };
+        let values = [
+            Some(self.now.t_s),
+            Some(self.theta_rad.to_degrees()),
+            Some(self.omega_rad_per_s.to_degrees()),
+            Some(self.encoder_deg),
+            s.map(|s| s.tilt_rad.to_degrees()),
+            gyro(0),
+            gyro(1),
+            gyro(2),
+            accel(0),
+            accel(1),
+            accel(2),
+            Some(self.contact_force_n),
+            Some(self.contact_force_n * self.now.dt_s),
+            Some(self.energy_j),
+            Some(flag(self.held)),
+            Some(self.pins as f64),
+            s.map(|_| flag(self.imu.sampled_on(self.now.step))),
+        ];
+        out.copy_from_slice(&values);
+    }
+}
+
+/// Applies the schedule: the actions due at each step go on the bus.
+struct SchedulePart<'e> {
+    events: &'e [RigEvent],
+    next: usize,
+}
+
+impl Part<RigBus> for SchedulePart<'_> {
+    fn rates(&self) -> Vec<Rate> {
+        vec![Rate::EveryStep]
+    }
+
+    fn on_event(&mut self, _: usize, bus: &mut RigBus, now: &Now) -> Result<Flow, RunError> {
+        bus.due.clear();
+        let tol = 1e-9 * now.dt_s;
+        while self.next < self.events.len() && self.events[self.next].t_s <= now.t_s + tol {
+            bus.due.push(self.events[self.next].action);
+            self.next += 1;
+        }
+        Ok(Flow::Continue)
+    }
+}
+
+/// The Rapier rig: the actions applied, its state published, a step taken.
+struct RigPart {
+    rig: PendulumRig,
+    /// The energy a free swing may not exceed: that of the last release.
+    energy_ceiling_j: f64,
+    /// The first release: when, and which pins stood then.
+    release: Option<(f64, Vec<f64>)>,
+    carries: Option<RigBody>,
+}
+
+impl RigPart {
+    fn publish_motion(&self, bus: &mut RigBus) {
+        if let Some(body) = self.carries {
+            bus.motions[body_index(body)] = self.rig.motion(body);
+        }
+    }
+}
+
+impl Part<RigBus> for RigPart {
+    fn rates(&self) -> Vec<Rate> {
+        vec![Rate::EveryStep]
+    }
+
+    fn on_event(&mut self, _: usize, bus: &mut RigBus, now: &Now) -> Result<Flow, RunError> {
+        for action in bus.due.drain(..) {
+            match action {
+                RigAction::Hold { angle_deg } => self.rig.hold(angle_deg.to_radians()),
+                RigAction::Release => {
+                    self.rig.release();
+                    self.energy_ceiling_j = self.rig.energy_j() * 1.01 + 1e-6;
+                    if self.release.is_none() {
+                        self.release = Some((now.t_s, self.rig.pin_holes()));
+                    }
+                }
+                RigAction::InsertPin { hole_deg } => self.rig.insert_pin(hole_deg),
+                RigAction::RemovePin { hole_deg } => {
+                    self.rig.remove_pin(hole_deg);
+                }
+            }
+        }
+        let (theta, omega, energy) = (self.rig.angle_rad(), self.rig.rate_rad_per_s(), self.rig.energy_j());
+        if !(theta.is_finite() && omega.is_finite()) {
+            return Err(RunError::Unstable { time_s: now.t_s });
+        }
+        if !self.rig.is_held() && energy > self.energy_ceiling_j {
+            return Err(RunError::EnergyGrew { time_s: now.t_s, from_j: self.energy_ceiling_j, to_j: energy });
+        }
+        bus.now = *now;
+        bus.theta_rad = theta;
+        bus.omega_rad_per_s = omega;
+        bus.energy_j = energy;
+        bus.held = self.rig.is_held();
+        bus.pins = self.rig.pin_count();
+        // A hold may have moved the link just now.
+        self.publish_motion(bus);
+        Ok(Flow::Continue)
+    }
+
+    fn advance(&mut self, bus: &mut RigBus, _: &Now) -> Result<(), RunError> {
+        bus.contact_force_n = self.rig.step().contact_force_n;
+        self.publish_motion(bus);
+        Ok(())
+    }
+}
+
+struct EncoderPart {
+    encoder: Encoder,
+    period_s: f64,
+}
+
+impl Part<RigBus> for EncoderPart {
+    fn rates(&self) -> Vec<Rate> {
+        vec![Rate::every(self.period_s)]
+    }
+
+    fn on_event(&mut self, _: usize, bus: &mut RigBus, _: &Now) -> Result<Flow, RunError> {
+        bus.encoder_deg = self.encoder.read_deg(bus.theta_rad.to_degrees());
+        Ok(Flow::Continue)
+    }
+}
+
+/// The strike of the link on a pin, as the paper's Table 1 reports it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Impact {
+    pub release_time_s: f64,
+    /// The exact (elliptic) compound-pendulum time of the fall from the
+    /// release angle to where the link meets the pin.
+    pub fall_time_analytic_s: f64,
+    pub strike: Strike,
+}
+
+/// What a rig run measured.
+#[derive(Debug, Clone)]
+pub struct RigOutcome {
+    /// Every column, every step.
+    pub trace: Trace,
+    pub impact: Option<Impact>,
+    /// Link mass, centre-of-mass distance and inertia about the pivot, from
+    /// Rapier's mass properties.
+    pub link: CompoundPendulum,
+}
+
+/// Runs the schedule for the experiment's duration, recording every step
+/// into `csv` if given (flushed whatever the outcome); an unstable run stops
+/// with the time and the cause.
+pub fn run(e: &RigExperiment, trial: Trial, csv: Option<&Path>) -> Result<RigOutcome, RunError> {
+    let recorder = match csv {
+        Some(path) => Recorder::new(&COLUMNS, None).with_csv(path)?,
+        None => Recorder::new(&COLUMNS, None),
+    };
+    let mut record = RecorderPart { recorder, rate: Rate::EveryStep };
+    let mut rig = RigPart {
+        rig: PendulumRig::new(e.params)?,
+        energy_ceiling_j: f64::INFINITY,
+        release: None,
+        carries: e.imu.map(|m| m.body),
+    };
+    let result = wire_and_run(e, trial, &mut rig, &mut record);
+    record.recorder.flush()?;
+    result?;
+    let trace = record.recorder.into_trace();
+    let impact = impact(e, &rig, &trace);
+    Ok(RigOutcome { trace, impact, link: rig.rig.compound() })
+}
+
+fn wire_and_run(e: &RigExperiment, trial: Trial, rig: &mut RigPart, record: &mut RecorderPart) -> Result<(), RunError> {
+    let dt = e.params.dt_s;
+    let mut bus = RigBus {
+        now: Now { step: 0, t_s: 0.0, dt_s: dt },
+        due: Vec::new(),
+        theta_rad: 0.0,
+        omega_rad_per_s: 0.0,
+        energy_j: 0.0,
+        held: false,
+        pins: 0,
+        contact_force_n: 0.0,
+        motions: [BodyMotion::default(); 2],
+        encoder_deg: f64::NAN,
+        imu: ImuReading::default(),
+    };
+    let mut schedule = SchedulePart { events: &e.events, next: 0 };
+    let mut encoder = EncoderPart { encoder: e.encoder, period_s: e.encoder_sample_period_s };
+    let gravity = [0.0, -e.params.gravity_m_per_s2, 0.0];
+    let mut imu = match e.imu {
+        Some(m) => Some(ImuPart::new(0, m.body, m.config, gravity, trial.rng(Stream::Imu(0)))?),
+        None => None,
+    };
+    let mut parts: Vec<&mut dyn Part<RigBus>> = vec![&mut schedule, rig, &mut encoder];
+    if let Some(i) = imu.as_mut() {
+        parts.push(i);
+    }
+    parts.push(record);
+    let steps = (e.duration_s / dt).round() as u64;
+    engine::run(&mut parts, &mut bus, dt, steps).map(|_| ())
+}
+
+fn impact(e: &RigExperiment, rig: &RigPart, trace: &Trace) -> Option<Impact> {
+    let (release_time_s, pins) = rig.release.clone()?;
+    let (_, from_deg) = e.first_release()?;
+    let sampled: Vec<bool> = trace.col("imu_sampled").iter().map(|v| *v == 1.0).collect();
+    let signals = StrikeSignals {
+        t_s: trace.col("t_s"),
+        theta_true_deg: trace.col("theta_true_deg"),
+        omega_true_deg_per_s: trace.col("omega_true_deg_per_s"),
+        theta_encoder_deg: trace.col("theta_encoder_deg"),
+        theta_imu_deg: trace.col("theta_imu_deg"),
+        imu_sampled: &sampled,
+        contact_force_n: trace.col("contact_force_n"),
+    };
+    let later: Vec<f64> = e.events.iter().map(|ev| ev.t_s).filter(|t| *t >= release_time_s).collect();
+    let setup = StrikeSetup {
+        release_time_s,
+        release_angle_deg: from_deg,
+        pins_deg: &pins,
+        pin_contact_offset_deg: e.params.pin_contact_offset_rad().to_degrees(),
+        later_events_s: &later,
+        dt_s: e.params.dt_s,
+    };
+    let strike = first_strike(&signals, &setup)?;
+    // The fall from rest at the release angle to the contact, both measured
+    // from hanging.
+    let compound = rig.rig.compound();
+    let fall_time_analytic_s = compound.fall_time_s(from_deg.abs().to_radians(), strike.contact_deg.abs().to_radians());
+    Some(Impact { release_time_s, fall_time_analytic_s, strike })
+}

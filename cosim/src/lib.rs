@@ -1,0 +1,51 @@
+//! The co-simulation engine the testbed runs every experiment with.
+//!
+//! - [`engine`]: parts declare the rates of their events; one scheduler
+//!   steps the physics clock and fires them (Drake's periodic discrete
+//!   updates beside a continuous plant).
+//! - [`trial`]: the one recipe every random stream comes from.
+//! - [`record`]: the one recorder (CSV and an in-memory [`record::Trace`]).
+//! - [`unit`]: the seam to a controller, in process or an FMU through FMI
+//!   import.
+//! - [`parts`]: parts several experiments share (a virtual IMU).
+//! - [`experiments`]: the kinds of experiment ([`Experiment`]) and how each
+//!   is wired and run; its metrics come from `analysis`.
+//!
+//! Nothing here parses a scenario file: a front end (the `testbed` CLI, or
+//! a future binding) resolves one into an [`Experiment`].
+
+pub mod engine;
+pub mod experiments;
+pub mod parts;
+pub mod record;
+pub mod trial;
+pub mod unit;
+
+pub use experiments::{Experiment, MountBody, MountedImu, Platform};
+pub use trial::{Stream, Trial, substream};
+pub use unit::{ControllerUnit, InProcessUnit, UnitError};
+
+use record::RecordError;
+
+/// Why a run stopped before its end.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error("the plant state became non-finite at t = {time_s} s; the run stopped there")]
+    Unstable { time_s: f64 },
+    #[error(
+        "the energy grew from {from_j:.6} J to {to_j:.6} J at t = {time_s} s without any input: the integration is unstable; the run stopped there"
+    )]
+    EnergyGrew { time_s: f64, from_j: f64, to_j: f64 },
+    #[error("at t = {time_s} s")]
+    Controller {
+        time_s: f64,
+        #[source]
+        source: UnitError,
+    },
+    #[error("at t = {time_s} s the controller's {what} measurement had no sample yet")]
+    NoMeasurement { time_s: f64, what: &'static str },
+    #[error("a model refused its parameters")]
+    Model(#[from] models::ParamError),
+    #[error("the recording")]
+    Record(#[from] RecordError),
+}

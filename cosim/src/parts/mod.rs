@@ -1,0 +1,3 @@
+//! Parts more than one experiment wires.
+
+pub mod imu;

@@ -1,0 +1,189 @@
+//! The one recorder: a row per step into a CSV (units in the column names),
+//! and the columns the metrics and plots need kept in memory as a
+//! [`Trace`].
+
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+use thiserror::Error;
+
+use crate::engine::{Flow, Now, Part, Rate};
+use crate::RunError;
+
+#[derive(Debug, Error)]
+pub enum RecordError {
+    #[error("cannot create {path}")]
+    Create {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("writing {path}")]
+    Write {
+        path: PathBuf,
+        #[source]
+        source: csv::Error,
+    },
+}
+
+/// A bus whose signals a recorder can write, one column each.
+pub trait Recordable {
+    /// The CSV header, in column order.
+    fn columns(&self) -> &'static [&'static str];
+    /// The current row, in [`Recordable::columns`]' order; `None` leaves a
+    /// cell empty (a sensor that is not there, a channel not measured).
+    fn row(&self, out: &mut [Option<f64>]);
+}
+
+/// Recorded columns kept in memory, one value per recorded row (NaN for an
+/// empty cell).
+#[derive(Debug, Clone, Default)]
+pub struct Trace {
+    names: Vec<&'static str>,
+    data: Vec<Vec<f64>>,
+}
+
+impl Trace {
+    /// The column `name`, if it was kept.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        self.names.iter().position(|n| *n == name).map(|i| self.data[i].as_slice())
+    }
+
+    /// Like [`Trace::column`], for a column the experiment always keeps.
+    pub fn col(&self, name: &str) -> &[f64] {
+        self.column(name).unwrap_or_else(|| panic!("the trace keeps no column `{name}`"))
+    }
+
+    pub fn rows(&self) -> usize {
+        self.data.first().map_or(0, Vec::len)
+    }
+}
+
+struct CsvSink {
+    path: PathBuf,
+    writer: csv::Writer<BufWriter<File>>,
+    fields: Vec<String>,
+}
+
+/// Writes every row to a CSV, if given one, and keeps the columns it was
+/// told to keep.
+pub struct Recorder {
+    columns: &'static [&'static str],
+    keep: Vec<usize>,
+    trace: Trace,
+    row: Vec<Option<f64>>,
+    csv: Option<CsvSink>,
+}
+
+impl Recorder {
+    /// Records `columns`, keeping those named in `keep` (every one for
+    /// `None`).
+    pub fn new(columns: &'static [&'static str], keep: Option<&[&str]>) -> Self {
+        let keep: Vec<usize> = match keep {
+            None => (0..columns.len()).collect(),
+            Some(names) => (0..columns.len()).filter(|&i| names.contains(&columns[i])).collect(),
+        };
+        let trace = Trace { names: keep.iter().map(|&i| columns[i]).collect(), data: vec![Vec::new(); keep.len()] };
+        Self { columns, keep, trace, row: vec![None; columns.len()], csv: None }
+    }
+
+    /// Also writes the rows to `path`, which must not exist yet.
+    pub fn with_csv(mut self, path: &Path) -> Result<Self, RecordError> {
+        let create = |source| RecordError::Create { path: path.to_path_buf(), source };
+        let file = File::options().write(true).create_new(true).open(path).map_err(create)?;
+        let mut writer = csv::Writer::from_writer(BufWriter::with_capacity(1 << 16, file));
+        writer
+            .write_record(self.columns)
+            .map_err(|source| RecordError::Write { path: path.to_path_buf(), source })?;
+        self.csv = Some(CsvSink { path: path.to_path_buf(), writer, fields: Vec::with_capacity(self.columns.len()) });
+        Ok(self)
+    }
+
+    pub fn csv_path(&self) -> Option<&Path> {
+        self.csv.as_ref().map(|c| c.path.as_path())
+    }
+
+    /// Records the row `fill` writes.
+    pub fn record(&mut self, fill: impl FnOnce(&mut [Option<f64>])) -> Result<(), RecordError> {
+        self.row.iter_mut().for_each(|c| *c = None);
+        fill(&mut self.row);
+        for (column, &i) in self.trace.data.iter_mut().zip(&self.keep) {
+            column.push(self.row[i].unwrap_or(f64::NAN));
+        }
+        if let Some(sink) = &mut self.csv {
+            sink.fields.clear();
+            // Rust's shortest round-trip formatting: exact and deterministic.
+            sink.fields.extend(self.row.iter().map(|v| v.map_or_else(String::new, |x| x.to_string())));
+            sink.writer
+                .write_record(&sink.fields)
+                .map_err(|source| RecordError::Write { path: sink.path.clone(), source })?;
+        }
+        Ok(())
+    }
+
+    /// Flushes the CSV: called whatever the run's outcome, so that a failed
+    /// run keeps its recording so far.
+    pub fn flush(&mut self) -> Result<(), RecordError> {
+        if let Some(sink) = &mut self.csv {
+            sink.writer
+                .flush()
+                .map_err(|e| RecordError::Write { path: sink.path.clone(), source: e.into() })?;
+        }
+        Ok(())
+    }
+
+    pub fn trace(&self) -> &Trace {
+        &self.trace
+    }
+
+    pub fn into_trace(self) -> Trace {
+        self.trace
+    }
+}
+
+/// A recorder as a part: a row of the bus at its rate (every step, or an
+/// IMU's samples).
+pub struct RecorderPart {
+    pub recorder: Recorder,
+    pub rate: Rate,
+}
+
+impl<B: Recordable> Part<B> for RecorderPart {
+    fn rates(&self) -> Vec<Rate> {
+        vec![self.rate]
+    }
+
+    fn on_event(&mut self, _: usize, bus: &mut B, _: &Now) -> Result<Flow, RunError> {
+        self.recorder.record(|row| bus.row(row))?;
+        Ok(Flow::Continue)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keeps_what_it_is_told_and_writes_every_cell() {
+        static COLUMNS: [&str; 3] = ["t_s", "a", "b"];
+        let dir = std::env::temp_dir().join(format!("cosim-record-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("x.csv");
+        let mut r = Recorder::new(&COLUMNS, Some(&["t_s", "b"])).with_csv(&path).unwrap();
+        r.record(|row| {
+            row[0] = Some(0.0);
+            row[1] = Some(1.5);
+        })
+        .unwrap();
+        r.record(|row| row.copy_from_slice(&[Some(0.1), None, Some(f64::NAN)])).unwrap();
+        r.flush().unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "t_s,a,b\n0,1.5,\n0.1,,NaN\n");
+        assert_eq!(r.trace().col("t_s"), &[0.0, 0.1]);
+        assert!(r.trace().column("a").is_none());
+        assert!(r.trace().col("b").iter().all(|v| v.is_nan()));
+        assert!(Recorder::new(&COLUMNS, None).with_csv(&path).is_err(), "an existing file is never replaced");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

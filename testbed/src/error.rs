@@ -1,0 +1,71 @@
+//! Why a command failed, with the chain of causes, and the exit code it
+//! gets.
+
+use std::error::Error;
+
+use crate::scenario::ScenarioError;
+
+type Source = Box<dyn Error + Send + Sync + 'static>;
+
+#[derive(Debug, thiserror::Error)]
+pub enum CommandError {
+    /// A scenario refused: exit code 2, nothing run.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// Any other bad input from the user: exit code 2, nothing run.
+    #[error("{0}")]
+    Usage(String),
+    /// The run itself failed: exit code 1.
+    #[error("{context}")]
+    Run {
+        context: String,
+        #[source]
+        source: Option<Source>,
+    },
+    /// Writing to stdout failed: a closed pipe ends quietly (exit 0), a full
+    /// disk does not (exit 1).
+    #[error("writing to stdout")]
+    Output(#[source] std::io::Error),
+}
+
+impl CommandError {
+    /// A failed run with nothing underneath.
+    pub fn run(context: impl Into<String>) -> Self {
+        CommandError::Run { context: context.into(), source: None }
+    }
+
+    /// A failed run because of `source`.
+    pub fn because(context: impl Into<String>, source: impl Error + Send + Sync + 'static) -> Self {
+        CommandError::Run { context: context.into(), source: Some(Box::new(source)) }
+    }
+
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            CommandError::Scenario(_) | CommandError::Usage(_) => 2,
+            CommandError::Run { .. } => 1,
+            CommandError::Output(e) if e.kind() == std::io::ErrorKind::BrokenPipe => 0,
+            CommandError::Output(_) => 1,
+        }
+    }
+
+    /// Whether the error is a reader that went away: nothing to report.
+    pub fn is_broken_pipe(&self) -> bool {
+        matches!(self, CommandError::Output(e) if e.kind() == std::io::ErrorKind::BrokenPipe)
+    }
+
+    /// The message and every cause under it, on one line: `a: b: c`.
+    pub fn chain(&self) -> String {
+        let mut out = self.to_string();
+        let mut next = self.source();
+        while let Some(e) = next {
+            let text = e.to_string();
+            // A transparent wrapper repeats its inner message.
+            if !out.ends_with(&text) {
+                out.push_str(": ");
+                out.push_str(&text);
+            }
+            next = e.source();
+        }
+        out
+    }
+}

@@ -1,0 +1,215 @@
+//! A balance experiment: the base sections, overlaid by each variant's, and
+//! every variant resolved on its own.
+
+use std::ops::Range;
+
+use cosim::experiments::balance::{BalanceExperiment, Truth, Variant, Variants};
+use models::balance::{BearBody, PitchReadout};
+use toml::Spanned;
+
+use super::common::{Site, check_name, renamed, span};
+use super::file::{ImuLayer, MeasurementName, ParamTable, PlantLayer, ScenarioFile, SensorLayer, TruthName, value};
+use super::source::{ScenarioError, Source, show};
+
+/// The paper's 5 s of settling before its RMS window.
+const SETTLE_S: f64 = 5.0;
+
+pub fn resolve(src: &Source, f: &ScenarioFile, duration_s: f64) -> Result<BalanceExperiment, ScenarioError> {
+    let trials = value(&f.trials, DEFAULT_TRIALS);
+    if !(1..=MAX_TRIALS).contains(&trials) {
+        return Err(src.field_error(
+            span(&f.trials),
+            "trials",
+            format!("{trials} is out of range; allowed: 1 ..= {MAX_TRIALS}"),
+        ));
+    }
+    let rms_end_s = value(&f.rms_end_s, duration_s);
+    let rms_start_s = value(&f.rms_start_s, if rms_end_s > SETTLE_S { SETTLE_S } else { 0.0 });
+    if !(rms_end_s.is_finite() && rms_end_s > 0.0 && rms_end_s <= duration_s) {
+        return Err(src.field_error(
+            span(&f.rms_end_s),
+            "rms_end_s",
+            format!("{} is out of range; allowed: 0 < rms_end_s <= duration_s ({duration_s})", show(rms_end_s)),
+        ));
+    }
+    if !(rms_start_s.is_finite() && rms_start_s >= 0.0 && rms_start_s < rms_end_s) {
+        return Err(src.field_error(
+            span(&f.rms_start_s),
+            "rms_start_s",
+            format!("{} is out of range; allowed: 0 <= rms_start_s < rms_end_s ({rms_end_s})", show(rms_start_s)),
+        ));
+    }
+    let variants = if f.variants.is_empty() {
+        let input = Input {
+            name: "default".into(),
+            description: f.description.clone(),
+            paper_rms_m: paper_rms(src, &f.paper_rms_m)?,
+            plant: f.plant.clone(),
+            sensor: f.sensor.clone(),
+            estimator: f.estimator.clone(),
+            controller: f.controller.clone(),
+            imu: f.imu.clone(),
+            fallback: Some(f.name.span()),
+        };
+        Variants::Single(Box::new(variant(src, f, input, duration_s)?))
+    } else {
+        if let Some(s) = &f.paper_rms_m {
+            return Err(src.field_error(
+                Some(s.span()),
+                "paper_rms_m",
+                "belongs in each [[variants]] entry when the scenario has variants".into(),
+            ));
+        }
+        let mut resolved = Vec::with_capacity(f.variants.len());
+        for (i, v) in f.variants.iter().enumerate() {
+            check_name(src, &v.name, "name")?;
+            renamed(src, &v.seed_rms_m, "seed_rms_m", "paper_rms_m", "`seed` names the random seed only")?;
+            if f.variants[..i].iter().any(|w| w.name.get_ref() == v.name.get_ref()) {
+                return Err(src.field_error(
+                    Some(v.name.span()),
+                    "name",
+                    format!("variant `{}` is declared twice; names must be unique", v.name.get_ref()),
+                ));
+            }
+            // A variant's [variants.imu] overrides the file's [imu] field by
+            // field (a nested table as a whole).
+            let imu = match (&f.imu, &v.imu) {
+                (Some(base), Some(over)) => Some(Spanned::new(over.span(), base.get_ref().overlaid(Some(over.get_ref())))),
+                (base, over) => over.clone().or_else(|| base.clone()),
+            };
+            let input = Input {
+                name: v.name.get_ref().clone(),
+                description: v.description.clone(),
+                paper_rms_m: paper_rms(src, &v.paper_rms_m)?,
+                plant: f.plant.overlaid(v.plant.as_ref()),
+                sensor: f.sensor.overlaid(v.sensor.as_ref()),
+                estimator: f.estimator.overlaid(v.estimator.as_ref()),
+                controller: f.controller.overlaid(v.controller.as_ref()),
+                imu,
+                fallback: Some(v.name.span()),
+            };
+            let variant = variant(src, f, input, duration_s)?;
+            if let (Some(own), None) = (&v.imu, variant.truth.body_imu()) {
+                return Err(src.field_error(
+                    Some(own.span()),
+                    "imu",
+                    format!(
+                        "variant `{}` measures with `direct_states`; [variants.imu] needs its [variants.sensor] measurement = \"imu_odometry\"",
+                        variant.name
+                    ),
+                ));
+            }
+            resolved.push(variant);
+        }
+        Variants::Declared(resolved)
+    };
+    if let Some(imu) = &f.imu {
+        if variants.as_slice().iter().all(|v| v.truth.body_imu().is_none()) {
+            return Err(src.field_error(
+                Some(imu.span()),
+                "imu",
+                "no variant measures with it; set [sensor] measurement = \"imu_odometry\" (with plant.truth = \"rapier\") or drop [imu]".into(),
+            ));
+        }
+    }
+    Ok(BalanceExperiment { duration_s, trials: trials as u32, rms_window_s: [rms_start_s, rms_end_s], variants })
+}
+
+const DEFAULT_TRIALS: i64 = 10;
+pub const MAX_TRIALS: i64 = 100_000;
+
+fn paper_rms(src: &Source, f: &Option<Spanned<f64>>) -> Result<Option<f64>, ScenarioError> {
+    match f {
+        Some(s) if !(s.get_ref().is_finite() && *s.get_ref() > 0.0) => Err(src.field_error(
+            Some(s.span()),
+            "paper_rms_m",
+            format!("{} is out of range; allowed: a finite number > 0", s.get_ref()),
+        )),
+        Some(s) => Ok(Some(*s.get_ref())),
+        None => Ok(None),
+    }
+}
+
+/// One variant's sections, the base overlaid by its own.
+struct Input {
+    name: String,
+    description: Option<String>,
+    paper_rms_m: Option<f64>,
+    plant: PlantLayer,
+    sensor: SensorLayer,
+    estimator: ParamTable,
+    controller: ParamTable,
+    imu: Option<Spanned<ImuLayer>>,
+    /// Where to point at a field left at its default: the variant's name.
+    fallback: Option<Range<usize>>,
+}
+
+fn variant(src: &Source, f: &ScenarioFile, v: Input, duration_s: f64) -> Result<Variant, ScenarioError> {
+    let site = |section| Site { src, section, fallback: v.fallback.clone() };
+    let plant = super::plant::resolve(&site("plant"), &v.plant, &f.disturbances, duration_s)?;
+    let sensor = super::sensor::resolve(&site("sensor"), &v.sensor)?;
+    let pendulum = plant.pendulum;
+    let truth = match (plant.bear, sensor.measurement) {
+        (None, MeasurementName::DirectStates) if plant.truth == TruthName::Linear => Truth::Linear(pendulum),
+        (None, MeasurementName::DirectStates) => Truth::Nonlinear(pendulum),
+        (None, MeasurementName::ImuOdometry) => {
+            return Err(site("sensor").at(
+                v.sensor.span_of("measurement"),
+                "measurement",
+                format!(
+                    "`imu_odometry` needs plant.truth = \"rapier\" (the IMU rides a Rapier body); this variant's truth is `{}`",
+                    plant.truth.name()
+                ),
+            ));
+        }
+        (Some(bear), MeasurementName::DirectStates) => Truth::Rapier { bear, body_imu: None },
+        (Some(bear), MeasurementName::ImuOdometry) => {
+            let body_imu = Some(bear_imu(src, v.imu.as_ref(), pendulum.link_length_m, pendulum.dt_s)?);
+            Truth::Rapier { bear, body_imu }
+        }
+    };
+    let controller = super::controller::resolve(
+        src,
+        super::controller::Tables { controller: &v.controller, estimator: &v.estimator, fallback: v.fallback.clone() },
+        &truth,
+        &plant.initial,
+        &sensor.sensor,
+        v.plant.span_of("dt_s"),
+    )?;
+    let (odometry, odometry_sample_period_s) =
+        super::odometry::resolve(src, f.odometry.as_ref(), pendulum.dt_s, controller.params.sample_period_s)?;
+    Ok(Variant {
+        name: v.name,
+        description: v.description,
+        paper_rms_m: v.paper_rms_m,
+        truth,
+        initial_state: plant.initial,
+        sensor: sensor.sensor,
+        odometry,
+        odometry_sample_period_s,
+        controller: controller.params,
+        controller_fmu: controller.fmu,
+    })
+}
+
+/// The `[imu]` a BEAR variant measures its pitch with: on the `body` (the
+/// base does not turn with it), by default at the body's centre of mass
+/// `(0, l, 0)`, its z axis along the hinge. Without `[imu]`, the defaults
+/// (the 3dm-gx1).
+fn bear_imu(
+    src: &Source,
+    imu: Option<&Spanned<ImuLayer>>,
+    link_length_m: f64,
+    dt_s: f64,
+) -> Result<cosim::MountedImu<BearBody>, ScenarioError> {
+    let default_layer = Spanned::new(0..0, ImuLayer::default());
+    let layer = imu.unwrap_or(&default_layer);
+    let mounted = super::imu::resolve::<BearBody>(src, layer, dt_s, [0.0, link_length_m, 0.0])?;
+    let orientation_span = layer.get_ref().orientation.as_ref().map(|o| o.span()).or(Some(layer.span()));
+    let refused = |e: models::ParamError| {
+        src.field_error(orientation_span.clone(), "orientation", format!("{}; allowed: {}", show(e.value), e.allowed))
+    };
+    let rotation = mounted.config.mount.orientation.body_from_sensor().map_err(refused)?;
+    PitchReadout::new(rotation).map_err(refused)?;
+    Ok(mounted)
+}

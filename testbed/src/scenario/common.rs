@@ -1,0 +1,96 @@
+//! Small helpers every section's resolver shares.
+
+use std::ops::Range;
+
+use toml::Spanned;
+
+use super::file::value;
+use super::source::{ScenarioError, Source, show};
+
+pub fn span<T>(f: &Option<Spanned<T>>) -> Option<Range<usize>> {
+    f.as_ref().map(|s| s.span())
+}
+
+/// A run records every step; keep it to a size a machine can hold.
+pub const MAX_STEPS: f64 = 1e8;
+
+/// Refuses a run of more than [`MAX_STEPS`] steps.
+pub fn check_steps(duration_s: f64, dt_s: f64) -> Result<(), String> {
+    let steps = duration_s / dt_s;
+    if steps > MAX_STEPS {
+        return Err(format!(
+            "{duration_s:e} s at dt_s = {dt_s:e} s is {steps:.3e} steps; allowed: at most {MAX_STEPS:e} steps (raise dt_s or shorten duration_s)"
+        ));
+    }
+    Ok(())
+}
+
+/// Names become folder names: keep them to letters, digits, `_` and `-`.
+pub fn check_name(src: &Source, name: &Spanned<String>, field: &str) -> Result<(), ScenarioError> {
+    let n = name.get_ref();
+    if n.is_empty() || !n.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
+        return Err(src.field_error(
+            Some(name.span()),
+            field,
+            format!("`{n}` is not allowed; allowed: letters, digits, `_` and `-`"),
+        ));
+    }
+    Ok(())
+}
+
+/// An optional number that must be finite and > 0.
+pub fn positive(src: &Source, f: &Option<Spanned<f64>>, field: &str) -> Result<Option<f64>, ScenarioError> {
+    match f {
+        Some(v) if !(v.get_ref().is_finite() && *v.get_ref() > 0.0) => Err(src.field_error(
+            Some(v.span()),
+            field,
+            format!("{} is out of range; allowed: a finite number > 0", show(*v.get_ref())),
+        )),
+        Some(v) => Ok(Some(*v.get_ref())),
+        None => Ok(None),
+    }
+}
+
+/// An optional angle in degrees, as radians (0 when absent).
+pub fn degrees(src: &Source, f: &Option<Spanned<f64>>, field: &str) -> Result<f64, ScenarioError> {
+    let v = value(f, 0.0);
+    if v.is_finite() {
+        Ok(v.to_radians())
+    } else {
+        Err(src.field_error(span(f), field, format!("{v} is out of range; allowed: a finite angle in degrees")))
+    }
+}
+
+/// A key that was renamed: refused, saying what it is called now.
+pub fn renamed<T>(src: &Source, old: &Option<Spanned<T>>, old_name: &str, new_name: &str, why: &str) -> Result<(), ScenarioError> {
+    match old {
+        Some(s) => Err(src.field_error(
+            Some(s.span()),
+            old_name,
+            format!("`{old_name}` is now `{new_name}` ({why}); rename the key"),
+        )),
+        None => Ok(()),
+    }
+}
+
+/// Where a section's fields are reported: at the field when it was written,
+/// else at `fallback` (the variant's name) named `section.field`.
+pub struct Site<'a> {
+    pub src: &'a Source,
+    pub section: &'static str,
+    pub fallback: Option<Range<usize>>,
+}
+
+impl Site<'_> {
+    pub fn at(&self, span: Option<Range<usize>>, field: &str, message: String) -> ScenarioError {
+        match span {
+            Some(s) => self.src.field_error(Some(s), field, message),
+            None => self.src.error(self.fallback.clone(), format!("{}.{field}", self.section), message),
+        }
+    }
+
+    /// A model's parameter error, at the field its name says.
+    pub fn param(&self, span_of: impl Fn(&str) -> Option<Range<usize>>, e: models::ParamError) -> ScenarioError {
+        self.at(span_of(e.field), e.field, format!("{} is out of range; allowed: {}", show(e.value), e.allowed))
+    }
+}

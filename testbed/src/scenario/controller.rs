@@ -1,0 +1,219 @@
+//! `[controller]` and `[estimator]`: read off the controller's parameter
+//! table (`controllers::PARAMS`), so that every key, its type, range and
+//! default, and its error are the table's. Nothing here names a parameter
+//! except to give it the plant's value by default.
+
+use std::ops::Range;
+use std::path::PathBuf;
+
+use controllers::config::samples_per_control;
+use controllers::params::{ParamType, Section};
+use controllers::{BalanceController, ConfigError, ControllerParams, PARAMS, ParamKey, ParamSpec, Value};
+use cosim::experiments::balance::Truth;
+use models::BalanceState;
+use models::sensors::DirectStateSensor;
+use toml::Spanned;
+
+use super::file::ParamTable;
+use super::source::{ScenarioError, Source, show};
+
+/// The two tables of one variant, base overlaid by its own.
+pub struct Tables<'a> {
+    pub controller: &'a ParamTable,
+    pub estimator: &'a ParamTable,
+    /// Where to point at a parameter left at its default.
+    pub fallback: Option<Range<usize>>,
+}
+
+pub struct ControllerSetup {
+    pub params: ControllerParams,
+    /// `[controller] fmu`: run the controller from this FMU.
+    pub fmu: Option<PathBuf>,
+}
+
+/// A key the scenario wrote: which parameter, and where.
+struct Written {
+    key: ParamKey,
+    key_span: Range<usize>,
+    value_span: Range<usize>,
+}
+
+pub fn resolve(
+    src: &Source,
+    t: Tables,
+    truth: &Truth,
+    x0: &BalanceState,
+    sensor: &DirectStateSensor,
+    plant_dt_span: Option<Range<usize>>,
+) -> Result<ControllerSetup, ScenarioError> {
+    let plant = truth.pendulum();
+    let d = ControllerParams::default();
+    // The controller assumes the plant it balances, starts from its initial
+    // state, and samples as the paper did: every step of an analytic plant
+    // (10 ms), every 10 ms on Rapier's 1-ms clock.
+    let mut p = ControllerParams {
+        mass_kg: plant.mass_kg,
+        vertical_force_n: plant.vertical_force_n,
+        z_cm_m: plant.z_cm_m,
+        sample_period_s: if matches!(truth, Truth::Rapier { .. }) { d.sample_period_s } else { plant.dt_s },
+        x_cm_0_est_m: x0.x_cm_m,
+        x_cm_dot_0_est_m_per_s: x0.x_cm_dot_m_per_s,
+        x_zmp_0_est_m: x0.x_zmp_m,
+        link_length_m: plant.link_length_m,
+        measurement_mode: truth.measurement_mode(),
+        measure_velocity: sensor.measure_velocity,
+        ..d
+    };
+    let mut written: Vec<Written> = Vec::new();
+    let mut fmu = None;
+    for (section, table) in [(Section::Controller, t.controller), (Section::Estimator, t.estimator)] {
+        for (key, value) in &table.entries {
+            if section == Section::Controller && key.get_ref() == "fmu" {
+                fmu = Some(fmu_path(src, value)?);
+                continue;
+            }
+            let spec = PARAMS
+                .iter()
+                .find(|s| s.section == section && s.toml_key == key.get_ref())
+                .ok_or_else(|| unknown_key(src, section, key))?;
+            let v = convert(src, spec, value)?;
+            p.set(spec.key, v).map_err(|e| out_of_range(src, value.span(), spec, &e))?;
+            written.push(Written { key: spec.key, key_span: key.span(), value_span: value.span() });
+        }
+    }
+    let was_written = |key: ParamKey| written.iter().find(|w| w.key == key);
+    for spec in &PARAMS {
+        if let (Some(leader), None) = (spec.follows, was_written(spec.key)) {
+            // Same type and range by construction (a raised R follows R).
+            p.set(spec.key, p.get(leader)).map_err(|e| out_of_range(src, 0..0, spec, &e))?;
+        }
+    }
+    for w in &written {
+        if let Some(why) = p.inactive(w.key) {
+            return Err(src.field_error(Some(w.key_span.clone()), w.key.spec().toml_key, format!("{} {why}", w.key.name())));
+        }
+    }
+    let fallback = |spec: &ParamSpec, message: String| {
+        let table = spec.section.table().unwrap_or("controller");
+        src.error(t.fallback.clone(), format!("{table}.{}", spec.toml_key), message)
+    };
+    if samples_per_control(p.sample_period_s, plant.dt_s).is_none() {
+        let spec = ParamKey::SamplePeriodS.spec();
+        let message = format!(
+            "{} is out of range; allowed: a whole multiple (>= 1) of plant.dt_s ({})",
+            show(p.sample_period_s),
+            plant.dt_s
+        );
+        return Err(match was_written(ParamKey::SamplePeriodS) {
+            Some(w) => src.field_error(Some(w.value_span.clone()), spec.toml_key, message),
+            None => fallback(spec, message),
+        });
+    }
+    let refused = |e: ConfigError| -> ScenarioError {
+        let ConfigError::Invalid { key, value, allowed } = &e else {
+            // No steady-state filter for this model: the estimator's choice.
+            let spec = ParamKey::Estimator.spec();
+            return match was_written(ParamKey::Estimator) {
+                Some(w) => src.field_error(Some(w.value_span.clone()), spec.toml_key, e.to_string()),
+                None => fallback(spec, e.to_string()),
+            };
+        };
+        let spec = key.spec();
+        let message = format!("{} is out of range; allowed: {allowed}", shown(*value));
+        if let Some(w) = was_written(*key) {
+            return src.field_error(Some(w.value_span.clone()), spec.toml_key, message);
+        }
+        // A default that clashes with a value the user did write: point at
+        // what they wrote.
+        let clash = match key {
+            ParamKey::ControlPeriodS => was_written(ParamKey::SamplePeriodS).map(|w| w.value_span.clone()).or(plant_dt_span.clone()),
+            _ => None,
+        };
+        match clash {
+            Some(span) => {
+                let path = src.key_path_at(span.start);
+                src.error(
+                    Some(span),
+                    path,
+                    format!("the default {} = {} does not fit the value set here; allowed: {allowed}", spec.name, shown(*value)),
+                )
+            }
+            None => fallback(spec, message),
+        }
+    };
+    // Building the controller checks every rule between parameters and
+    // solves the Riccati equation: a model with no steady-state filter is
+    // refused here, not halfway through a run.
+    BalanceController::new(&p).map_err(refused)?;
+    Ok(ControllerSetup { params: p, fmu })
+}
+
+fn shown(v: Value) -> String {
+    match v {
+        Value::Real(x) => show(x),
+        other => other.to_string(),
+    }
+}
+
+fn out_of_range(src: &Source, span: Range<usize>, spec: &ParamSpec, e: &ConfigError) -> ScenarioError {
+    let message = match e {
+        ConfigError::Invalid { value, allowed, .. } => format!("{} is out of range; allowed: {allowed}", shown(*value)),
+        other => other.to_string(),
+    };
+    src.field_error(Some(span), spec.toml_key, message)
+}
+
+fn unknown_key(src: &Source, section: Section, key: &Spanned<String>) -> ScenarioError {
+    let mut allowed: Vec<String> = PARAMS.iter().filter(|s| s.section == section).map(|s| format!("`{}`", s.toml_key)).collect();
+    if section == Section::Controller {
+        allowed.insert(0, "`fmu`".into());
+    }
+    src.field_error(
+        Some(key.span()),
+        key.get_ref(),
+        format!("unknown field `{}`, expected one of {}", key.get_ref(), allowed.join(", ")),
+    )
+}
+
+/// A TOML value as the parameter's type.
+fn convert(src: &Source, spec: &ParamSpec, v: &Spanned<toml::Value>) -> Result<Value, ScenarioError> {
+    let wrong = |expected: String| {
+        let got = v.get_ref();
+        src.field_error(Some(v.span()), spec.toml_key, format!("invalid type: {} `{got}`, expected {expected}", got.type_str()))
+    };
+    match (spec.ty, v.get_ref()) {
+        (ParamType::Real, toml::Value::Float(x)) => Ok(Value::Real(*x)),
+        (ParamType::Real, toml::Value::Integer(i)) => Ok(Value::Real(*i as f64)),
+        (ParamType::Boolean, toml::Value::Boolean(b)) => Ok(Value::Boolean(*b)),
+        (ParamType::Enum(def), toml::Value::String(s)) => def.code_of(s).map(Value::Enum).ok_or_else(|| {
+            let names: Vec<String> = def.items.iter().map(|(n, _, _)| format!("`{n}`")).collect();
+            src.field_error(
+                Some(v.span()),
+                spec.toml_key,
+                format!("unknown variant `{s}`, expected one of {}", names.join(", ")),
+            )
+        }),
+        (ParamType::Enum(def), _) => {
+            Err(wrong(format!("one of {}", def.items.iter().map(|(n, _, _)| format!("\"{n}\"")).collect::<Vec<_>>().join(", "))))
+        }
+        (ty, _) => Err(wrong(ty.name().into())),
+    }
+}
+
+fn fmu_path(src: &Source, v: &Spanned<toml::Value>) -> Result<PathBuf, ScenarioError> {
+    let toml::Value::String(s) = v.get_ref() else {
+        return Err(src.field_error(Some(v.span()), "fmu", format!("invalid type: {}, expected a path", v.get_ref().type_str())));
+    };
+    let path = PathBuf::from(s);
+    if !path.is_file() {
+        return Err(src.field_error(
+            Some(v.span()),
+            "fmu",
+            format!(
+                "`{}` is not a file (relative paths start at the working directory); build one with `testbed fmu build`",
+                path.display()
+            ),
+        ));
+    }
+    Ok(path)
+}

@@ -25,7 +25,7 @@ use std::path::PathBuf;
 use closed_loop_tests::load;
 use testbed::commands::allan::{AllanArgs, analyse};
 use testbed::commands::run::{RunOptions, run_emulation_scenario};
-use testbed::cosim::IMU_COLUMNS;
+use cosim::experiments::emulation::COLUMNS as IMU_COLUMNS;
 use testbed::report::allan::AllanReport;
 
 fn scratch(tag: &str) -> PathBuf {

@@ -3,13 +3,12 @@
 //! error after a strike, which comes out of the mechanism (the gyro clipping
 //! as the link falls and strikes, the accelerometer correction bounded).
 
-use closed_loop_tests::load;
-use testbed::cosim::run_rig;
+use closed_loop_tests::{RigTrace, load, rig_of, run_rig};
 
 #[test]
 fn static_holds_show_the_seeds_noise_and_systematic_span() {
     let s = load("static_sweep.toml");
-    let tr = run_rig(s.rig.as_ref().unwrap(), s.duration_s, s.seed, None).unwrap().trace;
+    let tr = RigTrace::of(&run_rig(&s));
     let (mut means, mut stds) = (Vec::new(), Vec::new());
     for i in 0..19 {
         // The last 5 s of each 7-s hold.
@@ -32,7 +31,7 @@ fn static_holds_show_the_seeds_noise_and_systematic_span() {
 #[test]
 fn the_strike_leaves_the_error_table_1_reports() {
     let s = load("impact_at_0deg.toml");
-    let i = run_rig(s.rig.as_ref().unwrap(), s.duration_s, s.seed, None).unwrap().impact.unwrap();
+    let i = run_rig(&s).impact.unwrap();
     let max = i.max_imu_error_deg.unwrap();
     let slope = i.post_impact_slope_deg_per_s.unwrap();
     // Table 1: maximum IMU error 9.66–12.46°, slope at rest −0.79…−1.08 °/s.
@@ -47,7 +46,7 @@ fn an_ideal_imu_shows_no_post_impact_error() {
         .unwrap()
         .replace("preset = \"3dm-gx1\"", "preset = \"ideal\"");
     let s = testbed::scenario::parse(std::path::Path::new("ideal.toml"), &text).unwrap();
-    let i = run_rig(s.rig.as_ref().unwrap(), s.duration_s, s.seed, None).unwrap().impact.unwrap();
+    let i = run_rig(&s).impact.unwrap();
     assert!(i.max_imu_error_deg.unwrap() < 1.0, "{:?}", i.max_imu_error_deg);
 }
 
@@ -61,15 +60,15 @@ fn a_scenario_overrides_any_field_of_the_preset() {
         1,
     );
     let s = testbed::scenario::parse(std::path::Path::new("override.toml"), &text).unwrap();
-    assert!((s.rig.as_ref().unwrap().imu.unwrap().config.errors.gyro.range - 300f64.to_radians()).abs() < 1e-12);
-    let i = run_rig(s.rig.as_ref().unwrap(), s.duration_s, s.seed, None).unwrap().impact.unwrap();
+    assert!((rig_of(&s).imu.unwrap().config.errors.gyro.range - 300f64.to_radians()).abs() < 1e-12);
+    let i = run_rig(&s).impact.unwrap();
     assert!(i.max_imu_error_deg.unwrap() > 25.0, "{:?}", i.max_imu_error_deg);
 }
 
 /// Mean IMU error (IMU − truth) and mean true angle over `[t0, t1)`.
 fn release_means(file: &str, t0: f64, t1: f64) -> (f64, f64) {
     let s = load(file);
-    let tr = run_rig(s.rig.as_ref().unwrap(), s.duration_s, s.seed, None).unwrap().trace;
+    let tr = RigTrace::of(&run_rig(&s));
     let rows: Vec<usize> = (0..tr.t_s.len()).filter(|&k| tr.t_s[k] >= t0 && tr.t_s[k] < t1).collect();
     let n = rows.len() as f64;
     let err = rows.iter().map(|&k| tr.theta_imu_deg[k] - tr.theta_true_deg[k]).sum::<f64>() / n;
@@ -108,9 +107,9 @@ fn an_imu_rate_that_is_no_multiple_of_the_physics_step() {
     );
     assert!(text.contains("0.013157894736842105"), "the scenario sets the IMU's period");
     let s = testbed::scenario::parse(std::path::Path::new("imu76.toml"), &text).unwrap();
-    let out = run_rig(s.rig.as_ref().unwrap(), s.duration_s, s.seed, None).unwrap();
-    let samples = out.trace.imu_sampled.iter().filter(|x| **x).count() as f64;
-    assert!((samples - 76.0 * s.duration_s).abs() <= 1.0, "{samples} samples in {} s", s.duration_s);
+    let out = run_rig(&s);
+    let samples = RigTrace::of(&out).imu_sampled.iter().filter(|x| **x).count() as f64;
+    assert!((samples - 76.0 * s.duration_s()).abs() <= 1.0, "{samples} samples in {} s", s.duration_s());
     let max = out.impact.unwrap().max_imu_error_deg.unwrap();
     assert!((9.66..=12.46).contains(&max), "max IMU error {max}°");
 }

@@ -2,11 +2,10 @@
 //! right: the exact (elliptic) pendulum, the compound-pendulum fall, the
 //! restitution of a strike, and the seed's nonlinear balance model.
 
-use closed_loop_tests::{compare_all, load, rms};
-use controllers::{BalanceController, BalanceControllerConfig, StateMeasurement};
+use closed_loop_tests::{compare_all, load, rig_of, rms, run_rig};
+use controllers::{BalanceController, ControllerParams, StateMeasurement};
 use models::rig::{PendulumRig, RigParams};
 use models::{BalancePlant, BalanceState, BearParams, BearPlant, NonlinearPendulum, PendulumParams};
-use testbed::cosim::run_rig;
 use testbed::scenario;
 
 /// Period (from rate zero crossings) and worst relative energy error of a
@@ -71,7 +70,7 @@ action = "release"
 #[test]
 fn the_fall_from_90_degrees_to_the_pin_takes_the_compound_pendulum_time() {
     let s = load("impact_at_0deg.toml");
-    let out = run_rig(s.rig.as_ref().unwrap(), s.duration_s, s.seed, None).unwrap();
+    let out = run_rig(&s);
     let i = out.impact.expect("the link strikes the pin");
     let measured = i.impact_time_s - i.release_time_s;
     // Within one physics step (contact is seen at the end of a step) plus 0.3 %.
@@ -91,20 +90,20 @@ fn the_fall_from_90_degrees_to_the_pin_takes_the_compound_pendulum_time() {
 fn a_strike_with_restitution_e_rebounds_with_ratio_e() {
     for e in [0.1, 0.3, 0.5, 0.9] {
         let s = rig_scenario(&STRIKE.replace("RESTITUTION", &e.to_string()));
-        let i = run_rig(s.rig.as_ref().unwrap(), s.duration_s, s.seed, None).unwrap().impact.unwrap();
+        let i = run_rig(&s).impact.unwrap();
         // Gravity slows the rebound by g·dt·(d/I)… within the step we read.
         assert!((i.rebound_ratio - e).abs() < 0.01 + 0.01 * e, "e = {e}: rebound {}", i.rebound_ratio);
         // The impulse is the angular momentum the strike reverses, over the
         // lever arm of the contact: I·ω·(1 + e) / (R·cos δ), within 0.5 %.
-        let rig = PendulumRig::new(s.rig.as_ref().unwrap().params).unwrap();
+        let rig = PendulumRig::new(rig_of(&s).params).unwrap();
         let c = rig.compound();
         let delta = rig.params().pin_contact_offset_rad();
         let omega = (2.0 * c.mass_kg * c.gravity_m_per_s2 * c.com_distance_m * delta.cos() / c.inertia_kg_m2).sqrt();
         let expected = c.inertia_kg_m2 * omega * (1.0 + i.rebound_ratio) / (rig.params().hole_radius_m * delta.cos());
         assert!(
-            (i.impact_impulse_ns / expected - 1.0).abs() < 5e-3,
+            (i.impact_impulse_n_s / expected - 1.0).abs() < 5e-3,
             "e = {e}: impulse {} vs {expected}",
-            i.impact_impulse_ns
+            i.impact_impulse_n_s
         );
     }
 }
@@ -132,7 +131,7 @@ fn ideal_treads() -> BearParams {
     BearParams {
         tread_accel_limit_m_per_s2: 1e6,
         tread_speed_limit_m_per_s: 100.0,
-        ..BearParams::seed(seed_pendulum(0.001))
+        ..BearParams::paper(seed_pendulum(0.001))
     }
 }
 
@@ -158,7 +157,7 @@ fn bear_commanded_motion_follows_the_nonlinear_model() {
 /// x_cm over `seconds` of the seed's controller (no noise) on `plant`.
 fn closed_loop(plant: &mut dyn BalancePlant, seconds: f64) -> Vec<f64> {
     let dt = plant.dt_s();
-    let mut c = BalanceController::new(BalanceControllerConfig::default()).unwrap();
+    let mut c = BalanceController::new(&ControllerParams::default()).unwrap();
     let steps = (seconds / dt).round() as u32;
     let mut trace = Vec::new();
     for k in 0..steps {
@@ -177,7 +176,7 @@ fn closed_loop(plant: &mut dyn BalancePlant, seconds: f64) -> Vec<f64> {
 fn bear_closed_loop_response_follows_the_nonlinear_model() {
     let x0 = BalanceState::new(0.1, 0.0, 0.0);
     let bear = closed_loop(&mut BearPlant::new(ideal_treads(), x0).unwrap(), 10.0);
-    let limited = closed_loop(&mut BearPlant::new(BearParams::seed(seed_pendulum(0.001)), x0).unwrap(), 10.0);
+    let limited = closed_loop(&mut BearPlant::new(BearParams::paper(seed_pendulum(0.001)), x0).unwrap(), 10.0);
     let fine = closed_loop(&mut NonlinearPendulum::new(seed_pendulum(0.001), x0).unwrap(), 10.0);
     let seed = closed_loop(&mut NonlinearPendulum::new(seed_pendulum(0.01), x0).unwrap(), 10.0);
     let worst_fine = bear.iter().zip(&fine).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
@@ -210,14 +209,14 @@ fn bear_balance_raw_and_kf_are_in_the_foundation_bands() {
 #[test]
 fn disturbances_push_the_body() {
     use models::Disturbance;
-    let mut p = BearParams::seed(seed_pendulum(0.001));
-    p.disturbances = vec![Disturbance::Impulse { time_s: 0.1, impulse_ns: 20.0 }];
+    let mut p = BearParams::paper(seed_pendulum(0.001));
+    p.disturbances = vec![Disturbance::Impulse { time_s: 0.1, impulse_n_s: 20.0 }];
     let mut pushed = BearPlant::new(p, BalanceState::default()).unwrap();
     for _ in 0..150 {
         pushed.step(0.0);
     }
     assert!(pushed.state().x_cm_dot_m_per_s > 0.1, "{:?}", pushed.state());
-    let mut p = BearParams::seed(seed_pendulum(0.001));
+    let mut p = BearParams::paper(seed_pendulum(0.001));
     p.disturbances = vec![Disturbance::Strike { time_s: 0.3, mass_kg: 5.0, speed_m_per_s: -4.0, restitution: 0.5 }];
     let mut struck = BearPlant::new(p, BalanceState::default()).unwrap();
     let mut peak = 0.0f64;

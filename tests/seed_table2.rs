@@ -11,8 +11,9 @@ fn report() -> &'static CompareReport {
     static REPORT: OnceLock<CompareReport> = OnceLock::new();
     REPORT.get_or_init(|| {
         let s = load("seed_table2.toml");
-        assert_eq!(s.trials, 10, "the seed averages 10 trials");
-        assert_eq!(s.rms_window_s, [5.0, 100.0]);
+        let b = closed_loop_tests::balance_of(&s);
+        assert_eq!(b.trials, 10, "the seed averages 10 trials");
+        assert_eq!(b.rms_window_s, [5.0, 100.0]);
         compare_all(&s)
     })
 }
@@ -107,6 +108,6 @@ fn every_row_the_seed_reports_carries_its_figure() {
         ("impact_kf_raised_r", None),
     ];
     for (v, fig) in expected {
-        assert_eq!(row(report(), v).seed_rms_m, fig, "{v}");
+        assert_eq!(row(report(), v).paper_rms_m, fig, "{v}");
     }
 }

@@ -2,6 +2,9 @@
 
 use std::path::PathBuf;
 
+use cosim::experiments::balance::BalanceExperiment;
+use cosim::experiments::rig::{RigExperiment, RigOutcome};
+use cosim::{Experiment, Trial};
 use testbed::commands::compare::{CompareOptions, compare};
 use testbed::report::{CompareReport, CompareRow};
 use testbed::scenario::{self, Scenario};
@@ -13,6 +16,47 @@ pub fn scenario_path(file: &str) -> PathBuf {
 
 pub fn load(file: &str) -> Scenario {
     scenario::load(&scenario_path(file)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The pendulum-rig experiment of a scenario.
+pub fn rig_of(s: &Scenario) -> &RigExperiment {
+    match &s.experiment {
+        Experiment::PendulumRig(r) => r,
+        other => panic!("{} is a {} scenario", s.name, other.kind_name()),
+    }
+}
+
+/// The balance experiment of a scenario.
+pub fn balance_of(s: &Scenario) -> &BalanceExperiment {
+    match &s.experiment {
+        Experiment::Balance(b) => b,
+        other => panic!("{} is a {} scenario", s.name, other.kind_name()),
+    }
+}
+
+/// A rig scenario run with its own seed, unrecorded.
+pub fn run_rig(s: &Scenario) -> RigOutcome {
+    cosim::experiments::rig::run(rig_of(s), Trial::new(s.seed, 0), None).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The columns of a rig trace the tests read, by name.
+pub struct RigTrace {
+    pub t_s: Vec<f64>,
+    pub theta_true_deg: Vec<f64>,
+    pub theta_imu_deg: Vec<f64>,
+    pub imu_sampled: Vec<bool>,
+}
+
+impl RigTrace {
+    pub fn of(out: &RigOutcome) -> Self {
+        let tr = &out.trace;
+        Self {
+            t_s: tr.col("t_s").to_vec(),
+            theta_true_deg: tr.col("theta_true_deg").to_vec(),
+            theta_imu_deg: tr.col("theta_imu_deg").to_vec(),
+            imu_sampled: tr.col("imu_sampled").iter().map(|v| *v == 1.0).collect(),
+        }
+    }
 }
 
 /// `testbed compare` on a scenario with its own seed and trial count.

@@ -259,10 +259,38 @@ impl Part<RigBus> for EncoderPart {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Impact {
     pub release_time_s: f64,
+    pub impact_time_s: f64,
     /// The exact (elliptic) compound-pendulum time of the fall from the
     /// release angle to where the link meets the pin.
     pub fall_time_analytic_s: f64,
-    pub strike: Strike,
+    /// Σ contact force × dt over the strike, N·s.
+    pub impact_impulse_n_s: f64,
+    /// |ω| one step after the strike over |ω| the step before it.
+    pub rebound_ratio: f64,
+    /// Mean true angle and encoder reading while resting on the pin (from
+    /// 1 s after the strike to the next event), if it rests.
+    pub rest_angle_deg: Option<f64>,
+    pub rest_encoder_deg: Option<f64>,
+    /// Largest |IMU − true| angle from the strike to the next event, °.
+    pub max_imu_error_deg: Option<f64>,
+    /// Least-squares slope of the IMU error while resting, °/s.
+    pub post_impact_slope_deg_per_s: Option<f64>,
+}
+
+impl Impact {
+    fn new(release_time_s: f64, fall_time_analytic_s: f64, s: Strike) -> Self {
+        Self {
+            release_time_s,
+            impact_time_s: s.impact_time_s,
+            fall_time_analytic_s,
+            impact_impulse_n_s: s.impulse_n_s,
+            rebound_ratio: s.rebound_ratio,
+            rest_angle_deg: s.rest_angle_deg,
+            rest_encoder_deg: s.rest_encoder_deg,
+            max_imu_error_deg: s.max_imu_error_deg,
+            post_impact_slope_deg_per_s: s.post_impact_slope_deg_per_s,
+        }
+    }
 }
 
 /// What a rig run measured.
@@ -357,5 +385,5 @@ fn impact(e: &RigExperiment, rig: &RigPart, trace: &Trace) -> Option<Impact> {
     // from hanging.
     let compound = rig.rig.compound();
     let fall_time_analytic_s = compound.fall_time_s(from_deg.abs().to_radians(), strike.contact_deg.abs().to_radians());
-    Some(Impact { release_time_s, fall_time_analytic_s, strike })
+    Some(Impact::new(release_time_s, fall_time_analytic_s, strike))
 }

@@ -186,7 +186,6 @@ fn pendulum_rig(scenario: &Scenario, rig_e: &RigExperiment, opts: &RunOptions) -
     )
     .map_err(|e| CommandError::run(format!("cannot draw {}: {e}", plot_path.display())))?;
     let i = out.impact;
-    let s = i.map(|i| i.strike);
     let summary = RigSummary {
         scenario: scenario.name.clone(),
         experiment: "pendulum_rig",
@@ -195,14 +194,14 @@ fn pendulum_rig(scenario: &Scenario, rig_e: &RigExperiment, opts: &RunOptions) -
         link_com_distance_m: out.link.com_distance_m,
         link_inertia_kg_m2: out.link.inertia_kg_m2,
         release_time_s: rig_e.first_release().map(|(t, _)| t),
-        impact_time_s: s.map(|s| s.impact_time_s),
+        impact_time_s: i.map(|i| i.impact_time_s),
         fall_time_analytic_s: i.map(|i| i.fall_time_analytic_s),
-        impact_impulse_n_s: s.map(|s| s.impulse_n_s),
-        rest_angle_deg: s.and_then(|s| s.rest_angle_deg),
-        rest_encoder_deg: s.and_then(|s| s.rest_encoder_deg),
-        rebound_ratio: s.map(|s| s.rebound_ratio),
-        max_imu_error_deg: s.and_then(|s| s.max_imu_error_deg),
-        post_impact_slope_deg_per_s: s.and_then(|s| s.post_impact_slope_deg_per_s),
+        impact_impulse_n_s: i.map(|i| i.impact_impulse_n_s),
+        rest_angle_deg: i.and_then(|i| i.rest_angle_deg),
+        rest_encoder_deg: i.and_then(|i| i.rest_encoder_deg),
+        rebound_ratio: i.map(|i| i.rebound_ratio),
+        max_imu_error_deg: i.and_then(|i| i.max_imu_error_deg),
+        post_impact_slope_deg_per_s: i.and_then(|i| i.post_impact_slope_deg_per_s),
         steps: tr.rows() as u64,
         timeseries: csv_path.display().to_string(),
         plot: plot_path.display().to_string(),

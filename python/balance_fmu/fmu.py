@@ -1,4 +1,10 @@
-"""The BalanceController FMU behind a small Python interface (fmpy)."""
+"""The BalanceController FMU behind a small Python interface (fmpy).
+
+Nothing here repeats the FMU's variable table: parameter names and types,
+the items of every enumeration and the outputs are read from the FMU's own
+modelDescription.xml when it is opened. The three direct-state inputs are
+the controller interface's (README, "The FMU"), checked to be there.
+"""
 
 import shutil
 
@@ -6,24 +12,19 @@ from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
-#: The ``estimator`` enumeration of the FMU (its EstimatorKind type).
-ESTIMATOR = {"raw": 1, "steady_state_kf": 2, "time_varying_kf": 3}
-#: The ``measurement_mode`` enumeration (MeasurementMode).
-MEASUREMENT_MODE = {"direct_states": 1, "imu_odometry": 2}
+#: The inputs of measurement_mode = direct_states, in the order ``step``
+#: takes them.
+DIRECT_STATE_INPUTS = ("x_cm_meas_m", "x_cm_dot_meas_m_per_s", "x_zmp_meas_m")
 
-INPUTS = ("x_cm_meas_m", "x_cm_dot_meas_m_per_s", "x_zmp_meas_m")
-OUTPUTS = (
-    "u_m_per_s",
-    "x_cm_est_m",
-    "x_cm_dot_est_m_per_s",
-    "x_zmp_est_m",
-    "x_zmp_des_m",
-    "x_cm_dd_des_m_per_s2",
-    "innovation_x_cm_m",
-    "innovation_x_cm_dot_m_per_s",
-    "innovation_x_zmp_m",
-    "nis",
-)
+
+def enumerations(model):
+    """{type name: {item name: value}} of a model description's
+    enumerations, e.g. ``enumerations(md)["EstimatorKind"]["raw"] == 1``."""
+    return {
+        t.name: {item.name: int(item.value) for item in t.items}
+        for t in model.typeDefinitions
+        if t.type == "Enumeration"
+    }
 
 
 class BalanceControllerFMU:
@@ -32,13 +33,20 @@ class BalanceControllerFMU:
     ``start(**parameters)`` resets the instance, sets parameters by name and
     initializes it at t = 0; ``step(t, h, y)`` sets the measurement ``y``
     (x_cm, x_cm_dot, x_zmp), steps, and returns the tread-speed command.
+    An enumeration parameter takes its item's name or its value.
     """
 
     def __init__(self, path, instance_name="balance"):
         self.path = str(path)
         self.model = read_model_description(self.path)
-        self._unzipdir = extract(self.path)
         self.variables = {v.name: v for v in self.model.modelVariables}
+        missing = [n for n in DIRECT_STATE_INPUTS if n not in self.variables]
+        if missing:
+            raise ValueError(f"{self.path} lacks the controller inputs {missing}")
+        self.enumerations = enumerations(self.model)
+        self.parameters = [v.name for v in self.model.modelVariables if v.causality == "parameter"]
+        self.output_names = [v.name for v in self.model.modelVariables if v.causality == "output"]
+        self._unzipdir = extract(self.path)
         self.slave = FMU2Slave(
             guid=self.model.guid,
             unzipDirectory=self._unzipdir,
@@ -46,23 +54,28 @@ class BalanceControllerFMU:
             instanceName=instance_name,
         )
         self.slave.instantiate()
-        self._in = [self.variables[n].valueReference for n in INPUTS]
-        self._out = [self.variables[n].valueReference for n in OUTPUTS]
-        self._u = self._out[0]
+        self._in = [self.vr(n) for n in DIRECT_STATE_INPUTS]
+        self._out = [self.vr(n) for n in self.output_names]
+        self._u = self.vr("u_m_per_s")
 
     def vr(self, name):
         return self.variables[name].valueReference
+
+    def code(self, name, item):
+        """The value of enumeration parameter ``name``'s item ``item``."""
+        items = self.enumerations[self.variables[name].declaredType.name]
+        if item not in items:
+            raise ValueError(f"{name}: no item {item!r}; allowed: {', '.join(items)}")
+        return items[item]
 
     def set_parameters(self, **parameters):
         """Sets parameters by name; enumerations take their item name too."""
         for name, value in parameters.items():
             v = self.variables.get(name)
-            if v is None:
-                raise KeyError(f"the FMU has no variable {name!r}")
-            if name == "estimator" and isinstance(value, str):
-                value = ESTIMATOR[value]
-            if name == "measurement_mode" and isinstance(value, str):
-                value = MEASUREMENT_MODE[value]
+            if v is None or v.causality != "parameter":
+                raise KeyError(f"the FMU has no parameter {name!r}; it has: {', '.join(self.parameters)}")
+            if v.type == "Enumeration" and isinstance(value, str):
+                value = self.code(name, value)
             if v.type == "Real":
                 self.slave.setReal([v.valueReference], [float(value)])
             elif v.type in ("Integer", "Enumeration"):
@@ -88,7 +101,7 @@ class BalanceControllerFMU:
         return self.slave.getReal([self._u])[0]
 
     def outputs(self):
-        return dict(zip(OUTPUTS, self.slave.getReal(self._out)))
+        return dict(zip(self.output_names, self.slave.getReal(self._out)))
 
     def close(self):
         try:

@@ -3,14 +3,14 @@ testbed's master steps them."""
 
 import numpy as np
 
-from .plant import SEED_SIGMA, LinearPlant
+from .plant import PAPER_SIGMA, LinearPlant
 
 
-def closed_loop_rms(fmu, seed=0, duration_s=100.0, dt_s=0.01, rms_start_s=5.0, noise="gaussian", sigma=SEED_SIGMA, **parameters):
+def closed_loop_rms(fmu, seed=0, duration_s=100.0, dt_s=0.01, rms_start_s=5.0, noise="gaussian", sigma=PAPER_SIGMA, **parameters):
     """RMS of the true CM position over [rms_start_s, duration_s], or None if
     the robot fell (|x_cm - x_zmp| > 0.5 m).
 
-    ``noise`` is "gaussian" (sigma·N(0,1)) or "seed_uniform" (sigma·(U - 0.5),
+    ``noise`` is "gaussian" (sigma·N(0,1)) or "paper_uniform" (sigma·(U - 0.5),
     the appendix's first-measurement line). ``parameters`` go to the FMU.
     """
     rng = np.random.default_rng(seed)

@@ -1,12 +1,12 @@
-"""The robot-balance seed's linear plant, Eq. 12 (§3.3, appendix A)."""
+"""The robot-balance paper's linear plant, Eq. 12 (§3.3, appendix A)."""
 
 import math
 
 import numpy as np
 
-#: σ of the seed's static IMU error, 1.848°/6 = 0.308°, read as metres
+#: σ of the paper's static IMU error, 1.848°/6 = 0.308°, read as metres
 #: through the 1 m link.
-SEED_SIGMA = 1.848 / 6 * math.pi / 180
+PAPER_SIGMA = 1.848 / 6 * math.pi / 180
 
 
 class LinearPlant:

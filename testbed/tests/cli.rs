@@ -189,7 +189,7 @@ fn compare_json_has_the_documented_shape_and_no_nan() {
     let dir = scratch("compare");
     let path = write(
         &dir,
-        "name = \"x\"\nduration_s = 6.0\ntrials = 2\n[[variants]]\nname = \"kf\"\nseed_rms_m = 1.32e-3\n[[variants]]\nname = \"falls\"\n[variants.sensor]\nmeasure_velocity = false\n[variants.estimator]\nkind = \"raw\"\n",
+        "name = \"x\"\nduration_s = 6.0\ntrials = 2\n[[variants]]\nname = \"kf\"\npaper_rms_m = 1.32e-3\n[[variants]]\nname = \"falls\"\n[variants.sensor]\nmeasure_velocity = false\n[variants.estimator]\nkind = \"raw\"\n",
     );
     let out = testbed(&["compare", path.to_str().unwrap(), "--json"]);
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
@@ -198,14 +198,14 @@ fn compare_json_has_the_documented_shape_and_no_nan() {
     let json: serde_json::Value = serde_json::from_str(&text).unwrap();
     let rows = json["rows"].as_array().unwrap();
     let kf = &rows[0];
-    for key in ["variant", "rms_m", "rms_m_per_trial", "fell_trials", "seed_rms_m"] {
+    for key in ["variant", "rms_m", "rms_m_per_trial", "fell_trials", "paper_rms_m"] {
         assert!(kf.get(key).is_some(), "row lacks `{key}`: {kf}");
     }
-    assert_eq!(kf["seed_rms_m"], 1.32e-3);
+    assert_eq!(kf["paper_rms_m"], 1.32e-3);
     assert_eq!(kf["rms_m_per_trial"].as_array().unwrap().len(), 2);
     let falls = &rows[1];
     assert_eq!(falls["fell_trials"], 2);
-    assert!(falls["rms_m"].is_null() && falls["seed_rms_m"].is_null());
+    assert!(falls["rms_m"].is_null() && falls["paper_rms_m"].is_null());
     assert!(falls["rms_m_per_trial"].as_array().unwrap().iter().all(|v| v.is_null()));
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -329,7 +329,7 @@ fn a_rig_run_writes_the_impact_summary() {
         "release_time_s",
         "impact_time_s",
         "fall_time_analytic_s",
-        "impact_impulse_Ns",
+        "impact_impulse_n_s",
         "rest_angle_deg",
         "rebound_ratio",
     ] {
@@ -338,7 +338,7 @@ fn a_rig_run_writes_the_impact_summary() {
     assert!(s["impact_time_s"].as_f64().unwrap() > 0.2);
     let csv = std::fs::read_to_string(out_dir.join("r/timeseries.csv")).unwrap();
     assert!(
-        csv.starts_with("t_s,theta_true_deg,omega_true_deg_per_s,theta_encoder_deg,theta_imu_deg,gyro_x_deg_per_s,gyro_y_deg_per_s,gyro_z_deg_per_s,accel_x_m_per_s2,accel_y_m_per_s2,accel_z_m_per_s2,contact_force_n,contact_impulse_Ns")
+        csv.starts_with("t_s,theta_true_deg,omega_true_deg_per_s,theta_encoder_deg,theta_imu_deg,gyro_x_deg_per_s,gyro_y_deg_per_s,gyro_z_deg_per_s,accel_x_m_per_s2,accel_y_m_per_s2,accel_z_m_per_s2,contact_force_n,contact_impulse_n_s")
     );
     assert!(out_dir.join("r/angle.svg").is_file() && out_dir.join("r/summary.json").is_file());
     let _ = std::fs::remove_dir_all(&dir);
@@ -635,39 +635,54 @@ fn a_bear_imu_mount_is_checked() {
 #[test]
 fn a_raised_r_window_is_checked() {
     refused(
-        "raised-r-no-end",
+        "raised-r-no-window",
         "name = \"b\"\n[estimator]\nraised_r_x_cm_m2 = 0.03\n",
-        &["estimator.raised_r_until_s", "is missing"],
+        &["scenario.toml:3:1", "estimator.raised_r_x_cm_m2", "no effect while raised_window = \"none\"", "\"scheduled\""],
+    );
+    refused(
+        "raised-r-no-end",
+        "name = \"b\"\n[estimator]\nraised_window = \"scheduled\"\nraised_r_x_cm_m2 = 0.03\n",
+        &["estimator.raised_r_until_s", "> raised_r_from_s (0 s)"],
     );
     refused(
         "raised-r-backwards",
-        "name = \"b\"\n[estimator]\nraised_r_from_s = 5.0\nraised_r_until_s = 2.0\n",
-        &["scenario.toml:4:20", "estimator.raised_r_until_s", "> raised_r_from_s"],
+        "name = \"b\"\n[estimator]\nraised_window = \"scheduled\"\nraised_r_from_s = 5.0\nraised_r_until_s = 2.0\n",
+        &["scenario.toml:5:20", "estimator.raised_r_until_s", "> raised_r_from_s (5 s)"],
     );
     refused(
         "trigger-no-hold",
-        "name = \"b\"\n[estimator]\nraised_r_until_s = 2.0\nraised_r_nis_threshold = 200.0\n",
-        &["estimator.raised_r_hold_s", "is missing"],
+        "name = \"b\"\n[estimator]\nraised_window = \"nis_triggered\"\nraised_r_until_s = 2.0\nraised_r_nis_threshold = 200.0\n",
+        &["estimator.raised_r_hold_s", "> 0 while raised_window = \"nis_triggered\""],
     );
     refused(
         "trigger-bad-threshold",
-        "name = \"b\"\n[estimator]\nraised_r_until_s = 2.0\nraised_r_nis_threshold = -1.0\nraised_r_hold_s = 1.0\n",
-        &["scenario.toml:4:26", "estimator.raised_r_nis_threshold", "> 0"],
+        "name = \"b\"\n[estimator]\nraised_window = \"nis_triggered\"\nraised_r_until_s = 2.0\nraised_r_nis_threshold = -1.0\nraised_r_hold_s = 1.0\n",
+        &["scenario.toml:5:26", "estimator.raised_r_nis_threshold", ">= 0"],
     );
     refused(
         "trigger-no-threshold",
-        "name = \"b\"\n[estimator]\nraised_r_until_s = 2.0\nraised_r_delay_s = 0.5\n",
-        &["estimator.raised_r_nis_threshold", "is missing"],
+        "name = \"b\"\n[estimator]\nraised_window = \"nis_triggered\"\nraised_r_until_s = 2.0\nraised_r_hold_s = 0.5\n",
+        &["estimator.raised_r_nis_threshold", "> 0 while raised_window"],
+    );
+    refused(
+        "trigger-on-a-schedule",
+        "name = \"b\"\n[estimator]\nraised_window = \"scheduled\"\nraised_r_until_s = 2.0\nraised_r_delay_s = 0.5\n",
+        &["scenario.toml:5:1", "estimator.raised_r_delay_s", "set raised_window = \"nis_triggered\""],
     );
     refused(
         "raised-q-negative",
-        "name = \"b\"\n[estimator]\nraised_r_until_s = 2.0\nraised_q = -1e-3\n",
-        &["scenario.toml:4:12", "estimator.raised_q", ">= 0"],
+        "name = \"b\"\n[estimator]\nraised_window = \"scheduled\"\nraised_r_until_s = 2.0\nraised_q = -1e-3\n",
+        &["scenario.toml:5:12", "estimator.raised_q", ">= 0"],
     );
     refused(
         "raised-r-negative",
-        "name = \"b\"\n[estimator]\nraised_r_until_s = 2.0\nraised_r_x_cm_m2 = -1.0\n",
+        "name = \"b\"\n[estimator]\nraised_window = \"scheduled\"\nraised_r_until_s = 2.0\nraised_r_x_cm_m2 = -1.0\n",
         &["estimator.raised_r_x_cm_m2", "> 0"],
+    );
+    refused(
+        "raised-window-name",
+        "name = \"b\"\n[estimator]\nraised_window = \"sometimes\"\n",
+        &["scenario.toml:3:17", "estimator.raised_window", "unknown variant `sometimes`", "`nis_triggered`"],
     );
 }
 
@@ -686,4 +701,178 @@ fn allan_reads_a_held_column_at_the_sensors_rate() {
     assert!((v["rate_hz"].as_f64().unwrap() - 100.0).abs() < 1e-9, "{}", v["rate_hz"]);
     assert!((v["taus_s"][0].as_f64().unwrap() - 0.01).abs() < 1e-12);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// One short scenario of each kind of experiment.
+const KINDS: [(&str, &str); 3] = [
+    ("balance", "name = \"k\"\nduration_s = 1.0\ntrials = 1\n"),
+    (
+        "pendulum_rig",
+        "name = \"k\"\nexperiment = \"pendulum_rig\"\nduration_s = 0.5\n[[events]]\nt_s = 0.0\naction = \"hold\"\nangle_deg = 30.0\n[[events]]\nt_s = 0.1\naction = \"release\"\n",
+    ),
+    ("imu_emulation", "name = \"k\"\nexperiment = \"imu_emulation\"\nduration_s = 2.0\n[imu]\npreset = \"xsens-mti\"\n"),
+];
+
+/// Every scenario subcommand on every kind of experiment either runs it or
+/// refuses it, saying why, with the exit code of bad input.
+#[test]
+fn every_subcommand_runs_or_refuses_every_kind_of_experiment() {
+    for (kind, text) in KINDS {
+        let dir = scratch(&format!("kinds-{kind}"));
+        let path = write(&dir, text);
+        let p = path.to_str().unwrap();
+        let out_dir = dir.join("runs");
+        let o = out_dir.to_str().unwrap();
+
+        let check = testbed(&["check", p]);
+        let stdout = String::from_utf8_lossy(&check.stdout);
+        assert_eq!(check.status.code(), Some(0), "check {kind}: {}", String::from_utf8_lossy(&check.stderr));
+        assert!(stdout.contains(&format!("ok — {kind}")), "check {kind}: {stdout}");
+
+        let run = testbed(&["run", p, "--out", o, "--json"]);
+        assert_eq!(run.status.code(), Some(0), "run {kind}: {}", String::from_utf8_lossy(&run.stderr));
+        let summary: serde_json::Value = serde_json::from_slice(&run.stdout).expect("run --json prints JSON");
+        assert_eq!(summary["scenario"], "k", "run {kind}: {summary}");
+        assert!(out_dir.join("k").join("summary.json").is_file(), "run {kind} wrote no summary");
+
+        let compare = testbed(&["compare", p, "--json"]);
+        let stderr = String::from_utf8_lossy(&compare.stderr);
+        if kind == "balance" {
+            assert_eq!(compare.status.code(), Some(0), "compare {kind}: {stderr}");
+            let report: serde_json::Value = serde_json::from_slice(&compare.stdout).unwrap();
+            assert_eq!(report["rows"].as_array().unwrap().len(), 1, "compare {kind}: {report}");
+        } else {
+            assert_eq!(compare.status.code(), Some(2), "compare {kind} should be refused: {stderr}");
+            assert!(
+                stderr.contains(&format!("experiment is `{kind}`")) && stderr.contains("testbed run"),
+                "compare {kind}: {stderr}"
+            );
+            assert!(compare.stdout.is_empty(), "compare {kind} printed {:?}", String::from_utf8_lossy(&compare.stdout));
+        }
+        if kind != "balance" {
+            for extra in [["--variant", "a"], ["--controller-fmu", "x.fmu"]] {
+                let again = testbed(&["run", p, "--out", dir.join("other").to_str().unwrap(), extra[0], extra[1]]);
+                let stderr = String::from_utf8_lossy(&again.stderr);
+                assert_eq!(again.status.code(), Some(2), "run {kind} {extra:?}: {stderr}");
+                assert!(stderr.contains("has no variants and no controller"), "run {kind} {extra:?}: {stderr}");
+            }
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+/// The defect: `check` on an IMU emulation used to say "0 variant(s), … at
+/// dt = 0 s".
+#[test]
+fn check_describes_an_imu_emulation() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/allan_static_3h.toml");
+    let out = testbed(&["check", path.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0));
+    assert!(
+        stdout.contains("imu_emulation") && stdout.contains("10800 s of a xsens-mti IMU at 100 Hz") && stdout.contains("1080001 samples"),
+        "{stdout}"
+    );
+    assert!(!stdout.contains("variant") && !stdout.contains("dt = 0"), "{stdout}");
+}
+
+/// The defect: `compare` on an IMU emulation used to exit 0 with an empty
+/// table.
+#[test]
+fn compare_refuses_an_imu_emulation() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/allan_static_3h.toml");
+    let out = testbed(&["compare", path.to_str().unwrap(), "--json"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("compare runs balance experiments") && stderr.contains("imu_emulation"), "{stderr}");
+    assert!(out.stdout.is_empty());
+}
+
+/// The defect: a closed stdout (`testbed check … | true`) used to panic with
+/// exit 101. Like ripgrep, a reader that went away ends the program quietly.
+#[test]
+fn a_closed_stdout_ends_quietly() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/static_sweep.toml");
+    for args in [vec!["check", path.to_str().unwrap()], vec!["fmu", "--help"]] {
+        // The read end is gone before the program starts: its first write
+        // meets a closed pipe, every time.
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let out = Command::new(env!("CARGO_BIN_EXE_testbed"))
+            .args(&args)
+            .stdout(writer)
+            .stderr(std::process::Stdio::piped())
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    }
+    let path = path.to_str().unwrap();
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let out = Command::new(env!("CARGO_BIN_EXE_testbed")).args(["check", path]).stdout(writer).output().unwrap();
+    assert!(out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+/// A full disk is not a reader that went away: it is an error, said once,
+/// exit code 1, no panic.
+#[test]
+fn a_full_disk_on_stdout_is_an_error_not_a_panic() {
+    let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") else { return };
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/static_sweep.toml");
+    let out = Command::new(env!("CARGO_BIN_EXE_testbed")).args(["check", path.to_str().unwrap()]).stdout(full).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("error: writing to stdout") && stderr.contains("No space left"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
+
+/// Keys that were renamed are refused with their new name, not silently
+/// ignored or refused as unknown.
+#[test]
+fn renamed_keys_say_their_new_name() {
+    refused(
+        "old-seed-rms",
+        "name = \"x\"\n[[variants]]\nname = \"a\"\nseed_rms_m = 1e-3\n",
+        &["scenario.toml:4:14", "variants[0].seed_rms_m", "is now `paper_rms_m`"],
+    );
+    refused(
+        "old-seed-uniform",
+        "name = \"x\"\n[sensor]\nnoise = \"seed_uniform\"\n",
+        &["scenario.toml:3:9", "sensor.noise", "is now `paper_uniform`"],
+    );
+    refused(
+        "old-impulse",
+        "name = \"x\"\n[plant]\ntruth = \"rapier\"\n[[disturbances]]\nkind = \"impulse\"\ntime_s = 1.0\nimpulse_ns = 5.0\n",
+        &["scenario.toml:7:14", "disturbances[0].impulse_ns", "is now `impulse_n_s`", "N·s"],
+    );
+}
+
+/// `[controller]` and `[estimator]` keys are the controller's parameter
+/// table's: an unknown one is refused with the table's keys, a wrong type
+/// with the type, a value out of range with the table's range.
+#[test]
+fn controller_keys_come_from_the_parameter_table() {
+    refused(
+        "controller-unknown",
+        "name = \"x\"\n[controller]\nkp = 8.0\n",
+        &["scenario.toml:3:1", "controller.kp", "unknown field `kp`", "`kp_per_s2`", "`fmu`"],
+    );
+    refused(
+        "controller-derived",
+        "name = \"x\"\n[controller]\nlink_length_m = 2.0\n",
+        &["controller.link_length_m", "unknown field"],
+    );
+    refused(
+        "estimator-type",
+        "name = \"x\"\n[estimator]\nq = \"small\"\n",
+        &["scenario.toml:3:5", "estimator.q", "expected a number"],
+    );
+    refused(
+        "estimator-range",
+        "name = \"x\"\n[estimator]\nr_x_cm_m2 = 0\n",
+        &["scenario.toml:3:13", "estimator.r_x_cm_m2", "0 is out of range; allowed: a finite number > 0"],
+    );
+    refused("controller-nan", "name = \"x\"\n[controller]\nkv_per_s = nan\n", &["controller.kv_per_s", "NaN is out of range"]);
 }

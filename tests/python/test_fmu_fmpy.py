@@ -8,7 +8,7 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
-from balance_fmu import BalanceControllerFMU, closed_loop_rms, sweep_kp
+from balance_fmu import BalanceControllerFMU, closed_loop_rms, enumerations, sweep_kp
 from conftest import ROOT, run_testbed
 
 
@@ -20,6 +20,10 @@ def test_validate_fmu_finds_no_problems(fmu_path, passthrough_fmu_path):
 def test_model_description_exposes_the_variable_table(fmu_path):
     md = read_model_description(str(fmu_path))
     by_name = {v.name: v for v in md.modelVariables}
+    codes = enumerations(md)
+    assert codes["EstimatorKind"] == {"raw": 1, "steady_state_kf": 2, "time_varying_kf": 3}
+    assert codes["RaisedWindow"]["nis_triggered"] == 3
+    assert by_name["raised_window"].declaredType.name == "RaisedWindow" and by_name["raised_window"].start == "1"
     assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
     assert md.coSimulation.canHandleVariableCommunicationStepSize
     assert by_name["estimator"].type == "Enumeration" and by_name["estimator"].start == "2"
@@ -85,7 +89,7 @@ def test_python_closed_loop_reproduces_the_kf_vs_raw_ratio(fmu_path, seed_table2
     rust = seed_table2_rows
     with BalanceControllerFMU(fmu_path) as fmu:
         raw = mean_rms(fmu, 10, estimator="raw")
-        kf_uniform = mean_rms(fmu, 10, estimator="steady_state_kf", noise="seed_uniform")
+        kf_uniform = mean_rms(fmu, 10, estimator="steady_state_kf", noise="paper_uniform")
         kf_gaussian = mean_rms(fmu, 10, estimator="steady_state_kf")
     rust_ratio = rust["linear_raw"]["rms_m"] / rust["linear_kf"]["rms_m"]
     rust_ratio_gaussian = rust["linear_raw"]["rms_m"] / rust["linear_kf_gaussian"]["rms_m"]
@@ -142,6 +146,19 @@ def test_state_round_trips_through_fmpy(fmu_path):
     other.slave.freeFMUstate(restored)
     other.close()
     fmu.close()
+
+
+def test_the_wrapper_reads_names_from_the_model_description(fmu_path):
+    """Parameters, enumeration items and outputs come from the FMU itself."""
+    with BalanceControllerFMU(fmu_path) as fmu:
+        assert "raised_window" in fmu.parameters and "kp_per_s2" in fmu.parameters
+        assert fmu.output_names[0] == "u_m_per_s" and "nis" in fmu.output_names
+        fmu.start(estimator="raw", raised_window="none")
+        assert fmu.slave.getInteger([fmu.vr("estimator")]) == [1]
+        with pytest.raises(ValueError, match="allowed: raw, steady_state_kf, time_varying_kf"):
+            fmu.start(estimator="ekf")
+        with pytest.raises(KeyError, match="no parameter 'kp'"):
+            fmu.start(kp=8.0)
 
 
 def test_errors_reach_fmpys_logger_verbatim(fmu_path, capfd):
@@ -252,10 +269,17 @@ def test_simulate_fmu_replays_the_bear_on_its_imu(fmu_path, tmp_path):
     table["imu_pitch_rate_rad_per_s"] = np.radians([float(r["pitch_rate_imu_deg_per_s"]) for r in rows])
     table["tread_position_m"] = [float(r["odometry_position_m"]) for r in rows]
     table["tread_speed_m_per_s"] = [float(r["odometry_speed_m_per_s"]) for r in rows]
-    window = {"raised_r_from_s": 10.5, "raised_r_until_s": 21.0, "raised_r_x_cm_m2": 3.0461742e-2}
-    result = replay(fmu_path, table, ["u_m_per_s", "x_cm_est_m"], {"measurement_mode": 2, **window})
+    codes = enumerations(read_model_description(str(fmu_path)))
+    imu = {"measurement_mode": codes["MeasurementMode"]["imu_odometry"]}
+    window = {
+        "raised_window": codes["RaisedWindow"]["scheduled"],
+        "raised_r_from_s": 10.5,
+        "raised_r_until_s": 21.0,
+        "raised_r_x_cm_m2": 3.0461742e-2,
+    }
+    result = replay(fmu_path, table, ["u_m_per_s", "x_cm_est_m"], {**imu, **window})
     assert_replays(result, rows)
     # Without the window the same readings give other estimates inside it.
-    nominal = replay(fmu_path, table, ["x_cm_est_m"], {"measurement_mode": 2})
+    nominal = replay(fmu_path, table, ["x_cm_est_m"], imu)
     inside = (result["time"] > 11.0) & (result["time"] < 21.0)
     assert np.max(np.abs(nominal["x_cm_est_m"][inside] - result["x_cm_est_m"][inside])) > 1e-3

@@ -27,7 +27,7 @@ pub fn compare(scenario: &Scenario, opts: &CompareOptions) -> Result<CompareRepo
         Experiment::Balance(b) => b,
         other => {
             return Err(CommandError::Usage(format!(
-                "{}: compare runs balance experiments over seeded trials; this is a {} scenario: run it with `testbed run`",
+                "{}: compare runs balance experiments over seeded trials; this scenario's experiment is `{}`: run it with `testbed run`",
                 scenario.path.display(),
                 other.kind_name()
             )));

@@ -255,12 +255,12 @@ mod tests {
         let mut resting = false;
         for k in 0..10_000 {
             let ts = k as f64 * dt;
-            if ts >= 1.0 && ts < 6.2 && !resting {
+            if (1.0..6.2).contains(&ts) && !resting {
                 omega -= 4000.0 * dt;
                 theta += omega * dt;
                 if theta <= 6.0 {
                     theta = 6.0;
-                    omega = -0.3 * omega;
+                    omega *= -0.3;
                     if omega < 50.0 {
                         (omega, resting) = (0.0, true);
                     }

@@ -64,7 +64,8 @@ pub fn fit_sine(x: &[f64], y: &[f64]) -> Result<SineFit, FitError> {
     let lo = x.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = x.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let span = hi - lo;
-    if !(span > 0.0) {
+    // NaN counts as no spread.
+    if span.is_nan() || span <= 0.0 {
         return Err(FitError::NoSpread);
     }
     let mut sorted = x.to_vec();

@@ -64,6 +64,9 @@ impl Variants {
 }
 
 /// Which plant plays the truth.
+// One per variant, built once and never moved in a loop: the size of the
+// Rapier variant costs nothing worth a box.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum Truth {
     /// The linear 3-state plant of Eq. 12.

@@ -350,10 +350,10 @@ pub fn characterize(args: &CharacterizeArgs) -> Result<CharacterizeReport, Comma
 /// The run folder's name of a timeseries.csv, else the file's stem.
 fn run_name(csv: &str) -> String {
     let p = Path::new(csv);
-    if p.file_name().is_some_and(|f| f == "timeseries.csv") {
-        if let Some(dir) = p.parent().and_then(Path::file_name) {
-            return dir.to_string_lossy().into();
-        }
+    if p.file_name().is_some_and(|f| f == "timeseries.csv")
+        && let Some(dir) = p.parent().and_then(Path::file_name)
+    {
+        return dir.to_string_lossy().into();
     }
     p.file_stem().map_or_else(|| csv.to_string(), |s| s.to_string_lossy().into())
 }

@@ -103,14 +103,14 @@ pub fn resolve(src: &Source, f: &ScenarioFile, duration_s: f64) -> Result<Balanc
         }
         Variants::Declared(resolved)
     };
-    if let Some(imu) = &f.imu {
-        if variants.as_slice().iter().all(|v| v.truth.body_imu().is_none()) {
-            return Err(src.field_error(
-                Some(imu.span()),
-                "imu",
-                "no variant measures with it; set [sensor] measurement = \"imu_odometry\" (with plant.truth = \"rapier\") or drop [imu]".into(),
-            ));
-        }
+    if let Some(imu) = &f.imu
+        && variants.as_slice().iter().all(|v| v.truth.body_imu().is_none())
+    {
+        return Err(src.field_error(
+            Some(imu.span()),
+            "imu",
+            "no variant measures with it; set [sensor] measurement = \"imu_odometry\" (with plant.truth = \"rapier\") or drop [imu]".into(),
+        ));
     }
     Ok(BalanceExperiment { duration_s, trials: trials as u32, rms_window_s: [rms_start_s, rms_end_s], variants })
 }

@@ -4,7 +4,7 @@
 
 use nalgebra::Vector3;
 
-use crate::balance_law::PdZmpGains;
+use crate::balance_law::PdZmpLaw;
 use crate::estimators::KalmanNoise;
 use crate::model::{LipModel, MeasurementMode};
 use crate::params::{EnumDef, ParamEnum};
@@ -130,9 +130,8 @@ pub struct BalanceControllerConfig {
     /// The model the estimator and the law assume; its `dt_s` is the sample
     /// period at which measurements are taken.
     pub model: LipModel,
-    pub gains: PdZmpGains,
-    /// Where the CM should stand, m.
-    pub x_cm_des_m: f64,
+    /// The balance law with its gains and the model it assumes.
+    pub law: PdZmpLaw,
     pub estimator: EstimatorConfig,
     /// How long each tread-speed command is held, s: the seed's Δt = 0.1 s.
     /// A whole multiple of the sample period.

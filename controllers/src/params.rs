@@ -12,7 +12,7 @@ use std::fmt;
 use nalgebra::Vector3;
 use thiserror::Error;
 
-use crate::balance_law::PdZmpGains;
+use crate::balance_law::{PdZmpGains, PdZmpLaw};
 use crate::config::{
     BalanceControllerConfig, EstimatorConfig, EstimatorKind, NisTrigger, RaisedR, RaisedWindow, samples_per_control,
 };
@@ -544,8 +544,13 @@ impl ControllerParams {
                 z_cm_m: self.z_cm_m,
                 dt_s: self.sample_period_s,
             },
-            gains: PdZmpGains { kp_per_s2: self.kp_per_s2, kv_per_s: self.kv_per_s, k1_per_s: self.k1_per_s },
-            x_cm_des_m: self.x_cm_des_m,
+            law: PdZmpLaw {
+                gains: PdZmpGains { kp_per_s2: self.kp_per_s2, kv_per_s: self.kv_per_s, k1_per_s: self.k1_per_s },
+                mass_kg: self.mass_kg,
+                vertical_force_n: self.vertical_force_n,
+                z_cm_m: self.z_cm_m,
+                x_cm_des_m: self.x_cm_des_m,
+            },
             estimator: EstimatorConfig {
                 kind: self.estimator,
                 noise: KalmanNoise { q: self.q, r, channels: MeasuredChannels { x_cm_dot: self.measure_velocity } },

@@ -103,13 +103,7 @@ impl BalanceController {
                 })
             }
         };
-        let law = PdZmpLaw {
-            gains: config.gains,
-            mass_kg: config.model.mass_kg,
-            vertical_force_n: config.model.vertical_force_n,
-            z_cm_m: config.model.z_cm_m,
-            x_cm_des_m: config.x_cm_des_m,
-        };
+        let law = config.law;
         let mut unit = Self {
             config,
             law,

@@ -85,7 +85,7 @@ pub fn resolve<B: MountBody>(
     };
     let sample_period_s = value(&l.sample_period_s, DEFAULT_SAMPLE_PERIOD_S);
     // Any period of at least one physics step: the sensor samples on the
-    // step at or after each of its instants (models::sensors::imu::SampleClock).
+    // step at or after each of its instants (cosim's engine clock).
     if !(sample_period_s.is_finite() && sample_period_s >= dt_s * (1.0 - 1e-9)) {
         return Err(src.field_error(
             span(&l.sample_period_s),

@@ -54,7 +54,7 @@ pub struct ImuConfig {
     /// The sensor's sample period, s. The error model and the attitude
     /// filter take it as the interval between samples; on a physics clock
     /// the actual intervals differ from it by less than one step
-    /// ([`super::SampleClock`]), and the strapdown averages over the actual
+    /// (the engine's clock, `cosim::engine::Rate`), and the strapdown averages over the actual
     /// ones.
     pub sample_period_s: f64,
     pub filter: TiltFilter,

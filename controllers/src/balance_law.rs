@@ -48,11 +48,20 @@ pub struct PdZmpLaw {
     pub z_cm_m: f64,
     /// Where the CM should stand, m (the seed's `x_dcm = 0`).
     pub x_cm_des_m: f64,
+    /// How fast it should move, m/s (the paper's 0).
+    pub x_cm_dot_des_m_per_s: f64,
 }
 
 impl Default for PdZmpLaw {
     fn default() -> Self {
-        Self { gains: PdZmpGains::default(), mass_kg: 100.0, vertical_force_n: 1000.0, z_cm_m: 1.0, x_cm_des_m: 0.0 }
+        Self {
+            gains: PdZmpGains::default(),
+            mass_kg: 100.0,
+            vertical_force_n: 1000.0,
+            z_cm_m: 1.0,
+            x_cm_des_m: 0.0,
+            x_cm_dot_des_m_per_s: 0.0,
+        }
     }
 }
 
@@ -60,8 +69,9 @@ impl PdZmpLaw {
     /// Evaluates the law on an estimate `[x̂_cm, x̂̇_cm, x̂_zmp]`.
     pub fn command(&self, x_hat: &Vector3<f64>) -> ZmpCommand {
         let g = &self.gains;
-        // Eq. 13, with a desired CM velocity of zero.
-        let x_cm_dd_des = g.kp_per_s2 * (self.x_cm_des_m - x_hat[0]) - g.kv_per_s * x_hat[1];
+        // Eq. 13.
+        let x_cm_dd_des =
+            g.kp_per_s2 * (self.x_cm_des_m - x_hat[0]) + g.kv_per_s * (self.x_cm_dot_des_m_per_s - x_hat[1]);
         // Eq. 14: Eq. 8 solved for the ZMP, x_zmp = x_cm − (m·z_cm/Fz)·ẍ_cm.
         let x_zmp_des = -(self.mass_kg * self.z_cm_m / self.vertical_force_n) * x_cm_dd_des + x_hat[0];
         // Eq. 15.
@@ -82,5 +92,15 @@ mod tests {
         assert!((c.x_cm_dd_des_m_per_s2 + 0.8).abs() < 1e-15);
         assert!((c.x_zmp_des_m - 0.18).abs() < 1e-15);
         assert!((c.u_m_per_s - 1.8).abs() < 1e-14);
+    }
+
+    #[test]
+    fn a_desired_velocity_enters_the_derivative_term() {
+        // ẍ = 8·(0 − 0) + 5·(0.2 − 0.1) = 0.5; x_zmp,des = −0.1·0.5 = −0.05;
+        // u = 10·(−0.05 − 0) = −0.5.
+        let law = PdZmpLaw { x_cm_dot_des_m_per_s: 0.2, ..PdZmpLaw::default() };
+        let c = law.command(&Vector3::new(0.0, 0.1, 0.0));
+        assert!((c.x_cm_dd_des_m_per_s2 - 0.5).abs() < 1e-15);
+        assert!((c.u_m_per_s + 0.5).abs() < 1e-14);
     }
 }

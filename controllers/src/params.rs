@@ -377,6 +377,10 @@ declare_params! {
     K1PerS k1_per_s: f64 = 10.0, Controller, "1/s", Range::Any;
     /// Desired CM position.
     XCmDesM x_cm_des_m: f64 = 0.0, Controller, "m", Range::Any;
+    /// Desired CM velocity of the PD stage (Eq. 13; the paper's 0): the
+    /// feed-forward of a moving target; against a fixed x_cm_des_m it holds
+    /// the CM kv·v/kp off it.
+    XCmDotDesMPerS x_cm_dot_des_m_per_s: f64 = 0.0, Controller, "m/s", Range::Any;
     /// Robot mass the controller assumes (Eq. 8).
     MassKg mass_kg: f64 = 100.0, Controller, "kg", Range::Positive;
     /// Vertical force on the CM the controller assumes (Eq. 8).
@@ -491,7 +495,9 @@ impl ControllerParams {
             {
                 Some(window("\"scheduled\" or \"nis_triggered\""))
             }
-            K::RaisedRNisThreshold | K::RaisedRDelayS | K::RaisedRHoldS if self.raised_window != RaisedWindow::NisTriggered => {
+            K::RaisedRNisThreshold | K::RaisedRDelayS | K::RaisedRHoldS
+                if self.raised_window != RaisedWindow::NisTriggered =>
+            {
                 Some(window("\"nis_triggered\""))
             }
             _ => None,
@@ -504,8 +510,11 @@ impl ControllerParams {
         for spec in &PARAMS {
             spec.check(spec.get(self))?;
         }
-        let invalid =
-            |key: ParamKey, value: f64, allowed: String| ConfigError::Invalid { key, value: Value::Real(value), allowed };
+        let invalid = |key: ParamKey, value: f64, allowed: String| ConfigError::Invalid {
+            key,
+            value: Value::Real(value),
+            allowed,
+        };
         if samples_per_control(self.control_period_s, self.sample_period_s).is_none() {
             return Err(invalid(
                 ParamKey::ControlPeriodS,
@@ -517,13 +526,18 @@ impl ControllerParams {
             return Err(invalid(
                 ParamKey::RaisedRUntilS,
                 self.raised_r_until_s,
-                format!("> raised_r_from_s ({} s) while raised_window = \"{}\"", self.raised_r_from_s, self.raised_window.name()),
+                format!(
+                    "> raised_r_from_s ({} s) while raised_window = \"{}\"",
+                    self.raised_r_from_s,
+                    self.raised_window.name()
+                ),
             ));
         }
         if self.raised_window == RaisedWindow::NisTriggered {
-            for (key, value) in
-                [(ParamKey::RaisedRNisThreshold, self.raised_r_nis_threshold), (ParamKey::RaisedRHoldS, self.raised_r_hold_s)]
-            {
+            for (key, value) in [
+                (ParamKey::RaisedRNisThreshold, self.raised_r_nis_threshold),
+                (ParamKey::RaisedRHoldS, self.raised_r_hold_s),
+            ] {
                 if value <= 0.0 {
                     return Err(invalid(key, value, "> 0 while raised_window = \"nis_triggered\"".into()));
                 }
@@ -550,6 +564,7 @@ impl ControllerParams {
                 vertical_force_n: self.vertical_force_n,
                 z_cm_m: self.z_cm_m,
                 x_cm_des_m: self.x_cm_des_m,
+                x_cm_dot_des_m_per_s: self.x_cm_dot_des_m_per_s,
             },
             estimator: EstimatorConfig {
                 kind: self.estimator,

@@ -23,9 +23,9 @@
 use std::path::PathBuf;
 
 use closed_loop_tests::load;
+use cosim::experiments::emulation::COLUMNS as IMU_COLUMNS;
 use testbed::commands::allan::{AllanArgs, analyse};
 use testbed::commands::run::{RunOptions, run_emulation_scenario};
-use cosim::experiments::emulation::COLUMNS as IMU_COLUMNS;
 use testbed::report::allan::AllanReport;
 
 fn scratch(tag: &str) -> PathBuf {

@@ -44,3 +44,25 @@ fn bear_impact_through_the_fmu_equals_in_process() {
     // inputs and parameters: one trial of each variant.
     same_figures("bear_impact.toml", Some(1));
 }
+
+/// A parameter declared once in `controllers::PARAMS` (here the desired CM
+/// velocity of Eq. 13) is a scenario key and an FMU variable with no code of
+/// their own, and both paths run it alike.
+#[test]
+fn a_parameter_declared_once_reaches_the_scenario_and_the_fmu() {
+    let text = "name = \"rolling\"\nduration_s = 20.0\ntrials = 1\nseed = 5\nrms_start_s = 10.0\n[controller]\nx_cm_dot_des_m_per_s = 0.05\n";
+    let s = testbed::scenario::parse(std::path::Path::new("rolling.toml"), text).unwrap_or_else(|e| panic!("{e}"));
+    let fmu = built_fmu();
+    let in_process = compare(&s, &CompareOptions::default()).unwrap();
+    let via_fmu = compare(&s, &CompareOptions { controller_fmu: Some(fmu), ..Default::default() }).unwrap();
+    let (a, b) = (in_process.rows[0].rms_m.unwrap(), via_fmu.rows[0].rms_m.unwrap());
+    assert!((a - b).abs() <= 1e-12 * a, "in process {a:e}, through the FMU {b:e}");
+    let standing =
+        testbed::scenario::parse(std::path::Path::new("standing.toml"), &text.replace("0.05", "0.0")).unwrap();
+    let still = compare(&standing, &CompareOptions::default()).unwrap().rows[0].rms_m.unwrap();
+    // Eq. 13 with a desired velocity settles where kp·(0 − x) + kv·v_des = 0:
+    // 5·0.05/8 = 3.1 cm off the desired position, against millimetres
+    // standing.
+    assert!((a / (5.0 * 0.05 / 8.0) - 1.0).abs() < 0.2, "rolling {a:e}");
+    assert!(a > 10.0 * still, "rolling {a:e} vs standing {still:e}");
+}

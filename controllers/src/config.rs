@@ -56,7 +56,11 @@ impl ParamEnum for RaisedWindow {
         items: &[
             ("none", 1, "No window: the nominal R and q throughout"),
             ("scheduled", 2, "Raised over [raised_r_from_s, raised_r_until_s)"),
-            ("nis_triggered", 3, "Raised when the NIS passes raised_r_nis_threshold, within [raised_r_from_s, raised_r_until_s)"),
+            (
+                "nis_triggered",
+                3,
+                "Raised when the NIS passes raised_r_nis_threshold, within [raised_r_from_s, raised_r_until_s)",
+            ),
         ],
     };
     const ALL: &'static [Self] = &[RaisedWindow::None, RaisedWindow::Scheduled, RaisedWindow::NisTriggered];

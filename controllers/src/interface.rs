@@ -81,18 +81,7 @@ impl ImuOdometryMeasurement {
 impl ControllerOutputs {
     pub fn to_array(&self) -> [f64; 10] {
         let (x, nu) = (self.x_hat, self.innovation);
-        [
-            self.u_m_per_s,
-            x[0],
-            x[1],
-            x[2],
-            self.x_zmp_des_m,
-            self.x_cm_dd_des_m_per_s2,
-            nu[0],
-            nu[1],
-            nu[2],
-            self.nis,
-        ]
+        [self.u_m_per_s, x[0], x[1], x[2], self.x_zmp_des_m, self.x_cm_dd_des_m_per_s2, nu[0], nu[1], nu[2], self.nis]
     }
 
     pub fn from_array(v: [f64; 10]) -> Self {

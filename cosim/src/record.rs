@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 
 use thiserror::Error;
 
-use crate::engine::{Flow, Now, Part, Rate};
 use crate::RunError;
+use crate::engine::{Flow, Now, Part, Rate};
 
 #[derive(Debug, Error)]
 pub enum RecordError {
@@ -93,9 +93,7 @@ impl Recorder {
         let create = |source| RecordError::Create { path: path.to_path_buf(), source };
         let file = File::options().write(true).create_new(true).open(path).map_err(create)?;
         let mut writer = csv::Writer::from_writer(BufWriter::with_capacity(1 << 16, file));
-        writer
-            .write_record(self.columns)
-            .map_err(|source| RecordError::Write { path: path.to_path_buf(), source })?;
+        writer.write_record(self.columns).map_err(|source| RecordError::Write { path: path.to_path_buf(), source })?;
         self.csv = Some(CsvSink { path: path.to_path_buf(), writer, fields: Vec::with_capacity(self.columns.len()) });
         Ok(self)
     }
@@ -126,9 +124,7 @@ impl Recorder {
     /// run keeps its recording so far.
     pub fn flush(&mut self) -> Result<(), RecordError> {
         if let Some(sink) = &mut self.csv {
-            sink.writer
-                .flush()
-                .map_err(|e| RecordError::Write { path: sink.path.clone(), source: e.into() })?;
+            sink.writer.flush().map_err(|e| RecordError::Write { path: sink.path.clone(), source: e.into() })?;
         }
         Ok(())
     }

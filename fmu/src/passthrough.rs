@@ -131,10 +131,14 @@ mod tests {
         };
         let ours = BalanceControllerModel::variables();
         for c in [Causality::Input, Causality::Output] {
-            let theirs: Vec<_> = TABLE.iter().filter(|v| v.causality == c).map(|v| match &v.kind {
-                Kind::Real { unit, .. } => (v.name, *unit),
-                _ => (v.name, None),
-            }).collect();
+            let theirs: Vec<_> = TABLE
+                .iter()
+                .filter(|v| v.causality == c)
+                .map(|v| match &v.kind {
+                    Kind::Real { unit, .. } => (v.name, *unit),
+                    _ => (v.name, None),
+                })
+                .collect();
             assert_eq!(theirs, names(ours, c));
         }
     }

@@ -202,7 +202,9 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
             let peer = fmu::build(FmuKind::PassThrough, true)?;
             emit(&bench::fmu_step(&controller, &peer, steps.max(1))?, json)
         }
-        Command::Bench(BenchCommand::Rtf { scenarios, rounds, json }) => emit(&bench::rtf(&scenarios, rounds.max(1))?, json),
+        Command::Bench(BenchCommand::Rtf { scenarios, rounds, json }) => {
+            emit(&bench::rtf(&scenarios, rounds.max(1))?, json)
+        }
         Command::Bench(BenchCommand::Allan { samples, rounds, python, json }) => {
             if samples < analysis::allan::MIN_SAMPLES {
                 return Err(CommandError::Usage(format!(

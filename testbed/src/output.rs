@@ -15,11 +15,8 @@ pub trait Report: Serialize {
 
 /// Prints `report` to stdout, as JSON or as its table.
 pub fn emit<R: Report>(report: &R, json: bool) -> Result<(), CommandError> {
-    let text = if json {
-        serde_json::to_string_pretty(report).expect("reports serialise") + "\n"
-    } else {
-        report.table()
-    };
+    let text =
+        if json { serde_json::to_string_pretty(report).expect("reports serialise") + "\n" } else { report.table() };
     print_text(&text)
 }
 

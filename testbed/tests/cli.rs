@@ -637,7 +637,12 @@ fn a_raised_r_window_is_checked() {
     refused(
         "raised-r-no-window",
         "name = \"b\"\n[estimator]\nraised_r_x_cm_m2 = 0.03\n",
-        &["scenario.toml:3:1", "estimator.raised_r_x_cm_m2", "no effect while raised_window = \"none\"", "\"scheduled\""],
+        &[
+            "scenario.toml:3:1",
+            "estimator.raised_r_x_cm_m2",
+            "no effect while raised_window = \"none\"",
+            "\"scheduled\"",
+        ],
     );
     refused(
         "raised-r-no-end",
@@ -710,7 +715,10 @@ const KINDS: [(&str, &str); 3] = [
         "pendulum_rig",
         "name = \"k\"\nexperiment = \"pendulum_rig\"\nduration_s = 0.5\n[[events]]\nt_s = 0.0\naction = \"hold\"\nangle_deg = 30.0\n[[events]]\nt_s = 0.1\naction = \"release\"\n",
     ),
-    ("imu_emulation", "name = \"k\"\nexperiment = \"imu_emulation\"\nduration_s = 2.0\n[imu]\npreset = \"xsens-mti\"\n"),
+    (
+        "imu_emulation",
+        "name = \"k\"\nexperiment = \"imu_emulation\"\nduration_s = 2.0\n[imu]\npreset = \"xsens-mti\"\n",
+    ),
 ];
 
 /// Every scenario subcommand on every kind of experiment either runs it or
@@ -770,7 +778,9 @@ fn check_describes_an_imu_emulation() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(0));
     assert!(
-        stdout.contains("imu_emulation") && stdout.contains("10800 s of a xsens-mti IMU at 100 Hz") && stdout.contains("1080001 samples"),
+        stdout.contains("imu_emulation")
+            && stdout.contains("10800 s of a xsens-mti IMU at 100 Hz")
+            && stdout.contains("1080001 samples"),
         "{stdout}"
     );
     assert!(!stdout.contains("variant") && !stdout.contains("dt = 0"), "{stdout}");
@@ -821,7 +831,11 @@ fn a_closed_stdout_ends_quietly() {
 fn a_full_disk_on_stdout_is_an_error_not_a_panic() {
     let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") else { return };
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/static_sweep.toml");
-    let out = Command::new(env!("CARGO_BIN_EXE_testbed")).args(["check", path.to_str().unwrap()]).stdout(full).output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_testbed"))
+        .args(["check", path.to_str().unwrap()])
+        .stdout(full)
+        .output()
+        .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("error: writing to stdout") && stderr.contains("No space left"), "{stderr}");
@@ -874,5 +888,9 @@ fn controller_keys_come_from_the_parameter_table() {
         "name = \"x\"\n[estimator]\nr_x_cm_m2 = 0\n",
         &["scenario.toml:3:13", "estimator.r_x_cm_m2", "0 is out of range; allowed: a finite number > 0"],
     );
-    refused("controller-nan", "name = \"x\"\n[controller]\nkv_per_s = nan\n", &["controller.kv_per_s", "NaN is out of range"]);
+    refused(
+        "controller-nan",
+        "name = \"x\"\n[controller]\nkv_per_s = nan\n",
+        &["controller.kv_per_s", "NaN is out of range"],
+    );
 }

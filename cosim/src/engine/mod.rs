@@ -18,8 +18,8 @@
 
 mod clock;
 
-pub use clock::Rate;
 pub(crate) use clock::Clock;
+pub use clock::Rate;
 
 use crate::RunError;
 
@@ -104,7 +104,12 @@ mod tests {
         fn rates(&self) -> Vec<Rate> {
             self.rates.clone()
         }
-        fn on_event(&mut self, event: usize, bus: &mut Vec<(u64, &'static str, usize)>, now: &Now) -> Result<Flow, RunError> {
+        fn on_event(
+            &mut self,
+            event: usize,
+            bus: &mut Vec<(u64, &'static str, usize)>,
+            now: &Now,
+        ) -> Result<Flow, RunError> {
             bus.push((now.step, "probe", event));
             Ok(if self.stop_at == Some(now.step) { Flow::Stop } else { Flow::Continue })
         }

@@ -17,12 +17,12 @@ use models::{BalanceState, BearParams, PendulumParams};
 use rand_chacha::ChaCha8Rng;
 
 use super::MountedImu;
+use crate::RunError;
 use crate::engine::{self, Flow, Now, Part, Rate};
 use crate::parts::imu::{CarriesImus, ImuPart, ImuReading};
 use crate::record::{Recordable, Recorder, RecorderPart, Trace};
 use crate::trial::{Stream, Trial};
 use crate::unit::ControllerUnit;
-use crate::RunError;
 
 /// A balance experiment: variants of one configuration, each run over seeded
 /// trials.
@@ -464,7 +464,11 @@ pub struct TrialOutcome {
 
 /// Runs one trial with `unit` as its controller, recording every step into
 /// `csv` if given. The recording is flushed whatever the outcome.
-pub fn run_trial(t: &BalanceTrial, unit: &mut dyn ControllerUnit, csv: Option<&Path>) -> Result<TrialOutcome, RunError> {
+pub fn run_trial(
+    t: &BalanceTrial,
+    unit: &mut dyn ControllerUnit,
+    csv: Option<&Path>,
+) -> Result<TrialOutcome, RunError> {
     let recorder = match csv {
         Some(path) => Recorder::new(&COLUMNS, Some(&PLOT_COLUMNS)).with_csv(path)?,
         None => Recorder::new(&COLUMNS, Some(&METRIC_COLUMNS)),
@@ -523,7 +527,8 @@ fn wire_and_run(
         period_s: params.sample_period_s,
         rng: t.trial.rng(Stream::StateSensor),
     });
-    let mut controller = ControllerPart { unit, mode: params.measurement_mode, sample_period_s: params.sample_period_s };
+    let mut controller =
+        ControllerPart { unit, mode: params.measurement_mode, sample_period_s: params.sample_period_s };
     let mut monitor = FallMonitor { fall_distance_m: pendulum.fall_distance_m() };
     let mut parts: Vec<&mut dyn Part<BalanceBus>> = vec![&mut plant];
     if let Some(i) = imu.as_mut() {

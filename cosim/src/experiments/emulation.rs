@@ -11,11 +11,11 @@ use models::sensors::imu::{BodyMotion, MountOrientation};
 use rapier3d_f64::math::Pose;
 
 use super::{MountedImu, Platform};
+use crate::RunError;
 use crate::engine::{self, Flow, Now, Part, Rate};
 use crate::parts::imu::{CarriesImus, ImuPart, ImuReading};
 use crate::record::{Recordable, Recorder, RecorderPart};
 use crate::trial::{Stream, Trial};
-use crate::RunError;
 
 /// An IMU emulation.
 #[derive(Debug, Clone, Copy)]

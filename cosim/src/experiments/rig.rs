@@ -12,22 +12,28 @@ use models::rig::{CompoundPendulum, Encoder, PendulumRig, RigBody, RigParams};
 use models::sensors::imu::BodyMotion;
 
 use super::MountedImu;
+use crate::RunError;
 use crate::engine::{self, Flow, Now, Part, Rate};
 use crate::parts::imu::{CarriesImus, ImuPart, ImuReading};
 use crate::record::{Recordable, Recorder, RecorderPart, Trace};
 use crate::trial::{Stream, Trial};
-use crate::RunError;
 
 /// What happens at a scheduled time.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum RigAction {
     /// Lock the link at this angle (a pin through the link and the arc).
-    Hold { angle_deg: f64 },
+    Hold {
+        angle_deg: f64,
+    },
     /// Let the link swing freely.
     Release,
     /// Stand a pin in a hole, where the falling link will strike it.
-    InsertPin { hole_deg: f64 },
-    RemovePin { hole_deg: f64 },
+    InsertPin {
+        hole_deg: f64,
+    },
+    RemovePin {
+        hole_deg: f64,
+    },
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -136,7 +136,10 @@ pub struct FmuUnit {
 
 impl ControllerUnit for FmuUnit {
     fn set_measurement(&mut self, y: &StateMeasurement) -> Result<(), UnitError> {
-        self.inst.set_real(&self.direct_inputs, &y.to_array()).map(|_| ()).map_err(|e| failed(format!("fmi2SetReal: {e}")))
+        self.inst
+            .set_real(&self.direct_inputs, &y.to_array())
+            .map(|_| ())
+            .map_err(|e| failed(format!("fmi2SetReal: {e}")))
     }
 
     fn set_imu_odometry(&mut self, m: &ImuOdometryMeasurement) -> Result<(), UnitError> {

@@ -160,7 +160,8 @@ mod tests {
 
     #[test]
     fn parameters_set_through_the_table_build_the_same_controller() {
-        let mut cfg = ControllerParams { kp_per_s2: 12.5, r_x_cm_m2: 0.03, measure_velocity: false, ..Default::default() };
+        let mut cfg =
+            ControllerParams { kp_per_s2: 12.5, r_x_cm_m2: 0.03, measure_velocity: false, ..Default::default() };
         cfg.estimator = controllers::EstimatorKind::TimeVaryingKf;
         let mut model = BalanceControllerModel::new();
         let vars = BalanceControllerModel::variables();

@@ -127,9 +127,11 @@ const fn parameter(i: usize) -> Variable<M> {
             set: Some(|m, i, v| set(m, i, Value::Real(v))),
         },
         ParamType::Boolean => Kind::Boolean { get: boolean, set: Some(|m, i, v| set(m, i, Value::Boolean(v))) },
-        ParamType::Enum(def) => {
-            Kind::Enumeration { declared_type: declared(def), get: code, set: Some(|m, i, v| set(m, i, Value::Enum(v))) }
-        }
+        ParamType::Enum(def) => Kind::Enumeration {
+            declared_type: declared(def),
+            get: code,
+            set: Some(|m, i, v| set(m, i, Value::Enum(v))),
+        },
     };
     Variable {
         name: spec.name,

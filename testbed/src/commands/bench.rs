@@ -341,7 +341,11 @@ pub fn allan(samples: usize, rounds: usize, python: &Path) -> Result<AllanBench,
     let mut rng = ChaCha8Rng::seed_from_u64(2008);
     let mut g = e.gyro.start(&mut rng);
     let y: Vec<f64> = (0..samples)
-        .map(|k| e.gyro.sample(&mut g, [0.0; 3], [0.0, 0.0, models::STANDARD_GRAVITY_M_PER_S2], k as f64 * dt, dt, &mut rng)[0].to_degrees())
+        .map(|k| {
+            e.gyro.sample(&mut g, [0.0; 3], [0.0, 0.0, models::STANDARD_GRAVITY_M_PER_S2], k as f64 * dt, dt, &mut rng)
+                [0]
+            .to_degrees()
+        })
         .collect();
     let mut times = Vec::with_capacity(rounds);
     let mut curve = allan::oadev(&y, rate_hz);

@@ -44,7 +44,9 @@ fn balance(head: &str, s: &Scenario, b: &BalanceExperiment) -> String {
                 i.preset.name(),
                 i.body.name(),
                 i.config.sample_period_s,
-                i.config.shock.map_or(String::new(), |m| format!(" (shock model {} °/(m/s))", m.offset_deg_per_m_per_s))
+                i.config
+                    .shock
+                    .map_or(String::new(), |m| format!(" (shock model {} °/(m/s))", m.offset_deg_per_m_per_s))
             ),
             None => "direct states".to_string(),
         };
@@ -91,12 +93,9 @@ fn rig(head: &str, r: &RigExperiment) -> String {
 fn emulation(head: &str, s: &Scenario, e: &EmulationExperiment) -> String {
     let h = e.imu.config.sample_period_s;
     let attitude = match e.attitude {
-        MountOrientation::Euler { roll_rad, pitch_rad, yaw_rad } => format!(
-            "roll {}°, pitch {}°, yaw {}°",
-            roll_rad.to_degrees(),
-            pitch_rad.to_degrees(),
-            yaw_rad.to_degrees()
-        ),
+        MountOrientation::Euler { roll_rad, pitch_rad, yaw_rad } => {
+            format!("roll {}°, pitch {}°, yaw {}°", roll_rad.to_degrees(), pitch_rad.to_degrees(), yaw_rad.to_degrees())
+        }
         other => format!("{other:?}"),
     };
     format!(

@@ -1,10 +1,10 @@
 //! `testbed compare`: every variant × seeded trials, with the source paper's
 //! figure beside each row.
 
+use controllers::ParamEnum;
 use cosim::Experiment;
 use cosim::Trial;
 use cosim::experiments::balance::{BalanceTrial, run_trial};
-use controllers::ParamEnum;
 
 use super::{CommandError, Controllers};
 use crate::progress;

@@ -3,9 +3,9 @@
 use std::path::Path;
 
 use controllers::{ControllerParams, StateMeasurement};
+use cosim::experiments::balance::{BalanceTrial, run_trial};
 use cosim::unit::fmu::{ControllerFmu, FmuUnit};
 use cosim::{ControllerUnit, Experiment, Trial};
-use cosim::experiments::balance::{BalanceTrial, run_trial};
 use serde::Serialize;
 
 use super::{CommandError, Controllers};

@@ -62,7 +62,8 @@ pub(crate) fn fresh_dir(
                 dir.display()
             )));
         }
-        std::fs::remove_dir_all(dir).map_err(|e| CommandError::because(format!("cannot clear {}", dir.display()), e))?;
+        std::fs::remove_dir_all(dir)
+            .map_err(|e| CommandError::because(format!("cannot clear {}", dir.display()), e))?;
     }
     std::fs::create_dir_all(dir).map_err(|e| CommandError::because(format!("cannot create {}", dir.display()), e))
 }

@@ -105,7 +105,11 @@ pub fn execute(s: &Scenario, opts: &RunOptions) -> Result<RunReport, CommandErro
 pub fn run(s: &Scenario, opts: &RunOptions) -> Result<Vec<RunSummary>, CommandError> {
     match &s.experiment {
         Experiment::Balance(b) => balance(s, b, opts),
-        other => Err(CommandError::Usage(format!("{}: a {} scenario, not a balance one", s.path.display(), other.kind_name()))),
+        other => Err(CommandError::Usage(format!(
+            "{}: a {} scenario, not a balance one",
+            s.path.display(),
+            other.kind_name()
+        ))),
     }
 }
 
@@ -113,7 +117,11 @@ pub fn run(s: &Scenario, opts: &RunOptions) -> Result<Vec<RunSummary>, CommandEr
 pub fn run_rig_scenario(s: &Scenario, opts: &RunOptions) -> Result<RigSummary, CommandError> {
     match &s.experiment {
         Experiment::PendulumRig(r) => pendulum_rig(s, r, opts),
-        other => Err(CommandError::Usage(format!("{}: a {} scenario, not a pendulum_rig one", s.path.display(), other.kind_name()))),
+        other => Err(CommandError::Usage(format!(
+            "{}: a {} scenario, not a pendulum_rig one",
+            s.path.display(),
+            other.kind_name()
+        ))),
     }
 }
 
@@ -121,7 +129,11 @@ pub fn run_rig_scenario(s: &Scenario, opts: &RunOptions) -> Result<RigSummary, C
 pub fn run_emulation_scenario(s: &Scenario, opts: &RunOptions) -> Result<EmulationSummary, CommandError> {
     match &s.experiment {
         Experiment::ImuEmulation(e) => imu_emulation(s, e, opts),
-        other => Err(CommandError::Usage(format!("{}: a {} scenario, not an imu_emulation one", s.path.display(), other.kind_name()))),
+        other => Err(CommandError::Usage(format!(
+            "{}: a {} scenario, not an imu_emulation one",
+            s.path.display(),
+            other.kind_name()
+        ))),
     }
 }
 
@@ -212,11 +224,16 @@ fn pendulum_rig(scenario: &Scenario, rig_e: &RigExperiment, opts: &RunOptions) -
 
 /// Runs an `imu_emulation` scenario into `<out>/<name>/imu.csv` and
 /// `summary.json`.
-fn imu_emulation(scenario: &Scenario, e: &EmulationExperiment, opts: &RunOptions) -> Result<EmulationSummary, CommandError> {
+fn imu_emulation(
+    scenario: &Scenario,
+    e: &EmulationExperiment,
+    opts: &RunOptions,
+) -> Result<EmulationSummary, CommandError> {
     let dir = single_run_dir(scenario, opts, "an imu_emulation")?;
     let csv_path = dir.join("imu.csv");
     let seed = opts.seed.unwrap_or(scenario.seed);
-    let out = emulation::run(e, Trial::new(seed, 0), Some(&csv_path)).map_err(|err| stopped(&scenario.name, &csv_path, err))?;
+    let out = emulation::run(e, Trial::new(seed, 0), Some(&csv_path))
+        .map_err(|err| stopped(&scenario.name, &csv_path, err))?;
     let errors = e.imu.config.errors;
     let columns = &emulation::COLUMNS;
     let mut given = Vec::new();
@@ -270,7 +287,8 @@ fn balance(scenario: &Scenario, b: &BalanceExperiment, opts: &RunOptions) -> Res
     let mut summaries = Vec::new();
     for v in variants {
         let dir = if declared { root.join(&v.name) } else { root.clone() };
-        std::fs::create_dir_all(&dir).map_err(|e| CommandError::because(format!("cannot create {}", dir.display()), e))?;
+        std::fs::create_dir_all(&dir)
+            .map_err(|e| CommandError::because(format!("cannot create {}", dir.display()), e))?;
         let csv_path = dir.join("timeseries.csv");
         let plot_path = dir.join("cm_position.svg");
         let mut controller = units.make(v, 0)?;

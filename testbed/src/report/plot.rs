@@ -53,9 +53,7 @@ pub fn cm_position(path: &Path, title: &str, s: &PlotSeries) -> Result<(), Strin
             .light_line_style(WHITE.mix(0.0))
             .draw()
             .map_err(|e| e.to_string())?;
-        chart
-            .draw_series(LineSeries::new(points(s.t_s, trace), BLACK.stroke_width(1)))
-            .map_err(|e| e.to_string())?;
+        chart.draw_series(LineSeries::new(points(s.t_s, trace), BLACK.stroke_width(1))).map_err(|e| e.to_string())?;
         chart
             .draw_series(LineSeries::new(points(s.t_s, s.x_cm_true_m), RED.stroke_width(2)))
             .map_err(|e| e.to_string())?;

@@ -74,7 +74,9 @@ pub fn resolve(src: &Source, f: &ScenarioFile, duration_s: f64) -> Result<Balanc
             // A variant's [variants.imu] overrides the file's [imu] field by
             // field (a nested table as a whole).
             let imu = match (&f.imu, &v.imu) {
-                (Some(base), Some(over)) => Some(Spanned::new(over.span(), base.get_ref().overlaid(Some(over.get_ref())))),
+                (Some(base), Some(over)) => {
+                    Some(Spanned::new(over.span(), base.get_ref().overlaid(Some(over.get_ref()))))
+                }
                 (base, over) => over.clone().or_else(|| base.clone()),
             };
             let input = Input {

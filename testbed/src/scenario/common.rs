@@ -62,7 +62,13 @@ pub fn degrees(src: &Source, f: &Option<Spanned<f64>>, field: &str) -> Result<f6
 }
 
 /// A key that was renamed: refused, saying what it is called now.
-pub fn renamed<T>(src: &Source, old: &Option<Spanned<T>>, old_name: &str, new_name: &str, why: &str) -> Result<(), ScenarioError> {
+pub fn renamed<T>(
+    src: &Source,
+    old: &Option<Spanned<T>>,
+    old_name: &str,
+    new_name: &str,
+    why: &str,
+) -> Result<(), ScenarioError> {
     match old {
         Some(s) => Err(src.field_error(
             Some(s.span()),

@@ -90,7 +90,11 @@ pub fn resolve(
     }
     for w in &written {
         if let Some(why) = p.inactive(w.key) {
-            return Err(src.field_error(Some(w.key_span.clone()), w.key.spec().toml_key, format!("{} {why}", w.key.name())));
+            return Err(src.field_error(
+                Some(w.key_span.clone()),
+                w.key.spec().toml_key,
+                format!("{} {why}", w.key.name()),
+            ));
         }
     }
     let fallback = |spec: &ParamSpec, message: String| {
@@ -126,7 +130,9 @@ pub fn resolve(
         // A default that clashes with a value the user did write: point at
         // what they wrote.
         let clash = match key {
-            ParamKey::ControlPeriodS => was_written(ParamKey::SamplePeriodS).map(|w| w.value_span.clone()).or(plant_dt_span.clone()),
+            ParamKey::ControlPeriodS => {
+                was_written(ParamKey::SamplePeriodS).map(|w| w.value_span.clone()).or(plant_dt_span.clone())
+            }
             _ => None,
         };
         match clash {
@@ -135,7 +141,11 @@ pub fn resolve(
                 src.error(
                     Some(span),
                     path,
-                    format!("the default {} = {} does not fit the value set here; allowed: {allowed}", spec.name, shown(*value)),
+                    format!(
+                        "the default {} = {} does not fit the value set here; allowed: {allowed}",
+                        spec.name,
+                        shown(*value)
+                    ),
                 )
             }
             None => fallback(spec, message),
@@ -164,7 +174,8 @@ fn out_of_range(src: &Source, span: Range<usize>, spec: &ParamSpec, e: &ConfigEr
 }
 
 fn unknown_key(src: &Source, section: Section, key: &Spanned<String>) -> ScenarioError {
-    let mut allowed: Vec<String> = PARAMS.iter().filter(|s| s.section == section).map(|s| format!("`{}`", s.toml_key)).collect();
+    let mut allowed: Vec<String> =
+        PARAMS.iter().filter(|s| s.section == section).map(|s| format!("`{}`", s.toml_key)).collect();
     if section == Section::Controller {
         allowed.insert(0, "`fmu`".into());
     }
@@ -179,7 +190,11 @@ fn unknown_key(src: &Source, section: Section, key: &Spanned<String>) -> Scenari
 fn convert(src: &Source, spec: &ParamSpec, v: &Spanned<toml::Value>) -> Result<Value, ScenarioError> {
     let wrong = |expected: String| {
         let got = v.get_ref();
-        src.field_error(Some(v.span()), spec.toml_key, format!("invalid type: {} `{got}`, expected {expected}", got.type_str()))
+        src.field_error(
+            Some(v.span()),
+            spec.toml_key,
+            format!("invalid type: {} `{got}`, expected {expected}", got.type_str()),
+        )
     };
     match (spec.ty, v.get_ref()) {
         (ParamType::Real, toml::Value::Float(x)) => Ok(Value::Real(*x)),
@@ -193,16 +208,21 @@ fn convert(src: &Source, spec: &ParamSpec, v: &Spanned<toml::Value>) -> Result<V
                 format!("unknown variant `{s}`, expected one of {}", names.join(", ")),
             )
         }),
-        (ParamType::Enum(def), _) => {
-            Err(wrong(format!("one of {}", def.items.iter().map(|(n, _, _)| format!("\"{n}\"")).collect::<Vec<_>>().join(", "))))
-        }
+        (ParamType::Enum(def), _) => Err(wrong(format!(
+            "one of {}",
+            def.items.iter().map(|(n, _, _)| format!("\"{n}\"")).collect::<Vec<_>>().join(", ")
+        ))),
         (ty, _) => Err(wrong(ty.name().into())),
     }
 }
 
 fn fmu_path(src: &Source, v: &Spanned<toml::Value>) -> Result<PathBuf, ScenarioError> {
     let toml::Value::String(s) = v.get_ref() else {
-        return Err(src.field_error(Some(v.span()), "fmu", format!("invalid type: {}, expected a path", v.get_ref().type_str())));
+        return Err(src.field_error(
+            Some(v.span()),
+            "fmu",
+            format!("invalid type: {}, expected a path", v.get_ref().type_str()),
+        ));
     };
     let path = PathBuf::from(s);
     if !path.is_file() {

@@ -189,8 +189,12 @@ impl ParamTable {
     /// This table with every key `over` sets replaced by `over`'s.
     pub fn overlaid(&self, over: Option<&Self>) -> Self {
         let Some(o) = over else { return self.clone() };
-        let mut entries: Vec<_> =
-            self.entries.iter().filter(|(k, _)| !o.entries.iter().any(|(ok, _)| ok.get_ref() == k.get_ref())).cloned().collect();
+        let mut entries: Vec<_> = self
+            .entries
+            .iter()
+            .filter(|(k, _)| !o.entries.iter().any(|(ok, _)| ok.get_ref() == k.get_ref()))
+            .cloned()
+            .collect();
         entries.extend(o.entries.iter().cloned());
         Self { entries }
     }

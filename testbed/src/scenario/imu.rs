@@ -66,7 +66,11 @@ pub fn resolve<B: MountBody>(
             triad.validate().map_err(|e| {
                 let field = e.field;
                 let span = o.get_ref().span_of(field).or(Some(o.span()));
-                src.field_error(span, field, format!("imu.{name}: {} is out of range; allowed: {}", show(e.value), e.allowed))
+                src.field_error(
+                    span,
+                    field,
+                    format!("imu.{name}: {} is out of range; allowed: {}", show(e.value), e.allowed),
+                )
             })?;
         }
     }

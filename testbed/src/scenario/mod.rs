@@ -120,7 +120,11 @@ fn resolve(src: &Source, f: &ScenarioFile) -> Result<Scenario, ScenarioError> {
     common::renamed(src, &f.seed_rms_m, "seed_rms_m", "paper_rms_m", "`seed` names the random seed only")?;
     let seed = value(&f.seed, 0);
     if seed < 0 {
-        return Err(src.field_error(span(&f.seed), "seed", format!("{seed} is out of range; allowed: an integer >= 0")));
+        return Err(src.field_error(
+            span(&f.seed),
+            "seed",
+            format!("{seed} is out of range; allowed: an integer >= 0"),
+        ));
     }
     let duration_s = value(&f.duration_s, DEFAULT_DURATION_S);
     if !(duration_s.is_finite() && duration_s > 0.0) {

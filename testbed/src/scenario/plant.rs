@@ -59,7 +59,11 @@ pub fn resolve(
                 }
             }
             if let Some(d) = disturbances.first() {
-                return Err(site.src.field_error(Some(d.kind.span()), "kind", "disturbances need truth = \"rapier\"".into()));
+                return Err(site.src.field_error(
+                    Some(d.kind.span()),
+                    "kind",
+                    "disturbances need truth = \"rapier\"".into(),
+                ));
             }
             None
         }

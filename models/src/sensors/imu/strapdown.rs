@@ -38,12 +38,7 @@ impl Default for BodyMotion {
 impl BodyMotion {
     /// A body at rest in `pose`, its centre of mass at the frame's origin.
     pub fn at_rest(pose: Pose) -> Self {
-        Self {
-            pose,
-            linvel_m_per_s: Vector::ZERO,
-            angvel_rad_per_s: Vector::ZERO,
-            center_of_mass_m: pose.translation,
-        }
+        Self { pose, linvel_m_per_s: Vector::ZERO, angvel_rad_per_s: Vector::ZERO, center_of_mass_m: pose.translation }
     }
 
     pub fn of(body: &RigidBody) -> Self {

@@ -894,3 +894,17 @@ fn controller_keys_come_from_the_parameter_table() {
         &["controller.kv_per_s", "NaN is out of range"],
     );
 }
+
+/// The README's `[estimator]` and `[controller]` tables document every key
+/// of the parameter table, so that a parameter added there is not added
+/// silently.
+#[test]
+fn the_readme_documents_every_controller_key() {
+    let readme = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../README.md")).unwrap();
+    let start = readme.find("`[estimator]`:\n").expect("the [estimator] table");
+    let end = readme[start..].find("`[imu]` in a balance scenario").expect("the end of the [controller] table") + start;
+    let tables = &readme[start..end];
+    for spec in controllers::PARAMS.iter().filter(|s| s.section.table().is_some()) {
+        assert!(tables.contains(&format!("`{}`", spec.toml_key)), "README does not document `{}`", spec.toml_key);
+    }
+}

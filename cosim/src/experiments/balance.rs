@@ -11,7 +11,6 @@ use std::path::{Path, PathBuf};
 use analysis::metrics::balance::{Fall, first_fall, has_fallen, rms_over_window};
 use controllers::{ControllerOutputs, ControllerParams, ImuOdometryMeasurement, MeasurementMode, StateMeasurement};
 use models::balance::{BalancePlant, BearBody, BearPlant, LinearPlant, NonlinearPendulum, PitchReadout};
-use models::sensors::imu::BodyMotion;
 use models::sensors::{DirectStateMeasurement, DirectStateSensor, OdometryReading, TreadOdometry};
 use models::{BalanceState, BearParams, PendulumParams};
 use rand_chacha::ChaCha8Rng;
@@ -19,7 +18,7 @@ use rand_chacha::ChaCha8Rng;
 use super::MountedImu;
 use crate::RunError;
 use crate::engine::{self, Flow, Now, Part, Rate};
-use crate::parts::imu::{CarriesImus, ImuPart, ImuReading};
+use crate::parts::imu::{CarriesImus, ImuPart, Mounts};
 use crate::record::{Recordable, Recorder, RecorderPart, Trace};
 use crate::trial::{Stream, Trial};
 use crate::unit::ControllerUnit;
@@ -189,9 +188,8 @@ pub struct BalanceBus {
     pub theta_rad: f64,
     /// Force of a striking object on the body during the last step, N.
     pub contact_force_n: f64,
-    /// The body's and the base's motion, for an IMU on either.
-    motions: [BodyMotion; 2],
-    pub imu: ImuReading,
+    /// The body's and the base's motion, and the body IMU's reading.
+    pub mounts: Mounts<BearBody>,
     /// How the body IMU's tilt reads as the body's pitch.
     pitch_readout: Option<PitchReadout>,
     pub odometry: OdometryReading,
@@ -203,25 +201,15 @@ pub struct BalanceBus {
 impl BalanceBus {
     /// The body IMU's latest pitch and pitch rate, rad and rad/s.
     pub fn imu_pitch(&self) -> Option<(f64, f64)> {
-        let (s, r) = (self.imu.sample?, self.pitch_readout?);
+        let (s, r) = (self.mounts.reading(0).sample?, self.pitch_readout?);
         Some((r.pitch_rad(s.tilt_rad), r.pitch_rate_rad_per_s(s.gyro_rad_per_s[2])))
-    }
-}
-
-fn body_index(b: BearBody) -> usize {
-    match b {
-        BearBody::Body => 0,
-        BearBody::Base => 1,
     }
 }
 
 impl CarriesImus for BalanceBus {
     type Body = BearBody;
-    fn motion(&self, body: BearBody) -> &BodyMotion {
-        &self.motions[body_index(body)]
-    }
-    fn imu_mut(&mut self, _n: usize) -> &mut ImuReading {
-        &mut self.imu
+    fn mounts(&mut self) -> &mut Mounts<BearBody> {
+        &mut self.mounts
     }
 }
 
@@ -301,7 +289,7 @@ impl PlantPart {
 
     fn publish_motion(&self, bus: &mut BalanceBus) {
         if let (PlantBox::Rapier(bear), Some(body)) = (&self.plant, self.carries) {
-            bus.motions[body_index(body)] = bear.motion(body);
+            bus.mounts.set_motion(body, bear.motion(body));
         }
     }
 }
@@ -504,8 +492,7 @@ fn wire_and_run(
         zmp_speed_m_per_s: 0.0,
         theta_rad: 0.0,
         contact_force_n: 0.0,
-        motions: [BodyMotion::default(); 2],
-        imu: ImuReading::default(),
+        mounts: Mounts::new(1),
         pitch_readout: None,
         odometry: OdometryReading::default(),
         direct: None,

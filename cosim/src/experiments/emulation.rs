@@ -13,7 +13,7 @@ use rapier3d_f64::math::Pose;
 use super::{MountedImu, Platform};
 use crate::RunError;
 use crate::engine::{self, Flow, Now, Part, Rate};
-use crate::parts::imu::{CarriesImus, ImuPart, ImuReading};
+use crate::parts::imu::{CarriesImus, ImuPart, Mounts};
 use crate::record::{Recordable, Recorder, RecorderPart};
 use crate::trial::{Stream, Trial};
 
@@ -39,17 +39,14 @@ pub const COLUMNS: [&str; 7] = [
 
 struct EmulationBus {
     now: Now,
-    platform: BodyMotion,
-    imu: ImuReading,
+    /// The platform's motion and the IMU's reading.
+    mounts: Mounts<Platform>,
 }
 
 impl CarriesImus for EmulationBus {
     type Body = Platform;
-    fn motion(&self, _: Platform) -> &BodyMotion {
-        &self.platform
-    }
-    fn imu_mut(&mut self, _: usize) -> &mut ImuReading {
-        &mut self.imu
+    fn mounts(&mut self) -> &mut Mounts<Platform> {
+        &mut self.mounts
     }
 }
 
@@ -60,7 +57,7 @@ impl Recordable for EmulationBus {
 
     fn row(&self, out: &mut [Option<f64>]) {
         out[0] = Some(self.now.t_s);
-        if let Some(s) = self.imu.sample {
+        if let Some(s) = self.mounts.reading(0).sample {
             for i in 0..3 {
                 out[1 + i] = Some(s.gyro_rad_per_s[i].to_degrees());
                 out[4 + i] = Some(s.accel_m_per_s2[i]);
@@ -102,11 +99,8 @@ pub fn run(e: &EmulationExperiment, trial: Trial, csv: Option<&Path>) -> Result<
     let mut record = RecorderPart { recorder, rate: Rate::EveryStep };
     let result = (|| {
         let attitude = e.attitude.body_from_sensor()?;
-        let mut bus = EmulationBus {
-            now: Now { step: 0, t_s: 0.0, dt_s: h },
-            platform: BodyMotion::at_rest(Pose::from_rotation(attitude)),
-            imu: ImuReading::default(),
-        };
+        let mut bus = EmulationBus { now: Now { step: 0, t_s: 0.0, dt_s: h }, mounts: Mounts::new(1) };
+        bus.mounts.set_motion(Platform, BodyMotion::at_rest(Pose::from_rotation(attitude)));
         let gravity = [0.0, 0.0, -STANDARD_GRAVITY_M_PER_S2];
         let mut imu = ImuPart::new(0, Platform, e.imu.config, gravity, trial.rng(Stream::Imu(0)))?;
         let steps = (e.duration_s / h).round() as u64;

@@ -9,12 +9,11 @@ use std::path::Path;
 
 use analysis::metrics::strike::{Strike, StrikeSetup, StrikeSignals, first_strike};
 use models::rig::{CompoundPendulum, Encoder, PendulumRig, RigBody, RigParams};
-use models::sensors::imu::BodyMotion;
 
 use super::MountedImu;
 use crate::RunError;
 use crate::engine::{self, Flow, Now, Part, Rate};
-use crate::parts::imu::{CarriesImus, ImuPart, ImuReading};
+use crate::parts::imu::{CarriesImus, ImuPart, Mounts};
 use crate::record::{Recordable, Recorder, RecorderPart, Trace};
 use crate::trial::{Stream, Trial};
 
@@ -103,25 +102,15 @@ pub struct RigBus {
     pub pins: usize,
     /// Contact force of the step that ended now, N.
     pub contact_force_n: f64,
-    motions: [BodyMotion; 2],
     pub encoder_deg: f64,
-    pub imu: ImuReading,
-}
-
-fn body_index(b: RigBody) -> usize {
-    match b {
-        RigBody::Link => 0,
-        RigBody::Arc => 1,
-    }
+    /// The link's and the arc's motion, and the IMU's reading.
+    pub mounts: Mounts<RigBody>,
 }
 
 impl CarriesImus for RigBus {
     type Body = RigBody;
-    fn motion(&self, body: RigBody) -> &BodyMotion {
-        &self.motions[body_index(body)]
-    }
-    fn imu_mut(&mut self, _n: usize) -> &mut ImuReading {
-        &mut self.imu
+    fn mounts(&mut self) -> &mut Mounts<RigBody> {
+        &mut self.mounts
     }
 }
 
@@ -131,7 +120,8 @@ impl Recordable for RigBus {
     }
 
     fn row(&self, out: &mut [Option<f64>]) {
-        let s = self.imu.sample;
+        let imu = self.mounts.reading(0);
+        let s = imu.sample;
         let gyro = |i: usize| s.map(|s| s.gyro_rad_per_s[i].to_degrees());
         let accel = |i: usize| s.map(|s| s.accel_m_per_s2[i]);
         let flag = |b: bool| if b { 1.0 } else { 0.0 };
@@ -152,7 +142,7 @@ impl Recordable for RigBus {
             Some(self.energy_j),
             Some(flag(self.held)),
             Some(self.pins as f64),
-            s.map(|_| flag(self.imu.sampled_on(self.now.step))),
+            s.map(|_| flag(imu.sampled_on(self.now.step))),
         ];
         out.copy_from_slice(&values);
     }
@@ -193,7 +183,7 @@ struct RigPart {
 impl RigPart {
     fn publish_motion(&self, bus: &mut RigBus) {
         if let Some(body) = self.carries {
-            bus.motions[body_index(body)] = self.rig.motion(body);
+            bus.mounts.set_motion(body, self.rig.motion(body));
         }
     }
 }
@@ -344,9 +334,8 @@ fn wire_and_run(e: &RigExperiment, trial: Trial, rig: &mut RigPart, record: &mut
         held: false,
         pins: 0,
         contact_force_n: 0.0,
-        motions: [BodyMotion::default(); 2],
         encoder_deg: f64::NAN,
-        imu: ImuReading::default(),
+        mounts: Mounts::new(1),
     };
     let mut schedule = SchedulePart { events: &e.events, next: 0 };
     let mut encoder = EncoderPart { encoder: e.encoder, period_s: e.encoder_sample_period_s };

@@ -6,6 +6,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::RunError;
 use crate::engine::{Flow, Now, Part, Rate};
+use crate::experiments::MountBody;
 
 /// An IMU's latest sample, held until the next.
 #[derive(Debug, Clone, Copy, Default)]
@@ -22,13 +23,48 @@ impl ImuReading {
     }
 }
 
-/// A bus that carries the motion of the bodies IMUs ride, and their samples.
+/// The motion of every body of an experiment an IMU can ride, as the plant
+/// last published it, and each IMU's latest reading.
+#[derive(Debug, Clone)]
+pub struct Mounts<B> {
+    /// In the order of `B::ALL`.
+    motions: Vec<BodyMotion>,
+    readings: Vec<ImuReading>,
+    _bodies: std::marker::PhantomData<B>,
+}
+
+impl<B: MountBody> Mounts<B> {
+    /// Every body at rest at the origin, `imus` IMUs without a sample.
+    pub fn new(imus: usize) -> Self {
+        Self {
+            motions: vec![BodyMotion::default(); B::ALL.len()],
+            readings: vec![ImuReading::default(); imus],
+            _bodies: std::marker::PhantomData,
+        }
+    }
+
+    fn index(body: B) -> usize {
+        B::ALL.iter().position(|b| *b == body).expect("every body is in ALL")
+    }
+
+    pub fn motion(&self, body: B) -> &BodyMotion {
+        &self.motions[Self::index(body)]
+    }
+
+    pub fn set_motion(&mut self, body: B, motion: BodyMotion) {
+        self.motions[Self::index(body)] = motion;
+    }
+
+    /// The `n`-th IMU's latest reading.
+    pub fn reading(&self, n: usize) -> &ImuReading {
+        &self.readings[n]
+    }
+}
+
+/// A bus that carries [`Mounts`].
 pub trait CarriesImus {
-    type Body: Copy;
-    /// The body's motion now, as the plant last published it.
-    fn motion(&self, body: Self::Body) -> &BodyMotion;
-    /// The `n`-th IMU's reading.
-    fn imu_mut(&mut self, n: usize) -> &mut ImuReading;
+    type Body: MountBody;
+    fn mounts(&mut self) -> &mut Mounts<Self::Body>;
 }
 
 pub struct ImuPart<Body> {
@@ -54,23 +90,21 @@ impl<Body> ImuPart<Body> {
     }
 }
 
-impl<B: CarriesImus> Part<B> for ImuPart<B::Body>
-where
-    B::Body: Copy,
-{
+impl<B: CarriesImus> Part<B> for ImuPart<B::Body> {
     fn rates(&self) -> Vec<Rate> {
         vec![Rate::every(self.imu.config().sample_period_s)]
     }
 
     fn on_event(&mut self, _: usize, bus: &mut B, now: &Now) -> Result<Flow, RunError> {
-        let sample = self.imu.sample(bus.motion(self.body), now.t_s, &mut self.rng);
-        *bus.imu_mut(self.index) = ImuReading { sample: Some(sample), step: now.step };
+        let mounts = bus.mounts();
+        let sample = self.imu.sample(mounts.motion(self.body), now.t_s, &mut self.rng);
+        mounts.readings[self.index] = ImuReading { sample: Some(sample), step: now.step };
         Ok(Flow::Continue)
     }
 
     fn advance(&mut self, bus: &mut B, now: &Now) -> Result<(), RunError> {
         // Runs after the plant's advance: the motion is the step's end.
-        self.imu.advance(bus.motion(self.body), now.dt_s);
+        self.imu.advance(bus.mounts().motion(self.body), now.dt_s);
         Ok(())
     }
 }

@@ -124,127 +124,66 @@ impl fmt::Display for PhaseMask {
     }
 }
 
-/// The 34 functions of the FMI 2.0 co-simulation API, in the order of
-/// `fmi2_cs_functions.txt` (the standard's table lists them the same way).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Function {
-    GetTypesPlatform,
-    GetVersion,
-    SetDebugLogging,
-    Instantiate,
-    FreeInstance,
-    SetupExperiment,
-    EnterInitializationMode,
-    ExitInitializationMode,
-    Terminate,
-    Reset,
-    GetReal,
-    GetInteger,
-    GetBoolean,
-    GetString,
-    SetReal,
-    SetInteger,
-    SetBoolean,
-    SetString,
-    GetFmuState,
-    SetFmuState,
-    FreeFmuState,
-    SerializedFmuStateSize,
-    SerializeFmuState,
-    DeSerializeFmuState,
-    GetDirectionalDerivative,
-    SetRealInputDerivatives,
-    GetRealOutputDerivatives,
-    DoStep,
-    CancelStep,
-    GetStatus,
-    GetRealStatus,
-    GetIntegerStatus,
-    GetBooleanStatus,
-    GetStringStatus,
+/// Declares [`Function`], its `ALL` list and each one's C symbol from one
+/// row per function.
+macro_rules! functions {
+    ($($variant:ident => $symbol:literal,)*) => {
+        /// The 34 functions of the FMI 2.0 co-simulation API, in the order of
+        /// `fmi2_cs_functions.txt` (the standard's table lists them the same
+        /// way).
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        pub enum Function {
+            $($variant,)*
+        }
+
+        impl Function {
+            pub const ALL: [Function; 34] = [$(Function::$variant,)*];
+
+            /// The C symbol.
+            pub const fn name(self) -> &'static str {
+                match self {
+                    $(Function::$variant => $symbol,)*
+                }
+            }
+        }
+    };
 }
 
-impl Function {
-    pub const ALL: [Function; 34] = {
-        use Function::*;
-        [
-            GetTypesPlatform,
-            GetVersion,
-            SetDebugLogging,
-            Instantiate,
-            FreeInstance,
-            SetupExperiment,
-            EnterInitializationMode,
-            ExitInitializationMode,
-            Terminate,
-            Reset,
-            GetReal,
-            GetInteger,
-            GetBoolean,
-            GetString,
-            SetReal,
-            SetInteger,
-            SetBoolean,
-            SetString,
-            GetFmuState,
-            SetFmuState,
-            FreeFmuState,
-            SerializedFmuStateSize,
-            SerializeFmuState,
-            DeSerializeFmuState,
-            GetDirectionalDerivative,
-            SetRealInputDerivatives,
-            GetRealOutputDerivatives,
-            DoStep,
-            CancelStep,
-            GetStatus,
-            GetRealStatus,
-            GetIntegerStatus,
-            GetBooleanStatus,
-            GetStringStatus,
-        ]
-    };
-
-    /// The C symbol.
-    pub const fn name(self) -> &'static str {
-        use Function::*;
-        match self {
-            GetTypesPlatform => "fmi2GetTypesPlatform",
-            GetVersion => "fmi2GetVersion",
-            SetDebugLogging => "fmi2SetDebugLogging",
-            Instantiate => "fmi2Instantiate",
-            FreeInstance => "fmi2FreeInstance",
-            SetupExperiment => "fmi2SetupExperiment",
-            EnterInitializationMode => "fmi2EnterInitializationMode",
-            ExitInitializationMode => "fmi2ExitInitializationMode",
-            Terminate => "fmi2Terminate",
-            Reset => "fmi2Reset",
-            GetReal => "fmi2GetReal",
-            GetInteger => "fmi2GetInteger",
-            GetBoolean => "fmi2GetBoolean",
-            GetString => "fmi2GetString",
-            SetReal => "fmi2SetReal",
-            SetInteger => "fmi2SetInteger",
-            SetBoolean => "fmi2SetBoolean",
-            SetString => "fmi2SetString",
-            GetFmuState => "fmi2GetFMUstate",
-            SetFmuState => "fmi2SetFMUstate",
-            FreeFmuState => "fmi2FreeFMUstate",
-            SerializedFmuStateSize => "fmi2SerializedFMUstateSize",
-            SerializeFmuState => "fmi2SerializeFMUstate",
-            DeSerializeFmuState => "fmi2DeSerializeFMUstate",
-            GetDirectionalDerivative => "fmi2GetDirectionalDerivative",
-            SetRealInputDerivatives => "fmi2SetRealInputDerivatives",
-            GetRealOutputDerivatives => "fmi2GetRealOutputDerivatives",
-            DoStep => "fmi2DoStep",
-            CancelStep => "fmi2CancelStep",
-            GetStatus => "fmi2GetStatus",
-            GetRealStatus => "fmi2GetRealStatus",
-            GetIntegerStatus => "fmi2GetIntegerStatus",
-            GetBooleanStatus => "fmi2GetBooleanStatus",
-            GetStringStatus => "fmi2GetStringStatus",
-        }
-    }
+functions! {
+    GetTypesPlatform => "fmi2GetTypesPlatform",
+    GetVersion => "fmi2GetVersion",
+    SetDebugLogging => "fmi2SetDebugLogging",
+    Instantiate => "fmi2Instantiate",
+    FreeInstance => "fmi2FreeInstance",
+    SetupExperiment => "fmi2SetupExperiment",
+    EnterInitializationMode => "fmi2EnterInitializationMode",
+    ExitInitializationMode => "fmi2ExitInitializationMode",
+    Terminate => "fmi2Terminate",
+    Reset => "fmi2Reset",
+    GetReal => "fmi2GetReal",
+    GetInteger => "fmi2GetInteger",
+    GetBoolean => "fmi2GetBoolean",
+    GetString => "fmi2GetString",
+    SetReal => "fmi2SetReal",
+    SetInteger => "fmi2SetInteger",
+    SetBoolean => "fmi2SetBoolean",
+    SetString => "fmi2SetString",
+    GetFmuState => "fmi2GetFMUstate",
+    SetFmuState => "fmi2SetFMUstate",
+    FreeFmuState => "fmi2FreeFMUstate",
+    SerializedFmuStateSize => "fmi2SerializedFMUstateSize",
+    SerializeFmuState => "fmi2SerializeFMUstate",
+    DeSerializeFmuState => "fmi2DeSerializeFMUstate",
+    GetDirectionalDerivative => "fmi2GetDirectionalDerivative",
+    SetRealInputDerivatives => "fmi2SetRealInputDerivatives",
+    GetRealOutputDerivatives => "fmi2GetRealOutputDerivatives",
+    DoStep => "fmi2DoStep",
+    CancelStep => "fmi2CancelStep",
+    GetStatus => "fmi2GetStatus",
+    GetRealStatus => "fmi2GetRealStatus",
+    GetIntegerStatus => "fmi2GetIntegerStatus",
+    GetBooleanStatus => "fmi2GetBooleanStatus",
+    GetStringStatus => "fmi2GetStringStatus",
 }
 
 /// The states in which `function` may be called: its row of the FMI 2.0.x

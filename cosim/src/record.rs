@@ -29,10 +29,9 @@ pub enum RecordError {
 
 /// A bus whose signals a recorder can write, one column each.
 pub trait Recordable {
-    /// The CSV header, in column order.
-    fn columns(&self) -> &'static [&'static str];
-    /// The current row, in [`Recordable::columns`]' order; `None` leaves a
-    /// cell empty (a sensor that is not there, a channel not measured).
+    /// The current row, in the order of the columns the experiment gave its
+    /// [`Recorder`]; `None` leaves a cell empty (a sensor that is not there,
+    /// a channel not measured).
     fn row(&self, out: &mut [Option<f64>]);
 }
 

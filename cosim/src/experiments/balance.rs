@@ -214,10 +214,6 @@ impl CarriesImus for BalanceBus {
 }
 
 impl Recordable for BalanceBus {
-    fn columns(&self) -> &'static [&'static str] {
-        &COLUMNS
-    }
-
     fn row(&self, out: &mut [Option<f64>]) {
         let (m, o) = (self.direct, &self.outputs);
         let pitch = self.imu_pitch();

@@ -51,10 +51,6 @@ impl CarriesImus for EmulationBus {
 }
 
 impl Recordable for EmulationBus {
-    fn columns(&self) -> &'static [&'static str] {
-        &COLUMNS
-    }
-
     fn row(&self, out: &mut [Option<f64>]) {
         out[0] = Some(self.now.t_s);
         if let Some(s) = self.mounts.reading(0).sample {

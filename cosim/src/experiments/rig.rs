@@ -115,10 +115,6 @@ impl CarriesImus for RigBus {
 }
 
 impl Recordable for RigBus {
-    fn columns(&self) -> &'static [&'static str] {
-        &COLUMNS
-    }
-
     fn row(&self, out: &mut [Option<f64>]) {
         let imu = self.mounts.reading(0);
         let s = imu.sample;

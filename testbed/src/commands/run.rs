@@ -101,40 +101,27 @@ pub fn execute(s: &Scenario, opts: &RunOptions) -> Result<RunReport, CommandErro
     }
 }
 
+/// A typed entry called on the wrong kind of scenario.
+fn not_a(s: &Scenario, wanted: &str) -> CommandError {
+    CommandError::Usage(format!("{}: a {} scenario, not a {wanted} one", s.path.display(), s.experiment.kind_name()))
+}
+
 /// [`execute`] on a balance scenario.
 pub fn run(s: &Scenario, opts: &RunOptions) -> Result<Vec<RunSummary>, CommandError> {
-    match &s.experiment {
-        Experiment::Balance(b) => balance(s, b, opts),
-        other => Err(CommandError::Usage(format!(
-            "{}: a {} scenario, not a balance one",
-            s.path.display(),
-            other.kind_name()
-        ))),
-    }
+    let Experiment::Balance(b) = &s.experiment else { return Err(not_a(s, "balance")) };
+    balance(s, b, opts)
 }
 
 /// [`execute`] on a pendulum-rig scenario.
 pub fn run_rig_scenario(s: &Scenario, opts: &RunOptions) -> Result<RigSummary, CommandError> {
-    match &s.experiment {
-        Experiment::PendulumRig(r) => pendulum_rig(s, r, opts),
-        other => Err(CommandError::Usage(format!(
-            "{}: a {} scenario, not a pendulum_rig one",
-            s.path.display(),
-            other.kind_name()
-        ))),
-    }
+    let Experiment::PendulumRig(r) = &s.experiment else { return Err(not_a(s, "pendulum_rig")) };
+    pendulum_rig(s, r, opts)
 }
 
 /// [`execute`] on an IMU-emulation scenario.
 pub fn run_emulation_scenario(s: &Scenario, opts: &RunOptions) -> Result<EmulationSummary, CommandError> {
-    match &s.experiment {
-        Experiment::ImuEmulation(e) => imu_emulation(s, e, opts),
-        other => Err(CommandError::Usage(format!(
-            "{}: a {} scenario, not an imu_emulation one",
-            s.path.display(),
-            other.kind_name()
-        ))),
-    }
+    let Experiment::ImuEmulation(e) = &s.experiment else { return Err(not_a(s, "imu_emulation")) };
+    imu_emulation(s, e, opts)
 }
 
 /// Whether `dir` holds a run this tool wrote: a `summary.json` in it or in

@@ -29,7 +29,7 @@ fn errors_in(trace: &[(f64, f64, f64)], from_s: f64, to_s: f64) -> Vec<f64> {
 
 /// Before the strike the 3DM-GX1 reads the body's pitch to a fraction of a
 /// degree while the treads balance it; the strike leaves its attitude
-/// output ≈10° off (the parametric model, as the seed measured), decaying
+/// output ≈10° off (the parametric model, as the paper measured), decaying
 /// at ≈0.9 °/s; with the model off, what emerges on this rigid body is
 /// small, because the strike turns it far inside the gyros' range.
 #[test]
@@ -40,7 +40,7 @@ fn the_body_imu_reads_the_pitch_and_takes_the_post_impact_error() {
     assert!(rms_before < 0.3, "pitch error before the strike, RMS {rms_before}°");
     let after = errors_in(&with_shock, 10.0, 12.0);
     let max_after = after.iter().fold(0.0f64, |m, e| m.max(e.abs()));
-    // Seed §4.2 takes 10°; Table 1's band is 9.66–12.46°.
+    // Paper §4.2 takes 10°; Table 1's band is 9.66–12.46°.
     assert!((9.0..=12.5).contains(&max_after), "max error after the strike {max_after}°");
     // Decay: the mean error 4–6 s after the strike against 0–2 s.
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
@@ -54,7 +54,7 @@ fn the_body_imu_reads_the_pitch_and_takes_the_post_impact_error() {
 
 /// What the estimators make of it (mean of 5 trials over 10–40 s, the
 /// strike at 10 s): the KF beats the raw path even struck; the 10° error
-/// costs the KF about twice what the strike alone costs; and the seed's
+/// costs the KF about twice what the strike alone costs; and the paper's
 /// remedy, R raised after the strike, costs more than it saves on a robot
 /// the strike also pushes, because the filter then follows its model, which
 /// does not know the push.

@@ -4,7 +4,7 @@ use closed_loop_tests::{load, scratch_dir};
 use testbed::commands::run::{RunOptions, run};
 
 fn run_into(dir: &std::path::Path, seed: Option<u64>) -> Vec<(String, Vec<u8>)> {
-    let s = load("seed_table2.toml");
+    let s = load("paper_table2.toml");
     let opts = RunOptions { out: dir.to_path_buf(), seed, ..RunOptions::default() };
     let summaries = run(&s, &opts).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(summaries.len(), closed_loop_tests::balance_of(&s).variants.as_slice().len());

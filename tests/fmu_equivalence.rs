@@ -28,8 +28,8 @@ fn same_figures(scenario: &str, trials: Option<u32>) {
 }
 
 #[test]
-fn seed_table2_through_the_fmu_equals_in_process() {
-    same_figures("seed_table2.toml", None);
+fn paper_table2_through_the_fmu_equals_in_process() {
+    same_figures("paper_table2.toml", None);
 }
 
 #[test]

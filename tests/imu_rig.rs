@@ -1,4 +1,4 @@
-//! The virtual 3DM-GX1 on the Rapier rig against the robot-balance seed's
+//! The virtual 3DM-GX1 on the Rapier rig against the robot-balance paper's
 //! IMU measurements (§4.1): its static noise and systematic error, and the
 //! error after a strike, which comes out of the mechanism (the gyro clipping
 //! as the link falls and strikes, the accelerometer correction bounded).
@@ -6,7 +6,7 @@
 use closed_loop_tests::{RigTrace, load, rig_of, run_rig};
 
 #[test]
-fn static_holds_show_the_seeds_noise_and_systematic_span() {
+fn static_holds_show_the_papers_noise_and_systematic_span() {
     let s = load("static_sweep.toml");
     let tr = RigTrace::of(&run_rig(&s));
     let (mut means, mut stds) = (Vec::new(), Vec::new());
@@ -79,8 +79,8 @@ fn release_means(file: &str, t0: f64, t1: f64) -> (f64, f64) {
 /// Fig. 4.9 (the pin pulled at once): the link swings about 0° while the
 /// IMU's output swings about an offset. The emergent mechanism gives the
 /// offset the strike leaves at rest, ≈10.8°, decaying slowly while the link
-/// swings; the seed saw ≈20° falling to ≈15° (documented as not reached).
-/// The parametric fallback on top of it gives the seed's picture.
+/// swings; the paper saw ≈20° falling to ≈15° (documented as not reached).
+/// The parametric fallback on top of it gives the paper's picture.
 #[test]
 fn impact_release_swings_about_an_offset() {
     let (first, truth) = release_means("impact_release.toml", 1.3, 2.3);

@@ -1,5 +1,5 @@
 //! The steady-state Kalman filter against an independent solution: SciPy's
-//! Schur-method DARE, recorded in `tests/fixtures/kalman_gain_seed.json` by
+//! Schur-method DARE, recorded in `tests/fixtures/kalman_gain_paper.json` by
 //! `tests/python/make_kalman_fixture.py` (and re-derived by the Python test
 //! suite, so the fixture cannot go stale).
 
@@ -9,7 +9,7 @@ use nalgebra::{Matrix3, Vector3};
 use serde_json::Value;
 
 fn fixture() -> Value {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/kalman_gain_seed.json");
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/kalman_gain_paper.json");
     serde_json::from_str(&std::fs::read_to_string(path).expect("fixture")).expect("fixture json")
 }
 
@@ -37,7 +37,7 @@ fn close(ours: &Matrix3<f64>, theirs: &Matrix3<f64>, what: &str) {
 }
 
 #[test]
-fn gains_match_scipys_dare_for_every_seed_case() {
+fn gains_match_scipys_dare_for_every_paper_case() {
     let f = fixture();
     let model = LipModel {
         mass_kg: f["mass_kg"].as_f64().unwrap(),
@@ -45,7 +45,7 @@ fn gains_match_scipys_dare_for_every_seed_case() {
         z_cm_m: f["z_cm_m"].as_f64().unwrap(),
         dt_s: f["dt_s"].as_f64().unwrap(),
     };
-    assert_eq!(model, LipModel::default(), "the fixture is of the seed's model");
+    assert_eq!(model, LipModel::default(), "the fixture is of the paper's model");
     let q = f["q"].as_f64().unwrap();
     let cases = f["cases"].as_object().unwrap();
     assert_eq!(cases.len(), 3);

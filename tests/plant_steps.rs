@@ -4,7 +4,7 @@
 use models::{BalancePlant, BalanceState, LinearPlant, NonlinearPendulum, PendulumParams};
 
 const X0: BalanceState = BalanceState { x_cm_m: 0.1, x_cm_dot_m_per_s: 0.0, x_zmp_m: 0.0 };
-/// ComputeU([0.1, 0, 0]) with the seed's gains: 10·(−0.1·8·(−0.1) … ) = 1.8.
+/// ComputeU([0.1, 0, 0]) with the paper's gains: 10·(−0.1·8·(−0.1) … ) = 1.8.
 const U: f64 = 1.8;
 
 fn close(a: f64, b: f64, what: &str) {

@@ -1,6 +1,6 @@
 //! The Rapier test bed and BEAR against the analytic models where those are
 //! right: the exact (elliptic) pendulum, the compound-pendulum fall, the
-//! restitution of a strike, and the seed's nonlinear balance model.
+//! restitution of a strike, and the paper's nonlinear balance model.
 
 use closed_loop_tests::{compare_all, load, rig_of, rms, run_rig};
 use controllers::{BalanceController, ControllerParams, StateMeasurement};
@@ -126,7 +126,7 @@ fn open_loop(x0: BalanceState, steps: u32, command: impl Fn(u32) -> f64) -> (f64
     (worst, model.state().x_cm_m)
 }
 
-/// Treads that follow every command at once, as the seed's model assumes.
+/// Treads that follow every command at once, as the paper's model assumes.
 fn ideal_treads() -> BearParams {
     BearParams {
         tread_accel_limit_m_per_s2: 1e6,
@@ -154,7 +154,7 @@ fn bear_commanded_motion_follows_the_nonlinear_model() {
     assert!(worst < 1e-3, "worst CM difference {worst} m");
 }
 
-/// x_cm over `seconds` of the seed's controller (no noise) on `plant`.
+/// x_cm over `seconds` of the paper's controller (no noise) on `plant`.
 fn closed_loop(plant: &mut dyn BalancePlant, seconds: f64) -> Vec<f64> {
     let dt = plant.dt_s();
     let mut c = BalanceController::new(&ControllerParams::default()).unwrap();
@@ -182,7 +182,7 @@ fn bear_closed_loop_response_follows_the_nonlinear_model() {
     let worst_fine = bear.iter().zip(&fine).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     let worst_seed = (0..seed.len()).map(|i| (bear[i * 10] - seed[i]).abs()).fold(0.0, f64::max);
     // The 10-cm lean is recovered in ~1 s by both. Against the same model at
-    // the same 1 ms step: 2 mm; against the seed's 10 ms Euler pendsim: 1 cm.
+    // the same 1 ms step: 2 mm; against the paper's 10 ms Euler pendsim: 1 cm.
     assert!(worst_fine < 2e-3, "vs pendsim at 1 ms: {worst_fine} m");
     assert!(worst_seed < 1e-2, "vs pendsim at 10 ms: {worst_seed} m");
     assert!(bear.last().unwrap().abs() < 5e-3, "balanced at the end: {}", bear.last().unwrap());
@@ -200,8 +200,8 @@ fn bear_balance_raw_and_kf_are_in_the_foundation_bands() {
     let report = compare_all(&load("bear_balance.toml"));
     let raw = rms(&report, "rapier_raw");
     let kf = rms(&report, "rapier_kf");
-    // The nonlinear rows' bands: raw 3e-3 … 9e-3 m (seed 5.71e-3); KF ≤ 2e-3
-    // and ≤ raw / 3 (seed 1.32e-3, ×4.33).
+    // The nonlinear rows' bands: raw 3e-3 … 9e-3 m (paper 5.71e-3); KF ≤ 2e-3
+    // and ≤ raw / 3 (paper 1.32e-3, ×4.33).
     assert!((3e-3..=9e-3).contains(&raw), "rapier_raw {raw:e}");
     assert!(kf <= 2e-3 && kf <= raw / 3.0, "rapier_kf {kf:e} vs raw {raw:e}");
 }

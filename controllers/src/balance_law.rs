@@ -1,4 +1,4 @@
-//! The seed's balance law, PD → ZMP → P (robot-balance seed §3.3,
+//! The paper's balance law, PD → ZMP → P (robot-balance paper §3.3,
 //! Eq. 13–15, appendix A.3 `ComputeU`).
 
 use nalgebra::Vector3;
@@ -7,11 +7,11 @@ use nalgebra::Vector3;
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct PdZmpGains {
-    /// Proportional gain on the CM position error, 1/s² (the seed's 8).
+    /// Proportional gain on the CM position error, 1/s² (the paper's 8).
     pub kp_per_s2: f64,
-    /// Derivative gain on the CM velocity, 1/s (the seed's 5).
+    /// Derivative gain on the CM velocity, 1/s (the paper's 5).
     pub kv_per_s: f64,
-    /// Proportional gain from ZMP error to tread speed, 1/s (the seed's 10).
+    /// Proportional gain from ZMP error to tread speed, 1/s (the paper's 10).
     pub k1_per_s: f64,
 }
 
@@ -46,7 +46,7 @@ pub struct PdZmpLaw {
     pub vertical_force_n: f64,
     /// CM height, m.
     pub z_cm_m: f64,
-    /// Where the CM should stand, m (the seed's `x_dcm = 0`).
+    /// Where the CM should stand, m (the paper's `x_dcm = 0`).
     pub x_cm_des_m: f64,
     /// How fast it should move, m/s (the paper's 0).
     pub x_cm_dot_des_m_per_s: f64,

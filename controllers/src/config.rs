@@ -67,7 +67,7 @@ impl ParamEnum for RaisedWindow {
 }
 
 /// A window in which the Kalman filters are told a larger measurement
-/// variance: the robot-balance seed's remedy after an impact (§4.2, Fig.
+/// variance: the robot-balance paper's remedy after an impact (§4.2, Fig.
 /// 4.13), which raised R for the CM position to (10°)² so that the filter
 /// leans on its model while the IMU reads a known-bad angle.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -137,7 +137,7 @@ pub struct BalanceControllerConfig {
     /// The balance law with its gains and the model it assumes.
     pub law: PdZmpLaw,
     pub estimator: EstimatorConfig,
-    /// How long each tread-speed command is held, s: the seed's Δt = 0.1 s.
+    /// How long each tread-speed command is held, s: the paper's Δt = 0.1 s.
     /// A whole multiple of the sample period.
     pub control_period_s: f64,
     /// The estimate before the first sample, `[x_cm, ẋ_cm, x_zmp]`. The

@@ -5,7 +5,7 @@
 //! on hardware.
 //!
 //! - [`model`]: the discrete linear model the estimators and the law assume
-//!   (robot-balance seed Eq. 12).
+//!   (robot-balance paper Eq. 12).
 //! - [`estimators`]: raw pass-through, steady-state Kalman filter (the gain
 //!   MATLAB's `kalman` computes), time-varying Kalman filter.
 //! - [`balance_law`]: PD → ZMP → P (Eq. 13–15).

@@ -1,5 +1,5 @@
 //! The linear inverted-pendulum model the controller believes in:
-//! robot-balance seed Eq. 12, discretised at the controller's sample period.
+//! robot-balance paper Eq. 12, discretised at the controller's sample period.
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -72,7 +72,7 @@ impl StateMeasurement {
 }
 
 /// Which states the sensor measures. The CM position and the ZMP are always
-/// measured; the CM velocity may not be (seed Figs. 4.14–4.15).
+/// measured; the CM velocity may not be (paper Figs. 4.14–4.15).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct MeasuredChannels {
@@ -136,7 +136,7 @@ impl ParamEnum for MeasurementMode {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ImuOdometryMeasurement {
     /// Body pitch from vertical, rad; positive when the CM is ahead (+x) of
-    /// the base. The seed's θ from the ground is π/2 − pitch.
+    /// the base. The paper's θ from the ground is π/2 − pitch.
     pub pitch_rad: f64,
     /// Pitch rate, rad/s.
     pub pitch_rate_rad_per_s: f64,
@@ -148,7 +148,7 @@ pub struct ImuOdometryMeasurement {
 
 impl ImuOdometryMeasurement {
     /// The balance states these readings imply for a point mass on a link of
-    /// `link_length_m` (seed Eq. 22–23 with θ = π/2 − pitch):
+    /// `link_length_m` (paper Eq. 22–23 with θ = π/2 − pitch):
     /// `x_zmp = x_base`, `x_cm = x_base + l·sin(pitch)`,
     /// `ẋ_cm = ẋ_base + l·cos(pitch)·pitch_rate`.
     pub fn to_states(&self, link_length_m: f64) -> StateMeasurement {
@@ -166,7 +166,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn imu_readings_map_to_the_seeds_states() {
+    fn imu_readings_map_to_the_papers_states() {
         // θ = 80° from the ground is a pitch of 10°: x_cm − x_zmp = l·cos 80°.
         let m = ImuOdometryMeasurement {
             pitch_rad: 10f64.to_radians(),

@@ -53,7 +53,7 @@ pub const MAX_SAMPLES_PER_STEP: f64 = 1e7;
 
 /// The estimator and the PD→ZMP→P law on a sample clock.
 ///
-/// Timing follows the seed's appendix. Measurements are sampled every
+/// Timing follows the paper's appendix. Measurements are sampled every
 /// `model.dt_s`; every `control_period_s` the law is evaluated on the
 /// estimate `x̂[k|k−1]` and its command is held until the next tick. The
 /// outputs after `do_step(t, h)` belong to time `t + h`, and none depends on
@@ -355,7 +355,7 @@ mod tests {
     }
 
     /// Inside the window the filter trusts an offset CM reading less, and
-    /// outside it behaves exactly as the nominal one (seed §4.2's remedy).
+    /// outside it behaves exactly as the nominal one (paper §4.2's remedy).
     #[test]
     fn a_raised_r_window_weighs_an_offset_reading_less_only_inside_it() {
         for kind in [EstimatorKind::SteadyStateKf, EstimatorKind::TimeVaryingKf] {
@@ -371,7 +371,7 @@ mod tests {
             for k in 0..100u32 {
                 let t = f64::from(k) * 0.01;
                 // The truth stays at the initial estimate; from 0.5 s the CM
-                // reading carries the seed's +0.1736 m (10°) offset.
+                // reading carries the paper's +0.1736 m (10°) offset.
                 let offset = if t >= 0.5 { 0.1736 } else { 0.0 };
                 for c in [&mut a, &mut b] {
                     c.set_measurement(StateMeasurement::new(0.1 + offset, 0.0, 0.0)).unwrap();
@@ -434,7 +434,7 @@ mod tests {
         for k in 0..200u32 {
             let t = f64::from(k) * 0.01;
             // Each unit reads its own estimate (no surprise: NIS ≈ 0), and
-            // from 0.5 s the CM reading carries the seed's 10° (0.1736 m).
+            // from 0.5 s the CM reading carries the paper's 10° (0.1736 m).
             let offset = if t >= 0.5 { 0.1736 } else { 0.0 };
             for u in units.iter_mut() {
                 let x = u.outputs().x_hat;

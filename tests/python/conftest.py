@@ -33,7 +33,7 @@ def passthrough_fmu_path():
 
 
 @pytest.fixture(scope="session")
-def seed_table2_rows():
+def paper_table2_rows():
     """The Foundation issue's figures, from `testbed compare` in process."""
-    rows = json.loads(run_testbed("compare", "scenarios/seed_table2.toml", "--json"))["rows"]
+    rows = json.loads(run_testbed("compare", "scenarios/paper_table2.toml", "--json"))["rows"]
     return {r["variant"]: r for r in rows}

@@ -1,5 +1,5 @@
-"""Writes tests/fixtures/kalman_gain_seed.json: the steady-state Kalman filter
-of the robot-balance seed's appendix, computed independently of our Rust code
+"""Writes tests/fixtures/kalman_gain_paper.json: the steady-state Kalman filter
+of the robot-balance paper's appendix, computed independently of our Rust code
 with SciPy's `solve_discrete_are` (Schur method).
 
 MATLAB's `[kalmf, L, P, M] = kalman(Plant2, Q, R)` for the discrete plant
@@ -63,7 +63,7 @@ def fixture():
     }
 
 
-PATH = pathlib.Path(__file__).resolve().parents[1] / "fixtures" / "kalman_gain_seed.json"
+PATH = pathlib.Path(__file__).resolve().parents[1] / "fixtures" / "kalman_gain_paper.json"
 
 if __name__ == "__main__":
     PATH.write_text(json.dumps(fixture(), indent=2) + "\n")

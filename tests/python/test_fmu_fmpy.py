@@ -84,9 +84,9 @@ def mean_rms(fmu, trials, **kw):
     return float(np.mean(values))
 
 
-def test_python_closed_loop_reproduces_the_kf_vs_raw_ratio(fmu_path, seed_table2_rows):
+def test_python_closed_loop_reproduces_the_kf_vs_raw_ratio(fmu_path, paper_table2_rows):
     """NumPy linear plant + FMU2Slave: KF cuts the error as the Rust rows do."""
-    rust = seed_table2_rows
+    rust = paper_table2_rows
     with BalanceControllerFMU(fmu_path) as fmu:
         raw = mean_rms(fmu, 10, estimator="raw")
         kf_uniform = mean_rms(fmu, 10, estimator="steady_state_kf", noise="paper_uniform")
@@ -96,7 +96,7 @@ def test_python_closed_loop_reproduces_the_kf_vs_raw_ratio(fmu_path, seed_table2
     # 10-trial means scatter by a few percent each; the ratios by <10 %.
     assert raw / kf_uniform == pytest.approx(rust_ratio, rel=0.15), (raw, kf_uniform, rust_ratio)
     assert raw / kf_gaussian == pytest.approx(rust_ratio_gaussian, rel=0.15), (raw, kf_gaussian, rust_ratio_gaussian)
-    # ...and the seed's own figure, ×15 (5.66e-3 / 3.75e-4), within 25 %.
+    # ...and the paper's own figure, ×15 (5.66e-3 / 3.75e-4), within 25 %.
     assert raw / kf_uniform == pytest.approx(15.1, rel=0.25)
 
 

@@ -82,7 +82,7 @@ pub fn kalman_steady_state<const N: usize>(
     let g = c.transpose() * r_inv * c;
     let mut p = solve_sda(&a.transpose(), &g, q_bar)?;
     // Doubling reaches the solution to a few parts in 1e8 when the filter has
-    // a pole near the unit circle, as the seed's nearly noise-free ZMP mode
+    // a pole near the unit circle, as the paper's nearly noise-free ZMP mode
     // does. Newton steps on the residual (Hewer's iteration) polish it to
     // rounding: each solves the Stein equation ΔP − F·ΔP·Fᵀ = residual(P)
     // for the closed-loop F = A − L·C.

@@ -1,4 +1,4 @@
-//! Discrete Kalman filters for the model of Eq. 12 (robot-balance seed §3.3,
+//! Discrete Kalman filters for the model of Eq. 12 (robot-balance paper §3.3,
 //! appendix A.1).
 
 use nalgebra::{Matrix3, Vector3};
@@ -101,7 +101,7 @@ impl SteadyStateKf {
     /// Also solves the steady state for the noise `raised` (R and q of a
     /// raised window), which [`StateEstimator::set_raised_r`] switches to.
     /// Why a second steady state rather than a time-varying filter: the
-    /// seed ran the fixed gain of MATLAB's `kalman` and changed R between
+    /// paper ran the fixed gain of MATLAB's `kalman` and changed R between
     /// runs; switching between the two fixed gains is that, applied within
     /// one run.
     pub fn with_raised(mut self, model: &LipModel, raised: &KalmanNoise) -> Result<Self, DareError> {
@@ -304,7 +304,7 @@ mod tests {
         let n = 50_000;
         for k in 0..n {
             let e = kf.estimate();
-            // The seed's PD→ZMP→P law keeps the unstable model bounded.
+            // The paper's PD→ZMP→P law keeps the unstable model bounded.
             let x_cm_dd_des = -8.0 * e[0] - 5.0 * e[1];
             let u = 10.0 * (-0.1 * x_cm_dd_des + e[0] - e[2]);
             let y = StateMeasurement::new(x[0] + sigma * normal(), x[1] + sigma * normal(), x[2] + sigma * normal());

@@ -1,6 +1,6 @@
 //! State estimators behind one trait.
 //!
-//! Every estimator follows the same timing, that of the seed's appendix: at
+//! Every estimator follows the same timing, that of the paper's appendix: at
 //! sample `k` it offers the estimate the controller may use *before* the
 //! sample's own measurement, `x̂[k|k−1]`; then it takes `y[k]` and the command
 //! `u[k]` held over the sample interval and moves on to `k+1`. The balance

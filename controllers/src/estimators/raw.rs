@@ -7,7 +7,7 @@ use crate::model::{MeasuredChannels, StateMeasurement};
 
 /// Passes the last measurement through. Without a velocity measurement it
 /// differences the last two CM positions over the sample period, which the
-/// seed reports unstable (§4.2, "No velocity").
+/// paper reports unstable (§4.2, "No velocity").
 #[derive(Debug, Clone)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RawEstimator {

@@ -1,6 +1,6 @@
 //! The BEAR robot in Rapier: a tracked base on a prismatic joint along x,
 //! driven by a velocity motor, and a 100 kg body 1 m up a link on a revolute
-//! joint (robot-balance seed §3.3's geometry).
+//! joint (robot-balance paper §3.3's geometry).
 
 use rapier3d_f64::prelude::*;
 
@@ -34,7 +34,7 @@ impl Disturbance {
     }
 }
 
-/// The BEAR beyond the seed's point mass: its base and treads.
+/// The BEAR beyond the paper's point mass: its base and treads.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BearParams {
     /// Mass, link length, gravity and dt of the point-mass pendulum.
@@ -219,7 +219,7 @@ impl BearPlant {
                 MassProperties::new(Vector::ZERO, params.base_mass_kg, Vector::splat(1.0)),
             ));
         // The body: a point mass at the top of a massless link, so that its
-        // inertia about the pivot is m·l², the seed's J.
+        // inertia about the pivot is m·l², the paper's J.
         let body = world.insert_body(RigidBodyBuilder::dynamic().can_sleep(false).additional_mass_properties(
             MassProperties::new(Vector::new(0.0, p.link_length_m, 0.0), p.mass_kg, Vector::splat(1e-6)),
         ));

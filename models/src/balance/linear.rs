@@ -1,4 +1,4 @@
-//! The seed's linear 3-state plant, Eq. 12 (robot-balance seed §3.3).
+//! The paper's linear 3-state plant, Eq. 12 (robot-balance paper §3.3).
 
 use super::{BalancePlant, BalanceState, PendulumParams, check_initial_state};
 use crate::params::ParamError;

@@ -1,6 +1,6 @@
-//! The robot-balance seed's inverted pendulum on a moving zero-moment point.
+//! The robot-balance paper's inverted pendulum on a moving zero-moment point.
 //!
-//! Both plants share the state of seed §3.3, `[x_cm, ẋ_cm, x_zmp]`, and the
+//! Both plants share the state of paper §3.3, `[x_cm, ẋ_cm, x_zmp]`, and the
 //! input `u = ẋ_zmp`, the tread speed of the BEAR base. Each advances by one
 //! step of `dt_s` with `u` held over the step.
 
@@ -15,7 +15,7 @@ pub use pendsim::NonlinearPendulum;
 use crate::PAPER_GRAVITY_M_PER_S2;
 use crate::params::{self, ParamError};
 
-/// The balance state of seed §3.3.
+/// The balance state of paper §3.3.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct BalanceState {
     /// Horizontal position of the centre of mass, m.
@@ -40,7 +40,7 @@ impl BalanceState {
     }
 }
 
-/// Physical constants of the point-mass pendulum, with the seed's values
+/// Physical constants of the point-mass pendulum, with the paper's values
 /// (§3.3, appendix A) as defaults.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PendulumParams {
@@ -51,7 +51,7 @@ pub struct PendulumParams {
     /// Height of the centre of mass assumed by the linear model (Eq. 8), m.
     pub z_cm_m: f64,
     /// Vertical force on the centre of mass assumed by the linear model
-    /// (Eq. 8), N. The seed takes 1000 N for a 100 kg robot.
+    /// (Eq. 8), N. The paper takes 1000 N for a 100 kg robot.
     pub vertical_force_n: f64,
     /// Gravity acting on the nonlinear pendulum (Eq. 17), m/s².
     pub gravity_m_per_s2: f64,
@@ -95,7 +95,7 @@ impl PendulumParams {
 pub trait BalancePlant {
     /// The true state at the current time.
     fn state(&self) -> BalanceState;
-    /// The link angle from the ground, θ of seed Fig. 3.2, rad (π/2 upright).
+    /// The link angle from the ground, θ of paper Fig. 3.2, rad (π/2 upright).
     fn theta_rad(&self) -> f64;
     /// Advances one step of [`BalancePlant::dt_s`] with the tread speed `u`
     /// (m/s) held over the step.

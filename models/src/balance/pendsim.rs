@@ -1,5 +1,5 @@
-//! The seed's nonlinear pendulum, integrated as its appendix `pendsim` does
-//! (robot-balance seed §3.3, Eq. 16–23, appendix A.2).
+//! The paper's nonlinear pendulum, integrated as its appendix `pendsim` does
+//! (robot-balance paper §3.3, Eq. 16–23, appendix A.2).
 
 use super::{BalancePlant, BalanceState, PendulumParams, check_initial_state};
 use crate::params::ParamError;
@@ -35,7 +35,7 @@ pub struct NonlinearPendulum {
 
 impl NonlinearPendulum {
     /// Starts from a balance state with the base moving at `ẋ_zmp = 0`, as the
-    /// seed's first interval does (`u_last = 0`).
+    /// paper's first interval does (`u_last = 0`).
     pub fn new(params: PendulumParams, initial: BalanceState) -> Result<Self, ParamError> {
         params.validate()?;
         check_initial_state(&params, &initial)?;

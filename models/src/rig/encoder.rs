@@ -1,7 +1,7 @@
-//! The test bed's Hall-effect encoder (robot-balance seed §3.1, §4.1):
+//! The test bed's Hall-effect encoder (robot-balance paper §3.1, §4.1):
 //! its systematic error (Eq. 24) and its counts per revolution.
 
-/// The seed's fit of the encoder error against the true angle, Eq. 24:
+/// The paper's fit of the encoder error against the true angle, Eq. 24:
 /// `err_deg = 7.07·sin(0.0350·θ_deg + 1.43) − 6.23`, smallest at 0° and
 /// ±180°, largest (≈ −13°) at ±90°.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -34,7 +34,7 @@ pub struct Encoder {
 }
 
 impl Default for Encoder {
-    /// The seed's encoder: Eq. 24 and a 12-bit (4096-count) Hall-effect
+    /// The paper's encoder: Eq. 24 and a 12-bit (4096-count) Hall-effect
     /// sensor, 0.088° per count.
     fn default() -> Self {
         Self { counts_per_rev: Some(4096), systematic: Some(SineError::PAPER) }
@@ -60,7 +60,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn eq24_matches_the_seeds_table_1() {
+    fn eq24_matches_the_papers_table_1() {
         // Table 1: the link at rest at 6.05° read 6.88° on the encoder.
         let e = Encoder { counts_per_rev: None, systematic: Some(SineError::PAPER) };
         assert!((e.read_deg(6.05) - 6.88).abs() < 0.01, "{}", e.read_deg(6.05));

@@ -1,4 +1,4 @@
-//! The IMU pendulum test bed of the robot-balance seed (§3.1–3.2): a link on
+//! The IMU pendulum test bed of the robot-balance paper (§3.1–3.2): a link on
 //! an encoder shaft, pins at 10° holes, holds, releases and impacts.
 
 pub mod analytic;

@@ -1,4 +1,4 @@
-//! The test bed's dimensions, with the seed's hardware as defaults (§3.1).
+//! The test bed's dimensions, with the paper's hardware as defaults (§3.1).
 
 use crate::PAPER_GRAVITY_M_PER_S2;
 use crate::params::{self, ParamError};
@@ -33,7 +33,7 @@ pub struct RigParams {
     /// Coulomb friction torque of the bearing, N·m; 0 for none.
     pub bearing_friction_n_m: f64,
     /// How fast a hold carries the link to its new angle, °/s (by hand, in
-    /// the seed's static tests).
+    /// the paper's static tests).
     pub hold_move_rate_deg_per_s: f64,
     /// Radius of the arc of pin holes, m.
     pub hole_radius_m: f64,
@@ -76,7 +76,7 @@ pub fn is_hole(angle_deg: f64) -> bool {
 
 impl RigParams {
     /// The centre of the IMU box on the shelf, in the link's frame (origin at
-    /// the pivot, hanging along −y), m: where the seed's IMU sat.
+    /// the pivot, hanging along −y), m: where the paper's IMU sat.
     pub fn shelf_imu_center_m(&self) -> [f64; 3] {
         let z_shelf = self.link_thickness_m / 2.0 + self.shelf_depth_m / 2.0;
         let y_shelf = -self.link_length_m + self.link_thickness_m / 2.0;
@@ -115,7 +115,7 @@ impl RigParams {
     }
 
     /// How far from its hole a pin stops the link: the link's side face
-    /// touches the pin when `sin δ = (w/2 + r_pin)/R_holes`. For the seed's
+    /// touches the pin when `sin δ = (w/2 + r_pin)/R_holes`. For the paper's
     /// rig δ = 5.98°, and Table 1's link rested at 5.8–6.2°.
     pub fn pin_contact_offset_rad(&self) -> f64 {
         ((self.link_width_m / 2.0 + self.pin_radius_m) / self.hole_radius_m).asin()
@@ -133,7 +133,7 @@ mod tests {
     }
 
     #[test]
-    fn the_seeds_rig_stops_six_degrees_from_the_hole() {
+    fn the_papers_rig_stops_six_degrees_from_the_hole() {
         let d = RigParams::default().pin_contact_offset_rad().to_degrees();
         assert!((d - 5.98).abs() < 0.01, "{d}");
     }

@@ -43,7 +43,7 @@ impl RigBody {
     }
 }
 
-/// The rig. Angles are the seed's: 0 hanging straight down, positive
+/// The rig. Angles are the paper's: 0 hanging straight down, positive
 /// toward +x, 90° horizontal.
 pub struct PendulumRig {
     params: RigParams,

@@ -1,4 +1,4 @@
-//! The robot-balance seed's measurement model (§3.3, §4.2): every state read
+//! The robot-balance paper's measurement model (§3.3, §4.2): every state read
 //! directly, each with additive noise of its own σ, and an optional impact
 //! offset on the CM position.
 
@@ -8,7 +8,7 @@ use rand_distr::{Distribution, StandardNormal};
 use crate::balance::BalanceState;
 use crate::params::{self, ParamError};
 
-/// The seed's static IMU error, 1.848° over the whole range taken as ±3σ,
+/// The paper's static IMU error, 1.848° over the whole range taken as ±3σ,
 /// σ = 1.848°/6 = 0.308° (§4.1), read as metres through the 1 m link.
 pub const PAPER_SIGMA_RAD: f64 = 1.848 / 6.0 * std::f64::consts::PI / 180.0;
 
@@ -20,12 +20,12 @@ pub enum NoiseDistribution {
     Gaussian,
     /// `σ·(U[0,1) − 0.5)`: uniform of full width σ, standard deviation
     /// σ/√12. The appendix draws its first measurement this way
-    /// (`(rand(1,3) - 0.5) * sqrt(R)`); the seed's linear-KF row of Table 2
+    /// (`(rand(1,3) - 0.5) * sqrt(R)`); the paper's linear-KF row of Table 2
     /// is reproduced only with this noise (see README, "Table 2").
     PaperUniform,
 }
 
-/// A CM-position offset that appears at an impact, as the seed's IMU read
+/// A CM-position offset that appears at an impact, as the paper's IMU read
 /// ≈10° wrong after a strike (§4.1, Table 1; +0.1736 m in §4.2).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ImpactOffset {
@@ -34,7 +34,7 @@ pub struct ImpactOffset {
     /// The offset added to the CM position at `time_s`, m.
     pub offset_m: f64,
     /// How fast the offset shrinks toward zero afterwards, m/s; 0 keeps it
-    /// constant. The seed saw ≈1 °/s, ≈0.0175 m/s through a 1 m link.
+    /// constant. The paper saw ≈1 °/s, ≈0.0175 m/s through a 1 m link.
     pub decay_m_per_s: f64,
 }
 
@@ -69,14 +69,14 @@ pub struct DirectStateSensor {
     /// Noise σ on the ZMP position, m.
     pub sigma_x_zmp_m: f64,
     pub distribution: NoiseDistribution,
-    /// Whether the CM velocity is measured at all (seed Figs. 4.14–4.15
+    /// Whether the CM velocity is measured at all (paper Figs. 4.14–4.15
     /// drop it).
     pub measure_velocity: bool,
     pub impact: Option<ImpactOffset>,
 }
 
 impl Default for DirectStateSensor {
-    /// The seed's sensor: σ = 0.308° on every state, Gaussian, all measured.
+    /// The paper's sensor: σ = 0.308° on every state, Gaussian, all measured.
     fn default() -> Self {
         Self {
             sigma_x_cm_m: PAPER_SIGMA_RAD,
@@ -152,7 +152,7 @@ mod tests {
     }
 
     #[test]
-    fn seed_uniform_noise_has_sigma_over_root_twelve() {
+    fn paper_uniform_noise_has_sigma_over_root_twelve() {
         let s = DirectStateSensor { distribution: NoiseDistribution::PaperUniform, ..Default::default() };
         let (_, sd) = stats(&s, 200_000);
         assert!((sd / (PAPER_SIGMA_RAD / 12f64.sqrt()) - 1.0).abs() < 0.01, "sd {sd}");

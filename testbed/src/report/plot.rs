@@ -1,4 +1,4 @@
-//! The CM-position plot of seed Figs. 4.10–4.15: (a) measured against true,
+//! The CM-position plot of paper Figs. 4.10–4.15: (a) measured against true,
 //! (b) estimated against true.
 
 use std::path::Path;
@@ -62,7 +62,7 @@ pub fn cm_position(path: &Path, title: &str, s: &PlotSeries) -> Result<(), Strin
 }
 
 /// The rig's angle against time, true (red), encoder (black) and IMU (blue,
-/// when there is one), as seed Figs. 4.8–4.9 show the encoder and the IMU.
+/// when there is one), as paper Figs. 4.8–4.9 show the encoder and the IMU.
 pub fn rig_angle(
     path: &Path,
     title: &str,

@@ -85,7 +85,7 @@ pub enum NoiseName {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum MeasurementName {
-    /// The seed's direct-state sensor: the three states with noise.
+    /// The paper's direct-state sensor: the three states with noise.
     #[default]
     DirectStates,
     /// The `[imu]` on the BEAR body (pitch, pitch rate) and tread odometry,
@@ -213,7 +213,7 @@ pub enum ExperimentName {
     /// The IMU pendulum test bed: holds, releases, pins and impacts.
     PendulumRig,
     /// An IMU alone on a body that follows a reference trajectory (the
-    /// redundant-IMU seed §5.7's emulation); `static` holds it still.
+    /// redundant-IMU paper §5.7's emulation); `static` holds it still.
     ImuEmulation,
 }
 

@@ -1,7 +1,7 @@
 //! An on-board attitude output like the 3DM-GX1's: the sensor's own gyro
 //! integrated, pulled toward the accelerometers' tilt at a bounded rate.
 //!
-//! The seeds' rigs move in one plane, so this is the tilt about the sensor's
+//! The papers' rigs move in one plane, so this is the tilt about the sensor's
 //! z axis. Its error after a strike comes from the mechanism, not a model of
 //! the error: the gyro clips at its range while the link swings and strikes,
 //! the integrated angle loses what was clipped, and the accelerometer
@@ -21,7 +21,7 @@ pub struct TiltFilter {
 
 impl Default for TiltFilter {
     fn default() -> Self {
-        // 0.9 °/s: the seed's IMU error fell at 0.79–1.08 °/s after a strike
+        // 0.9 °/s: the paper's IMU error fell at 0.79–1.08 °/s after a strike
         // (Table 1, mean 0.89).
         Self { correction_gain_per_s: 2.0, max_correction_deg_per_s: 0.9, accel_trust_fraction: 0.2 }
     }

@@ -1,4 +1,4 @@
-//! The MEMS inertial-sensor error model of the redundant-IMU seed (§5.3,
+//! The MEMS inertial-sensor error model of the redundant-IMU paper (§5.3,
 //! Eq. 48–55), for one triad of gyros or of accelerometers:
 //!
 //! `ŵ = M·SF·w + B + WN` (Eq. 48), with the misalignment `M` (Eq. 49), the
@@ -21,7 +21,7 @@ pub struct GaussMarkov {
     pub tau_s: f64,
 }
 
-/// The seed's bias instability (Eq. 54): a new `N(0, σ²)` value every
+/// The paper's bias instability (Eq. 54): a new `N(0, σ²)` value every
 /// `period_s`, held in between.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BiasInstability {

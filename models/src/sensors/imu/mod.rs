@@ -1,5 +1,5 @@
 //! Virtual IMUs: mounted on Rapier bodies (lever arm and orientation), the
-//! ideal readings by inverse strapdown (redundant-IMU seed §5.2), the MEMS
+//! ideal readings by inverse strapdown (redundant-IMU paper §5.2), the MEMS
 //! error model (§5.3) and its presets, and an on-board attitude output.
 
 pub mod attitude;

@@ -9,7 +9,7 @@ use crate::params::ParamError;
 pub enum MountOrientation {
     /// Sensor axes along the body's.
     Aligned,
-    /// The redundant-IMU seed's R(λ, φ) (Eq. 39, §2.2): the product of two
+    /// The redundant-IMU paper's R(λ, φ) (Eq. 39, §2.2): the product of two
     /// elementary rotations, `R₃(φ)·R₂(λ)`, λ about the y axis, then φ about
     /// the z axis. (Our copy of Eq. 39 is garbled; its rows are those of
     /// this product up to the signs, which we fix by taking both rotations

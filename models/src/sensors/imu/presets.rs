@@ -1,5 +1,5 @@
-//! Error-model presets: the Xsens MT-i the redundant-IMU seed identified by
-//! Allan variance (its Table 3), the robot-balance seed's MicroStrain
+//! Error-model presets: the Xsens MT-i the redundant-IMU paper identified by
+//! Allan variance (its Table 3), the robot-balance paper's MicroStrain
 //! 3DM-GX1, and an ideal IMU.
 
 use super::error_model::{AxisErrors, BiasInstability, TriadErrors};
@@ -47,7 +47,7 @@ impl Preset {
     }
 }
 
-/// Table 3 of the redundant-IMU seed (§5.6): white noise, bias instability
+/// Table 3 of the redundant-IMU paper (§5.6): white noise, bias instability
 /// (σ, T_BI) and random walk from Allan variance, per axis; the range,
 /// bandwidth and 16-bit resolution of the MT-i datasheet.
 fn xsens_mti() -> ImuErrors {
@@ -103,7 +103,7 @@ fn gx1() -> ImuErrors {
     };
     // A ±1.6 % scale mismatch between the x and y accelerometers tilts the
     // static attitude by 0.016·sin 2θ rad: the 1.85° systematic span the
-    // seed measured over −90…90° (§4.1).
+    // paper measured over −90…90° (§4.1).
     let accel_axis = |scale: f64| AxisErrors { white_noise_density: 4e-3, scale_constant: scale, ..Default::default() };
     ImuErrors {
         gyro: TriadErrors {

@@ -1,4 +1,4 @@
-//! Inverse strapdown (redundant-IMU seed §5.2, Eq. 47, in a local frame
+//! Inverse strapdown (redundant-IMU paper §5.2, Eq. 47, in a local frame
 //! without Earth rate): the ideal angular rate and specific force at an
 //! IMU's mount, in the sensor frame, from a body's motion.
 //!

@@ -18,9 +18,9 @@ use crate::params::{self, ParamError};
 /// (gyro clipping) cannot produce the error a user needs: a shock is
 /// detected on the accelerometers, it offsets the attitude output in
 /// proportion to its size, and the offset decays at a fixed rate. Robot-
-/// balance seed §4.1: ≈10° after a strike, falling ≈1 °/s.
+/// balance paper §4.1: ≈10° after a strike, falling ≈1 °/s.
 ///
-/// Why along the sensor's x axis and not on |f|: the strikes of both seeds'
+/// Why along the sensor's x axis and not on |f|: the strikes of both papers'
 /// rigs hit across the link (the sensor's x), while a tracked base's jerks
 /// reach a body IMU along the link (its y) through the rigid link, as large
 /// as a strike once both clip at the accelerometers' range.

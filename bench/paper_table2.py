@@ -1,9 +1,9 @@
-"""Benchmark: the full seed_table2 grid (11 variants × 10 trials of 100 s),
-ours (`testbed compare`, release) against a NumPy port of the seed's appendix
+"""Benchmark: the full paper_table2 grid (11 variants × 10 trials of 100 s),
+ours (`testbed compare`, release) against a NumPy port of the paper's appendix
 (bench/peers/seed_table2_numpy.py), run side by side on this machine.
 
     cargo build --release -p testbed
-    .venv/bin/python bench/seed_table2.py [--runs 20] [--peer-runs 1]
+    .venv/bin/python bench/paper_table2.py [--runs 20] [--peer-runs 1]
 """
 import argparse
 import json
@@ -27,7 +27,7 @@ def main():
     ap.add_argument("--runs", type=int, default=20, help="runs of ours")
     ap.add_argument("--peer-runs", type=int, default=1, help="runs of the NumPy peer (≈1 min each)")
     args = ap.parse_args()
-    ours_cmd = [str(ROOT / "target/release/testbed"), "compare", "scenarios/seed_table2.toml", "--json"]
+    ours_cmd = [str(ROOT / "target/release/testbed"), "compare", "scenarios/paper_table2.toml", "--json"]
     peer_cmd = [sys.executable, "bench/peers/seed_table2_numpy.py", "--json"]
     ours, peer = [], []
     # Interleave so that load on this shared machine hits both alike.

@@ -1,7 +1,7 @@
-//! Table 2 of the robot-balance seed and the rest of its §4.2, reproduced by
-//! `scenarios/seed_table2.toml`: 10 trials per row, RMS of the true CM
+//! Table 2 of the robot-balance paper and the rest of its §4.2, reproduced by
+//! `scenarios/paper_table2.toml`: 10 trials per row, RMS of the true CM
 //! position over t ∈ [5, 100] s. Each assertion states the band and the
-//! seed's figure it comes from.
+//! paper's figure it comes from.
 
 use closed_loop_tests::{compare_all, load, rms, row};
 use std::sync::OnceLock;
@@ -10,9 +10,9 @@ use testbed::report::CompareReport;
 fn report() -> &'static CompareReport {
     static REPORT: OnceLock<CompareReport> = OnceLock::new();
     REPORT.get_or_init(|| {
-        let s = load("seed_table2.toml");
+        let s = load("paper_table2.toml");
         let b = closed_loop_tests::balance_of(&s);
-        assert_eq!(b.trials, 10, "the seed averages 10 trials");
+        assert_eq!(b.trials, 10, "the paper averages 10 trials");
         assert_eq!(b.rms_window_s, [5.0, 100.0]);
         compare_all(&s)
     })
@@ -20,7 +20,7 @@ fn report() -> &'static CompareReport {
 
 #[test]
 fn raw_with_every_state_measured_is_in_the_seeds_band() {
-    // Band 3e-3 … 9e-3 m; seed 5.66e-3 (linear), 5.71e-3 (nonlinear).
+    // Band 3e-3 … 9e-3 m; paper 5.66e-3 (linear), 5.71e-3 (nonlinear).
     for v in ["linear_raw", "nonlinear_raw"] {
         let r = rms(report(), v);
         assert!((3e-3..=9e-3).contains(&r), "{v}: {r:e} m outside 3e-3 … 9e-3");
@@ -29,7 +29,7 @@ fn raw_with_every_state_measured_is_in_the_seeds_band() {
 
 #[test]
 fn kf_on_the_nonlinear_truth_cuts_the_error_at_least_threefold() {
-    // ≤ 2.0e-3 m and ≤ raw / 3; seed 1.32e-3 m, ×4.33.
+    // ≤ 2.0e-3 m and ≤ raw / 3; paper 1.32e-3 m, ×4.33.
     let kf = rms(report(), "nonlinear_kf");
     let raw = rms(report(), "nonlinear_raw");
     assert!(kf <= 2.0e-3, "nonlinear_kf {kf:e} m > 2.0e-3");
@@ -38,7 +38,7 @@ fn kf_on_the_nonlinear_truth_cuts_the_error_at_least_threefold() {
 
 #[test]
 fn kf_on_the_linear_truth_reproduces_the_seeds_figure() {
-    // ≤ the nonlinear KF; and, with the appendix's uniform noise, the seed's
+    // ≤ the nonlinear KF; and, with the appendix's uniform noise, the paper's
     // 3.75e-4 m within ±20 % (the trial-to-trial spread of a 10-trial mean
     // is ≈3 %).
     let linear = rms(report(), "linear_kf");
@@ -50,7 +50,7 @@ fn kf_on_the_linear_truth_reproduces_the_seeds_figure() {
 #[test]
 fn kf_on_the_linear_truth_with_gaussian_noise_matches_the_printed_code() {
     // The appendix code as printed (Gaussian noise) gives ≈1.3e-3 m, not the
-    // seed's 3.75e-4: the finding documented in README, "Table 2".
+    // paper's 3.75e-4: the finding documented in README, "Table 2".
     let r = rms(report(), "linear_kf_gaussian");
     assert!((1.0e-3..=1.6e-3).contains(&r), "linear_kf_gaussian {r:e} m outside 1.0e-3 … 1.6e-3");
     assert!(r > 2.5 * rms(report(), "linear_kf"));
@@ -82,7 +82,7 @@ fn impact_offset_with_r_unchanged_balances_about_the_wrong_point() {
 
 #[test]
 fn impact_offset_with_r_raised_balances_about_zero() {
-    // R for x_cm raised to (10°)²: ≤ 3e-3 m (seed Fig. 4.13).
+    // R for x_cm raised to (10°)²: ≤ 3e-3 m (paper Fig. 4.13).
     let r = rms(report(), "impact_kf_raised_r");
     assert!(r <= 3e-3, "impact_kf_raised_r {r:e} m > 3e-3");
 }

@@ -1,5 +1,5 @@
-"""The peer of `testbed compare scenarios/seed_table2.toml`: a straightforward
-NumPy port of the robot-balance seed's appendix A (its `pendsim`, `ComputeU`
+"""The peer of `testbed compare scenarios/paper_table2.toml`: a straightforward
+NumPy port of the robot-balance paper's appendix A (its `pendsim`, `ComputeU`
 and the `kalman`/`lsim` loop), run over the same grid of variants × trials.
 
 It is a benchmark peer and a cross-check, not part of the product: its RMS

@@ -42,6 +42,10 @@ impl Default for Encoder {
 }
 
 impl Encoder {
+    /// The encoder's sample period unless a scenario sets one, s: 100 Hz,
+    /// the rate the rig's IMU samples at.
+    pub const PAPER_SAMPLE_PERIOD_S: f64 = 0.01;
+
     /// The reading for a true angle, degrees.
     pub fn read_deg(&self, theta_true_deg: f64) -> f64 {
         let raw = theta_true_deg + self.systematic.map_or(0.0, |e| e.error_deg(theta_true_deg));

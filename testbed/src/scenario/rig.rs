@@ -58,7 +58,8 @@ pub fn resolve(src: &Source, f: &ScenarioFile, duration_s: f64) -> Result<RigExp
 
     let empty_enc = EncoderLayer::default();
     let en = encoder.map_or(&empty_enc, |s| s.get_ref());
-    let counts = value(&en.counts_per_rev, 4096);
+    let d_enc = Encoder::default();
+    let counts = value(&en.counts_per_rev, d_enc.counts_per_rev.map_or(0, i64::from));
     if !(0..=1 << 24).contains(&counts) {
         return Err(err_at(
             src,
@@ -69,9 +70,13 @@ pub fn resolve(src: &Source, f: &ScenarioFile, duration_s: f64) -> Result<RigExp
     }
     let encoder_model = Encoder {
         counts_per_rev: (counts > 0).then_some(counts as u32),
-        systematic: value(&en.systematic_error, true).then_some(SineError::PAPER),
+        systematic: if value(&en.systematic_error, d_enc.systematic.is_some()) {
+            d_enc.systematic.or(Some(SineError::PAPER))
+        } else {
+            None
+        },
     };
-    let encoder_sample_period_s = value(&en.sample_period_s, 0.01);
+    let encoder_sample_period_s = value(&en.sample_period_s, Encoder::PAPER_SAMPLE_PERIOD_S);
     if samples_per_control(encoder_sample_period_s, params.dt_s).is_none() {
         return Err(err_at(
             src,

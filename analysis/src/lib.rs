@@ -5,8 +5,9 @@
 //!   constant, on an even time base).
 //! - [`allan`]: overlapping Allan deviation and noise identification
 //!   (redundant-IMU seed §5.5–5.6).
-//! - [`characterize`]: the robot-balance seed's static-step and impact
-//!   analysis (§4.1).
+//! - [`characterize`]: the robot-balance paper's static-step and impact
+//!   analysis (§4.1), from the algorithms to the whole pipeline: recordings
+//!   in, `testbed characterize`'s report out ([`characterize::characterize`]).
 //! - [`metrics`]: the figures of a simulated run from its trace: RMS balance
 //!   error and falls, and a rig strike's Table 1 figures.
 

@@ -1,8 +1,10 @@
-//! The robot-balance seed's static-step and impact analysis (§4.1), on plain
-//! slices so that a recording from the testbed or from hardware can be fed
-//! to it alike.
+//! The robot-balance paper's static-step and impact analysis (§4.1): the
+//! algorithms on plain slices, so that a recording from the testbed or from
+//! hardware can be fed to them alike, and the whole pipeline from recordings
+//! to the report `testbed characterize` writes, so that every front end (the
+//! CLI now, Python bindings later) gets the same report.
 //!
-//! - [`steps`]: the static holds found the seed's way (every third sample,
+//! - [`steps`]: the static holds found the paper's way (every third sample,
 //!   differenced), and the error statistics per hold.
 //! - [`sine_fit`]: the least-squares sine of the encoder error against the
 //!   angle (Eq. 24).
@@ -10,14 +12,22 @@
 //!   the angle (Fig. 4.7).
 //! - [`impact`]: release, strike and rest found from the angle signals, and
 //!   the row of Table 1.
+//! - [`report`]: the pipeline, [`characterize`] (and [`characterize_input`]
+//!   for one recording): CSV read and checked, steps and impacts found, the
+//!   steps of every input pooled, and the report (`characterize.json`).
 
 pub mod bootstrap;
 pub mod impact;
+pub mod report;
 pub mod sine_fit;
 pub mod steps;
 
 pub use bootstrap::{Bootstrap, bootstrap_slopes};
 pub use impact::{ImpactOptions, ImpactRow, ImpactSignals, detect_impacts};
+pub use report::{
+    AnalysisOptions, BootstrapOptions, CharacterizeError, CharacterizeOptions, CharacterizeReport, Columns, ImpactMean,
+    InputResult, StaticResult, StepRow, characterize, characterize_input, recording_csv,
+};
 pub use sine_fit::{SineFit, fit_sine};
 pub use steps::{Step, StepOptions, StepStats, StepSummary, detect_steps, step_stats, summarize};
 

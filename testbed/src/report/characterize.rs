@@ -1,12 +1,13 @@
-//! What `testbed characterize` reports: `characterize.json` (and `--json`),
-//! the terminal table beside the robot-balance seed's figures
-//! (numbers.md), the per-step error plot and the bootstrap histogram.
+//! How `testbed characterize` shows its report: the terminal table beside
+//! the robot-balance paper's figures (numbers.md), the per-step error plot
+//! and the bootstrap histogram. The report itself (`characterize.json`, and
+//! `--json`) is `analysis::characterize::CharacterizeReport`, so that every
+//! front end writes the same one.
 
 use std::path::Path;
 
-use analysis::characterize::{Bootstrap, ImpactRow, SineFit, StepStats, StepSummary};
+use analysis::characterize::{Bootstrap, CharacterizeReport, SineFit, StepRow, StepStats};
 use plotters::prelude::*;
-use serde::Serialize;
 
 /// The seed's static figures (§4.1) and Eq. 24.
 pub const SEED_IMU_MEAN_STD_DEG: f64 = 0.0315;
@@ -22,94 +23,6 @@ pub const SEED_TABLE_1: [[f64; 4]; 4] = [
     [7.03, 6.20, 9.66, -0.8766],
 ];
 pub const SEED_TABLE_1_MEAN_SLOPE: f64 = -0.8875;
-
-/// The columns one input was analysed with; `None` where it was skipped.
-#[derive(Debug, Clone, Serialize)]
-pub struct Columns {
-    pub time: String,
-    pub truth: Option<String>,
-    pub encoder: Option<String>,
-    pub imu: Option<String>,
-    pub step: Option<String>,
-    pub contact_force: Option<String>,
-}
-
-/// One step's error statistics for both sensors.
-#[derive(Debug, Clone, Serialize)]
-pub struct StepRow {
-    pub t_start_s: f64,
-    pub t_end_s: f64,
-    pub angle_deg: f64,
-    pub imu: Option<StepStats>,
-    pub encoder: Option<StepStats>,
-}
-
-/// The static analysis of a set of steps (one input's, or all inputs').
-#[derive(Debug, Clone, Serialize)]
-pub struct StaticResult {
-    pub steps: usize,
-    pub imu: Option<StepSummary>,
-    pub encoder: Option<StepSummary>,
-    /// The sine of the encoder's per-step mean error against the angle.
-    pub encoder_fit: Option<SineFit>,
-    /// Regression slopes of the IMU's per-step std against the angle, °/°.
-    pub imu_std_slope_bootstrap: Option<Bootstrap>,
-    pub notes: Vec<String>,
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct InputResult {
-    pub path: String,
-    pub rows: usize,
-    pub rate_hz: f64,
-    pub columns: Columns,
-    pub notes: Vec<String>,
-    pub steps: Vec<StepRow>,
-    #[serde(rename = "static")]
-    pub static_result: Option<StaticResult>,
-    pub impacts: Vec<ImpactRow>,
-}
-
-/// Means over the impact rows, where each is present.
-#[derive(Debug, Clone, Serialize)]
-pub struct ImpactMean {
-    pub rows: usize,
-    pub rest_encoder_deg: Option<f64>,
-    pub rest_angle_deg: Option<f64>,
-    pub max_imu_error_deg: Option<f64>,
-    pub imu_slope_deg_per_s: Option<f64>,
-}
-
-impl ImpactMean {
-    pub fn of(rows: &[ImpactRow]) -> Self {
-        let mean = |f: fn(&ImpactRow) -> Option<f64>| {
-            let v: Vec<f64> = rows.iter().filter_map(f).collect();
-            (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
-        };
-        Self {
-            rows: rows.len(),
-            rest_encoder_deg: mean(|r| r.rest_encoder_deg),
-            rest_angle_deg: mean(|r| r.rest_angle_deg),
-            max_imu_error_deg: mean(|r| r.max_imu_error_deg),
-            imu_slope_deg_per_s: mean(|r| r.imu_slope_deg_per_s),
-        }
-    }
-}
-
-/// The whole of `characterize.json`.
-#[derive(Debug, Clone, Serialize)]
-pub struct CharacterizeReport {
-    pub inputs: Vec<InputResult>,
-    /// Over the steps of every input, as the seed pooled its trials.
-    #[serde(rename = "static")]
-    pub static_result: Option<StaticResult>,
-    /// One row per impact over all inputs, and their mean (Table 1).
-    pub impacts: Vec<ImpactRow>,
-    pub impact_inputs: Vec<String>,
-    pub impact_mean: Option<ImpactMean>,
-    pub options: serde_json::Value,
-    pub files: Vec<String>,
-}
 
 fn opt(v: Option<f64>, prec: usize) -> String {
     v.map_or_else(|| "—".to_string(), |x| format!("{x:.prec$}"))

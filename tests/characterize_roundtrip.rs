@@ -1,4 +1,4 @@
-//! The robot-balance seed's analysis (§4.1) run on the testbed's own
+//! The robot-balance paper's analysis (§4.1) run on the testbed's own
 //! recordings (issue #6): `testbed characterize` must recover, from the CSV
 //! alone, what `static_sweep` and `impact_at_0deg` were given or measured.
 
@@ -22,11 +22,11 @@ fn run(file: &str, out: &Path) -> RigSummary {
 }
 
 /// Static sweep: the sine fit gives back Eq. 24, the encoder's systematic
-/// error the run was built with, and the IMU statistics land on the seed's
+/// error the run was built with, and the IMU statistics land on the paper's
 /// figures (§4.1: 0.0315° std per step, 1.848° span), which the 3dm-gx1
 /// preset was calibrated to.
 #[test]
-fn static_sweep_gives_back_eq_24_and_the_seed_static_figures() {
+fn static_sweep_gives_back_eq_24_and_the_papers_static_figures() {
     let out = scratch("static");
     run("static_sweep.toml", &out);
     let report = analyse(&CharacterizeArgs::new(vec![out.join("static_sweep")])).expect("characterizes");
@@ -48,12 +48,12 @@ fn static_sweep_gives_back_eq_24_and_the_seed_static_figures() {
     assert!((fit.offset_deg - given.offset_deg).abs() < 0.05, "c {}", fit.offset_deg);
     assert!(fit.residual_rms_deg < 0.04, "residual {}", fit.residual_rms_deg);
     let imu = s.imu.as_ref().expect("IMU statistics");
-    // Seed: 0.0315° and 1.848°; ±30 % and ±10 %.
+    // Paper: 0.0315° and 1.848°; ±30 % and ±10 %.
     assert!((0.022..0.041).contains(&imu.mean_std_deg), "IMU std {}", imu.mean_std_deg);
     assert!((1.66..2.03).contains(&imu.span_deg), "IMU span {}", imu.span_deg);
     let b = s.imu_std_slope_bootstrap.as_ref().expect("a bootstrap");
     assert_eq!(b.slopes.len(), 1000);
-    // The model's attitude noise does not depend on the angle: the seed
+    // The model's attitude noise does not depend on the angle: the paper
     // found the same (slopes centred on zero).
     assert!(b.zero_inside, "95 % interval {:?}", b.interval_95);
     assert!(report.impacts.is_empty(), "a sweep has no strike");

@@ -4,7 +4,7 @@
 //! - [`series`]: a CSV's columns, checked (present, finite, long enough, not
 //!   constant, on an even time base).
 //! - [`allan`]: overlapping Allan deviation and noise identification
-//!   (redundant-IMU seed §5.5–5.6).
+//!   (redundant-IMU paper §5.5–5.6).
 //! - [`characterize`]: the robot-balance paper's static-step and impact
 //!   analysis (§4.1), from the algorithms to the whole pipeline: recordings
 //!   in, `testbed characterize`'s report out ([`characterize::characterize`]).

@@ -1,7 +1,7 @@
 //! Bootstrap of the regression slope of the per-step error std against the
-//! angle, robot-balance seed §4.1 (Fig. 4.7): 1000 resamples "with some
+//! angle, robot-balance paper §4.1 (Fig. 4.7): 1000 resamples "with some
 //! (random) data points repeated and others missing", one line fitted to
-//! each. The seed's slopes centre on 0 at ~1e-4 (degree of std per degree).
+//! each. The paper's slopes centre on 0 at ~1e-4 (degree of std per degree).
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -1,4 +1,4 @@
-//! Impact tests, robot-balance seed §4.1 (Figs. 4.8–4.9, Table 1): the link
+//! Impact tests, robot-balance paper §4.1 (Figs. 4.8–4.9, Table 1): the link
 //! released, striking a pin, resting on it; found from the angle signals
 //! alone, since a hardware recording has no contact force.
 
@@ -11,9 +11,9 @@ pub struct ImpactOptions {
     /// The speed into a turn (or a stop) above which the turn is a strike,
     /// °/s. A hand-driven hold moves at ~60 °/s. A free swing turns at rest,
     /// but the speed is measured over `rate_window_s` of a held sensor with
-    /// Eq. 24's slope in it: gravity decelerates the seed's link by at most
+    /// Eq. 24's slope in it: gravity decelerates the paper's link by at most
     /// ≈4,100 °/s² (m·g·d/I), which reads as up to ≈100 °/s into a turn.
-    /// The seed's strikes enter at 360 °/s (released onto a pin at 50°) to
+    /// The paper's strikes enter at 360 °/s (released onto a pin at 50°) to
     /// 680 °/s (onto 0°).
     pub strike_rate_deg_per_s: f64,
     /// Over how long before the turn that speed is measured, s: two samples

@@ -1,6 +1,6 @@
 //! The least-squares sine `err = A·sin(ω·θ_deg + φ) + c` of the encoder
-//! error against the angle, robot-balance seed Eq. 24 (§4.1, Fig. 4.5; the
-//! seed used Matlab's cftool).
+//! error against the angle, robot-balance paper Eq. 24 (§4.1, Fig. 4.5; the
+//! paper used Matlab's cftool).
 
 use nalgebra::{DMatrix, DVector, Matrix4, Vector4};
 use serde::Serialize;

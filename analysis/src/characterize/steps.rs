@@ -1,4 +1,4 @@
-//! Static holds ("steps") and the sensor error over each, robot-balance seed
+//! Static holds ("steps") and the sensor error over each, robot-balance paper
 //! §4.1 (Figs. 4.3, 4.5, 4.6).
 
 use serde::Serialize;
@@ -7,7 +7,7 @@ use super::mean_std;
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct StepOptions {
-    /// Every `decimation`-th sample is differenced: the seed took "every
+    /// Every `decimation`-th sample is differenced: the paper took "every
     /// third data point" (§4.1), which spreads a move over fewer, larger
     /// differences than noise gives.
     pub decimation: usize,
@@ -49,7 +49,7 @@ impl Step {
     }
 }
 
-/// Finds the steps of `reference_deg` the seed's way (§4.1): take every
+/// Finds the steps of `reference_deg` the paper's way (§4.1): take every
 /// `decimation`-th sample, difference consecutive ones, and let a difference
 /// above `jump_deg` end one step and begin the next. Transitional samples
 /// are dropped by time, not by value: `settle_s` after the jump that began
@@ -112,7 +112,7 @@ pub fn step_stats(steps: &[Step], truth_deg: &[f64], sensor_deg: &[f64]) -> Vec<
         .collect()
 }
 
-/// The seed's two static figures (§4.1): the mean of the per-step std
+/// The paper's two static figures (§4.1): the mean of the per-step std
 /// (0.0315° for its IMU) and the span of the per-step mean error (1.848°).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct StepSummary {

@@ -9,20 +9,20 @@ use std::path::Path;
 use analysis::characterize::{Bootstrap, CharacterizeReport, SineFit, StepRow, StepStats};
 use plotters::prelude::*;
 
-/// The seed's static figures (§4.1) and Eq. 24.
-pub const SEED_IMU_MEAN_STD_DEG: f64 = 0.0315;
-pub const SEED_IMU_SPAN_DEG: f64 = 1.848;
+/// The paper's static figures (§4.1) and Eq. 24.
+pub const PAPER_IMU_MEAN_STD_DEG: f64 = 0.0315;
+pub const PAPER_IMU_SPAN_DEG: f64 = 1.848;
 /// Eq. 24: A (°), ω (rad per °), φ (rad), c (°).
-pub const SEED_EQ24: [f64; 4] = [7.07, 0.0350, 1.43, -6.23];
+pub const PAPER_EQ24: [f64; 4] = [7.07, 0.0350, 1.43, -6.23];
 /// Table 1: mean encoder (°), pendulum angle (°), max IMU error (°), IMU
 /// slope at rest (°/s).
-pub const SEED_TABLE_1: [[f64; 4]; 4] = [
+pub const PAPER_TABLE_1: [[f64; 4]; 4] = [
     [6.88, 6.05, 12.46, -0.7884],
     [6.71, 5.88, 10.99, -0.8058],
     [6.65, 5.82, 11.77, -1.0810],
     [7.03, 6.20, 9.66, -0.8766],
 ];
-pub const SEED_TABLE_1_MEAN_SLOPE: f64 = -0.8875;
+pub const PAPER_TABLE_1_MEAN_SLOPE: f64 = -0.8875;
 
 fn opt(v: Option<f64>, prec: usize) -> String {
     v.map_or_else(|| "—".to_string(), |x| format!("{x:.prec$}"))
@@ -39,8 +39,8 @@ impl crate::output::Report for CharacterizeReport {
             }
         }
         if let Some(s) = &self.static_result {
-            out.push_str(&format!("\nstatic steps (seed §4.1): {} settled steps\n", s.steps));
-            out.push_str(&format!("  {:<46} {:>12} {:>12}\n", "figure", "ours", "seed"));
+            out.push_str(&format!("\nstatic steps (paper §4.1): {} settled steps\n", s.steps));
+            out.push_str(&format!("  {:<46} {:>12} {:>12}\n", "figure", "ours", "paper"));
             let row = |out: &mut String, label: &str, ours: String, seed: String| {
                 out.push_str(&format!("  {label:<46} {ours:>12} {seed:>12}\n"));
             };
@@ -49,13 +49,13 @@ impl crate::output::Report for CharacterizeReport {
                     &mut out,
                     "IMU error std per step, mean (°)",
                     format!("{:.4}", imu.mean_std_deg),
-                    format!("{SEED_IMU_MEAN_STD_DEG}"),
+                    format!("{PAPER_IMU_MEAN_STD_DEG}"),
                 );
                 row(
                     &mut out,
                     "IMU systematic span, max − min step mean (°)",
                     format!("{:.3}", imu.span_deg),
-                    format!("{SEED_IMU_SPAN_DEG}"),
+                    format!("{PAPER_IMU_SPAN_DEG}"),
                 );
                 row(
                     &mut out,
@@ -79,7 +79,7 @@ impl crate::output::Report for CharacterizeReport {
                         &mut out,
                         &format!("    {}", names[d]),
                         format!("{:.prec$} ± {:.prec$}", got[d], f.std_errors[d]),
-                        format!("{}", SEED_EQ24[d]),
+                        format!("{}", PAPER_EQ24[d]),
                     );
                 }
                 row(&mut out, "    residual RMS (°)", format!("{:.4}", f.residual_rms_deg), "—".into());
@@ -144,10 +144,10 @@ impl crate::output::Report for CharacterizeReport {
                     opt(m.imu_slope_deg_per_s, 4)
                 ));
             }
-            for (k, s) in SEED_TABLE_1.iter().enumerate() {
+            for (k, s) in PAPER_TABLE_1.iter().enumerate() {
                 out.push_str(&format!(
                     "  {:<28} {:>9} {:>9.2} {:>12.2} {:>11.2} {:>12.4}\n",
-                    format!("seed Table 1, row {}", k + 1),
+                    format!("paper Table 1, row {}", k + 1),
                     "",
                     s[0],
                     s[1],
@@ -157,7 +157,7 @@ impl crate::output::Report for CharacterizeReport {
             }
             out.push_str(&format!(
                 "  {:<28} {:>9} {:>9} {:>12} {:>11} {:>12.4}\n",
-                "seed mean", "", "", "", "", SEED_TABLE_1_MEAN_SLOPE
+                "paper mean", "", "", "", "", PAPER_TABLE_1_MEAN_SLOPE
             ));
         }
         if !self.files.is_empty() {
@@ -168,7 +168,7 @@ impl crate::output::Report for CharacterizeReport {
 }
 
 /// Per-step error against angle, mean ± std, for the IMU (top) and the
-/// encoder with its fitted sine (bottom), as seed Figs. 4.3 and 4.5.
+/// encoder with its fitted sine (bottom), as paper Figs. 4.3 and 4.5.
 pub fn steps_plot(path: &Path, title: &str, steps: &[StepRow], fit: Option<&SineFit>) -> Result<(), String> {
     let root = SVGBackend::new(path, (900, 720)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
@@ -178,7 +178,7 @@ pub fn steps_plot(path: &Path, title: &str, steps: &[StepRow], fit: Option<&Sine
     let (a_lo, a_hi) = if a_hi > a_lo { (a_lo - 5.0, a_hi + 5.0) } else { (a_lo - 10.0, a_lo + 10.0) };
     type Pick = fn(&StepRow) -> Option<StepStats>;
     let panels: [(_, String, Pick, bool); 2] = [
-        (top, format!("{title}: IMU error per step, mean ± std (seed Fig. 4.3)"), |s| s.imu, false),
+        (top, format!("{title}: IMU error per step, mean ± std (paper Fig. 4.3)"), |s| s.imu, false),
         (
             bottom,
             format!("{title}: encoder error per step, mean ± std, and the fitted sine (Eq. 24, red)"),
@@ -230,7 +230,7 @@ pub fn steps_plot(path: &Path, title: &str, steps: &[StepRow], fit: Option<&Sine
     root.present().map_err(|e| e.to_string())
 }
 
-/// Histogram of the bootstrap slopes (seed Fig. 4.7, right).
+/// Histogram of the bootstrap slopes (paper Fig. 4.7, right).
 pub fn bootstrap_histogram(path: &Path, title: &str, b: &Bootstrap) -> Result<(), String> {
     let root = SVGBackend::new(path, (900, 420)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
@@ -247,7 +247,7 @@ pub fn bootstrap_histogram(path: &Path, title: &str, b: &Bootstrap) -> Result<()
     let mut chart = ChartBuilder::on(&root)
         .caption(
             format!(
-                "{title}: {} bootstrap slopes of IMU std vs angle (seed Fig. 4.7); 95 % interval in red",
+                "{title}: {} bootstrap slopes of IMU std vs angle (paper Fig. 4.7); 95 % interval in red",
                 b.resamples
             ),
             ("sans-serif", 15),

@@ -97,6 +97,12 @@ impl Recorder {
         Ok(self)
     }
 
+    /// Room for `rows` rows in the trace, so that a long run does not
+    /// reallocate its columns as it goes.
+    pub fn reserve(&mut self, rows: usize) {
+        self.trace.data.iter_mut().for_each(|c| c.reserve(rows));
+    }
+
     pub fn csv_path(&self) -> Option<&Path> {
         self.csv.as_ref().map(|c| c.path.as_path())
     }

@@ -458,6 +458,7 @@ pub fn run_trial(
         None => Recorder::new(&COLUMNS, Some(&METRIC_COLUMNS)),
     };
     let mut record = RecorderPart { recorder, rate: Rate::EveryStep };
+    record.recorder.reserve((t.experiment.duration_s / t.variant.dt_s()).round() as usize + 1);
     let result = wire_and_run(t, unit, &mut record);
     record.recorder.flush()?;
     let done = result?;

@@ -305,6 +305,7 @@ pub fn run(e: &RigExperiment, trial: Trial, csv: Option<&Path>) -> Result<RigOut
         None => Recorder::new(&COLUMNS, None),
     };
     let mut record = RecorderPart { recorder, rate: Rate::EveryStep };
+    record.recorder.reserve((e.duration_s / e.params.dt_s).round() as usize + 1);
     let mut rig = RigPart {
         rig: PendulumRig::new(e.params)?,
         energy_ceiling_j: f64::INFINITY,

@@ -6,8 +6,14 @@ import sys
 
 from balance_fmu import BalanceControllerFMU, closed_loop_rms
 
-path = sys.argv[1] if len(sys.argv) > 1 else "target/fmu/BalanceController.fmu"
-with BalanceControllerFMU(path) as fmu:
-    for estimator in ("raw", "steady_state_kf"):
-        rms = [closed_loop_rms(fmu, seed=s, estimator=estimator) for s in range(5)]
-        print(f"{estimator:<16} RMS over [5, 100] s, 5 trials: {sum(rms) / len(rms):.3e} m")
+
+def main():
+    path = sys.argv[1] if len(sys.argv) > 1 else "target/fmu/BalanceController.fmu"
+    with BalanceControllerFMU(path) as fmu:
+        for estimator in ("raw", "steady_state_kf"):
+            rms = [closed_loop_rms(fmu, seed=s, estimator=estimator) for s in range(5)]
+            print(f"{estimator:<16} RMS over [5, 100] s, 5 trials: {sum(rms) / len(rms):.3e} m")
+
+
+if __name__ == "__main__":
+    main()

@@ -9,12 +9,20 @@ import sys
 
 from balance_fmu import sweep_kp
 
-path = sys.argv[1] if len(sys.argv) > 1 else "target/fmu/BalanceController.fmu"
-scheduler = "processes"
-if os.environ.get("DASK_SCHEDULER"):
-    from dask.distributed import Client
 
-    Client(os.environ["DASK_SCHEDULER"])
-    scheduler = None
-for kp, rms in sweep_kp(path, [2, 4, 6, 8, 10, 12, 16, 20], npartitions=4, scheduler=scheduler, duration_s=30.0):
-    print(f"Kp = {kp:>4} 1/s²: " + ("fell" if rms is None else f"RMS {rms:.3e} m"))
+def main():
+    path = sys.argv[1] if len(sys.argv) > 1 else "target/fmu/BalanceController.fmu"
+    scheduler = "processes"
+    if os.environ.get("DASK_SCHEDULER"):
+        from dask.distributed import Client
+
+        Client(os.environ["DASK_SCHEDULER"])
+        scheduler = None
+    for kp, rms in sweep_kp(path, [2, 4, 6, 8, 10, 12, 16, 20], npartitions=4, scheduler=scheduler, duration_s=30.0):
+        print(f"Kp = {kp:>4} 1/s²: " + ("fell" if rms is None else f"RMS {rms:.3e} m"))
+
+
+# dask's process pool starts its workers by spawning, which imports this file
+# again: without the guard every worker would start the sweep over.
+if __name__ == "__main__":
+    main()

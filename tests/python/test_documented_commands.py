@@ -1,0 +1,145 @@
+"""Every command the README shows, every example script, and every command a
+scenario file's header suggests runs as written.
+
+The README's shell blocks run in the README's order, in one scratch folder
+that sees the repository's `scenarios/` and `target/` (so `runs/` lands in
+the scratch), because later commands read what earlier ones wrote
+(`characterize` after `run`). A command whose comment says "(exits 2)" is
+meant to show an error and must exit 2; every other must exit 0, and none may
+print a traceback or a panic.
+
+What is not run, and why:
+- `bin/test-all`: it is the test suite this file belongs to.
+The README's examples on "your own" recordings (`my_log.csv`, `my_rig.csv`)
+run on files this test makes from the testbed's own runs (see `FIXTURES`).
+"""
+
+import os
+import re
+import shlex
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from conftest import ROOT
+
+#: Commands run elsewhere, with the reason.
+NOT_RUN = {"bin/test-all": "it is the test suite this test belongs to"}
+
+
+def shell_lines(markdown):
+    """(command, expected exit code) for each line of every ```sh block."""
+    lines = []
+    for block in re.findall(r"```sh\n(.*?)```", markdown, re.S):
+        for line in block.splitlines():
+            command, _, comment = line.partition("  #")
+            command = command.strip()
+            if command:
+                lines.append((command, 2 if "(exits 2)" in comment else 0))
+    return lines
+
+
+def scratch_folder(tmp_path):
+    """A folder that sees the repository's scenarios and build outputs."""
+    for name in ("scenarios", "target"):
+        (tmp_path / name).symlink_to(ROOT / name)
+    return tmp_path
+
+
+def run_line(command, cwd, env=None):
+    # bin/ and .venv/ are the repository's: the command runs there, its
+    # relative paths in the scratch folder.
+    command = re.sub(r"(?<![\w/.])bin/", f"{ROOT}/bin/", command)
+    command = command.replace(".venv/bin/python", sys.executable)
+    return subprocess.run(["bash", "-c", command], cwd=cwd, capture_output=True, text=True, env=env)
+
+
+def check(result, command, expected):
+    problems = [text for text in ("Traceback", "panicked") if text in result.stderr]
+    assert result.returncode == expected and not problems, (
+        f"`{command}` exited {result.returncode} (expected {expected}){' with ' + ', '.join(problems) if problems else ''}\n"
+        f"stdout: {result.stdout[-2000:]}\nstderr: {result.stderr[-2000:]}"
+    )
+
+
+def make_my_log(folder):
+    """`my_log.csv`: a gyro column `gz` sampled at 200 Hz (white noise and a
+    bias random walk), as a user's own log might be."""
+    rng = np.random.default_rng(1)
+    n = 20_000
+    gz = 0.05 * rng.standard_normal(n) + np.cumsum(1e-4 * rng.standard_normal(n))
+    np.savetxt(folder / "my_log.csv", np.column_stack([np.arange(n) / 200.0, gz]), delimiter=",", header="t,gz", comments="")
+
+
+def make_my_rig(folder):
+    """`my_rig.csv`: the static sweep's recording under a user's own column
+    names."""
+    text = (folder / "runs" / "static_sweep" / "timeseries.csv").read_text()
+    header, rest = text.split("\n", 1)
+    renamed = {"theta_true_deg": "encoder_true", "theta_imu_deg": "imu_deg", "theta_encoder_deg": "enc_deg"}
+    header = ",".join(renamed.get(c, c) for c in header.split(","))
+    (folder / "my_rig.csv").write_text(header + "\n" + rest)
+
+
+#: Files a README command reads that the README does not make, by name.
+FIXTURES = {"my_log.csv": make_my_log, "my_rig.csv": make_my_rig}
+
+
+def test_every_readme_command_runs_as_written(tmp_path):
+    readme = (ROOT / "README.md").read_text()
+    folder = scratch_folder(tmp_path)
+    ran = 0
+    for command, expected in shell_lines(readme):
+        if command in NOT_RUN:
+            continue
+        # Outputs the README sends to /tmp go to the scratch folder, so a
+        # second run of the test does not meet the first one's folder.
+        command = command.replace("/tmp/runs", str(folder / "tmp_runs"))
+        for name, make in FIXTURES.items():
+            if name in command and not (folder / name).exists():
+                make(folder)
+        check(run_line(command, folder), command, expected)
+        ran += 1
+    assert ran >= 15, f"only {ran} README commands found: did the blocks move?"
+
+
+def scenario_header_commands(path):
+    """The `testbed …` commands in a scenario file's header comment."""
+    commands = []
+    for line in path.read_text().splitlines():
+        if not line.startswith("#"):
+            break
+        m = re.match(r"#\s+(testbed\s.*?)(\s+#.*)?$", line)
+        if m:
+            commands.append("bin/" + m.group(1).strip())
+    return commands
+
+
+SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
+def test_every_scenario_header_command_runs(path, tmp_path):
+    folder = scratch_folder(tmp_path)
+    for command in scenario_header_commands(path):
+        check(run_line(command, folder), command, 0)
+
+
+def test_every_scenario_documents_how_to_run_it():
+    for path in SCENARIOS:
+        assert scenario_header_commands(path), f"{path.name}: its header names no `testbed` command"
+
+
+EXAMPLES = sorted((ROOT / "python" / "examples").glob("*.py"))
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
+def test_every_example_runs_as_a_script(path, fmu_path, tmp_path):
+    # As the README runs them: the interpreter of .venv, a fresh process.
+    result = subprocess.run(
+        [sys.executable, str(path), str(fmu_path)], cwd=tmp_path, capture_output=True, text=True, env=dict(os.environ)
+    )
+    check(result, shlex.join([sys.executable, str(path), str(fmu_path)]), 0)
+    assert result.stdout.strip(), f"{path.name} printed nothing"

@@ -7,8 +7,10 @@
 //! Identification fits the whole Allan-variance model at once, see
 //! [`identify`].
 
+mod covariance;
 mod fit;
 
+pub use covariance::{NoiseModel, avar_covariance, expected_avar};
 pub use fit::{Identified, IdentifyOptions, Term, TermFit, bias_instability_avar, identify, term_avar};
 
 /// The fewest samples the CLI and [`identify`] accept: 32 give five octave
@@ -96,10 +98,10 @@ fn second_difference_sum_sq(x: &[f64], m: usize, n: usize) -> f64 {
     let mut acc = [0.0f64; 4];
     let chunks = n / 4;
     for c in 0..chunks {
-        for l in 0..4 {
+        for (l, a) in acc.iter_mut().enumerate() {
             let i = 4 * c + l;
             let d = x2[i] - 2.0 * x1[i] + x0[i];
-            acc[l] += d * d;
+            *a += d * d;
         }
     }
     let mut tail = 0.0;

@@ -17,9 +17,10 @@
 //! first-order filter, when the bandwidth is given), all coefficients ≥ 0,
 //! weighted by the Eq. 74 error bars, `T` scanned on a log grid.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 
 use super::AllanCurve;
+use super::covariance::{NoiseModel, avar_covariance};
 
 /// One term of the Allan-variance model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -70,11 +71,16 @@ pub struct IdentifyOptions {
     /// The width of the reported intervals, in sigma (deviance within its
     /// square of the best fit): 2 ≈ 95 %, 3 ≈ 99.7 %.
     pub interval_sigmas: f64,
+    /// Weigh the taus by the overlapping estimator's own statistics (its
+    /// degrees of freedom and the covariance between taus, see
+    /// [`identify`]); `false` treats them as independent with Eq. 74's
+    /// bars, the earlier fit, whose intervals are too narrow.
+    pub correlated_taus: bool,
 }
 
 impl Default for IdentifyOptions {
     fn default() -> Self {
-        Self { min_m: 1, bandwidth_hz: None, significance_sigmas: 2.0, interval_sigmas: 2.0 }
+        Self { min_m: 1, bandwidth_hz: None, significance_sigmas: 2.0, interval_sigmas: 2.0, correlated_taus: true }
     }
 }
 
@@ -114,9 +120,10 @@ pub struct Identified {
     pub random_walk: Option<TermFit>,
     pub rate_ramp: Option<TermFit>,
     /// Each term's profile-likelihood interval, in `value` units: the values
-    /// the data allow at `significance_sigmas` (deviance within `k²` of the
-    /// best fit). A term the fit leaves out gets `[0, upper limit]`: buried
-    /// under the others, not shown absent.
+    /// the data allow at `interval_sigmas` (deviance within `k²`, or with
+    /// `correlated_taus` `k²·λ`, of the best fit; see [`identify`]). A term
+    /// the fit leaves out gets `[0, upper limit]`: buried under the others,
+    /// not shown absent.
     pub intervals: Vec<(Term, [f64; 2])>,
     /// Weighted residual sum of squares under the fit's own bars, the gamma
     /// deviance, and the degrees of freedom.
@@ -178,13 +185,20 @@ pub fn bias_instability_avar(m: f64, period: f64) -> f64 {
         // cancellation of 4V(m) − V(2m) when m ≪ L.
         return (2.0 * m * m + 1.0) / (3.0 * period * m);
     }
-    let v = |m: f64| {
-        let big_m = (m - 1.0).min(k_max);
-        let s1 = big_m * (big_m + 1.0) / 2.0;
-        let s2 = big_m * (big_m + 1.0) * (2.0 * big_m + 1.0) / 6.0;
-        m + 2.0 * (m * big_m - s1 - (m * s1 - s2) / period)
-    };
+    let v = |m: f64| held_sum_variance(m, period);
     (4.0 * v(m) - v(2.0 * m)) / (2.0 * m * m)
+}
+
+/// `V(k)`, the variance of a sum of `k` samples of the unit held process
+/// of `period` samples: `k + 2·Σ_{j<k} (k − j)·(1 − j/L)₊`. For a real
+/// `k` each piece is continued as its polynomial (cubic up to the first
+/// lag past the triangle, linear beyond), which the covariance's sums use.
+pub(crate) fn held_sum_variance(k: f64, period: f64) -> f64 {
+    let k_max = (period.ceil() - 1.0).max(0.0);
+    let big_m = (k - 1.0).min(k_max);
+    let s1 = big_m * (big_m + 1.0) / 2.0;
+    let s2 = big_m * (big_m + 1.0) * (2.0 * big_m + 1.0) / 6.0;
+    k + 2.0 * (k * big_m - s1 - (k * s1 - s2) / period)
 }
 
 /// Term `t`'s Allan variance per unit coefficient at a cluster of `m`
@@ -277,29 +291,46 @@ impl Row {
     }
 }
 
+/// The model's columns at the fitted taus for one candidate, and the fixed
+/// term's part: computed once, reused by every reweighting.
+struct Design {
+    /// `cols[k][i]`: term `k`'s Allan variance per unit coefficient at row `i`.
+    cols: Vec<Vec<f64>>,
+    offset: Vec<f64>,
+}
+
+impl Design {
+    fn new(rows: &[Row], basis: &Basis, terms: &[Term], t_bi_s: f64, fixed: Option<Fixed>) -> Self {
+        Design {
+            cols: terms.iter().map(|&t| rows.iter().map(|r| basis.value(t, r.m, t_bi_s)).collect()).collect(),
+            offset: rows.iter().map(|r| fixed.map_or(0.0, |f| f.coef * basis.value(f.term, r.m, t_bi_s))).collect(),
+        }
+    }
+
+    fn model(&self, coef: &[f64], i: usize) -> f64 {
+        self.offset[i] + self.cols.iter().zip(coef).map(|(c, x)| c[i] * x).sum::<f64>()
+    }
+}
+
+/// The most terms a fit holds.
+const MAX_TERMS: usize = 5;
+
 /// Weighted LS of `avar − fixed ≈ Σ c_k·basis_k` on `terms`, each row with
 /// the one-sigma bar `sigma[i]` in variance; `None` when the normal matrix
-/// is singular.
+/// is singular. Small and called millions of times in a profile: the
+/// normal equations live on the stack.
+#[allow(clippy::needless_range_loop)]
 fn solve(
     rows: &[Row],
     sigma: &[f64],
-    basis: &Basis,
+    d: &Design,
     terms: &[Term],
     t_bi_s: f64,
     fixed: Option<Fixed>,
 ) -> Option<Solution> {
     let (n, p) = (rows.len(), terms.len());
-    if n <= p {
+    if n <= p || p > MAX_TERMS {
         return None;
-    }
-    let mut a = DMatrix::<f64>::zeros(n, p);
-    let mut b = DVector::<f64>::zeros(n);
-    for (i, r) in rows.iter().enumerate() {
-        for (k, &t) in terms.iter().enumerate() {
-            a[(i, k)] = basis.value(t, r.m, t_bi_s) / sigma[i];
-        }
-        let offset = fixed.map_or(0.0, |f| f.coef * basis.value(f.term, r.m, t_bi_s));
-        b[i] = (r.avar - offset) / sigma[i];
     }
     let mut s = Solution {
         terms: terms.to_vec(),
@@ -310,25 +341,78 @@ fn solve(
         chi2: 0.0,
         deviance: 0.0,
     };
+    let b = |i: usize| (rows[i].avar - d.offset[i]) / sigma[i];
     if p == 0 {
-        s.chi2 = b.norm_squared();
+        s.chi2 = (0..n).map(|i| b(i) * b(i)).sum();
         return Some(s);
     }
     // Columns span many decades (1/τ² against τ²): scale them to unit norm
     // before forming the normal equations.
-    let scale: Vec<f64> = (0..p).map(|k| a.column(k).norm()).collect();
-    if scale.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
-        return None;
+    let mut scale = [0.0f64; MAX_TERMS];
+    for k in 0..p {
+        scale[k] = (0..n).map(|i| (d.cols[k][i] / sigma[i]).powi(2)).sum::<f64>().sqrt();
+        if !(scale[k].is_finite() && scale[k] > 0.0) {
+            return None;
+        }
     }
-    for (k, s) in scale.iter().enumerate() {
-        a.column_mut(k).scale_mut(1.0 / s);
+    let a = |i: usize, k: usize| d.cols[k][i] / (sigma[i] * scale[k]);
+    let mut g = [[0.0f64; MAX_TERMS]; MAX_TERMS];
+    let mut rhs = [0.0f64; MAX_TERMS];
+    for i in 0..n {
+        let bi = b(i);
+        for k in 0..p {
+            let aik = a(i, k);
+            rhs[k] += aik * bi;
+            for l in 0..=k {
+                g[k][l] += aik * a(i, l);
+            }
+        }
     }
-    let chol = (a.transpose() * &a).cholesky()?;
-    let x = chol.solve(&(a.transpose() * &b));
-    let cov = chol.inverse();
-    s.chi2 = (&a * &x - &b).norm_squared();
+    // Cholesky, G = L·Lᵀ, in place below the diagonal.
+    let mut l = [[0.0f64; MAX_TERMS]; MAX_TERMS];
+    for k in 0..p {
+        for j in 0..=k {
+            let mut v = g[k][j];
+            for q in 0..j {
+                v -= l[k][q] * l[j][q];
+            }
+            if j == k {
+                if v.is_nan() || v <= 0.0 {
+                    return None;
+                }
+                l[k][k] = v.sqrt();
+            } else {
+                l[k][j] = v / l[j][j];
+            }
+        }
+    }
+    let solve_l = |rhs: &[f64; MAX_TERMS]| {
+        let mut y = [0.0f64; MAX_TERMS];
+        for k in 0..p {
+            y[k] = (rhs[k] - (0..k).map(|q| l[k][q] * y[q]).sum::<f64>()) / l[k][k];
+        }
+        let mut x = [0.0f64; MAX_TERMS];
+        for k in (0..p).rev() {
+            x[k] = (y[k] - (k + 1..p).map(|q| l[q][k] * x[q]).sum::<f64>()) / l[k][k];
+        }
+        x
+    };
+    let x = solve_l(&rhs);
+    s.chi2 = (0..n)
+        .map(|i| {
+            let r = (0..p).map(|k| a(i, k) * x[k]).sum::<f64>() - b(i);
+            r * r
+        })
+        .sum();
     s.coef = (0..p).map(|k| x[k] / scale[k]).collect();
-    s.std_err = (0..p).map(|k| cov[(k, k)].max(0.0).sqrt() / scale[k]).collect();
+    // diag(G⁻¹) by columns of the identity.
+    s.std_err = (0..p)
+        .map(|k| {
+            let mut e = [0.0f64; MAX_TERMS];
+            e[k] = 1.0;
+            solve_l(&e)[k].max(0.0).sqrt() / scale[k]
+        })
+        .collect();
     s.coef.iter().chain(&s.std_err).all(|v| v.is_finite()).then_some(s)
 }
 
@@ -358,17 +442,19 @@ fn period_grid(rate_hz: f64, tau_max_s: f64) -> Vec<f64> {
 /// `Σ ν (a/M − 1 − ln(a/M))`, −2·log-likelihood up to a constant, which
 /// weighs a long-tau point that falls low as the χ² distribution does.
 fn candidate(rows: &[Row], basis: &Basis, terms: &[Term], t_bi_s: f64, fixed: Option<Fixed>) -> Option<Solution> {
+    let design = Design::new(rows, basis, terms, t_bi_s, fixed);
     let measured: Vec<f64> = rows.iter().map(|r| 2.0 * r.avar * r.rel).collect();
-    let mut s = solve(rows, &measured, basis, terms, t_bi_s, fixed)?;
+    let mut s = solve(rows, &measured, &design, terms, t_bi_s, fixed)?;
+    let mut own = vec![0.0; rows.len()];
     for _ in 0..50 {
-        let own: Option<Vec<f64>> = rows
-            .iter()
-            .map(|r| {
-                let m = s.model(basis, r.m);
-                (m > 0.0).then_some(2.0 * m * r.rel)
-            })
-            .collect();
-        let next = solve(rows, &own?, basis, terms, t_bi_s, fixed)?;
+        for (i, r) in rows.iter().enumerate() {
+            let m = design.model(&s.coef, i);
+            if m.is_nan() || m <= 0.0 {
+                return None;
+            }
+            own[i] = 2.0 * m * r.rel;
+        }
+        let next = solve(rows, &own, &design, terms, t_bi_s, fixed)?;
         let change = next
             .coef
             .iter()
@@ -381,9 +467,9 @@ fn candidate(rows: &[Row], basis: &Basis, terms: &[Term], t_bi_s: f64, fixed: Op
         }
     }
     let mut deviance = 0.0;
-    for r in rows {
-        let m = s.model(basis, r.m);
-        if !(m > 0.0) {
+    for (i, r) in rows.iter().enumerate() {
+        let m = design.model(&s.coef, i);
+        if m.is_nan() || m <= 0.0 {
             return None;
         }
         let q = r.avar / m;
@@ -421,60 +507,250 @@ fn parameters(s: &Solution) -> usize {
     s.terms.len() + usize::from(s.terms.contains(&Term::BiasInstability))
 }
 
-/// The best candidate with every coefficient positive.
+/// What the overlapping estimator's dependence between taus makes of the
+/// likelihood the fit maximises.
+///
+/// Why a composite likelihood: the joint law of correlated Allan-variance
+/// estimates has no closed form, but each alone is close to a gamma law
+/// with the degrees of freedom its exact variance gives. The sum of those
+/// marginal log-likelihoods, an independence likelihood, still peaks at a
+/// consistent estimate (its score is unbiased); only its curvature `H`
+/// overstates the information. With `J` the variance of its score under
+/// the exact covariance `C` of the estimates ([`super::avar_covariance`]),
+/// the estimate's covariance is the sandwich `H⁻¹·J·H⁻¹` (the inverse
+/// Godambe information), and the profile deviance of one parameter `ψ` is
+/// distributed as `λ·χ²₁`, `λ = (H⁻¹JH⁻¹)_ψψ / (H⁻¹)_ψψ` (Kent, "Robust
+/// properties of likelihood ratio tests", Biometrika 69, 1982; Chandler &
+/// Bate, Biometrika 94, 2007; Varin, Reid & Firth, "An overview of
+/// composite likelihood methods", Statistica Sinica 21, 2011). So an
+/// interval holds the values within `k²·λ` of the best deviance, and a
+/// model is scored by its deviance plus `k²·Σλ` over its parameters, the
+/// per-parameter form of the effective number of parameters `tr(H⁻¹J)` of
+/// Varin & Vidoni's composite-likelihood information criterion (Biometrika
+/// 92, 2005); for independent taus every `λ` is 1, the earlier score.
+///
+/// Every `λ` is taken at one reference fit, the closest (every term the
+/// data allow): a sandwich at a model that misfits the curve measures its
+/// misfit, not the estimates' spread.
+struct Dependence {
+    /// `C`, over the fitted rows.
+    cov: DMatrix<f64>,
+    /// The fit the sandwich is taken at, and the intervals profiled from.
+    reference: Solution,
+    /// `λ` of each term the reference holds, and of its hold time.
+    own: [Option<f64>; 5],
+    hold: Option<f64>,
+}
+
+/// The sandwich of one fit: `H⁻¹` and `H⁻¹JH⁻¹`, in the parameters'
+/// own units (coefficients, then `ln T` if free, then an extra term).
+struct Sandwich {
+    h_inv: DMatrix<f64>,
+    v: DMatrix<f64>,
+}
+
+impl Sandwich {
+    /// `λ` of parameter `k`: how much wider than the independence
+    /// likelihood says its profile must be taken.
+    fn lambda(&self, k: usize) -> f64 {
+        let l = self.v[(k, k)] / self.h_inv[(k, k)];
+        if l.is_finite() && l > 0.0 { l } else { 1.0 }
+    }
+}
+
+impl Dependence {
+    fn new(cov: DMatrix<f64>, rows: &[Row], basis: &Basis, reference: Solution) -> Self {
+        let mut d = Dependence { cov, reference: reference.clone(), own: [None; 5], hold: None };
+        if let Some(w) = d.sandwich(rows, basis, &reference, None) {
+            for (k, t) in reference.terms.iter().enumerate() {
+                d.own[term_index(*t)] = Some(w.lambda(k));
+            }
+            if reference.terms.contains(&Term::BiasInstability) {
+                d.hold = Some(w.lambda(reference.terms.len()));
+            }
+        }
+        d
+    }
+
+    /// `λ` of term `t` (with hold time `hold`, if it is the bias
+    /// instability the reference leaves out).
+    fn lambda(&self, rows: &[Row], basis: &Basis, t: Term, hold: f64) -> f64 {
+        if let Some(l) = self.own[term_index(t)] {
+            return l;
+        }
+        self.sandwich(rows, basis, &self.reference, Some((t, hold))).map_or(1.0, |w| w.lambda(w.h_inv.nrows() - 1))
+    }
+
+    /// The effective number of parameters of `s`: its terms' `λ`, and its
+    /// hold time's.
+    fn effective(&self, rows: &[Row], basis: &Basis, s: &Solution) -> f64 {
+        let terms: f64 = s.terms.iter().map(|t| self.lambda(rows, basis, *t, s.t_bi_s)).sum();
+        terms + if s.terms.contains(&Term::BiasInstability) { self.hold.unwrap_or(1.0) } else { 0.0 }
+    }
+
+    /// The sandwich at `s`: its free coefficients, then `ln T` when `s`
+    /// holds the bias instability, then `extra` (a term `s` leaves out, at
+    /// coefficient 0, with its hold time). `None` when `H` is singular.
+    fn sandwich(&self, rows: &[Row], basis: &Basis, s: &Solution, extra: Option<(Term, f64)>) -> Option<Sandwich> {
+        let mut cols: Vec<Vec<f64>> =
+            s.terms.iter().map(|t| rows.iter().map(|r| basis.value(*t, r.m, s.t_bi_s)).collect()).collect();
+        if let Some(k) = s.terms.iter().position(|t| *t == Term::BiasInstability) {
+            let (c, h) = (s.coef[k], 0.01f64);
+            let (up, down) = (s.t_bi_s * h.exp(), s.t_bi_s * (-h).exp());
+            cols.push(
+                rows.iter()
+                    .map(|r| {
+                        c * (basis.value(Term::BiasInstability, r.m, up)
+                            - basis.value(Term::BiasInstability, r.m, down))
+                            / (2.0 * h)
+                    })
+                    .collect(),
+            );
+        }
+        if let Some((t, hold)) = extra {
+            cols.push(rows.iter().map(|r| basis.value(t, r.m, hold)).collect());
+        }
+        let (n, p) = (rows.len(), cols.len());
+        if p == 0 || n <= p {
+            return None;
+        }
+        // Score weights of the gamma likelihood, ν/(2M²), and columns
+        // scaled to unit norm (they span many decades; λ does not depend
+        // on the scale).
+        let w: Vec<f64> = rows.iter().map(|r| r.nu() / (2.0 * s.model(basis, r.m).powi(2))).collect();
+        let scale: Vec<f64> = cols.iter().map(|c| c.iter().map(|v| v * v).sum::<f64>().sqrt()).collect();
+        if scale.iter().any(|v| !(v.is_finite() && *v > 0.0)) || w.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+            return None;
+        }
+        let x = DMatrix::from_fn(n, p, |i, k| cols[k][i] / scale[k]);
+        let wx = DMatrix::from_fn(n, p, |i, k| w[i] * x[(i, k)]);
+        let h = x.transpose() * &wx;
+        let j = wx.transpose() * &self.cov * &wx;
+        let h_inv = h.cholesky()?.inverse();
+        let v = &h_inv * &j * &h_inv;
+        let unscale = |m: DMatrix<f64>| DMatrix::from_fn(p, p, |a, b| m[(a, b)] / (scale[a] * scale[b]));
+        v.iter().all(|x| x.is_finite()).then(|| Sandwich { h_inv: unscale(h_inv), v: unscale(v) })
+    }
+}
+
+/// The candidates, every one with its coefficients positive.
 ///
 /// Why enumerate subsets: with five terms, trying all 31 active sets and
 /// keeping the best one whose coefficients are all positive is exactly
 /// non-negative fitting (the optimum is the unconstrained optimum on its
 /// active set), simpler to trust than an active-set iteration or a QP
-/// solver. Scoring each by its deviance plus `k²` per free parameter (`k` =
-/// `significance_sigmas`) makes the same search the model selection: a term
-/// (or the hold time with it) is kept only if it lowers the deviance by more
-/// than `k²`, a likelihood-ratio test at `k` sigma.
-fn best(rows: &[Row], basis: &Basis, opts: &IdentifyOptions, periods: &[f64]) -> Option<Solution> {
-    let penalty = opts.significance_sigmas * opts.significance_sigmas;
-    let score = |s: &Solution| s.deviance + penalty * parameters(s) as f64;
-    let mut best: Option<Solution> = None;
+/// solver. Scoring each by its deviance plus `k²` per effective parameter
+/// (`k` = `significance_sigmas`, see [`Dependence`]) makes the same search
+/// the model selection: a term (or the hold time with it) is kept only if
+/// it lowers the deviance by more than `k²·λ`, a likelihood-ratio test at
+/// `k` sigma. Every candidate is fitted once ([`positive_candidates`]) and
+/// scored by [`select`].
+///
+/// Every candidate (term subset, hold time) whose coefficients all come
+/// out positive.
+fn positive_candidates(rows: &[Row], basis: &Basis, periods: &[f64]) -> Vec<Solution> {
+    let mut out = Vec::new();
     for mask in 1u32..32 {
         let terms: Vec<Term> =
             Term::ALL.iter().enumerate().filter(|(i, _)| mask & (1 << i) != 0).map(|(_, t)| *t).collect();
         let with_bi = terms.contains(&Term::BiasInstability);
-        let candidates: &[f64] = if with_bi { periods } else { &[1.0] };
-        for &t_bi in candidates {
-            let Some(s) = candidate(rows, basis, &terms, t_bi, None) else { continue };
-            if s.coef.iter().all(|c| *c > 0.0) && best.as_ref().is_none_or(|b| score(&s) < score(b)) {
-                best = Some(s);
+        let holds: &[f64] = if with_bi { periods } else { &[1.0] };
+        for &t_bi in holds {
+            if let Some(s) = candidate(rows, basis, &terms, t_bi, None).filter(|s| s.coef.iter().all(|c| *c > 0.0)) {
+                out.push(s);
             }
         }
     }
-    best
+    out
+}
+
+/// The candidate of the best score, deviance + `k²`·(effective)
+/// parameters; `k = 0` gives the closest fit.
+fn select(
+    rows: &[Row],
+    basis: &Basis,
+    candidates: &[Solution],
+    sigmas: f64,
+    dep: Option<&Dependence>,
+) -> Option<Solution> {
+    let penalty = sigmas * sigmas;
+    let mut best: Option<(f64, &Solution)> = None;
+    for s in candidates {
+        // Cheap test first: a candidate whose deviance alone loses needs
+        // no sandwich.
+        if best.is_some_and(|(b, _)| s.deviance >= b) {
+            continue;
+        }
+        let effective = match dep {
+            Some(d) if penalty > 0.0 => d.effective(rows, basis, s),
+            _ => parameters(s) as f64,
+        };
+        let score = s.deviance + penalty * effective;
+        if best.is_none_or(|(b, _)| score < b) {
+            best = Some((score, s));
+        }
+    }
+    best.map(|(_, s)| s.clone())
 }
 
 /// The profile-likelihood interval of term `t`'s coefficient: every value
-/// at which, with the other terms of `chosen` refitted (and, for the bias
-/// instability, its hold time rescanned), the deviance stays within `k²` of
-/// `chosen`'s, `k` = `interval_sigmas`. For a term `chosen` leaves out
-/// this is `[0, upper limit]`: buried under the others, not absent.
+/// at which, with the terms of `others` refitted (and, for the bias
+/// instability, its hold time rescanned), the deviance stays within
+/// `excess(hold)` of `chosen`'s (`k²`, or `k²·λ`, see [`Dependence`]). For
+/// a term `chosen` leaves out this is `[0, upper limit]`: buried under the
+/// others, not absent. With `upper_from`, only the upper end, searched
+/// from there up (the lower is NaN).
+#[allow(clippy::too_many_arguments)]
 fn interval(
     rows: &[Row],
     basis: &Basis,
-    opts: &IdentifyOptions,
     periods: &[f64],
     chosen: &Solution,
+    others: &[Term],
     t: Term,
+    excess: &dyn Fn(f64) -> f64,
+    upper_from: Option<f64>,
 ) -> Option<[f64; 2]> {
-    let others: Vec<Term> = chosen.terms.iter().copied().filter(|x| *x != t).collect();
+    let others: Vec<Term> = others.iter().copied().filter(|x| *x != t).collect();
     // The hold time is a parameter too: rescan it wherever the bias
     // instability is in play, or its trade with the random walk would make
     // the interval of either look tighter than the data allow.
-    let with_bi = t == Term::BiasInstability || chosen.terms.contains(&Term::BiasInstability);
+    let with_bi = t == Term::BiasInstability || others.contains(&Term::BiasInstability);
     let holds: Vec<f64> = if with_bi { periods.to_vec() } else { vec![chosen.t_bi_s] };
-    let limit = chosen.deviance + opts.interval_sigmas * opts.interval_sigmas;
+    let limits: Vec<f64> = holds.iter().map(|&h| chosen.deviance + excess(h)).collect();
+    // Dropping negative coefficients one by one from all of `others` may
+    // miss the best subset: start also from the terms `chosen` holds.
+    let own: Vec<Term> = chosen.terms.iter().copied().filter(|x| *x != t).collect();
+    let starts: Vec<&[Term]> = if own == others { vec![&others] } else { vec![&own, &others] };
+    let margin = |c: f64, k: usize| {
+        let mut best = f64::INFINITY;
+        for terms in &starts {
+            if let Some(s) = positive_candidate(rows, basis, terms, holds[k], Some(Fixed { term: t, coef: c })) {
+                best = best.min(s.deviance - limits[k]);
+                if best <= 0.0 {
+                    break;
+                }
+            }
+        }
+        best
+    };
+    // Inside when some hold time brings the deviance under its limit. The
+    // deviance is smooth in ln T: every third hold first, then the
+    // neighbours of the best of those.
     let inside = |c: f64| {
-        holds
-            .iter()
-            .filter_map(|&h| positive_candidate(rows, basis, &others, h, Some(Fixed { term: t, coef: c })))
-            .any(|s| s.deviance <= limit)
+        if holds.len() <= 6 {
+            return (0..holds.len()).any(|k| margin(c, k) <= 0.0);
+        }
+        let mut coarse: Vec<(usize, f64)> = Vec::new();
+        for k in (0..holds.len()).step_by(3) {
+            let v = margin(c, k);
+            if v <= 0.0 {
+                return true;
+            }
+            coarse.push((k, v));
+        }
+        let (k_best, _) = coarse.iter().copied().min_by(|a, b| a.1.total_cmp(&b.1)).expect("holds");
+        (k_best.saturating_sub(2)..(k_best + 3).min(holds.len())).filter(|k| k % 3 != 0).any(|k| margin(c, k) <= 0.0)
     };
     let c_hat = chosen.terms.iter().position(|x| *x == t).map_or(0.0, |k| chosen.coef[k]);
     // A coefficient at which the term alone reaches some measured point:
@@ -489,8 +765,16 @@ fn interval(
     if !reach.is_finite() {
         return None;
     }
-    // Upper end: grow geometrically past it, then bisect (in log).
-    let mut ok = if c_hat > 0.0 { c_hat } else { reach * 1e-12 };
+    // Each end bracketed by steps of 4, then bisected in log to 1e-5 of
+    // the coefficient (5e-6 of the value: the report's four digits).
+    let bisect = |mut ok: f64, mut bad: f64| {
+        while (bad / ok).ln().abs() > 1e-5 {
+            let mid = (ok * bad).sqrt();
+            if inside(mid) { ok = mid } else { bad = mid }
+        }
+        ok
+    };
+    let mut ok = upper_from.unwrap_or(if c_hat > 0.0 { c_hat } else { reach * 1e-12 });
     let mut bad = ok * 4.0;
     let mut steps = 0;
     while inside(bad) {
@@ -501,39 +785,96 @@ fn interval(
             return None;
         }
     }
-    for _ in 0..30 {
-        let mid = (ok * bad).sqrt();
-        if inside(mid) { ok = mid } else { bad = mid }
-    }
-    let upper = ok;
-    // Lower end: 0 when the term may vanish, else bisect below c_hat.
-    let lower = if c_hat == 0.0 || inside(0.0) {
+    let upper = bisect(ok, bad);
+    // Lower end: 0 when the term may vanish, else below c_hat.
+    let lower = if upper_from.is_some() {
+        f64::NAN
+    } else if c_hat == 0.0 || inside(0.0) {
         0.0
     } else {
-        let (mut out, mut inn) = (0.0, c_hat);
-        for _ in 0..40 {
-            let mid = 0.5 * (out + inn);
-            if inside(mid) { inn = mid } else { out = mid }
+        let (mut inn, mut out) = (c_hat, c_hat / 4.0);
+        while inside(out) {
+            inn = out;
+            out /= 4.0;
         }
-        inn
+        bisect(inn, out)
     };
     Some([lower, upper])
+}
+
+/// The best fit with term `t` held at `c`, the others of `others` refitted
+/// and the hold time rescanned (what [`interval`] tests).
+fn profile_at(
+    rows: &[Row],
+    basis: &Basis,
+    periods: &[f64],
+    chosen: &Solution,
+    others: &[Term],
+    t: Term,
+    c: f64,
+) -> Option<Solution> {
+    let others: Vec<Term> = others.iter().copied().filter(|x| *x != t).collect();
+    let own: Vec<Term> = chosen.terms.iter().copied().filter(|x| *x != t).collect();
+    let with_bi = t == Term::BiasInstability || others.contains(&Term::BiasInstability);
+    let holds: Vec<f64> = if with_bi { periods.to_vec() } else { vec![chosen.t_bi_s] };
+    let mut best: Option<Solution> = None;
+    for &h in &holds {
+        for terms in [&own, &others] {
+            if let Some(s) = positive_candidate(rows, basis, terms, h, Some(Fixed { term: t, coef: c }))
+                && best.as_ref().is_none_or(|b| s.deviance < b.deviance)
+            {
+                best = Some(s);
+            }
+        }
+    }
+    // The held term as one of the model's.
+    best.map(|mut s| {
+        if let Some(f) = s.fixed.take() {
+            s.terms.push(f.term);
+            s.coef.push(f.coef);
+        }
+        s
+    })
+}
+
+fn term_index(t: Term) -> usize {
+    Term::ALL.iter().position(|x| *x == t).expect("a term of ALL")
+}
+
+/// A solution as the covariance's noise model.
+fn noise_model(s: &Solution, basis: &Basis) -> NoiseModel {
+    let mut coef = [0.0; 5];
+    for (t, c) in s.terms.iter().zip(&s.coef) {
+        coef[Term::ALL.iter().position(|x| x == t).expect("a term of ALL")] = *c;
+    }
+    NoiseModel { rate_hz: basis.rate_hz, bandwidth_hz: basis.bandwidth_hz, coef, t_bi_s: s.t_bi_s }
 }
 
 /// Identifies the noise terms of `curve` (see the module docs). Returns
 /// every term `None` when fewer taus than terms remain.
 ///
-/// The weights are the Eq. 74 bars in variance, `2·AVAR·δ`: first from the
+/// The weights are the bars in variance, `2·AVAR·δ`: first from the
 /// measured curve, then from each candidate's own first fit, because
 /// weighting by the measured value favours the points that happen to fall
-/// low (see [`candidate`]). The
-/// standard errors treat the taus as independent, which they are not quite
-/// (overlapping clusters share samples), and the Eq. 74 bars are those of
-/// non-overlapping clusters, larger than the overlapping estimator's: the
-/// two roughly offset, and the figures are stated as such.
+/// low (see [`candidate`]).
+///
+/// With `correlated_taus` (the default), a pilot fit with Eq. 74's bars
+/// and every term the data allow gives a noise model. Under it the exact
+/// covariance of the overlapping estimates ([`super::avar_covariance`])
+/// gives each tau its degrees of freedom `ν = 2·AVAR²/Var` (Eq. 74's
+/// `N/m − 1` count non-overlapping clusters: at short taus the overlapping
+/// estimator has up to 1.5× more) and the sandwich that widens every test
+/// and interval by the dependence between taus ([`Dependence`]); the
+/// candidates are refitted with those `ν`, the model selected with the
+/// sandwich's penalty, and each interval profiled over every term (a term
+/// the selection dropped, a random walk for a ramp say, may stand in for
+/// the one tested), its upper end widened again under the model that end
+/// stands for. Without it the taus are independent with Eq. 74's bars, the
+/// earlier fit, whose intervals measured over emulated recordings cover too
+/// seldom (BENCHMARKS.md, "Allan intervals that cover").
 pub fn identify(curve: &AllanCurve, opts: &IdentifyOptions) -> Identified {
     let basis = Basis { rate_hz: curve.rate_hz, bandwidth_hz: opts.bandwidth_hz };
-    let rows: Vec<Row> = (0..curve.m.len())
+    let mut rows: Vec<Row> = (0..curve.m.len())
         .filter(|&j| curve.m[j] >= opts.min_m && curve.adev[j] > 0.0 && curve.adev_err[j].is_finite())
         .map(|j| {
             let avar = curve.adev[j] * curve.adev[j];
@@ -558,22 +899,47 @@ pub fn identify(curve: &AllanCurve, opts: &IdentifyOptions) -> Identified {
     };
     let Some(tau_max_s) = out.fitted_taus_s.last().copied() else { return out };
     let periods = period_grid(curve.rate_hz, tau_max_s);
-    let Some(s) = best(&rows, &basis, opts, &periods) else { return out };
+    let candidates = positive_candidates(&rows, &basis, &periods);
+    let Some(mut s) = select(&rows, &basis, &candidates, opts.significance_sigmas, None) else { return out };
+    let dep = if opts.correlated_taus { dependence(curve, &mut rows, &basis, &periods, &candidates) } else { None };
+    if let Some((d, refit)) = &dep
+        && let Some(chosen) = select(&rows, &basis, refit, opts.significance_sigmas, Some(d))
+    {
+        s = chosen;
+    }
+    let dep = dep.map(|(d, _)| d);
+    let k2 = opts.interval_sigmas * opts.interval_sigmas;
     out.intervals = Term::ALL
         .iter()
-        .filter_map(|&t| interval(&rows, &basis, opts, &periods, &s, t).map(|[lo, hi]| (t, [lo.sqrt(), hi.sqrt()])))
+        .filter_map(|&t| {
+            let [lo, hi] = match &dep {
+                None => interval(&rows, &basis, &periods, &s, &s.terms, t, &|_| k2, None)?,
+                Some(d) => correlated_interval(curve, &rows, &basis, &periods, d, t, k2)?,
+            };
+            // A term the selection leaves out is reported as bounded, not
+            // found: the reference's profile of one parameter may exclude
+            // 0 where the selection, weighing the hold time too, did not.
+            // A kept term's interval holds its estimate.
+            let (lo, hi) = match s.terms.iter().position(|x| *x == t) {
+                Some(k) => (lo.min(s.coef[k]), hi.max(s.coef[k])),
+                None => (0.0, hi),
+            };
+            Some((t, [lo.sqrt(), hi.sqrt()]))
+        })
         .collect();
     out.chi2 = s.chi2;
     out.deviance = s.deviance;
     out.dof = rows.len() - s.terms.len() - usize::from(s.terms.contains(&Term::BiasInstability));
+    let own = dep.as_ref().and_then(|d| d.sandwich(&rows, &basis, &s, None));
     for (k, t) in s.terms.iter().enumerate() {
-        let mut fit = TermFit::new(s.coef[k], s.std_err[k]);
+        // The sandwich's standard error where the dependence is known.
+        let se = own.as_ref().map_or(s.std_err[k], |w| w.v[(k, k)].max(0.0).sqrt());
+        let mut fit = TermFit::new(s.coef[k], se);
         if *t == Term::WhiteNoise {
-            // The fit treats the taus as independent, but the short ones
-            // share their samples, so it can claim more than N samples hold:
-            // no estimate of a white level beats the sample variance's
-            // relative error 1/√(2N) (the Cramér–Rao bound), and neither
-            // error nor interval is let below it.
+            // No estimate of a white level beats the sample variance's
+            // relative error 1/√(2N) (the Cramér–Rao bound): neither error
+            // nor interval is let below it (the independent fit, counting
+            // shared samples twice, would claim more).
             let floor = fit.value / (2.0 * curve.n_samples as f64).sqrt();
             fit.value_std_err = fit.value_std_err.max(floor);
             let w = opts.interval_sigmas * floor;
@@ -605,6 +971,70 @@ pub fn identify(curve: &AllanCurve, opts: &IdentifyOptions) -> Identified {
             Some(bi.value * peak.sqrt() / (2.0 * std::f64::consts::LN_2 / std::f64::consts::PI).sqrt());
     }
     out
+}
+
+/// The dependence between the taus of `curve`, from the closest fit
+/// among `candidates` (every term the data allow, no penalty: the
+/// covariance is the data's, whatever model is selected). Sets each row's
+/// degrees of freedom from it and returns, with the sandwich, the
+/// candidates refitted under those.
+fn dependence(
+    curve: &AllanCurve,
+    rows: &mut [Row],
+    basis: &Basis,
+    periods: &[f64],
+    candidates: &[Solution],
+) -> Option<(Dependence, Vec<Solution>)> {
+    let pilot = select(rows, basis, candidates, 0.0, None)?;
+    let m: Vec<usize> = rows.iter().map(|r| r.m as usize).collect();
+    let cov = avar_covariance(&noise_model(&pilot, basis), curve.n_samples, &m);
+    if !(0..rows.len()).all(|j| cov[(j, j)].is_finite() && cov[(j, j)] > 0.0) {
+        return None;
+    }
+    for (j, r) in rows.iter_mut().enumerate() {
+        let a = pilot.model(basis, r.m);
+        // δ = 1/√(2ν), ν = 2a²/Var.
+        r.rel = (cov[(j, j)] / (4.0 * a * a)).sqrt();
+    }
+    let refit = positive_candidates(rows, basis, periods);
+    let reference = select(rows, basis, &refit, 0.0, None)?;
+    Some((Dependence::new(cov, rows, basis, reference), refit))
+}
+
+/// Term `t`'s interval under the dependence `d`: profiled at the reference
+/// (every term free), within `k²·λ`. Its upper end is where the data say
+/// least (a random walk's long taus carry a few degrees of freedom, and
+/// the more walk, the more they move together), so `λ` is taken again
+/// under the model that end stands for, until it stops growing: the test
+/// inverted is then each value's own.
+fn correlated_interval(
+    curve: &AllanCurve,
+    rows: &[Row],
+    basis: &Basis,
+    periods: &[f64],
+    d: &Dependence,
+    t: Term,
+    k2: f64,
+) -> Option<[f64; 2]> {
+    let at = &d.reference;
+    let all = Term::ALL;
+    let [lo, mut hi] = interval(rows, basis, periods, at, &all, t, &|hold| k2 * d.lambda(rows, basis, t, hold), None)?;
+    let m: Vec<usize> = rows.iter().map(|r| r.m as usize).collect();
+    let mut used = d.lambda(rows, basis, t, at.t_bi_s);
+    for _ in 0..3 {
+        let Some(u) = profile_at(rows, basis, periods, at, &all, t, hi) else { break };
+        let cov = avar_covariance(&noise_model(&u, basis), curve.n_samples, &m);
+        let hold = u.t_bi_s;
+        let l_u = Dependence::new(cov, rows, basis, u).lambda(rows, basis, t, hold);
+        if l_u <= used * 1.05 {
+            break;
+        }
+        used = l_u;
+        let widened = |hold: f64| k2 * l_u.max(d.lambda(rows, basis, t, hold));
+        let Some([_, up]) = interval(rows, basis, periods, at, &all, t, &widened, Some(hi)) else { break };
+        hi = hi.max(up);
+    }
+    Some([lo, hi])
 }
 
 #[cfg(test)]
@@ -642,7 +1072,11 @@ mod tests {
         assert!((filtered_white_avar(4.0, 0.0) - 0.25).abs() < 1e-12);
     }
 
-    /// An exact model curve (no noise) is recovered exactly.
+    /// An exact model curve (no noise) is recovered exactly. With the
+    /// overlapping estimator's statistics the random walk, whose evidence
+    /// in three hours is a few correlated long taus, cannot be told from a
+    /// rate ramp: whichever the selection keeps, both intervals hold the
+    /// truth.
     #[test]
     fn recovers_an_exact_model_curve() {
         let (rate, n) = (100.0, 1_080_000usize);
@@ -668,12 +1102,21 @@ mod tests {
             adev,
             adev_err,
         };
-        let id = identify(&curve, &IdentifyOptions::default());
         let rel = |a: f64, b: f64| (a - b).abs() / b;
-        assert!(rel(id.white_noise.unwrap().value, wn) < 1e-3, "{id:?}");
-        assert!(rel(id.random_walk.unwrap().value, rw) < 1e-2, "{id:?}");
-        assert!(rel(id.bias_instability.unwrap().value, bi) < 0.05, "{id:?}");
-        assert!(rel(id.bias_instability_tau_s.unwrap(), t_bi) < 0.06, "{id:?}");
-        assert!(id.quantization.is_none() && id.rate_ramp.is_none(), "{id:?}");
+        for correlated_taus in [false, true] {
+            let id = identify(&curve, &IdentifyOptions { correlated_taus, ..IdentifyOptions::default() });
+            assert!(rel(id.white_noise.unwrap().value, wn) < 1e-3, "{id:?}");
+            assert!(rel(id.bias_instability.unwrap().value, bi) < 0.05, "{id:?}");
+            assert!(rel(id.bias_instability_tau_s.unwrap(), t_bi) < 0.06, "{id:?}");
+            assert!(id.quantization.is_none(), "{id:?}");
+            if correlated_taus {
+                let [lo, hi] = id.interval(Term::RandomWalk).unwrap();
+                assert!(lo <= rw && rw <= hi, "{id:?}");
+                assert_eq!(id.interval(Term::RateRamp).unwrap()[0], 0.0, "{id:?}");
+            } else {
+                assert!(rel(id.random_walk.unwrap().value, rw) < 1e-2, "{id:?}");
+                assert!(id.rate_ramp.is_none(), "{id:?}");
+            }
+        }
     }
 }

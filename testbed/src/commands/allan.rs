@@ -40,6 +40,10 @@ pub struct AllanArgs {
     /// Width of the reported intervals, sigma: 2 ≈ 95 %, 3 ≈ 99.7 %.
     #[arg(long, default_value_t = IdentifyOptions::default().interval_sigmas)]
     pub interval_sigmas: f64,
+    /// Fit as if the taus were independent, with Eq. 74's bars (the
+    /// earlier fit, for comparison): its intervals are too narrow.
+    #[arg(long)]
+    pub independent_taus: bool,
     #[command(flatten)]
     pub report: ReportArgs,
 }
@@ -56,6 +60,7 @@ impl AllanArgs {
             min_tau_samples: d.min_m,
             significance_sigmas: d.significance_sigmas,
             interval_sigmas: d.interval_sigmas,
+            independent_taus: !d.correlated_taus,
             report: ReportArgs::default(),
         }
     }
@@ -78,6 +83,7 @@ impl AllanArgs {
             bandwidth_hz: self.bandwidth_hz,
             significance_sigmas: self.significance_sigmas,
             interval_sigmas: self.interval_sigmas,
+            correlated_taus: !self.independent_taus,
         })
     }
 }

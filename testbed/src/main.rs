@@ -123,6 +123,27 @@ enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// How often `testbed allan`'s intervals hold the values an emulation
+    /// was given: --runs recordings of an imu_emulation scenario with seeds
+    /// --seed, --seed + 1, …, each through `testbed run` and `testbed
+    /// allan`, the coverage tabulated per axis and term at each width.
+    AllanCoverage {
+        #[arg(long, default_value = "scenarios/allan_static_3h.toml")]
+        scenario: PathBuf,
+        #[arg(long, default_value_t = 100)]
+        runs: usize,
+        /// The first seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Recordings emulated and analysed at once.
+        #[arg(long, default_value_t = 2)]
+        jobs: usize,
+        /// Interval widths, sigma (2 ≈ 95 %, the nominal one; 3 ≈ 99.7 %).
+        #[arg(long = "sigmas", value_delimiter = ',', default_values_t = [2.0, 3.0])]
+        sigmas: Vec<f64>,
+        #[arg(long)]
+        json: bool,
+    },
     /// Emulate a static IMU recording with the xsens-mti error model,
     /// beside the ideal IMU in the same loop.
     Imu {
@@ -202,7 +223,9 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
             let peer = fmu::build(FmuKind::PassThrough, true)?;
             emit(&bench::fmu_step(&controller, &peer, steps.max(1))?, json)
         }
-        Command::Bench(BenchCommand::Rtf { scenarios, rounds, json }) => emit(&bench::rtf(&scenarios, rounds.max(1))?, json),
+        Command::Bench(BenchCommand::Rtf { scenarios, rounds, json }) => {
+            emit(&bench::rtf(&scenarios, rounds.max(1))?, json)
+        }
         Command::Bench(BenchCommand::Allan { samples, rounds, python, json }) => {
             if samples < analysis::allan::MIN_SAMPLES {
                 return Err(CommandError::Usage(format!(
@@ -211,6 +234,14 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
                 )));
             }
             emit(&bench::allan(samples, rounds.max(1), &python)?, json)
+        }
+        Command::Bench(BenchCommand::AllanCoverage { scenario, runs, seed, jobs, sigmas, json }) => {
+            if runs == 0 || sigmas.is_empty() || sigmas.iter().any(|k| !(k.is_finite() && *k > 0.0)) {
+                return Err(CommandError::Usage(format!(
+                    "--runs {runs} and --sigmas {sigmas:?}: at least one run, and widths finite and > 0"
+                )));
+            }
+            emit(&bench::allan_coverage(&scenario, runs, seed, jobs, &sigmas)?, json)
         }
         Command::Bench(BenchCommand::Imu { hours, rate_hz, json }) => {
             if !(hours.is_finite() && hours > 0.0 && rate_hz.is_finite() && rate_hz > 0.0) {

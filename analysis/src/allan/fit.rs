@@ -132,6 +132,11 @@ pub struct Identified {
     pub dof: usize,
     /// The taus the fit used, s.
     pub fitted_taus_s: Vec<f64>,
+    /// The degrees of freedom each of those was weighed with: Eq. 74's
+    /// `N/m − 1`, or with `correlated_taus` the overlapping estimator's.
+    pub edf: Vec<f64>,
+    /// Whether the dependence between taus was weighed (see [`identify`]).
+    pub correlated_taus: bool,
     rate_hz: f64,
     bandwidth_hz: Option<f64>,
 }
@@ -446,11 +451,18 @@ fn candidate(rows: &[Row], basis: &Basis, terms: &[Term], t_bi_s: f64, fixed: Op
     let measured: Vec<f64> = rows.iter().map(|r| 2.0 * r.avar * r.rel).collect();
     let mut s = solve(rows, &measured, &design, terms, t_bi_s, fixed)?;
     let mut own = vec![0.0; rows.len()];
+    // A model that goes negative somewhere has no likelihood, but its
+    // coefficients still say which term to drop (see
+    // [`positive_candidate`]): returned with an infinite deviance.
+    let unusable = |mut s: Solution| {
+        s.deviance = f64::INFINITY;
+        Some(s)
+    };
     for _ in 0..50 {
         for (i, r) in rows.iter().enumerate() {
             let m = design.model(&s.coef, i);
             if m.is_nan() || m <= 0.0 {
-                return None;
+                return unusable(s);
             }
             own[i] = 2.0 * m * r.rel;
         }
@@ -470,13 +482,13 @@ fn candidate(rows: &[Row], basis: &Basis, terms: &[Term], t_bi_s: f64, fixed: Op
     for (i, r) in rows.iter().enumerate() {
         let m = design.model(&s.coef, i);
         if m.is_nan() || m <= 0.0 {
-            return None;
+            return unusable(s);
         }
         let q = r.avar / m;
         deviance += r.nu() * (q - 1.0 - q.ln());
     }
-    s.deviance = deviance;
-    s.deviance.is_finite().then_some(s)
+    s.deviance = if deviance.is_nan() { f64::INFINITY } else { deviance };
+    Some(s)
 }
 
 /// [`candidate`] with every free coefficient positive: a term that comes
@@ -656,7 +668,9 @@ fn positive_candidates(rows: &[Row], basis: &Basis, periods: &[f64]) -> Vec<Solu
         let with_bi = terms.contains(&Term::BiasInstability);
         let holds: &[f64] = if with_bi { periods } else { &[1.0] };
         for &t_bi in holds {
-            if let Some(s) = candidate(rows, basis, &terms, t_bi, None).filter(|s| s.coef.iter().all(|c| *c > 0.0)) {
+            if let Some(s) = candidate(rows, basis, &terms, t_bi, None)
+                .filter(|s| s.deviance.is_finite() && s.coef.iter().all(|c| *c > 0.0))
+            {
                 out.push(s);
             }
         }
@@ -894,6 +908,8 @@ pub fn identify(curve: &AllanCurve, opts: &IdentifyOptions) -> Identified {
         chi2: 0.0,
         dof: 0,
         fitted_taus_s: rows.iter().map(|r| r.m / curve.rate_hz).collect(),
+        edf: Vec::new(),
+        correlated_taus: false,
         rate_hz: curve.rate_hz,
         bandwidth_hz: opts.bandwidth_hz,
     };
@@ -908,6 +924,8 @@ pub fn identify(curve: &AllanCurve, opts: &IdentifyOptions) -> Identified {
         s = chosen;
     }
     let dep = dep.map(|(d, _)| d);
+    out.correlated_taus = dep.is_some();
+    out.edf = rows.iter().map(Row::nu).collect();
     let k2 = opts.interval_sigmas * opts.interval_sigmas;
     out.intervals = Term::ALL
         .iter()

@@ -66,10 +66,10 @@ impl AllanArgs {
     }
 
     fn identify_options(&self) -> Result<IdentifyOptions, CommandError> {
-        if let Some(f) = self.bandwidth_hz {
-            if !(f.is_finite() && f > 0.0) {
-                return Err(CommandError::Usage(format!("--bandwidth-hz {f}: it must be finite and > 0")));
-            }
+        if let Some(f) = self.bandwidth_hz
+            && !(f.is_finite() && f > 0.0)
+        {
+            return Err(CommandError::Usage(format!("--bandwidth-hz {f}: it must be finite and > 0")));
         }
         for (flag, v) in
             [("--significance-sigmas", self.significance_sigmas), ("--interval-sigmas", self.interval_sigmas)]

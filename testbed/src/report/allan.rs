@@ -52,7 +52,7 @@ pub struct PerTerm<T> {
 }
 
 impl<T> PerTerm<T> {
-    fn of(f: impl Fn(Term) -> Option<T>) -> Self {
+    pub fn of(f: impl Fn(Term) -> Option<T>) -> Self {
         Self {
             quantization: f(Term::Quantization),
             white_noise: f(Term::WhiteNoise),
@@ -91,6 +91,13 @@ pub struct AllanReport {
     pub adev: Vec<f64>,
     /// One-sigma bars of `adev`, Eq. 74.
     pub adev_err: Vec<f64>,
+    /// The degrees of freedom the fit weighed each tau with (null where it
+    /// was left out): the overlapping estimator's own, from its exact
+    /// covariance, unless `--independent-taus` (Eq. 74's `N/m − 1`).
+    pub edf: Vec<Option<f64>>,
+    /// Whether the intervals weigh the covariance between taus (the
+    /// default) or take them as independent (`--independent-taus`).
+    pub correlated_taus: bool,
     pub params: Params,
     /// The standard errors of [`Params`] (first order, the taus taken as
     /// independent); T has none (it is scanned on a grid).
@@ -134,6 +141,12 @@ impl AllanReport {
             taus_s: curve.taus_s.clone(),
             adev: curve.adev.clone(),
             adev_err: curve.adev_err.clone(),
+            edf: curve
+                .taus_s
+                .iter()
+                .map(|t| id.fitted_taus_s.iter().position(|f| (f - t).abs() <= 1e-9 * t).map(|k| id.edf[k]))
+                .collect(),
+            correlated_taus: id.correlated_taus,
             params: Params {
                 quantization: v(id.quantization.as_ref()),
                 white_noise: v(id.white_noise.as_ref()),
@@ -174,11 +187,18 @@ impl AllanReport {
                 self.rate_hz
             ));
         }
-        out.push_str(&format!("  {:>12} {:>12} {:>10} {:>12}\n", "tau_s", "adev", "± (Eq.74)", "model"));
+        out.push_str(&format!(
+            "  {:>12} {:>12} {:>10} {:>12} {:>10}\n",
+            "tau_s", "adev", "± (Eq.74)", "model", "fit's edf"
+        ));
         for k in 0..self.taus_s.len() {
             out.push_str(&format!(
-                "  {:>12.4e} {:>12.4e} {:>10.2e} {:>12.4e}\n",
-                self.taus_s[k], self.adev[k], self.adev_err[k], self.model_adev[k]
+                "  {:>12.4e} {:>12.4e} {:>10.2e} {:>12.4e} {:>10}\n",
+                self.taus_s[k],
+                self.adev[k],
+                self.adev_err[k],
+                self.model_adev[k],
+                self.edf.get(k).copied().flatten().map_or("—".to_string(), |v| format!("{v:.1}"))
             ));
         }
         let p = &self.params;
@@ -210,8 +230,19 @@ impl AllanReport {
             ("rate_ramp", "u/s", p.rate_ramp, se.rate_ramp, iv.rate_ramp, None),
         ];
         out.push_str(&format!(
-            "  identified (u = the column's unit; interval at {} sigma):\n  {:<24} {:>6} {:>12} {:>11} {:>25} {:>12}\n",
-            self.params_interval.sigmas, "term", "unit", "value", "± std err", "interval", "given"
+            "  identified (u = the column's unit; interval at {} sigma, {}):\n  {:<24} {:>6} {:>12} {:>11} {:>25} {:>12}\n",
+            self.params_interval.sigmas,
+            if self.correlated_taus {
+                "weighing the covariance between taus"
+            } else {
+                "the taus taken as independent"
+            },
+            "term",
+            "unit",
+            "value",
+            "± std err",
+            "interval",
+            "given"
         ));
         for (name, unit, v, e, i, given) in rows {
             out.push_str(&format!(

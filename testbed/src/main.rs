@@ -141,6 +141,9 @@ enum BenchCommand {
         /// Interval widths, sigma (2 ≈ 95 %, the nominal one; 3 ≈ 99.7 %).
         #[arg(long = "sigmas", value_delimiter = ',', default_values_t = [2.0, 3.0])]
         sigmas: Vec<f64>,
+        /// Fit as `testbed allan --independent-taus` (the earlier fit).
+        #[arg(long)]
+        independent_taus: bool,
         #[arg(long)]
         json: bool,
     },
@@ -235,13 +238,13 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
             }
             emit(&bench::allan(samples, rounds.max(1), &python)?, json)
         }
-        Command::Bench(BenchCommand::AllanCoverage { scenario, runs, seed, jobs, sigmas, json }) => {
+        Command::Bench(BenchCommand::AllanCoverage { scenario, runs, seed, jobs, sigmas, independent_taus, json }) => {
             if runs == 0 || sigmas.is_empty() || sigmas.iter().any(|k| !(k.is_finite() && *k > 0.0)) {
                 return Err(CommandError::Usage(format!(
                     "--runs {runs} and --sigmas {sigmas:?}: at least one run, and widths finite and > 0"
                 )));
             }
-            emit(&bench::allan_coverage(&scenario, runs, seed, jobs, &sigmas)?, json)
+            emit(&bench::allan_coverage(&scenario, runs, seed, jobs, &sigmas, independent_taus)?, json)
         }
         Command::Bench(BenchCommand::Imu { hours, rate_hz, json }) => {
             if !(hours.is_finite() && hours > 0.0 && rate_hz.is_finite() && rate_hz > 0.0) {

@@ -483,6 +483,8 @@ pub struct AllanCoverage {
     pub first_seed: u64,
     pub jobs: usize,
     pub sigmas: Vec<f64>,
+    /// The earlier fit, the taus taken as independent (for comparison).
+    pub independent_taus: bool,
     pub wall_s: f64,
     /// `analysis::allan::identify` alone, mean per column (the wider
     /// widths' fits, which read no file).
@@ -508,8 +510,9 @@ impl Report for AllanCoverage {
             if b == 0 { "—".to_string() } else { format!("{:.0} % ({a}/{b})", 100.0 * a as f64 / b as f64) }
         };
         let mut out = format!(
-            "{}: {} runs, seeds {}–{}, {} jobs, {:.0} s ({:.2} s per column for identify)\n\n",
+            "{}{}: {} runs, seeds {}–{}, {} jobs, {:.0} s ({:.2} s per column for identify)\n\n",
             self.scenario,
+            if self.independent_taus { " (--independent-taus)" } else { "" },
             self.runs,
             self.first_seed,
             self.first_seed + self.runs as u64 - 1,
@@ -596,6 +599,7 @@ pub fn allan_coverage(
     first_seed: u64,
     jobs: usize,
     sigmas: &[f64],
+    independent_taus: bool,
 ) -> Result<AllanCoverage, CommandError> {
     use super::allan::{AllanArgs, analyse};
     use super::run::{RunOptions, run_emulation_scenario};
@@ -634,6 +638,7 @@ pub fn allan_coverage(
                         run_emulation_scenario(&scenario, &opts)?;
                         let mut args = AllanArgs::new(out.join(&scenario.name), columns.clone());
                         args.interval_sigmas = sigmas[0];
+                        args.independent_taus = independent_taus;
                         let analysed = analyse(&args);
                         let _ = std::fs::remove_dir_all(&out);
                         let mut column_results = Vec::new();
@@ -651,7 +656,11 @@ pub fn allan_coverage(
                                 let t0 = Instant::now();
                                 let id = identify(
                                     &curve,
-                                    &IdentifyOptions { interval_sigmas: k, ..IdentifyOptions::default() },
+                                    &IdentifyOptions {
+                                        interval_sigmas: k,
+                                        correlated_taus: !independent_taus,
+                                        ..IdentifyOptions::default()
+                                    },
                                 );
                                 let mut time = identify_time.lock().expect("no panics");
                                 time.0 += t0.elapsed().as_secs_f64();
@@ -789,6 +798,7 @@ pub fn allan_coverage(
         first_seed,
         jobs: jobs.max(1),
         sigmas: sigmas.to_vec(),
+        independent_taus,
         wall_s: start.elapsed().as_secs_f64(),
         identify_s_per_column: if identify_count > 0 { identify_total / identify_count as f64 } else { f64::NAN },
         terms,

@@ -5,7 +5,8 @@
 //! octave cluster sizes `m = 1, 2, 4, …`, the same taus and values as
 //! `allantools.oadev(y, rate, data_type="freq", taus="octave")`.
 //! Identification fits the whole Allan-variance model at once, see
-//! [`identify`].
+//! [`identify`]; its intervals weigh the covariance of the estimates
+//! between taus, see [`avar_covariance`].
 
 mod covariance;
 mod fit;

@@ -1,5 +1,7 @@
-//! Noise identification: a weighted least-squares fit of the whole Allan
-//! variance model to the measured curve (redundant-IMU seed §5.5.1–5.5.6).
+//! Noise identification: a maximum-likelihood fit of the whole Allan
+//! variance model to the measured curve (redundant-IMU seed §5.5.1–5.5.6),
+//! its tests and intervals weighed by the overlapping estimator's own
+//! statistics (see [`identify`] and [`Dependence`]).
 //!
 //! Why a fit rather than reading slopes: with the Xsens MT-i's Table 3
 //! values the bias-instability bump of the Eq. 54 process (a new `N(0, σ²)`
@@ -15,7 +17,9 @@
 //!
 //! with `w(τ) = 1/τ` (or the exact value for white noise through a
 //! first-order filter, when the bandwidth is given), all coefficients ≥ 0,
-//! weighted by the Eq. 74 error bars, `T` scanned on a log grid.
+//! each tau weighted by its degrees of freedom (Eq. 74's, or the
+//! overlapping estimator's from [`super::avar_covariance`]), `T` scanned
+//! on a log grid.
 
 use nalgebra::DMatrix;
 

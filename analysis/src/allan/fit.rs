@@ -1,7 +1,7 @@
 //! Noise identification: a maximum-likelihood fit of the whole Allan
 //! variance model to the measured curve (redundant-IMU seed §5.5.1–5.5.6),
 //! its tests and intervals weighed by the overlapping estimator's own
-//! statistics (see [`identify`] and [`Dependence`]).
+//! statistics (see [`identify`]).
 //!
 //! Why a fit rather than reading slopes: with the Xsens MT-i's Table 3
 //! values the bias-instability bump of the Eq. 54 process (a new `N(0, σ²)`
@@ -874,7 +874,7 @@ fn noise_model(s: &Solution, basis: &Basis) -> NoiseModel {
 /// The weights are the bars in variance, `2·AVAR·δ`: first from the
 /// measured curve, then from each candidate's own first fit, because
 /// weighting by the measured value favours the points that happen to fall
-/// low (see [`candidate`]).
+/// low (see `candidate`).
 ///
 /// With `correlated_taus` (the default), a pilot fit with Eq. 74's bars
 /// and every term the data allow gives a noise model. Under it the exact
@@ -882,7 +882,7 @@ fn noise_model(s: &Solution, basis: &Basis) -> NoiseModel {
 /// gives each tau its degrees of freedom `ν = 2·AVAR²/Var` (Eq. 74's
 /// `N/m − 1` count non-overlapping clusters: at short taus the overlapping
 /// estimator has up to 1.5× more) and the sandwich that widens every test
-/// and interval by the dependence between taus ([`Dependence`]); the
+/// and interval by the dependence between taus (`Dependence` in the source); the
 /// candidates are refitted with those `ν`, the model selected with the
 /// sandwich's penalty, and each interval profiled over every term (a term
 /// the selection dropped, a random walk for a ramp say, may stand in for

@@ -123,6 +123,30 @@ enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// How often `testbed allan`'s intervals hold the values an emulation
+    /// was given: --runs recordings of an imu_emulation scenario with seeds
+    /// --seed, --seed + 1, …, each through `testbed run` and `testbed
+    /// allan`, the coverage tabulated per axis and term at each width.
+    AllanCoverage {
+        #[arg(long, default_value = "scenarios/allan_static_3h.toml")]
+        scenario: PathBuf,
+        #[arg(long, default_value_t = 100)]
+        runs: usize,
+        /// The first seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Recordings emulated and analysed at once.
+        #[arg(long, default_value_t = 2)]
+        jobs: usize,
+        /// Interval widths, sigma (2 ≈ 95 %, the nominal one; 3 ≈ 99.7 %).
+        #[arg(long = "sigmas", value_delimiter = ',', default_values_t = [2.0, 3.0])]
+        sigmas: Vec<f64>,
+        /// Fit as `testbed allan --independent-taus` (the earlier fit).
+        #[arg(long)]
+        independent_taus: bool,
+        #[arg(long)]
+        json: bool,
+    },
     /// Emulate a static IMU recording with the xsens-mti error model,
     /// beside the ideal IMU in the same loop.
     Imu {
@@ -213,6 +237,14 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
                 )));
             }
             emit(&bench::allan(samples, rounds.max(1), &python)?, json)
+        }
+        Command::Bench(BenchCommand::AllanCoverage { scenario, runs, seed, jobs, sigmas, independent_taus, json }) => {
+            if runs == 0 || sigmas.is_empty() || sigmas.iter().any(|k| !(k.is_finite() && *k > 0.0)) {
+                return Err(CommandError::Usage(format!(
+                    "--runs {runs} and --sigmas {sigmas:?}: at least one run, and widths finite and > 0"
+                )));
+            }
+            emit(&bench::allan_coverage(&scenario, runs, seed, jobs, &sigmas, independent_taus)?, json)
         }
         Command::Bench(BenchCommand::Imu { hours, rate_hz, json }) => {
             if !(hours.is_finite() && hours > 0.0 && rate_hz.is_finite() && rate_hz > 0.0) {

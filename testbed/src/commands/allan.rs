@@ -40,6 +40,10 @@ pub struct AllanArgs {
     /// Width of the reported intervals, sigma: 2 ≈ 95 %, 3 ≈ 99.7 %.
     #[arg(long, default_value_t = IdentifyOptions::default().interval_sigmas)]
     pub interval_sigmas: f64,
+    /// Fit as if the taus were independent, with Eq. 74's bars (the
+    /// earlier fit, for comparison): its intervals are too narrow.
+    #[arg(long)]
+    pub independent_taus: bool,
     #[command(flatten)]
     pub report: ReportArgs,
 }
@@ -56,15 +60,16 @@ impl AllanArgs {
             min_tau_samples: d.min_m,
             significance_sigmas: d.significance_sigmas,
             interval_sigmas: d.interval_sigmas,
+            independent_taus: !d.correlated_taus,
             report: ReportArgs::default(),
         }
     }
 
     fn identify_options(&self) -> Result<IdentifyOptions, CommandError> {
-        if let Some(f) = self.bandwidth_hz {
-            if !(f.is_finite() && f > 0.0) {
-                return Err(CommandError::Usage(format!("--bandwidth-hz {f}: it must be finite and > 0")));
-            }
+        if let Some(f) = self.bandwidth_hz
+            && !(f.is_finite() && f > 0.0)
+        {
+            return Err(CommandError::Usage(format!("--bandwidth-hz {f}: it must be finite and > 0")));
         }
         for (flag, v) in
             [("--significance-sigmas", self.significance_sigmas), ("--interval-sigmas", self.interval_sigmas)]
@@ -78,6 +83,7 @@ impl AllanArgs {
             bandwidth_hz: self.bandwidth_hz,
             significance_sigmas: self.significance_sigmas,
             interval_sigmas: self.interval_sigmas,
+            correlated_taus: !self.independent_taus,
         })
     }
 }

@@ -1,4 +1,4 @@
-//! The Allan-variance round trip (issues #6 and #14, redundant-IMU seed
+//! The Allan-variance round trip (issues #6 and #14, redundant-IMU paper
 //! §5.5–5.6, Table 3): `scenarios/allan_static_3h.toml` records three
 //! hours static at 100 Hz through the `xsens-mti` IMU model; `testbed
 //! allan` then identifies, from the CSV alone, the terms that model was

@@ -1,5 +1,5 @@
 //! Overlapping Allan deviation of a rate series and the noise terms it
-//! identifies (redundant-IMU seed §5.5–5.6, Eq. 58–74).
+//! identifies (redundant-IMU paper §5.5–5.6, Eq. 58–74).
 //!
 //! The deviation is the overlapping estimator (NIST SP 1065 Eq. 11) on the
 //! octave cluster sizes `m = 1, 2, 4, …`, the same taus and values as

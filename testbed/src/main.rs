@@ -70,11 +70,11 @@ enum Command {
     },
     /// Validate a scenario without running it.
     Check { scenario: PathBuf },
-    /// The robot-balance seed's static-step and impact analysis (§4.1) of a
+    /// The robot-balance paper's static-step and impact analysis (§4.1) of a
     /// run folder or a CSV with a time column.
     Characterize(characterize::CharacterizeArgs),
     /// Overlapping Allan deviation of one CSV column, and the noise terms it
-    /// identifies (redundant-IMU seed §5.5).
+    /// identifies (redundant-IMU paper §5.5).
     Allan(allan::AllanArgs),
     /// Build or check the BalanceController FMU.
     #[command(subcommand)]

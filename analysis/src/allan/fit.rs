@@ -1,5 +1,5 @@
 //! Noise identification: a maximum-likelihood fit of the whole Allan
-//! variance model to the measured curve (redundant-IMU seed §5.5.1–5.5.6),
+//! variance model to the measured curve (redundant-IMU paper §5.5.1–5.5.6),
 //! its tests and intervals weighed by the overlapping estimator's own
 //! statistics (see [`identify`]).
 //!

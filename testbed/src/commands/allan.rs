@@ -1,5 +1,5 @@
 //! `testbed allan`: the overlapping Allan deviation of recorded rate columns
-//! and the noise terms it identifies (redundant-IMU seed §5.5–5.6). The
+//! and the noise terms it identifies (redundant-IMU paper §5.5–5.6). The
 //! algorithms live in `analysis::allan`; this reads, checks, wires and
 //! reports.
 

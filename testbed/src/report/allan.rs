@@ -272,7 +272,7 @@ impl AllanReport {
 }
 
 /// The Allan deviation with its Eq. 74 bars on log-log axes, the fitted
-/// model (black) and each identified term (dashed), as the seed's
+/// model (black) and each identified term (dashed), as the paper's
 /// Figs. 5.13–5.16 read the slopes.
 pub fn adev_plot(path: &Path, r: &AllanReport, id: &Identified) -> Result<(), String> {
     let root = SVGBackend::new(path, (900, 640)).into_drawing_area();

@@ -87,7 +87,7 @@ fn xsens_mti() -> ImuErrors {
     }
 }
 
-/// The MicroStrain 3DM-GX1 of the robot-balance seed: ±5 g accelerometers,
+/// The MicroStrain 3DM-GX1 of the robot-balance paper: ±5 g accelerometers,
 /// 100 Hz bandwidth, 16-bit converter, ≈0.7 °/s and ≈4 mg of noise at full
 /// bandwidth, from its datasheet. The gyro range is calibrated, not the
 /// datasheet's ±300 °/s: the falling link passes 680 °/s, and clipping at

@@ -23,6 +23,7 @@ use crate::model::{LipModel, MeasuredChannels, MeasurementMode};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Value {
     Real(f64),
+    Integer(i32),
     Boolean(bool),
     /// An enumeration's item, by its code (see [`EnumDef`]).
     Enum(i32),
@@ -32,6 +33,7 @@ impl fmt::Display for Value {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Value::Real(x) => write!(f, "{x}"),
+            Value::Integer(i) => write!(f, "{i}"),
             Value::Boolean(b) => write!(f, "{b}"),
             Value::Enum(c) => write!(f, "{c}"),
         }
@@ -66,6 +68,7 @@ impl EnumDef {
 #[derive(Debug, Clone, Copy)]
 pub enum ParamType {
     Real,
+    Integer,
     Boolean,
     Enum(&'static EnumDef),
 }
@@ -74,6 +77,7 @@ impl ParamType {
     pub fn name(self) -> &'static str {
         match self {
             ParamType::Real => "a number",
+            ParamType::Integer => "an integer",
             ParamType::Boolean => "a boolean",
             ParamType::Enum(_) => "a name",
         }
@@ -94,6 +98,17 @@ impl ParamKind for f64 {
     }
     fn from_value(v: Value) -> Option<Self> {
         if let Value::Real(x) = v { Some(x) } else { None }
+    }
+}
+
+impl ParamKind for u32 {
+    const TYPE: ParamType = ParamType::Integer;
+    fn to_value(self) -> Value {
+        // The ranges of integer parameters stay far below i32::MAX.
+        Value::Integer(i32::try_from(self).unwrap_or(i32::MAX))
+    }
+    fn from_value(v: Value) -> Option<Self> {
+        if let Value::Integer(i) = v { u32::try_from(i).ok() } else { None }
     }
 }
 
@@ -139,13 +154,16 @@ impl<E: ParamEnum> ParamKind for E {
     }
 }
 
-/// The values a real parameter may take (it must also be finite).
+/// The values a real or integer parameter may take (a real must also be
+/// finite).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Range {
     Any,
     Positive,
     NonNegative,
     AtLeast(f64),
+    /// Inclusive.
+    Between(f64, f64),
 }
 
 impl Range {
@@ -156,6 +174,7 @@ impl Range {
                 Range::Positive => v > 0.0,
                 Range::NonNegative => v >= 0.0,
                 Range::AtLeast(m) => v >= m,
+                Range::Between(lo, hi) => (lo..=hi).contains(&v),
             }
     }
 
@@ -166,6 +185,7 @@ impl Range {
             Range::Positive => "a finite number > 0".into(),
             Range::NonNegative => "a finite number >= 0".into(),
             Range::AtLeast(m) => format!("a finite number >= {m:e}"),
+            Range::Between(lo, hi) => format!("{lo} ..= {hi}"),
         }
     }
 
@@ -175,7 +195,16 @@ impl Range {
             Range::Any => None,
             Range::Positive => Some(f64::MIN_POSITIVE),
             Range::NonNegative => Some(0.0),
-            Range::AtLeast(m) => Some(m),
+            Range::AtLeast(m) | Range::Between(m, _) => Some(m),
+        }
+    }
+
+    /// The inclusive maximum an FMI `<Real max=…>` or `<Integer max=…>` can
+    /// state.
+    pub const fn fmi_max(self) -> Option<f64> {
+        match self {
+            Range::Between(_, hi) => Some(hi),
+            _ => None,
         }
     }
 }
@@ -187,6 +216,8 @@ pub enum Section {
     Controller,
     /// `[estimator]`: the estimator and the noise it is told about.
     Estimator,
+    /// `[controller.mpc]`: the MPC-ZMP law's horizon, weights and limits.
+    ControllerMpc,
     /// Not a scenario key: the testbed sets it from the plant or the sensor
     /// (a master of the FMU sets it like any other).
     Derived,
@@ -198,6 +229,7 @@ impl Section {
         match self {
             Section::Controller => Some("controller"),
             Section::Estimator => Some("estimator"),
+            Section::ControllerMpc => Some("controller.mpc"),
             Section::Derived => None,
         }
     }
@@ -251,6 +283,8 @@ impl ParamSpec {
         match (self.ty, v) {
             (ParamType::Real, Value::Real(x)) if self.range.admits(x) => Ok(()),
             (ParamType::Real, Value::Real(_)) => bad(self.range.describe()),
+            (ParamType::Integer, Value::Integer(i)) if self.range.admits(f64::from(i)) => Ok(()),
+            (ParamType::Integer, Value::Integer(_)) => bad(format!("an integer, {}", self.range.describe())),
             (ParamType::Boolean, Value::Boolean(_)) => Ok(()),
             (ParamType::Enum(def), Value::Enum(c)) if def.name_of(c).is_some() => Ok(()),
             (ParamType::Enum(def), Value::Enum(_)) => bad(format!("one of {}", def.item_names())),

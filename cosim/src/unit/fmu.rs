@@ -96,7 +96,7 @@ impl ControllerFmu {
             let value = spec.get(params);
             let set = match (value, &v.elem) {
                 (Value::Real(x), ScalarVariableElement::Real(_)) => inst.set_real(&vr, &[x]),
-                (Value::Enum(x), ScalarVariableElement::Enumeration | ScalarVariableElement::Integer(_)) => {
+                (Value::Enum(x) | Value::Integer(x), ScalarVariableElement::Enumeration | ScalarVariableElement::Integer(_)) => {
                     inst.set_integer(&vr, &[x])
                 }
                 (Value::Boolean(x), ScalarVariableElement::Boolean(_)) => inst.set_boolean(&vr, &[x as i32]),

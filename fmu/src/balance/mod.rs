@@ -140,12 +140,17 @@ mod tests {
                 (Kind::Enumeration { declared_type, .. }, ParamType::Enum(def)) => {
                     assert_eq!(declared_type.name, def.name)
                 }
+                (Kind::Integer { min, max, .. }, ParamType::Integer) => {
+                    assert_eq!(min.map(f64::from), spec.range.fmi_min());
+                    assert_eq!(max.map(f64::from), spec.range.fmi_max());
+                }
                 (Kind::Boolean { .. }, ParamType::Boolean) => {}
                 _ => panic!("{}: the FMU's type differs from the table's", spec.name),
             }
             let start = v.start(&fresh).unwrap();
             let expect = match spec.default_value() {
                 controllers::Value::Real(x) => crate::fmi2::Start::Real(x),
+                controllers::Value::Integer(i) => crate::fmi2::Start::Integer(i),
                 controllers::Value::Enum(c) => crate::fmi2::Start::Integer(c),
                 controllers::Value::Boolean(b) => crate::fmi2::Start::Boolean(b),
             };
@@ -169,6 +174,7 @@ mod tests {
             let v = vars.iter().find(|v| v.name == spec.name).unwrap();
             match (&v.kind, spec.get(&cfg)) {
                 (Kind::Real { set: Some(set), .. }, controllers::Value::Real(x)) => set(&mut model, v.index, x),
+                (Kind::Integer { set: Some(set), .. }, controllers::Value::Integer(x)) => set(&mut model, v.index, x),
                 (Kind::Enumeration { set: Some(set), .. }, controllers::Value::Enum(x)) => set(&mut model, v.index, x),
                 (Kind::Boolean { set: Some(set), .. }, controllers::Value::Boolean(x)) => set(&mut model, v.index, x),
                 _ => panic!("{}: no setter", spec.name),

@@ -93,6 +93,13 @@ fn real(m: &M, i: usize) -> f64 {
     }
 }
 
+fn integer(m: &M, i: usize) -> i32 {
+    match m.params.get(PARAMS[i].key) {
+        Value::Integer(x) => x,
+        other => unreachable!("{} is an integer, not {other:?}", PARAMS[i].name),
+    }
+}
+
 fn code(m: &M, i: usize) -> i32 {
     match m.params.get(PARAMS[i].key) {
         Value::Enum(c) => c,
@@ -122,9 +129,21 @@ const fn parameter(i: usize) -> Variable<M> {
         ParamType::Real => Kind::Real {
             unit: Some(spec.unit),
             min: spec.range.fmi_min(),
-            max: None,
+            max: spec.range.fmi_max(),
             get: real,
             set: Some(|m, i, v| set(m, i, Value::Real(v))),
+        },
+        ParamType::Integer => Kind::Integer {
+            min: match spec.range.fmi_min() {
+                Some(m) => Some(m as i32),
+                None => None,
+            },
+            max: match spec.range.fmi_max() {
+                Some(m) => Some(m as i32),
+                None => None,
+            },
+            get: integer,
+            set: Some(|m, i, v| set(m, i, Value::Integer(v))),
         },
         ParamType::Boolean => Kind::Boolean { get: boolean, set: Some(|m, i, v| set(m, i, Value::Boolean(v))) },
         ParamType::Enum(def) => Kind::Enumeration {

@@ -66,7 +66,22 @@ pub fn resolve(
     };
     let mut written: Vec<Written> = Vec::new();
     let mut fmu = None;
-    for (section, table) in [(Section::Controller, t.controller), (Section::Estimator, t.estimator)] {
+    let mpc = t.controller.table("mpc").cloned().unwrap_or_default();
+    for (name, _) in &t.controller.tables {
+        if name.get_ref() != "mpc" {
+            return Err(src.field_error(
+                Some(name.span()),
+                name.get_ref(),
+                format!("no table `controller.{}`; allowed: `controller.mpc`", name.get_ref()),
+            ));
+        }
+    }
+    for (name, _) in t.estimator.tables.iter().chain(&mpc.tables) {
+        return Err(src.field_error(Some(name.span()), name.get_ref(), format!("no table `{}` here", name.get_ref())));
+    }
+    for (section, table) in
+        [(Section::Controller, t.controller), (Section::ControllerMpc, &mpc), (Section::Estimator, t.estimator)]
+    {
         for (key, value) in &table.entries {
             if section == Section::Controller && key.get_ref() == "fmu" {
                 fmu = Some(fmu_path(src, value)?);
@@ -199,6 +214,9 @@ fn convert(src: &Source, spec: &ParamSpec, v: &Spanned<toml::Value>) -> Result<V
     match (spec.ty, v.get_ref()) {
         (ParamType::Real, toml::Value::Float(x)) => Ok(Value::Real(*x)),
         (ParamType::Real, toml::Value::Integer(i)) => Ok(Value::Real(*i as f64)),
+        (ParamType::Integer, toml::Value::Integer(i)) => {
+            i32::try_from(*i).map(Value::Integer).map_err(|_| wrong(format!("an integer, {}", spec.range.describe())))
+        }
         (ParamType::Boolean, toml::Value::Boolean(b)) => Ok(Value::Boolean(*b)),
         (ParamType::Enum(def), toml::Value::String(s)) => def.code_of(s).map(Value::Enum).ok_or_else(|| {
             let names: Vec<String> = def.items.iter().map(|(n, _, _)| format!("`{n}`")).collect();

@@ -2,7 +2,6 @@
 //! it was set, so a variant can override any field of the base and every
 //! error can point at its line.
 
-use std::collections::BTreeMap;
 use std::ops::Range;
 
 use serde::Deserialize;
@@ -167,26 +166,96 @@ layer! {
 }
 
 /// `[controller]` or `[estimator]` as written: every key with where it
-/// was set. Their keys are the controller's parameter table's
-/// (`controllers::PARAMS`), so they are checked against it, not declared
-/// here.
+/// was set, and the tables nested in it (`[controller.mpc]`). Their keys are
+/// the controller's parameter table's (`controllers::PARAMS`), so they are
+/// checked against it, not declared here.
 #[derive(Debug, Clone, Default)]
 pub struct ParamTable {
     /// In the order written.
     pub entries: Vec<(Spanned<String>, Spanned<toml::Value>)>,
+    /// Nested tables, by name, each with its own keys' spans.
+    pub tables: Vec<(Spanned<String>, ParamTable)>,
 }
 
-impl<'de> Deserialize<'de> for ParamTable {
+/// One value of a [`ParamTable`]: a plain value, or a nested table whose
+/// keys keep their spans (a `toml::Value` table would lose them).
+enum Entry {
+    Value(toml::Value),
+    Table(ParamTable),
+}
+
+impl<'de> Deserialize<'de> for Entry {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let map = BTreeMap::<Spanned<String>, Spanned<toml::Value>>::deserialize(d)?;
-        let mut entries: Vec<_> = map.into_iter().collect();
-        entries.sort_by_key(|(k, _)| k.span().start);
-        Ok(Self { entries })
+        struct EntryVisitor;
+        impl<'de> serde::de::Visitor<'de> for EntryVisitor {
+            type Value = Entry;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a value or a table")
+            }
+            fn visit_bool<E: serde::de::Error>(self, v: bool) -> Result<Entry, E> {
+                Ok(Entry::Value(toml::Value::Boolean(v)))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Entry, E> {
+                Ok(Entry::Value(toml::Value::Integer(v)))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Entry, E> {
+                i64::try_from(v).map(|v| Entry::Value(toml::Value::Integer(v))).map_err(E::custom)
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Entry, E> {
+                Ok(Entry::Value(toml::Value::Float(v)))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Entry, E> {
+                Ok(Entry::Value(toml::Value::String(v.to_string())))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Entry, A::Error> {
+                let mut items = Vec::new();
+                while let Some(v) = seq.next_element::<toml::Value>()? {
+                    items.push(v);
+                }
+                Ok(Entry::Value(toml::Value::Array(items)))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<Entry, A::Error> {
+                ParamTable::from_map(map).map(Entry::Table)
+            }
+        }
+        d.deserialize_any(EntryVisitor)
     }
 }
 
 impl ParamTable {
-    /// This table with every key `over` sets replaced by `over`'s.
+    fn from_map<'de, A: serde::de::MapAccess<'de>>(mut map: A) -> Result<Self, A::Error> {
+        let mut t = ParamTable::default();
+        while let Some(key) = map.next_key::<Spanned<String>>()? {
+            let value = map.next_value::<Spanned<Entry>>()?;
+            let span = value.span();
+            match value.into_inner() {
+                Entry::Value(v) => t.entries.push((key, Spanned::new(span, v))),
+                Entry::Table(table) => t.tables.push((key, table)),
+            }
+        }
+        Ok(t)
+    }
+}
+
+impl<'de> Deserialize<'de> for ParamTable {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct TableVisitor;
+        impl<'de> serde::de::Visitor<'de> for TableVisitor {
+            type Value = ParamTable;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a table")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<ParamTable, A::Error> {
+                ParamTable::from_map(map)
+            }
+        }
+        d.deserialize_map(TableVisitor)
+    }
+}
+
+impl ParamTable {
+    /// This table with every key `over` sets replaced by `over`'s, nested
+    /// tables merged the same way.
     pub fn overlaid(&self, over: Option<&Self>) -> Self {
         let Some(o) = over else { return self.clone() };
         let mut entries: Vec<_> = self
@@ -196,11 +265,21 @@ impl ParamTable {
             .cloned()
             .collect();
         entries.extend(o.entries.iter().cloned());
-        Self { entries }
+        let mut tables: Vec<_> = self
+            .tables
+            .iter()
+            .map(|(k, t)| (k.clone(), t.overlaid(o.table(k.get_ref()))))
+            .collect();
+        tables.extend(o.tables.iter().filter(|(k, _)| self.table(k.get_ref()).is_none()).cloned());
+        Self { entries, tables }
+    }
+
+    pub fn table(&self, name: &str) -> Option<&ParamTable> {
+        self.tables.iter().find(|(k, _)| k.get_ref() == name).map(|(_, t)| t)
     }
 
     pub fn is_set(&self) -> bool {
-        !self.entries.is_empty()
+        !self.entries.is_empty() || !self.tables.is_empty()
     }
 }
 

@@ -9,6 +9,8 @@
 //! - [`estimators`]: raw pass-through, steady-state Kalman filter (the gain
 //!   MATLAB's `kalman` computes), time-varying Kalman filter.
 //! - [`balance_law`]: PD → ZMP → P (Eq. 13–15).
+//! - [`mpc`]: the MPC-ZMP law's core, a QP per control tick on the same
+//!   model (clarabel), with the limits of the treads.
 //! - [`params`]: every parameter declared once ([`PARAMS`]); a
 //!   [`ControllerParams`] is what a controller is built from.
 //! - [`interface`]: the inputs and outputs a master sees.
@@ -20,6 +22,7 @@ pub mod config;
 pub mod estimators;
 pub mod interface;
 pub mod model;
+pub mod mpc;
 pub mod params;
 pub mod unit;
 
@@ -27,5 +30,6 @@ pub use balance_law::{PdZmpGains, PdZmpLaw, ZmpCommand};
 pub use config::{BalanceControllerConfig, EstimatorConfig, EstimatorKind, NisTrigger, RaisedR, RaisedWindow};
 pub use estimators::{Estimator, Innovation, StateEstimator};
 pub use model::{ImuOdometryMeasurement, LipModel, MeasuredChannels, MeasurementMode, StateMeasurement};
+pub use mpc::{MpcConfig, MpcError, MpcPrediction, MpcStatus, MpcTick, MpcZmpLaw, QpSize};
 pub use params::{ConfigError, ControllerParams, PARAMS, ParamEnum, ParamKey, ParamSpec, Value};
 pub use unit::{BalanceController, ControllerOutputs, StepError};

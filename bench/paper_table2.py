@@ -1,6 +1,8 @@
-"""Benchmark: the full paper_table2 grid (11 variants × 10 trials of 100 s),
-ours (`testbed compare`, release) against a NumPy port of the paper's appendix
-(bench/peers/seed_table2_numpy.py), run side by side on this machine.
+"""Benchmark: the paper_table2 grid of the paper's law (its 11 PD variants ×
+10 trials of 100 s), ours (`testbed compare`, release) against a NumPy port
+of the paper's appendix (bench/peers/paper_table2_numpy.py), run side by side
+on this machine. The scenario's MPC variants are left out: the peer has no
+MPC.
 
     cargo build --release -p testbed
     .venv/bin/python bench/paper_table2.py [--runs 20] [--peer-runs 1]
@@ -27,12 +29,17 @@ def main():
     ap.add_argument("--runs", type=int, default=20, help="runs of ours")
     ap.add_argument("--peer-runs", type=int, default=1, help="runs of the NumPy peer (≈1 min each)")
     args = ap.parse_args()
-    ours_cmd = [str(ROOT / "target/release/testbed"), "compare", "scenarios/paper_table2.toml", "--json"]
-    peer_cmd = [sys.executable, "bench/peers/seed_table2_numpy.py", "--json"]
+    peer_cmd = [sys.executable, "bench/peers/paper_table2_numpy.py", "--json"]
     ours, peer = [], []
+    # The peer's variants name ours: the grid both run.
+    w, peer_json = timed(peer_cmd)
+    peer.append(w)
+    ours_cmd = [str(ROOT / "target/release/testbed"), "compare", "scenarios/paper_table2.toml", "--json"]
+    for r in peer_json["rows"]:
+        ours_cmd += ["--variant", r["variant"]]
     # Interleave so that load on this shared machine hits both alike.
     for i in range(max(args.runs, args.peer_runs)):
-        if i < args.peer_runs:
+        if 0 < i < args.peer_runs:
             w, peer_json = timed(peer_cmd)
             peer.append(w)
         if i < args.runs:

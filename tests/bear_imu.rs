@@ -9,7 +9,7 @@ use testbed::commands::run::{RunOptions, run};
 fn pitch_trace(variant: &str) -> Vec<(f64, f64, f64)> {
     let s = load("bear_impact.toml");
     let out = scratch_dir(&format!("bear-imu-{variant}"));
-    run(&s, &RunOptions { out: out.clone(), variant: Some(variant.into()), ..RunOptions::default() }).unwrap();
+    run(&s, &RunOptions { out: out.clone(), variants: vec![variant.into()], ..RunOptions::default() }).unwrap();
     let mut reader = csv::Reader::from_path(out.join("bear_impact").join(variant).join("timeseries.csv")).unwrap();
     let h = reader.headers().unwrap().clone();
     let col = |name: &str| h.iter().position(|c| c == name).unwrap();

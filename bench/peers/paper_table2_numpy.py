@@ -5,7 +5,7 @@ and the `kalman`/`lsim` loop), run over the same grid of variants × trials.
 It is a benchmark peer and a cross-check, not part of the product: its RMS
 figures should agree with ours to within trial noise (different RNGs).
 
-    .venv/bin/python bench/peers/seed_table2_numpy.py [--trials N] [--json]
+    .venv/bin/python bench/peers/paper_table2_numpy.py [--trials N] [--json]
 """
 import argparse
 import json

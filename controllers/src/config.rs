@@ -7,6 +7,7 @@ use nalgebra::Vector3;
 use crate::balance_law::PdZmpLaw;
 use crate::estimators::KalmanNoise;
 use crate::model::{LipModel, MeasurementMode};
+use crate::mpc::MpcConfig;
 use crate::params::{EnumDef, ParamEnum};
 
 /// Which estimator feeds the balance law.
@@ -34,6 +35,34 @@ impl ParamEnum for EstimatorKind {
         ],
     };
     const ALL: &'static [Self] = &[EstimatorKind::Raw, EstimatorKind::SteadyStateKf, EstimatorKind::TimeVaryingKf];
+}
+
+/// Which balance law turns the estimate into the tread-speed command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum BalanceLaw {
+    /// The paper's PD → ZMP → P (Eq. 13–15).
+    #[default]
+    PdZmp,
+    /// A QP over a horizon that knows the treads' limits
+    /// ([`crate::MpcZmpLaw`]); a tick it cannot solve falls back to PD.
+    MpcZmp,
+}
+
+impl ParamEnum for BalanceLaw {
+    const DEF: &'static EnumDef = &EnumDef {
+        name: "BalanceLaw",
+        doc: "Which balance law turns the estimate into the tread-speed command",
+        items: &[
+            ("pd_zmp", 1, "PD -> ZMP -> P, the paper's law (Eq. 13-15)"),
+            (
+                "mpc_zmp",
+                2,
+                "A QP over mpc_horizon control periods with the treads' limits; PD when a tick is not solved",
+            ),
+        ],
+    };
+    const ALL: &'static [Self] = &[BalanceLaw::PdZmp, BalanceLaw::MpcZmp];
 }
 
 /// Whether, and how, the Kalman filters are told a raised noise for a while
@@ -134,8 +163,11 @@ pub struct BalanceControllerConfig {
     /// The model the estimator and the law assume; its `dt_s` is the sample
     /// period at which measurements are taken.
     pub model: LipModel,
-    /// The balance law with its gains and the model it assumes.
+    /// The PD law with its gains and the model it assumes: the law itself,
+    /// or the MPC's fallback.
     pub law: PdZmpLaw,
+    /// With `law = "mpc_zmp"`, the MPC that commands while it solves.
+    pub mpc: Option<MpcConfig>,
     pub estimator: EstimatorConfig,
     /// How long each tread-speed command is held, s: the paper's Δt = 0.1 s.
     /// A whole multiple of the sample period.

@@ -43,7 +43,7 @@ pub const IMU_ODOMETRY_INPUTS: [Signal; 4] = [
 
 /// The outputs, in [`ControllerOutputs::to_array`]'s order. The first, the
 /// tread-speed command, is the one a plant needs.
-pub const OUTPUTS: [Signal; 10] = [
+pub const OUTPUTS: [Signal; 13] = [
     signal("u_m_per_s", "m/s", "Tread speed command u = dx_zmp/dt, held until the next control tick (Eq. 15)"),
     signal("x_cm_est_m", "m", "Estimated CM position x_hat[k|k-1]"),
     signal("x_cm_dot_est_m_per_s", "m/s", "Estimated CM velocity x_hat[k|k-1]"),
@@ -54,6 +54,13 @@ pub const OUTPUTS: [Signal; 10] = [
     signal("innovation_x_cm_dot_m_per_s", "m/s", "Innovation of the last sample, CM velocity"),
     signal("innovation_x_zmp_m", "m", "Innovation of the last sample, ZMP position"),
     signal("nis", "1", "Normalised innovation squared of the last sample (0 for raw)"),
+    signal(
+        "mpc_status",
+        "1",
+        "MPC status at the last control tick: 0 solved, 1 reduced accuracy, 2-6 not solved (PD commanded), -1 the law is PD",
+    ),
+    signal("mpc_iterations", "1", "QP solver iterations at the last control tick (0 for PD)"),
+    signal("mpc_fallbacks", "1", "Control ticks so far at which the MPC did not solve and PD commanded"),
 ];
 
 impl MeasurementMode {
@@ -79,12 +86,26 @@ impl ImuOdometryMeasurement {
 }
 
 impl ControllerOutputs {
-    pub fn to_array(&self) -> [f64; 10] {
+    pub fn to_array(&self) -> [f64; OUTPUTS.len()] {
         let (x, nu) = (self.x_hat, self.innovation);
-        [self.u_m_per_s, x[0], x[1], x[2], self.x_zmp_des_m, self.x_cm_dd_des_m_per_s2, nu[0], nu[1], nu[2], self.nis]
+        [
+            self.u_m_per_s,
+            x[0],
+            x[1],
+            x[2],
+            self.x_zmp_des_m,
+            self.x_cm_dd_des_m_per_s2,
+            nu[0],
+            nu[1],
+            nu[2],
+            self.nis,
+            self.mpc_status,
+            self.mpc_iterations,
+            self.mpc_fallbacks,
+        ]
     }
 
-    pub fn from_array(v: [f64; 10]) -> Self {
+    pub fn from_array(v: [f64; OUTPUTS.len()]) -> Self {
         Self {
             u_m_per_s: v[0],
             x_hat: Vector3::new(v[1], v[2], v[3]),
@@ -92,6 +113,9 @@ impl ControllerOutputs {
             x_cm_dd_des_m_per_s2: v[5],
             innovation: Vector3::new(v[6], v[7], v[8]),
             nis: v[9],
+            mpc_status: v[10],
+            mpc_iterations: v[11],
+            mpc_fallbacks: v[12],
         }
     }
 }
@@ -109,6 +133,9 @@ mod tests {
             x_cm_dd_des_m_per_s2: 6.0,
             innovation: Vector3::new(7.0, 8.0, 9.0),
             nis: 10.0,
+            mpc_status: 11.0,
+            mpc_iterations: 12.0,
+            mpc_fallbacks: 13.0,
         };
         assert_eq!(ControllerOutputs::from_array(o.to_array()), o);
         assert_eq!(OUTPUTS[0].name, "u_m_per_s");

@@ -27,9 +27,11 @@ pub mod params;
 pub mod unit;
 
 pub use balance_law::{PdZmpGains, PdZmpLaw, ZmpCommand};
-pub use config::{BalanceControllerConfig, EstimatorConfig, EstimatorKind, NisTrigger, RaisedR, RaisedWindow};
+pub use config::{
+    BalanceControllerConfig, BalanceLaw, EstimatorConfig, EstimatorKind, NisTrigger, RaisedR, RaisedWindow,
+};
 pub use estimators::{Estimator, Innovation, StateEstimator};
 pub use model::{ImuOdometryMeasurement, LipModel, MeasuredChannels, MeasurementMode, StateMeasurement};
-pub use mpc::{MpcConfig, MpcError, MpcPrediction, MpcStatus, MpcTick, MpcZmpLaw, QpSize};
+pub use mpc::{MpcConfig, MpcError, MpcPrediction, MpcStatus, MpcTick, MpcZmpLaw, QpData, QpSize};
 pub use params::{ConfigError, ControllerParams, PARAMS, ParamEnum, ParamKey, ParamSpec, Value};
 pub use unit::{BalanceController, ControllerOutputs, StepError};

@@ -149,9 +149,12 @@ impl Default for MpcConfig {
             a_max_m_per_s2: 200.0,
             support_m: None,
             // Over 20 000 random states within the model's range (N = 20) a
-            // solve took 7 iterations (median), 10 (p99), 13 at most; 25 is
-            // twice that, ~1 ms at ~40 µs per iteration on this machine.
-            max_iterations: 25,
+            // solve took 7 iterations (median), 10 (p99), 13 at most. After
+            // a 180 N·s push on the BEAR the ticks take up to 20 at N = 20
+            // and 28 at N = 50 (`testbed bench mpc`): a cap of 25 made the
+            // N = 50 law fall back to PD at the push and fall. 50 leaves
+            // room at both; ~2 ms at ~40 µs per iteration (N = 20) here.
+            max_iterations: 50,
             // The median solve takes 0.27 ms and p99 0.45 ms at N = 20. The
             // cap is checked between iterations, so a solve ends by ~1.05 ms
             // at worst. It guards real time against a stalled machine and
@@ -375,6 +378,28 @@ pub struct QpSize {
     /// Non-zeros in the upper triangle of P.
     pub p_nonzeros: usize,
     pub a_nonzeros: usize,
+}
+
+/// The QP exactly as the law hands it to clarabel, before a tick writes
+/// its entries of `b` ([`MpcZmpLaw::tick_entries`]): for a peer solver fed
+/// the identical problem (`testbed bench mpc`).
+#[derive(Debug, Clone)]
+pub struct QpData {
+    /// Upper triangle of P, CSC.
+    pub p: CscMatrix<f64>,
+    pub q: Vec<f64>,
+    /// Equality rows first, then the inequality rows, CSC.
+    pub a: CscMatrix<f64>,
+    pub b: Vec<f64>,
+    /// Rows of the zero cone (equalities), then of the non-negative cone.
+    pub zero_rows: usize,
+    pub nonnegative_rows: usize,
+    /// Index of the first input `u_0` in the solution vector.
+    pub u0_index: usize,
+    /// The settings that differ from clarabel's defaults.
+    pub max_iterations: u32,
+    pub time_limit_s: f64,
+    pub presolve: bool,
 }
 
 /// Where each variable and row lives.
@@ -684,16 +709,16 @@ impl MpcZmpLaw {
         if self.prepare().is_err() {
             return not_solved(MpcStatus::NumericalError);
         }
+        let entries = self.tick_entries(x_hat, u_held);
         let c = &self.config;
         let p = self.prepared.as_mut().expect("prepared above");
         p.has_solution = false;
         let u_max = c.u_max_m_per_s;
-        let u_held = u_held.clamp(-u_max, u_max);
-        let x_des = c.x_cm_des_m;
-        let values = [x_hat[0] - x_des, x_hat[1], x_hat[2] - x_des, u_held];
+        let u_held = entries[3].1;
 
         let start = Instant::now();
-        if p.solver.update_b(&zip(TICK_ROWS.iter(), values.iter())).is_err() {
+        let (rows, values): (Vec<usize>, Vec<f64>) = entries.into_iter().unzip();
+        if p.solver.update_b(&zip(rows.iter(), values.iter())).is_err() {
             return not_solved(MpcStatus::NumericalError);
         }
         // clarabel 0.11.1 checks `time_limit` against the sum of all its
@@ -724,6 +749,35 @@ impl MpcZmpLaw {
             }
         }
         MpcTick { u_m_per_s: u, status, iterations: sol.iterations, solve_time_s }
+    }
+
+    /// The entries of `b` a tick from `x_hat` and `u_held` writes, as
+    /// `(row, value)`: the estimate relative to the target and the held
+    /// command, clamped into `±u_max` (see [`MpcZmpLaw::command`]).
+    pub fn tick_entries(&self, x_hat: &Vector3<f64>, u_held: f64) -> [(usize, f64); 4] {
+        let c = &self.config;
+        let u_max = c.u_max_m_per_s;
+        let x_des = c.x_cm_des_m;
+        let values = [x_hat[0] - x_des, x_hat[1], x_hat[2] - x_des, u_held.clamp(-u_max, u_max)];
+        [0, 1, 2, 3].map(|i| (TICK_ROWS[i], values[i]))
+    }
+
+    /// The QP and the settings this law solves it with, for a peer solver.
+    pub fn qp_data(&self) -> QpData {
+        let qp = build_qp(&self.config, &self.ad, &self.bd);
+        let s = settings(&self.config);
+        QpData {
+            q: vec![0.0; qp.layout.variables()],
+            zero_rows: qp.layout.equality_rows(),
+            nonnegative_rows: qp.layout.inequality_rows(),
+            u0_index: qp.layout.u(1),
+            p: qp.p,
+            a: qp.a,
+            b: qp.b,
+            max_iterations: s.max_iter,
+            time_limit_s: s.time_limit,
+            presolve: s.presolve_enable,
+        }
     }
 
     /// The plan of the last tick, if it was solved (allocates; not for the

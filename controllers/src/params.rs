@@ -14,10 +14,12 @@ use thiserror::Error;
 
 use crate::balance_law::{PdZmpGains, PdZmpLaw};
 use crate::config::{
-    BalanceControllerConfig, EstimatorConfig, EstimatorKind, NisTrigger, RaisedR, RaisedWindow, samples_per_control,
+    BalanceControllerConfig, BalanceLaw, EstimatorConfig, EstimatorKind, NisTrigger, RaisedR, RaisedWindow,
+    samples_per_control,
 };
 use crate::estimators::{DareError, KalmanNoise};
 use crate::model::{LipModel, MeasuredChannels, MeasurementMode};
+use crate::mpc::{MpcConfig, MpcError};
 
 /// The value of one parameter.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -307,6 +309,8 @@ pub enum ConfigError {
     Invalid { key: ParamKey, value: Value, allowed: String },
     #[error("the Kalman filter has no steady state: {0}")]
     Dare(#[from] DareError),
+    #[error("{0}")]
+    Mpc(MpcError),
 }
 
 impl ConfigError {
@@ -314,7 +318,7 @@ impl ConfigError {
     pub fn key(&self) -> Option<ParamKey> {
         match self {
             ConfigError::Invalid { key, .. } => Some(*key),
-            ConfigError::Dare(_) => None,
+            ConfigError::Dare(_) | ConfigError::Mpc(_) => None,
         }
     }
 }
@@ -411,6 +415,9 @@ declare_params! {
     K1PerS k1_per_s: f64 = 10.0, Controller, "1/s", Range::Any;
     /// Desired CM position.
     XCmDesM x_cm_des_m: f64 = 0.0, Controller, "m", Range::Any;
+    /// The balance law: the paper's PD → ZMP → P, or the MPC of
+    /// [controller.mpc] with PD as its fallback.
+    Law law: BalanceLaw = BalanceLaw::PdZmp, Controller, "1", Range::Any;
     /// Desired CM velocity of the PD stage (Eq. 13; the paper's 0): the
     /// feed-forward of a moving target; against a fixed x_cm_des_m it holds
     /// the CM kv·v/kp off it.
@@ -470,6 +477,45 @@ declare_params! {
     RaisedRDelayS raised_r_delay_s: f64 = 0.0, Estimator, "s", Range::NonNegative;
     /// nis_triggered: and stays open this long.
     RaisedRHoldS raised_r_hold_s: f64 = 0.0, Estimator, "s", Range::NonNegative;
+    /// MPC horizon N in control periods (2 s at the paper's 0.1 s).
+    MpcHorizon mpc_horizon: u32 = 20, ControllerMpc, "1", Range::Between(2.0, 500.0), toml "horizon";
+    /// MPC weight on (x_cm − x_cm_des)² at every step of the horizon.
+    MpcTrackingWeightPerM2 mpc_tracking_weight_per_m2: f64 = 100.0, ControllerMpc, "1/m2", Range::NonNegative,
+        toml "tracking_weight_per_m2";
+    /// MPC weight on the tread speed u² (effort).
+    MpcEffortWeightS2PerM2 mpc_effort_weight_s2_per_m2: f64 = 0.1, ControllerMpc, "s2/m2", Range::NonNegative,
+        toml "effort_weight_s2_per_m2";
+    /// MPC weight on the change of u from one period to the next.
+    MpcRateWeightS2PerM2 mpc_rate_weight_s2_per_m2: f64 = 0.01, ControllerMpc, "s2/m2", Range::NonNegative,
+        toml "rate_weight_s2_per_m2";
+    /// MPC weight on the capture point's distance from the ZMP at the
+    /// horizon's end (x_cm + ẋ_cm/ω − x_zmp)²: ends the plan recoverable.
+    MpcTerminalDcmWeightPerM2 mpc_terminal_dcm_weight_per_m2: f64 = 1e4, ControllerMpc, "1/m2", Range::NonNegative,
+        toml "terminal_dcm_weight_per_m2";
+    /// MPC bound on |u|, the tread speed limit (the plant's, on Rapier).
+    MpcUMaxMPerS mpc_u_max_m_per_s: f64 = 3.0, ControllerMpc, "m/s", Range::Positive, toml "u_max_m_per_s";
+    /// MPC bound on |Δu|/Δt, the tread acceleration limit (the plant's, on
+    /// Rapier).
+    MpcAMaxMPerS2 mpc_a_max_m_per_s2: f64 = 200.0, ControllerMpc, "m/s2", Range::Positive, toml "a_max_m_per_s2";
+    /// Whether the MPC bounds the lean |x_zmp − x_cm| by mpc_support_m over
+    /// the horizon. On by default: the linear model (Eq. 12) does not know
+    /// the robot can fall, and unbounded, the plan after a push runs the
+    /// base past the CM to lean it back beyond 30° (measured on the BEAR).
+    /// A push too hard for the bound leaves ticks unsolved (PD commands).
+    MpcLimitSupport mpc_limit_support: bool = true, ControllerMpc, "1", Range::Any, toml "limit_support";
+    /// The bound on the lean |x_zmp − x_cm|, m: 0.3 m is 17° on the
+    /// paper's 1 m link, inside the 30° (0.5 m) that counts as a fall.
+    MpcSupportM mpc_support_m: f64 = 0.3, ControllerMpc, "m", Range::Positive, toml "support_m";
+    /// The QP solver's iteration cap; a tick that reaches it falls back to
+    /// PD. A 180 N·s push takes up to 20 iterations at N = 20, 28 at N = 50.
+    MpcMaxIterations mpc_max_iterations: u32 = 50, ControllerMpc, "1", Range::Between(1.0, 10000.0),
+        toml "max_iterations";
+    /// Whether a solve is also capped in wall-clock time (real time; the
+    /// outcome then depends on the machine, so runs that must repeat bit
+    /// for bit leave it false).
+    MpcTimeLimited mpc_time_limited: bool = false, ControllerMpc, "1", Range::Any, toml "time_limited";
+    /// The wall-clock cap of one solve when mpc_time_limited is true.
+    MpcTimeLimitS mpc_time_limit_s: f64 = 1e-3, ControllerMpc, "s", Range::Positive, toml "time_limit_s";
     /// Base-to-CM link length, for the imu_odometry measurement model.
     LinkLengthM link_length_m: f64 = 1.0, Derived, "m", Range::Positive;
     /// Which inputs carry the measurement.
@@ -534,6 +580,15 @@ impl ControllerParams {
             {
                 Some(window("\"nis_triggered\""))
             }
+            _ if key.spec().section == Section::ControllerMpc && self.law != BalanceLaw::MpcZmp => {
+                Some(format!("has no effect while law = \"{}\"; set [controller] law = \"mpc_zmp\"", self.law.name()))
+            }
+            K::MpcSupportM if !self.mpc_limit_support => {
+                Some("has no effect while limit_support = false; set limit_support = true".into())
+            }
+            K::MpcTimeLimitS if !self.mpc_time_limited => {
+                Some("has no effect while time_limited = false; set time_limited = true".into())
+            }
             _ => None,
         }
     }
@@ -585,6 +640,41 @@ impl ControllerParams {
             q: self.raised_q,
             trigger,
         };
+        let mpc = match self.law {
+            BalanceLaw::PdZmp => None,
+            BalanceLaw::MpcZmp => {
+                let cfg = MpcConfig {
+                    horizon: self.mpc_horizon as usize,
+                    control_period_s: self.control_period_s,
+                    mass_kg: self.mass_kg,
+                    vertical_force_n: self.vertical_force_n,
+                    z_cm_m: self.z_cm_m,
+                    x_cm_des_m: self.x_cm_des_m,
+                    tracking_weight_per_m2: self.mpc_tracking_weight_per_m2,
+                    effort_weight_s2_per_m2: self.mpc_effort_weight_s2_per_m2,
+                    rate_weight_s2_per_m2: self.mpc_rate_weight_s2_per_m2,
+                    terminal_dcm_weight_per_m2: self.mpc_terminal_dcm_weight_per_m2,
+                    u_max_m_per_s: self.mpc_u_max_m_per_s,
+                    a_max_m_per_s2: self.mpc_a_max_m_per_s2,
+                    support_m: self.mpc_limit_support.then_some(self.mpc_support_m),
+                    max_iterations: self.mpc_max_iterations,
+                    time_limit_s: if self.mpc_time_limited { self.mpc_time_limit_s } else { f64::INFINITY },
+                };
+                cfg.validate().map_err(|e| match e {
+                    // Every MPC field is a parameter of its own, under its
+                    // own name or with the `mpc_` prefix.
+                    MpcError::OutOfRange { field, value, allowed } => ConfigError::Invalid {
+                        key: ParamKey::from_name(&format!("mpc_{field}"))
+                            .or_else(|| ParamKey::from_name(field))
+                            .unwrap_or(ParamKey::Law),
+                        value: Value::Real(value),
+                        allowed: allowed.into(),
+                    },
+                    other => ConfigError::Mpc(other),
+                })?;
+                Some(cfg)
+            }
+        };
         Ok(BalanceControllerConfig {
             model: LipModel {
                 mass_kg: self.mass_kg,
@@ -614,6 +704,7 @@ impl ControllerParams {
                     }))),
                 },
             },
+            mpc,
             control_period_s: self.control_period_s,
             x0_estimate: Vector3::new(self.x_cm_0_est_m, self.x_cm_dot_0_est_m_per_s, self.x_zmp_0_est_m),
             measurement_mode: self.measurement_mode,

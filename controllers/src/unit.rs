@@ -9,6 +9,7 @@ use crate::balance_law::{PdZmpLaw, ZmpCommand};
 use crate::config::{BalanceControllerConfig, EstimatorKind, RaisedR, samples_per_control};
 use crate::estimators::{Estimator, Innovation, RawEstimator, StateEstimator, SteadyStateKf, TimeVaryingKf};
 use crate::model::{ImuOdometryMeasurement, MeasurementMode, StateMeasurement};
+use crate::mpc::{MpcTick, MpcZmpLaw};
 use crate::params::{ConfigError, ControllerParams};
 
 /// What the controller publishes at the current communication point.
@@ -29,6 +30,14 @@ pub struct ControllerOutputs {
     pub innovation: Vector3<f64>,
     /// Normalised innovation squared of the last sample taken.
     pub nis: f64,
+    /// The MPC's status at the last control tick ([`crate::MpcStatus::code`]: 0
+    /// solved, 1 solved to reduced accuracy, 2..6 not solved, so the PD law
+    /// commanded); −1 when the law is PD.
+    pub mpc_status: f64,
+    /// The QP solver's iterations at the last control tick (0 for PD).
+    pub mpc_iterations: f64,
+    /// Control ticks so far at which the MPC did not solve and PD commanded.
+    pub mpc_fallbacks: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -72,6 +81,15 @@ pub struct BalanceController {
     time_s: f64,
     measurement: StateMeasurement,
     command: ZmpCommand,
+    /// With `law = "mpc_zmp"`: the MPC, its last tick, and how often PD
+    /// stood in for it.
+    mpc: Option<MpcZmpLaw>,
+    mpc_tick: MpcTick,
+    mpc_fallbacks: u32,
+    /// What the last MPC tick solved from: `[x̂_cm, x̂̇_cm, x̂_zmp, u_held]`,
+    /// and how many ticks the MPC has run since the reset.
+    mpc_input: [f64; 4],
+    mpc_ticks: u64,
     innovation: Innovation,
     /// `[from, until)` of a raised window an NIS trigger opened.
     triggered: Option<[f64; 2]>,
@@ -114,6 +132,11 @@ impl BalanceController {
             time_s: 0.0,
             measurement: StateMeasurement::new(x0[0], x0[1], x0[2]),
             command: ZmpCommand::default(),
+            mpc: config.mpc.map(MpcZmpLaw::new).transpose().map_err(ConfigError::Mpc)?,
+            mpc_tick: MpcTick::default(),
+            mpc_fallbacks: 0,
+            mpc_input: [0.0; 4],
+            mpc_ticks: 0,
             innovation: Innovation::default(),
             triggered: None,
         };
@@ -131,7 +154,49 @@ impl BalanceController {
         self.measurement = StateMeasurement::new(x0[0], x0[1], x0[2]);
         self.innovation = Innovation::default();
         self.triggered = None;
-        self.command = self.law.command(&self.estimator.estimate());
+        self.command = ZmpCommand::default();
+        self.mpc_fallbacks = 0;
+        self.mpc_tick = MpcTick::default();
+        self.mpc_ticks = 0;
+        self.command = self.command_now();
+    }
+
+    /// The law's command on the current estimate `x̂[k|k−1]`: PD, or the MPC
+    /// from the command now held, PD standing in for a tick it does not
+    /// solve.
+    fn command_now(&mut self) -> ZmpCommand {
+        let x = self.estimator.estimate();
+        let Some(mpc) = self.mpc.as_mut() else { return self.law.command(&x) };
+        let tick = mpc.command(&x, self.command.u_m_per_s);
+        self.mpc_tick = tick;
+        self.mpc_input = [x[0], x[1], x[2], self.command.u_m_per_s];
+        self.mpc_ticks += 1;
+        match tick.u_m_per_s {
+            Some(u) => {
+                let c = mpc.config();
+                ZmpCommand {
+                    // The model's own acceleration now (Eq. 8), and where the
+                    // ZMP will be when the command has been held a period.
+                    x_cm_dd_des_m_per_s2: c.omega_squared() * (x[0] - x[2]),
+                    x_zmp_des_m: x[2] + u * c.control_period_s,
+                    u_m_per_s: u,
+                }
+            }
+            None => {
+                self.mpc_fallbacks += 1;
+                self.law.command(&x)
+            }
+        }
+    }
+
+    /// With the MPC law: how many ticks it has run since the reset, what
+    /// the last one solved from (`x̂[k|k−1]` and the held command, as
+    /// [`MpcZmpLaw::command`] takes them) and its result. For benchmarks
+    /// that replay a closed loop's ticks (`testbed bench mpc`).
+    pub fn mpc_last_tick(&self) -> Option<(u64, Vector3<f64>, f64, MpcTick)> {
+        self.mpc.as_ref()?;
+        let [x0, x1, x2, u] = self.mpc_input;
+        Some((self.mpc_ticks, Vector3::new(x0, x1, x2), u, self.mpc_tick))
     }
 
     pub fn config(&self) -> &BalanceControllerConfig {
@@ -240,7 +305,7 @@ impl BalanceController {
     /// estimate is `x̂[k|k−1]`.
     fn tick_if_due(&mut self, k: u64) {
         if k.is_multiple_of(self.samples_per_control) && k > self.last_tick {
-            self.command = self.law.command(&self.estimator.estimate());
+            self.command = self.command_now();
             self.last_tick = k;
         }
     }
@@ -253,6 +318,12 @@ impl BalanceController {
             x_cm_dd_des_m_per_s2: self.command.x_cm_dd_des_m_per_s2,
             innovation: self.innovation.nu,
             nis: self.innovation.nis,
+            mpc_status: match self.mpc {
+                Some(_) => f64::from(self.mpc_tick.status.code()),
+                None => -1.0,
+            },
+            mpc_iterations: f64::from(self.mpc_tick.iterations),
+            mpc_fallbacks: f64::from(self.mpc_fallbacks),
         }
     }
 }

@@ -10,6 +10,8 @@
 //! - [`parts`]: parts several experiments share (a virtual IMU).
 //! - [`experiments`]: the kinds of experiment ([`Experiment`]) and how each
 //!   is wired and run; its metrics come from `analysis`.
+//! - [`studies`]: many trials toward a question (the push a variant
+//!   survives).
 //!
 //! Nothing here parses a scenario file: a front end (the `testbed` CLI, or
 //! a future binding) resolves one into an [`Experiment`].
@@ -18,6 +20,7 @@ pub mod engine;
 pub mod experiments;
 pub mod parts;
 pub mod record;
+pub mod studies;
 pub mod trial;
 pub mod unit;
 

@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use std::io::Write;
 
 use clap::{Parser, Subcommand};
-use testbed::commands::{CommandError, allan, bench, characterize, check, compare, fmu, run};
+use testbed::commands::{CommandError, allan, bench, characterize, check, compare, fmu, push_limit, run};
 use testbed::output::{emit, print_text};
 use testbed::packaging::FmuKind;
 use testbed::scenario;
@@ -38,9 +38,9 @@ enum Command {
         /// Seed of the random streams, replacing the scenario's.
         #[arg(long)]
         seed: Option<u64>,
-        /// Run only this variant.
-        #[arg(long)]
-        variant: Option<String>,
+        /// Run only this variant (repeat for several).
+        #[arg(long = "variant", value_name = "NAME")]
+        variants: Vec<String>,
         /// Replace an existing run folder instead of refusing.
         #[arg(long)]
         overwrite: bool,
@@ -58,6 +58,9 @@ enum Command {
         /// Trials per variant, replacing the scenario's.
         #[arg(long)]
         trials: Option<u32>,
+        /// Compare only this variant (repeat for several; rows in this order).
+        #[arg(long = "variant", value_name = "NAME")]
+        variants: Vec<String>,
         /// Seed of the random streams, replacing the scenario's.
         #[arg(long)]
         seed: Option<u64>,
@@ -70,6 +73,24 @@ enum Command {
     },
     /// Validate a scenario without running it.
     Check { scenario: PathBuf },
+    /// The largest impulse each variant survives (bisection on the
+    /// scenario's one [[disturbances]] impulse, to 1 N·s, every trial of a
+    /// probe standing), beside the bound a limited base can reach.
+    PushLimit {
+        scenario: PathBuf,
+        /// Bisect only this variant (repeat for several).
+        #[arg(long = "variant", value_name = "NAME")]
+        variants: Vec<String>,
+        /// Trials per probe, replacing the scenario's.
+        #[arg(long)]
+        trials: Option<u32>,
+        #[arg(long)]
+        seed: Option<u64>,
+        #[arg(long, value_name = "FILE")]
+        controller_fmu: Option<PathBuf>,
+        #[arg(long)]
+        json: bool,
+    },
     /// The robot-balance seed's static-step and impact analysis (§4.1) of a
     /// run folder or a CSV with a time column.
     Characterize(characterize::CharacterizeArgs),
@@ -123,6 +144,32 @@ enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Per-tick solve time of the MPC-ZMP law at each horizon, on the ticks
+    /// of a pushed BEAR's closed loop, replayed by ours, by the same QP
+    /// rebuilt every tick, and by Python's clarabel (the peer, run with
+    /// --python) fed the identical matrices; beside the PD law's tick.
+    Mpc {
+        #[arg(long, default_value = "scenarios/push_recovery.toml")]
+        scenario: PathBuf,
+        /// The scenario's MPC variant.
+        #[arg(long, default_value = "mpc_kf")]
+        variant: String,
+        /// The push, N·s, replacing the scenario's (the PD law falls at
+        /// 149, the MPC at 197).
+        #[arg(long, default_value_t = 180.0)]
+        impulse_n_s: f64,
+        /// Horizons N to measure (repeat).
+        #[arg(long = "horizon", default_values_t = [20, 50])]
+        horizons: Vec<u32>,
+        /// Replays of the ticks by each solver.
+        #[arg(long, default_value_t = 5)]
+        rounds: usize,
+        /// The Python with clarabel (bin/setup makes .venv).
+        #[arg(long, default_value = ".venv/bin/python")]
+        python: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
     /// Emulate a static IMU recording with the xsens-mti error model,
     /// beside the ideal IMU in the same loop.
     Imu {
@@ -164,16 +211,24 @@ enum Model {
 
 fn execute(cli: Cli) -> Result<(), CommandError> {
     match cli.command {
-        Command::Run { scenario: path, out, seed, variant, overwrite, controller_fmu, json } => {
+        Command::Run { scenario: path, out, seed, variants, overwrite, controller_fmu, json } => {
             let s = scenario::load(&path)?;
-            let opts = run::RunOptions { out, seed, variant, overwrite, json, controller_fmu };
+            let opts = run::RunOptions { out, seed, variants, overwrite, json, controller_fmu };
             emit(&run::execute(&s, &opts)?, json)
         }
-        Command::Compare { scenario: path, trials, seed, controller_fmu, json } => {
+        Command::Compare { scenario: path, trials, variants, seed, controller_fmu, json } => {
             let s = scenario::load(&path)?;
-            emit(&compare::compare(&s, &compare::CompareOptions { trials, seed, json, controller_fmu })?, json)
+            emit(
+                &compare::compare(&s, &compare::CompareOptions { trials, variants, seed, json, controller_fmu })?,
+                json,
+            )
         }
         Command::Check { scenario: path } => print_text(&check::describe(&check::check(&path)?)),
+        Command::PushLimit { scenario: path, variants, trials, seed, controller_fmu, json } => {
+            let s = scenario::load(&path)?;
+            let args = push_limit::PushLimitArgs { variants, trials, seed, json, controller_fmu };
+            emit(&push_limit::execute(&s, &args)?, json)
+        }
         Command::Characterize(args) => characterize::execute(&args),
         Command::Allan(args) => allan::execute(&args),
         Command::Fmu(FmuCommand::Build { release, model }) => {
@@ -213,6 +268,10 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
                 )));
             }
             emit(&bench::allan(samples, rounds.max(1), &python)?, json)
+        }
+        Command::Bench(BenchCommand::Mpc { scenario, variant, impulse_n_s, horizons, rounds, python, json }) => {
+            let args = bench::MpcBenchArgs { scenario, variant, impulse_n_s, horizons, rounds, python };
+            emit(&bench::mpc(&args)?, json)
         }
         Command::Bench(BenchCommand::Imu { hours, rate_hz, json }) => {
             if !(hours.is_finite() && hours > 0.0 && rate_hz.is_finite() && rate_hz > 0.0) {

@@ -211,6 +211,53 @@ fn compare_json_has_the_documented_shape_and_no_nan() {
 }
 
 #[test]
+fn compare_runs_the_named_variants_in_the_order_given() {
+    let dir = scratch("compare-variants");
+    let path = write(
+        &dir,
+        "name = \"x\"\nduration_s = 2.0\ntrials = 1\n[[variants]]\nname = \"a\"\n[[variants]]\nname = \"b\"\n[[variants]]\nname = \"c\"\n",
+    );
+    let p = path.to_str().unwrap();
+    let out = testbed(&["compare", p, "--variant", "c", "--variant", "a", "--json"]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let names: Vec<&str> = json["rows"].as_array().unwrap().iter().map(|r| r["variant"].as_str().unwrap()).collect();
+    assert_eq!(names, ["c", "a"]);
+    for (args, expected) in [
+        (vec!["--variant", "d"], "no variant named `d`; allowed: a, b, c"),
+        (vec!["--variant", "a", "--variant", "a"], "--variant a is given twice"),
+    ] {
+        let out = testbed(&[&["compare", p][..], &args[..]].concat());
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains(expected), "{stderr}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bench_mpc_refuses_what_it_cannot_time() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let push = root.join("scenarios/push_recovery.toml");
+    let rig = root.join("scenarios/impact_at_0deg.toml");
+    for (args, expected) in [
+        (vec!["--scenario", push.to_str().unwrap(), "--variant", "pd_kf"], "variant `pd_kf` runs the PD law"),
+        (
+            vec!["--scenario", push.to_str().unwrap(), "--variant", "nope"],
+            "no variant named `nope`; allowed: pd_kf, mpc_kf",
+        ),
+        (vec!["--scenario", rig.to_str().unwrap()], "bench mpc needs a balance scenario"),
+        (vec!["--scenario", push.to_str().unwrap(), "--horizon", "1"], "--horizon 1"),
+        (vec!["--scenario", push.to_str().unwrap(), "--impulse-n-s=-5"], "--impulse-n-s -5"),
+    ] {
+        let out = testbed(&[&["bench", "mpc"][..], &args[..]].concat());
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(expected), "{args:?}: {stderr}");
+    }
+}
+
+#[test]
 fn a_scenario_naming_a_missing_fmu_is_refused() {
     refused(
         "missing-fmu",
@@ -907,4 +954,49 @@ fn the_readme_documents_every_controller_key() {
     for spec in controllers::PARAMS.iter().filter(|s| s.section.table().is_some()) {
         assert!(tables.contains(&format!("`{}`", spec.toml_key)), "README does not document `{}`", spec.toml_key);
     }
+}
+
+/// `[controller] law` and `[controller.mpc]`: the parameter table's keys,
+/// types and ranges, refused with the line and what is allowed.
+#[test]
+fn mpc_keys_are_checked() {
+    refused(
+        "law-name",
+        "name = \"x\"\n[controller]\nlaw = \"lqr\"\n",
+        &["scenario.toml:3:7", "controller.law", "unknown variant `lqr`", "`mpc_zmp`"],
+    );
+    let mpc = "name = \"x\"\n[controller]\nlaw = \"mpc_zmp\"\n[controller.mpc]\n";
+    refused(
+        "mpc-horizon",
+        &format!("{mpc}horizon = 1\n"),
+        &["scenario.toml:5:11", "controller.mpc.horizon", "2 ..= 500"],
+    );
+    refused("mpc-horizon-huge", &format!("{mpc}horizon = 100000\n"), &["controller.mpc.horizon", "2 ..= 500"]);
+    refused("mpc-horizon-real", &format!("{mpc}horizon = 20.5\n"), &["controller.mpc.horizon", "expected an integer"]);
+    refused(
+        "mpc-weight",
+        &format!("{mpc}rate_weight_s2_per_m2 = -1.0\n"),
+        &["scenario.toml:5:25", "controller.mpc.rate_weight_s2_per_m2", ">= 0"],
+    );
+    refused("mpc-limit", &format!("{mpc}u_max_m_per_s = 0.0\n"), &["controller.mpc.u_max_m_per_s", "> 0"]);
+    refused(
+        "mpc-unknown",
+        &format!("{mpc}horizont = 20\n"),
+        &["controller.mpc.horizont", "unknown field", "`horizon`"],
+    );
+    refused(
+        "mpc-without-law",
+        "name = \"x\"\n[controller.mpc]\nhorizon = 30\n",
+        &["scenario.toml:3:1", "controller.mpc.horizon", "law = \"mpc_zmp\""],
+    );
+    refused(
+        "mpc-support-off",
+        &format!("{mpc}limit_support = false\nsupport_m = 0.2\n"),
+        &["controller.mpc.support_m", "limit_support = true"],
+    );
+    refused(
+        "controller-table",
+        "name = \"x\"\n[controller.lqr]\nq = 1\n",
+        &["controller.lqr", "allowed: `controller.mpc`"],
+    );
 }

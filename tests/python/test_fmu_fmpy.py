@@ -283,3 +283,35 @@ def test_simulate_fmu_replays_the_bear_on_its_imu(fmu_path, tmp_path):
     nominal = replay(fmu_path, table, ["x_cm_est_m"], imu)
     inside = (result["time"] > 11.0) & (result["time"] < 21.0)
     assert np.max(np.abs(nominal["x_cm_est_m"][inside] - result["x_cm_est_m"][inside])) > 1e-3
+
+
+def test_simulate_fmu_runs_the_mpc_law(fmu_path, tmp_path):
+    """`law = mpc_zmp` from fmpy: the direct-state measurements of a recorded
+    `push_recovery` run of the MPC (the BEAR pushed with 100 N·s at 10 s),
+    fed to the FMU at the controller's sample instants, give back the MPC's
+    commands, estimates, solver statuses and iteration counts; the PD law
+    on the same measurements commands otherwise once the push lands."""
+    run_testbed("run", ROOT / "scenarios" / "push_recovery.toml", "--variant", "mpc_kf", "--out", tmp_path)
+    with open(tmp_path / "push_recovery" / "mpc_kf" / "timeseries.csv") as f:
+        rows = [r for i, r in enumerate(csv.DictReader(f)) if i % 10 == 0]
+    names = ["x_cm_meas_m", "x_cm_dot_meas_m_per_s", "x_zmp_meas_m"]
+    table = np.zeros(len(rows), dtype=[("time", np.float64)] + [(n, np.float64) for n in names])
+    table["time"] = [float(r["t_s"]) for r in rows]
+    for n in names:
+        table[n] = [float(r[n]) for r in rows]
+    codes = enumerations(read_model_description(str(fmu_path)))
+    assert codes["BalanceLaw"] == {"pd_zmp": 1, "mpc_zmp": 2}
+    # The scenario starts the BEAR upright, and the estimate with it.
+    upright = {"x_cm_0_est_m": 0.0}
+    outputs = ["u_m_per_s", "x_cm_est_m", "mpc_status", "mpc_iterations", "mpc_fallbacks"]
+    result = replay(fmu_path, table, outputs, {**upright, "law": codes["BalanceLaw"]["mpc_zmp"]})
+    assert_replays(result, rows)
+    for n in ["mpc_status", "mpc_iterations", "mpc_fallbacks"]:
+        np.testing.assert_array_equal(result[n], [float(r[n]) for r in rows], err_msg=n)
+    assert np.all(result["mpc_status"] == 0) and result["mpc_fallbacks"][-1] == 0
+    # The push makes the solver work harder than standing does.
+    pushed = result["time"] >= 10.0
+    assert np.max(result["mpc_iterations"][pushed]) > np.max(result["mpc_iterations"][~pushed])
+    pd = replay(fmu_path, table, ["u_m_per_s", "mpc_status"], upright)
+    assert np.all(pd["mpc_status"] == -1)
+    assert np.max(np.abs(pd["u_m_per_s"][pushed] - result["u_m_per_s"][pushed])) > 0.1

@@ -149,7 +149,7 @@ impl Variant {
 }
 
 /// The CSV header of a balance run.
-pub const COLUMNS: [&str; 23] = [
+pub const COLUMNS: [&str; 26] = [
     "t_s",
     "x_cm_true_m",
     "x_cm_dot_true_m_per_s",
@@ -173,12 +173,15 @@ pub const COLUMNS: [&str; 23] = [
     "contact_force_n",
     "pitch_imu_deg",
     "pitch_rate_imu_deg_per_s",
+    "mpc_status",
+    "mpc_iterations",
+    "mpc_fallbacks",
 ];
 
 /// What the metrics need, kept in every trial's trace.
-const METRIC_COLUMNS: [&str; 3] = ["t_s", "x_cm_true_m", "x_zmp_true_m"];
+const METRIC_COLUMNS: [&str; 4] = ["t_s", "x_cm_true_m", "x_zmp_true_m", "mpc_fallbacks"];
 /// What the CM-position plot needs besides, kept when the run is recorded.
-const PLOT_COLUMNS: [&str; 5] = ["t_s", "x_cm_true_m", "x_zmp_true_m", "x_cm_meas_m", "x_cm_est_m"];
+const PLOT_COLUMNS: [&str; 6] = ["t_s", "x_cm_true_m", "x_zmp_true_m", "mpc_fallbacks", "x_cm_meas_m", "x_cm_est_m"];
 
 /// The signals the parts exchange.
 pub struct BalanceBus {
@@ -243,6 +246,10 @@ impl Recordable for BalanceBus {
             Some(self.contact_force_n),
             pitch.map(|p| p.0.to_degrees()),
             pitch.map(|p| p.1.to_degrees()),
+            // No MPC, no MPC columns.
+            (o.mpc_status >= 0.0).then_some(o.mpc_status),
+            (o.mpc_status >= 0.0).then_some(o.mpc_iterations),
+            (o.mpc_status >= 0.0).then_some(o.mpc_fallbacks),
         ];
         out.copy_from_slice(&values);
     }
@@ -442,6 +449,9 @@ pub struct TrialOutcome {
     pub fall: Option<Fall>,
     /// Steps recorded, t = 0 included.
     pub steps: u64,
+    /// Control ticks at which the MPC did not solve and PD commanded (0
+    /// for the PD law).
+    pub mpc_fallbacks: u32,
     /// The metric columns, and with a CSV the plotted ones too.
     pub trace: Trace,
 }
@@ -470,7 +480,8 @@ pub fn run_trial(
         Some(_) => None,
         None => rms_over_window(time, x_cm, t.variant.controller.x_cm_des_m, t.experiment.rms_window_s, pendulum.dt_s),
     };
-    Ok(TrialOutcome { rms_m, fall, steps: done.steps, trace })
+    let mpc_fallbacks = trace.col("mpc_fallbacks").last().copied().filter(|v| v.is_finite()).unwrap_or(0.0) as u32;
+    Ok(TrialOutcome { rms_m, fall, steps: done.steps, mpc_fallbacks, trace })
 }
 
 fn wire_and_run(

@@ -96,9 +96,10 @@ impl ControllerFmu {
             let value = spec.get(params);
             let set = match (value, &v.elem) {
                 (Value::Real(x), ScalarVariableElement::Real(_)) => inst.set_real(&vr, &[x]),
-                (Value::Enum(x) | Value::Integer(x), ScalarVariableElement::Enumeration | ScalarVariableElement::Integer(_)) => {
-                    inst.set_integer(&vr, &[x])
-                }
+                (
+                    Value::Enum(x) | Value::Integer(x),
+                    ScalarVariableElement::Enumeration | ScalarVariableElement::Integer(_),
+                ) => inst.set_integer(&vr, &[x]),
                 (Value::Boolean(x), ScalarVariableElement::Boolean(_)) => inst.set_boolean(&vr, &[x as i32]),
                 (_, elem) => {
                     return Err(UnitError(format!(

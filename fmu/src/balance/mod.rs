@@ -21,7 +21,7 @@ pub struct BalanceControllerModel {
     pub imu: [f64; 4],
     controller: Option<BalanceController>,
     /// In `controllers::interface::OUTPUTS`' order.
-    pub outputs: [f64; 10],
+    pub outputs: [f64; controllers::interface::OUTPUTS.len()],
     /// The experiment's start time, the controller's t = 0.
     start_time_s: f64,
     /// A parameter value the parameter table refused, reported when the
@@ -42,11 +42,11 @@ impl BalanceControllerModel {
 static INFO: ModelInfo = ModelInfo {
     model_name: "BalanceController",
     model_identifier: "BalanceController",
-    description: "State estimator (raw, steady-state KF, time-varying KF) and PD→ZMP→P balance law of the robot-balance paper (§3.3, Eq. 12–15), sampled at sample_period_s, commanding every control_period_s.",
+    description: "State estimator (raw, steady-state KF, time-varying KF) and balance law (the robot-balance paper's PD→ZMP→P, §3.3, Eq. 12–15, or an MPC over the treads' limits), sampled at sample_period_s, commanding every control_period_s.",
     version: env!("CARGO_PKG_VERSION"),
     author: "imu-balance-testbed",
     default_experiment: (0.0, 100.0, 0.01),
-    enum_types: &[&ENUM_TYPES[0], &ENUM_TYPES[1], &ENUM_TYPES[2]],
+    enum_types: &[&ENUM_TYPES[0], &ENUM_TYPES[1], &ENUM_TYPES[2], &ENUM_TYPES[3]],
 };
 
 impl Fmi2Model for BalanceControllerModel {
@@ -64,7 +64,7 @@ impl Fmi2Model for BalanceControllerModel {
             direct: [params.x_cm_0_est_m, params.x_cm_dot_0_est_m_per_s, params.x_zmp_0_est_m],
             imu: [0.0; 4],
             controller: None,
-            outputs: [0.0; 10],
+            outputs: [0.0; controllers::interface::OUTPUTS.len()],
             start_time_s: 0.0,
             rejected: None,
             params,

@@ -13,6 +13,7 @@
 //! loads and unloads the library again and again (fmpy's dask workers) leaks
 //! nothing.
 
+use controllers::config::BalanceLaw;
 use controllers::interface::{DIRECT_STATE_INPUTS, IMU_ODOMETRY_INPUTS, OUTPUTS, Signal};
 use controllers::params::{EnumDef, PARAMS, ParamEnum, ParamType, Value};
 use controllers::{EstimatorKind, MeasurementMode, RaisedWindow};
@@ -25,8 +26,12 @@ const fn enum_type(def: &'static EnumDef) -> EnumType {
 }
 
 /// The enumerations the parameters take, declared in `<TypeDefinitions>`.
-pub static ENUM_TYPES: [EnumType; 3] =
-    [enum_type(EstimatorKind::DEF), enum_type(MeasurementMode::DEF), enum_type(RaisedWindow::DEF)];
+pub static ENUM_TYPES: [EnumType; 4] = [
+    enum_type(BalanceLaw::DEF),
+    enum_type(EstimatorKind::DEF),
+    enum_type(MeasurementMode::DEF),
+    enum_type(RaisedWindow::DEF),
+];
 
 const fn same_name(a: &str, b: &str) -> bool {
     let (a, b) = (a.as_bytes(), b.as_bytes());

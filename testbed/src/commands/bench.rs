@@ -16,6 +16,9 @@ use serde::Serialize;
 use super::CommandError;
 use crate::output::Report;
 
+mod mpc;
+pub use mpc::{HorizonBench, MpcBench, MpcBenchArgs, TickTimes, mpc};
+
 /// One timed loop.
 #[derive(Debug, Clone, Serialize)]
 pub struct Timing {
@@ -50,7 +53,7 @@ fn time_fmu(path: &Path, name: &str, steps: u64) -> Result<Timing, CommandError>
     Common::setup_experiment(&mut inst, None, 0.0, None).map_err(|e| fail(e.to_string()))?;
     Common::enter_initialization_mode(&mut inst).map_err(|e| fail(e.to_string()))?;
     Common::exit_initialization_mode(&mut inst).map_err(|e| fail(e.to_string()))?;
-    let mut y = [0.0; 10];
+    let mut y = [0.0; OUTPUTS.len()];
     let mut in_do_step = 0.0;
     let start = Instant::now();
     for k in 0..steps {

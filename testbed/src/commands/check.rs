@@ -58,8 +58,18 @@ fn balance(head: &str, s: &Scenario, b: &BalanceExperiment) -> String {
                 c.raised_r_delay_s, c.raised_r_nis_threshold, c.raised_r_hold_s, c.raised_r_from_s, c.raised_r_until_s
             ),
         };
+        let law = match c.law {
+            controllers::BalanceLaw::PdZmp => "pd_zmp".to_string(),
+            controllers::BalanceLaw::MpcZmp => format!(
+                "mpc_zmp (N = {}, |u| ≤ {} m/s, {} m/s²{})",
+                c.mpc_horizon,
+                c.mpc_u_max_m_per_s,
+                c.mpc_a_max_m_per_s2,
+                if c.mpc_limit_support { format!(", lean ≤ {} m", c.mpc_support_m) } else { String::new() }
+            ),
+        };
         out.push_str(&format!(
-            "  {:<28} truth {:<9} dt {:<6} estimator {:<15} velocity {:<12} {measurement}{raised}\n",
+            "  {:<28} truth {:<9} dt {:<6} estimator {:<15} law {law} velocity {:<12} {measurement}{raised}\n",
             v.name,
             v.truth.name(),
             format!("{} s", v.dt_s()),

@@ -15,6 +15,8 @@ use crate::scenario::Scenario;
 pub struct CompareOptions {
     /// Replaces the scenario's trial count.
     pub trials: Option<u32>,
+    /// Runs only these variants, in this order (all when empty).
+    pub variants: Vec<String>,
     /// Replaces the scenario's seed.
     pub seed: Option<u64>,
     pub json: bool,
@@ -39,17 +41,19 @@ pub fn compare(scenario: &Scenario, opts: &CompareOptions) -> Result<CompareRepo
     }
     let seed = opts.seed.unwrap_or(scenario.seed);
     let mut units = Controllers::new(opts.controller_fmu.clone());
-    let variants = b.variants.as_slice();
+    let variants = super::select_variants(&scenario.path, b, &opts.variants)?;
     let bar = progress::bar(variants.len() as u64 * trials as u64, "compare", opts.json);
     let mut rows = Vec::new();
-    for v in variants {
+    for v in variants.iter().copied() {
         let mut per_trial = Vec::with_capacity(trials as usize);
+        let mut mpc_fallbacks = 0u64;
         for index in 0..trials as u64 {
             let mut controller = units.make(v, index)?;
             let trial = BalanceTrial { experiment: b, variant: v, trial: Trial::new(seed, index) };
             let r = run_trial(&trial, controller.as_mut(), None)
                 .map_err(|e| CommandError::because(format!("variant `{}`, trial {index}", v.name), e))?;
             per_trial.push(r.rms_m);
+            mpc_fallbacks += u64::from(r.mpc_fallbacks);
             bar.inc(1);
         }
         let ok: Vec<f64> = per_trial.iter().flatten().copied().collect();
@@ -57,9 +61,11 @@ pub fn compare(scenario: &Scenario, opts: &CompareOptions) -> Result<CompareRepo
             variant: v.name.clone(),
             truth: v.truth.name(),
             estimator: v.controller.estimator.name(),
+            law: v.controller.law.name(),
             measure_velocity: v.sensor.measure_velocity,
             rms_m: (!ok.is_empty()).then(|| ok.iter().sum::<f64>() / ok.len() as f64),
             fell_trials: (per_trial.len() - ok.len()) as u32,
+            mpc_fallbacks,
             rms_m_per_trial: per_trial,
             paper_rms_m: v.paper_rms_m,
             controller_fmu: units.fmu_of(v).map(|p| p.display().to_string()),

@@ -7,17 +7,45 @@ pub mod characterize;
 pub mod check;
 pub mod compare;
 pub mod fmu;
+pub mod push_limit;
 pub mod run;
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use controllers::BalanceController;
-use cosim::experiments::balance::Variant;
+use cosim::experiments::balance::{BalanceExperiment, Variant};
 use cosim::unit::fmu::ControllerFmu;
 use cosim::{ControllerUnit, InProcessUnit};
 
 pub use crate::error::CommandError;
+
+/// The variants `--variant` names, in the order given, or every variant
+/// when it names none. An unknown name is refused with the allowed ones.
+pub(crate) fn select_variants<'a>(
+    scenario: &std::path::Path,
+    b: &'a BalanceExperiment,
+    names: &[String],
+) -> Result<Vec<&'a Variant>, CommandError> {
+    if names.is_empty() {
+        return Ok(b.variants.as_slice().iter().collect());
+    }
+    let mut chosen: Vec<&Variant> = Vec::with_capacity(names.len());
+    for name in names {
+        let v = b.variants.get(name).ok_or_else(|| {
+            CommandError::Usage(format!(
+                "{}: no variant named `{name}`; allowed: {}",
+                scenario.display(),
+                b.variants.names().join(", ")
+            ))
+        })?;
+        if chosen.iter().any(|c| c.name == v.name) {
+            return Err(CommandError::Usage(format!("--variant {name} is given twice")));
+        }
+        chosen.push(v);
+    }
+    Ok(chosen)
+}
 
 /// How an analysis (`allan`, `characterize`) reads time and writes its
 /// report.

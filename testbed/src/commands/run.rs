@@ -24,8 +24,8 @@ pub struct RunOptions {
     pub out: PathBuf,
     /// Replaces the scenario's seed.
     pub seed: Option<u64>,
-    /// Runs only this variant.
-    pub variant: Option<String>,
+    /// Runs only these variants (all when empty).
+    pub variants: Vec<String>,
     /// Replace an existing run folder instead of refusing.
     pub overwrite: bool,
     pub json: bool,
@@ -38,7 +38,7 @@ impl Default for RunOptions {
         Self {
             out: PathBuf::from("runs"),
             seed: None,
-            variant: None,
+            variants: Vec::new(),
             overwrite: false,
             json: false,
             controller_fmu: None,
@@ -144,7 +144,7 @@ fn fresh_dir(dir: &Path, overwrite: bool) -> Result<(), CommandError> {
 /// (`kind`: "a pendulum_rig", "an imu_emulation"), refusing the options
 /// that need them.
 fn single_run_dir(scenario: &Scenario, opts: &RunOptions, kind: &str) -> Result<PathBuf, CommandError> {
-    if opts.variant.is_some() || opts.controller_fmu.is_some() {
+    if !opts.variants.is_empty() || opts.controller_fmu.is_some() {
         return Err(CommandError::Usage(format!(
             "{}: {kind} scenario has no variants and no controller; drop --variant and --controller-fmu",
             scenario.path.display()
@@ -254,16 +254,7 @@ fn imu_emulation(
 }
 
 fn balance(scenario: &Scenario, b: &BalanceExperiment, opts: &RunOptions) -> Result<Vec<RunSummary>, CommandError> {
-    let variants: Vec<_> = match &opts.variant {
-        Some(name) => vec![b.variants.get(name).ok_or_else(|| {
-            CommandError::Usage(format!(
-                "{}: no variant named `{name}`; allowed: {}",
-                scenario.path.display(),
-                b.variants.names().join(", ")
-            ))
-        })?],
-        None => b.variants.as_slice().iter().collect(),
-    };
+    let variants = super::select_variants(&scenario.path, b, &opts.variants)?;
     let declared = matches!(b.variants, cosim::experiments::balance::Variants::Declared(_));
     let seed = opts.seed.unwrap_or(scenario.seed);
     let mut units = Controllers::new(opts.controller_fmu.clone());
@@ -301,6 +292,7 @@ fn balance(scenario: &Scenario, b: &BalanceExperiment, opts: &RunOptions) -> Res
             trial: 0,
             truth: v.truth.name(),
             estimator: controllers::ParamEnum::name(v.controller.estimator),
+            law: controllers::ParamEnum::name(v.controller.law),
             measure_velocity: v.sensor.measure_velocity,
             duration_s: b.duration_s,
             rms_window_s: b.rms_window_s,
@@ -308,6 +300,7 @@ fn balance(scenario: &Scenario, b: &BalanceExperiment, opts: &RunOptions) -> Res
             paper_rms_m: v.paper_rms_m,
             fell: result.fall.is_some(),
             fall_time_s: result.fall.map(|f| f.time_s),
+            mpc_fallbacks: result.mpc_fallbacks,
             steps: result.steps,
             controller_fmu: units.fmu_of(v).map(|p| p.display().to_string()),
             timeseries: csv_path.display().to_string(),

@@ -18,6 +18,7 @@ pub struct RunSummary {
     pub trial: u64,
     pub truth: &'static str,
     pub estimator: &'static str,
+    pub law: &'static str,
     pub measure_velocity: bool,
     pub duration_s: f64,
     pub rms_window_s: [f64; 2],
@@ -28,6 +29,8 @@ pub struct RunSummary {
     pub paper_rms_m: Option<f64>,
     pub fell: bool,
     pub fall_time_s: Option<f64>,
+    /// Control ticks at which the MPC did not solve and PD commanded.
+    pub mpc_fallbacks: u32,
     /// Plant steps recorded, t = 0 included.
     pub steps: u64,
     /// The FMU the controller ran from; null when it ran in process.
@@ -151,12 +154,16 @@ pub struct CompareRow {
     pub variant: String,
     pub truth: &'static str,
     pub estimator: &'static str,
+    pub law: &'static str,
     pub measure_velocity: bool,
     /// Mean RMS over the trials that did not fall; null if all fell.
     pub rms_m: Option<f64>,
     /// Each trial's RMS; null for a trial that fell.
     pub rms_m_per_trial: Vec<Option<f64>>,
     pub fell_trials: u32,
+    /// Control ticks over all trials at which the MPC did not solve and PD
+    /// commanded.
+    pub mpc_fallbacks: u64,
     /// The source paper's figure, null where it has none.
     pub paper_rms_m: Option<f64>,
     /// The FMU the controller ran from; null when it ran in process.
@@ -185,8 +192,8 @@ impl Report for CompareReport {
             self.scenario, self.rms_window_s[0], self.rms_window_s[1], self.trials, self.seed
         );
         out.push_str(&format!(
-            "{:<28} {:<9} {:<15} {:>4} {:>11} {:>11} {:>7} {:>6}\n",
-            "variant", "truth", "estimator", "vel", "rms_m", "paper_rms_m", "ratio", "fell"
+            "{:<28} {:<9} {:<15} {:<7} {:>4} {:>11} {:>11} {:>7} {:>6}\n",
+            "variant", "truth", "estimator", "law", "vel", "rms_m", "paper_rms_m", "ratio", "fell"
         ));
         for r in &self.rows {
             let ratio = match (r.rms_m, r.paper_rms_m) {
@@ -194,15 +201,22 @@ impl Report for CompareReport {
                 _ => "—".to_string(),
             };
             out.push_str(&format!(
-                "{:<28} {:<9} {:<15} {:>4} {:>11} {:>11} {:>7} {:>6}\n",
+                "{:<28} {:<9} {:<15} {:<7} {:>4} {:>11} {:>11} {:>7} {:>6}\n",
                 r.variant,
                 r.truth,
                 r.estimator,
+                r.law,
                 if r.measure_velocity { "yes" } else { "no" },
                 sci(r.rms_m),
                 sci(r.paper_rms_m),
                 ratio,
                 format!("{}/{}", r.fell_trials, r.rms_m_per_trial.len()),
+            ));
+        }
+        for r in self.rows.iter().filter(|r| r.mpc_fallbacks > 0) {
+            out.push_str(&format!(
+                "  {}: the MPC did not solve {} control tick(s) over the trials; PD commanded them\n",
+                r.variant, r.mpc_fallbacks
             ));
         }
         out

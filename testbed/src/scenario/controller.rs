@@ -48,6 +48,11 @@ pub fn resolve(
 ) -> Result<ControllerSetup, ScenarioError> {
     let plant = truth.pendulum();
     let d = ControllerParams::default();
+    // The MPC knows the treads it commands: the BEAR's limits on Rapier.
+    let (u_max, a_max) = match truth {
+        Truth::Rapier { bear, .. } => (bear.tread_speed_limit_m_per_s, bear.tread_accel_limit_m_per_s2),
+        _ => (d.mpc_u_max_m_per_s, d.mpc_a_max_m_per_s2),
+    };
     // The controller assumes the plant it balances, starts from its initial
     // state, and samples as the paper did: every step of an analytic plant
     // (10 ms), every 10 ms on Rapier's 1-ms clock.
@@ -62,6 +67,8 @@ pub fn resolve(
         link_length_m: plant.link_length_m,
         measurement_mode: truth.measurement_mode(),
         measure_velocity: sensor.measure_velocity,
+        mpc_u_max_m_per_s: u_max,
+        mpc_a_max_m_per_s2: a_max,
         ..d
     };
     let mut written: Vec<Written> = Vec::new();

@@ -265,11 +265,8 @@ impl ParamTable {
             .cloned()
             .collect();
         entries.extend(o.entries.iter().cloned());
-        let mut tables: Vec<_> = self
-            .tables
-            .iter()
-            .map(|(k, t)| (k.clone(), t.overlaid(o.table(k.get_ref()))))
-            .collect();
+        let mut tables: Vec<_> =
+            self.tables.iter().map(|(k, t)| (k.clone(), t.overlaid(o.table(k.get_ref())))).collect();
         tables.extend(o.tables.iter().filter(|(k, _)| self.table(k.get_ref()).is_none()).cloned());
         Self { entries, tables }
     }
@@ -546,4 +543,29 @@ pub struct ScenarioFile {
     #[serde(default)]
     pub events: Vec<EventLayer>,
     pub trajectory: Option<Spanned<TrajectoryLayer>>,
+}
+
+#[cfg(test)]
+mod param_table_tests {
+    use super::*;
+
+    #[test]
+    fn nested_tables_keep_their_keys_and_overlay_key_by_key() {
+        #[derive(Deserialize)]
+        struct F {
+            #[serde(default)]
+            controller: ParamTable,
+        }
+        let base: F = toml::from_str("[controller.mpc]\nhorizon = 30\nsupport_m = 0.2\n").unwrap();
+        let over: F = toml::from_str("[controller]\nlaw = \"mpc_zmp\"\n[controller.mpc]\nhorizon = 40\n").unwrap();
+        let mpc = base.controller.table("mpc").unwrap();
+        assert_eq!(mpc.entries.len(), 2);
+        assert_eq!(mpc.entries[0].0.get_ref(), "horizon");
+        let both = base.controller.overlaid(Some(&over.controller));
+        let merged = both.table("mpc").unwrap();
+        let value = |k: &str| merged.entries.iter().find(|(n, _)| n.get_ref() == k).map(|(_, v)| v.get_ref().clone());
+        assert_eq!(value("horizon"), Some(toml::Value::Integer(40)));
+        assert_eq!(value("support_m"), Some(toml::Value::Float(0.2)));
+        assert_eq!(both.entries.len(), 1, "law comes from the overlay");
+    }
 }

@@ -1,0 +1,3 @@
+//! Studies: many trials of an experiment, driven toward a question.
+
+pub mod push_limit;

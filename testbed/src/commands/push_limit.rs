@@ -1,0 +1,99 @@
+//! `testbed push-limit`: the largest impulse each variant of a scenario
+//! survives, beside the bound a speed- and acceleration-limited base can
+//! reach (the study itself is `cosim::studies::push_limit`).
+
+use cosim::Experiment;
+use cosim::studies::push_limit::{PushLimit, PushLimitOptions, push_limit};
+use serde::Serialize;
+
+use super::{CommandError, Controllers};
+use crate::output::Report;
+use crate::progress;
+use crate::scenario::Scenario;
+
+#[derive(Debug, Clone, Default)]
+pub struct PushLimitArgs {
+    pub variants: Vec<String>,
+    /// Trials per probe, replacing the scenario's `trials`.
+    pub trials: Option<u32>,
+    pub seed: Option<u64>,
+    pub json: bool,
+    pub controller_fmu: Option<std::path::PathBuf>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct PushLimitReport {
+    pub scenario: String,
+    pub seed: u64,
+    pub trials_per_probe: u32,
+    pub resolution_n_s: f64,
+    pub rows: Vec<PushLimit>,
+}
+
+impl Report for PushLimitReport {
+    fn table(&self) -> String {
+        let mut out = format!(
+            "{}: the largest impulse on the body every one of {} trial(s) survives (seed {}, to {} N·s)\n\n",
+            self.scenario, self.trials_per_probe, self.seed, self.resolution_n_s
+        );
+        out.push_str(&format!(
+            "{:<24} {:>12} {:>10} {:>12} {:>8}\n",
+            "variant", "survives_N_s", "falls_N_s", "bound_N_s", "ratio"
+        ));
+        for r in &self.rows {
+            out.push_str(&format!(
+                "{:<24} {:>12.1} {:>10.1} {:>12.1} {:>8.2}\n",
+                r.variant, r.survived_n_s, r.fell_n_s, r.bound.impulse_n_s, r.ratio_to_bound
+            ));
+        }
+        if let Some(b) = self.rows.first().map(|r| r.bound) {
+            out.push_str(&format!(
+                "\nbound = m·v_max·e^(−ω·τ) = {}·{}·e^(−{:.3}·{:.4}): the capture point a base at {} m/s reaches after the \
+                 control period and the treads' ramp to full speed ({} m/s²)\n",
+                b.mass_kg, b.v_max_m_per_s, b.omega_per_s, b.delay_s, b.v_max_m_per_s, b.a_max_m_per_s2
+            ));
+        }
+        out
+    }
+}
+
+pub fn execute(s: &Scenario, args: &PushLimitArgs) -> Result<PushLimitReport, CommandError> {
+    let Experiment::Balance(b) = &s.experiment else {
+        return Err(CommandError::Usage(format!(
+            "{}: push-limit runs balance experiments; this scenario's experiment is `{}`",
+            s.path.display(),
+            s.experiment.kind_name()
+        )));
+    };
+    let variants = super::select_variants(&s.path, b, &args.variants)?;
+    let trials = args.trials.unwrap_or(b.trials);
+    if !(1..=1000).contains(&trials) {
+        return Err(CommandError::Usage(format!("--trials {trials} is out of range; allowed: 1 ..= 1000")));
+    }
+    let opts = PushLimitOptions { trials, seed: args.seed.unwrap_or(s.seed), ..PushLimitOptions::default() };
+    let mut units = Controllers::new(args.controller_fmu.clone());
+    let bar = progress::bar(variants.len() as u64, "push-limit", args.json);
+    let mut rows = Vec::new();
+    for v in variants {
+        let mut make = |variant: &cosim::experiments::balance::Variant, trial: u64| {
+            units.make(variant, trial).map_err(|e| e.chain().into())
+        };
+        let row = push_limit(b, v, &opts, &mut make).map_err(|e| match e {
+            e @ (cosim::studies::push_limit::PushLimitError::NoImpulse(_)
+            | cosim::studies::push_limit::PushLimitError::FallsUnpushed { .. }) => {
+                CommandError::Usage(format!("{}: {e}", s.path.display()))
+            }
+            other => CommandError::because(s.name.clone(), other),
+        })?;
+        rows.push(row);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    Ok(PushLimitReport {
+        scenario: s.name.clone(),
+        seed: opts.seed,
+        trials_per_probe: trials,
+        resolution_n_s: opts.resolution_n_s,
+        rows,
+    })
+}

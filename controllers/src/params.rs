@@ -14,15 +14,18 @@ use thiserror::Error;
 
 use crate::balance_law::{PdZmpGains, PdZmpLaw};
 use crate::config::{
-    BalanceControllerConfig, EstimatorConfig, EstimatorKind, NisTrigger, RaisedR, RaisedWindow, samples_per_control,
+    BalanceControllerConfig, BalanceLaw, EstimatorConfig, EstimatorKind, NisTrigger, RaisedR, RaisedWindow,
+    samples_per_control,
 };
 use crate::estimators::{DareError, KalmanNoise};
 use crate::model::{LipModel, MeasuredChannels, MeasurementMode};
+use crate::mpc::{MpcConfig, MpcError};
 
 /// The value of one parameter.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Value {
     Real(f64),
+    Integer(i32),
     Boolean(bool),
     /// An enumeration's item, by its code (see [`EnumDef`]).
     Enum(i32),
@@ -32,6 +35,7 @@ impl fmt::Display for Value {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Value::Real(x) => write!(f, "{x}"),
+            Value::Integer(i) => write!(f, "{i}"),
             Value::Boolean(b) => write!(f, "{b}"),
             Value::Enum(c) => write!(f, "{c}"),
         }
@@ -66,6 +70,7 @@ impl EnumDef {
 #[derive(Debug, Clone, Copy)]
 pub enum ParamType {
     Real,
+    Integer,
     Boolean,
     Enum(&'static EnumDef),
 }
@@ -74,6 +79,7 @@ impl ParamType {
     pub fn name(self) -> &'static str {
         match self {
             ParamType::Real => "a number",
+            ParamType::Integer => "an integer",
             ParamType::Boolean => "a boolean",
             ParamType::Enum(_) => "a name",
         }
@@ -94,6 +100,17 @@ impl ParamKind for f64 {
     }
     fn from_value(v: Value) -> Option<Self> {
         if let Value::Real(x) = v { Some(x) } else { None }
+    }
+}
+
+impl ParamKind for u32 {
+    const TYPE: ParamType = ParamType::Integer;
+    fn to_value(self) -> Value {
+        // The ranges of integer parameters stay far below i32::MAX.
+        Value::Integer(i32::try_from(self).unwrap_or(i32::MAX))
+    }
+    fn from_value(v: Value) -> Option<Self> {
+        if let Value::Integer(i) = v { u32::try_from(i).ok() } else { None }
     }
 }
 
@@ -139,13 +156,16 @@ impl<E: ParamEnum> ParamKind for E {
     }
 }
 
-/// The values a real parameter may take (it must also be finite).
+/// The values a real or integer parameter may take (a real must also be
+/// finite).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Range {
     Any,
     Positive,
     NonNegative,
     AtLeast(f64),
+    /// Inclusive.
+    Between(f64, f64),
 }
 
 impl Range {
@@ -156,6 +176,7 @@ impl Range {
                 Range::Positive => v > 0.0,
                 Range::NonNegative => v >= 0.0,
                 Range::AtLeast(m) => v >= m,
+                Range::Between(lo, hi) => (lo..=hi).contains(&v),
             }
     }
 
@@ -166,6 +187,7 @@ impl Range {
             Range::Positive => "a finite number > 0".into(),
             Range::NonNegative => "a finite number >= 0".into(),
             Range::AtLeast(m) => format!("a finite number >= {m:e}"),
+            Range::Between(lo, hi) => format!("{lo} ..= {hi}"),
         }
     }
 
@@ -175,7 +197,16 @@ impl Range {
             Range::Any => None,
             Range::Positive => Some(f64::MIN_POSITIVE),
             Range::NonNegative => Some(0.0),
-            Range::AtLeast(m) => Some(m),
+            Range::AtLeast(m) | Range::Between(m, _) => Some(m),
+        }
+    }
+
+    /// The inclusive maximum an FMI `<Real max=…>` or `<Integer max=…>` can
+    /// state.
+    pub const fn fmi_max(self) -> Option<f64> {
+        match self {
+            Range::Between(_, hi) => Some(hi),
+            _ => None,
         }
     }
 }
@@ -187,6 +218,8 @@ pub enum Section {
     Controller,
     /// `[estimator]`: the estimator and the noise it is told about.
     Estimator,
+    /// `[controller.mpc]`: the MPC-ZMP law's horizon, weights and limits.
+    ControllerMpc,
     /// Not a scenario key: the testbed sets it from the plant or the sensor
     /// (a master of the FMU sets it like any other).
     Derived,
@@ -198,6 +231,7 @@ impl Section {
         match self {
             Section::Controller => Some("controller"),
             Section::Estimator => Some("estimator"),
+            Section::ControllerMpc => Some("controller.mpc"),
             Section::Derived => None,
         }
     }
@@ -251,6 +285,8 @@ impl ParamSpec {
         match (self.ty, v) {
             (ParamType::Real, Value::Real(x)) if self.range.admits(x) => Ok(()),
             (ParamType::Real, Value::Real(_)) => bad(self.range.describe()),
+            (ParamType::Integer, Value::Integer(i)) if self.range.admits(f64::from(i)) => Ok(()),
+            (ParamType::Integer, Value::Integer(_)) => bad(format!("an integer, {}", self.range.describe())),
             (ParamType::Boolean, Value::Boolean(_)) => Ok(()),
             (ParamType::Enum(def), Value::Enum(c)) if def.name_of(c).is_some() => Ok(()),
             (ParamType::Enum(def), Value::Enum(_)) => bad(format!("one of {}", def.item_names())),
@@ -273,6 +309,8 @@ pub enum ConfigError {
     Invalid { key: ParamKey, value: Value, allowed: String },
     #[error("the Kalman filter has no steady state: {0}")]
     Dare(#[from] DareError),
+    #[error("{0}")]
+    Mpc(MpcError),
 }
 
 impl ConfigError {
@@ -280,7 +318,7 @@ impl ConfigError {
     pub fn key(&self) -> Option<ParamKey> {
         match self {
             ConfigError::Invalid { key, .. } => Some(*key),
-            ConfigError::Dare(_) => None,
+            ConfigError::Dare(_) | ConfigError::Mpc(_) => None,
         }
     }
 }
@@ -377,6 +415,9 @@ declare_params! {
     K1PerS k1_per_s: f64 = 10.0, Controller, "1/s", Range::Any;
     /// Desired CM position.
     XCmDesM x_cm_des_m: f64 = 0.0, Controller, "m", Range::Any;
+    /// The balance law: the paper's PD → ZMP → P, or the MPC of
+    /// [controller.mpc] with PD as its fallback.
+    Law law: BalanceLaw = BalanceLaw::PdZmp, Controller, "1", Range::Any;
     /// Desired CM velocity of the PD stage (Eq. 13; the paper's 0): the
     /// feed-forward of a moving target; against a fixed x_cm_des_m it holds
     /// the CM kv·v/kp off it.
@@ -436,6 +477,45 @@ declare_params! {
     RaisedRDelayS raised_r_delay_s: f64 = 0.0, Estimator, "s", Range::NonNegative;
     /// nis_triggered: and stays open this long.
     RaisedRHoldS raised_r_hold_s: f64 = 0.0, Estimator, "s", Range::NonNegative;
+    /// MPC horizon N in control periods (2 s at the paper's 0.1 s).
+    MpcHorizon mpc_horizon: u32 = 20, ControllerMpc, "1", Range::Between(2.0, 500.0), toml "horizon";
+    /// MPC weight on (x_cm − x_cm_des)² at every step of the horizon.
+    MpcTrackingWeightPerM2 mpc_tracking_weight_per_m2: f64 = 100.0, ControllerMpc, "1/m2", Range::NonNegative,
+        toml "tracking_weight_per_m2";
+    /// MPC weight on the tread speed u² (effort).
+    MpcEffortWeightS2PerM2 mpc_effort_weight_s2_per_m2: f64 = 0.1, ControllerMpc, "s2/m2", Range::NonNegative,
+        toml "effort_weight_s2_per_m2";
+    /// MPC weight on the change of u from one period to the next.
+    MpcRateWeightS2PerM2 mpc_rate_weight_s2_per_m2: f64 = 0.01, ControllerMpc, "s2/m2", Range::NonNegative,
+        toml "rate_weight_s2_per_m2";
+    /// MPC weight on the capture point's distance from the ZMP at the
+    /// horizon's end (x_cm + ẋ_cm/ω − x_zmp)²: ends the plan recoverable.
+    MpcTerminalDcmWeightPerM2 mpc_terminal_dcm_weight_per_m2: f64 = 1e4, ControllerMpc, "1/m2", Range::NonNegative,
+        toml "terminal_dcm_weight_per_m2";
+    /// MPC bound on |u|, the tread speed limit (the plant's, on Rapier).
+    MpcUMaxMPerS mpc_u_max_m_per_s: f64 = 3.0, ControllerMpc, "m/s", Range::Positive, toml "u_max_m_per_s";
+    /// MPC bound on |Δu|/Δt, the tread acceleration limit (the plant's, on
+    /// Rapier).
+    MpcAMaxMPerS2 mpc_a_max_m_per_s2: f64 = 200.0, ControllerMpc, "m/s2", Range::Positive, toml "a_max_m_per_s2";
+    /// Whether the MPC bounds the lean |x_zmp − x_cm| by mpc_support_m over
+    /// the horizon. On by default: the linear model (Eq. 12) does not know
+    /// the robot can fall, and unbounded, the plan after a push runs the
+    /// base past the CM to lean it back beyond 30° (measured on the BEAR).
+    /// A push too hard for the bound leaves ticks unsolved (PD commands).
+    MpcLimitSupport mpc_limit_support: bool = true, ControllerMpc, "1", Range::Any, toml "limit_support";
+    /// The bound on the lean |x_zmp − x_cm|, m: 0.3 m is 17° on the
+    /// paper's 1 m link, inside the 30° (0.5 m) that counts as a fall.
+    MpcSupportM mpc_support_m: f64 = 0.3, ControllerMpc, "m", Range::Positive, toml "support_m";
+    /// The QP solver's iteration cap; a tick that reaches it falls back to
+    /// PD. A 180 N·s push takes up to 20 iterations at N = 20, 28 at N = 50.
+    MpcMaxIterations mpc_max_iterations: u32 = 50, ControllerMpc, "1", Range::Between(1.0, 10000.0),
+        toml "max_iterations";
+    /// Whether a solve is also capped in wall-clock time (real time; the
+    /// outcome then depends on the machine, so runs that must repeat bit
+    /// for bit leave it false).
+    MpcTimeLimited mpc_time_limited: bool = false, ControllerMpc, "1", Range::Any, toml "time_limited";
+    /// The wall-clock cap of one solve when mpc_time_limited is true.
+    MpcTimeLimitS mpc_time_limit_s: f64 = 1e-3, ControllerMpc, "s", Range::Positive, toml "time_limit_s";
     /// Base-to-CM link length, for the imu_odometry measurement model.
     LinkLengthM link_length_m: f64 = 1.0, Derived, "m", Range::Positive;
     /// Which inputs carry the measurement.
@@ -500,6 +580,15 @@ impl ControllerParams {
             {
                 Some(window("\"nis_triggered\""))
             }
+            _ if key.spec().section == Section::ControllerMpc && self.law != BalanceLaw::MpcZmp => {
+                Some(format!("has no effect while law = \"{}\"; set [controller] law = \"mpc_zmp\"", self.law.name()))
+            }
+            K::MpcSupportM if !self.mpc_limit_support => {
+                Some("has no effect while limit_support = false; set limit_support = true".into())
+            }
+            K::MpcTimeLimitS if !self.mpc_time_limited => {
+                Some("has no effect while time_limited = false; set time_limited = true".into())
+            }
             _ => None,
         }
     }
@@ -551,6 +640,41 @@ impl ControllerParams {
             q: self.raised_q,
             trigger,
         };
+        let mpc = match self.law {
+            BalanceLaw::PdZmp => None,
+            BalanceLaw::MpcZmp => {
+                let cfg = MpcConfig {
+                    horizon: self.mpc_horizon as usize,
+                    control_period_s: self.control_period_s,
+                    mass_kg: self.mass_kg,
+                    vertical_force_n: self.vertical_force_n,
+                    z_cm_m: self.z_cm_m,
+                    x_cm_des_m: self.x_cm_des_m,
+                    tracking_weight_per_m2: self.mpc_tracking_weight_per_m2,
+                    effort_weight_s2_per_m2: self.mpc_effort_weight_s2_per_m2,
+                    rate_weight_s2_per_m2: self.mpc_rate_weight_s2_per_m2,
+                    terminal_dcm_weight_per_m2: self.mpc_terminal_dcm_weight_per_m2,
+                    u_max_m_per_s: self.mpc_u_max_m_per_s,
+                    a_max_m_per_s2: self.mpc_a_max_m_per_s2,
+                    support_m: self.mpc_limit_support.then_some(self.mpc_support_m),
+                    max_iterations: self.mpc_max_iterations,
+                    time_limit_s: if self.mpc_time_limited { self.mpc_time_limit_s } else { f64::INFINITY },
+                };
+                cfg.validate().map_err(|e| match e {
+                    // Every MPC field is a parameter of its own, under its
+                    // own name or with the `mpc_` prefix.
+                    MpcError::OutOfRange { field, value, allowed } => ConfigError::Invalid {
+                        key: ParamKey::from_name(&format!("mpc_{field}"))
+                            .or_else(|| ParamKey::from_name(field))
+                            .unwrap_or(ParamKey::Law),
+                        value: Value::Real(value),
+                        allowed: allowed.into(),
+                    },
+                    other => ConfigError::Mpc(other),
+                })?;
+                Some(cfg)
+            }
+        };
         Ok(BalanceControllerConfig {
             model: LipModel {
                 mass_kg: self.mass_kg,
@@ -580,6 +704,7 @@ impl ControllerParams {
                     }))),
                 },
             },
+            mpc,
             control_period_s: self.control_period_s,
             x0_estimate: Vector3::new(self.x_cm_0_est_m, self.x_cm_dot_0_est_m_per_s, self.x_zmp_0_est_m),
             measurement_mode: self.measurement_mode,

@@ -21,7 +21,7 @@ pub struct BalanceControllerModel {
     pub imu: [f64; 4],
     controller: Option<BalanceController>,
     /// In `controllers::interface::OUTPUTS`' order.
-    pub outputs: [f64; 10],
+    pub outputs: [f64; controllers::interface::OUTPUTS.len()],
     /// The experiment's start time, the controller's t = 0.
     start_time_s: f64,
     /// A parameter value the parameter table refused, reported when the
@@ -42,11 +42,11 @@ impl BalanceControllerModel {
 static INFO: ModelInfo = ModelInfo {
     model_name: "BalanceController",
     model_identifier: "BalanceController",
-    description: "State estimator (raw, steady-state KF, time-varying KF) and PD→ZMP→P balance law of the robot-balance paper (§3.3, Eq. 12–15), sampled at sample_period_s, commanding every control_period_s.",
+    description: "State estimator (raw, steady-state KF, time-varying KF) and balance law (the robot-balance paper's PD→ZMP→P, §3.3, Eq. 12–15, or an MPC over the treads' limits), sampled at sample_period_s, commanding every control_period_s.",
     version: env!("CARGO_PKG_VERSION"),
     author: "imu-balance-testbed",
     default_experiment: (0.0, 100.0, 0.01),
-    enum_types: &[&ENUM_TYPES[0], &ENUM_TYPES[1], &ENUM_TYPES[2]],
+    enum_types: &[&ENUM_TYPES[0], &ENUM_TYPES[1], &ENUM_TYPES[2], &ENUM_TYPES[3]],
 };
 
 impl Fmi2Model for BalanceControllerModel {
@@ -64,7 +64,7 @@ impl Fmi2Model for BalanceControllerModel {
             direct: [params.x_cm_0_est_m, params.x_cm_dot_0_est_m_per_s, params.x_zmp_0_est_m],
             imu: [0.0; 4],
             controller: None,
-            outputs: [0.0; 10],
+            outputs: [0.0; controllers::interface::OUTPUTS.len()],
             start_time_s: 0.0,
             rejected: None,
             params,
@@ -140,12 +140,17 @@ mod tests {
                 (Kind::Enumeration { declared_type, .. }, ParamType::Enum(def)) => {
                     assert_eq!(declared_type.name, def.name)
                 }
+                (Kind::Integer { min, max, .. }, ParamType::Integer) => {
+                    assert_eq!(min.map(f64::from), spec.range.fmi_min());
+                    assert_eq!(max.map(f64::from), spec.range.fmi_max());
+                }
                 (Kind::Boolean { .. }, ParamType::Boolean) => {}
                 _ => panic!("{}: the FMU's type differs from the table's", spec.name),
             }
             let start = v.start(&fresh).unwrap();
             let expect = match spec.default_value() {
                 controllers::Value::Real(x) => crate::fmi2::Start::Real(x),
+                controllers::Value::Integer(i) => crate::fmi2::Start::Integer(i),
                 controllers::Value::Enum(c) => crate::fmi2::Start::Integer(c),
                 controllers::Value::Boolean(b) => crate::fmi2::Start::Boolean(b),
             };
@@ -169,6 +174,7 @@ mod tests {
             let v = vars.iter().find(|v| v.name == spec.name).unwrap();
             match (&v.kind, spec.get(&cfg)) {
                 (Kind::Real { set: Some(set), .. }, controllers::Value::Real(x)) => set(&mut model, v.index, x),
+                (Kind::Integer { set: Some(set), .. }, controllers::Value::Integer(x)) => set(&mut model, v.index, x),
                 (Kind::Enumeration { set: Some(set), .. }, controllers::Value::Enum(x)) => set(&mut model, v.index, x),
                 (Kind::Boolean { set: Some(set), .. }, controllers::Value::Boolean(x)) => set(&mut model, v.index, x),
                 _ => panic!("{}: no setter", spec.name),

@@ -13,6 +13,7 @@
 //! loads and unloads the library again and again (fmpy's dask workers) leaks
 //! nothing.
 
+use controllers::config::BalanceLaw;
 use controllers::interface::{DIRECT_STATE_INPUTS, IMU_ODOMETRY_INPUTS, OUTPUTS, Signal};
 use controllers::params::{EnumDef, PARAMS, ParamEnum, ParamType, Value};
 use controllers::{EstimatorKind, MeasurementMode, RaisedWindow};
@@ -25,8 +26,12 @@ const fn enum_type(def: &'static EnumDef) -> EnumType {
 }
 
 /// The enumerations the parameters take, declared in `<TypeDefinitions>`.
-pub static ENUM_TYPES: [EnumType; 3] =
-    [enum_type(EstimatorKind::DEF), enum_type(MeasurementMode::DEF), enum_type(RaisedWindow::DEF)];
+pub static ENUM_TYPES: [EnumType; 4] = [
+    enum_type(BalanceLaw::DEF),
+    enum_type(EstimatorKind::DEF),
+    enum_type(MeasurementMode::DEF),
+    enum_type(RaisedWindow::DEF),
+];
 
 const fn same_name(a: &str, b: &str) -> bool {
     let (a, b) = (a.as_bytes(), b.as_bytes());
@@ -93,6 +98,13 @@ fn real(m: &M, i: usize) -> f64 {
     }
 }
 
+fn integer(m: &M, i: usize) -> i32 {
+    match m.params.get(PARAMS[i].key) {
+        Value::Integer(x) => x,
+        other => unreachable!("{} is an integer, not {other:?}", PARAMS[i].name),
+    }
+}
+
 fn code(m: &M, i: usize) -> i32 {
     match m.params.get(PARAMS[i].key) {
         Value::Enum(c) => c,
@@ -122,9 +134,21 @@ const fn parameter(i: usize) -> Variable<M> {
         ParamType::Real => Kind::Real {
             unit: Some(spec.unit),
             min: spec.range.fmi_min(),
-            max: None,
+            max: spec.range.fmi_max(),
             get: real,
             set: Some(|m, i, v| set(m, i, Value::Real(v))),
+        },
+        ParamType::Integer => Kind::Integer {
+            min: match spec.range.fmi_min() {
+                Some(m) => Some(m as i32),
+                None => None,
+            },
+            max: match spec.range.fmi_max() {
+                Some(m) => Some(m as i32),
+                None => None,
+            },
+            get: integer,
+            set: Some(|m, i, v| set(m, i, Value::Integer(v))),
         },
         ParamType::Boolean => Kind::Boolean { get: boolean, set: Some(|m, i, v| set(m, i, Value::Boolean(v))) },
         ParamType::Enum(def) => Kind::Enumeration {

@@ -48,6 +48,11 @@ pub fn resolve(
 ) -> Result<ControllerSetup, ScenarioError> {
     let plant = truth.pendulum();
     let d = ControllerParams::default();
+    // The MPC knows the treads it commands: the BEAR's limits on Rapier.
+    let (u_max, a_max) = match truth {
+        Truth::Rapier { bear, .. } => (bear.tread_speed_limit_m_per_s, bear.tread_accel_limit_m_per_s2),
+        _ => (d.mpc_u_max_m_per_s, d.mpc_a_max_m_per_s2),
+    };
     // The controller assumes the plant it balances, starts from its initial
     // state, and samples as the paper did: every step of an analytic plant
     // (10 ms), every 10 ms on Rapier's 1-ms clock.
@@ -62,11 +67,28 @@ pub fn resolve(
         link_length_m: plant.link_length_m,
         measurement_mode: truth.measurement_mode(),
         measure_velocity: sensor.measure_velocity,
+        mpc_u_max_m_per_s: u_max,
+        mpc_a_max_m_per_s2: a_max,
         ..d
     };
     let mut written: Vec<Written> = Vec::new();
     let mut fmu = None;
-    for (section, table) in [(Section::Controller, t.controller), (Section::Estimator, t.estimator)] {
+    let mpc = t.controller.table("mpc").cloned().unwrap_or_default();
+    for (name, _) in &t.controller.tables {
+        if name.get_ref() != "mpc" {
+            return Err(src.field_error(
+                Some(name.span()),
+                name.get_ref(),
+                format!("no table `controller.{}`; allowed: `controller.mpc`", name.get_ref()),
+            ));
+        }
+    }
+    for (name, _) in t.estimator.tables.iter().chain(&mpc.tables) {
+        return Err(src.field_error(Some(name.span()), name.get_ref(), format!("no table `{}` here", name.get_ref())));
+    }
+    for (section, table) in
+        [(Section::Controller, t.controller), (Section::ControllerMpc, &mpc), (Section::Estimator, t.estimator)]
+    {
         for (key, value) in &table.entries {
             if section == Section::Controller && key.get_ref() == "fmu" {
                 fmu = Some(fmu_path(src, value)?);
@@ -199,6 +221,9 @@ fn convert(src: &Source, spec: &ParamSpec, v: &Spanned<toml::Value>) -> Result<V
     match (spec.ty, v.get_ref()) {
         (ParamType::Real, toml::Value::Float(x)) => Ok(Value::Real(*x)),
         (ParamType::Real, toml::Value::Integer(i)) => Ok(Value::Real(*i as f64)),
+        (ParamType::Integer, toml::Value::Integer(i)) => {
+            i32::try_from(*i).map(Value::Integer).map_err(|_| wrong(format!("an integer, {}", spec.range.describe())))
+        }
         (ParamType::Boolean, toml::Value::Boolean(b)) => Ok(Value::Boolean(*b)),
         (ParamType::Enum(def), toml::Value::String(s)) => def.code_of(s).map(Value::Enum).ok_or_else(|| {
             let names: Vec<String> = def.items.iter().map(|(n, _, _)| format!("`{n}`")).collect();

@@ -136,6 +136,11 @@ pub fn pushed(v: &Variant, impulse_n_s: f64) -> Variant {
     v
 }
 
+/// Makes the controller of a trial: `(variant, trial index)` to a unit, in
+/// process or an FMU.
+pub type MakeUnit<'a> =
+    dyn FnMut(&Variant, u64) -> Result<Box<dyn ControllerUnit>, Box<dyn std::error::Error + Send + Sync>> + 'a;
+
 /// The largest impulse `v` survives in every one of `opts.trials` trials,
 /// found by doubling from 50 N·s until a probe fails, then bisecting.
 /// `unit` makes the controller of a trial (in process or an FMU).
@@ -143,7 +148,7 @@ pub fn push_limit(
     e: &BalanceExperiment,
     v: &Variant,
     opts: &PushLimitOptions,
-    unit: &mut dyn FnMut(&Variant, u64) -> Result<Box<dyn ControllerUnit>, Box<dyn std::error::Error + Send + Sync>>,
+    unit: &mut MakeUnit<'_>,
 ) -> Result<PushLimit, PushLimitError> {
     let Truth::Rapier { bear, .. } = &v.truth else { return Err(PushLimitError::NoImpulse(v.name.clone())) };
     let impulses = bear.disturbances.iter().filter(|d| matches!(d, Disturbance::Impulse { .. })).count();

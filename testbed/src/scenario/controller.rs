@@ -83,7 +83,7 @@ pub fn resolve(
             ));
         }
     }
-    for (name, _) in t.estimator.tables.iter().chain(&mpc.tables) {
+    if let Some((name, _)) = t.estimator.tables.iter().chain(&mpc.tables).next() {
         return Err(src.field_error(Some(name.span()), name.get_ref(), format!("no table `{}` here", name.get_ref())));
     }
     for (section, table) in

@@ -332,6 +332,7 @@ impl BalanceController {
 mod tests {
     use super::*;
 
+    use crate::config::BalanceLaw;
     use crate::config::RaisedWindow;
     use crate::model::MeasurementMode;
 
@@ -524,5 +525,49 @@ mod tests {
         }
         assert_ne!(units[0].outputs(), units[1].outputs());
         assert_ne!(units[1].outputs(), units[2].outputs(), "re-armed, the trigger fired again");
+    }
+
+    /// The MPC with a cap it cannot meet: every tick falls back, is
+    /// counted, reports why, and commands exactly what the PD law does.
+    fn fallback_run(mpc: ControllerParams) -> (Vec<ControllerOutputs>, Vec<ControllerOutputs>) {
+        let pd = ControllerParams { law: BalanceLaw::PdZmp, ..mpc };
+        let mut units = [BalanceController::new(&mpc).unwrap(), BalanceController::new(&pd).unwrap()];
+        let mut outs = (Vec::new(), Vec::new());
+        for k in 0..50 {
+            for (i, u) in units.iter_mut().enumerate() {
+                u.set_measurement(StateMeasurement::new(0.1 - 0.002 * k as f64, -0.02, 0.0)).unwrap();
+                u.do_step(k as f64 * 0.01, 0.01).unwrap();
+                if i == 0 { outs.0.push(u.outputs()) } else { outs.1.push(u.outputs()) }
+            }
+        }
+        outs
+    }
+
+    #[test]
+    fn an_unsolved_mpc_tick_falls_back_to_pd_and_is_counted() {
+        let capped = ControllerParams { law: BalanceLaw::MpcZmp, mpc_max_iterations: 1, ..Default::default() };
+        let (mpc, pd) = fallback_run(capped);
+        for (m, p) in mpc.iter().zip(&pd) {
+            assert_eq!(m.u_m_per_s.to_bits(), p.u_m_per_s.to_bits(), "PD commands every unsolved tick");
+            assert_eq!(m.mpc_status, 2.0, "max_iterations");
+            assert_eq!(p.mpc_status, -1.0);
+        }
+        // The tick at t = 0 and one every 10 samples: 1 + 5 over 0.5 s.
+        assert_eq!(mpc.last().unwrap().mpc_fallbacks, 6.0);
+        // A lean of 0.5 m that the treads cannot bring inside 5 cm in one
+        // period (at most 3 m/s · 0.1 s): infeasible.
+        let tight =
+            ControllerParams { law: BalanceLaw::MpcZmp, mpc_support_m: 0.05, x_cm_0_est_m: 0.5, ..Default::default() };
+        let (mpc, pd) = fallback_run(tight);
+        assert_eq!(mpc[0].mpc_status, 4.0, "infeasible");
+        assert_eq!(mpc[0].u_m_per_s.to_bits(), pd[0].u_m_per_s.to_bits());
+        assert!(mpc.last().unwrap().mpc_fallbacks >= 1.0);
+    }
+
+    #[test]
+    fn a_solved_mpc_commands_otherwise_than_pd() {
+        let (mpc, pd) = fallback_run(ControllerParams { law: BalanceLaw::MpcZmp, ..Default::default() });
+        assert!(mpc.iter().all(|m| m.mpc_status == 0.0 && m.mpc_fallbacks == 0.0 && m.mpc_iterations > 0.0));
+        assert!(mpc.iter().zip(&pd).any(|(m, p)| (m.u_m_per_s - p.u_m_per_s).abs() > 1e-3));
     }
 }

@@ -8,8 +8,16 @@ the scratch), because later commands read what earlier ones wrote
 meant to show an error and must exit 2; every other must exit 0, and none may
 print a traceback or a panic.
 
-What is not run, and why:
+What is not run as written, and why:
 - `bin/test-all`: it is the test suite this file belongs to.
+- `compare` and `push-limit` run with `--trials 1` (`SHORTENED`): they are
+  studies over seeded trials (the whole README took ≈2 min with them as
+  written); one trial runs every variant through the same code, and the
+  figures of the full studies are the closed-loop tests' to check.
+- `allan_static_30h` runs for 3 h instead of 30 (`SHORTENED_SCENARIOS`): 30
+  h is 10.8 M rows and 1.2 GB of CSV; its commands are the 3-h ones'.
+- A scenario header whose every command the README also shows is run once,
+  with the README's.
 The README's examples on "your own" recordings (`my_log.csv`, `my_rig.csv`)
 run on files this test makes from the testbed's own runs (see `FIXTURES`).
 """
@@ -41,10 +49,41 @@ def shell_lines(markdown):
     return lines
 
 
+#: Subcommands that run studies over trials, and what shortens them.
+SHORTENED = {"compare": "--trials 1", "push-limit": "--trials 1"}
+
+#: Scenarios too long to run in the suite, and the duration they run for.
+SHORTENED_SCENARIOS = {"allan_static_30h": 10_800.0}
+
+
+def shortened(command):
+    """`command` with `SHORTENED`'s option added to each of its studies."""
+    parts = []
+    for part in command.split("&&"):
+        words = part.split()
+        # The subcommand: the word after the program's name.
+        at = next((i for i, w in enumerate(words) if w.endswith("testbed")), None)
+        sub = words[at + 1] if at is not None and at + 1 < len(words) else None
+        if sub in SHORTENED and "--trials" not in words:
+            part = part.rstrip() + " " + SHORTENED[sub] + " "
+        parts.append(part)
+    return "&&".join(parts).strip()
+
+
 def scratch_folder(tmp_path):
-    """A folder that sees the repository's scenarios and build outputs."""
-    for name in ("scenarios", "target"):
-        (tmp_path / name).symlink_to(ROOT / name)
+    """A folder that sees the repository's scenarios (the long ones
+    shortened) and build outputs."""
+    (tmp_path / "target").symlink_to(ROOT / "target")
+    scenarios = tmp_path / "scenarios"
+    scenarios.mkdir()
+    for path in (ROOT / "scenarios").iterdir():
+        duration_s = SHORTENED_SCENARIOS.get(path.stem)
+        if duration_s is None:
+            (scenarios / path.name).symlink_to(path)
+            continue
+        text, n = re.subn(r"(?m)^duration_s = .*$", f"duration_s = {duration_s}", path.read_text())
+        assert n == 1, f"{path.name}: no top-level duration_s to shorten"
+        (scenarios / path.name).write_text(text)
     return tmp_path
 
 
@@ -100,7 +139,7 @@ def test_every_readme_command_runs_as_written(tmp_path):
         for name, make in FIXTURES.items():
             if name in command and not (folder / name).exists():
                 make(folder)
-        check(run_line(command, folder), command, expected)
+        check(run_line(shortened(command), folder), command, expected)
         ran += 1
     assert ran >= 15, f"only {ran} README commands found: did the blocks move?"
 
@@ -120,11 +159,28 @@ def scenario_header_commands(path):
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
 
 
+README_COMMANDS = {command for command, _ in shell_lines((ROOT / "README.md").read_text())}
+
+
 @pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
 def test_every_scenario_header_command_runs(path, tmp_path):
     folder = scratch_folder(tmp_path)
-    for command in scenario_header_commands(path):
-        check(run_line(command, folder), command, 0)
+    commands = scenario_header_commands(path)
+    # Later commands may read an earlier one's output: all run, unless the
+    # README runs every one of them.
+    if all(c in README_COMMANDS for c in commands):
+        return
+    for command in commands:
+        check(run_line(shortened(command), folder), command, 0)
+
+
+def test_shortening_adds_one_trial_to_studies_only():
+    assert shortened("bin/testbed compare a.toml") == "bin/testbed compare a.toml --trials 1"
+    assert shortened("bin/testbed compare a.toml --trials 3") == "bin/testbed compare a.toml --trials 3"
+    assert shortened("bin/testbed run a.toml && bin/testbed push-limit b.toml") == (
+        "bin/testbed run a.toml && bin/testbed push-limit b.toml --trials 1"
+    )
+    assert shortened("bin/testbed run a.toml --variant compare") == "bin/testbed run a.toml --variant compare"
 
 
 def test_every_scenario_documents_how_to_run_it():

@@ -60,7 +60,7 @@ fn a_scenario_overrides_any_field_of_the_preset() {
         1,
     );
     let s = testbed::scenario::parse(std::path::Path::new("override.toml"), &text).unwrap();
-    assert!((rig_of(&s).imu.unwrap().config.errors.gyro.range - 300f64.to_radians()).abs() < 1e-12);
+    assert!((rig_of(&s).imu.as_ref().unwrap().config.errors.gyro.range - 300f64.to_radians()).abs() < 1e-12);
     let i = run_rig(&s).impact.unwrap();
     assert!(i.max_imu_error_deg.unwrap() > 25.0, "{:?}", i.max_imu_error_deg);
 }

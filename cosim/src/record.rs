@@ -39,7 +39,7 @@ pub trait Recordable {
 /// empty cell).
 #[derive(Debug, Clone, Default)]
 pub struct Trace {
-    names: Vec<&'static str>,
+    names: Vec<String>,
     data: Vec<Vec<f64>>,
 }
 
@@ -68,7 +68,7 @@ struct CsvSink {
 /// Writes every row to a CSV, if given one, and keeps the columns it was
 /// told to keep.
 pub struct Recorder {
-    columns: &'static [&'static str],
+    columns: Vec<String>,
     keep: Vec<usize>,
     trace: Trace,
     row: Vec<Option<f64>>,
@@ -78,13 +78,16 @@ pub struct Recorder {
 impl Recorder {
     /// Records `columns`, keeping those named in `keep` (every one for
     /// `None`).
-    pub fn new(columns: &'static [&'static str], keep: Option<&[&str]>) -> Self {
+    pub fn new<S: AsRef<str>>(columns: &[S], keep: Option<&[&str]>) -> Self {
+        let columns: Vec<String> = columns.iter().map(|c| c.as_ref().to_string()).collect();
         let keep: Vec<usize> = match keep {
             None => (0..columns.len()).collect(),
-            Some(names) => (0..columns.len()).filter(|&i| names.contains(&columns[i])).collect(),
+            Some(names) => (0..columns.len()).filter(|&i| names.contains(&columns[i].as_str())).collect(),
         };
-        let trace = Trace { names: keep.iter().map(|&i| columns[i]).collect(), data: vec![Vec::new(); keep.len()] };
-        Self { columns, keep, trace, row: vec![None; columns.len()], csv: None }
+        let trace =
+            Trace { names: keep.iter().map(|&i| columns[i].clone()).collect(), data: vec![Vec::new(); keep.len()] };
+        let width = columns.len();
+        Self { columns, keep, trace, row: vec![None; width], csv: None }
     }
 
     /// Also writes the rows to `path`, which must not exist yet.
@@ -92,7 +95,7 @@ impl Recorder {
         let create = |source| RecordError::Create { path: path.to_path_buf(), source };
         let file = File::options().write(true).create_new(true).open(path).map_err(create)?;
         let mut writer = csv::Writer::from_writer(BufWriter::with_capacity(1 << 16, file));
-        writer.write_record(self.columns).map_err(|source| RecordError::Write { path: path.to_path_buf(), source })?;
+        writer.write_record(&self.columns).map_err(|source| RecordError::Write { path: path.to_path_buf(), source })?;
         self.csv = Some(CsvSink { path: path.to_path_buf(), writer, fields: Vec::with_capacity(self.columns.len()) });
         Ok(self)
     }

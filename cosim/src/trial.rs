@@ -32,6 +32,8 @@ pub enum Stream {
     Odometry,
     /// The n-th virtual IMU of the experiment.
     Imu(u32),
+    /// The draws of the n-th IMU's faults (its extra noise).
+    ImuFault(u32),
 }
 
 impl Stream {
@@ -43,6 +45,7 @@ impl Stream {
             Stream::StateSensor => 0,
             Stream::Odometry => u64::from_be_bytes(*b"odometry"),
             Stream::Imu(n) => u64::from_be_bytes(*b"imu_bear").wrapping_add(u64::from(n)),
+            Stream::ImuFault(n) => u64::from_be_bytes(*b"imufault").wrapping_add(u64::from(n)),
         }
     }
 }
@@ -71,6 +74,8 @@ mod tests {
             draw(7, 3, Stream::Odometry),
             draw(7, 3, Stream::Imu(0)),
             draw(7, 3, Stream::Imu(1)),
+            draw(7, 3, Stream::ImuFault(0)),
+            draw(7, 3, Stream::ImuFault(1)),
             draw(7, 4, Stream::StateSensor),
             draw(8, 3, Stream::StateSensor),
         ];

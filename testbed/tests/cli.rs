@@ -1000,3 +1000,96 @@ fn mpc_keys_are_checked() {
         &["controller.lqr", "allowed: `controller.mpc`"],
     );
 }
+
+/// A BEAR measured with IMUs, for the `[[imus]]` and `[[faults]]` errors.
+const ARRAY: &str =
+    "name = \"x\"\nduration_s = 5.0\n[plant]\ntruth = \"rapier\"\n[sensor]\nmeasurement = \"imu_odometry\"\n";
+
+fn with_array(rest: &str) -> String {
+    format!("{ARRAY}[[imus]]\n[[imus]]\naxes = [\"x\", \"z\"]\n{rest}")
+}
+
+const GYRO_FAULT: &str = "[[faults]]\nimu = 1\nchannel = \"gyro\"\naxis = \"z\"\ntime_s = 2.0\n";
+
+#[test]
+fn imu_arrays_are_checked() {
+    refused(
+        "imu-and-imus",
+        &format!("{ARRAY}[imu]\npreset = \"ideal\"\n[[imus]]\n"),
+        &["scenario.toml:9:1", "imus", "give [imu] (line 7) or [[imus]], not both"],
+    );
+    refused(
+        "imus-duplicate",
+        &format!("{ARRAY}[[imus]]\nname = \"a\"\n[[imus]]\nname = \"a\"\n"),
+        &["scenario.toml:10:8", "imus[1].name", "IMU `a` is declared twice"],
+    );
+    refused("imus-bad-name", &format!("{ARRAY}[[imus]]\nname = \"a b\"\n"), &["imus[0].name", "`a b` is not allowed"]);
+    refused("imus-axis", &format!("{ARRAY}[[imus]]\n[[imus]]\naxes = [\"w\"]\n"), &["imus[1].axes", "no axis `w`"]);
+    refused("imus-no-axis", &format!("{ARRAY}[[imus]]\n[[imus]]\naxes = []\n"), &["imus[1].axes", "lists no axis"]);
+    refused("imus-twice", &format!("{ARRAY}[[imus]]\n[[imus]]\naxes = [\"x\", \"x\"]\n"), &["listed twice"]);
+    refused(
+        "imus-first-single-axis",
+        &format!("{ARRAY}[[imus]]\naxes = [\"x\"]\n"),
+        &["imus[0].axes", "must measure all three axes"],
+    );
+    refused("imu-lone-name", &format!("{ARRAY}[imu]\nname = \"a\"\n"), &["imu.name", "belongs to [[imus]] entries"]);
+    refused(
+        "imus-unused",
+        "name = \"x\"\n[plant]\ntruth = \"rapier\"\n[[imus]]\n",
+        &["imus", "no variant measures with an IMU"],
+    );
+    refused(
+        "imus-in-a-rig",
+        "name = \"x\"\nexperiment = \"pendulum_rig\"\n[[imus]]\n",
+        &["`imus` belongs to balance experiments"],
+    );
+}
+
+#[test]
+fn faults_are_checked() {
+    let fault = |rest: &str| with_array(&format!("{GYRO_FAULT}{rest}"));
+    refused("fault-kind", &fault("kind = \"spike\"\n"), &["faults[0].kind", "no fault kind `spike`", "\"bias_step\""]);
+    refused(
+        "fault-imu",
+        &with_array("[[faults]]\nimu = 2\nchannel = \"gyro\"\naxis = \"x\"\ntime_s = 1.0\nkind = \"stuck\"\n"),
+        &["faults[0].imu", "2 names no IMU; allowed: 0 ..= 1 or a name: imu0, imu1"],
+    );
+    refused(
+        "fault-axis",
+        &with_array("[[faults]]\nimu = \"imu1\"\nchannel = \"gyro\"\naxis = \"y\"\ntime_s = 1.0\nkind = \"stuck\"\n"),
+        &["faults[0].axis", "IMU `imu1` does not measure its y axis"],
+    );
+    refused(
+        "fault-unit",
+        &fault("kind = \"bias_step\"\nbias_m_per_s2 = 1.0\n"),
+        &["faults[0].bias_m_per_s2", "use `bias_rad_per_s`"],
+    );
+    refused(
+        "fault-foreign-key",
+        &fault("kind = \"bias_step\"\nbias_sigmas = 10.0\nfactor = 2.0\n"),
+        &["faults[0].factor", "`factor` does not belong to a `bias_step` fault"],
+    );
+    refused("fault-no-size", &fault("kind = \"drift\"\n"), &["rate_rad_per_s2", "a fault needs"]);
+    refused("fault-noise", &fault("kind = \"noise\"\nfactor = 0.5\n"), &["faults[0].factor", ">= 1"]);
+    refused("fault-dead", &fault("kind = \"dead\"\noutput = \"inf\"\n"), &["faults[0].output", "\"zero\", \"nan\""]);
+    refused(
+        "fault-late",
+        &with_array("[[faults]]\nimu = 1\nchannel = \"gyro\"\naxis = \"z\"\ntime_s = 9.0\nkind = \"stuck\"\n"),
+        &["faults[0].time_s", "0 ..= duration_s (5)"],
+    );
+    refused(
+        "fault-both-sizes",
+        &fault("kind = \"bias_step\"\nbias_rad_per_s = 0.1\nbias_sigmas = 3.0\n"),
+        &["faults[0].bias_sigmas", "give the bias once"],
+    );
+    refused(
+        "fault-no-channel",
+        &with_array("[[faults]]\nimu = 1\naxis = \"z\"\ntime_s = 1.0\nkind = \"stuck\"\n"),
+        &["a fault needs `channel`"],
+    );
+    refused(
+        "fault-without-imu",
+        "name = \"x\"\n[[faults]]\nchannel = \"gyro\"\naxis = \"z\"\ntime_s = 1.0\nkind = \"stuck\"\n",
+        &["faults", "no variant measures with an IMU"],
+    );
+}

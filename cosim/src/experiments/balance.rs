@@ -72,10 +72,11 @@ pub enum Truth {
     Linear(PendulumParams),
     /// The appendix's `pendsim` (Eq. 16–23).
     Nonlinear(PendulumParams),
-    /// The BEAR body on a tracked base in Rapier. With `body_imu`, the
-    /// controller measures with that IMU and the tread odometry
-    /// (`imu_odometry`) instead of the direct-state sensor.
-    Rapier { bear: BearParams, body_imu: Option<MountedImu<BearBody>> },
+    /// The BEAR body on a tracked base in Rapier. With IMUs, the controller
+    /// measures with the first one's pitch and the tread odometry
+    /// (`imu_odometry`) instead of the direct-state sensor; every IMU is
+    /// simulated and, with more than one, recorded.
+    Rapier { bear: BearParams, imus: Vec<MountedImu<BearBody>> },
 }
 
 impl Truth {
@@ -94,11 +95,18 @@ impl Truth {
         }
     }
 
-    pub fn body_imu(&self) -> Option<&MountedImu<BearBody>> {
+    /// The IMUs on the BEAR, in the order declared (none on an analytic
+    /// plant).
+    pub fn imus(&self) -> &[MountedImu<BearBody>] {
         match self {
-            Truth::Rapier { body_imu, .. } => body_imu.as_ref(),
-            _ => None,
+            Truth::Rapier { imus, .. } => imus,
+            _ => &[],
         }
+    }
+
+    /// The IMU the controller measures with.
+    pub fn body_imu(&self) -> Option<&MountedImu<BearBody>> {
+        self.imus().first()
     }
 
     pub fn measurement_mode(&self) -> MeasurementMode {
@@ -148,7 +156,8 @@ impl Variant {
     }
 }
 
-/// The CSV header of a balance run.
+/// The CSV header of a balance run with at most one IMU; an array's
+/// columns follow ([`columns`]).
 pub const COLUMNS: [&str; 26] = [
     "t_s",
     "x_cm_true_m",
@@ -178,6 +187,30 @@ pub const COLUMNS: [&str; 26] = [
     "mpc_fallbacks",
 ];
 
+/// The CSV header of a run of `v`: [`COLUMNS`], then, with more than one
+/// IMU, each IMU's measured axes, `<name>_gyro_<axis>_deg_per_s` and
+/// `<name>_accel_<axis>_m_per_s2`.
+pub fn columns(v: &Variant) -> Vec<String> {
+    let mut c: Vec<String> = COLUMNS.iter().map(|s| s.to_string()).collect();
+    for (name, axis) in array_cells(v.truth.imus()) {
+        c.push(format!("{name}_gyro_{axis}_deg_per_s"));
+    }
+    for (name, axis) in array_cells(v.truth.imus()) {
+        c.push(format!("{name}_accel_{axis}_m_per_s2"));
+    }
+    c
+}
+
+/// `(IMU name, axis)` of every recorded array cell, in column order.
+fn array_cells(imus: &[MountedImu<BearBody>]) -> Vec<(&str, &'static str)> {
+    if imus.len() < 2 {
+        return Vec::new();
+    }
+    imus.iter()
+        .flat_map(|m| ["x", "y", "z"].into_iter().zip(m.axes).filter(|(_, on)| *on).map(|(a, _)| (m.name.as_str(), a)))
+        .collect()
+}
+
 /// What the metrics need, kept in every trial's trace.
 const METRIC_COLUMNS: [&str; 4] = ["t_s", "x_cm_true_m", "x_zmp_true_m", "mpc_fallbacks"];
 /// What the CM-position plot needs besides, kept when the run is recorded.
@@ -199,6 +232,9 @@ pub struct BalanceBus {
     /// The direct-state sensor's latest sample (held between samples).
     pub direct: Option<DirectStateMeasurement>,
     pub outputs: ControllerOutputs,
+    /// `(IMU index, axis index)` of each recorded array cell, in column
+    /// order (the gyros', then the same again for the accelerometers).
+    array_cells: Vec<(usize, usize)>,
 }
 
 impl BalanceBus {
@@ -251,7 +287,13 @@ impl Recordable for BalanceBus {
             (o.mpc_status >= 0.0).then_some(o.mpc_iterations),
             (o.mpc_status >= 0.0).then_some(o.mpc_fallbacks),
         ];
-        out.copy_from_slice(&values);
+        out[..values.len()].copy_from_slice(&values);
+        let n = self.array_cells.len();
+        for (k, &(imu, axis)) in self.array_cells.iter().enumerate() {
+            let s = self.mounts.reading(imu).sample;
+            out[values.len() + k] = s.map(|s| s.gyro_rad_per_s[axis].to_degrees());
+            out[values.len() + n + k] = s.map(|s| s.accel_m_per_s2[axis]);
+        }
     }
 }
 
@@ -265,21 +307,28 @@ enum PlantBox {
 /// command.
 struct PlantPart {
     plant: PlantBox,
-    /// The body whose motion an IMU needs, if one rides it.
-    carries: Option<BearBody>,
+    /// The bodies whose motion an IMU needs.
+    carries: Vec<BearBody>,
 }
 
 impl PlantPart {
     fn new(truth: &Truth, x0: BalanceState) -> Result<Self, RunError> {
         Ok(match truth {
-            Truth::Linear(p) => Self { plant: PlantBox::Analytic(Box::new(LinearPlant::new(*p, x0)?)), carries: None },
-            Truth::Nonlinear(p) => {
-                Self { plant: PlantBox::Analytic(Box::new(NonlinearPendulum::new(*p, x0)?)), carries: None }
+            Truth::Linear(p) => {
+                Self { plant: PlantBox::Analytic(Box::new(LinearPlant::new(*p, x0)?)), carries: Vec::new() }
             }
-            Truth::Rapier { bear, body_imu } => Self {
-                plant: PlantBox::Rapier(Box::new(BearPlant::new(bear.clone(), x0)?)),
-                carries: body_imu.map(|m| m.body),
-            },
+            Truth::Nonlinear(p) => {
+                Self { plant: PlantBox::Analytic(Box::new(NonlinearPendulum::new(*p, x0)?)), carries: Vec::new() }
+            }
+            Truth::Rapier { bear, imus } => {
+                let mut carries: Vec<BearBody> = Vec::new();
+                for m in imus {
+                    if !carries.contains(&m.body) {
+                        carries.push(m.body);
+                    }
+                }
+                Self { plant: PlantBox::Rapier(Box::new(BearPlant::new(bear.clone(), x0)?)), carries }
+            }
         })
     }
 
@@ -291,8 +340,10 @@ impl PlantPart {
     }
 
     fn publish_motion(&self, bus: &mut BalanceBus) {
-        if let (PlantBox::Rapier(bear), Some(body)) = (&self.plant, self.carries) {
-            bus.mounts.set_motion(body, bear.motion(body));
+        if let PlantBox::Rapier(bear) = &self.plant {
+            for &body in &self.carries {
+                bus.mounts.set_motion(body, bear.motion(body));
+            }
         }
     }
 }
@@ -463,9 +514,10 @@ pub fn run_trial(
     unit: &mut dyn ControllerUnit,
     csv: Option<&Path>,
 ) -> Result<TrialOutcome, RunError> {
+    let columns = columns(t.variant);
     let recorder = match csv {
-        Some(path) => Recorder::new(&COLUMNS, Some(&PLOT_COLUMNS)).with_csv(path)?,
-        None => Recorder::new(&COLUMNS, Some(&METRIC_COLUMNS)),
+        Some(path) => Recorder::new(&columns, Some(&PLOT_COLUMNS)).with_csv(path)?,
+        None => Recorder::new(&columns, Some(&METRIC_COLUMNS)),
     };
     let mut record = RecorderPart { recorder, rate: Rate::EveryStep };
     record.recorder.reserve((t.experiment.duration_s / t.variant.dt_s()).round() as usize + 1);
@@ -500,21 +552,34 @@ fn wire_and_run(
         zmp_speed_m_per_s: 0.0,
         theta_rad: 0.0,
         contact_force_n: 0.0,
-        mounts: Mounts::new(1),
+        mounts: Mounts::new(v.truth.imus().len()),
         pitch_readout: None,
         odometry: OdometryReading::default(),
         direct: None,
         outputs: ControllerOutputs::default(),
+        array_cells: Vec::new(),
     };
     plant.publish_motion(&mut bus);
-    let mut imu = match (&v.truth, v.truth.body_imu()) {
-        (Truth::Rapier { bear, .. }, Some(m)) => {
+    let mut imus = Vec::new();
+    if let Truth::Rapier { bear, imus: mounted } = &v.truth {
+        if let Some(m) = mounted.first() {
             bus.pitch_readout = Some(PitchReadout::new(m.config.mount.orientation.body_from_sensor()?)?);
-            let gravity = [0.0, -bear.pendulum.gravity_m_per_s2, 0.0];
-            Some(ImuPart::new(0, m.body, m.config, gravity, t.trial.rng(Stream::Imu(0)))?)
         }
-        _ => None,
-    };
+        let gravity = [0.0, -bear.pendulum.gravity_m_per_s2, 0.0];
+        for (n, m) in mounted.iter().enumerate() {
+            let k = n as u32;
+            let part = ImuPart::new(n, m.body, m.config, gravity, t.trial.rng(Stream::Imu(k)))?
+                .with_faults(&m.faults, t.trial.rng(Stream::ImuFault(k)))?;
+            imus.push(part);
+        }
+        if mounted.len() > 1 {
+            bus.array_cells = mounted
+                .iter()
+                .enumerate()
+                .flat_map(|(n, m)| (0..3).filter(|&a| m.axes[a]).map(move |a| (n, a)))
+                .collect();
+        }
+    }
     let mut odometry =
         OdometryPart { model: v.odometry, period_s: v.odometry_sample_period_s, rng: t.trial.rng(Stream::Odometry) };
     let mut direct = (params.measurement_mode == MeasurementMode::DirectStates).then(|| DirectSensorPart {
@@ -526,7 +591,7 @@ fn wire_and_run(
         ControllerPart { unit, mode: params.measurement_mode, sample_period_s: params.sample_period_s };
     let mut monitor = FallMonitor { fall_distance_m: pendulum.fall_distance_m() };
     let mut parts: Vec<&mut dyn Part<BalanceBus>> = vec![&mut plant];
-    if let Some(i) = imu.as_mut() {
+    for i in imus.iter_mut() {
         parts.push(i);
     }
     parts.push(&mut odometry);

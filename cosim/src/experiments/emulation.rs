@@ -18,7 +18,7 @@ use crate::record::{Recordable, Recorder, RecorderPart};
 use crate::trial::{Stream, Trial};
 
 /// An IMU emulation.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct EmulationExperiment {
     pub duration_s: f64,
     pub imu: MountedImu<Platform>,
@@ -98,7 +98,8 @@ pub fn run(e: &EmulationExperiment, trial: Trial, csv: Option<&Path>) -> Result<
         let mut bus = EmulationBus { now: Now { step: 0, t_s: 0.0, dt_s: h }, mounts: Mounts::new(1) };
         bus.mounts.set_motion(Platform, BodyMotion::at_rest(Pose::from_rotation(attitude)));
         let gravity = [0.0, 0.0, -STANDARD_GRAVITY_M_PER_S2];
-        let mut imu = ImuPart::new(0, Platform, e.imu.config, gravity, trial.rng(Stream::Imu(0)))?;
+        let mut imu = ImuPart::new(0, Platform, e.imu.config, gravity, trial.rng(Stream::Imu(0)))?
+            .with_faults(&e.imu.faults, trial.rng(Stream::ImuFault(0)))?;
         let steps = (e.duration_s / h).round() as u64;
         engine::run(&mut [&mut Clock, &mut imu, &mut record], &mut bus, h, steps)
     })();

@@ -7,7 +7,7 @@ pub mod rig;
 
 use models::balance::BearBody;
 use models::rig::RigBody;
-use models::sensors::imu::{ImuConfig, Preset};
+use models::sensors::imu::{ImuConfig, ImuFault, Preset};
 
 pub use balance::BalanceExperiment;
 pub use emulation::EmulationExperiment;
@@ -73,9 +73,16 @@ impl MountBody for Platform {
 }
 
 /// A virtual IMU mounted on one of an experiment's bodies.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct MountedImu<B> {
+    /// How columns and reports call it (`imu0`, … unless named).
+    pub name: String,
     pub preset: Preset,
     pub body: B,
     pub config: ImuConfig,
+    /// Which of the sensor's x, y, z axes it measures (a single-axis
+    /// sensor measures one); the others are neither recorded nor used.
+    pub axes: [bool; 3],
+    /// Its faults, in the order declared.
+    pub faults: Vec<ImuFault>,
 }

@@ -310,7 +310,7 @@ pub fn run(e: &RigExperiment, trial: Trial, csv: Option<&Path>) -> Result<RigOut
         rig: PendulumRig::new(e.params)?,
         energy_ceiling_j: f64::INFINITY,
         release: None,
-        carries: e.imu.map(|m| m.body),
+        carries: e.imu.as_ref().map(|m| m.body),
     };
     let result = wire_and_run(e, trial, &mut rig, &mut record);
     record.recorder.flush()?;
@@ -337,8 +337,11 @@ fn wire_and_run(e: &RigExperiment, trial: Trial, rig: &mut RigPart, record: &mut
     let mut schedule = SchedulePart { events: &e.events, next: 0 };
     let mut encoder = EncoderPart { encoder: e.encoder, period_s: e.encoder_sample_period_s };
     let gravity = [0.0, -e.params.gravity_m_per_s2, 0.0];
-    let mut imu = match e.imu {
-        Some(m) => Some(ImuPart::new(0, m.body, m.config, gravity, trial.rng(Stream::Imu(0)))?),
+    let mut imu = match &e.imu {
+        Some(m) => Some(
+            ImuPart::new(0, m.body, m.config, gravity, trial.rng(Stream::Imu(0)))?
+                .with_faults(&m.faults, trial.rng(Stream::ImuFault(0)))?,
+        ),
         None => None,
     };
     let mut parts: Vec<&mut dyn Part<RigBus>> = vec![&mut schedule, rig, &mut encoder];

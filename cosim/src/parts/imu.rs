@@ -1,7 +1,7 @@
 //! A virtual IMU as a part: its strapdown integrates every physics step on
 //! the motion of the body it rides, and it samples at its own period.
 
-use models::sensors::imu::{BodyMotion, ImuConfig, ImuSample, VirtualImu};
+use models::sensors::imu::{BodyMotion, FaultSchedule, ImuConfig, ImuFault, ImuSample, VirtualImu};
 use rand_chacha::ChaCha8Rng;
 
 use crate::RunError;
@@ -73,6 +73,8 @@ pub struct ImuPart<Body> {
     pub body: Body,
     imu: VirtualImu,
     rng: ChaCha8Rng,
+    /// The faults' own stream, with faults.
+    fault_rng: Option<ChaCha8Rng>,
 }
 
 impl<Body> ImuPart<Body> {
@@ -86,7 +88,16 @@ impl<Body> ImuPart<Body> {
         mut rng: ChaCha8Rng,
     ) -> Result<Self, RunError> {
         let imu = VirtualImu::new(config, gravity_m_per_s2, &mut rng)?;
-        Ok(Self { index, body, imu, rng })
+        Ok(Self { index, body, imu, rng, fault_rng: None })
+    }
+
+    /// With `faults`, drawing from `fault_rng` (their own stream).
+    pub fn with_faults(mut self, faults: &[ImuFault], fault_rng: ChaCha8Rng) -> Result<Self, RunError> {
+        if !faults.is_empty() {
+            self.imu = self.imu.with_faults(FaultSchedule::new(faults.to_vec())?);
+            self.fault_rng = Some(fault_rng);
+        }
+        Ok(self)
     }
 }
 
@@ -97,7 +108,11 @@ impl<B: CarriesImus> Part<B> for ImuPart<B::Body> {
 
     fn on_event(&mut self, _: usize, bus: &mut B, now: &Now) -> Result<Flow, RunError> {
         let mounts = bus.mounts();
-        let sample = self.imu.sample(mounts.motion(self.body), now.t_s, &mut self.rng);
+        let motion = mounts.motion(self.body);
+        let sample = match &mut self.fault_rng {
+            Some(f) => self.imu.sample_with_faults(motion, now.t_s, &mut self.rng, f),
+            None => self.imu.sample(motion, now.t_s, &mut self.rng),
+        };
         mounts.readings[self.index] = ImuReading { sample: Some(sample), step: now.step };
         Ok(Flow::Continue)
     }

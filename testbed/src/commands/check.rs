@@ -50,6 +50,30 @@ fn balance(head: &str, s: &Scenario, b: &BalanceExperiment) -> String {
             ),
             None => "direct states".to_string(),
         };
+        let imus = v.truth.imus();
+        let measurement = if imus.len() > 1 {
+            let names: Vec<&str> = imus.iter().map(|m| m.name.as_str()).collect();
+            format!("{measurement}; {} IMUs recorded ({}), the first measures", imus.len(), names.join(", "))
+        } else {
+            measurement
+        };
+        let faults: Vec<String> = imus
+            .iter()
+            .flat_map(|m| {
+                m.faults.iter().map(|f| {
+                    format!(
+                        "{} {} {} {} at {} s",
+                        m.name,
+                        f.channel.name(),
+                        ["x", "y", "z"][f.axis],
+                        f.kind.name(),
+                        f.from_s
+                    )
+                })
+            })
+            .collect();
+        let measurement =
+            if faults.is_empty() { measurement } else { format!("{measurement}; faults: {}", faults.join(", ")) };
         let raised = match c.raised_window {
             RaisedWindow::None => String::new(),
             RaisedWindow::Scheduled => format!(", R raised over [{}, {}) s", c.raised_r_from_s, c.raised_r_until_s),
@@ -87,7 +111,7 @@ fn rig(head: &str, r: &RigExperiment) -> String {
         r.params.dt_s,
         r.events.len(),
         r.encoder_sample_period_s,
-        r.imu.map_or(String::new(), |i| format!(
+        r.imu.as_ref().map_or(String::new(), |i| format!(
             ", IMU {} on the {} every {} s",
             i.preset.name(),
             i.body.name(),

@@ -3,12 +3,12 @@
 
 use controllers::ParamEnum;
 use cosim::Experiment;
-use cosim::Trial;
 use cosim::experiments::balance::{BalanceTrial, run_trial};
+use cosim::{RunError, Trial};
 
 use super::{CommandError, Controllers};
 use crate::progress;
-use crate::report::{CompareReport, CompareRow};
+use crate::report::{CompareReport, CompareRow, TrialFailure};
 use crate::scenario::Scenario;
 
 #[derive(Debug, Clone, Default)]
@@ -46,14 +46,34 @@ pub fn compare(scenario: &Scenario, opts: &CompareOptions) -> Result<CompareRepo
     let mut rows = Vec::new();
     for v in variants.iter().copied() {
         let mut per_trial = Vec::with_capacity(trials as usize);
+        let mut failed_trials = Vec::new();
+        let mut fell_trials = 0u32;
         let mut mpc_fallbacks = 0u64;
         for index in 0..trials as u64 {
             let mut controller = units.make(v, index)?;
             let trial = BalanceTrial { experiment: b, variant: v, trial: Trial::new(seed, index) };
-            let r = run_trial(&trial, controller.as_mut(), None)
-                .map_err(|e| CommandError::because(format!("variant `{}`, trial {index}", v.name), e))?;
-            per_trial.push(r.rms_m);
-            mpc_fallbacks += u64::from(r.mpc_fallbacks);
+            match run_trial(&trial, controller.as_mut(), None) {
+                Ok(r) => {
+                    fell_trials += u32::from(r.rms_m.is_none());
+                    per_trial.push(r.rms_m);
+                    mpc_fallbacks += u64::from(r.mpc_fallbacks);
+                }
+                // What a trial meets while it runs ends that trial, not the
+                // comparison: a faulty sensor's NaN refused by the
+                // controller, a controller's failed step, a plant gone
+                // non-finite. What is wrong before it runs still ends it.
+                Err(e @ (RunError::Controller { .. } | RunError::Unstable { .. } | RunError::EnergyGrew { .. })) => {
+                    let time_s = match &e {
+                        RunError::Controller { time_s, .. }
+                        | RunError::Unstable { time_s }
+                        | RunError::EnergyGrew { time_s, .. } => Some(*time_s),
+                        _ => None,
+                    };
+                    failed_trials.push(TrialFailure { trial: index, time_s, error: crate::error::error_chain(&e) });
+                    per_trial.push(None);
+                }
+                Err(e) => return Err(CommandError::because(format!("variant `{}`, trial {index}", v.name), e)),
+            }
             bar.inc(1);
         }
         let ok: Vec<f64> = per_trial.iter().flatten().copied().collect();
@@ -64,7 +84,8 @@ pub fn compare(scenario: &Scenario, opts: &CompareOptions) -> Result<CompareRepo
             law: v.controller.law.name(),
             measure_velocity: v.sensor.measure_velocity,
             rms_m: (!ok.is_empty()).then(|| ok.iter().sum::<f64>() / ok.len() as f64),
-            fell_trials: (per_trial.len() - ok.len()) as u32,
+            fell_trials,
+            failed_trials,
             mpc_fallbacks,
             rms_m_per_trial: per_trial,
             paper_rms_m: v.paper_rms_m,

@@ -156,11 +156,15 @@ pub struct CompareRow {
     pub estimator: &'static str,
     pub law: &'static str,
     pub measure_velocity: bool,
-    /// Mean RMS over the trials that did not fall; null if all fell.
+    /// Mean RMS over the trials that neither fell nor failed; null if none.
     pub rms_m: Option<f64>,
-    /// Each trial's RMS; null for a trial that fell.
+    /// Each trial's RMS; null for a trial that fell or failed.
     pub rms_m_per_trial: Vec<Option<f64>>,
     pub fell_trials: u32,
+    /// Trials the run ended early with an error (the controller refused a
+    /// measurement or failed its step, the plant went non-finite): why,
+    /// for each.
+    pub failed_trials: Vec<TrialFailure>,
     /// Control ticks over all trials at which the MPC did not solve and PD
     /// commanded.
     pub mpc_fallbacks: u64,
@@ -168,6 +172,15 @@ pub struct CompareRow {
     pub paper_rms_m: Option<f64>,
     /// The FMU the controller ran from; null when it ran in process.
     pub controller_fmu: Option<String>,
+}
+
+/// A trial that ended with an error rather than an outcome.
+#[derive(Debug, Clone, Serialize)]
+pub struct TrialFailure {
+    pub trial: u64,
+    pub time_s: Option<f64>,
+    /// The error and its causes, `: `-joined.
+    pub error: String,
 }
 
 /// The whole of `testbed compare --json`.
@@ -212,6 +225,17 @@ impl Report for CompareReport {
                 ratio,
                 format!("{}/{}", r.fell_trials, r.rms_m_per_trial.len()),
             ));
+        }
+        for r in &self.rows {
+            if let Some(first) = r.failed_trials.first() {
+                out.push_str(&format!(
+                    "  {}: {} trial(s) failed and count neither as standing nor as fallen; trial {}: {}\n",
+                    r.variant,
+                    r.failed_trials.len(),
+                    first.trial,
+                    first.error
+                ));
+            }
         }
         for r in self.rows.iter().filter(|r| r.mpc_fallbacks > 0) {
             out.push_str(&format!(

@@ -8,7 +8,10 @@ use models::balance::{BearBody, PitchReadout};
 use toml::Spanned;
 
 use super::common::{Site, check_name, renamed, span};
-use super::file::{ImuLayer, MeasurementName, ParamTable, PlantLayer, ScenarioFile, SensorLayer, TruthName, value};
+use super::file::{
+    FaultLayer, ImuLayer, MeasurementName, ParamTable, PlantLayer, ScenarioFile, SensorLayer, TruthName, value,
+};
+use super::imu::ImuSlot;
 use super::source::{ScenarioError, Source, show};
 
 /// The paper's 5 s of settling before its RMS window.
@@ -39,6 +42,16 @@ pub fn resolve(src: &Source, f: &ScenarioFile, duration_s: f64) -> Result<Balanc
             format!("{} is out of range; allowed: 0 <= rms_start_s < rms_end_s ({rms_end_s})", show(rms_start_s)),
         ));
     }
+    if let (Some(lone), Some(first)) = (&f.imu, f.imus.first()) {
+        return Err(src.field_error(
+            Some(first.span()),
+            "imus",
+            format!(
+                "give [imu] (line {}) or [[imus]], not both; an array's sensors are each an [[imus]] entry",
+                src.position(lone.span().start).0
+            ),
+        ));
+    }
     let variants = if f.variants.is_empty() {
         let input = Input {
             name: "default".into(),
@@ -49,6 +62,7 @@ pub fn resolve(src: &Source, f: &ScenarioFile, duration_s: f64) -> Result<Balanc
             estimator: f.estimator.clone(),
             controller: f.controller.clone(),
             imu: f.imu.clone(),
+            faults: &f.faults,
             fallback: Some(f.name.span()),
         };
         Variants::Single(Box::new(variant(src, f, input, duration_s)?))
@@ -79,6 +93,14 @@ pub fn resolve(src: &Source, f: &ScenarioFile, duration_s: f64) -> Result<Balanc
                 }
                 (base, over) => over.clone().or_else(|| base.clone()),
             };
+            if let (Some(own), false) = (&v.imu, f.imus.is_empty()) {
+                return Err(src.field_error(
+                    Some(own.span()),
+                    "imu",
+                    "[variants.imu] overrides the file's [imu]; an array's [[imus]] are the same for every variant"
+                        .into(),
+                ));
+            }
             let input = Input {
                 name: v.name.get_ref().clone(),
                 description: v.description.clone(),
@@ -88,9 +110,20 @@ pub fn resolve(src: &Source, f: &ScenarioFile, duration_s: f64) -> Result<Balanc
                 estimator: f.estimator.overlaid(v.estimator.as_ref()),
                 controller: f.controller.overlaid(v.controller.as_ref()),
                 imu,
+                faults: v.faults.as_deref().unwrap_or(&f.faults),
                 fallback: Some(v.name.span()),
             };
             let variant = variant(src, f, input, duration_s)?;
+            if let (Some(own), None) = (v.faults.as_ref().and_then(|l| l.first()), variant.truth.body_imu()) {
+                return Err(src.field_error(
+                    Some(own.span()),
+                    "faults",
+                    format!(
+                        "variant `{}` measures with `direct_states` and has no IMU to fault; its [variants.sensor] needs measurement = \"imu_odometry\"",
+                        variant.name
+                    ),
+                ));
+            }
             if let (Some(own), None) = (&v.imu, variant.truth.body_imu()) {
                 return Err(src.field_error(
                     Some(own.span()),
@@ -105,14 +138,19 @@ pub fn resolve(src: &Source, f: &ScenarioFile, duration_s: f64) -> Result<Balanc
         }
         Variants::Declared(resolved)
     };
-    if let Some(imu) = &f.imu
-        && variants.as_slice().iter().all(|v| v.truth.body_imu().is_none())
-    {
-        return Err(src.field_error(
-            Some(imu.span()),
-            "imu",
-            "no variant measures with it; set [sensor] measurement = \"imu_odometry\" (with plant.truth = \"rapier\") or drop [imu]".into(),
-        ));
+    let unused = [("imu", f.imu.as_ref().map(|i| i.span())), ("imus", f.imus.first().map(|i| i.span()))]
+        .into_iter()
+        .chain([("faults", f.faults.first().map(|l| l.span()))]);
+    for (table, at) in unused {
+        if let Some(at) = at
+            && variants.as_slice().iter().all(|v| v.truth.body_imu().is_none())
+        {
+            return Err(src.field_error(
+                Some(at),
+                table,
+                format!("no variant measures with an IMU; set [sensor] measurement = \"imu_odometry\" (with plant.truth = \"rapier\") or drop [{table}]"),
+            ));
+        }
     }
     Ok(BalanceExperiment { duration_s, trials: trials as u32, rms_window_s: [rms_start_s, rms_end_s], variants })
 }
@@ -133,7 +171,7 @@ fn paper_rms(src: &Source, f: &Option<Spanned<f64>>) -> Result<Option<f64>, Scen
 }
 
 /// One variant's sections, the base overlaid by its own.
-struct Input {
+struct Input<'a> {
     name: String,
     description: Option<String>,
     paper_rms_m: Option<f64>,
@@ -142,6 +180,7 @@ struct Input {
     estimator: ParamTable,
     controller: ParamTable,
     imu: Option<Spanned<ImuLayer>>,
+    faults: &'a [Spanned<FaultLayer>],
     /// Where to point at a field left at its default: the variant's name.
     fallback: Option<Range<usize>>,
 }
@@ -164,10 +203,34 @@ fn variant(src: &Source, f: &ScenarioFile, v: Input, duration_s: f64) -> Result<
                 ),
             ));
         }
-        (Some(bear), MeasurementName::DirectStates) => Truth::Rapier { bear, body_imu: None },
+        (Some(bear), MeasurementName::DirectStates) => Truth::Rapier { bear, imus: Vec::new() },
         (Some(bear), MeasurementName::ImuOdometry) => {
-            let body_imu = Some(bear_imu(src, v.imu.as_ref(), pendulum.link_length_m, pendulum.dt_s)?);
-            Truth::Rapier { bear, body_imu }
+            let (l, dt) = (pendulum.link_length_m, pendulum.dt_s);
+            let mut imus = if f.imus.is_empty() {
+                vec![bear_imu(src, v.imu.as_ref(), ImuSlot::Lone, l, dt)?]
+            } else {
+                let mut imus: Vec<cosim::MountedImu<BearBody>> = Vec::with_capacity(f.imus.len());
+                for (i, layer) in f.imus.iter().enumerate() {
+                    // The first measures the pitch: it must read it as the
+                    // lone [imu] does.
+                    let m = if i == 0 {
+                        bear_imu(src, Some(layer), ImuSlot::Array(0), l, dt)?
+                    } else {
+                        super::imu::resolve::<BearBody>(src, layer, ImuSlot::Array(i), dt, [0.0, l, 0.0])?
+                    };
+                    if imus.iter().any(|o| o.name == m.name) {
+                        return Err(src.field_error(
+                            layer.get_ref().name.as_ref().map(|n| n.span()).or(Some(layer.span())),
+                            "name",
+                            format!("IMU `{}` is declared twice; names must be unique", m.name),
+                        ));
+                    }
+                    imus.push(m);
+                }
+                imus
+            };
+            super::fault::resolve(src, v.faults, &mut imus, duration_s)?;
+            Truth::Rapier { bear, imus }
         }
     };
     let controller = super::controller::resolve(
@@ -201,12 +264,22 @@ fn variant(src: &Source, f: &ScenarioFile, v: Input, duration_s: f64) -> Result<
 fn bear_imu(
     src: &Source,
     imu: Option<&Spanned<ImuLayer>>,
+    slot: ImuSlot,
     link_length_m: f64,
     dt_s: f64,
 ) -> Result<cosim::MountedImu<BearBody>, ScenarioError> {
     let default_layer = Spanned::new(0..0, ImuLayer::default());
     let layer = imu.unwrap_or(&default_layer);
-    let mounted = super::imu::resolve::<BearBody>(src, layer, dt_s, [0.0, link_length_m, 0.0])?;
+    let mounted = super::imu::resolve::<BearBody>(src, layer, slot, dt_s, [0.0, link_length_m, 0.0])?;
+    // The pitch comes from the on-board filter: the z gyro and the x, y
+    // accelerometers.
+    if mounted.axes != [true; 3] {
+        return Err(src.field_error(
+            layer.get_ref().axes.as_ref().map(|a| a.span()).or(Some(layer.span())),
+            "axes",
+            "the IMU the controller measures the pitch with (the first) must measure all three axes".into(),
+        ));
+    }
     let orientation_span = layer.get_ref().orientation.as_ref().map(|o| o.span()).or(Some(layer.span()));
     let refused = |e: models::ParamError| {
         src.field_error(orientation_span.clone(), "orientation", format!("{}; allowed: {}", show(e.value), e.allowed))

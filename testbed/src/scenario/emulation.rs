@@ -32,6 +32,7 @@ pub fn resolve(src: &Source, f: &ScenarioFile, duration_s: f64) -> Result<Emulat
     };
     // No dynamics to resolve: the platform steps at the IMU's own period.
     let sample_period_s = value(&imu.get_ref().sample_period_s, super::imu::DEFAULT_SAMPLE_PERIOD_S);
-    let imu = super::imu::resolve::<Platform>(src, imu, sample_period_s, [0.0; 3])?;
+    let mut imu = super::imu::resolve::<Platform>(src, imu, super::imu::ImuSlot::Lone, sample_period_s, [0.0; 3])?;
+    super::fault::resolve(src, &f.faults, std::slice::from_mut(&mut imu), duration_s)?;
     Ok(EmulationExperiment { duration_s, imu, attitude })
 }

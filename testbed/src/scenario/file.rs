@@ -439,8 +439,12 @@ layer! {
 }
 
 layer! {
-    /// `[imu]`: a virtual IMU mounted on a body.
+    /// `[imu]`, or one `[[imus]]` entry: a virtual IMU mounted on a body.
     ImuLayer {
+        /// `[[imus]]` only: how columns and faults call it (default
+        /// `imu<i>`), and which of its axes it measures (default all).
+        name: String,
+        axes: Vec<String>,
         preset: String,
         sample_period_s: f64,
         /// Which body it sits on, and where and how.
@@ -456,6 +460,29 @@ layer! {
         accel_trust_fraction: f64,
         gyro: TriadLayer,
         accel: TriadLayer,
+    }
+}
+
+layer! {
+    /// One `[[faults]]` entry: a fault on one axis of one IMU from `time_s`
+    /// on. The size keys carry the channel's unit (`_rad_per_s` for gyros,
+    /// `_m_per_s2` for accelerometers) or are in the axis' white-noise σ
+    /// per sample (`bias_sigmas`).
+    FaultLayer {
+        /// Index into `[[imus]]` (0 for a lone `[imu]`) or an IMU's name.
+        imu: toml::Value,
+        channel: String,
+        axis: String,
+        time_s: f64,
+        kind: String,
+        bias_rad_per_s: f64,
+        bias_m_per_s2: f64,
+        bias_sigmas: f64,
+        rate_rad_per_s2: f64,
+        rate_m_per_s3: f64,
+        factor: f64,
+        output: String,
+        step: f64,
     }
 }
 
@@ -505,6 +532,8 @@ pub struct VariantLayer {
     /// Overrides of the file's `[imu]`, field by field (a nested table such
     /// as `shock` as a whole).
     pub imu: Option<Spanned<ImuLayer>>,
+    /// This variant's faults, replacing the file's `[[faults]]`.
+    pub faults: Option<Vec<Spanned<FaultLayer>>>,
 }
 
 /// The whole file.
@@ -540,6 +569,11 @@ pub struct ScenarioFile {
     pub rig: Option<Spanned<RigLayer>>,
     pub encoder: Option<Spanned<EncoderLayer>>,
     pub imu: Option<Spanned<ImuLayer>>,
+    /// An array of IMUs (instead of `[imu]`).
+    #[serde(default)]
+    pub imus: Vec<Spanned<ImuLayer>>,
+    #[serde(default)]
+    pub faults: Vec<Spanned<FaultLayer>>,
     #[serde(default)]
     pub events: Vec<EventLayer>,
     pub trajectory: Option<Spanned<TrajectoryLayer>>,

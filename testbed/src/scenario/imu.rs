@@ -15,15 +15,25 @@ use super::source::{ScenarioError, Source, show};
 /// An IMU's sample period unless told: the 3DM-GX1's and the MT-i's 100 Hz.
 pub const DEFAULT_SAMPLE_PERIOD_S: f64 = 0.01;
 
-/// Resolves `[imu]` for an experiment whose bodies are `B` (the first is
-/// the default) and whose default mount point on it is `default_lever_m`.
+/// Where an IMU's table sits: a lone `[imu]`, or entry `i` of `[[imus]]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ImuSlot {
+    Lone,
+    Array(usize),
+}
+
+/// Resolves `[imu]` or a `[[imus]]` entry for an experiment whose bodies
+/// are `B` (the first is the default) and whose default mount point on it
+/// is `default_lever_m`.
 pub fn resolve<B: MountBody>(
     src: &Source,
     layer: &Spanned<ImuLayer>,
+    slot: ImuSlot,
     dt_s: f64,
     default_lever_m: [f64; 3],
 ) -> Result<MountedImu<B>, ScenarioError> {
     let l = layer.get_ref();
+    let (imu_name, axes) = name_and_axes(src, l, slot)?;
     let name = value(&l.preset, "3dm-gx1".to_string());
     let preset = Preset::from_name(&name).ok_or_else(|| {
         let names: Vec<&str> = Preset::ALL.iter().map(|p| p.name()).collect();
@@ -98,7 +108,58 @@ pub fn resolve<B: MountBody>(
         ));
     }
     let config = ImuConfig { errors, mount, sample_period_s, filter, shock };
-    Ok(MountedImu { preset, body, config })
+    Ok(MountedImu { name: imu_name, preset, body, config, axes, faults: Vec::new() })
+}
+
+/// An array entry's name (default `imu<i>`) and measured axes (default
+/// all); a lone `[imu]` is `imu` and measures all three.
+fn name_and_axes(src: &Source, l: &ImuLayer, slot: ImuSlot) -> Result<(String, [bool; 3]), ScenarioError> {
+    let i = match slot {
+        ImuSlot::Lone => {
+            if let Some((field, at)) =
+                [("name", span(&l.name)), ("axes", span(&l.axes))].into_iter().find(|(_, at)| at.is_some())
+            {
+                return Err(src.field_error(
+                    at,
+                    field,
+                    format!("`{field}` belongs to [[imus]] entries; a lone [imu] is `imu` and measures all three axes"),
+                ));
+            }
+            return Ok(("imu".into(), [true; 3]));
+        }
+        ImuSlot::Array(i) => i,
+    };
+    let name = value(&l.name, format!("imu{i}"));
+    if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+        return Err(src.field_error(
+            span(&l.name),
+            "name",
+            format!("`{name}` is not allowed; allowed: letters, digits and `_` (it names CSV columns)"),
+        ));
+    }
+    let mut axes = [false; 3];
+    match &l.axes {
+        None => axes = [true; 3],
+        Some(list) => {
+            for a in list.get_ref() {
+                let k = super::fault::axis_index(a).ok_or_else(|| {
+                    src.field_error(Some(list.span()), "axes", format!("no axis `{a}`; allowed: \"x\", \"y\", \"z\""))
+                })?;
+                if axes[k] {
+                    return Err(src.field_error(Some(list.span()), "axes", format!("axis `{a}` is listed twice")));
+                }
+                axes[k] = true;
+            }
+            if !axes.contains(&true) {
+                return Err(src.field_error(
+                    Some(list.span()),
+                    "axes",
+                    "lists no axis; allowed: a non-empty subset of [\"x\", \"y\", \"z\"]".into(),
+                ));
+            }
+        }
+    }
+    Ok((name, axes))
 }
 
 fn orientation(src: &Source, o: &Spanned<OrientationLayer>) -> Result<MountOrientation, ScenarioError> {

@@ -10,6 +10,7 @@ mod common;
 mod controller;
 mod disturbance;
 mod emulation;
+mod fault;
 mod file;
 mod imu;
 mod odometry;
@@ -78,7 +79,7 @@ pub fn parse(path: &Path, text: &str) -> Result<Scenario, ScenarioError> {
 }
 
 /// Which experiment kinds each top-level key or table belongs to.
-fn owners(f: &ScenarioFile) -> [(&'static str, bool, &'static [ExperimentName]); 15] {
+fn owners(f: &ScenarioFile) -> [(&'static str, bool, &'static [ExperimentName]); 16] {
     use ExperimentName::{Balance, ImuEmulation, PendulumRig};
     [
         ("plant", f.plant.is_set(), &[Balance]),
@@ -88,6 +89,7 @@ fn owners(f: &ScenarioFile) -> [(&'static str, bool, &'static [ExperimentName]);
         ("variants", !f.variants.is_empty(), &[Balance]),
         ("odometry", f.odometry.is_some(), &[Balance]),
         ("disturbances", !f.disturbances.is_empty(), &[Balance]),
+        ("imus", !f.imus.is_empty(), &[Balance]),
         ("trials", f.trials.is_some(), &[Balance]),
         ("rms_start_s", f.rms_start_s.is_some(), &[Balance]),
         ("rms_end_s", f.rms_end_s.is_some(), &[Balance]),

@@ -17,7 +17,8 @@ fn err_at(src: &Source, span: Option<Range<usize>>, field: &str, message: String
 }
 
 pub fn resolve(src: &Source, f: &ScenarioFile, duration_s: f64) -> Result<RigExperiment, ScenarioError> {
-    let (rig, encoder, imu, events) = (f.rig.as_ref(), f.encoder.as_ref(), f.imu.as_ref(), &f.events);
+    let (rig, encoder, imu, events, faults) =
+        (f.rig.as_ref(), f.encoder.as_ref(), f.imu.as_ref(), &f.events, &f.faults);
     let empty = RigLayer::default();
     let r = rig.map_or(&empty, |s| s.get_ref());
     let d = RigParams::default();
@@ -89,10 +90,17 @@ pub fn resolve(src: &Source, f: &ScenarioFile, duration_s: f64) -> Result<RigExp
         ));
     }
 
-    let imu = match imu {
-        Some(layer) => Some(super::imu::resolve::<RigBody>(src, layer, params.dt_s, params.shelf_imu_center_m())?),
+    let mut imu = match imu {
+        Some(layer) => Some(super::imu::resolve::<RigBody>(
+            src,
+            layer,
+            super::imu::ImuSlot::Lone,
+            params.dt_s,
+            params.shelf_imu_center_m(),
+        )?),
         None => None,
     };
+    super::fault::resolve(src, faults, imu.as_mut().map(std::slice::from_mut).unwrap_or_default(), duration_s)?;
     let events = schedule(src, events, &params)?;
     Ok(RigExperiment { duration_s, params, encoder: encoder_model, encoder_sample_period_s, imu, events })
 }

@@ -4,6 +4,7 @@
 
 pub mod attitude;
 mod error_model;
+pub mod fault;
 pub mod mount;
 mod presets;
 pub mod strapdown;
@@ -11,6 +12,7 @@ mod virtual_imu;
 
 pub use attitude::{TiltEstimate, TiltFilter};
 pub use error_model::{AxisErrors, BiasInstability, GaussMarkov, TriadErrors, TriadState};
+pub use fault::{DeadOutput, FaultKind, FaultSchedule, ImuChannel, ImuFault};
 pub use mount::{ImuMount, MountOrientation};
 pub use presets::{ImuErrors, Preset};
 pub use strapdown::{BodyMotion, IdealReading};

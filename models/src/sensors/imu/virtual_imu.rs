@@ -9,6 +9,7 @@ use rapier3d_f64::math::Vector;
 
 use super::TriadState;
 use super::attitude::{TiltEstimate, TiltFilter};
+use super::fault::{FaultSchedule, ImuChannel};
 use super::mount::ImuMount;
 use super::presets::ImuErrors;
 use super::strapdown::{BodyMotion, IdealReading, Strapdown};
@@ -107,6 +108,7 @@ pub struct VirtualImu {
     accel: TriadState,
     tilt: TiltEstimate,
     shock: ShockState,
+    faults: FaultSchedule,
 }
 
 impl VirtualImu {
@@ -129,7 +131,19 @@ impl VirtualImu {
             accel,
             tilt: TiltEstimate::default(),
             shock: ShockState::default(),
+            faults: FaultSchedule::default(),
         })
+    }
+
+    /// This IMU with `faults`; [`VirtualImu::sample_with_faults`] applies
+    /// them.
+    pub fn with_faults(mut self, faults: FaultSchedule) -> Self {
+        self.faults = faults;
+        self
+    }
+
+    pub fn faults(&self) -> &FaultSchedule {
+        &self.faults
     }
 
     pub fn config(&self) -> &ImuConfig {
@@ -141,14 +155,45 @@ impl VirtualImu {
         self.strapdown.advance(motion, dt_s);
     }
 
-    /// A sample at time `t_s` (the first one starts the strapdown).
+    /// A sample at time `t_s` (the first one starts the strapdown), without
+    /// faults.
     pub fn sample<R: Rng + ?Sized>(&mut self, motion: &BodyMotion, t_s: f64, rng: &mut R) -> ImuSample {
+        self.sample_inner(motion, t_s, rng, None)
+    }
+
+    /// A sample with this IMU's faults applied, their draws from
+    /// `fault_rng` (its own stream: see [`super::fault`]).
+    pub fn sample_with_faults<R: Rng + ?Sized>(
+        &mut self,
+        motion: &BodyMotion,
+        t_s: f64,
+        rng: &mut R,
+        fault_rng: &mut dyn Rng,
+    ) -> ImuSample {
+        self.sample_inner(motion, t_s, rng, Some(fault_rng))
+    }
+
+    fn sample_inner<R: Rng + ?Sized>(
+        &mut self,
+        motion: &BodyMotion,
+        t_s: f64,
+        rng: &mut R,
+        fault_rng: Option<&mut dyn Rng>,
+    ) -> ImuSample {
         let ideal = self.strapdown.sample(motion);
         let h = self.config.sample_period_s;
         let e = &self.config.errors;
         let f = ideal.specific_force_m_per_s2;
-        let gyro = e.gyro.sample(&mut self.gyro, ideal.gyro_rad_per_s, f, t_s, h, rng);
-        let accel = e.accel.sample(&mut self.accel, f, f, t_s, h, rng);
+        let mut gyro = e.gyro.sample(&mut self.gyro, ideal.gyro_rad_per_s, f, t_s, h, rng);
+        let mut accel = e.accel.sample(&mut self.accel, f, f, t_s, h, rng);
+        if let Some(fault_rng) = fault_rng
+            && !self.faults.is_empty()
+        {
+            let per_sample = |t: &super::TriadErrors| t.axes.map(|a| a.white_noise_density / h.sqrt());
+            let (g_sigma, a_sigma) = (per_sample(&e.gyro), per_sample(&e.accel));
+            self.faults.apply(ImuChannel::Gyro, t_s, &mut gyro, ideal.gyro_rad_per_s, g_sigma, fault_rng);
+            self.faults.apply(ImuChannel::Accel, t_s, &mut accel, f, a_sigma, fault_rng);
+        }
         let filtered = self.config.filter.update(&mut self.tilt, gyro[2], accel, self.gravity_m_per_s2, h);
         let shock_offset_rad = self.shock_offset(accel, h).to_radians();
         ImuSample {

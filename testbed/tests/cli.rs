@@ -198,7 +198,7 @@ fn compare_json_has_the_documented_shape_and_no_nan() {
     let json: serde_json::Value = serde_json::from_str(&text).unwrap();
     let rows = json["rows"].as_array().unwrap();
     let kf = &rows[0];
-    for key in ["variant", "rms_m", "rms_m_per_trial", "fell_trials", "paper_rms_m"] {
+    for key in ["variant", "rms_m", "rms_m_per_trial", "fell_trials", "failed_trials", "paper_rms_m"] {
         assert!(kf.get(key).is_some(), "row lacks `{key}`: {kf}");
     }
     assert_eq!(kf["paper_rms_m"], 1.32e-3);

@@ -11,12 +11,15 @@
 //! - [`balance_law`]: PD → ZMP → P (Eq. 13–15).
 //! - [`mpc`]: the MPC-ZMP law's core, a QP per control tick on the same
 //!   model (clarabel), with the limits of the treads.
+//! - [`attitude`]: the tilt filter, the robot's attitude output from a gyro
+//!   and accelerometers (also the virtual IMUs' on-board firmware).
 //! - [`params`]: every parameter declared once ([`PARAMS`]); a
 //!   [`ControllerParams`] is what a controller is built from.
 //! - [`interface`]: the inputs and outputs a master sees.
 //! - [`unit`]: [`BalanceController`], the sampled controller a master steps:
 //!   set a measurement, `do_step(t, h)`, read the outputs.
 
+pub mod attitude;
 pub mod balance_law;
 pub mod config;
 pub mod estimators;

@@ -2,7 +2,9 @@
 //! ideal readings by inverse strapdown (redundant-IMU paper §5.2), the MEMS
 //! error model (§5.3) and its presets, and an on-board attitude output.
 
-pub mod attitude;
+/// The sensor's on-board attitude output: the robot's own tilt filter
+/// (`controllers::attitude`), run as the sensor's firmware.
+pub use controllers::attitude;
 mod error_model;
 pub mod fault;
 pub mod mount;

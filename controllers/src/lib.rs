@@ -14,6 +14,9 @@
 //! - [`params`]: every parameter declared once ([`PARAMS`]); a
 //!   [`ControllerParams`] is what a controller is built from.
 //! - [`interface`]: the inputs and outputs a master sees.
+//! - [`redundancy`]: redundant IMUs (redundant-IMU paper §2.2–2.4): sensor
+//!   geometry and layouts, the synthetic IMU, noise from redundancy, and
+//!   parity-space fault detection and isolation.
 //! - [`unit`]: [`BalanceController`], the sampled controller a master steps:
 //!   set a measurement, `do_step(t, h)`, read the outputs.
 
@@ -24,6 +27,7 @@ pub mod interface;
 pub mod model;
 pub mod mpc;
 pub mod params;
+pub mod redundancy;
 pub mod unit;
 
 pub use balance_law::{PdZmpGains, PdZmpLaw, ZmpCommand};

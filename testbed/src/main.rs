@@ -9,7 +9,9 @@ use std::process::ExitCode;
 use std::io::Write;
 
 use clap::{Parser, Subcommand};
-use testbed::commands::{CommandError, allan, bench, characterize, check, compare, fmu, push_limit, run};
+use testbed::commands::{
+    CommandError, allan, bench, characterize, check, compare, fdi, fmu, geometry, push_limit, run,
+};
 use testbed::output::{emit, print_text};
 use testbed::packaging::FmuKind;
 use testbed::scenario;
@@ -97,6 +99,43 @@ enum Command {
     /// Overlapping Allan deviation of one CSV column, and the noise terms it
     /// identifies (redundant-IMU paper §5.5).
     Allan(allan::AllanArgs),
+    /// A redundant sensor layout's design matrix H, information volume J
+    /// against the optimum, partial redundancies, and the same after each
+    /// single sensor failure (redundant-IMU paper §2.2, §3).
+    Geometry {
+        /// orthogonal[:TRIADS], tetrahedron, cone:N:HALF_ANGLE_DEG[:axis]
+        /// (HALF_ANGLE_DEG may be `optimal`), or dodecahedron.
+        #[arg(long)]
+        layout: String,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Monte Carlo of the parity-space fault detector on a layout: false
+    /// alarms, detections and correct isolations per bias size, with 95 %
+    /// intervals, beside Eq. 31 and the references (redundant-IMU paper
+    /// §2.4, §4.5).
+    FdiMonteCarlo {
+        /// As for `testbed geometry`.
+        #[arg(long, default_value = "dodecahedron")]
+        layout: String,
+        /// Noise of every axis (the biases are in units of it).
+        #[arg(long, default_value_t = 1.0)]
+        sigma: f64,
+        /// The detector's false-alarm probability.
+        #[arg(long, default_value_t = 1e-3)]
+        pfa: f64,
+        /// Bias sizes in sigma, on one random axis with a random sign; 0 is
+        /// the fault-free case.
+        #[arg(long = "bias-sigmas", value_delimiter = ',', default_values_t = [0.0, 3.0, 5.0, 6.0, 8.0, 10.0])]
+        bias_sigmas: Vec<f64>,
+        /// Trials per bias size.
+        #[arg(long, default_value_t = 100_000)]
+        trials: u64,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[arg(long)]
+        json: bool,
+    },
     /// Build or check the BalanceController FMU.
     #[command(subcommand)]
     Fmu(FmuCommand),
@@ -194,6 +233,21 @@ enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Parity tests per second (the redundant-IMU FDI on a layout), ours
+    /// beside the same test with nalgebra allocation per call, on the same
+    /// measurement vectors.
+    Fdi {
+        #[arg(long, default_value = "dodecahedron")]
+        layout: String,
+        /// Parity tests per timed loop.
+        #[arg(long, default_value_t = 1_000_000)]
+        tests: u64,
+        /// Interleaved rounds of each; best and median reported.
+        #[arg(long, default_value_t = 5)]
+        rounds: usize,
+        #[arg(long)]
+        json: bool,
+    },
     /// Emulate a static IMU recording with the xsens-mti error model,
     /// beside the ideal IMU in the same loop.
     Imu {
@@ -255,6 +309,11 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
         }
         Command::Characterize(args) => characterize::execute(&args),
         Command::Allan(args) => allan::execute(&args),
+        Command::Geometry { layout, json } => emit(&geometry::geometry(&geometry::parse_layout(&layout)?)?, json),
+        Command::FdiMonteCarlo { layout, sigma, pfa, bias_sigmas, trials, seed, json } => {
+            let layout = geometry::parse_layout(&layout)?;
+            emit(&fdi::fdi_monte_carlo(&fdi::FdiArgs { layout, sigma, pfa, bias_sigmas, trials, seed })?, json)
+        }
         Command::Fmu(FmuCommand::Build { release, model }) => {
             let kind = match model {
                 Model::BalanceController => FmuKind::BalanceController,
@@ -304,6 +363,12 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
         Command::Bench(BenchCommand::Mpc { scenario, variant, impulse_n_s, horizons, rounds, python, json }) => {
             let args = bench::MpcBenchArgs { scenario, variant, impulse_n_s, horizons, rounds, python };
             emit(&bench::mpc(&args)?, json)
+        }
+        Command::Bench(BenchCommand::Fdi { layout, tests, rounds, json }) => {
+            if tests == 0 || tests > 50_000_000 {
+                return Err(CommandError::Usage(format!("--tests {tests}: allowed 1 ..= 50000000")));
+            }
+            emit(&bench::fdi(&geometry::parse_layout(&layout)?, tests, rounds.max(1))?, json)
         }
         Command::Bench(BenchCommand::Imu { hours, rate_hz, json }) => {
             if !(hours.is_finite() && hours > 0.0 && rate_hz.is_finite() && rate_hz > 0.0) {

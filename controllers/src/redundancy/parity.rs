@@ -23,6 +23,9 @@ use statrs::distribution::{ChiSquared, ContinuousCDF};
 use super::geometry::indistinguishable_pairs;
 use super::{Geometry, RedundancyError, Sigmas};
 
+/// Healthy axes up to which a test keeps f in a stack buffer.
+const STACK_AXES: usize = 64;
+
 /// The outcome of one test.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ParityTest {
@@ -52,10 +55,12 @@ pub struct ParityDetector {
     /// The healthy axes, indices of `geometry`, in order.
     active: Vec<usize>,
     /// S of the scaled healthy axes with the scaling of z folded into its
-    /// columns, row-major, la×la: f_i = Σ_j s_z[i, j]·z[active[j]].
+    /// columns, column-major, la×la: f = Σ_j s_z[.., j]·z[active[j]].
     s_z: Vec<f64>,
     /// S_ii of the scaled healthy axes.
     s_diag: Vec<f64>,
+    /// 1/S_ii, for the isolation ratio f_i²/S_ii without a division.
+    inv_s_diag: Vec<f64>,
     /// P of the scaled healthy axes, r×la.
     p: DMatrix<f64>,
     threshold: f64,
@@ -86,6 +91,7 @@ impl ParityDetector {
             active,
             s_z: Vec::new(),
             s_diag: Vec::new(),
+            inv_s_diag: Vec::new(),
             p: DMatrix::zeros(0, 0),
             threshold: 0.0,
             can_isolate: false,
@@ -107,22 +113,57 @@ impl ParityDetector {
     pub fn test_slice(&self, z: &[f64]) -> ParityTest {
         assert_eq!(z.len(), self.geometry.len(), "one measurement per axis");
         let la = self.active.len();
-        let mut statistic = 0.0;
-        let mut best = (f64::NEG_INFINITY, usize::MAX);
-        for i in 0..la {
-            let row = &self.s_z[i * la..(i + 1) * la];
-            let mut f = 0.0;
-            for (s, &k) in row.iter().zip(&self.active) {
-                f += s * z[k];
+        if la > STACK_AXES {
+            return self.test_rows(z);
+        }
+        // f = Σ_j column_j·z_j: independent lanes the compiler vectorises,
+        // where a row-times-vector sum would be one serial chain.
+        let mut f = [0.0; STACK_AXES];
+        let f = &mut f[..la];
+        for (col, &k) in self.s_z.chunks_exact(la).zip(&self.active) {
+            let zk = z[k];
+            for (fi, s) in f.iter_mut().zip(col) {
+                *fi += s * zk;
             }
-            statistic += f * f;
-            let ratio = f * f / self.s_diag[i];
+        }
+        let statistic: f64 = f.iter().map(|v| v * v).sum();
+        self.decide(statistic, f)
+    }
+
+    /// The same test for more axes than the stack buffer holds: f_i one at a
+    /// time (S is symmetric, so a column is also a row).
+    fn test_rows(&self, z: &[f64]) -> ParityTest {
+        let la = self.active.len();
+        let mut statistic = 0.0;
+        let mut best = (f64::NEG_INFINITY, 0);
+        for i in 0..la {
+            let mut fi = 0.0;
+            for (j, &k) in self.active.iter().enumerate() {
+                fi += self.s_z[j * la + i] * z[k];
+            }
+            statistic += fi * fi;
+            let ratio = fi * fi * self.inv_s_diag[i];
             if ratio > best.0 {
                 best = (ratio, i);
             }
         }
         let fault = statistic > self.threshold;
         let isolated = (fault && self.can_isolate).then(|| self.active[best.1]);
+        ParityTest { statistic, threshold: self.threshold, fault, isolated }
+    }
+
+    fn decide(&self, statistic: f64, f: &[f64]) -> ParityTest {
+        let fault = statistic > self.threshold;
+        let isolated = (fault && self.can_isolate).then(|| {
+            let mut best = (f64::NEG_INFINITY, 0);
+            for (i, (fi, inv)) in f.iter().zip(&self.inv_s_diag).enumerate() {
+                let ratio = fi * fi * inv;
+                if ratio > best.0 {
+                    best = (ratio, i);
+                }
+            }
+            self.active[best.1]
+        });
         ParityTest { statistic, threshold: self.threshold, fault, isolated }
     }
 
@@ -250,14 +291,15 @@ impl ParityDetector {
         let mut s_z = vec![0.0; la * la];
         for i in 0..la {
             for j in 0..la {
-                s_z[i * la + j] = s[(i, j)] * scale[j];
+                s_z[j * la + i] = s[(i, j)] * scale[j];
             }
         }
         let s_diag: Vec<f64> = (0..la).map(|i| s[(i, i)]).collect();
         let controlled = s_diag.iter().all(|&d| d > 1e-9);
         self.can_isolate = la >= 5 && controlled && indistinguishable_pairs(&s).is_empty();
         // An axis nothing checks gets f_i = 0: keep the ratio finite.
-        self.s_diag = s_diag.iter().map(|&d| d.max(1e-300)).collect();
+        self.inv_s_diag = s_diag.iter().map(|&d| 1.0 / d.max(1e-300)).collect();
+        self.s_diag = s_diag;
         self.s_z = s_z;
         self.p = p;
         self.threshold = threshold;
@@ -317,6 +359,24 @@ mod tests {
         let at = |pfa| ParityDetector::new(g.clone(), 0.03025, pfa).unwrap().threshold();
         assert_eq!(fmt4(at(0.05)), "0.0155");
         assert_eq!(fmt4(at(0.01)), "0.0198");
+    }
+
+    /// The stack-buffer path and the one for many axes give the same test,
+    /// and a layout past the buffer (70 axes) runs.
+    #[test]
+    fn both_test_paths_agree() {
+        let mut d = ParityDetector::new(Layout::Tetrahedron.geometry().unwrap(), 0.01, 0.05).unwrap();
+        d.exclude(4).unwrap();
+        let mut z = DVector::from_fn(12, |i, _| ((i * 7919) % 13) as f64 * 0.004 - 0.02);
+        z[7] += 0.2;
+        let (a, b) = (d.test(&z), d.test_rows(z.as_slice()));
+        assert_eq!((a.fault, a.isolated), (b.fault, b.isolated));
+        assert!((a.statistic - b.statistic).abs() < 1e-15 && a.isolated == Some(7));
+        let big = Layout::Orthogonal { triads: 24 }.geometry().unwrap();
+        let d = ParityDetector::new(big, 1.0, 0.01).unwrap();
+        let mut z = DVector::zeros(72);
+        z[40] = 20.0;
+        assert_eq!(d.test(&z).isolated, Some(40));
     }
 
     #[test]

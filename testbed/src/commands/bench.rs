@@ -16,7 +16,9 @@ use serde::Serialize;
 use super::CommandError;
 use crate::output::Report;
 
+mod fdi;
 mod mpc;
+pub use fdi::{FdiBench, FdiTiming, fdi};
 pub use mpc::{HorizonBench, MpcBench, MpcBenchArgs, TickTimes, mpc};
 
 /// One timed loop.

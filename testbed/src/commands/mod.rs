@@ -6,7 +6,9 @@ pub mod bench;
 pub mod characterize;
 pub mod check;
 pub mod compare;
+pub mod fdi;
 pub mod fmu;
+pub mod geometry;
 pub mod push_limit;
 pub mod run;
 

@@ -1000,3 +1000,69 @@ fn mpc_keys_are_checked() {
         &["controller.lqr", "allowed: `controller.mpc`"],
     );
 }
+
+/// `args` exits 2 without a panic, its message holding every `expected`.
+fn usage_error(args: &[&str], expected: &[&str]) {
+    let out = testbed(args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: exit {:?}, stderr {stderr}", out.status.code());
+    assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    for e in expected {
+        assert!(stderr.contains(e), "{args:?}: `{e}` missing from: {stderr}");
+    }
+}
+
+#[test]
+fn geometry_refuses_layouts_it_cannot_build_saying_what_is_allowed() {
+    let allowed = "allowed: orthogonal[:TRIADS]";
+    for (layout, why) in [
+        ("icosahedron", "unknown layout"),
+        ("orthogonal:two", "`two` is not a number of triads"),
+        ("orthogonal:0", "at least one triad"),
+        ("cone:5", "unknown layout"),
+        ("cone:x:50", "`x` is not a number of sensors"),
+        ("cone:5:wide", "`wide` is not an angle in degrees"),
+        ("cone:5:90", "two dimensions"),
+        ("cone:2:54.74", "at least 3 sensors"),
+        ("cone:3:optimal:axis", "needs at least 4, got 3"),
+        ("cone:5:65.91:axes", "only `axis` may follow"),
+        ("cone:5:0", "strictly between 0° and 180°"),
+    ] {
+        usage_error(&["geometry", "--layout", layout], &[&format!("--layout {layout}"), why, allowed]);
+    }
+    // The paper's layouts build, as a table and as JSON.
+    for layout in ["cone:5:65.91:axis", "tetrahedron", "dodecahedron", "orthogonal:2", "cone:4:optimal"] {
+        let out = testbed(&["geometry", "--layout", layout, "--json"]);
+        assert_eq!(out.status.code(), Some(0), "{layout}: {}", String::from_utf8_lossy(&out.stderr));
+        let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert!(json["figures"]["information_volume"].as_f64().unwrap() > 0.0, "{layout}");
+        assert_eq!(json["failures"].as_array().unwrap().len(), json["h"].as_array().unwrap().len());
+    }
+}
+
+#[test]
+fn fdi_monte_carlo_refuses_what_it_cannot_simulate() {
+    for (args, expected) in [
+        (vec!["--layout", "dodecahedron:6"], "unknown layout"),
+        (vec!["--layout", "orthogonal"], "cannot detect a fault"),
+        (vec!["--pfa", "0"], "strictly between 0 and 1"),
+        (vec!["--pfa", "1.5"], "strictly between 0 and 1"),
+        (vec!["--sigma", "0"], "sigma 0: it must be finite and > 0"),
+        (vec!["--trials", "0"], "--trials 0"),
+        (vec!["--bias-sigmas=-3"], "biases must be finite and ≥ 0"),
+        (vec!["--bias-sigmas", "3,nan"], "biases must be finite"),
+    ] {
+        usage_error(&[&["fdi-monte-carlo"][..], &args[..]].concat(), &[expected]);
+    }
+    usage_error(&["bench", "fdi", "--tests", "0"], &["--tests 0"]);
+    usage_error(&["bench", "fdi", "--layout", "cone:3:50"], &["cannot", "4"]);
+    // A small run: JSON of the documented shape, the same twice.
+    let args = ["fdi-monte-carlo", "--bias-sigmas", "0,5", "--trials", "2000", "--json"];
+    let (a, b) = (testbed(&args), testbed(&args));
+    assert_eq!(a.status.code(), Some(0), "{}", String::from_utf8_lossy(&a.stderr));
+    assert_eq!(a.stdout, b.stdout, "same seed, same output");
+    let json: serde_json::Value = serde_json::from_slice(&a.stdout).unwrap();
+    assert!(json["rows"][0]["false_alarm"]["value"].is_number());
+    assert!(json["rows"][1]["detection"]["ci_low"].is_number());
+    assert!(json["threshold"].as_f64().unwrap() > 16.0);
+}

@@ -60,7 +60,8 @@ fn peer_test(s: &DMatrix<f64>, s_diag: &[f64], threshold: f64, z: &[f64]) -> (bo
 
 pub fn fdi(layout: &Layout, tests: u64, rounds: usize) -> Result<FdiBench, CommandError> {
     let g = layout.geometry().map_err(|e| CommandError::Usage(format!("--layout: {e}")))?;
-    let detector = ParityDetector::new(g.clone(), 1.0, 1e-3).map_err(|e| CommandError::Usage(e.to_string()))?;
+    let detector = ParityDetector::new(g.clone(), 1.0, 1e-3)
+        .map_err(|e| CommandError::Usage(format!("--layout {}: {e}; the parity test cannot run", layout.name())))?;
     let l = g.len();
     // Measurements: unit noise, a 5σ bias on a random axis in one sample of
     // ten, so that both alarm branches run.

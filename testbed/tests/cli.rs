@@ -1092,6 +1092,8 @@ fn faults_are_checked() {
         "name = \"x\"\n[[faults]]\nchannel = \"gyro\"\naxis = \"z\"\ntime_s = 1.0\nkind = \"stuck\"\n",
         &["faults", "no variant measures with an IMU"],
     );
+}
+
 /// `args` exits 2 without a panic, its message holding every `expected`.
 fn usage_error(args: &[&str], expected: &[&str]) {
     let out = testbed(args);

@@ -24,7 +24,27 @@ fn same_figures(scenario: &str, trials: Option<u32>) {
                 _ => panic!("{}: one fell and the other did not", a.variant),
             }
         }
+        assert_eq!(a.failed_trials.len(), b.failed_trials.len(), "{}", a.variant);
+        assert_eq!(a.pitch_error_rms_deg.map(f64::to_bits), b.pitch_error_rms_deg.map(f64::to_bits), "{}", a.variant);
+        let counts = |f: &testbed::report::FdiSummary| {
+            (f.gyro_false_alarm.count, f.accel_false_alarm.count, f.gyro_false_alarm.of, f.wrong_exclusions)
+        };
+        assert_eq!(a.fdi.as_ref().map(counts), b.fdi.as_ref().map(counts), "{}", a.variant);
+        assert_eq!(
+            a.fdi.as_ref().map(|f| f.mean_exclusion_s.map(f64::to_bits)),
+            b.fdi.as_ref().map(|f| f.mean_exclusion_s.map(f64::to_bits)),
+            "{}",
+            a.variant
+        );
     }
+}
+
+#[test]
+fn bear_redundant_through_the_fmu_equals_in_process() {
+    // The imu_array mode: 4 triads' 24 inputs, their layout as parameters,
+    // the fusion, the parity test and the exclusions through the FMU, bit
+    // for bit; one trial of each variant, a failing one included.
+    same_figures("bear_redundant.toml", Some(1));
 }
 
 #[test]

@@ -13,6 +13,7 @@
 
 /// Tilt filter settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct TiltFilter {
     /// How strongly the accelerometer tilt pulls the estimate, 1/s.
     pub correction_gain_per_s: f64,
@@ -33,6 +34,7 @@ impl Default for TiltFilter {
 
 /// The running estimate.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct TiltEstimate {
     pub angle_rad: f64,
     initialized: bool,

@@ -179,6 +179,8 @@ pub struct BalanceControllerConfig {
     pub measurement_mode: MeasurementMode,
     /// The link of the imu_odometry measurement model, m.
     pub link_length_m: f64,
+    /// With `measurement_mode = imu_array`, the array's front end.
+    pub array: Option<crate::array::ArrayConfig>,
 }
 
 /// The number of sample periods in a control period, if it is a whole

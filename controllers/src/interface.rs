@@ -4,6 +4,7 @@
 
 use nalgebra::Vector3;
 
+use crate::array::{ArrayReport, ImuArrayMeasurement, MAX_TRIADS};
 use crate::model::{ImuOdometryMeasurement, MeasurementMode, StateMeasurement};
 use crate::unit::ControllerOutputs;
 
@@ -41,9 +42,77 @@ pub const IMU_ODOMETRY_INPUTS: [Signal; 4] = [
     signal("tread_speed_m_per_s", "m/s", "Base speed from tread odometry (measurement_mode = imu_odometry)"),
 ];
 
+/// The six inputs of array slot `k` (1-based), gyros then accelerometers.
+macro_rules! triad_inputs {
+    ($k:literal) => {
+        [
+            signal(
+                concat!("imu", $k, "_gyro_x_rad_per_s"),
+                "rad/s",
+                concat!("IMU ", $k, " of the array: gyro x, its own frame (measurement_mode = imu_array)"),
+            ),
+            signal(
+                concat!("imu", $k, "_gyro_y_rad_per_s"),
+                "rad/s",
+                concat!("IMU ", $k, " of the array: gyro y, its own frame (measurement_mode = imu_array)"),
+            ),
+            signal(
+                concat!("imu", $k, "_gyro_z_rad_per_s"),
+                "rad/s",
+                concat!("IMU ", $k, " of the array: gyro z, its own frame (measurement_mode = imu_array)"),
+            ),
+            signal(
+                concat!("imu", $k, "_accel_x_m_per_s2"),
+                "m/s2",
+                concat!("IMU ", $k, " of the array: specific force x, its own frame (measurement_mode = imu_array)"),
+            ),
+            signal(
+                concat!("imu", $k, "_accel_y_m_per_s2"),
+                "m/s2",
+                concat!("IMU ", $k, " of the array: specific force y, its own frame (measurement_mode = imu_array)"),
+            ),
+            signal(
+                concat!("imu", $k, "_accel_z_m_per_s2"),
+                "m/s2",
+                concat!("IMU ", $k, " of the array: specific force z, its own frame (measurement_mode = imu_array)"),
+            ),
+        ]
+    };
+}
+
+const TRIADS: [[Signal; 6]; MAX_TRIADS] =
+    [triad_inputs!(1), triad_inputs!(2), triad_inputs!(3), triad_inputs!(4), triad_inputs!(5), triad_inputs!(6)];
+
+const fn array_inputs() -> [Signal; 6 * MAX_TRIADS + 2] {
+    let mut out = [signal("", "", ""); 6 * MAX_TRIADS + 2];
+    let mut k = 0;
+    while k < MAX_TRIADS {
+        let mut i = 0;
+        while i < 6 {
+            out[6 * k + i] = TRIADS[k][i];
+            i += 1;
+        }
+        k += 1;
+    }
+    out[6 * MAX_TRIADS] =
+        signal("tread_position_m", "m", "Base position from tread odometry (imu_odometry and imu_array)");
+    out[6 * MAX_TRIADS + 1] =
+        signal("tread_speed_m_per_s", "m/s", "Base speed from tread odometry (imu_odometry and imu_array)");
+    out
+}
+
+/// The array's own inputs, the triads': the first of [`IMU_ARRAY_INPUTS`].
+pub const N_TRIAD_INPUTS: usize = 6 * MAX_TRIADS;
+
+/// The inputs of [`MeasurementMode::ImuArray`], in
+/// [`ImuArrayMeasurement::to_array`]'s order: slot by slot, the gyros then
+/// the accelerometers, then the odometry (the same two inputs as
+/// `imu_odometry`'s).
+pub const IMU_ARRAY_INPUTS: [Signal; 6 * MAX_TRIADS + 2] = array_inputs();
+
 /// The outputs, in [`ControllerOutputs::to_array`]'s order. The first, the
 /// tread-speed command, is the one a plant needs.
-pub const OUTPUTS: [Signal; 13] = [
+pub const OUTPUTS: [Signal; 23] = [
     signal("u_m_per_s", "m/s", "Tread speed command u = dx_zmp/dt, held until the next control tick (Eq. 15)"),
     signal("x_cm_est_m", "m", "Estimated CM position x_hat[k|k-1]"),
     signal("x_cm_dot_est_m_per_s", "m/s", "Estimated CM velocity x_hat[k|k-1]"),
@@ -61,7 +130,28 @@ pub const OUTPUTS: [Signal; 13] = [
     ),
     signal("mpc_iterations", "1", "QP solver iterations at the last control tick (0 for PD)"),
     signal("mpc_fallbacks", "1", "Control ticks so far at which the MPC did not solve and PD commanded"),
+    signal(
+        "array_pitch_rad",
+        "rad",
+        "imu_array: body pitch of the tilt filter on the fused triad, last sample (0 otherwise)",
+    ),
+    signal("array_pitch_rate_rad_per_s", "rad/s", "imu_array: fused body pitch rate, last sample"),
+    signal(
+        "fdi_gyro_statistic",
+        "rad2/s2",
+        "imu_array: parity test statistic D of the gyros (Eq. 25), last sample; 0 untested",
+    ),
+    signal("fdi_gyro_threshold", "rad2/s2", "imu_array: its threshold T (Eq. 28); 0 untested"),
+    signal("fdi_accel_statistic", "m2/s4", "imu_array: parity test statistic D of the accelerometers, last sample"),
+    signal("fdi_accel_threshold", "m2/s4", "imu_array: its threshold T"),
+    signal("fdi_gyro_alarm", "1", "imu_array: 1 when the gyros' last test declared a fault"),
+    signal("fdi_accel_alarm", "1", "imu_array: 1 when the accelerometers' last test declared a fault"),
+    signal("fdi_gyro_excluded", "1", "imu_array: excluded gyro axes, bit i for axis i (slot by slot, x y z)"),
+    signal("fdi_accel_excluded", "1", "imu_array: excluded accelerometer axes, bits as fdi_gyro_excluded"),
 ];
+
+/// The outputs only `imu_array` fills (recorded only then).
+pub const ARRAY_OUTPUTS: std::ops::Range<usize> = 13..23;
 
 impl MeasurementMode {
     /// The inputs this mode reads.
@@ -69,6 +159,7 @@ impl MeasurementMode {
         match self {
             MeasurementMode::DirectStates => &DIRECT_STATE_INPUTS,
             MeasurementMode::ImuOdometry => &IMU_ODOMETRY_INPUTS,
+            MeasurementMode::ImuArray => &IMU_ARRAY_INPUTS,
         }
     }
 }
@@ -82,6 +173,29 @@ impl StateMeasurement {
 impl ImuOdometryMeasurement {
     pub fn to_array(self) -> [f64; 4] {
         [self.pitch_rad, self.pitch_rate_rad_per_s, self.tread_position_m, self.tread_speed_m_per_s]
+    }
+}
+
+impl ImuArrayMeasurement {
+    pub fn to_array(&self) -> [f64; 6 * MAX_TRIADS + 2] {
+        let mut v = [0.0; 6 * MAX_TRIADS + 2];
+        for k in 0..MAX_TRIADS {
+            v[6 * k..6 * k + 3].copy_from_slice(&self.gyro_rad_per_s[k]);
+            v[6 * k + 3..6 * k + 6].copy_from_slice(&self.accel_m_per_s2[k]);
+        }
+        v[6 * MAX_TRIADS] = self.tread_position_m;
+        v[6 * MAX_TRIADS + 1] = self.tread_speed_m_per_s;
+        v
+    }
+
+    pub fn from_array(v: &[f64; 6 * MAX_TRIADS + 2]) -> Self {
+        let mut m =
+            Self { tread_position_m: v[6 * MAX_TRIADS], tread_speed_m_per_s: v[6 * MAX_TRIADS + 1], ..Self::default() };
+        for k in 0..MAX_TRIADS {
+            m.gyro_rad_per_s[k].copy_from_slice(&v[6 * k..6 * k + 3]);
+            m.accel_m_per_s2[k].copy_from_slice(&v[6 * k + 3..6 * k + 6]);
+        }
+        m
     }
 }
 
@@ -102,6 +216,16 @@ impl ControllerOutputs {
             self.mpc_status,
             self.mpc_iterations,
             self.mpc_fallbacks,
+            self.array.pitch_rad,
+            self.array.pitch_rate_rad_per_s,
+            self.array.gyro_statistic,
+            self.array.gyro_threshold,
+            self.array.accel_statistic,
+            self.array.accel_threshold,
+            f64::from(u8::from(self.array.gyro_alarm)),
+            f64::from(u8::from(self.array.accel_alarm)),
+            f64::from(self.array.gyro_excluded),
+            f64::from(self.array.accel_excluded),
         ]
     }
 
@@ -116,6 +240,19 @@ impl ControllerOutputs {
             mpc_status: v[10],
             mpc_iterations: v[11],
             mpc_fallbacks: v[12],
+            array: ArrayReport {
+                pitch_rad: v[13],
+                pitch_rate_rad_per_s: v[14],
+                gyro_statistic: v[15],
+                gyro_threshold: v[16],
+                accel_statistic: v[17],
+                accel_threshold: v[18],
+                gyro_alarm: v[19] != 0.0,
+                accel_alarm: v[20] != 0.0,
+                // Bit sets of at most 18 axes: exact in an f64.
+                gyro_excluded: v[21] as u32,
+                accel_excluded: v[22] as u32,
+            },
         }
     }
 }
@@ -136,6 +273,18 @@ mod tests {
             mpc_status: 11.0,
             mpc_iterations: 12.0,
             mpc_fallbacks: 13.0,
+            array: ArrayReport {
+                pitch_rad: 14.0,
+                pitch_rate_rad_per_s: 15.0,
+                gyro_statistic: 16.0,
+                gyro_threshold: 17.0,
+                accel_statistic: 18.0,
+                accel_threshold: 19.0,
+                gyro_alarm: true,
+                accel_alarm: false,
+                gyro_excluded: 0b101,
+                accel_excluded: 1 << 17,
+            },
         };
         assert_eq!(ControllerOutputs::from_array(o.to_array()), o);
         assert_eq!(OUTPUTS[0].name, "u_m_per_s");

@@ -13,6 +13,8 @@
 //!   model (clarabel), with the limits of the treads.
 //! - [`attitude`]: the tilt filter, the robot's attitude output from a gyro
 //!   and accelerometers (also the virtual IMUs' on-board firmware).
+//! - [`array`]: the front end of a redundant IMU array on the robot: the
+//!   synthetic IMU, parity-space FDI and the tilt filter on the fused triad.
 //! - [`params`]: every parameter declared once ([`PARAMS`]); a
 //!   [`ControllerParams`] is what a controller is built from.
 //! - [`interface`]: the inputs and outputs a master sees.
@@ -22,6 +24,7 @@
 //! - [`unit`]: [`BalanceController`], the sampled controller a master steps:
 //!   set a measurement, `do_step(t, h)`, read the outputs.
 
+pub mod array;
 pub mod attitude;
 pub mod balance_law;
 pub mod config;
@@ -33,6 +36,7 @@ pub mod params;
 pub mod redundancy;
 pub mod unit;
 
+pub use array::{ArrayConfig, ArrayReport, ArraySlot, FdiMode, ImuArrayMeasurement, MAX_TRIADS};
 pub use balance_law::{PdZmpGains, PdZmpLaw, ZmpCommand};
 pub use config::{
     BalanceControllerConfig, BalanceLaw, EstimatorConfig, EstimatorKind, NisTrigger, RaisedR, RaisedWindow,

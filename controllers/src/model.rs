@@ -116,6 +116,10 @@ pub enum MeasurementMode {
     /// A pitch IMU and tread odometry, [`ImuOdometryMeasurement`],
     /// converted to the states by [`ImuOdometryMeasurement::to_states`].
     ImuOdometry,
+    /// Up to six IMUs' raw gyros and accelerometers and tread odometry,
+    /// [`crate::array::ImuArrayMeasurement`]: fused, tested for faults and
+    /// filtered to the pitch on the robot ([`crate::array`]).
+    ImuArray,
 }
 
 impl ParamEnum for MeasurementMode {
@@ -125,9 +129,15 @@ impl ParamEnum for MeasurementMode {
         items: &[
             ("direct_states", 1, "x_cm_meas_m, x_cm_dot_meas_m_per_s, x_zmp_meas_m"),
             ("imu_odometry", 2, "imu_pitch_rad, imu_pitch_rate_rad_per_s, tread_position_m, tread_speed_m_per_s"),
+            (
+                "imu_array",
+                3,
+                "imu{k}_gyro_{x,y,z}_rad_per_s, imu{k}_accel_{x,y,z}_m_per_s2 for k = 1..6, tread_position_m, tread_speed_m_per_s",
+            ),
         ],
     };
-    const ALL: &'static [Self] = &[MeasurementMode::DirectStates, MeasurementMode::ImuOdometry];
+    const ALL: &'static [Self] =
+        &[MeasurementMode::DirectStates, MeasurementMode::ImuOdometry, MeasurementMode::ImuArray];
 }
 
 /// What a pitch IMU on the body and tread odometry report: the inputs of the

@@ -12,6 +12,8 @@ use std::fmt;
 use nalgebra::Vector3;
 use thiserror::Error;
 
+use crate::array::{ArrayConfig, ArraySlot, FdiMode, MAX_TRIADS};
+use crate::attitude::TiltFilter;
 use crate::balance_law::{PdZmpGains, PdZmpLaw};
 use crate::config::{
     BalanceControllerConfig, BalanceLaw, EstimatorConfig, EstimatorKind, NisTrigger, RaisedR, RaisedWindow,
@@ -220,6 +222,8 @@ pub enum Section {
     Estimator,
     /// `[controller.mpc]`: the MPC-ZMP law's horizon, weights and limits.
     ControllerMpc,
+    /// `[controller.fdi]`: the IMU array's fault detection and isolation.
+    ControllerFdi,
     /// Not a scenario key: the testbed sets it from the plant or the sensor
     /// (a master of the FMU sets it like any other).
     Derived,
@@ -232,6 +236,7 @@ impl Section {
             Section::Controller => Some("controller"),
             Section::Estimator => Some("estimator"),
             Section::ControllerMpc => Some("controller.mpc"),
+            Section::ControllerFdi => Some("controller.fdi"),
             Section::Derived => None,
         }
     }
@@ -516,6 +521,133 @@ declare_params! {
     MpcTimeLimited mpc_time_limited: bool = false, ControllerMpc, "1", Range::Any, toml "time_limited";
     /// The wall-clock cap of one solve when mpc_time_limited is true.
     MpcTimeLimitS mpc_time_limit_s: f64 = 1e-3, ControllerMpc, "s", Range::Positive, toml "time_limit_s";
+    /// What the IMU array's fault detection does: off, detect (report
+    /// only), or isolate (exclude the faulty axis).
+    FdiModeKey fdi_mode: FdiMode = FdiMode::Isolate, ControllerFdi, "1", Range::Any, toml "mode";
+    /// False-alarm probability of one parity test (Eq. 28): the threshold
+    /// is σ²·χ²⁻¹(1 − P_FA; r), computed.
+    FdiPfa fdi_pfa: f64 = 1e-3, ControllerFdi, "1", Range::Between(1e-12, 0.5), toml "pfa";
+    /// Samples running on which the same axis must be isolated before it is
+    /// excluded (a false alarm is one sample in 1/P_FA).
+    FdiPersistenceSamples fdi_persistence_samples: u32 = 3, ControllerFdi, "1", Range::Between(1.0, 10000.0),
+        toml "persistence_samples";
+    /// Whether the accelerometers are tested as well as the gyros.
+    FdiTestAccels fdi_test_accels: bool = true, ControllerFdi, "1", Range::Any, toml "test_accels";
+    /// The span from t = 0 over which the parity space's systematic part
+    /// (scale-factor and bias errors) is learned and then removed; 0 tests
+    /// from the first sample. Faults inside it are learned too.
+    FdiCalibrationS fdi_calibration_s: f64 = 2.0, ControllerFdi, "s", Range::NonNegative, toml "calibration_s";
+    /// IMU 1 of the array (inputs imu1_*): component w of the unit
+    /// quaternion taking its sensor axes into the body's (normalised on use).
+    ArrayImu1QW array_imu1_q_w: f64 = 1.0, Derived, "1", Range::Between(-1.0, 1.0);
+    /// IMU 1 of the array (inputs imu1_*): component x of the unit
+    /// quaternion taking its sensor axes into the body's (normalised on use).
+    ArrayImu1QX array_imu1_q_x: f64 = 0.0, Derived, "1", Range::Between(-1.0, 1.0);
+    /// IMU 1 of the array (inputs imu1_*): component y of the unit
+    /// quaternion taking its sensor axes into the body's (normalised on use).
+    ArrayImu1QY array_imu1_q_y: f64 = 0.0, Derived, "1", Range::Between(-1.0, 1.0);
+    /// IMU 1 of the array (inputs imu1_*): component z of the unit
+    /// quaternion taking its sensor axes into the body's (normalised on use).
+    ArrayImu1QZ array_imu1_q_z: f64 = 0.0, Derived, "1", Range::Between(-1.0, 1.0);
+    /// IMU 1 of the array: the axes it measures, bits x = 1, y = 2, z = 4;
+    /// 0 leaves the slot empty and its inputs ignored.
+    ArrayImu1Axes array_imu1_axes: u32 = 0, Derived, "1", Range::Between(0.0, 7.0);
+    /// IMU 2 of the array (inputs imu2_*): component w of the unit
+    /// quaternion taking its sensor axes into the body's (normalised on use).
+    ArrayImu2QW array_imu2_q_w: f64 = 1.0, Derived, "1", Range::Between(-1.0, 1.0);
+    /// IMU 2 of the array (inputs imu2_*): component x of the unit
+    /// quaternion taking its sensor axes into the body's (normalised on use).
+    ArrayImu2QX array_imu2_q_x: f64 = 0.0, Derived, "1", Range::Between(-1.0, 1.0);
+    /// IMU 2 of the array (inputs imu2_*): component y of the unit
+    /// quaternion taking its sensor axes into the body's (normalised on use).
+    ArrayImu2QY array_imu2_q_y: f64 = 0.0, Derived, "1", Range::Between(-1.0, 1.0);
+    /// IMU 2 of the array (inputs imu2_*): component z of the unit
+    /// quaternion taking its sensor axes into the body's (normalised on use).
+    ArrayImu2QZ array_imu2_q_z: f64 = 0.0, Derived, "1", Range::Between(-1.0, 1.0);
+    /// IMU 2 of the array: the axes it measures, bits x = 1, y = 2, z = 4;
+    /// 0 leaves the slot empty and its inputs ignored.
+    ArrayImu2Axes array_imu2_axes: u32 = 0, Derived, "1", Range::Between(0.0, 7.0);
+    /// IMU 3 of the array (inputs imu3_*): component w of the unit
+    /// quaternion taking its sensor axes into the body's (normalised on use).
+    ArrayImu3QW array_imu3_q_w: f64 = 1.0, Derived, "1", Range::Between(-1.0, 1.0);
+    /// IMU 3 of the array (inputs imu3_*): component x of the unit
+    /// quaternion taking its sensor axes into the body's (normalised on use).
+    ArrayImu3QX array_imu3_q_x: f64 = 0.0, Derived, "1", Range::Between(-1.0, 1.0);
+    /// IMU 3 of the array (inputs imu3_*): component y of the unit
+    /// quaternion taking its sensor axes into the body's (normalised on use).
+    ArrayImu3QY array_imu3_q_y: f64 = 0.0, Derived, "1", Range::Between(-1.0, 1.0);
+    /// IMU 3 of the array (inputs imu3_*): component z of the unit
+    /// quaternion taking its sensor axes into the body's (normalised on use).
+    ArrayImu3QZ array_imu3_q_z: f64 = 0.0, Derived, "1", Range::Between(-1.0, 1.0);
+    /// IMU 3 of the array: the axes it measures, bits x = 1, y = 2, z = 4;
+    /// 0 leaves the slot empty and its inputs ignored.
+    ArrayImu3Axes array_imu3_axes: u32 = 0, Derived, "1", Range::Between(0.0, 7.0);
+    /// IMU 4 of the array (inputs imu4_*): component w of the unit
+    /// quaternion taking its sensor axes into the body's (normalised on use).
+    ArrayImu4QW array_imu4_q_w: f64 = 1.0, Derived, "1", Range::Between(-1.0, 1.0);
+    /// IMU 4 of the array (inputs imu4_*): component x of the unit
+    /// quaternion taking its sensor axes into the body's (normalised on use).
+    ArrayImu4QX array_imu4_q_x: f64 = 0.0, Derived, "1", Range::Between(-1.0, 1.0);
+    /// IMU 4 of the array (inputs imu4_*): component y of the unit
+    /// quaternion taking its sensor axes into the body's (normalised on use).
+    ArrayImu4QY array_imu4_q_y: f64 = 0.0, Derived, "1", Range::Between(-1.0, 1.0);
+    /// IMU 4 of the array (inputs imu4_*): component z of the unit
+    /// quaternion taking its sensor axes into the body's (normalised on use).
+    ArrayImu4QZ array_imu4_q_z: f64 = 0.0, Derived, "1", Range::Between(-1.0, 1.0);
+    /// IMU 4 of the array: the axes it measures, bits x = 1, y = 2, z = 4;
+    /// 0 leaves the slot empty and its inputs ignored.
+    ArrayImu4Axes array_imu4_axes: u32 = 0, Derived, "1", Range::Between(0.0, 7.0);
+    /// IMU 5 of the array (inputs imu5_*): component w of the unit
+    /// quaternion taking its sensor axes into the body's (normalised on use).
+    ArrayImu5QW array_imu5_q_w: f64 = 1.0, Derived, "1", Range::Between(-1.0, 1.0);
+    /// IMU 5 of the array (inputs imu5_*): component x of the unit
+    /// quaternion taking its sensor axes into the body's (normalised on use).
+    ArrayImu5QX array_imu5_q_x: f64 = 0.0, Derived, "1", Range::Between(-1.0, 1.0);
+    /// IMU 5 of the array (inputs imu5_*): component y of the unit
+    /// quaternion taking its sensor axes into the body's (normalised on use).
+    ArrayImu5QY array_imu5_q_y: f64 = 0.0, Derived, "1", Range::Between(-1.0, 1.0);
+    /// IMU 5 of the array (inputs imu5_*): component z of the unit
+    /// quaternion taking its sensor axes into the body's (normalised on use).
+    ArrayImu5QZ array_imu5_q_z: f64 = 0.0, Derived, "1", Range::Between(-1.0, 1.0);
+    /// IMU 5 of the array: the axes it measures, bits x = 1, y = 2, z = 4;
+    /// 0 leaves the slot empty and its inputs ignored.
+    ArrayImu5Axes array_imu5_axes: u32 = 0, Derived, "1", Range::Between(0.0, 7.0);
+    /// IMU 6 of the array (inputs imu6_*): component w of the unit
+    /// quaternion taking its sensor axes into the body's (normalised on use).
+    ArrayImu6QW array_imu6_q_w: f64 = 1.0, Derived, "1", Range::Between(-1.0, 1.0);
+    /// IMU 6 of the array (inputs imu6_*): component x of the unit
+    /// quaternion taking its sensor axes into the body's (normalised on use).
+    ArrayImu6QX array_imu6_q_x: f64 = 0.0, Derived, "1", Range::Between(-1.0, 1.0);
+    /// IMU 6 of the array (inputs imu6_*): component y of the unit
+    /// quaternion taking its sensor axes into the body's (normalised on use).
+    ArrayImu6QY array_imu6_q_y: f64 = 0.0, Derived, "1", Range::Between(-1.0, 1.0);
+    /// IMU 6 of the array (inputs imu6_*): component z of the unit
+    /// quaternion taking its sensor axes into the body's (normalised on use).
+    ArrayImu6QZ array_imu6_q_z: f64 = 0.0, Derived, "1", Range::Between(-1.0, 1.0);
+    /// IMU 6 of the array: the axes it measures, bits x = 1, y = 2, z = 4;
+    /// 0 leaves the slot empty and its inputs ignored.
+    ArrayImu6Axes array_imu6_axes: u32 = 0, Derived, "1", Range::Between(0.0, 7.0);
+    /// The array's gyro noise σ of one sample on each sensor's x axis.
+    ArrayGyroSigmaX array_gyro_sigma_x_rad_per_s: f64 = 0.0122, Derived, "rad/s", Range::Positive;
+    /// The array's gyro noise σ of one sample on each sensor's y axis.
+    ArrayGyroSigmaY array_gyro_sigma_y_rad_per_s: f64 = 0.0122, Derived, "rad/s", Range::Positive;
+    /// The array's gyro noise σ of one sample on each sensor's z axis.
+    ArrayGyroSigmaZ array_gyro_sigma_z_rad_per_s: f64 = 0.0122, Derived, "rad/s", Range::Positive;
+    /// The array's accel noise σ of one sample on each sensor's x axis.
+    ArrayAccelSigmaX array_accel_sigma_x_m_per_s2: f64 = 0.04, Derived, "m/s2", Range::Positive;
+    /// The array's accel noise σ of one sample on each sensor's y axis.
+    ArrayAccelSigmaY array_accel_sigma_y_m_per_s2: f64 = 0.04, Derived, "m/s2", Range::Positive;
+    /// The array's accel noise σ of one sample on each sensor's z axis.
+    ArrayAccelSigmaZ array_accel_sigma_z_m_per_s2: f64 = 0.04, Derived, "m/s2", Range::Positive;
+    /// The tilt filter on the array's fused triad: accelerometer pull, 1/s.
+    ArrayTiltGainPerS array_tilt_gain_per_s: f64 = 2.0, Derived, "1/s", Range::Positive;
+    /// Its correction's rate limit, °/s (the 3DM-GX1 firmware's 0.9).
+    ArrayTiltMaxCorrectionDegPerS array_tilt_max_correction_deg_per_s: f64 = 0.9, Derived, "deg/s", Range::Positive;
+    /// Accelerometer readings whose magnitude departs from g by more than
+    /// this fraction are not trusted for tilt.
+    ArrayTiltAccelTrustFraction array_tilt_accel_trust_fraction: f64 = 0.2, Derived, "1", Range::Positive;
+    /// |g| the tilt filter compares the accelerometers with.
+    ArrayGravityMPerS2 array_gravity_m_per_s2: f64 = 9.81, Derived, "m/s2", Range::Positive;
     /// Base-to-CM link length, for the imu_odometry measurement model.
     LinkLengthM link_length_m: f64 = 1.0, Derived, "m", Range::Positive;
     /// Which inputs carry the measurement.
@@ -583,6 +715,10 @@ impl ControllerParams {
             _ if key.spec().section == Section::ControllerMpc && self.law != BalanceLaw::MpcZmp => {
                 Some(format!("has no effect while law = \"{}\"; set [controller] law = \"mpc_zmp\"", self.law.name()))
             }
+            // [controller.fdi] is not checked here: a file's base table
+            // serves its imu_array variants, and its single-IMU or FDI-off
+            // variants inherit it (the scenario checks that one variant
+            // fuses an array).
             K::MpcSupportM if !self.mpc_limit_support => {
                 Some("has no effect while limit_support = false; set limit_support = true".into())
             }
@@ -675,7 +811,12 @@ impl ControllerParams {
                 Some(cfg)
             }
         };
+        let array = match self.measurement_mode {
+            MeasurementMode::ImuArray => Some(self.array_config()?),
+            _ => None,
+        };
         Ok(BalanceControllerConfig {
+            array,
             model: LipModel {
                 mass_kg: self.mass_kg,
                 vertical_force_n: self.vertical_force_n,
@@ -710,6 +851,153 @@ impl ControllerParams {
             measurement_mode: self.measurement_mode,
             link_length_m: self.link_length_m,
         })
+    }
+}
+
+impl ControllerParams {
+    /// The slots' mounts, as the rows `array_imu{k}_*` hold them.
+    fn slot_params(&self) -> [([f64; 4], u32); MAX_TRIADS] {
+        [
+            (
+                [self.array_imu1_q_w, self.array_imu1_q_x, self.array_imu1_q_y, self.array_imu1_q_z],
+                self.array_imu1_axes,
+            ),
+            (
+                [self.array_imu2_q_w, self.array_imu2_q_x, self.array_imu2_q_y, self.array_imu2_q_z],
+                self.array_imu2_axes,
+            ),
+            (
+                [self.array_imu3_q_w, self.array_imu3_q_x, self.array_imu3_q_y, self.array_imu3_q_z],
+                self.array_imu3_axes,
+            ),
+            (
+                [self.array_imu4_q_w, self.array_imu4_q_x, self.array_imu4_q_y, self.array_imu4_q_z],
+                self.array_imu4_axes,
+            ),
+            (
+                [self.array_imu5_q_w, self.array_imu5_q_x, self.array_imu5_q_y, self.array_imu5_q_z],
+                self.array_imu5_axes,
+            ),
+            (
+                [self.array_imu6_q_w, self.array_imu6_q_x, self.array_imu6_q_y, self.array_imu6_q_z],
+                self.array_imu6_axes,
+            ),
+        ]
+    }
+
+    /// Sets slot `k` (0-based) of the array: the rotation taking its sensor
+    /// axes into the body's, `[w, x, y, z]`, and its measured axes.
+    pub fn set_array_slot(&mut self, k: usize, q_wxyz: [f64; 4], axes: [bool; 3]) {
+        let bits = axes.iter().enumerate().fold(0u32, |b, (i, &on)| if on { b | (1 << i) } else { b });
+        let [w, x, y, z] = q_wxyz;
+        let slot = match k {
+            0 => (
+                &mut self.array_imu1_q_w,
+                &mut self.array_imu1_q_x,
+                &mut self.array_imu1_q_y,
+                &mut self.array_imu1_q_z,
+                &mut self.array_imu1_axes,
+            ),
+            1 => (
+                &mut self.array_imu2_q_w,
+                &mut self.array_imu2_q_x,
+                &mut self.array_imu2_q_y,
+                &mut self.array_imu2_q_z,
+                &mut self.array_imu2_axes,
+            ),
+            2 => (
+                &mut self.array_imu3_q_w,
+                &mut self.array_imu3_q_x,
+                &mut self.array_imu3_q_y,
+                &mut self.array_imu3_q_z,
+                &mut self.array_imu3_axes,
+            ),
+            3 => (
+                &mut self.array_imu4_q_w,
+                &mut self.array_imu4_q_x,
+                &mut self.array_imu4_q_y,
+                &mut self.array_imu4_q_z,
+                &mut self.array_imu4_axes,
+            ),
+            4 => (
+                &mut self.array_imu5_q_w,
+                &mut self.array_imu5_q_x,
+                &mut self.array_imu5_q_y,
+                &mut self.array_imu5_q_z,
+                &mut self.array_imu5_axes,
+            ),
+            5 => (
+                &mut self.array_imu6_q_w,
+                &mut self.array_imu6_q_x,
+                &mut self.array_imu6_q_y,
+                &mut self.array_imu6_q_z,
+                &mut self.array_imu6_axes,
+            ),
+            _ => panic!("an array has at most {MAX_TRIADS} IMUs; slot {k} does not exist"),
+        };
+        (*slot.0, *slot.1, *slot.2, *slot.3, *slot.4) = (w, x, y, z, bits);
+    }
+
+    /// The array front end these parameters describe (measurement_mode =
+    /// imu_array).
+    fn array_config(&self) -> Result<ArrayConfig, ConfigError> {
+        let axes_key = [
+            ParamKey::ArrayImu1Axes,
+            ParamKey::ArrayImu2Axes,
+            ParamKey::ArrayImu3Axes,
+            ParamKey::ArrayImu4Axes,
+            ParamKey::ArrayImu5Axes,
+            ParamKey::ArrayImu6Axes,
+        ];
+        let mut slots = [None; MAX_TRIADS];
+        for (k, (q, bits)) in self.slot_params().into_iter().enumerate() {
+            if bits == 0 {
+                continue;
+            }
+            let v = nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]);
+            if !(v.norm() > 1e-9) {
+                return Err(ConfigError::Invalid {
+                    key: ParamKey::from_name(&format!("array_imu{}_q_w", k + 1)).expect("declared"),
+                    value: Value::Real(q[0]),
+                    allowed: format!("a quaternion [w, x, y, z] not all zero for IMU {} of the array", k + 1),
+                });
+            }
+            slots[k] = Some(ArraySlot {
+                body_from_sensor: nalgebra::UnitQuaternion::from_quaternion(v),
+                axes: [bits & 1 != 0, bits & 2 != 0, bits & 4 != 0],
+            });
+        }
+        let config = ArrayConfig {
+            slots,
+            gyro_sigma_rad_per_s: [
+                self.array_gyro_sigma_x_rad_per_s,
+                self.array_gyro_sigma_y_rad_per_s,
+                self.array_gyro_sigma_z_rad_per_s,
+            ],
+            accel_sigma_m_per_s2: [
+                self.array_accel_sigma_x_m_per_s2,
+                self.array_accel_sigma_y_m_per_s2,
+                self.array_accel_sigma_z_m_per_s2,
+            ],
+            tilt: TiltFilter {
+                correction_gain_per_s: self.array_tilt_gain_per_s,
+                max_correction_deg_per_s: self.array_tilt_max_correction_deg_per_s,
+                accel_trust_fraction: self.array_tilt_accel_trust_fraction,
+            },
+            gravity_m_per_s2: self.array_gravity_m_per_s2,
+            dt_s: self.sample_period_s,
+            fdi: self.fdi_mode,
+            pfa: self.fdi_pfa,
+            persistence_samples: self.fdi_persistence_samples,
+            test_accels: self.fdi_test_accels,
+            calibration_s: self.fdi_calibration_s,
+        };
+        config.geometry().map_err(|e| ConfigError::Invalid {
+            key: axes_key[slots.iter().rposition(Option::is_some).unwrap_or(0)],
+            value: Value::Integer(0),
+            allowed: format!("array IMUs whose axes measure a 3-D vector: {e}"),
+        })?;
+        Ok(config)
     }
 }
 

@@ -5,6 +5,7 @@
 use nalgebra::Vector3;
 use thiserror::Error;
 
+use crate::array::{ArrayFrontEnd, ImuArrayMeasurement};
 use crate::balance_law::{PdZmpLaw, ZmpCommand};
 use crate::config::{BalanceControllerConfig, EstimatorKind, RaisedR, samples_per_control};
 use crate::estimators::{Estimator, Innovation, RawEstimator, StateEstimator, SteadyStateKf, TimeVaryingKf};
@@ -38,6 +39,9 @@ pub struct ControllerOutputs {
     pub mpc_iterations: f64,
     /// Control ticks so far at which the MPC did not solve and PD commanded.
     pub mpc_fallbacks: f64,
+    /// With `measurement_mode = imu_array`, the front end's last sample
+    /// (all zero otherwise).
+    pub array: crate::array::ArrayReport,
 }
 
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -50,6 +54,11 @@ pub enum StepError {
     NonFiniteInput { field: &'static str, value: f64 },
     #[error("the controller reads its measurement in mode {mode:?}; this input belongs to the other mode")]
     WrongMode { mode: MeasurementMode },
+    #[error(
+        "input {input} = {value} is not finite and the array cannot exclude it (fdi mode is not isolate, or too few \
+         axes would remain)"
+    )]
+    DeadAxis { input: String, value: f64 },
     #[error(
         "communication step h = {h_s} s spans {samples:.3e} samples; allowed: at most {MAX_SAMPLES_PER_STEP:e} per step"
     )]
@@ -93,6 +102,10 @@ pub struct BalanceController {
     innovation: Innovation,
     /// `[from, until)` of a raised window an NIS trigger opened.
     triggered: Option<[f64; 2]>,
+    /// With `measurement_mode = imu_array`: the front end, run on the held
+    /// array measurement at every sample.
+    array: Option<ArrayFrontEnd>,
+    array_measurement: ImuArrayMeasurement,
 }
 
 impl BalanceController {
@@ -122,6 +135,11 @@ impl BalanceController {
             }
         };
         let law = config.law;
+        let array = config.array.map(ArrayFrontEnd::new).transpose().map_err(|e| ConfigError::Invalid {
+            key: crate::params::ParamKey::ArrayImu1Axes,
+            value: crate::params::Value::Integer(0),
+            allowed: e.to_string(),
+        })?;
         let mut unit = Self {
             config,
             law,
@@ -139,6 +157,8 @@ impl BalanceController {
             mpc_ticks: 0,
             innovation: Innovation::default(),
             triggered: None,
+            array,
+            array_measurement: ImuArrayMeasurement::default(),
         };
         unit.reset();
         Ok(unit)
@@ -158,6 +178,10 @@ impl BalanceController {
         self.mpc_fallbacks = 0;
         self.mpc_tick = MpcTick::default();
         self.mpc_ticks = 0;
+        if let Some(a) = self.array.as_mut() {
+            a.reset();
+        }
+        self.array_measurement = ImuArrayMeasurement::default();
         self.command = self.command_now();
     }
 
@@ -245,6 +269,31 @@ impl BalanceController {
         Ok(())
     }
 
+    /// The raw readings of the array's IMUs and tread odometry, held as
+    /// [`BalanceController::set_measurement`] holds a direct one. At each
+    /// sample the front end ([`crate::array`]) fuses, tests and filters
+    /// them to the pitch, and the pitch becomes the states as in
+    /// `imu_odometry`. Non-finite values are checked at the sample, where
+    /// the front end can exclude a dead axis; the odometry must be finite.
+    pub fn set_imu_array(&mut self, m: &ImuArrayMeasurement) -> Result<(), StepError> {
+        if self.config.measurement_mode != MeasurementMode::ImuArray {
+            return Err(StepError::WrongMode { mode: self.config.measurement_mode });
+        }
+        for (field, value) in [("tread_position_m", m.tread_position_m), ("tread_speed_m_per_s", m.tread_speed_m_per_s)]
+        {
+            if !value.is_finite() {
+                return Err(StepError::NonFiniteInput { field, value });
+            }
+        }
+        self.array_measurement = *m;
+        Ok(())
+    }
+
+    /// The array front end, with `measurement_mode = imu_array`.
+    pub fn array(&self) -> Option<&ArrayFrontEnd> {
+        self.array.as_ref()
+    }
+
     /// Advances from `t_s` to `t_s + h_s`, taking every sample due in
     /// `[t_s, t_s + h_s)` and evaluating every control tick due by
     /// `t_s + h_s`. Any `h_s > 0` works; the held measurement is used for all
@@ -273,6 +322,17 @@ impl BalanceController {
             t_end = nearest * dt;
         }
         while (self.next_sample as f64) * dt < t_end - eps {
+            if let Some(front) = self.array.as_mut() {
+                let m = &self.array_measurement;
+                let r = front.sample(m).map_err(|d| StepError::DeadAxis { input: d.input, value: d.value })?;
+                self.measurement = ImuOdometryMeasurement {
+                    pitch_rad: r.pitch_rad,
+                    pitch_rate_rad_per_s: r.pitch_rate_rad_per_s,
+                    tread_position_m: m.tread_position_m,
+                    tread_speed_m_per_s: m.tread_speed_m_per_s,
+                }
+                .to_states(self.config.link_length_m);
+            }
             self.tick_if_due(self.next_sample);
             let t_k = self.next_sample as f64 * dt;
             if let Some(w) = &self.config.estimator.raised_r {
@@ -324,6 +384,7 @@ impl BalanceController {
             },
             mpc_iterations: f64::from(self.mpc_tick.iterations),
             mpc_fallbacks: f64::from(self.mpc_fallbacks),
+            array: self.array.as_ref().map(|a| *a.report()).unwrap_or_default(),
         }
     }
 }

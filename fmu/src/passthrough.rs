@@ -41,6 +41,7 @@ const fn input(s: &Signal, index: usize) -> Variable<P> {
             unit: Some(s.unit),
             min: None,
             max: None,
+            finite_only: true,
             get: |m, i| m.inputs[i],
             set: Some(|m, i, v| m.inputs[i] = v),
         },
@@ -55,7 +56,14 @@ const fn output(s: &Signal, index: usize) -> Variable<P> {
         variability: Variability::Discrete,
         initial: None,
         index,
-        kind: Kind::Real { unit: Some(s.unit), min: None, max: None, get: |m, i| m.outputs[i], set: None },
+        kind: Kind::Real {
+            unit: Some(s.unit),
+            min: None,
+            max: None,
+            finite_only: true,
+            get: |m, i| m.outputs[i],
+            set: None,
+        },
     }
 }
 

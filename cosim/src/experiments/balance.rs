@@ -9,7 +9,9 @@
 use std::path::{Path, PathBuf};
 
 use analysis::metrics::balance::{Fall, first_fall, has_fallen, rms_over_window};
-use controllers::{ControllerOutputs, ControllerParams, ImuOdometryMeasurement, MeasurementMode, StateMeasurement};
+use controllers::{
+    ControllerOutputs, ControllerParams, ImuArrayMeasurement, ImuOdometryMeasurement, MeasurementMode, StateMeasurement,
+};
 use models::balance::{BalancePlant, BearBody, BearPlant, LinearPlant, NonlinearPendulum, PitchReadout};
 use models::sensors::{DirectStateMeasurement, DirectStateSensor, OdometryReading, TreadOdometry};
 use models::{BalanceState, BearParams, PendulumParams};
@@ -76,7 +78,11 @@ pub enum Truth {
     /// measures with the first one's pitch and the tread odometry
     /// (`imu_odometry`) instead of the direct-state sensor; every IMU is
     /// simulated and, with more than one, recorded.
-    Rapier { bear: BearParams, imus: Vec<MountedImu<BearBody>> },
+    ///
+    /// With a non-empty `array`, the controller instead measures with the
+    /// raw readings of those IMUs (indices of `imus`, slot by slot:
+    /// `imu_array`) and fuses them itself.
+    Rapier { bear: BearParams, imus: Vec<MountedImu<BearBody>>, array: Vec<usize> },
 }
 
 impl Truth {
@@ -109,10 +115,19 @@ impl Truth {
         self.imus().first()
     }
 
+    /// The IMUs the controller fuses in `imu_array` mode, in slot order.
+    pub fn array(&self) -> Vec<&MountedImu<BearBody>> {
+        match self {
+            Truth::Rapier { imus, array, .. } => array.iter().map(|&i| &imus[i]).collect(),
+            _ => Vec::new(),
+        }
+    }
+
     pub fn measurement_mode(&self) -> MeasurementMode {
-        match self.body_imu() {
-            Some(_) => MeasurementMode::ImuOdometry,
-            None => MeasurementMode::DirectStates,
+        match self {
+            Truth::Rapier { array, .. } if !array.is_empty() => MeasurementMode::ImuArray,
+            _ if self.body_imu().is_some() => MeasurementMode::ImuOdometry,
+            _ => MeasurementMode::DirectStates,
         }
     }
 }
@@ -143,16 +158,46 @@ impl Variant {
     /// ones (link, measurement mode, measured channels) set from the plant
     /// and the sensor, so that they cannot disagree.
     pub fn controller_params(&self) -> ControllerParams {
-        ControllerParams {
+        let mut p = ControllerParams {
             link_length_m: self.truth.pendulum().link_length_m,
             measurement_mode: self.truth.measurement_mode(),
             measure_velocity: self.sensor.measure_velocity,
             ..self.controller
-        }
+        };
+        set_array_params(&self.truth.array(), self.truth.pendulum().gravity_m_per_s2, &mut p);
+        p
     }
 
     pub fn dt_s(&self) -> f64 {
         self.truth.pendulum().dt_s
+    }
+}
+
+/// Sets the `array_*` parameters of `p` from the IMUs an `imu_array`
+/// controller fuses, in slot order (nothing when there are none): the controller is told the layout,
+/// noise and filter it is given, so that they cannot disagree.
+pub fn set_array_params(array: &[&MountedImu<BearBody>], gravity_m_per_s2: f64, p: &mut ControllerParams) {
+    // The array's mounts and noise are the IMUs': the controller is told
+    // the layout it is given.
+    if let Some(first) = array.first() {
+        for (k, m) in array.iter().enumerate() {
+            let q = m.config.mount.orientation.body_from_sensor().unwrap_or_default();
+            p.set_array_slot(k, [q.w, q.x, q.y, q.z], m.axes);
+        }
+        let c = &first.config;
+        // An ideal sensor's σ is 0, which no weight or χ² threshold takes:
+        // a floor far below any real sensor's.
+        let per_sample =
+            |a: &models::sensors::imu::AxisErrors| (a.white_noise_density / c.sample_period_s.sqrt()).max(1e-12);
+        let (g, a) = (&c.errors.gyro.axes, &c.errors.accel.axes);
+        [p.array_gyro_sigma_x_rad_per_s, p.array_gyro_sigma_y_rad_per_s, p.array_gyro_sigma_z_rad_per_s] =
+            [per_sample(&g[0]), per_sample(&g[1]), per_sample(&g[2])];
+        [p.array_accel_sigma_x_m_per_s2, p.array_accel_sigma_y_m_per_s2, p.array_accel_sigma_z_m_per_s2] =
+            [per_sample(&a[0]), per_sample(&a[1]), per_sample(&a[2])];
+        p.array_tilt_gain_per_s = c.filter.correction_gain_per_s;
+        p.array_tilt_max_correction_deg_per_s = c.filter.max_correction_deg_per_s;
+        p.array_tilt_accel_trust_fraction = c.filter.accel_trust_fraction;
+        p.array_gravity_m_per_s2 = gravity_m_per_s2;
     }
 }
 
@@ -192,6 +237,9 @@ pub const COLUMNS: [&str; 26] = [
 /// `<name>_accel_<axis>_m_per_s2`.
 pub fn columns(v: &Variant) -> Vec<String> {
     let mut c: Vec<String> = COLUMNS.iter().map(|s| s.to_string()).collect();
+    if v.truth.measurement_mode() == MeasurementMode::ImuArray {
+        c.extend(ARRAY_COLUMNS.iter().map(|s| s.to_string()));
+    }
     for (name, axis) in array_cells(v.truth.imus()) {
         c.push(format!("{name}_gyro_{axis}_deg_per_s"));
     }
@@ -200,6 +248,21 @@ pub fn columns(v: &Variant) -> Vec<String> {
     }
     c
 }
+
+/// The columns of `imu_array` mode, after [`COLUMNS`]: the controller's
+/// fused pitch and its fault detection (`controllers::array`).
+pub const ARRAY_COLUMNS: [&str; 10] = [
+    "pitch_array_deg",
+    "pitch_rate_array_deg_per_s",
+    "fdi_gyro_statistic_rad2_per_s2",
+    "fdi_gyro_threshold_rad2_per_s2",
+    "fdi_accel_statistic_m2_per_s4",
+    "fdi_accel_threshold_m2_per_s4",
+    "fdi_gyro_alarm",
+    "fdi_accel_alarm",
+    "fdi_gyro_excluded",
+    "fdi_accel_excluded",
+];
 
 /// `(IMU name, axis)` of every recorded array cell, in column order.
 fn array_cells(imus: &[MountedImu<BearBody>]) -> Vec<(&str, &'static str)> {
@@ -235,12 +298,16 @@ pub struct BalanceBus {
     /// `(IMU index, axis index)` of each recorded array cell, in column
     /// order (the gyros', then the same again for the accelerometers).
     array_cells: Vec<(usize, usize)>,
+    /// Whether the controller fuses an array ([`ARRAY_COLUMNS`] recorded).
+    array_mode: bool,
 }
 
 impl BalanceBus {
     /// The body IMU's latest pitch and pitch rate, rad and rad/s.
     pub fn imu_pitch(&self) -> Option<(f64, f64)> {
-        let (s, r) = (self.mounts.reading(0).sample?, self.pitch_readout?);
+        // The readout first: without a body IMU there is no reading 0.
+        let r = self.pitch_readout?;
+        let s = self.mounts.reading(0).sample?;
         Some((r.pitch_rad(s.tilt_rad), r.pitch_rate_rad_per_s(s.gyro_rad_per_s[2])))
     }
 }
@@ -288,11 +355,35 @@ impl Recordable for BalanceBus {
             (o.mpc_status >= 0.0).then_some(o.mpc_fallbacks),
         ];
         out[..values.len()].copy_from_slice(&values);
+        let mut at = values.len();
+        // The controller publishes sample k's pitch and test from the step
+        // after t_k (no direct feedthrough): at t = 0 it has taken none.
+        if self.array_mode && self.now.step > 0 {
+            let a = &o.array;
+            let fdi = [
+                a.pitch_rad.to_degrees(),
+                a.pitch_rate_rad_per_s.to_degrees(),
+                a.gyro_statistic,
+                a.gyro_threshold,
+                a.accel_statistic,
+                a.accel_threshold,
+                f64::from(u8::from(a.gyro_alarm)),
+                f64::from(u8::from(a.accel_alarm)),
+                f64::from(a.gyro_excluded),
+                f64::from(a.accel_excluded),
+            ];
+            for (cell, v) in out[at..at + fdi.len()].iter_mut().zip(fdi) {
+                *cell = Some(v);
+            }
+        }
+        if self.array_mode {
+            at += ARRAY_COLUMNS.len();
+        }
         let n = self.array_cells.len();
         for (k, &(imu, axis)) in self.array_cells.iter().enumerate() {
             let s = self.mounts.reading(imu).sample;
-            out[values.len() + k] = s.map(|s| s.gyro_rad_per_s[axis].to_degrees());
-            out[values.len() + n + k] = s.map(|s| s.accel_m_per_s2[axis]);
+            out[at + k] = s.map(|s| s.gyro_rad_per_s[axis].to_degrees());
+            out[at + n + k] = s.map(|s| s.accel_m_per_s2[axis]);
         }
     }
 }
@@ -320,7 +411,7 @@ impl PlantPart {
             Truth::Nonlinear(p) => {
                 Self { plant: PlantBox::Analytic(Box::new(NonlinearPendulum::new(*p, x0)?)), carries: Vec::new() }
             }
-            Truth::Rapier { bear, imus } => {
+            Truth::Rapier { bear, imus, .. } => {
                 let mut carries: Vec<BearBody> = Vec::new();
                 for m in imus {
                     if !carries.contains(&m.body) {
@@ -423,6 +514,8 @@ impl Part<BalanceBus> for DirectSensorPart {
 struct ControllerPart<'u> {
     unit: &'u mut dyn ControllerUnit,
     mode: MeasurementMode,
+    /// With `imu_array`: the IMUs of the array, in slot order.
+    array: Vec<usize>,
     sample_period_s: f64,
 }
 
@@ -443,6 +536,23 @@ impl Part<BalanceBus> for ControllerPart<'_> {
                     // channel set (measure_velocity) ignores it.
                     let y = StateMeasurement::new(y.x_cm_m, y.x_cm_dot_m_per_s.unwrap_or(0.0), y.x_zmp_m);
                     self.unit.set_measurement(&y).map_err(failed)?;
+                }
+                MeasurementMode::ImuArray => {
+                    let mut m = ImuArrayMeasurement {
+                        tread_position_m: bus.odometry.position_m,
+                        tread_speed_m_per_s: bus.odometry.speed_m_per_s,
+                        ..Default::default()
+                    };
+                    for (k, &i) in self.array.iter().enumerate() {
+                        let s = bus
+                            .mounts
+                            .reading(i)
+                            .sample
+                            .ok_or(RunError::NoMeasurement { time_s: now.t_s, what: "array IMU" })?;
+                        m.gyro_rad_per_s[k] = s.gyro_rad_per_s;
+                        m.accel_m_per_s2[k] = s.accel_m_per_s2;
+                    }
+                    self.unit.set_imu_array(&m).map_err(failed)?;
                 }
                 MeasurementMode::ImuOdometry => {
                     let (pitch_rad, pitch_rate_rad_per_s) =
@@ -505,7 +615,154 @@ pub struct TrialOutcome {
     pub mpc_fallbacks: u32,
     /// The metric columns, and with a CSV the plotted ones too.
     pub trace: Trace,
+    /// With `imu_array`: what its fault detection did.
+    pub fdi: Option<FdiOutcome>,
+    /// RMS over the RMS window of the pitch the controller measured (the
+    /// body IMU's, or the array's fused and filtered one) against the
+    /// body's true pitch at each of its samples, °; `None` without IMUs or
+    /// when the robot fell.
+    pub pitch_error_rms_deg: Option<f64>,
 }
+
+/// The RMS of the controller's pitch against the truth over `window`, one
+/// value per controller sample: the body IMU's pitch is read on the sample's
+/// own row, the array's on the next (its outputs follow the sample).
+fn pitch_error_rms_deg(trace: &Trace, array: bool, samples_every: usize, window: [f64; 2]) -> Option<f64> {
+    let (t, theta) = (trace.col("t_s"), trace.col("theta_true_deg"));
+    let (pitch, lag) = if array { (trace.col("pitch_array_deg"), 1) } else { (trace.col("pitch_imu_deg"), 0) };
+    let mut sum = 0.0;
+    let mut n = 0usize;
+    for row in (0..t.len().saturating_sub(lag)).step_by(samples_every) {
+        if t[row] < window[0] - 1e-9 || t[row] > window[1] + 1e-9 {
+            continue;
+        }
+        // θ is the paper's angle from the ground: the pitch is 90° − θ.
+        let e = pitch[row + lag] - (90.0 - theta[row]);
+        sum += e * e;
+        n += 1;
+    }
+    (n > 0).then(|| (sum / n as f64).sqrt()).filter(|v| v.is_finite())
+}
+
+/// What an IMU array's fault detection did in one trial, read off the
+/// controller's outputs at each of its samples.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FdiOutcome {
+    /// Samples tested (after the calibration) before the first fault, or
+    /// all of them without one.
+    pub healthy_samples: u64,
+    /// Of those, the samples whose gyro test, and whose accelerometer test,
+    /// declared a fault (false alarms; each at P_FA per sample).
+    pub gyro_false_alarms: u64,
+    pub accel_false_alarms: u64,
+    /// The first fault on the array: its time, s, and its channel's first
+    /// alarm and first exclusion after it, s after it.
+    pub fault_time_s: Option<f64>,
+    pub detected_after_s: Option<f64>,
+    pub excluded_after_s: Option<f64>,
+    /// Whether that first exclusion took only faulted axes of that channel
+    /// (a dead IMU's three go at once).
+    pub isolated_right: Option<bool>,
+    /// Axes excluded over the trial that carried no fault.
+    pub wrong_exclusions: u32,
+}
+
+/// The first fault on the array: time, whether on the gyros, and its axis's
+/// bit in the measurement's order (slot by slot, x, y, z).
+fn first_array_fault(v: &Variant) -> Option<(f64, bool, u32)> {
+    let mut bit = 0u32;
+    let mut first: Option<(f64, bool, u32)> = None;
+    for m in v.truth.array() {
+        for a in 0..3 {
+            if !m.axes[a] {
+                continue;
+            }
+            for f in m.faults.iter().filter(|f| f.axis == a) {
+                let gyro = f.channel == models::sensors::imu::ImuChannel::Gyro;
+                if first.is_none_or(|(t, _, _)| f.from_s < t) {
+                    first = Some((f.from_s, gyro, bit));
+                }
+            }
+            bit += 1;
+        }
+    }
+    first
+}
+
+/// Every axis bit that carries a fault, gyros and accelerometers.
+fn faulted_bits(v: &Variant) -> (u32, u32) {
+    let (mut gyro, mut accel, mut bit) = (0u32, 0u32, 0u32);
+    for m in v.truth.array() {
+        for a in 0..3 {
+            if !m.axes[a] {
+                continue;
+            }
+            for f in m.faults.iter().filter(|f| f.axis == a) {
+                match f.channel {
+                    models::sensors::imu::ImuChannel::Gyro => gyro |= 1 << bit,
+                    models::sensors::imu::ImuChannel::Accel => accel |= 1 << bit,
+                }
+            }
+            bit += 1;
+        }
+    }
+    (gyro, accel)
+}
+
+/// The FDI outcome from a trace holding [`FDI_METRIC_COLUMNS`], sampled
+/// every `samples_every` rows (sample k's outputs appear on row k·n + 1).
+fn fdi_outcome(v: &Variant, trace: &Trace, samples_every: usize) -> FdiOutcome {
+    let col = |n: &str| trace.col(n);
+    let (t, ga, aa) = (col("t_s"), col("fdi_gyro_alarm"), col("fdi_accel_alarm"));
+    let (gt, gx, ax) = (col("fdi_gyro_threshold_rad2_per_s2"), col("fdi_gyro_excluded"), col("fdi_accel_excluded"));
+    let fault = first_array_fault(v);
+    let (faulty_gyro, faulty_accel) = faulted_bits(v);
+    let mut o = FdiOutcome { fault_time_s: fault.map(|f| f.0), ..Default::default() };
+    let dt = v.dt_s();
+    let (mut gyro_bits, mut accel_bits) = (0u32, 0u32);
+    for row in (1..t.len()).step_by(samples_every) {
+        // The sample these outputs are of was taken a step earlier.
+        let t_sample = t[row] - dt;
+        let excluded = (gx[row] as u32, ax[row] as u32);
+        let before_fault = fault.is_none_or(|(tf, _, _)| t_sample < tf - 1e-9);
+        if before_fault && gt[row] > 0.0 {
+            o.healthy_samples += 1;
+            o.gyro_false_alarms += u64::from(ga[row] != 0.0);
+            o.accel_false_alarms += u64::from(aa[row] != 0.0);
+        }
+        if let Some((tf, gyro, bit)) = fault
+            && !before_fault
+        {
+            let (alarm, now, was, faulty) = if gyro {
+                (ga[row], excluded.0, gyro_bits, faulty_gyro)
+            } else {
+                (aa[row], excluded.1, accel_bits, faulty_accel)
+            };
+            if o.detected_after_s.is_none() && (alarm != 0.0 || now != was) {
+                o.detected_after_s = Some(t_sample - tf);
+            }
+            if o.excluded_after_s.is_none() && now != was {
+                o.excluded_after_s = Some(t_sample - tf);
+                let new = now & !was;
+                o.isolated_right = Some(new & (1 << bit) != 0 && new & !faulty == 0);
+            }
+        }
+        gyro_bits = excluded.0;
+        accel_bits = excluded.1;
+    }
+    o.wrong_exclusions = (gyro_bits & !faulty_gyro).count_ones() + (accel_bits & !faulty_accel).count_ones();
+    o
+}
+
+/// The columns [`FdiOutcome`] is read from.
+const FDI_METRIC_COLUMNS: [&str; 6] = [
+    "fdi_gyro_alarm",
+    "fdi_accel_alarm",
+    "fdi_gyro_threshold_rad2_per_s2",
+    "fdi_gyro_excluded",
+    "fdi_accel_excluded",
+    "t_s",
+];
 
 /// Runs one trial with `unit` as its controller, recording every step into
 /// `csv` if given. The recording is flushed whatever the outcome.
@@ -515,9 +772,17 @@ pub fn run_trial(
     csv: Option<&Path>,
 ) -> Result<TrialOutcome, RunError> {
     let columns = columns(t.variant);
+    let array_mode = t.variant.truth.measurement_mode() == MeasurementMode::ImuArray;
+    let mut keep: Vec<&str> = if csv.is_some() { PLOT_COLUMNS.to_vec() } else { METRIC_COLUMNS.to_vec() };
+    if array_mode {
+        keep.extend(FDI_METRIC_COLUMNS);
+        keep.extend(["theta_true_deg", "pitch_array_deg"]);
+    } else if t.variant.truth.measurement_mode() == MeasurementMode::ImuOdometry {
+        keep.extend(["theta_true_deg", "pitch_imu_deg"]);
+    }
     let recorder = match csv {
-        Some(path) => Recorder::new(&columns, Some(&PLOT_COLUMNS)).with_csv(path)?,
-        None => Recorder::new(&columns, Some(&METRIC_COLUMNS)),
+        Some(path) => Recorder::new(&columns, Some(&keep)).with_csv(path)?,
+        None => Recorder::new(&columns, Some(&keep)),
     };
     let mut record = RecorderPart { recorder, rate: Rate::EveryStep };
     record.recorder.reserve((t.experiment.duration_s / t.variant.dt_s()).round() as usize + 1);
@@ -533,7 +798,13 @@ pub fn run_trial(
         None => rms_over_window(time, x_cm, t.variant.controller.x_cm_des_m, t.experiment.rms_window_s, pendulum.dt_s),
     };
     let mpc_fallbacks = trace.col("mpc_fallbacks").last().copied().filter(|v| v.is_finite()).unwrap_or(0.0) as u32;
-    Ok(TrialOutcome { rms_m, fall, steps: done.steps, mpc_fallbacks, trace })
+    let every = ((t.variant.controller_params().sample_period_s / pendulum.dt_s).round() as usize).max(1);
+    let fdi = array_mode.then(|| fdi_outcome(t.variant, &trace, every));
+    let imu_mode = t.variant.truth.measurement_mode() != MeasurementMode::DirectStates;
+    let pitch_error_rms_deg = (imu_mode && fall.is_none())
+        .then(|| pitch_error_rms_deg(&trace, array_mode, every, t.experiment.rms_window_s))
+        .flatten();
+    Ok(TrialOutcome { rms_m, fall, steps: done.steps, mpc_fallbacks, trace, fdi, pitch_error_rms_deg })
 }
 
 fn wire_and_run(
@@ -558,11 +829,14 @@ fn wire_and_run(
         direct: None,
         outputs: ControllerOutputs::default(),
         array_cells: Vec::new(),
+        array_mode: params.measurement_mode == MeasurementMode::ImuArray,
     };
     plant.publish_motion(&mut bus);
     let mut imus = Vec::new();
-    if let Truth::Rapier { bear, imus: mounted } = &v.truth {
-        if let Some(m) = mounted.first() {
+    let mut array = Vec::new();
+    if let Truth::Rapier { bear, imus: mounted, array: fused } = &v.truth {
+        array.clone_from(fused);
+        if let (Some(m), MeasurementMode::ImuOdometry) = (mounted.first(), params.measurement_mode) {
             bus.pitch_readout = Some(PitchReadout::new(m.config.mount.orientation.body_from_sensor()?)?);
         }
         let gravity = [0.0, -bear.pendulum.gravity_m_per_s2, 0.0];
@@ -588,7 +862,7 @@ fn wire_and_run(
         rng: t.trial.rng(Stream::StateSensor),
     });
     let mut controller =
-        ControllerPart { unit, mode: params.measurement_mode, sample_period_s: params.sample_period_s };
+        ControllerPart { unit, mode: params.measurement_mode, array, sample_period_s: params.sample_period_s };
     let mut monitor = FallMonitor { fall_distance_m: pendulum.fall_distance_m() };
     let mut parts: Vec<&mut dyn Part<BalanceBus>> = vec![&mut plant];
     for i in imus.iter_mut() {

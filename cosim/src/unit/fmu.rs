@@ -5,8 +5,10 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use controllers::interface::{DIRECT_STATE_INPUTS, IMU_ODOMETRY_INPUTS, OUTPUTS};
-use controllers::{ControllerOutputs, ControllerParams, ImuOdometryMeasurement, PARAMS, StateMeasurement, Value};
+use controllers::interface::{DIRECT_STATE_INPUTS, IMU_ARRAY_INPUTS, IMU_ODOMETRY_INPUTS, OUTPUTS};
+use controllers::{
+    ControllerOutputs, ControllerParams, ImuArrayMeasurement, ImuOdometryMeasurement, PARAMS, StateMeasurement, Value,
+};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::fmi2::schema::{Causality, ScalarVariableElement};
@@ -22,6 +24,7 @@ pub struct ControllerFmu {
     import: Arc<Fmi2Import>,
     direct_inputs: [u32; DIRECT_STATE_INPUTS.len()],
     imu_inputs: [u32; IMU_ODOMETRY_INPUTS.len()],
+    array_inputs: [u32; IMU_ARRAY_INPUTS.len()],
     outputs: [u32; N_OUT],
 }
 
@@ -67,9 +70,18 @@ impl ControllerFmu {
         refs(&DIRECT_STATE_INPUTS, Causality::Input, &mut direct_inputs)?;
         let mut imu_inputs = [0; IMU_ODOMETRY_INPUTS.len()];
         refs(&IMU_ODOMETRY_INPUTS, Causality::Input, &mut imu_inputs)?;
+        let mut array_inputs = [0; IMU_ARRAY_INPUTS.len()];
+        refs(&IMU_ARRAY_INPUTS, Causality::Input, &mut array_inputs)?;
         let mut outputs = [0; N_OUT];
         refs(&OUTPUTS, Causality::Output, &mut outputs)?;
-        Ok(Self { path: path.to_path_buf(), import: Arc::new(import), direct_inputs, imu_inputs, outputs })
+        Ok(Self {
+            path: path.to_path_buf(),
+            import: Arc::new(import),
+            direct_inputs,
+            imu_inputs,
+            array_inputs,
+            outputs,
+        })
     }
 
     pub fn path(&self) -> &Path {
@@ -119,6 +131,7 @@ impl ControllerFmu {
             inst,
             direct_inputs: self.direct_inputs,
             imu_inputs: self.imu_inputs,
+            array_inputs: self.array_inputs,
             outputs: self.outputs,
             _import: Arc::clone(&self.import),
         })
@@ -131,6 +144,7 @@ pub struct FmuUnit {
     inst: InstanceCS,
     direct_inputs: [u32; DIRECT_STATE_INPUTS.len()],
     imu_inputs: [u32; IMU_ODOMETRY_INPUTS.len()],
+    array_inputs: [u32; IMU_ARRAY_INPUTS.len()],
     outputs: [u32; N_OUT],
     _import: Arc<Fmi2Import>,
 }
@@ -145,6 +159,13 @@ impl ControllerUnit for FmuUnit {
 
     fn set_imu_odometry(&mut self, m: &ImuOdometryMeasurement) -> Result<(), UnitError> {
         self.inst.set_real(&self.imu_inputs, &m.to_array()).map(|_| ()).map_err(|e| failed(format!("fmi2SetReal: {e}")))
+    }
+
+    fn set_imu_array(&mut self, m: &ImuArrayMeasurement) -> Result<(), UnitError> {
+        self.inst
+            .set_real(&self.array_inputs, &m.to_array())
+            .map(|_| ())
+            .map_err(|e| failed(format!("fmi2SetReal: {e}")))
     }
 
     fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), UnitError> {

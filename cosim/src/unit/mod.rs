@@ -6,7 +6,9 @@
 pub mod fmu;
 mod fmu_log;
 
-use controllers::{BalanceController, ControllerOutputs, ImuOdometryMeasurement, StateMeasurement};
+use controllers::{
+    BalanceController, ControllerOutputs, ImuArrayMeasurement, ImuOdometryMeasurement, StateMeasurement,
+};
 
 /// A controller failed a co-simulation call.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -21,6 +23,9 @@ pub trait ControllerUnit {
     /// The same from a body IMU and tread odometry
     /// (`measurement_mode = imu_odometry`); the controller converts it.
     fn set_imu_odometry(&mut self, m: &ImuOdometryMeasurement) -> Result<(), UnitError>;
+    /// The raw readings of an IMU array and tread odometry
+    /// (`measurement_mode = imu_array`); the controller fuses and tests them.
+    fn set_imu_array(&mut self, m: &ImuArrayMeasurement) -> Result<(), UnitError>;
     /// Advances the controller from `t_s` to `t_s + h_s`.
     fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), UnitError>;
     /// The outputs at the current communication point.
@@ -37,6 +42,10 @@ impl ControllerUnit for InProcessUnit {
 
     fn set_imu_odometry(&mut self, m: &ImuOdometryMeasurement) -> Result<(), UnitError> {
         self.0.set_imu_odometry(*m).map_err(|e| UnitError(e.to_string()))
+    }
+
+    fn set_imu_array(&mut self, m: &ImuArrayMeasurement) -> Result<(), UnitError> {
+        self.0.set_imu_array(m).map_err(|e| UnitError(e.to_string()))
     }
 
     fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), UnitError> {

@@ -5,7 +5,10 @@ mod table;
 
 pub use table::ENUM_TYPES;
 
-use controllers::{BalanceController, ControllerParams, ImuOdometryMeasurement, MeasurementMode, StateMeasurement};
+use controllers::interface::{IMU_ARRAY_INPUTS, N_TRIAD_INPUTS};
+use controllers::{
+    BalanceController, ControllerParams, ImuArrayMeasurement, ImuOdometryMeasurement, MeasurementMode, StateMeasurement,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::fmi2::{Fmi2Model, ModelInfo, Variable};
@@ -19,6 +22,10 @@ pub struct BalanceControllerModel {
     pub direct: [f64; 3],
     /// The IMU-odometry inputs, in `IMU_ODOMETRY_INPUTS`' order.
     pub imu: [f64; 4],
+    /// The array's triad inputs, in `IMU_ARRAY_INPUTS`' order (its
+    /// odometry is `imu`'s last two).
+    /// (A Vec: serde stops at arrays of 32.)
+    pub array: Vec<f64>,
     controller: Option<BalanceController>,
     /// In `controllers::interface::OUTPUTS`' order.
     pub outputs: [f64; controllers::interface::OUTPUTS.len()],
@@ -46,7 +53,7 @@ static INFO: ModelInfo = ModelInfo {
     version: env!("CARGO_PKG_VERSION"),
     author: "imu-balance-testbed",
     default_experiment: (0.0, 100.0, 0.01),
-    enum_types: &[&ENUM_TYPES[0], &ENUM_TYPES[1], &ENUM_TYPES[2], &ENUM_TYPES[3]],
+    enum_types: &[&ENUM_TYPES[0], &ENUM_TYPES[1], &ENUM_TYPES[2], &ENUM_TYPES[3], &ENUM_TYPES[4]],
 };
 
 impl Fmi2Model for BalanceControllerModel {
@@ -63,6 +70,7 @@ impl Fmi2Model for BalanceControllerModel {
         Self {
             direct: [params.x_cm_0_est_m, params.x_cm_dot_0_est_m_per_s, params.x_zmp_0_est_m],
             imu: [0.0; 4],
+            array: vec![0.0; N_TRIAD_INPUTS],
             controller: None,
             outputs: [0.0; controllers::interface::OUTPUTS.len()],
             start_time_s: 0.0,
@@ -97,6 +105,12 @@ impl Fmi2Model for BalanceControllerModel {
                 tread_position_m: i[2],
                 tread_speed_m_per_s: i[3],
             }),
+            MeasurementMode::ImuArray => {
+                let mut v = [0.0; IMU_ARRAY_INPUTS.len()];
+                v[..N_TRIAD_INPUTS].copy_from_slice(&self.array);
+                v[N_TRIAD_INPUTS..].copy_from_slice(&i[2..]);
+                c.set_imu_array(&ImuArrayMeasurement::from_array(&v))
+            }
         }
         .map_err(|e| e.to_string())?;
         // The controller's clock starts at 0; the master's at its start time.
@@ -157,7 +171,12 @@ mod tests {
             assert_eq!(start, expect, "{}", spec.name);
         }
         let inputs: Vec<&str> = of(Causality::Input).map(|v| v.name).collect();
-        let interface: Vec<&str> = DIRECT_STATE_INPUTS.iter().chain(&IMU_ODOMETRY_INPUTS).map(|s| s.name).collect();
+        let interface: Vec<&str> = DIRECT_STATE_INPUTS
+            .iter()
+            .chain(&IMU_ODOMETRY_INPUTS)
+            .chain(&IMU_ARRAY_INPUTS[..N_TRIAD_INPUTS])
+            .map(|s| s.name)
+            .collect();
         assert_eq!(inputs, interface);
         let outputs: Vec<&str> = of(Causality::Output).map(|v| v.name).collect();
         assert_eq!(outputs, OUTPUTS.iter().map(|s| s.name).collect::<Vec<_>>());
@@ -209,7 +228,7 @@ mod tests {
     #[test]
     fn the_inputs_and_outputs_have_the_interfaces_units() {
         let vars = BalanceControllerModel::variables();
-        for s in DIRECT_STATE_INPUTS.iter().chain(&IMU_ODOMETRY_INPUTS).chain(&OUTPUTS) {
+        for s in DIRECT_STATE_INPUTS.iter().chain(&IMU_ODOMETRY_INPUTS).chain(&IMU_ARRAY_INPUTS).chain(&OUTPUTS) {
             let v = vars.iter().find(|v| v.name == s.name).unwrap();
             assert!(matches!(v.kind, Kind::Real { unit: Some(u), .. } if u == s.unit), "{}", s.name);
         }

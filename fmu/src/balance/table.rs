@@ -14,9 +14,11 @@
 //! nothing.
 
 use controllers::config::BalanceLaw;
-use controllers::interface::{DIRECT_STATE_INPUTS, IMU_ODOMETRY_INPUTS, OUTPUTS, Signal};
+use controllers::interface::{
+    DIRECT_STATE_INPUTS, IMU_ARRAY_INPUTS, IMU_ODOMETRY_INPUTS, N_TRIAD_INPUTS, OUTPUTS, Signal,
+};
 use controllers::params::{EnumDef, PARAMS, ParamEnum, ParamType, Value};
-use controllers::{EstimatorKind, MeasurementMode, RaisedWindow};
+use controllers::{EstimatorKind, FdiMode, MeasurementMode, RaisedWindow};
 
 use super::BalanceControllerModel as M;
 use crate::fmi2::{Causality, EnumType, Kind, Variability, Variable};
@@ -26,9 +28,10 @@ const fn enum_type(def: &'static EnumDef) -> EnumType {
 }
 
 /// The enumerations the parameters take, declared in `<TypeDefinitions>`.
-pub static ENUM_TYPES: [EnumType; 4] = [
+pub static ENUM_TYPES: [EnumType; 5] = [
     enum_type(BalanceLaw::DEF),
     enum_type(EstimatorKind::DEF),
+    enum_type(FdiMode::DEF),
     enum_type(MeasurementMode::DEF),
     enum_type(RaisedWindow::DEF),
 ];
@@ -63,11 +66,20 @@ const fn declared(def: &'static EnumDef) -> &'static EnumType {
 
 const N_DIRECT: usize = DIRECT_STATE_INPUTS.len();
 const N_IMU: usize = IMU_ODOMETRY_INPUTS.len();
-const FIRST_OUTPUT: usize = N_DIRECT + N_IMU;
+/// The array's triads; its odometry inputs are `imu_odometry`'s, declared
+/// once.
+const N_ARRAY: usize = N_TRIAD_INPUTS;
+const FIRST_OUTPUT: usize = N_DIRECT + N_IMU + N_ARRAY;
 const FIRST_PARAM: usize = FIRST_OUTPUT + OUTPUTS.len();
 const N: usize = FIRST_PARAM + PARAMS.len();
 
-const fn input(s: &Signal, index: usize, get: fn(&M, usize) -> f64, set: fn(&mut M, usize, f64)) -> Variable<M> {
+const fn input(
+    s: &Signal,
+    index: usize,
+    finite_only: bool,
+    get: fn(&M, usize) -> f64,
+    set: fn(&mut M, usize, f64),
+) -> Variable<M> {
     Variable {
         name: s.name,
         description: s.doc,
@@ -75,7 +87,7 @@ const fn input(s: &Signal, index: usize, get: fn(&M, usize) -> f64, set: fn(&mut
         variability: Variability::Continuous,
         initial: None,
         index,
-        kind: Kind::Real { unit: Some(s.unit), min: None, max: None, get, set: Some(set) },
+        kind: Kind::Real { unit: Some(s.unit), min: None, max: None, finite_only, get, set: Some(set) },
     }
 }
 
@@ -87,7 +99,14 @@ const fn output(s: &Signal, index: usize) -> Variable<M> {
         variability: Variability::Discrete,
         initial: None,
         index,
-        kind: Kind::Real { unit: Some(s.unit), min: None, max: None, get: |m, i| m.outputs[i], set: None },
+        kind: Kind::Real {
+            unit: Some(s.unit),
+            min: None,
+            max: None,
+            finite_only: true,
+            get: |m, i| m.outputs[i],
+            set: None,
+        },
     }
 }
 
@@ -135,6 +154,7 @@ const fn parameter(i: usize) -> Variable<M> {
             unit: Some(spec.unit),
             min: spec.range.fmi_min(),
             max: spec.range.fmi_max(),
+            finite_only: true,
             get: real,
             set: Some(|m, i, v| set(m, i, Value::Real(v))),
         },
@@ -173,13 +193,21 @@ const fn build() -> [Variable<M>; N] {
     let mut table = [PLACEHOLDER; N];
     let mut i = 0;
     while i < N_DIRECT {
-        table[i] = input(&DIRECT_STATE_INPUTS[i], i, |m, i| m.direct[i], |m, i, v| m.direct[i] = v);
+        table[i] = input(&DIRECT_STATE_INPUTS[i], i, true, |m, i| m.direct[i], |m, i, v| m.direct[i] = v);
         i += 1;
     }
     let mut j = 0;
     while j < N_IMU {
-        table[N_DIRECT + j] = input(&IMU_ODOMETRY_INPUTS[j], j, |m, i| m.imu[i], |m, i, v| m.imu[i] = v);
+        table[N_DIRECT + j] = input(&IMU_ODOMETRY_INPUTS[j], j, true, |m, i| m.imu[i], |m, i, v| m.imu[i] = v);
         j += 1;
+    }
+    let mut a = 0;
+    while a < N_ARRAY {
+        // A dead array sensor's NaN reaches the controller, which excludes
+        // the axis (or names it, without isolation).
+        table[N_DIRECT + N_IMU + a] =
+            input(&IMU_ARRAY_INPUTS[a], a, false, |m, i| m.array[i], |m, i, v| m.array[i] = v);
+        a += 1;
     }
     let mut k = 0;
     while k < OUTPUTS.len() {

@@ -200,8 +200,8 @@ impl<M: Fmi2Model> Inner<M> {
         for (&vr, &value) in vrs.iter().zip(values) {
             let v = self.variable(vr, BaseType::Real, call)?;
             self.check_settable(v, vr, call)?;
-            let Kind::Real { set: Some(set), min, max, .. } = v.kind else { unreachable!() };
-            if !value.is_finite() {
+            let Kind::Real { set: Some(set), min, max, finite_only, .. } = v.kind else { unreachable!() };
+            if finite_only && !value.is_finite() {
                 return Err(format!("{call}: `{}` = {value} is not finite", v.name));
             }
             if min.is_some_and(|m| value < m) || max.is_some_and(|m| value > m) {

@@ -91,6 +91,10 @@ pub enum Kind<M: 'static> {
         /// Inclusive bounds checked on every set.
         min: Option<f64>,
         max: Option<f64>,
+        /// Whether a set refuses NaN and ±∞. Off only for inputs whose
+        /// non-finite values the model handles itself (a dead sensor's NaN
+        /// that an IMU array's fault isolation excludes).
+        finite_only: bool,
         get: fn(&M, usize) -> f64,
         set: Option<fn(&mut M, usize, f64)>,
     },

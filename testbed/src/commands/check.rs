@@ -51,7 +51,29 @@ fn balance(head: &str, s: &Scenario, b: &BalanceExperiment) -> String {
             None => "direct states".to_string(),
         };
         let imus = v.truth.imus();
-        let measurement = if imus.len() > 1 {
+        let array = v.truth.array();
+        let measurement = if !array.is_empty() {
+            let names: Vec<&str> = array.iter().map(|m| m.name.as_str()).collect();
+            let p = v.controller_params();
+            let can = match p.to_config().ok().and_then(|c| c.array).map(|a| a.geometry()) {
+                Some(Ok(g)) if g.can_isolate() => "detects and isolates",
+                Some(Ok(g)) if g.can_detect() => "detects, cannot isolate",
+                _ => "cannot detect",
+            };
+            let axes: usize = array.iter().map(|m| m.axes.iter().filter(|a| **a).count()).sum();
+            format!(
+                "IMU array of {} ({}) + odometry, {axes} axes per channel: {can}; FDI {}{}; {} IMUs recorded",
+                array.len(),
+                names.join(", "),
+                p.fdi_mode.name(),
+                if p.fdi_mode == controllers::FdiMode::Off {
+                    String::new()
+                } else {
+                    format!(" at P_FA {:e}", p.fdi_pfa)
+                },
+                imus.len()
+            )
+        } else if imus.len() > 1 {
             let names: Vec<&str> = imus.iter().map(|m| m.name.as_str()).collect();
             format!("{measurement}; {} IMUs recorded ({}), the first measures", imus.len(), names.join(", "))
         } else {

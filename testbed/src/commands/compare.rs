@@ -49,6 +49,8 @@ pub fn compare(scenario: &Scenario, opts: &CompareOptions) -> Result<CompareRepo
         let mut failed_trials = Vec::new();
         let mut fell_trials = 0u32;
         let mut mpc_fallbacks = 0u64;
+        let mut fdi = Vec::new();
+        let mut pitch = Vec::new();
         for index in 0..trials as u64 {
             let mut controller = units.make(v, index)?;
             let trial = BalanceTrial { experiment: b, variant: v, trial: Trial::new(seed, index) };
@@ -57,6 +59,8 @@ pub fn compare(scenario: &Scenario, opts: &CompareOptions) -> Result<CompareRepo
                     fell_trials += u32::from(r.rms_m.is_none());
                     per_trial.push(r.rms_m);
                     mpc_fallbacks += u64::from(r.mpc_fallbacks);
+                    fdi.extend(r.fdi);
+                    pitch.extend(r.pitch_error_rms_deg);
                 }
                 // What a trial meets while it runs ends that trial, not the
                 // comparison: a faulty sensor's NaN refused by the
@@ -90,6 +94,10 @@ pub fn compare(scenario: &Scenario, opts: &CompareOptions) -> Result<CompareRepo
             rms_m_per_trial: per_trial,
             paper_rms_m: v.paper_rms_m,
             controller_fmu: units.fmu_of(v).map(|p| p.display().to_string()),
+            pitch_error_rms_deg: (!pitch.is_empty()).then(|| pitch.iter().sum::<f64>() / pitch.len() as f64),
+            fdi: (v.truth.measurement_mode() == controllers::MeasurementMode::ImuArray
+                && v.controller.fdi_mode != controllers::FdiMode::Off)
+                .then(|| crate::report::FdiSummary::of(&fdi)),
         });
     }
     bar.finish_and_clear();

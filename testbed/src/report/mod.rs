@@ -172,6 +172,60 @@ pub struct CompareRow {
     pub paper_rms_m: Option<f64>,
     /// The FMU the controller ran from; null when it ran in process.
     pub controller_fmu: Option<String>,
+    /// With `imu_array`: the fault detection over the trials that ran to
+    /// the end; null otherwise.
+    pub fdi: Option<FdiSummary>,
+    /// With IMUs: the mean over the standing trials of the RMS error of the
+    /// pitch the controller measured, over the RMS window, °; null without.
+    pub pitch_error_rms_deg: Option<f64>,
+}
+
+/// What an IMU array's fault detection did over a variant's trials.
+#[derive(Debug, Clone, Serialize)]
+pub struct FdiSummary {
+    /// Per-sample false alarms of the gyro and accelerometer tests before
+    /// any fault (each should be P_FA), with 95 % Clopper–Pearson intervals.
+    pub gyro_false_alarm: analysis::fdi::Rate,
+    pub accel_false_alarm: analysis::fdi::Rate,
+    /// Trials with a fault on the array; of them, those whose fault was
+    /// detected within 0.1 s, and those whose first exclusion was the
+    /// faulted axis.
+    pub faulted_trials: u64,
+    pub detected_within_0_1_s: Option<analysis::fdi::Rate>,
+    pub isolated_right: Option<analysis::fdi::Rate>,
+    /// Mean time from the fault to its detection, and to its exclusion,
+    /// over the trials that did, s.
+    pub mean_detection_s: Option<f64>,
+    pub mean_exclusion_s: Option<f64>,
+    /// Healthy axes excluded, over all trials.
+    pub wrong_exclusions: u64,
+}
+
+impl FdiSummary {
+    pub fn of(outcomes: &[cosim::experiments::balance::FdiOutcome]) -> Self {
+        use analysis::fdi::Rate;
+        let sum = |f: fn(&cosim::experiments::balance::FdiOutcome) -> u64| outcomes.iter().map(f).sum::<u64>();
+        let healthy = sum(|o| o.healthy_samples);
+        let faulted: Vec<_> = outcomes.iter().filter(|o| o.fault_time_s.is_some()).collect();
+        let n = faulted.len() as u64;
+        let mean = |v: Vec<f64>| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
+        FdiSummary {
+            gyro_false_alarm: Rate::new(sum(|o| o.gyro_false_alarms), healthy),
+            accel_false_alarm: Rate::new(sum(|o| o.accel_false_alarms), healthy),
+            faulted_trials: n,
+            detected_within_0_1_s: (n > 0).then(|| {
+                Rate::new(
+                    faulted.iter().filter(|o| o.detected_after_s.is_some_and(|d| d <= 0.1 + 1e-9)).count() as u64,
+                    n,
+                )
+            }),
+            isolated_right: (n > 0)
+                .then(|| Rate::new(faulted.iter().filter(|o| o.isolated_right == Some(true)).count() as u64, n)),
+            mean_detection_s: mean(faulted.iter().filter_map(|o| o.detected_after_s).collect()),
+            mean_exclusion_s: mean(faulted.iter().filter_map(|o| o.excluded_after_s).collect()),
+            wrong_exclusions: sum(|o| u64::from(o.wrong_exclusions)),
+        }
+    }
 }
 
 /// A trial that ended with an error rather than an outcome.
@@ -236,6 +290,37 @@ impl Report for CompareReport {
                     first.error
                 ));
             }
+        }
+        let pitch: Vec<_> = self.rows.iter().filter_map(|r| Some((r, r.pitch_error_rms_deg?))).collect();
+        if !pitch.is_empty() {
+            out.push_str("  the pitch the controller measured, RMS error over the window (°):");
+            for (r, e) in pitch {
+                out.push_str(&format!(" {} {e:.4};", r.variant));
+            }
+            out.push('\n');
+        }
+        for r in &self.rows {
+            let Some(f) = &r.fdi else { continue };
+            let rate = |x: &analysis::fdi::Rate| {
+                format!("{}/{} = {:.2e} [{:.2e}, {:.2e}]", x.count, x.of, x.value, x.ci_low, x.ci_high)
+            };
+            out.push_str(&format!(
+                "  {}: FDI false alarms per sample, gyros {}, accelerometers {}",
+                r.variant,
+                rate(&f.gyro_false_alarm),
+                rate(&f.accel_false_alarm)
+            ));
+            if let (Some(d), Some(i)) = (&f.detected_within_0_1_s, &f.isolated_right) {
+                out.push_str(&format!(
+                    "; the fault detected within 0.1 s in {}/{} trials, isolated right in {}/{}, after {} s on average",
+                    d.count,
+                    d.of,
+                    i.count,
+                    i.of,
+                    f.mean_detection_s.map_or("—".into(), |s| format!("{s:.3}"))
+                ));
+            }
+            out.push_str(&format!("; {} healthy axes excluded\n", f.wrong_exclusions));
         }
         for r in self.rows.iter().filter(|r| r.mpc_fallbacks > 0) {
             out.push_str(&format!(

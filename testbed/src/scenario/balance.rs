@@ -138,6 +138,19 @@ pub fn resolve(src: &Source, f: &ScenarioFile, duration_s: f64) -> Result<Balanc
         }
         Variants::Declared(resolved)
     };
+    let fdi_tables = std::iter::once(&f.controller)
+        .chain(f.variants.iter().filter_map(|v| v.controller.as_ref()))
+        .filter_map(|c| c.tables.iter().find(|(n, _)| n.get_ref() == "fdi").map(|(n, _)| n.span()))
+        .next();
+    if let Some(at) = fdi_tables
+        && variants.as_slice().iter().all(|v| v.truth.measurement_mode() != controllers::MeasurementMode::ImuArray)
+    {
+        return Err(src.field_error(
+            Some(at),
+            "controller.fdi",
+            "no variant fuses an IMU array; set [sensor] measurement = \"imu_array\" (with [imu_array] or [[imus]]) or drop [controller.fdi]".into(),
+        ));
+    }
     let unused = [("imu", f.imu.as_ref().map(|i| i.span())), ("imus", f.imus.first().map(|i| i.span()))]
         .into_iter()
         .chain([("faults", f.faults.first().map(|l| l.span()))]);
@@ -193,44 +206,23 @@ fn variant(src: &Source, f: &ScenarioFile, v: Input, duration_s: f64) -> Result<
     let truth = match (plant.bear, sensor.measurement) {
         (None, MeasurementName::DirectStates) if plant.truth == TruthName::Linear => Truth::Linear(pendulum),
         (None, MeasurementName::DirectStates) => Truth::Nonlinear(pendulum),
-        (None, MeasurementName::ImuOdometry) => {
+        (None, m) => {
+            let name = if m == MeasurementName::ImuArray { "imu_array" } else { "imu_odometry" };
             return Err(site("sensor").at(
                 v.sensor.span_of("measurement"),
                 "measurement",
                 format!(
-                    "`imu_odometry` needs plant.truth = \"rapier\" (the IMU rides a Rapier body); this variant's truth is `{}`",
+                    "`{name}` needs plant.truth = \"rapier\" (the IMU rides a Rapier body); this variant's truth is `{}`",
                     plant.truth.name()
                 ),
             ));
         }
-        (Some(bear), MeasurementName::DirectStates) => Truth::Rapier { bear, imus: Vec::new() },
-        (Some(bear), MeasurementName::ImuOdometry) => {
-            let (l, dt) = (pendulum.link_length_m, pendulum.dt_s);
-            let mut imus = if f.imus.is_empty() {
-                vec![bear_imu(src, v.imu.as_ref(), ImuSlot::Lone, l, dt)?]
-            } else {
-                let mut imus: Vec<cosim::MountedImu<BearBody>> = Vec::with_capacity(f.imus.len());
-                for (i, layer) in f.imus.iter().enumerate() {
-                    // The first measures the pitch: it must read it as the
-                    // lone [imu] does.
-                    let m = if i == 0 {
-                        bear_imu(src, Some(layer), ImuSlot::Array(0), l, dt)?
-                    } else {
-                        super::imu::resolve::<BearBody>(src, layer, ImuSlot::Array(i), dt, [0.0, l, 0.0])?
-                    };
-                    if imus.iter().any(|o| o.name == m.name) {
-                        return Err(src.field_error(
-                            layer.get_ref().name.as_ref().map(|n| n.span()).or(Some(layer.span())),
-                            "name",
-                            format!("IMU `{}` is declared twice; names must be unique", m.name),
-                        ));
-                    }
-                    imus.push(m);
-                }
-                imus
-            };
+        (Some(bear), MeasurementName::DirectStates) => Truth::Rapier { bear, imus: Vec::new(), array: Vec::new() },
+        (Some(bear), measurement) => {
+            let imus_and_array = bear_imus(src, f, &v, measurement, pendulum.link_length_m, pendulum.dt_s)?;
+            let (mut imus, array) = imus_and_array;
             super::fault::resolve(src, v.faults, &mut imus, duration_s)?;
-            Truth::Rapier { bear, imus }
+            Truth::Rapier { bear, imus, array }
         }
     };
     let controller = super::controller::resolve(
@@ -255,6 +247,107 @@ fn variant(src: &Source, f: &ScenarioFile, v: Input, duration_s: f64) -> Result<
         controller: controller.params,
         controller_fmu: controller.fmu,
     })
+}
+
+/// Every IMU of a BEAR variant that measures with IMUs, in stream order
+/// (`[imu]` or `[[imus]]`, then `[imu_array]`'s), and the indices of the
+/// ones the controller fuses in `imu_array` mode (none otherwise).
+fn bear_imus(
+    src: &Source,
+    f: &ScenarioFile,
+    v: &Input,
+    measurement: MeasurementName,
+    l: f64,
+    dt: f64,
+) -> Result<(Vec<cosim::MountedImu<BearBody>>, Vec<usize>), ScenarioError> {
+    // Without [imu_array], imu_array fuses all [[imus]]: none of them reads
+    // the pitch alone.
+    let fuses_imus = measurement == MeasurementName::ImuArray && f.imu_array.is_none();
+    let mut imus = if f.imus.is_empty() {
+        vec![bear_imu(src, v.imu.as_ref(), ImuSlot::Lone, l, dt)?]
+    } else {
+        let mut imus: Vec<cosim::MountedImu<BearBody>> = Vec::with_capacity(f.imus.len());
+        for (i, layer) in f.imus.iter().enumerate() {
+            // The first measures the pitch in imu_odometry: it must read it
+            // as the lone [imu] does.
+            let m = if i == 0 && !fuses_imus {
+                bear_imu(src, Some(layer), ImuSlot::Array(0), l, dt)?
+            } else {
+                super::imu::resolve::<BearBody>(src, layer, ImuSlot::Array(i), dt, [0.0, l, 0.0])?
+            };
+            imus.push(m);
+        }
+        imus
+    };
+    let first_generated = imus.len();
+    if let Some(a) = &f.imu_array {
+        imus.extend(super::imu::resolve_array::<BearBody>(src, a, dt, [0.0, l, 0.0])?);
+    }
+    for (i, m) in imus.iter().enumerate() {
+        if imus[..i].iter().any(|o| o.name == m.name) {
+            let at = match (i.checked_sub(first_generated), f.imus.get(i)) {
+                (None, Some(layer)) => layer.get_ref().name.as_ref().map(|n| n.span()).or(Some(layer.span())),
+                _ => f.imu_array.as_ref().map(|a| a.span()),
+            };
+            return Err(src.field_error(
+                at,
+                "name",
+                format!("IMU `{}` is declared twice; names must be unique", m.name),
+            ));
+        }
+    }
+    if measurement != MeasurementName::ImuArray {
+        return Ok((imus, Vec::new()));
+    }
+    let (array, at): (Vec<usize>, _) = match (&f.imu_array, f.imus.first()) {
+        (Some(a), _) => ((first_generated..imus.len()).collect(), Some(a.span())),
+        (None, Some(first)) => ((0..imus.len()).collect(), Some(first.span())),
+        (None, None) => {
+            return Err(src.field_error(
+                v.sensor.span_of("measurement").or(v.fallback.clone()),
+                "measurement",
+                "`imu_array` fuses an array: add [imu_array] (a layout) or [[imus]] (two or more IMUs)".into(),
+            ));
+        }
+    };
+    let max = controllers::MAX_TRIADS;
+    if array.len() > max {
+        return Err(src.field_error(
+            at,
+            "imus",
+            format!("the controller fuses at most {max} IMUs; this array has {}", array.len()),
+        ));
+    }
+    let first = &imus[array[0]];
+    for &i in &array[1..] {
+        let m = &imus[i];
+        let noise = |c: &models::sensors::imu::ImuConfig| {
+            (
+                c.sample_period_s,
+                c.errors.gyro.axes.map(|a| a.white_noise_density),
+                c.errors.accel.axes.map(|a| a.white_noise_density),
+                c.filter,
+            )
+        };
+        if noise(&m.config) != noise(&first.config) {
+            return Err(src.field_error(
+                at.clone(),
+                "imus",
+                format!(
+                    "IMU `{}` differs from `{}` in its sample period, white noise or tilt filter; the controller weighs an array's sensors alike, so give them the same preset and overrides",
+                    m.name, first.name
+                ),
+            ));
+        }
+    }
+    let mut p = controllers::ControllerParams::default();
+    let fused: Vec<&cosim::MountedImu<BearBody>> = array.iter().map(|&i| &imus[i]).collect();
+    cosim::experiments::balance::set_array_params(&fused, 9.81, &mut p);
+    p.measurement_mode = controllers::MeasurementMode::ImuArray;
+    if let Err(e) = p.to_config() {
+        return Err(src.field_error(at, "imus", format!("the array cannot be fused: {e}")));
+    }
+    Ok((imus, array))
 }
 
 /// The `[imu]` a BEAR variant measures its pitch with: on the `body` (the

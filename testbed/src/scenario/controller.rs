@@ -73,22 +73,27 @@ pub fn resolve(
     };
     let mut written: Vec<Written> = Vec::new();
     let mut fmu = None;
+    cosim::experiments::balance::set_array_params(&truth.array(), plant.gravity_m_per_s2, &mut p);
     let mpc = t.controller.table("mpc").cloned().unwrap_or_default();
+    let fdi = t.controller.table("fdi").cloned().unwrap_or_default();
     for (name, _) in &t.controller.tables {
-        if name.get_ref() != "mpc" {
+        if !["mpc", "fdi"].contains(&name.get_ref().as_str()) {
             return Err(src.field_error(
                 Some(name.span()),
                 name.get_ref(),
-                format!("no table `controller.{}`; allowed: `controller.mpc`", name.get_ref()),
+                format!("no table `controller.{}`; allowed: `controller.mpc`, `controller.fdi`", name.get_ref()),
             ));
         }
     }
-    if let Some((name, _)) = t.estimator.tables.iter().chain(&mpc.tables).next() {
+    if let Some((name, _)) = t.estimator.tables.iter().chain(&mpc.tables).chain(&fdi.tables).next() {
         return Err(src.field_error(Some(name.span()), name.get_ref(), format!("no table `{}` here", name.get_ref())));
     }
-    for (section, table) in
-        [(Section::Controller, t.controller), (Section::ControllerMpc, &mpc), (Section::Estimator, t.estimator)]
-    {
+    for (section, table) in [
+        (Section::Controller, t.controller),
+        (Section::ControllerMpc, &mpc),
+        (Section::ControllerFdi, &fdi),
+        (Section::Estimator, t.estimator),
+    ] {
         for (key, value) in &table.entries {
             if section == Section::Controller && key.get_ref() == "fmu" {
                 fmu = Some(fmu_path(src, value)?);

@@ -90,6 +90,34 @@ pub enum MeasurementName {
     /// The `[imu]` on the BEAR body (pitch, pitch rate) and tread odometry,
     /// converted to the states inside the controller (Rapier truth only).
     ImuOdometry,
+    /// Every IMU of the array (`[imu_array]`, or else all `[[imus]]`): raw
+    /// gyros and accelerometers, fused, tested for faults and filtered to
+    /// the pitch inside the controller (Rapier truth only).
+    ImuArray,
+}
+
+layer! {
+    /// `[imu_array]`: IMUs the layout generator mounts on one point of a
+    /// body, turned as the layout says (redundant-IMU paper §2.2, §3), all
+    /// alike as `[imu_array.imu]` describes them.
+    ImuArrayLayer {
+        /// `tetrahedron`, `cone`, `dodecahedron` or `orthogonal`.
+        layout: String,
+        /// `cone`: the number of sensors, its half-angle (default Eq. 1's
+        /// optimum) and whether the first sits on the axis.
+        n: i64,
+        half_angle_deg: f64,
+        one_on_axis: bool,
+        /// `orthogonal`: the number of aligned triads.
+        triads: i64,
+        /// The generated IMUs are `<name>1`, `<name>2`, … (default `array`).
+        name: String,
+        /// The whole array's orientation on the body (the layout's frame in
+        /// the body's); aligned by default.
+        orientation: OrientationLayer,
+        /// Every keyword of `[imu]` but `orientation`, `name` and `axes`.
+        imu: ImuLayer,
+    }
 }
 
 layer! {
@@ -572,6 +600,8 @@ pub struct ScenarioFile {
     /// An array of IMUs (instead of `[imu]`).
     #[serde(default)]
     pub imus: Vec<Spanned<ImuLayer>>,
+    /// An array generated from a layout, after `[imu]` or `[[imus]]`.
+    pub imu_array: Option<Spanned<ImuArrayLayer>>,
     #[serde(default)]
     pub faults: Vec<Spanned<FaultLayer>>,
     #[serde(default)]

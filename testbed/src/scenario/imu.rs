@@ -9,7 +9,7 @@ use toml::Spanned;
 use cosim::{MountBody, MountedImu};
 
 use super::common::{degrees, positive, span};
-use super::file::{ImuLayer, OrientationLayer, ShockLayer, TriadLayer, value};
+use super::file::{ImuArrayLayer, ImuLayer, OrientationLayer, ShockLayer, TriadLayer, value};
 use super::source::{ScenarioError, Source, show};
 
 /// An IMU's sample period unless told: the 3DM-GX1's and the MT-i's 100 Hz.
@@ -277,4 +277,131 @@ fn overlay_triad(t: &mut TriadErrors, o: &TriadLayer) {
     t.bandwidth_hz = value(&o.bandwidth_hz, t.bandwidth_hz);
     t.range = value(&o.range, t.range);
     t.quantization_lsb = value(&o.quantization_lsb, t.quantization_lsb);
+}
+
+/// `[imu_array]`: the IMUs its layout mounts, named `<name>1`, `<name>2`,
+/// …, each `[imu_array.imu]` turned by the array's orientation composed
+/// with its own mount in the layout.
+pub fn resolve_array<B: MountBody>(
+    src: &Source,
+    layer: &Spanned<ImuArrayLayer>,
+    dt_s: f64,
+    default_lever_m: [f64; 3],
+) -> Result<Vec<MountedImu<B>>, ScenarioError> {
+    use controllers::redundancy::Layout;
+    use controllers::redundancy::layout::{optimal_cone_half_angle_rad, optimal_cone_with_axis_half_angle_rad};
+    let l = layer.get_ref();
+    let whole = Some(layer.span());
+    let kinds = "\"tetrahedron\", \"cone\", \"dodecahedron\", \"orthogonal\"";
+    let Some(kind) = &l.layout else {
+        return Err(src.field_error(whole, "layout", format!("[imu_array] needs `layout`; allowed: {kinds}")));
+    };
+    let only_for = |field: &str, at: Option<std::ops::Range<usize>>, for_kind: &str| -> Result<(), ScenarioError> {
+        match at {
+            Some(at) if kind.get_ref() != for_kind => Err(src.field_error(
+                Some(at),
+                field,
+                format!("`{field}` belongs to layout = \"{for_kind}\"; this layout is `{}`", kind.get_ref()),
+            )),
+            _ => Ok(()),
+        }
+    };
+    only_for("n", span(&l.n), "cone")?;
+    only_for("half_angle_deg", span(&l.half_angle_deg), "cone")?;
+    only_for("one_on_axis", span(&l.one_on_axis), "cone")?;
+    only_for("triads", span(&l.triads), "orthogonal")?;
+    let bad = |field: &str, at, why: String| src.field_error(at, field, why);
+    let max = controllers::MAX_TRIADS as i64;
+    let layout = match kind.get_ref().as_str() {
+        "tetrahedron" => Layout::Tetrahedron,
+        "dodecahedron" => Layout::Dodecahedron,
+        "orthogonal" => {
+            let triads = value(&l.triads, 4);
+            if !(1..=max).contains(&triads) {
+                return Err(bad("triads", span(&l.triads), format!("{triads} is out of range; allowed: 1 ..= {max}")));
+            }
+            Layout::Orthogonal { triads: triads as usize }
+        }
+        "cone" => {
+            let one_on_axis = value(&l.one_on_axis, false);
+            let min = if one_on_axis { 4 } else { 3 };
+            let n = l.n.as_ref().map(|n| *n.get_ref()).ok_or_else(|| {
+                bad("n", whole.clone(), format!("layout = \"cone\" needs `n`, the number of sensors ({min} ..= {max})"))
+            })?;
+            if !(min..=max).contains(&n) {
+                return Err(bad(
+                    "n",
+                    span(&l.n),
+                    format!(
+                        "{n} is out of range; allowed: {min} ..= {max} (three independent axes, at most {max} IMUs)"
+                    ),
+                ));
+            }
+            let optimal = if one_on_axis {
+                optimal_cone_with_axis_half_angle_rad(n as usize).expect("n >= 4")
+            } else {
+                optimal_cone_half_angle_rad()
+            };
+            let half_angle_rad = match &l.half_angle_deg {
+                Some(_) => degrees(src, &l.half_angle_deg, "half_angle_deg")?,
+                None => optimal,
+            };
+            Layout::Cone { n: n as usize, half_angle_rad, one_on_axis }
+        }
+        other => return Err(bad("layout", Some(kind.span()), format!("no layout `{other}`; allowed: {kinds}"))),
+    };
+    layout.geometry().map_err(|e| {
+        bad("half_angle_deg", span(&l.half_angle_deg).or(Some(kind.span())), format!("{e}; the layout cannot measure"))
+    })?;
+    let template = l.imu.clone().unwrap_or_else(|| Spanned::new(layer.span(), ImuLayer::default()));
+    for (field, at) in [
+        ("orientation", template.get_ref().orientation.as_ref().map(|o| o.span())),
+        ("name", span(&template.get_ref().name)),
+        ("axes", span(&template.get_ref().axes)),
+    ] {
+        if let Some(at) = at {
+            return Err(src.field_error(
+                Some(at),
+                field,
+                format!(
+                    "the layout sets each sensor's `{field}`; set [imu_array] orientation to turn the whole array, name for the prefix"
+                ),
+            ));
+        }
+    }
+    let turn = match &l.orientation {
+        Some(o) => orientation(src, o)?,
+        None => MountOrientation::Aligned,
+    };
+    let turn = turn.body_from_sensor().map_err(|e| {
+        src.field_error(
+            l.orientation.as_ref().map(|o| o.span()),
+            "orientation",
+            format!("{}; allowed: {}", show(e.value), e.allowed),
+        )
+    })?;
+    let prefix = value(&l.name, "array".to_string());
+    if prefix.is_empty() || !prefix.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+        return Err(src.field_error(
+            span(&l.name),
+            "name",
+            format!("`{prefix}` is not allowed; allowed: letters, digits and `_` (it names CSV columns)"),
+        ));
+    }
+    let mut out = Vec::new();
+    for (k, m) in layout.mounts().into_iter().enumerate() {
+        let mut imu = resolve::<B>(src, &template, ImuSlot::Array(k), dt_s, default_lever_m)?;
+        let q = m.orientation.into_inner();
+        let body_from_sensor = turn * rapier3d_f64::math::Rotation::from_xyzw(q.i, q.j, q.k, q.w);
+        imu.config.mount.orientation = MountOrientation::Quaternion {
+            w: body_from_sensor.w,
+            x: body_from_sensor.x,
+            y: body_from_sensor.y,
+            z: body_from_sensor.z,
+        };
+        imu.name = format!("{prefix}{}", k + 1);
+        imu.axes = m.axes;
+        out.push(imu);
+    }
+    Ok(out)
 }

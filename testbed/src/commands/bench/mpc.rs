@@ -201,6 +201,10 @@ impl ControllerUnit for Tap {
         self.controller.set_imu_odometry(*m).map_err(|e| UnitError(e.to_string()))
     }
 
+    fn set_imu_array(&mut self, m: &controllers::ImuArrayMeasurement) -> Result<(), UnitError> {
+        self.controller.set_imu_array(m).map_err(|e| UnitError(e.to_string()))
+    }
+
     fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), UnitError> {
         self.controller.do_step(t_s, h_s).map_err(|e| UnitError(e.to_string()))?;
         self.keep()

@@ -189,7 +189,7 @@ impl Range {
             Range::Positive => "a finite number > 0".into(),
             Range::NonNegative => "a finite number >= 0".into(),
             Range::AtLeast(m) => format!("a finite number >= {m:e}"),
-            Range::Between(lo, hi) => format!("{lo} ..= {hi}"),
+            Range::Between(lo, hi) => format!("{} ..= {}", readable(lo), readable(hi)),
         }
     }
 
@@ -211,6 +211,11 @@ impl Range {
             _ => None,
         }
     }
+}
+
+/// A bound as a reader takes it in: `1e-12`, not `0.000000000001`.
+fn readable(x: f64) -> String {
+    if x != 0.0 && x.abs() < 1e-3 { format!("{x:e}") } else { format!("{x}") }
 }
 
 /// Where a scenario sets a parameter.

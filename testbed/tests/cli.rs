@@ -1159,3 +1159,113 @@ fn fdi_monte_carlo_refuses_what_it_cannot_simulate() {
     assert!(json["rows"][1]["detection"]["ci_low"].is_number());
     assert!(json["threshold"].as_f64().unwrap() > 16.0);
 }
+
+/// A BEAR that fuses an IMU array: `rest` adds the array and anything else.
+fn fused(rest: &str) -> String {
+    format!("name = \"x\"\nduration_s = 2.0\n[plant]\ntruth = \"rapier\"\n[sensor]\nmeasurement = \"imu_array\"\n{rest}")
+}
+
+#[test]
+fn imu_array_layouts_and_fdi_are_checked() {
+    let tetra = "[imu_array]\nlayout = \"tetrahedron\"\n";
+    refused("array-none", &fused(""), &["sensor.measurement", "add [imu_array] (a layout) or [[imus]]"]);
+    refused(
+        "array-no-layout",
+        &fused("[imu_array]\nname = \"a\"\n"),
+        &["imu_array.layout", "needs `layout`", "\"tetrahedron\", \"cone\""],
+    );
+    refused("array-bad-layout", &fused("[imu_array]\nlayout = \"icosahedron\"\n"), &["no layout `icosahedron`"]);
+    refused(
+        "array-n-on-tetrahedron",
+        &fused("[imu_array]\nlayout = \"tetrahedron\"\nn = 5\n"),
+        &["imu_array.n", "belongs to layout = \"cone\""],
+    );
+    refused("array-cone-no-n", &fused("[imu_array]\nlayout = \"cone\"\n"), &["needs `n`"]);
+    refused(
+        "array-cone-too-many",
+        &fused("[imu_array]\nlayout = \"cone\"\nn = 7\n"),
+        &["imu_array.n", "7 is out of range; allowed: 3 ..= 6"],
+    );
+    refused(
+        "array-cone-axis-too-few",
+        &fused("[imu_array]\nlayout = \"cone\"\nn = 3\none_on_axis = true\n"),
+        &["imu_array.n", "allowed: 4 ..= 6"],
+    );
+    refused(
+        "array-flat-cone",
+        &fused("[imu_array]\nlayout = \"cone\"\nn = 5\nhalf_angle_deg = 90.0\n"),
+        &["imu_array.half_angle_deg", "two dimensions"],
+    );
+    refused(
+        "array-template-orientation",
+        &fused(&format!("{tetra}[imu_array.imu]\norientation = {{ yaw_deg = 10.0 }}\n")),
+        &["imu_array.imu.orientation", "the layout sets each sensor's `orientation`"],
+    );
+    refused("array-bad-prefix", &fused(&format!("{tetra}name = \"a-b\"\n")), &["imu_array.name", "`a-b` is not allowed"]);
+    refused(
+        "array-seven",
+        &fused("[[imus]]\n[[imus]]\n[[imus]]\n[[imus]]\n[[imus]]\n[[imus]]\n[[imus]]\n"),
+        &["imus", "fuses at most 6 IMUs; this array has 7"],
+    );
+    refused(
+        "array-mixed-presets",
+        &fused("[[imus]]\npreset = \"3dm-gx1\"\n[[imus]]\npreset = \"xsens-mti\"\n"),
+        &["imus", "IMU `imu1` differs from `imu0`", "same preset"],
+    );
+    refused(
+        "array-two-dimensions",
+        &fused("[[imus]]\naxes = [\"x\", \"y\"]\n[[imus]]\naxes = [\"x\"]\n"),
+        &["imus", "cannot be fused", "three independent axes"],
+    );
+    refused(
+        "array-name-clash",
+        &fused("[[imus]]\nname = \"array1\"\n[[imus]]\n[imu_array]\nlayout = \"tetrahedron\"\n"),
+        &["IMU `array1` is declared twice"],
+    );
+    refused(
+        "array-fault-axis-unmeasured",
+        &fused(
+            "[imu_array]\nlayout = \"dodecahedron\"\n[[faults]]\nimu = \"array2\"\nchannel = \"gyro\"\naxis = \"y\"\ntime_s = 1.0\nkind = \"stuck\"\n",
+        ),
+        &["faults[0].axis", "does not measure its y axis"],
+    );
+    refused(
+        "array-fault-unknown-imu",
+        &fused(&format!("{tetra}[[faults]]\nimu = \"array9\"\nchannel = \"gyro\"\naxis = \"z\"\ntime_s = 1.0\nkind = \"stuck\"\n")),
+        &["faults[0].imu", "\"array9\" names no IMU", "array4"],
+    );
+    refused(
+        "fdi-bad-pfa",
+        &fused(&format!("{tetra}[controller.fdi]\npfa = 0.9\n")),
+        &["controller.fdi.pfa", "0.9 is out of range; allowed: 1e-12 ..= 0.5"],
+    );
+    refused(
+        "fdi-bad-mode",
+        &fused(&format!("{tetra}[controller.fdi]\nmode = \"guess\"\n")),
+        &["controller.fdi.mode", "unknown variant `guess`", "`off`, `detect`, `isolate`"],
+    );
+    refused(
+        "fdi-unknown-key",
+        &fused(&format!("{tetra}[controller.fdi]\nthreshold = 3.0\n")),
+        &["controller.fdi.threshold", "`pfa`"],
+    );
+    refused(
+        "fdi-without-array",
+        "name = \"x\"\nduration_s = 2.0\n[controller.fdi]\npfa = 0.01\n",
+        &["controller.fdi", "no variant fuses an IMU array"],
+    );
+    refused(
+        "fdi-negative-calibration",
+        &fused(&format!("{tetra}[controller.fdi]\ncalibration_s = -1.0\n")),
+        &["controller.fdi.calibration_s", "-1 is out of range"],
+    );
+    // What parses is described: the layout, its axes and what they can do.
+    let dir = scratch("array-check");
+    let path = write(&dir, &fused("[imu_array]\nlayout = \"cone\"\nn = 4\n"));
+    let out = testbed(&["check", path.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("IMU array of 4 (array1, array2, array3, array4)"), "{stdout}");
+    assert!(stdout.contains("4 axes per channel: detects, cannot isolate"), "{stdout}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -294,13 +294,13 @@ pub fn resolve_array<B: MountBody>(
     let whole = Some(layer.span());
     let kinds = "\"tetrahedron\", \"cone\", \"dodecahedron\", \"orthogonal\"";
     let Some(kind) = &l.layout else {
-        return Err(src.field_error(whole, "layout", format!("[imu_array] needs `layout`; allowed: {kinds}")));
+        return Err(src.field_error(whole, "imu_array.layout", format!("[imu_array] needs `layout`; allowed: {kinds}")));
     };
     let only_for = |field: &str, at: Option<std::ops::Range<usize>>, for_kind: &str| -> Result<(), ScenarioError> {
         match at {
             Some(at) if kind.get_ref() != for_kind => Err(src.field_error(
                 Some(at),
-                field,
+                &format!("imu_array.{field}"),
                 format!("`{field}` belongs to layout = \"{for_kind}\"; this layout is `{}`", kind.get_ref()),
             )),
             _ => Ok(()),
@@ -310,7 +310,7 @@ pub fn resolve_array<B: MountBody>(
     only_for("half_angle_deg", span(&l.half_angle_deg), "cone")?;
     only_for("one_on_axis", span(&l.one_on_axis), "cone")?;
     only_for("triads", span(&l.triads), "orthogonal")?;
-    let bad = |field: &str, at, why: String| src.field_error(at, field, why);
+    let bad = |field: &str, at, why: String| src.field_error(at, &format!("imu_array.{field}"), why);
     let max = controllers::MAX_TRIADS as i64;
     let layout = match kind.get_ref().as_str() {
         "tetrahedron" => Layout::Tetrahedron,
@@ -362,7 +362,7 @@ pub fn resolve_array<B: MountBody>(
         if let Some(at) = at {
             return Err(src.field_error(
                 Some(at),
-                field,
+                &format!("imu_array.imu.{field}"),
                 format!(
                     "the layout sets each sensor's `{field}`; set [imu_array] orientation to turn the whole array, name for the prefix"
                 ),
@@ -384,7 +384,7 @@ pub fn resolve_array<B: MountBody>(
     if prefix.is_empty() || !prefix.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
         return Err(src.field_error(
             span(&l.name),
-            "name",
+            "imu_array.name",
             format!("`{prefix}` is not allowed; allowed: letters, digits and `_` (it names CSV columns)"),
         ));
     }

@@ -207,15 +207,14 @@ impl Channel {
         if fusion.exclude(axis).is_err() {
             return false;
         }
-        match self.detector.as_mut() {
-            Some(d) if d.active().len() > 4 => {
-                if d.exclude(axis).is_err() {
-                    return false;
-                }
-            }
+        let testable = self.detector.as_ref().map(|d| d.active().len() > 4);
+        if testable == Some(false) {
             // Four healthy axes, minus one: nothing left to test.
-            Some(_) => self.detector = None,
-            None => {}
+            self.detector = None;
+        } else if let Some(d) = self.detector.as_mut()
+            && d.exclude(axis).is_err()
+        {
+            return false;
         }
         self.fusion = fusion;
         self.streak = None;
@@ -235,10 +234,9 @@ impl Channel {
         // without it the sample cannot be used.
         for i in 0..self.z.len() {
             let v = self.z[i];
-            if !v.is_finite() && !self.fusion.excluded().contains(&i) {
-                if mode != FdiMode::Isolate || !self.exclude(i) {
-                    return Err(DeadAxis { input: names(i), value: v });
-                }
+            if !v.is_finite() && !self.fusion.excluded().contains(&i) && (mode != FdiMode::Isolate || !self.exclude(i))
+            {
+                return Err(DeadAxis { input: names(i), value: v });
             }
         }
         for &i in self.fusion.excluded() {

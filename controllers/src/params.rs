@@ -960,7 +960,8 @@ impl ControllerParams {
                 continue;
             }
             let v = nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]);
-            if !(v.norm() > 1e-9) {
+            // NaN norms fail too: the parameters' ranges refuse NaN first.
+            if v.norm().partial_cmp(&1e-9) != Some(std::cmp::Ordering::Greater) {
                 return Err(ConfigError::Invalid {
                     key: ParamKey::from_name(&format!("array_imu{}_q_w", k + 1)).expect("declared"),
                     value: Value::Real(q[0]),

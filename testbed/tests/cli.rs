@@ -1162,7 +1162,9 @@ fn fdi_monte_carlo_refuses_what_it_cannot_simulate() {
 
 /// A BEAR that fuses an IMU array: `rest` adds the array and anything else.
 fn fused(rest: &str) -> String {
-    format!("name = \"x\"\nduration_s = 2.0\n[plant]\ntruth = \"rapier\"\n[sensor]\nmeasurement = \"imu_array\"\n{rest}")
+    format!(
+        "name = \"x\"\nduration_s = 2.0\n[plant]\ntruth = \"rapier\"\n[sensor]\nmeasurement = \"imu_array\"\n{rest}"
+    )
 }
 
 #[test]
@@ -1201,7 +1203,11 @@ fn imu_array_layouts_and_fdi_are_checked() {
         &fused(&format!("{tetra}[imu_array.imu]\norientation = {{ yaw_deg = 10.0 }}\n")),
         &["imu_array.imu.orientation", "the layout sets each sensor's `orientation`"],
     );
-    refused("array-bad-prefix", &fused(&format!("{tetra}name = \"a-b\"\n")), &["imu_array.name", "`a-b` is not allowed"]);
+    refused(
+        "array-bad-prefix",
+        &fused(&format!("{tetra}name = \"a-b\"\n")),
+        &["imu_array.name", "`a-b` is not allowed"],
+    );
     refused(
         "array-seven",
         &fused("[[imus]]\n[[imus]]\n[[imus]]\n[[imus]]\n[[imus]]\n[[imus]]\n[[imus]]\n"),
@@ -1231,7 +1237,9 @@ fn imu_array_layouts_and_fdi_are_checked() {
     );
     refused(
         "array-fault-unknown-imu",
-        &fused(&format!("{tetra}[[faults]]\nimu = \"array9\"\nchannel = \"gyro\"\naxis = \"z\"\ntime_s = 1.0\nkind = \"stuck\"\n")),
+        &fused(&format!(
+            "{tetra}[[faults]]\nimu = \"array9\"\nchannel = \"gyro\"\naxis = \"z\"\ntime_s = 1.0\nkind = \"stuck\"\n"
+        )),
         &["faults[0].imu", "\"array9\" names no IMU", "array4"],
     );
     refused(

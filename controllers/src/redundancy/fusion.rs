@@ -149,7 +149,7 @@ impl SyntheticImu {
         // matrix means the healthy axes no longer span three dimensions.
         let eig = info.symmetric_eigenvalues();
         let (min, max) = (eig.min(), eig.max());
-        if !(min > max * 1e-18) {
+        if min.partial_cmp(&(max * 1e-18)) != Some(std::cmp::Ordering::Greater) {
             let independent = eig.iter().filter(|&&e| e > max * 1e-18).count();
             let given = self.healthy.iter().filter(|&&h| h).count();
             return Err(RedundancyError::TooFewIndependentAxes { given, independent });

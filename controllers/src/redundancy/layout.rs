@@ -107,7 +107,7 @@ impl Layout {
     /// Checks the sizes and angles before anything is built.
     pub fn validate(&self) -> Result<(), RedundancyError> {
         match *self {
-            Layout::Orthogonal { triads } if triads == 0 => {
+            Layout::Orthogonal { triads: 0 } => {
                 Err(RedundancyError::BadLayout("an orthogonal layout needs at least one triad".into()))
             }
             Layout::Cone { n, half_angle_rad, one_on_axis } => {

@@ -268,7 +268,7 @@ impl ParityDetector {
         let hth = h.transpose() * &h;
         let eig = SymmetricEigen::new(hth.clone());
         let max = eig.eigenvalues.max();
-        if !(eig.eigenvalues.min() > max * 1e-18) {
+        if eig.eigenvalues.min().partial_cmp(&(max * 1e-18)) != Some(std::cmp::Ordering::Greater) {
             let independent = eig.eigenvalues.iter().filter(|&&e| e > max * 1e-18).count();
             return Err(RedundancyError::TooFewIndependentAxes { given: la, independent });
         }

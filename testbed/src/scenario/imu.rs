@@ -294,7 +294,11 @@ pub fn resolve_array<B: MountBody>(
     let whole = Some(layer.span());
     let kinds = "\"tetrahedron\", \"cone\", \"dodecahedron\", \"orthogonal\"";
     let Some(kind) = &l.layout else {
-        return Err(src.field_error(whole, "imu_array.layout", format!("[imu_array] needs `layout`; allowed: {kinds}")));
+        return Err(src.field_error(
+            whole,
+            "imu_array.layout",
+            format!("[imu_array] needs `layout`; allowed: {kinds}"),
+        ));
     };
     let only_for = |field: &str, at: Option<std::ops::Range<usize>>, for_kind: &str| -> Result<(), ScenarioError> {
         match at {

@@ -79,7 +79,13 @@ impl Figures {
             information_volume: g.information_volume(),
             optimal_information_volume: Geometry::optimal_information_volume(g.len()),
             information_ratio: g.information_ratio(),
-            partial_redundancies: g.partial_redundancies(None).iter().copied().collect(),
+            // Rounding leaves ±1e-16 where z_i is 0 (an axis nothing else
+            // checks): report 0, not -0.000.
+            partial_redundancies: g
+                .partial_redundancies(None)
+                .iter()
+                .map(|&z| if z.abs() < 1e-12 { 0.0 } else { z })
+                .collect(),
             partial_redundancy_std: g.partial_redundancy_std(None),
             can_detect: g.can_detect(),
             can_isolate: g.can_isolate(),

@@ -234,8 +234,9 @@ enum BenchCommand {
         json: bool,
     },
     /// Parity tests per second (the redundant-IMU FDI on a layout), ours
-    /// beside the same test with nalgebra allocation per call, on the same
-    /// measurement vectors.
+    /// beside the same test with nalgebra allocation per call and beside
+    /// NumPy (bench/peers/fdi_numpy.py, run with --python when it has
+    /// NumPy), on the same measurement vectors.
     Fdi {
         #[arg(long, default_value = "dodecahedron")]
         layout: String,
@@ -245,6 +246,13 @@ enum BenchCommand {
         /// Interleaved rounds of each; best and median reported.
         #[arg(long, default_value_t = 5)]
         rounds: usize,
+        /// The Python with NumPy (bin/setup makes .venv).
+        #[arg(long, default_value = ".venv/bin/python")]
+        python: PathBuf,
+        /// Fail if the NumPy peer cannot run (by default it is left out,
+        /// and the report says why).
+        #[arg(long)]
+        peer: bool,
         #[arg(long)]
         json: bool,
     },
@@ -364,11 +372,12 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
             let args = bench::MpcBenchArgs { scenario, variant, impulse_n_s, horizons, rounds, python };
             emit(&bench::mpc(&args)?, json)
         }
-        Command::Bench(BenchCommand::Fdi { layout, tests, rounds, json }) => {
+        Command::Bench(BenchCommand::Fdi { layout, tests, rounds, python, peer, json }) => {
             if tests == 0 || tests > 50_000_000 {
                 return Err(CommandError::Usage(format!("--tests {tests}: allowed 1 ..= 50000000")));
             }
-            emit(&bench::fdi(&geometry::parse_layout(&layout)?, tests, rounds.max(1))?, json)
+            let args = bench::FdiBenchArgs { tests, rounds: rounds.max(1), python, require_peer: peer };
+            emit(&bench::fdi(&geometry::parse_layout(&layout)?, &args)?, json)
         }
         Command::Bench(BenchCommand::Imu { hours, rate_hz, json }) => {
             if !(hours.is_finite() && hours > 0.0 && rate_hz.is_finite() && rate_hz > 0.0) {

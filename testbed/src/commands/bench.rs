@@ -1,6 +1,7 @@
 //! `testbed bench`: speed figures measured side by side in one invocation,
 //! so that the ratios hold on a shared, noisy machine.
 
+use std::ffi::OsStr;
 use std::path::Path;
 use std::time::Instant;
 
@@ -18,8 +19,51 @@ use crate::output::Report;
 
 mod fdi;
 mod mpc;
-pub use fdi::{FdiBench, FdiTiming, fdi};
+pub use fdi::{FdiBench, FdiBenchArgs, FdiTiming, fdi};
 pub use mpc::{HorizonBench, MpcBench, MpcBenchArgs, TickTimes, mpc};
+
+/// Why a Python peer gave no result.
+#[derive(Debug)]
+pub(crate) enum PeerError {
+    /// The interpreter could not be started (no .venv, a wrong --python).
+    NotStarted(String),
+    /// It ran and failed, or printed no JSON.
+    Failed(String),
+}
+
+impl From<PeerError> for CommandError {
+    fn from(e: PeerError) -> Self {
+        match e {
+            PeerError::NotStarted(m) | PeerError::Failed(m) => CommandError::run(m),
+        }
+    }
+}
+
+/// Runs the peer `bench/peers/<script>` with `python` and `args`, and
+/// returns the JSON value it prints. `needs` names what bin/setup installs
+/// for it, for the message when it fails.
+pub(crate) fn run_python_peer(
+    python: &Path,
+    script: &str,
+    args: &[&OsStr],
+    needs: &str,
+) -> Result<serde_json::Value, PeerError> {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../bench/peers").join(script);
+    let out = std::process::Command::new(python).arg(&script).args(args).output().map_err(|e| {
+        PeerError::NotStarted(format!(
+            "cannot run the peer with {}: {e}; run bin/setup to create .venv",
+            python.display()
+        ))
+    })?;
+    if !out.status.success() {
+        return Err(PeerError::Failed(format!(
+            "the peer {} failed: {}; run bin/setup to install {needs}",
+            script.display(),
+            String::from_utf8_lossy(&out.stderr).trim()
+        )));
+    }
+    serde_json::from_slice(&out.stdout).map_err(|e| PeerError::Failed(format!("the peer printed no JSON ({e})")))
+}
 
 /// One timed loop.
 #[derive(Debug, Clone, Serialize)]
@@ -367,26 +411,15 @@ pub fn allan(samples: usize, rounds: usize, python: &Path) -> Result<AllanBench,
     let series = std::env::temp_dir().join(format!("testbed-bench-allan-{}.f64", std::process::id()));
     let bytes: Vec<u8> = y.iter().flat_map(|v| v.to_le_bytes()).collect();
     std::fs::write(&series, bytes).map_err(|e| CommandError::run(format!("cannot write {}: {e}", series.display())))?;
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../bench/peers/allantools_oadev.py");
-    let out = std::process::Command::new(python)
-        .arg(&script)
-        .arg(&series)
-        .arg(rate_hz.to_string())
-        .arg(rounds.to_string())
-        .output();
+    let (rate, rounds_arg) = (rate_hz.to_string(), rounds.to_string());
+    let peer = run_python_peer(
+        python,
+        "allantools_oadev.py",
+        &[series.as_os_str(), OsStr::new(&rate), OsStr::new(&rounds_arg)],
+        "allantools",
+    );
     let _ = std::fs::remove_file(&series);
-    let out = out.map_err(|e| {
-        CommandError::run(format!("cannot run the peer with {}: {e}; run bin/setup to create .venv", python.display()))
-    })?;
-    if !out.status.success() {
-        return Err(CommandError::run(format!(
-            "the peer {} failed: {}; run bin/setup to install allantools",
-            script.display(),
-            String::from_utf8_lossy(&out.stderr).trim()
-        )));
-    }
-    let peer: serde_json::Value = serde_json::from_slice(&out.stdout)
-        .map_err(|e| CommandError::run(format!("the peer printed no JSON ({e})")))?;
+    let peer = peer?;
     let list = |k: &str| -> Vec<f64> {
         peer[k].as_array().map(|a| a.iter().filter_map(|v| v.as_f64()).collect()).unwrap_or_default()
     };

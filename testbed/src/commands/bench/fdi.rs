@@ -1,11 +1,14 @@
 //! `testbed bench fdi`: parity tests per second, ours
 //! (`ParityDetector::test_slice`: the scaled S precomputed, no allocation)
-//! beside the peer, the same test written the plain nalgebra way (S
-//! precomputed too, but each call builds a `DVector` of z, allocates
-//! f = S·z, and scans f for the isolation), on identical measurement
-//! vectors, rounds interleaved so that load on a shared machine hits both.
-//! Every decision of the two is compared.
+//! beside two peers on identical measurement vectors: the same test written
+//! the plain nalgebra way (S precomputed too, but each call builds a
+//! `DVector` of z, allocates f = S·z, and scans f for the isolation), rounds
+//! interleaved with ours so that load on a shared machine hits both; and
+//! NumPy (`bench/peers/fdi_numpy.py`, the whole batch vectorised, one BLAS
+//! thread), run after them on the same vectors written to a file. Every
+//! decision of the three is compared.
 
+use std::path::PathBuf;
 use std::time::Instant;
 
 use controllers::redundancy::{Layout, ParityDetector};
@@ -14,8 +17,23 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
+use super::{PeerError, run_python_peer};
 use crate::commands::CommandError;
 use crate::output::Report;
+
+/// What `testbed bench fdi` is asked to do, beside the layout.
+#[derive(Debug, Clone)]
+pub struct FdiBenchArgs {
+    /// Parity tests per timed loop.
+    pub tests: u64,
+    /// Timed rounds of each loop.
+    pub rounds: usize,
+    /// The Python with NumPy that runs `bench/peers/fdi_numpy.py`.
+    pub python: PathBuf,
+    /// Fail when the NumPy peer cannot run; else it is left out and the
+    /// report says why.
+    pub require_peer: bool,
+}
 
 #[derive(Debug, Clone, Serialize)]
 pub struct FdiTiming {
@@ -33,20 +51,26 @@ pub struct FdiBench {
     pub axes: usize,
     pub rounds: usize,
     pub timings: Vec<FdiTiming>,
-    /// Peer's best time over ours.
+    /// The nalgebra peer's best time over ours.
     pub ratio: f64,
     /// Both flagged and isolated the same samples.
     pub decisions_agree: bool,
     pub alarms: u64,
+    /// The NumPy peer: its versions, or why it did not run.
+    pub numpy_peer: String,
+    /// NumPy's best time over ours, when it ran.
+    pub numpy_ratio: Option<f64>,
+    /// NumPy flagged and isolated the same samples as ours, when it ran.
+    pub numpy_decisions_agree: Option<bool>,
 }
 
 /// The peer: what a first implementation looks like.
-fn peer_test(s: &DMatrix<f64>, s_diag: &[f64], threshold: f64, z: &[f64]) -> (bool, Option<usize>) {
+fn peer_test(s: &DMatrix<f64>, s_diag: &[f64], threshold: f64, can_isolate: bool, z: &[f64]) -> (bool, Option<usize>) {
     let zv = DVector::from_column_slice(z);
     let f = s * zv;
     let d = f.norm_squared();
     let fault = d > threshold;
-    let isolated = fault.then(|| {
+    let isolated = (fault && can_isolate).then(|| {
         f.iter()
             .zip(s_diag)
             .enumerate()
@@ -58,7 +82,8 @@ fn peer_test(s: &DMatrix<f64>, s_diag: &[f64], threshold: f64, z: &[f64]) -> (bo
     (fault, isolated)
 }
 
-pub fn fdi(layout: &Layout, tests: u64, rounds: usize) -> Result<FdiBench, CommandError> {
+pub fn fdi(layout: &Layout, args: &FdiBenchArgs) -> Result<FdiBench, CommandError> {
+    let (tests, rounds) = (args.tests, args.rounds.max(1));
     let g = layout.geometry().map_err(|e| CommandError::Usage(format!("--layout: {e}")))?;
     let detector = ParityDetector::new(g.clone(), 1.0, 1e-3)
         .map_err(|e| CommandError::Usage(format!("--layout {}: {e}; the parity test cannot run", layout.name())))?;
@@ -80,6 +105,7 @@ pub fn fdi(layout: &Layout, tests: u64, rounds: usize) -> Result<FdiBench, Comma
     let s = g.parity_projector();
     let s_diag: Vec<f64> = (0..l).map(|i| s[(i, i)]).collect();
     let threshold = detector.threshold();
+    let can_isolate = detector.can_isolate();
     let mut ours_t = Vec::with_capacity(rounds);
     let mut peer_t = Vec::with_capacity(rounds);
     let mut ours_out = Vec::new();
@@ -100,7 +126,7 @@ pub fn fdi(layout: &Layout, tests: u64, rounds: usize) -> Result<FdiBench, Comma
         let t0 = Instant::now();
         let mut alarms = 0u64;
         for z in data.chunks_exact(l) {
-            let t = peer_test(&s, &s_diag, threshold, std::hint::black_box(z));
+            let t = peer_test(&s, &s_diag, threshold, can_isolate, std::hint::black_box(z));
             alarms += t.0 as u64;
             if keep {
                 peer_out.push(t);
@@ -123,15 +149,125 @@ pub fn fdi(layout: &Layout, tests: u64, rounds: usize) -> Result<FdiBench, Comma
     };
     let ours = timing("ours: ParityDetector::test_slice (no allocation)", ours_t);
     let peer = timing("peer: nalgebra DVector per call (f = S·z allocated)", peer_t);
-    Ok(FdiBench {
+    let problem = NumpyProblem { s: &s, s_diag: &s_diag, threshold, can_isolate, data: &data, tests, rounds };
+    let (numpy_peer, numpy) = match run_numpy(&problem, &args.python) {
+        Ok((name, decisions, best_s, median_s)) => {
+            let t = FdiTiming {
+                name: "peer: NumPy, the batch vectorised (F = Z·S)".into(),
+                tests,
+                best_s,
+                median_s,
+                tests_per_s: tests as f64 / best_s,
+                ns_per_test: best_s / tests as f64 * 1e9,
+            };
+            let agree = decisions.len() == ours_out.len()
+                && decisions.iter().zip(&ours_out).all(|(d, o)| *d == decision_code(*o));
+            (name, Some((t, agree)))
+        }
+        Err(NumpyError::Unavailable(why)) if !args.require_peer => {
+            (format!("NumPy peer not run: {why} (with --peer this is an error)"), None)
+        }
+        Err(NumpyError::Unavailable(why) | NumpyError::Failed(why)) => return Err(CommandError::run(why)),
+    };
+    let mut bench = FdiBench {
         layout: layout.name(),
         axes: l,
         rounds,
         ratio: peer.best_s / ours.best_s,
         decisions_agree: ours_out == peer_out,
         alarms: ours_out.iter().filter(|o| o.0).count() as u64,
+        numpy_peer,
+        numpy_ratio: None,
+        numpy_decisions_agree: None,
         timings: vec![ours, peer],
-    })
+    };
+    if let Some((t, agree)) = numpy {
+        bench.numpy_ratio = Some(t.best_s / bench.timings[0].best_s);
+        bench.numpy_decisions_agree = Some(agree);
+        bench.timings.push(t);
+    }
+    Ok(bench)
+}
+
+/// A decision as the NumPy peer writes it: -1 no alarm, -2 an alarm the
+/// layout cannot isolate, else the isolated axis.
+fn decision_code((fault, isolated): (bool, Option<usize>)) -> i16 {
+    match (fault, isolated) {
+        (false, _) => -1,
+        (true, None) => -2,
+        (true, Some(i)) => i16::try_from(i).unwrap_or(i16::MAX),
+    }
+}
+
+/// What the NumPy peer is given.
+struct NumpyProblem<'a> {
+    s: &'a DMatrix<f64>,
+    s_diag: &'a [f64],
+    threshold: f64,
+    can_isolate: bool,
+    /// The measurements, one row of l per test.
+    data: &'a [f64],
+    tests: u64,
+    rounds: usize,
+}
+
+enum NumpyError {
+    /// No Python at --python, or no NumPy in it.
+    Unavailable(String),
+    Failed(String),
+}
+
+/// Writes the problem and the measurements to files and runs
+/// `bench/peers/fdi_numpy.py` on them: its name, its decisions, best and
+/// median seconds.
+fn run_numpy(p: &NumpyProblem, python: &std::path::Path) -> Result<(String, Vec<i16>, f64, f64), NumpyError> {
+    let l = p.s_diag.len();
+    let tmp = |ext: &str| std::env::temp_dir().join(format!("testbed-bench-fdi-{}.{ext}", std::process::id()));
+    let (json, data, decisions) = (tmp("json"), tmp("f64"), tmp("i16"));
+    let write = |path: &PathBuf, bytes: &[u8]| {
+        std::fs::write(path, bytes).map_err(|e| NumpyError::Failed(format!("cannot write {}: {e}", path.display())))
+    };
+    let problem = serde_json::json!({
+        "axes": l,
+        "tests": p.tests,
+        "rounds": p.rounds,
+        "S": (0..l).flat_map(|i| (0..l).map(move |j| (i, j))).map(|(i, j)| p.s[(i, j)]).collect::<Vec<f64>>(),
+        "s_diag": p.s_diag,
+        "threshold": p.threshold,
+        "can_isolate": p.can_isolate,
+        "data_path": data,
+        "decisions_path": decisions,
+    });
+    let result = write(&json, problem.to_string().as_bytes())
+        .and_then(|()| write(&data, &p.data.iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>()))
+        .and_then(|()| {
+            run_python_peer(python, "fdi_numpy.py", &[json.as_os_str()], "numpy").map_err(|e| match e {
+                PeerError::NotStarted(m) => NumpyError::Unavailable(m),
+                PeerError::Failed(m) => NumpyError::Failed(m),
+            })
+        })
+        .and_then(|peer| {
+            if let Some(why) = peer["unavailable"].as_str() {
+                return Err(NumpyError::Unavailable(format!("{}: {why}", python.display())));
+            }
+            let bytes = std::fs::read(&decisions).map_err(|e| {
+                NumpyError::Failed(format!("the NumPy peer wrote no decisions to {}: {e}", decisions.display()))
+            })?;
+            let codes = bytes.chunks_exact(2).map(|b| i16::from_le_bytes([b[0], b[1]])).collect();
+            let name = format!(
+                "NumPy {} (Python {}), blocks of {} tests, {} BLAS thread(s)",
+                peer["numpy"].as_str().unwrap_or("?"),
+                peer["python"].as_str().unwrap_or("?"),
+                peer["block"].as_u64().unwrap_or(0),
+                peer["blas_threads"].as_str().unwrap_or("?")
+            );
+            let secs = |k: &str| peer[k].as_f64().unwrap_or(f64::NAN);
+            Ok((name, codes, secs("best_s"), secs("median_s")))
+        });
+    for path in [&json, &data, &decisions] {
+        let _ = std::fs::remove_file(path);
+    }
+    result
 }
 
 impl Report for FdiBench {
@@ -146,12 +282,17 @@ impl Report for FdiBench {
                 t.name, t.tests, t.best_s, t.median_s, t.tests_per_s, t.ns_per_test
             ));
         }
+        let agree = |a: bool| if a { "yes" } else { "NO" };
         out.push_str(&format!(
-            "peer / ours: {:.2}x; decisions agree on every sample: {} ({} alarms)\n",
+            "nalgebra peer / ours: {:.2}x; decisions agree on every sample: {} ({} alarms)\n",
             self.ratio,
-            if self.decisions_agree { "yes" } else { "NO" },
+            agree(self.decisions_agree),
             self.alarms
         ));
+        if let (Some(r), Some(a)) = (self.numpy_ratio, self.numpy_decisions_agree) {
+            out.push_str(&format!("NumPy peer / ours: {r:.2}x; decisions agree on every sample: {}\n", agree(a)));
+        }
+        out.push_str(&format!("{}\n", self.numpy_peer));
         out
     }
 }

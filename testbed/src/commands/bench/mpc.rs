@@ -455,21 +455,9 @@ fn run_peer(
     let file = std::env::temp_dir().join(format!("testbed-bench-mpc-{}.json", std::process::id()));
     std::fs::write(&file, problem.to_string())
         .map_err(|e| CommandError::run(format!("cannot write {}: {e}", file.display())))?;
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../bench/peers/mpc_clarabel.py");
-    let out = std::process::Command::new(python).arg(&script).arg(&file).output();
+    let peer = super::run_python_peer(python, "mpc_clarabel.py", &[file.as_os_str()], "clarabel");
     let _ = std::fs::remove_file(&file);
-    let out = out.map_err(|e| {
-        CommandError::run(format!("cannot run the peer with {}: {e}; run bin/setup to create .venv", python.display()))
-    })?;
-    if !out.status.success() {
-        return Err(CommandError::run(format!(
-            "the peer {} failed: {}; run bin/setup to install clarabel",
-            script.display(),
-            String::from_utf8_lossy(&out.stderr).trim()
-        )));
-    }
-    let peer: serde_json::Value = serde_json::from_slice(&out.stdout)
-        .map_err(|e| CommandError::run(format!("the peer printed no JSON ({e})")))?;
+    let peer = peer?;
     let floats = |k: &str| -> Vec<f64> {
         peer[k].as_array().map(|a| a.iter().map(|v| v.as_f64().unwrap_or(f64::NAN)).collect()).unwrap_or_default()
     };

@@ -192,3 +192,42 @@ fn four_axes_detect_a_fault_and_do_not_guess_which() {
     let check = testbed::commands::check::describe(&s);
     assert!(check.contains("detects, cannot isolate"), "{check}");
 }
+
+/// Noise from redundancy (Eq. 14–16) on the robot: a triad five times
+/// noisier than its preset reads as the noisiest, and weighing each triad
+/// by its live estimate takes back most of what the noisy one costs.
+#[test]
+fn live_noise_estimates_reweigh_a_noisy_triad() {
+    let s = redundant_with(&[]);
+    let r = compare_variants(&s, &["array_kf", "array_noisy_fixed", "array_noisy_adaptive"], 3);
+    let (clean, fixed, adaptive) =
+        (pitch_error(&r, "array_kf"), pitch_error(&r, "array_noisy_fixed"), pitch_error(&r, "array_noisy_adaptive"));
+    eprintln!(
+        "pitch error RMS: fault-free {clean:.4}°, noisy triad fixed weights {fixed:.4}°, adaptive {adaptive:.4}°"
+    );
+    assert!(fixed > 1.5 * clean, "a 5× noisier triad must show: {fixed} vs {clean}");
+    assert!(adaptive < 0.7 * fixed, "adaptive weights must take back most of it: {adaptive} vs {fixed}");
+    // The estimates themselves, from the recording.
+    let out = closed_loop_tests::scratch_dir("noise-estimates");
+    let opts = testbed::commands::run::RunOptions {
+        out: out.clone(),
+        variants: vec!["array_noisy_adaptive".into()],
+        ..Default::default()
+    };
+    testbed::commands::run::run(&s, &opts).unwrap();
+    let mut csv = csv::Reader::from_path(out.join("bear_redundant/array_noisy_adaptive/timeseries.csv")).unwrap();
+    let header: Vec<String> = csv.headers().unwrap().iter().map(String::from).collect();
+    let rows: Vec<csv::StringRecord> = csv.records().map(|r| r.unwrap()).collect();
+    let mean_of = |name: &str| {
+        let c = header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name}"));
+        let v: Vec<f64> = rows.iter().skip(10_000).map(|r| r[c].parse::<f64>().unwrap()).collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    for channel in ["gyro_sigma_est_deg_per_s", "accel_sigma_est_m_per_s2"] {
+        let noisy = mean_of(&format!("array2_{channel}"));
+        for other in ["array1", "array3", "array4"] {
+            let o = mean_of(&format!("{other}_{channel}"));
+            assert!(noisy > 1.8 * o, "{channel}: array2 {noisy} against {other} {o}");
+        }
+    }
+}

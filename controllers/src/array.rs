@@ -25,7 +25,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::attitude::{TiltEstimate, TiltFilter};
 use crate::params::{EnumDef, ParamEnum};
-use crate::redundancy::{Geometry, ParityDetector, RedundancyError, SyntheticImu};
+use crate::redundancy::{Geometry, ParityDetector, RedundancyError, RedundancyNoiseEstimator, SyntheticImu};
 
 /// The most IMU triads an array measurement carries.
 pub const MAX_TRIADS: usize = 6;
@@ -94,6 +94,12 @@ pub struct ArrayConfig {
     /// The span from t = 0 over which the parity space's systematic part
     /// is learned, s; 0 tests from the first sample.
     pub calibration_s: f64,
+    /// The window of the live noise estimate from redundancy (Eq. 14–16),
+    /// s; 0 for none. Needs three full triads or more.
+    pub noise_window_s: f64,
+    /// Whether the fusion weighs each triad by its live noise estimate
+    /// instead of the nominal σ.
+    pub adaptive_weights: bool,
 }
 
 impl ArrayConfig {
@@ -153,6 +159,11 @@ pub struct ArrayReport {
     /// measurement's order (slot by slot, x, y, z).
     pub gyro_excluded: u32,
     pub accel_excluded: u32,
+    /// With a noise window: each slot's live σ estimate per axis (Eq. 14–16
+    /// with the bias of n triads removed), rad/s and m/s²; 0 before the
+    /// window fills, for empty slots, and without one.
+    pub gyro_sigma_est: [f64; MAX_TRIADS],
+    pub accel_sigma_est: [f64; MAX_TRIADS],
 }
 
 /// A sample the front end cannot use.
@@ -176,6 +187,10 @@ struct Channel {
     streak: Option<(usize, u32)>,
     /// The measurement of this sample, excluded axes zeroed.
     z: Vec<f64>,
+    /// The live noise estimate, while every triad is whole and healthy.
+    noise: Option<RedundancyNoiseEstimator>,
+    /// The σ each axis was given, for the shape of a triad's weights.
+    nominal: Vec<f64>,
 }
 
 impl Channel {
@@ -187,13 +202,43 @@ impl Channel {
             None
         };
         Ok(Self {
-            fusion: SyntheticImu::new(geometry, sigmas)?,
+            fusion: SyntheticImu::new(geometry, sigmas.clone())?,
             detector,
             residual_sum: vec![0.0; l],
             calibration_samples: 0,
             streak: None,
             z: vec![0.0; l],
+            noise: None,
+            nominal: sigmas,
         })
+    }
+
+    /// One sample of the live noise estimate on `triads` (the raw vectors
+    /// of every slot, each whole), and with `adapt` the fusion reweighed:
+    /// each axis's σ is its triad's estimate times its nominal share, so a
+    /// triad that grows noisy weighs less before any test flags it. The
+    /// estimate stops at the first exclusion (a triad is no longer whole).
+    fn estimate_noise(&mut self, triads: &[Vector3<f64>], adapt: bool) -> Option<Vec<f64>> {
+        if !self.fusion.excluded().is_empty() {
+            self.noise = None;
+        }
+        let est = self.noise.as_mut()?;
+        est.update(triads)?;
+        let per_triad: Vec<f64> = est.separated_sigmas()?.to_vec();
+        if adapt {
+            let sigmas: Vec<f64> = (0..self.nominal.len())
+                .map(|i| {
+                    let k = i / 3;
+                    let triad = &self.nominal[3 * k..3 * k + 3];
+                    let rms = (triad.iter().map(|s| s * s).sum::<f64>() / 3.0).sqrt();
+                    // A floor far below any sensor: an estimate of 0 (the
+                    // window at rest on an ideal sensor) is not a weight.
+                    (per_triad[k] * self.nominal[i] / rms).max(1e-12)
+                })
+                .collect();
+            self.fusion.set_sigmas(&sigmas).expect("one finite positive σ per axis");
+        }
+        Some(per_triad)
     }
 
     fn excluded_bits(&self) -> u32 {
@@ -296,15 +341,36 @@ impl ArrayFrontEnd {
         let axes: Vec<(usize, usize)> = config.axes().into_iter().map(|(k, a, _)| (k, a)).collect();
         let sigmas = |s: [f64; 3]| axes.iter().map(|&(_, a)| s[a]).collect::<Vec<f64>>();
         let test = config.fdi != FdiMode::Off;
+        let mut gyro = Channel::new(geometry.clone(), sigmas(config.gyro_sigma_rad_per_s), config.pfa, test)?;
+        let mut accel =
+            Channel::new(geometry, sigmas(config.accel_sigma_m_per_s2), config.pfa, test && config.test_accels)?;
+        if config.noise_window_s > 0.0 {
+            let triads = config.slots.iter().flatten().count();
+            if triads < 3 || config.slots.iter().flatten().any(|s| s.axes != [true; 3]) {
+                return Err(RedundancyError::BadWindow(format!(
+                    "noise from redundancy compares whole triads: it needs three or more IMUs measuring all three \
+                     axes; this array has {triads} IMU(s){}",
+                    if config.slots.iter().flatten().any(|s| s.axes != [true; 3]) { ", some single-axis" } else { "" }
+                )));
+            }
+            let est = RedundancyNoiseEstimator::new(triads, config.noise_window_s, config.dt_s)?;
+            gyro.noise = Some(est.clone());
+            accel.noise = Some(est);
+        }
         Ok(Self {
-            gyro: Channel::new(geometry.clone(), sigmas(config.gyro_sigma_rad_per_s), config.pfa, test)?,
-            accel: Channel::new(geometry, sigmas(config.accel_sigma_m_per_s2), config.pfa, test && config.test_accels)?,
+            gyro,
+            accel,
             axes,
             config,
             tilt: TiltEstimate::default(),
             samples: 0,
             report: ArrayReport::default(),
         })
+    }
+
+    /// Each slot's raw vector of one channel, in slot order (whole triads).
+    fn triads(m: &[[f64; 3]; MAX_TRIADS], slots: &[Option<ArraySlot>; MAX_TRIADS]) -> Vec<Vector3<f64>> {
+        slots.iter().zip(m).filter(|(s, _)| s.is_some()).map(|(_, v)| Vector3::from(*v)).collect()
     }
 
     pub fn config(&self) -> &ArrayConfig {
@@ -328,6 +394,28 @@ impl ArrayFrontEnd {
         for (i, &(k, a)) in self.axes.iter().enumerate() {
             self.gyro.z[i] = m.gyro_rad_per_s[k][a];
             self.accel.z[i] = m.accel_m_per_s2[k][a];
+        }
+        let (mut gyro_sigma_est, mut accel_sigma_est) = ([0.0; MAX_TRIADS], [0.0; MAX_TRIADS]);
+        if self.config.noise_window_s > 0.0 {
+            let adapt = self.config.adaptive_weights;
+            let slots: Vec<usize> = (0..MAX_TRIADS).filter(|&k| self.config.slots[k].is_some()).collect();
+            let finite = |m: &[[f64; 3]; MAX_TRIADS]| slots.iter().all(|&k| m[k].iter().all(|v| v.is_finite()));
+            if finite(&m.gyro_rad_per_s) {
+                let g = Self::triads(&m.gyro_rad_per_s, &self.config.slots);
+                if let Some(s) = self.gyro.estimate_noise(&g, adapt) {
+                    for (&k, v) in slots.iter().zip(s) {
+                        gyro_sigma_est[k] = v;
+                    }
+                }
+            }
+            if finite(&m.accel_m_per_s2) {
+                let a = Self::triads(&m.accel_m_per_s2, &self.config.slots);
+                if let Some(s) = self.accel.estimate_noise(&a, adapt) {
+                    for (&k, v) in slots.iter().zip(s) {
+                        accel_sigma_est[k] = v;
+                    }
+                }
+            }
         }
         let c = &self.config;
         let calibrating = (self.samples as f64) * c.dt_s < c.calibration_s - 1e-9 * c.dt_s;
@@ -360,6 +448,8 @@ impl ArrayFrontEnd {
             accel_alarm: aa,
             gyro_excluded: self.gyro.excluded_bits(),
             accel_excluded: self.accel.excluded_bits(),
+            gyro_sigma_est,
+            accel_sigma_est,
         };
         Ok(self.report)
     }
@@ -384,15 +474,21 @@ impl ArrayFrontEnd {
             tilt: self.tilt,
             samples: self.samples,
             report: self.report,
+            gyro_noise: self.gyro.noise.clone(),
+            accel_noise: self.accel.noise.clone(),
+            gyro_weights: self.gyro.fusion.sigmas().to_vec(),
+            accel_weights: self.accel.fusion.sigmas().to_vec(),
         }
     }
 
     fn from_state(s: ArrayState) -> Result<Self, RedundancyError> {
         let mut f = Self::new(s.config)?;
-        for (ch, excluded, sum, streak) in [
-            (&mut f.gyro, &s.gyro_excluded, s.gyro_residual_sum, s.gyro_streak),
-            (&mut f.accel, &s.accel_excluded, s.accel_residual_sum, s.accel_streak),
+        for (ch, excluded, sum, streak, noise, weights) in [
+            (&mut f.gyro, &s.gyro_excluded, s.gyro_residual_sum, s.gyro_streak, s.gyro_noise, s.gyro_weights),
+            (&mut f.accel, &s.accel_excluded, s.accel_residual_sum, s.accel_streak, s.accel_noise, s.accel_weights),
         ] {
+            ch.noise = noise;
+            ch.fusion.set_sigmas(&weights)?;
             for &a in excluded {
                 if !ch.exclude(a) {
                     return Err(RedundancyError::BadLayout(format!(
@@ -434,6 +530,11 @@ pub struct ArrayState {
     tilt: TiltEstimate,
     samples: u64,
     report: ArrayReport,
+    gyro_noise: Option<RedundancyNoiseEstimator>,
+    accel_noise: Option<RedundancyNoiseEstimator>,
+    /// The fusion's σ per axis (the nominal, or the live estimate's).
+    gyro_weights: Vec<f64>,
+    accel_weights: Vec<f64>,
 }
 
 impl From<ArrayFrontEnd> for ArrayState {

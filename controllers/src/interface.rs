@@ -112,7 +112,7 @@ pub const IMU_ARRAY_INPUTS: [Signal; 6 * MAX_TRIADS + 2] = array_inputs();
 
 /// The outputs, in [`ControllerOutputs::to_array`]'s order. The first, the
 /// tread-speed command, is the one a plant needs.
-pub const OUTPUTS: [Signal; 23] = [
+pub const OUTPUTS: [Signal; 35] = [
     signal("u_m_per_s", "m/s", "Tread speed command u = dx_zmp/dt, held until the next control tick (Eq. 15)"),
     signal("x_cm_est_m", "m", "Estimated CM position x_hat[k|k-1]"),
     signal("x_cm_dot_est_m_per_s", "m/s", "Estimated CM velocity x_hat[k|k-1]"),
@@ -148,10 +148,50 @@ pub const OUTPUTS: [Signal; 23] = [
     signal("fdi_accel_alarm", "1", "imu_array: 1 when the accelerometers' last test declared a fault"),
     signal("fdi_gyro_excluded", "1", "imu_array: excluded gyro axes, bit i for axis i (slot by slot, x y z)"),
     signal("fdi_accel_excluded", "1", "imu_array: excluded accelerometer axes, bits as fdi_gyro_excluded"),
+    signal(
+        "imu1_gyro_sigma_est_rad_per_s",
+        "rad/s",
+        "imu_array with noise_window_s: IMU 1's live gyro noise estimate (Eq. 14-16)",
+    ),
+    signal("imu2_gyro_sigma_est_rad_per_s", "rad/s", "imu_array with noise_window_s: IMU 2's live gyro noise estimate"),
+    signal("imu3_gyro_sigma_est_rad_per_s", "rad/s", "imu_array with noise_window_s: IMU 3's live gyro noise estimate"),
+    signal("imu4_gyro_sigma_est_rad_per_s", "rad/s", "imu_array with noise_window_s: IMU 4's live gyro noise estimate"),
+    signal("imu5_gyro_sigma_est_rad_per_s", "rad/s", "imu_array with noise_window_s: IMU 5's live gyro noise estimate"),
+    signal("imu6_gyro_sigma_est_rad_per_s", "rad/s", "imu_array with noise_window_s: IMU 6's live gyro noise estimate"),
+    signal(
+        "imu1_accel_sigma_est_m_per_s2",
+        "m/s2",
+        "imu_array with noise_window_s: IMU 1's live accelerometer noise estimate",
+    ),
+    signal(
+        "imu2_accel_sigma_est_m_per_s2",
+        "m/s2",
+        "imu_array with noise_window_s: IMU 2's live accelerometer noise estimate",
+    ),
+    signal(
+        "imu3_accel_sigma_est_m_per_s2",
+        "m/s2",
+        "imu_array with noise_window_s: IMU 3's live accelerometer noise estimate",
+    ),
+    signal(
+        "imu4_accel_sigma_est_m_per_s2",
+        "m/s2",
+        "imu_array with noise_window_s: IMU 4's live accelerometer noise estimate",
+    ),
+    signal(
+        "imu5_accel_sigma_est_m_per_s2",
+        "m/s2",
+        "imu_array with noise_window_s: IMU 5's live accelerometer noise estimate",
+    ),
+    signal(
+        "imu6_accel_sigma_est_m_per_s2",
+        "m/s2",
+        "imu_array with noise_window_s: IMU 6's live accelerometer noise estimate",
+    ),
 ];
 
-/// The outputs only `imu_array` fills (recorded only then).
-pub const ARRAY_OUTPUTS: std::ops::Range<usize> = 13..23;
+/// The outputs only `imu_array` fills.
+pub const ARRAY_OUTPUTS: std::ops::Range<usize> = 13..35;
 
 impl MeasurementMode {
     /// The inputs this mode reads.
@@ -226,6 +266,18 @@ impl ControllerOutputs {
             f64::from(u8::from(self.array.accel_alarm)),
             f64::from(self.array.gyro_excluded),
             f64::from(self.array.accel_excluded),
+            self.array.gyro_sigma_est[0],
+            self.array.gyro_sigma_est[1],
+            self.array.gyro_sigma_est[2],
+            self.array.gyro_sigma_est[3],
+            self.array.gyro_sigma_est[4],
+            self.array.gyro_sigma_est[5],
+            self.array.accel_sigma_est[0],
+            self.array.accel_sigma_est[1],
+            self.array.accel_sigma_est[2],
+            self.array.accel_sigma_est[3],
+            self.array.accel_sigma_est[4],
+            self.array.accel_sigma_est[5],
         ]
     }
 
@@ -252,6 +304,8 @@ impl ControllerOutputs {
                 // Bit sets of at most 18 axes: exact in an f64.
                 gyro_excluded: v[21] as u32,
                 accel_excluded: v[22] as u32,
+                gyro_sigma_est: [v[23], v[24], v[25], v[26], v[27], v[28]],
+                accel_sigma_est: [v[29], v[30], v[31], v[32], v[33], v[34]],
             },
         }
     }
@@ -284,6 +338,8 @@ mod tests {
                 accel_alarm: false,
                 gyro_excluded: 0b101,
                 accel_excluded: 1 << 17,
+                gyro_sigma_est: [20.0, 21.0, 22.0, 23.0, 24.0, 25.0],
+                accel_sigma_est: [26.0, 27.0, 28.0, 29.0, 30.0, 31.0],
             },
         };
         assert_eq!(ControllerOutputs::from_array(o.to_array()), o);

@@ -22,6 +22,7 @@ use crate::config::{
 use crate::estimators::{DareError, KalmanNoise};
 use crate::model::{LipModel, MeasuredChannels, MeasurementMode};
 use crate::mpc::{MpcConfig, MpcError};
+use crate::redundancy::RedundancyError;
 
 /// The value of one parameter.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -542,6 +543,15 @@ declare_params! {
     /// (scale-factor and bias errors) is learned and then removed; 0 tests
     /// from the first sample. Faults inside it are learned too.
     FdiCalibrationS fdi_calibration_s: f64 = 2.0, ControllerFdi, "s", Range::NonNegative, toml "calibration_s";
+    /// The window of the live noise estimate from redundancy (Eq. 14–16;
+    /// the paper tries 0.01 to 10 s), s; 0 for none. Needs three or more
+    /// IMUs measuring all three axes.
+    FdiNoiseWindowS fdi_noise_window_s: f64 = 0.0, ControllerFdi, "s", Range::Between(0.0, 1e4),
+        toml "noise_window_s";
+    /// Whether the fusion weighs each IMU by its live noise estimate
+    /// (noise_window_s > 0) instead of its nominal σ.
+    FdiAdaptiveWeights fdi_adaptive_weights: bool = false, ControllerFdi, "1", Range::Any,
+        toml "adaptive_weights";
     /// IMU 1 of the array (inputs imu1_*): component w of the unit
     /// quaternion taking its sensor axes into the body's (normalised on use).
     ArrayImu1QW array_imu1_q_w: f64 = 1.0, Derived, "1", Range::Between(-1.0, 1.0);
@@ -997,7 +1007,29 @@ impl ControllerParams {
             persistence_samples: self.fdi_persistence_samples,
             test_accels: self.fdi_test_accels,
             calibration_s: self.fdi_calibration_s,
+            noise_window_s: self.fdi_noise_window_s,
+            adaptive_weights: self.fdi_adaptive_weights,
         };
+        if self.fdi_adaptive_weights && self.fdi_noise_window_s == 0.0 {
+            return Err(ConfigError::Invalid {
+                key: ParamKey::FdiNoiseWindowS,
+                value: Value::Real(0.0),
+                allowed: "a window > 0 s while adaptive_weights = true (the weights come from the live estimate)"
+                    .into(),
+            });
+        }
+        crate::array::ArrayFrontEnd::new(config).map_err(|e| match e {
+            RedundancyError::BadWindow(why) => ConfigError::Invalid {
+                key: ParamKey::FdiNoiseWindowS,
+                value: Value::Real(self.fdi_noise_window_s),
+                allowed: why,
+            },
+            other => ConfigError::Invalid {
+                key: axes_key[slots.iter().rposition(Option::is_some).unwrap_or(0)],
+                value: Value::Integer(0),
+                allowed: format!("array IMUs whose axes measure a 3-D vector: {other}"),
+            },
+        })?;
         config.geometry().map_err(|e| ConfigError::Invalid {
             key: axes_key[slots.iter().rposition(Option::is_some).unwrap_or(0)],
             value: Value::Integer(0),

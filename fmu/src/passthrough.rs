@@ -4,17 +4,20 @@
 
 use serde::{Deserialize, Serialize};
 
-use controllers::interface::{DIRECT_STATE_INPUTS, IMU_ODOMETRY_INPUTS, OUTPUTS, Signal};
+use controllers::interface::{
+    DIRECT_STATE_INPUTS, IMU_ARRAY_INPUTS, IMU_ODOMETRY_INPUTS, N_TRIAD_INPUTS, OUTPUTS, Signal,
+};
 
 use crate::fmi2::{Causality, Fmi2Model, Kind, ModelInfo, Variability, Variable};
 
-const N_IN: usize = DIRECT_STATE_INPUTS.len() + IMU_ODOMETRY_INPUTS.len();
+const N_IN: usize = DIRECT_STATE_INPUTS.len() + IMU_ODOMETRY_INPUTS.len() + N_TRIAD_INPUTS;
 const N_OUT: usize = OUTPUTS.len();
 
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct PassThroughModel {
-    inputs: [f64; N_IN],
-    outputs: [f64; N_OUT],
+    /// (A Vec: serde stops at arrays of 32.)
+    inputs: Vec<f64>,
+    outputs: Vec<f64>,
 }
 
 static INFO: ModelInfo = ModelInfo {
@@ -29,7 +32,7 @@ static INFO: ModelInfo = ModelInfo {
 
 type P = PassThroughModel;
 
-const fn input(s: &Signal, index: usize) -> Variable<P> {
+const fn input(s: &Signal, index: usize, finite_only: bool) -> Variable<P> {
     Variable {
         name: s.name,
         description: "input",
@@ -41,7 +44,7 @@ const fn input(s: &Signal, index: usize) -> Variable<P> {
             unit: Some(s.unit),
             min: None,
             max: None,
-            finite_only: true,
+            finite_only,
             get: |m, i| m.inputs[i],
             set: Some(|m, i, v| m.inputs[i] = v),
         },
@@ -73,13 +76,19 @@ const fn build() -> [Variable<P>; N_IN + N_OUT] {
     let mut table = [PLACEHOLDER; N_IN + N_OUT];
     let mut i = 0;
     while i < DIRECT_STATE_INPUTS.len() {
-        table[i] = input(&DIRECT_STATE_INPUTS[i], i);
+        table[i] = input(&DIRECT_STATE_INPUTS[i], i, true);
         i += 1;
     }
     let mut j = 0;
     while j < IMU_ODOMETRY_INPUTS.len() {
-        table[i + j] = input(&IMU_ODOMETRY_INPUTS[j], i + j);
+        table[i + j] = input(&IMU_ODOMETRY_INPUTS[j], i + j, true);
         j += 1;
+    }
+    let mut a = 0;
+    while a < N_TRIAD_INPUTS {
+        // As BalanceController's: an array input takes a dead sensor's NaN.
+        table[i + j + a] = input(&IMU_ARRAY_INPUTS[a], i + j + a, false);
+        a += 1;
     }
     let mut k = 0;
     while k < N_OUT {
@@ -101,7 +110,7 @@ impl Fmi2Model for PassThroughModel {
     }
 
     fn new() -> Self {
-        Self::default()
+        Self { inputs: vec![0.0; N_IN], outputs: vec![0.0; N_OUT] }
     }
 
     fn exit_initialization(&mut self, _start_time_s: f64) -> Result<(), String> {

@@ -33,7 +33,8 @@ use nalgebra::Vector3;
 use super::RedundancyError;
 
 /// Running Eq. 14–16 over a trailing window.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RedundancyNoiseEstimator {
     triads: usize,
     window: usize,

@@ -239,6 +239,11 @@ pub fn columns(v: &Variant) -> Vec<String> {
     let mut c: Vec<String> = COLUMNS.iter().map(|s| s.to_string()).collect();
     if v.truth.measurement_mode() == MeasurementMode::ImuArray {
         c.extend(ARRAY_COLUMNS.iter().map(|s| s.to_string()));
+        if v.controller.fdi_noise_window_s > 0.0 {
+            let names: Vec<&str> = v.truth.array().iter().map(|m| m.name.as_str()).collect();
+            c.extend(names.iter().map(|n| format!("{n}_gyro_sigma_est_deg_per_s")));
+            c.extend(names.iter().map(|n| format!("{n}_accel_sigma_est_m_per_s2")));
+        }
     }
     for (name, axis) in array_cells(v.truth.imus()) {
         c.push(format!("{name}_gyro_{axis}_deg_per_s"));
@@ -300,6 +305,8 @@ pub struct BalanceBus {
     array_cells: Vec<(usize, usize)>,
     /// Whether the controller fuses an array ([`ARRAY_COLUMNS`] recorded).
     array_mode: bool,
+    /// With a live noise estimate, the array's IMUs, whose estimates follow.
+    sigma_columns: usize,
 }
 
 impl BalanceBus {
@@ -379,6 +386,13 @@ impl Recordable for BalanceBus {
         if self.array_mode {
             at += ARRAY_COLUMNS.len();
         }
+        let n = self.sigma_columns;
+        for k in 0..n {
+            let recorded = self.now.step > 0;
+            out[at + k] = recorded.then(|| o.array.gyro_sigma_est[k].to_degrees());
+            out[at + n + k] = recorded.then(|| o.array.accel_sigma_est[k]);
+        }
+        at += 2 * n;
         let n = self.array_cells.len();
         for (k, &(imu, axis)) in self.array_cells.iter().enumerate() {
             let s = self.mounts.reading(imu).sample;
@@ -830,6 +844,7 @@ fn wire_and_run(
         outputs: ControllerOutputs::default(),
         array_cells: Vec::new(),
         array_mode: params.measurement_mode == MeasurementMode::ImuArray,
+        sigma_columns: if params.fdi_noise_window_s > 0.0 { v.truth.array().len() } else { 0 },
     };
     plant.publish_motion(&mut bus);
     let mut imus = Vec::new();

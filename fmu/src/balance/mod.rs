@@ -27,8 +27,9 @@ pub struct BalanceControllerModel {
     /// (A Vec: serde stops at arrays of 32.)
     pub array: Vec<f64>,
     controller: Option<BalanceController>,
-    /// In `controllers::interface::OUTPUTS`' order.
-    pub outputs: [f64; controllers::interface::OUTPUTS.len()],
+    /// In `controllers::interface::OUTPUTS`' order (a Vec: serde stops at
+    /// arrays of 32).
+    pub outputs: Vec<f64>,
     /// The experiment's start time, the controller's t = 0.
     start_time_s: f64,
     /// A parameter value the parameter table refused, reported when the
@@ -72,7 +73,7 @@ impl Fmi2Model for BalanceControllerModel {
             imu: [0.0; 4],
             array: vec![0.0; N_TRIAD_INPUTS],
             controller: None,
-            outputs: [0.0; controllers::interface::OUTPUTS.len()],
+            outputs: vec![0.0; controllers::interface::OUTPUTS.len()],
             start_time_s: 0.0,
             rejected: None,
             params,
@@ -82,13 +83,13 @@ impl Fmi2Model for BalanceControllerModel {
     fn exit_initialization(&mut self, start_time_s: f64) -> Result<(), String> {
         let controller = self.build()?;
         self.start_time_s = start_time_s;
-        self.outputs = controller.outputs().to_array();
+        self.outputs = controller.outputs().to_array().to_vec();
         self.controller = Some(controller);
         Ok(())
     }
 
     fn update_calculated(&mut self) -> Result<(), String> {
-        self.outputs = self.build()?.outputs().to_array();
+        self.outputs = self.build()?.outputs().to_array().to_vec();
         Ok(())
     }
 
@@ -115,7 +116,7 @@ impl Fmi2Model for BalanceControllerModel {
         .map_err(|e| e.to_string())?;
         // The controller's clock starts at 0; the master's at its start time.
         c.do_step(t_s - self.start_time_s, h_s).map_err(|e| e.to_string())?;
-        self.outputs = c.outputs().to_array();
+        self.outputs.copy_from_slice(&c.outputs().to_array());
         Ok(())
     }
 }

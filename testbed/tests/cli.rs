@@ -640,7 +640,7 @@ fn imu_measurement_is_refused_where_it_cannot_work() {
     refused(
         "imu-unused",
         "name = \"b\"\nduration_s = 1.0\n[plant]\ntruth = \"rapier\"\n[imu]\npreset = \"3dm-gx1\"\n",
-        &["scenario.toml:5:1", "no variant measures with it", "measurement = \"imu_odometry\""],
+        &["scenario.toml:5:1", "no variant measures with an IMU", "measurement = \"imu_odometry\""],
     );
     refused(
         "imu-variant-direct",
@@ -650,7 +650,12 @@ fn imu_measurement_is_refused_where_it_cannot_work() {
     refused(
         "imu-measurement-name",
         "name = \"b\"\n[sensor]\nmeasurement = \"gps\"\n",
-        &["scenario.toml:3:15", "sensor.measurement", "unknown variant `gps`", "`direct_states` or `imu_odometry`"],
+        &[
+            "scenario.toml:3:15",
+            "sensor.measurement",
+            "unknown variant `gps`",
+            "`direct_states`, `imu_odometry`, `imu_array`",
+        ],
     );
 }
 
@@ -949,7 +954,7 @@ fn controller_keys_come_from_the_parameter_table() {
 fn the_readme_documents_every_controller_key() {
     let readme = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../README.md")).unwrap();
     let start = readme.find("`[estimator]`:\n").expect("the [estimator] table");
-    let end = readme[start..].find("`[imu]` in a balance scenario").expect("the end of the [controller] table") + start;
+    let end = readme[start..].find("`[[faults]]`, any number").expect("the end of the [controller.fdi] table") + start;
     let tables = &readme[start..end];
     for spec in controllers::PARAMS.iter().filter(|s| s.section.table().is_some()) {
         assert!(tables.contains(&format!("`{}`", spec.toml_key)), "README does not document `{}`", spec.toml_key);

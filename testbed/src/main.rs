@@ -49,6 +49,10 @@ enum Command {
         /// Run every variant's controller from this FMU (testbed fmu build).
         #[arg(long, value_name = "FILE")]
         controller_fmu: Option<PathBuf>,
+        /// Variants run at once (default: every core); the files are the
+        /// same whatever the number.
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
+        jobs: Option<u32>,
         /// Print the summary as JSON on stdout.
         #[arg(long)]
         json: bool,
@@ -69,6 +73,10 @@ enum Command {
         /// Run every variant's controller from this FMU (testbed fmu build).
         #[arg(long, value_name = "FILE")]
         controller_fmu: Option<PathBuf>,
+        /// Trials run at once (default: every core); the results are the
+        /// same whatever the number.
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
+        jobs: Option<u32>,
         /// Print {"rows": [...]} as JSON on stdout.
         #[arg(long)]
         json: bool,
@@ -90,6 +98,10 @@ enum Command {
         seed: Option<u64>,
         #[arg(long, value_name = "FILE")]
         controller_fmu: Option<PathBuf>,
+        /// Variants bisected at once (default: every core); the results are
+        /// the same whatever the number.
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
+        jobs: Option<u32>,
         #[arg(long)]
         json: bool,
     },
@@ -297,22 +309,25 @@ enum Model {
 
 fn execute(cli: Cli) -> Result<(), CommandError> {
     match cli.command {
-        Command::Run { scenario: path, out, seed, variants, overwrite, controller_fmu, json } => {
+        Command::Run { scenario: path, out, seed, variants, overwrite, controller_fmu, jobs, json } => {
             let s = scenario::load(&path)?;
-            let opts = run::RunOptions { out, seed, variants, overwrite, json, controller_fmu };
+            let jobs = jobs.map(|n| n as usize);
+            let opts = run::RunOptions { out, seed, variants, overwrite, json, controller_fmu, jobs };
             emit(&run::execute(&s, &opts)?, json)
         }
-        Command::Compare { scenario: path, trials, variants, seed, controller_fmu, json } => {
+        Command::Compare { scenario: path, trials, variants, seed, controller_fmu, jobs, json } => {
             let s = scenario::load(&path)?;
+            let jobs = jobs.map(|n| n as usize);
             emit(
-                &compare::compare(&s, &compare::CompareOptions { trials, variants, seed, json, controller_fmu })?,
+                &compare::compare(&s, &compare::CompareOptions { trials, variants, seed, json, controller_fmu, jobs })?,
                 json,
             )
         }
         Command::Check { scenario: path } => print_text(&check::describe(&check::check(&path)?)),
-        Command::PushLimit { scenario: path, variants, trials, seed, controller_fmu, json } => {
+        Command::PushLimit { scenario: path, variants, trials, seed, controller_fmu, jobs, json } => {
             let s = scenario::load(&path)?;
-            let args = push_limit::PushLimitArgs { variants, trials, seed, json, controller_fmu };
+            let jobs = jobs.map(|n| n as usize);
+            let args = push_limit::PushLimitArgs { variants, trials, seed, json, controller_fmu, jobs };
             emit(&push_limit::execute(&s, &args)?, json)
         }
         Command::Characterize(args) => characterize::execute(&args),

@@ -1282,3 +1282,48 @@ fn imu_array_layouts_and_fdi_are_checked() {
     assert!(stdout.contains("4 axes per channel: detects, cannot isolate"), "{stdout}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `scenarios/<file>` at the workspace root.
+fn scenario_file(file: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios").join(file).display().to_string()
+}
+
+/// The same report and the same files whatever `--jobs`: every trial has its
+/// own random streams and its own controller, and the results are put
+/// back in trial order.
+#[test]
+fn jobs_do_not_change_results() {
+    let ok = |args: &[&str]| {
+        let out = testbed(args);
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        out.stdout
+    };
+    let (table2, redundant, push) =
+        (scenario_file("paper_table2.toml"), scenario_file("bear_redundant.toml"), scenario_file("push_recovery.toml"));
+    for args in [
+        vec!["compare", &table2, "--trials", "3", "--json"],
+        vec!["compare", &redundant, "--trials", "1", "--json"],
+        vec!["push-limit", &push, "--trials", "1", "--json"],
+    ] {
+        let serial = ok(&[&args[..], &["--jobs", "1"]].concat());
+        for jobs in ["2", "3"] {
+            assert_eq!(serial, ok(&[&args[..], &["--jobs", jobs]].concat()), "{args:?} --jobs {jobs}");
+        }
+    }
+    // `run`: every variant's CSV, byte for byte.
+    let dir = scratch("jobs-run");
+    let variants = ["--variant", "single_kf", "--variant", "array_kf", "--variant", "array_gyro_bias_fdi"];
+    for jobs in ["1", "2"] {
+        let out = dir.join(jobs);
+        ok(&[&["run", &redundant, "--jobs", jobs, "--out", out.to_str().unwrap()][..], &variants[..]].concat());
+    }
+    for v in ["single_kf", "array_kf", "array_gyro_bias_fdi"] {
+        let file =
+            |jobs: &str| std::fs::read(dir.join(jobs).join("bear_redundant").join(v).join("timeseries.csv")).unwrap();
+        assert!(file("1") == file("2"), "{v}: the CSV differs between --jobs 1 and 2");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = testbed(&["compare", &table2, "--jobs", "0"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--jobs"), "{}", String::from_utf8_lossy(&out.stderr));
+}

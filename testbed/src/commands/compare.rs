@@ -22,6 +22,9 @@ pub struct CompareOptions {
     pub json: bool,
     /// Run every variant's controller from this FMU.
     pub controller_fmu: Option<std::path::PathBuf>,
+    /// Trials run at once; every core when `None`. The report is the same
+    /// whatever the number.
+    pub jobs: Option<usize>,
 }
 
 pub fn compare(scenario: &Scenario, opts: &CompareOptions) -> Result<CompareReport, CommandError> {
@@ -42,26 +45,21 @@ pub fn compare(scenario: &Scenario, opts: &CompareOptions) -> Result<CompareRepo
     let seed = opts.seed.unwrap_or(scenario.seed);
     let mut units = Controllers::new(opts.controller_fmu.clone());
     let variants = super::select_variants(&scenario.path, b, &opts.variants)?;
+    for v in &variants {
+        units.load(v)?;
+    }
     let bar = progress::bar(variants.len() as u64 * trials as u64, "compare", opts.json);
-    let mut rows = Vec::new();
-    for v in variants.iter().copied() {
-        let mut per_trial = Vec::with_capacity(trials as usize);
-        let mut failed_trials = Vec::new();
-        let mut fell_trials = 0u32;
-        let mut mpc_fallbacks = 0u64;
-        let mut fdi = Vec::new();
-        let mut pitch = Vec::new();
-        for index in 0..trials as u64 {
-            let mut controller = units.make(v, index)?;
+    // Every (variant, trial) at once, on --jobs threads: each trial has its
+    // own random streams and its own controller, so the rows are the same
+    // whatever the number of threads.
+    let tasks: Vec<(usize, u64)> =
+        (0..variants.len()).flat_map(|vi| (0..u64::from(trials)).map(move |index| (vi, index))).collect();
+    let results = super::parallel_map(super::jobs_or_all(opts.jobs), &tasks, |&(vi, index)| {
+        let v = variants[vi];
+        let outcome = units.make_loaded(v, index).and_then(|mut controller| {
             let trial = BalanceTrial { experiment: b, variant: v, trial: Trial::new(seed, index) };
             match run_trial(&trial, controller.as_mut(), None) {
-                Ok(r) => {
-                    fell_trials += u32::from(r.rms_m.is_none());
-                    per_trial.push(r.rms_m);
-                    mpc_fallbacks += u64::from(r.mpc_fallbacks);
-                    fdi.extend(r.fdi);
-                    pitch.extend(r.pitch_error_rms_deg);
-                }
+                Ok(r) => Ok(Ok(r)),
                 // What a trial meets while it runs ends that trial, not the
                 // comparison: a faulty sensor's NaN refused by the
                 // controller, a controller's failed step, a plant gone
@@ -73,12 +71,37 @@ pub fn compare(scenario: &Scenario, opts: &CompareOptions) -> Result<CompareRepo
                         | RunError::EnergyGrew { time_s, .. } => Some(*time_s),
                         _ => None,
                     };
-                    failed_trials.push(TrialFailure { trial: index, time_s, error: crate::error::error_chain(&e) });
+                    Ok(Err(TrialFailure { trial: index, time_s, error: crate::error::error_chain(&e) }))
+                }
+                Err(e) => Err(CommandError::because(format!("variant `{}`, trial {index}", v.name), e)),
+            }
+        });
+        bar.inc(1);
+        outcome
+    });
+    let mut results = results.into_iter();
+    let mut rows = Vec::new();
+    for v in variants.iter().copied() {
+        let mut per_trial = Vec::with_capacity(trials as usize);
+        let mut failed_trials = Vec::new();
+        let mut fell_trials = 0u32;
+        let mut mpc_fallbacks = 0u64;
+        let mut fdi = Vec::new();
+        let mut pitch = Vec::new();
+        for _ in 0..trials {
+            match results.next().expect("one result per task")? {
+                Ok(r) => {
+                    fell_trials += u32::from(r.rms_m.is_none());
+                    per_trial.push(r.rms_m);
+                    mpc_fallbacks += u64::from(r.mpc_fallbacks);
+                    fdi.extend(r.fdi);
+                    pitch.extend(r.pitch_error_rms_deg);
+                }
+                Err(failure) => {
+                    failed_trials.push(failure);
                     per_trial.push(None);
                 }
-                Err(e) => return Err(CommandError::because(format!("variant `{}`, trial {index}", v.name), e)),
             }
-            bar.inc(1);
         }
         let ok: Vec<f64> = per_trial.iter().flatten().copied().collect();
         rows.push(CompareRow {

@@ -116,21 +116,57 @@ impl Controllers {
         self.override_fmu.as_deref().or(v.controller_fmu.as_deref())
     }
 
+    /// Unpacks the FMU `v` runs with, once, so that [`Controllers::make_loaded`]
+    /// can instantiate it from any thread.
+    pub fn load(&mut self, v: &Variant) -> Result<(), CommandError> {
+        if let Some(path) = self.override_fmu.clone().or_else(|| v.controller_fmu.clone())
+            && !self.loaded.contains_key(&path)
+        {
+            let fmu = ControllerFmu::load(&path).map_err(|e| CommandError::Usage(e.to_string()))?;
+            self.loaded.insert(path, fmu);
+        }
+        Ok(())
+    }
+
     pub fn make(&mut self, v: &Variant, trial: u64) -> Result<Box<dyn ControllerUnit>, CommandError> {
+        self.load(v)?;
+        self.make_loaded(v, trial)
+    }
+
+    /// The controller of one trial of `v`, whose FMU (if any) was loaded.
+    pub fn make_loaded(&self, v: &Variant, trial: u64) -> Result<Box<dyn ControllerUnit>, CommandError> {
         let params = v.controller_params();
-        let Some(path) = self.override_fmu.clone().or_else(|| v.controller_fmu.clone()) else {
+        let Some(path) = self.fmu_of(v) else {
             let unit = BalanceController::new(&params)
                 .map_err(|e| CommandError::because(format!("variant `{}`", v.name), e))?;
             return Ok(Box::new(InProcessUnit(unit)));
         };
-        if !self.loaded.contains_key(&path) {
-            let fmu = ControllerFmu::load(&path).map_err(|e| CommandError::Usage(e.to_string()))?;
-            self.loaded.insert(path.clone(), fmu);
-        }
+        let fmu = self.loaded.get(path).ok_or_else(|| {
+            CommandError::Usage(format!("{}: the FMU was not loaded before its trials", path.display()))
+        })?;
         let name = format!("{}_{trial}", v.name);
-        let unit = self.loaded[&path]
-            .instantiate(&name, &params)
-            .map_err(|e| CommandError::because(format!("variant `{}`", v.name), e))?;
+        let unit =
+            fmu.instantiate(&name, &params).map_err(|e| CommandError::because(format!("variant `{}`", v.name), e))?;
         Ok(Box::new(unit))
     }
+}
+
+/// `f` on every item, on `jobs` threads, the results in the items' order.
+/// Each trial draws from its own random streams (`cosim::Trial`), so the
+/// results do not depend on `jobs` nor on which thread ran what.
+pub fn parallel_map<I: Sync, T: Send>(jobs: usize, items: &[I], f: impl Fn(&I) -> T + Sync + Send) -> Vec<T> {
+    use rayon::prelude::*;
+    if jobs <= 1 {
+        return items.iter().map(f).collect();
+    }
+    match rayon::ThreadPoolBuilder::new().num_threads(jobs).build() {
+        Ok(pool) => pool.install(|| items.par_iter().map(&f).collect()),
+        // No threads to be had: the same results, one at a time.
+        Err(_) => items.iter().map(f).collect(),
+    }
+}
+
+/// `--jobs`, or every core.
+pub fn jobs_or_all(jobs: Option<usize>) -> usize {
+    jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1)
 }

@@ -19,6 +19,9 @@ pub struct PushLimitArgs {
     pub seed: Option<u64>,
     pub json: bool,
     pub controller_fmu: Option<std::path::PathBuf>,
+    /// Variants bisected at once; every core when `None`. The report is
+    /// the same whatever the number.
+    pub jobs: Option<usize>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -72,11 +75,15 @@ pub fn execute(s: &Scenario, args: &PushLimitArgs) -> Result<PushLimitReport, Co
     }
     let opts = PushLimitOptions { trials, seed: args.seed.unwrap_or(s.seed), ..PushLimitOptions::default() };
     let mut units = Controllers::new(args.controller_fmu.clone());
+    for v in &variants {
+        units.load(v)?;
+    }
     let bar = progress::bar(variants.len() as u64, "push-limit", args.json);
-    let mut rows = Vec::new();
-    for v in variants {
+    // A variant's bisection is sequential, each probe after the last; the
+    // variants are independent and run at once on --jobs threads.
+    let results = super::parallel_map(super::jobs_or_all(args.jobs), &variants, |v| {
         let mut make = |variant: &cosim::experiments::balance::Variant, trial: u64| {
-            units.make(variant, trial).map_err(|e| e.chain().into())
+            units.make_loaded(variant, trial).map_err(|e| e.chain().into())
         };
         let row = push_limit(b, v, &opts, &mut make).map_err(|e| match e {
             e @ (cosim::studies::push_limit::PushLimitError::NoImpulse(_)
@@ -84,10 +91,11 @@ pub fn execute(s: &Scenario, args: &PushLimitArgs) -> Result<PushLimitReport, Co
                 CommandError::Usage(format!("{}: {e}", s.path.display()))
             }
             other => CommandError::because(s.name.clone(), other),
-        })?;
-        rows.push(row);
+        });
         bar.inc(1);
-    }
+        row
+    });
+    let rows = results.into_iter().collect::<Result<Vec<_>, _>>()?;
     bar.finish_and_clear();
     Ok(PushLimitReport {
         scenario: s.name.clone(),

@@ -31,6 +31,9 @@ pub struct RunOptions {
     pub json: bool,
     /// Run every variant's controller from this FMU.
     pub controller_fmu: Option<PathBuf>,
+    /// Variants run at once; every core when `None`. The files are the same
+    /// whatever the number.
+    pub jobs: Option<usize>,
 }
 
 impl Default for RunOptions {
@@ -42,6 +45,7 @@ impl Default for RunOptions {
             overwrite: false,
             json: false,
             controller_fmu: None,
+            jobs: None,
         }
     }
 }
@@ -258,57 +262,63 @@ fn balance(scenario: &Scenario, b: &BalanceExperiment, opts: &RunOptions) -> Res
     let declared = matches!(b.variants, cosim::experiments::balance::Variants::Declared(_));
     let seed = opts.seed.unwrap_or(scenario.seed);
     let mut units = Controllers::new(opts.controller_fmu.clone());
+    for v in &variants {
+        units.load(v)?;
+    }
     let root = opts.out.join(&scenario.name);
     fresh_dir(&root, opts.overwrite)?;
     let steps_total: u64 = variants.iter().map(|v| (b.duration_s / v.dt_s()).round() as u64).sum();
     let bar = progress::bar(steps_total, "run", opts.json);
-    let mut summaries = Vec::new();
-    for v in variants {
-        let dir = if declared { root.join(&v.name) } else { root.clone() };
-        std::fs::create_dir_all(&dir)
-            .map_err(|e| CommandError::because(format!("cannot create {}", dir.display()), e))?;
-        let csv_path = dir.join("timeseries.csv");
-        let plot_path = dir.join("cm_position.svg");
-        let mut controller = units.make(v, 0)?;
-        let trial = BalanceTrial { experiment: b, variant: v, trial: Trial::new(seed, 0) };
-        let result = run_trial(&trial, controller.as_mut(), Some(&csv_path))
-            .map_err(|e| stopped(&format!("variant `{}`", v.name), &csv_path, e))?;
-        bar.inc(result.steps.saturating_sub(1));
-        let tr = &result.trace;
-        let t = tr.col("t_s");
-        let upto = t.iter().position(|t| *t > scenario.plot_window_s).unwrap_or(t.len());
-        let series = PlotSeries {
-            t_s: &t[..upto],
-            x_cm_true_m: &tr.col("x_cm_true_m")[..upto],
-            x_cm_meas_m: &tr.col("x_cm_meas_m")[..upto],
-            x_cm_est_m: &tr.col("x_cm_est_m")[..upto],
-        };
-        plot::cm_position(&plot_path, &format!("{} / {}", scenario.name, v.name), &series)
-            .map_err(|e| CommandError::run(format!("cannot draw {}: {e}", plot_path.display())))?;
-        let summary = RunSummary {
-            scenario: scenario.name.clone(),
-            variant: v.name.clone(),
-            seed,
-            trial: 0,
-            truth: v.truth.name(),
-            estimator: controllers::ParamEnum::name(v.controller.estimator),
-            law: controllers::ParamEnum::name(v.controller.law),
-            measure_velocity: v.sensor.measure_velocity,
-            duration_s: b.duration_s,
-            rms_window_s: b.rms_window_s,
-            rms_m: result.rms_m,
-            paper_rms_m: v.paper_rms_m,
-            fell: result.fall.is_some(),
-            fall_time_s: result.fall.map(|f| f.time_s),
-            mpc_fallbacks: result.mpc_fallbacks,
-            steps: result.steps,
-            controller_fmu: units.fmu_of(v).map(|p| p.display().to_string()),
-            timeseries: csv_path.display().to_string(),
-            plot: plot_path.display().to_string(),
-        };
-        write_summary(&dir, &summary)?;
-        summaries.push(summary);
-    }
+    // The variants at once on --jobs threads, each in its own folder from its
+    // own streams: the files are the same whatever the number.
+    let results =
+        super::parallel_map(super::jobs_or_all(opts.jobs), &variants, |v| -> Result<RunSummary, CommandError> {
+            let dir = if declared { root.join(&v.name) } else { root.clone() };
+            std::fs::create_dir_all(&dir)
+                .map_err(|e| CommandError::because(format!("cannot create {}", dir.display()), e))?;
+            let csv_path = dir.join("timeseries.csv");
+            let plot_path = dir.join("cm_position.svg");
+            let mut controller = units.make_loaded(v, 0)?;
+            let trial = BalanceTrial { experiment: b, variant: v, trial: Trial::new(seed, 0) };
+            let result = run_trial(&trial, controller.as_mut(), Some(&csv_path))
+                .map_err(|e| stopped(&format!("variant `{}`", v.name), &csv_path, e))?;
+            bar.inc(result.steps.saturating_sub(1));
+            let tr = &result.trace;
+            let t = tr.col("t_s");
+            let upto = t.iter().position(|t| *t > scenario.plot_window_s).unwrap_or(t.len());
+            let series = PlotSeries {
+                t_s: &t[..upto],
+                x_cm_true_m: &tr.col("x_cm_true_m")[..upto],
+                x_cm_meas_m: &tr.col("x_cm_meas_m")[..upto],
+                x_cm_est_m: &tr.col("x_cm_est_m")[..upto],
+            };
+            plot::cm_position(&plot_path, &format!("{} / {}", scenario.name, v.name), &series)
+                .map_err(|e| CommandError::run(format!("cannot draw {}: {e}", plot_path.display())))?;
+            let summary = RunSummary {
+                scenario: scenario.name.clone(),
+                variant: v.name.clone(),
+                seed,
+                trial: 0,
+                truth: v.truth.name(),
+                estimator: controllers::ParamEnum::name(v.controller.estimator),
+                law: controllers::ParamEnum::name(v.controller.law),
+                measure_velocity: v.sensor.measure_velocity,
+                duration_s: b.duration_s,
+                rms_window_s: b.rms_window_s,
+                rms_m: result.rms_m,
+                paper_rms_m: v.paper_rms_m,
+                fell: result.fall.is_some(),
+                fall_time_s: result.fall.map(|f| f.time_s),
+                mpc_fallbacks: result.mpc_fallbacks,
+                steps: result.steps,
+                controller_fmu: units.fmu_of(v).map(|p| p.display().to_string()),
+                timeseries: csv_path.display().to_string(),
+                plot: plot_path.display().to_string(),
+            };
+            write_summary(&dir, &summary)?;
+            Ok(summary)
+        });
+    let summaries = results.into_iter().collect::<Result<Vec<_>, _>>()?;
     bar.finish_and_clear();
     Ok(summaries)
 }

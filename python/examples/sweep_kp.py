@@ -12,13 +12,9 @@ from balance_fmu import sweep_kp
 
 def main():
     path = sys.argv[1] if len(sys.argv) > 1 else "target/fmu/BalanceController.fmu"
-    scheduler = "processes"
-    if os.environ.get("DASK_SCHEDULER"):
-        from dask.distributed import Client
-
-        Client(os.environ["DASK_SCHEDULER"])
-        scheduler = None
-    for kp, rms in sweep_kp(path, [2, 4, 6, 8, 10, 12, 16, 20], npartitions=4, scheduler=scheduler, duration_s=30.0):
+    # Unset or empty: dask's local process pool.
+    address = os.environ.get("DASK_SCHEDULER") or None
+    for kp, rms in sweep_kp(path, [2, 4, 6, 8, 10, 12, 16, 20], npartitions=4, scheduler_address=address, duration_s=30.0):
         print(f"Kp = {kp:>4} 1/s²: " + ("fell" if rms is None else f"RMS {rms:.3e} m"))
 
 

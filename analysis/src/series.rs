@@ -59,24 +59,35 @@ impl Table {
     /// gaps is refused only when an analysis asks for it); text that is not
     /// a number is refused at once, naming the cell.
     pub fn read(path: &Path) -> Result<Self, SeriesError> {
+        Self::read_where(path, |_| true)
+    }
+
+    /// Reads only the columns whose names `keep` accepts (the others stay
+    /// empty, and are not checked): an analysis of one column of a wide
+    /// recording parses that column alone. Cells are read as bytes, with no
+    /// UTF-8 pass over the fields nobody asked for.
+    pub fn read_where(path: &Path, keep: impl Fn(&str) -> bool) -> Result<Self, SeriesError> {
         let read_err = |source| SeriesError::Read { path: path.to_path_buf(), source };
         let mut reader = csv::Reader::from_path(path).map_err(read_err)?;
         let headers: Vec<String> = reader.headers().map_err(read_err)?.iter().map(|h| h.trim().to_string()).collect();
+        let wanted: Vec<usize> = (0..headers.len()).filter(|&j| keep(&headers[j])).collect();
         let mut columns = vec![Vec::new(); headers.len()];
-        let mut record = csv::StringRecord::new();
+        let mut record = csv::ByteRecord::new();
         let mut row = 1;
-        while reader.read_record(&mut record).map_err(read_err)? {
+        while reader.read_byte_record(&mut record).map_err(read_err)? {
             row += 1;
-            for (j, cell) in record.iter().enumerate().take(headers.len()) {
-                let cell = cell.trim();
+            for &j in &wanted {
+                let cell = record.get(j).unwrap_or(b"").trim_ascii();
                 let value = if cell.is_empty() {
                     f64::NAN
                 } else {
-                    cell.parse::<f64>().map_err(|_| SeriesError::NotANumber {
-                        path: path.to_path_buf(),
-                        row,
-                        column: headers[j].clone(),
-                        text: cell.to_string(),
+                    std::str::from_utf8(cell).ok().and_then(|c| c.parse::<f64>().ok()).ok_or_else(|| {
+                        SeriesError::NotANumber {
+                            path: path.to_path_buf(),
+                            row,
+                            column: headers[j].clone(),
+                            text: String::from_utf8_lossy(cell).into_owned(),
+                        }
                     })?
                 };
                 columns[j].push(value);

@@ -665,21 +665,26 @@ impl Dependence {
 /// Every candidate (term subset, hold time) whose coefficients all come
 /// out positive.
 fn positive_candidates(rows: &[Row], basis: &Basis, periods: &[f64]) -> Vec<Solution> {
-    let mut out = Vec::new();
+    use rayon::prelude::*;
+    let mut tasks: Vec<(Vec<Term>, f64)> = Vec::new();
     for mask in 1u32..32 {
         let terms: Vec<Term> =
             Term::ALL.iter().enumerate().filter(|(i, _)| mask & (1 << i) != 0).map(|(_, t)| *t).collect();
         let with_bi = terms.contains(&Term::BiasInstability);
         let holds: &[f64] = if with_bi { periods } else { &[1.0] };
         for &t_bi in holds {
-            if let Some(s) = candidate(rows, basis, &terms, t_bi, None)
-                .filter(|s| s.deviance.is_finite() && s.coef.iter().all(|c| *c > 0.0))
-            {
-                out.push(s);
-            }
+            tasks.push((terms.clone(), t_bi));
         }
     }
-    out
+    // Every candidate is fitted on its own: on every core, collected in the
+    // order above, so the selection sees the same list whatever the threads.
+    tasks
+        .par_iter()
+        .filter_map(|(terms, t_bi)| {
+            candidate(rows, basis, terms, *t_bi, None)
+                .filter(|s| s.deviance.is_finite() && s.coef.iter().all(|c| *c > 0.0))
+        })
+        .collect()
 }
 
 /// The candidate of the best score, deviance + `k²`·(effective)
@@ -931,8 +936,11 @@ pub fn identify(curve: &AllanCurve, opts: &IdentifyOptions) -> Identified {
     out.correlated_taus = dep.is_some();
     out.edf = rows.iter().map(Row::nu).collect();
     let k2 = opts.interval_sigmas * opts.interval_sigmas;
+    // Each term's interval is a search of its own: on every core, in term
+    // order.
+    use rayon::prelude::*;
     out.intervals = Term::ALL
-        .iter()
+        .par_iter()
         .filter_map(|&t| {
             let [lo, hi] = match &dep {
                 None => interval(&rows, &basis, &periods, &s, &s.terms, t, &|_| k2, None)?,

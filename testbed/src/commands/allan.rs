@@ -125,7 +125,14 @@ fn given_of(csv: &Path) -> Vec<GivenAxis> {
 pub fn analyse(args: &AllanArgs) -> Result<Vec<(AllanReport, Identified)>, CommandError> {
     let opts = args.identify_options()?;
     let path = csv_of(&args.input)?;
-    let table = Table::read(&path).map_err(usage)?;
+    // Only the columns asked for and the time base: a wide run CSV's other
+    // columns are not parsed.
+    let table = Table::read_where(&path, |h| {
+        args.columns.iter().any(|c| c == h)
+            || (args.rate.is_none()
+                && (args.report.time_column.as_deref() == Some(h) || series::TIME_COLUMNS.contains(&h)))
+    })
+    .map_err(usage)?;
     let (rate_hz, rate_from) = match args.rate {
         Some(r) => (series::check_rate(r).map_err(usage)?, RateSource::Given),
         None => {

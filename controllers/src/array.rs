@@ -191,6 +191,8 @@ struct Channel {
     noise: Option<RedundancyNoiseEstimator>,
     /// The σ each axis was given, for the shape of a triad's weights.
     nominal: Vec<f64>,
+    /// The live weights of this sample (reused: no allocation per sample).
+    weights: Vec<f64>,
 }
 
 impl Channel {
@@ -209,6 +211,7 @@ impl Channel {
             streak: None,
             z: vec![0.0; l],
             noise: None,
+            weights: sigmas.clone(),
             nominal: sigmas,
         })
     }
@@ -218,27 +221,30 @@ impl Channel {
     /// each axis's σ is its triad's estimate times its nominal share, so a
     /// triad that grows noisy weighs less before any test flags it. The
     /// estimate stops at the first exclusion (a triad is no longer whole).
-    fn estimate_noise(&mut self, triads: &[Vector3<f64>], adapt: bool) -> Option<Vec<f64>> {
+    /// Writes each triad's estimate into `out` (one per triad) and returns
+    /// whether there is one yet. Allocates nothing: it runs every sample.
+    fn estimate_noise(&mut self, triads: &[Vector3<f64>], adapt: bool, out: &mut [f64]) -> bool {
         if !self.fusion.excluded().is_empty() {
             self.noise = None;
         }
-        let est = self.noise.as_mut()?;
-        est.update(triads)?;
-        let per_triad: Vec<f64> = est.separated_sigmas()?.to_vec();
-        if adapt {
-            let sigmas: Vec<f64> = (0..self.nominal.len())
-                .map(|i| {
-                    let k = i / 3;
-                    let triad = &self.nominal[3 * k..3 * k + 3];
-                    let rms = (triad.iter().map(|s| s * s).sum::<f64>() / 3.0).sqrt();
-                    // A floor far below any sensor: an estimate of 0 (the
-                    // window at rest on an ideal sensor) is not a weight.
-                    (per_triad[k] * self.nominal[i] / rms).max(1e-12)
-                })
-                .collect();
-            self.fusion.set_sigmas(&sigmas).expect("one finite positive σ per axis");
+        let Some(est) = self.noise.as_mut() else { return false };
+        if est.update(triads).is_none() {
+            return false;
         }
-        Some(per_triad)
+        let Some(per_triad) = est.separated_sigmas() else { return false };
+        out.copy_from_slice(per_triad);
+        if adapt {
+            for (i, w) in self.weights.iter_mut().enumerate() {
+                let k = i / 3;
+                let triad = &self.nominal[3 * k..3 * k + 3];
+                let rms = (triad.iter().map(|s| s * s).sum::<f64>() / 3.0).sqrt();
+                // A floor far below any sensor: an estimate of 0 (the window
+                // at rest on an ideal sensor) is not a weight.
+                *w = (out[k] * self.nominal[i] / rms).max(1e-12);
+            }
+            self.fusion.set_sigmas(&self.weights).expect("one finite positive σ per axis");
+        }
+        true
     }
 
     fn excluded_bits(&self) -> u32 {
@@ -368,9 +374,25 @@ impl ArrayFrontEnd {
         })
     }
 
-    /// Each slot's raw vector of one channel, in slot order (whole triads).
-    fn triads(m: &[[f64; 3]; MAX_TRIADS], slots: &[Option<ArraySlot>; MAX_TRIADS]) -> Vec<Vector3<f64>> {
-        slots.iter().zip(m).filter(|(s, _)| s.is_some()).map(|(_, v)| Vector3::from(*v)).collect()
+    /// Each present slot's raw vector of one channel into `buf`, in slot
+    /// order; how many. `None` when one is not finite (a dead sensor's
+    /// sample teaches the noise estimate nothing).
+    fn triads(
+        m: &[[f64; 3]; MAX_TRIADS],
+        slots: &[Option<ArraySlot>; MAX_TRIADS],
+        buf: &mut [Vector3<f64>; MAX_TRIADS],
+    ) -> Option<usize> {
+        let mut n = 0;
+        for (slot, v) in slots.iter().zip(m) {
+            if slot.is_some() {
+                if v.iter().any(|x| !x.is_finite()) {
+                    return None;
+                }
+                buf[n] = Vector3::from(*v);
+                n += 1;
+            }
+        }
+        Some(n)
     }
 
     pub fn config(&self) -> &ArrayConfig {
@@ -398,21 +420,18 @@ impl ArrayFrontEnd {
         let (mut gyro_sigma_est, mut accel_sigma_est) = ([0.0; MAX_TRIADS], [0.0; MAX_TRIADS]);
         if self.config.noise_window_s > 0.0 {
             let adapt = self.config.adaptive_weights;
-            let slots: Vec<usize> = (0..MAX_TRIADS).filter(|&k| self.config.slots[k].is_some()).collect();
-            let finite = |m: &[[f64; 3]; MAX_TRIADS]| slots.iter().all(|&k| m[k].iter().all(|v| v.is_finite()));
-            if finite(&m.gyro_rad_per_s) {
-                let g = Self::triads(&m.gyro_rad_per_s, &self.config.slots);
-                if let Some(s) = self.gyro.estimate_noise(&g, adapt) {
-                    for (&k, v) in slots.iter().zip(s) {
-                        gyro_sigma_est[k] = v;
-                    }
-                }
-            }
-            if finite(&m.accel_m_per_s2) {
-                let a = Self::triads(&m.accel_m_per_s2, &self.config.slots);
-                if let Some(s) = self.accel.estimate_noise(&a, adapt) {
-                    for (&k, v) in slots.iter().zip(s) {
-                        accel_sigma_est[k] = v;
+            let mut buf = [Vector3::zeros(); MAX_TRIADS];
+            let mut per_triad = [0.0; MAX_TRIADS];
+            for (channel, raw, est) in [
+                (&mut self.gyro, &m.gyro_rad_per_s, &mut gyro_sigma_est),
+                (&mut self.accel, &m.accel_m_per_s2, &mut accel_sigma_est),
+            ] {
+                let Some(n) = Self::triads(raw, &self.config.slots, &mut buf) else { continue };
+                if channel.estimate_noise(&buf[..n], adapt, &mut per_triad[..n]) {
+                    // Back from the present slots' order to the slots'.
+                    let present = (0..MAX_TRIADS).filter(|&k| self.config.slots[k].is_some());
+                    for (k, v) in present.zip(&per_triad[..n]) {
+                        est[k] = *v;
                     }
                 }
             }

@@ -110,6 +110,24 @@ pub const N_TRIAD_INPUTS: usize = 6 * MAX_TRIADS;
 /// `imu_odometry`'s).
 pub const IMU_ARRAY_INPUTS: [Signal; 6 * MAX_TRIADS + 2] = array_inputs();
 
+/// The output of array slot `k`'s live noise estimate of one channel.
+macro_rules! sigma_est {
+    ($k:literal, gyro) => {
+        signal(
+            concat!("imu", $k, "_gyro_sigma_est_rad_per_s"),
+            "rad/s",
+            concat!("imu_array with noise_window_s: IMU ", $k, "'s live gyro noise estimate (Eq. 14-16)"),
+        )
+    };
+    ($k:literal, accel) => {
+        signal(
+            concat!("imu", $k, "_accel_sigma_est_m_per_s2"),
+            "m/s2",
+            concat!("imu_array with noise_window_s: IMU ", $k, "'s live accelerometer noise estimate (Eq. 14-16)"),
+        )
+    };
+}
+
 /// The outputs, in [`ControllerOutputs::to_array`]'s order. The first, the
 /// tread-speed command, is the one a plant needs.
 pub const OUTPUTS: [Signal; 35] = [
@@ -148,46 +166,18 @@ pub const OUTPUTS: [Signal; 35] = [
     signal("fdi_accel_alarm", "1", "imu_array: 1 when the accelerometers' last test declared a fault"),
     signal("fdi_gyro_excluded", "1", "imu_array: excluded gyro axes, bit i for axis i (slot by slot, x y z)"),
     signal("fdi_accel_excluded", "1", "imu_array: excluded accelerometer axes, bits as fdi_gyro_excluded"),
-    signal(
-        "imu1_gyro_sigma_est_rad_per_s",
-        "rad/s",
-        "imu_array with noise_window_s: IMU 1's live gyro noise estimate (Eq. 14-16)",
-    ),
-    signal("imu2_gyro_sigma_est_rad_per_s", "rad/s", "imu_array with noise_window_s: IMU 2's live gyro noise estimate"),
-    signal("imu3_gyro_sigma_est_rad_per_s", "rad/s", "imu_array with noise_window_s: IMU 3's live gyro noise estimate"),
-    signal("imu4_gyro_sigma_est_rad_per_s", "rad/s", "imu_array with noise_window_s: IMU 4's live gyro noise estimate"),
-    signal("imu5_gyro_sigma_est_rad_per_s", "rad/s", "imu_array with noise_window_s: IMU 5's live gyro noise estimate"),
-    signal("imu6_gyro_sigma_est_rad_per_s", "rad/s", "imu_array with noise_window_s: IMU 6's live gyro noise estimate"),
-    signal(
-        "imu1_accel_sigma_est_m_per_s2",
-        "m/s2",
-        "imu_array with noise_window_s: IMU 1's live accelerometer noise estimate",
-    ),
-    signal(
-        "imu2_accel_sigma_est_m_per_s2",
-        "m/s2",
-        "imu_array with noise_window_s: IMU 2's live accelerometer noise estimate",
-    ),
-    signal(
-        "imu3_accel_sigma_est_m_per_s2",
-        "m/s2",
-        "imu_array with noise_window_s: IMU 3's live accelerometer noise estimate",
-    ),
-    signal(
-        "imu4_accel_sigma_est_m_per_s2",
-        "m/s2",
-        "imu_array with noise_window_s: IMU 4's live accelerometer noise estimate",
-    ),
-    signal(
-        "imu5_accel_sigma_est_m_per_s2",
-        "m/s2",
-        "imu_array with noise_window_s: IMU 5's live accelerometer noise estimate",
-    ),
-    signal(
-        "imu6_accel_sigma_est_m_per_s2",
-        "m/s2",
-        "imu_array with noise_window_s: IMU 6's live accelerometer noise estimate",
-    ),
+    sigma_est!(1, gyro),
+    sigma_est!(2, gyro),
+    sigma_est!(3, gyro),
+    sigma_est!(4, gyro),
+    sigma_est!(5, gyro),
+    sigma_est!(6, gyro),
+    sigma_est!(1, accel),
+    sigma_est!(2, accel),
+    sigma_est!(3, accel),
+    sigma_est!(4, accel),
+    sigma_est!(5, accel),
+    sigma_est!(6, accel),
 ];
 
 /// The outputs only `imu_array` fills.

@@ -8,7 +8,7 @@ use controllers::interface::{
     DIRECT_STATE_INPUTS, IMU_ARRAY_INPUTS, IMU_ODOMETRY_INPUTS, N_TRIAD_INPUTS, OUTPUTS, Signal,
 };
 
-use crate::fmi2::{Causality, Fmi2Model, Kind, ModelInfo, Variability, Variable};
+use crate::fmi2::{Fmi2Model, ModelInfo, Variable};
 
 const N_IN: usize = DIRECT_STATE_INPUTS.len() + IMU_ODOMETRY_INPUTS.len() + N_TRIAD_INPUTS;
 const N_OUT: usize = OUTPUTS.len();
@@ -33,41 +33,11 @@ static INFO: ModelInfo = ModelInfo {
 type P = PassThroughModel;
 
 const fn input(s: &Signal, index: usize, finite_only: bool) -> Variable<P> {
-    Variable {
-        name: s.name,
-        description: "input",
-        causality: Causality::Input,
-        variability: Variability::Continuous,
-        initial: None,
-        index,
-        kind: Kind::Real {
-            unit: Some(s.unit),
-            min: None,
-            max: None,
-            finite_only,
-            get: |m, i| m.inputs[i],
-            set: Some(|m, i, v| m.inputs[i] = v),
-        },
-    }
+    Variable::real_input(s.name, "input", s.unit, index, finite_only, |m, i| m.inputs[i], |m, i, v| m.inputs[i] = v)
 }
 
 const fn output(s: &Signal, index: usize) -> Variable<P> {
-    Variable {
-        name: s.name,
-        description: "output: a copy of an input",
-        causality: Causality::Output,
-        variability: Variability::Discrete,
-        initial: None,
-        index,
-        kind: Kind::Real {
-            unit: Some(s.unit),
-            min: None,
-            max: None,
-            finite_only: true,
-            get: |m, i| m.outputs[i],
-            set: None,
-        },
-    }
+    Variable::real_output(s.name, "output: a copy of an input", s.unit, index, |m, i| m.outputs[i])
 }
 
 /// BalanceController's inputs and outputs: the controller's interface.
@@ -133,7 +103,7 @@ impl Fmi2Model for PassThroughModel {
 mod tests {
     use super::*;
     use crate::balance::BalanceControllerModel;
-    use crate::fmi2::Causality;
+    use crate::fmi2::{Causality, Kind};
 
     #[test]
     fn mirrors_balance_controller_inputs_and_outputs() {

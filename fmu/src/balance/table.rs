@@ -80,34 +80,11 @@ const fn input(
     get: fn(&M, usize) -> f64,
     set: fn(&mut M, usize, f64),
 ) -> Variable<M> {
-    Variable {
-        name: s.name,
-        description: s.doc,
-        causality: Causality::Input,
-        variability: Variability::Continuous,
-        initial: None,
-        index,
-        kind: Kind::Real { unit: Some(s.unit), min: None, max: None, finite_only, get, set: Some(set) },
-    }
+    Variable::real_input(s.name, s.doc, s.unit, index, finite_only, get, set)
 }
 
 const fn output(s: &Signal, index: usize) -> Variable<M> {
-    Variable {
-        name: s.name,
-        description: s.doc,
-        causality: Causality::Output,
-        variability: Variability::Discrete,
-        initial: None,
-        index,
-        kind: Kind::Real {
-            unit: Some(s.unit),
-            min: None,
-            max: None,
-            finite_only: true,
-            get: |m, i| m.outputs[i],
-            set: None,
-        },
-    }
+    Variable::real_output(s.name, s.doc, s.unit, index, |m, i| m.outputs[i])
 }
 
 fn real(m: &M, i: usize) -> f64 {

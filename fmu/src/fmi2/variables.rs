@@ -158,6 +158,48 @@ pub struct Variable<M: 'static> {
 }
 
 impl<M> Variable<M> {
+    /// A continuous Real input set through `set`, read through `get`, with
+    /// no bounds; `finite_only` refuses NaN and ±∞ at the set.
+    pub const fn real_input(
+        name: &'static str,
+        description: &'static str,
+        unit: &'static str,
+        index: usize,
+        finite_only: bool,
+        get: fn(&M, usize) -> f64,
+        set: fn(&mut M, usize, f64),
+    ) -> Self {
+        Variable {
+            name,
+            description,
+            causality: Causality::Input,
+            variability: Variability::Continuous,
+            initial: None,
+            index,
+            kind: Kind::Real { unit: Some(unit), min: None, max: None, finite_only, get, set: Some(set) },
+        }
+    }
+
+    /// A discrete Real output read through `get` (a value held between
+    /// communication points).
+    pub const fn real_output(
+        name: &'static str,
+        description: &'static str,
+        unit: &'static str,
+        index: usize,
+        get: fn(&M, usize) -> f64,
+    ) -> Self {
+        Variable {
+            name,
+            description,
+            causality: Causality::Output,
+            variability: Variability::Discrete,
+            initial: None,
+            index,
+            kind: Kind::Real { unit: Some(unit), min: None, max: None, finite_only: true, get, set: None },
+        }
+    }
+
     pub fn base_type(&self) -> BaseType {
         match self.kind {
             Kind::Real { .. } => BaseType::Real,

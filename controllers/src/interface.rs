@@ -183,6 +183,68 @@ pub const OUTPUTS: [Signal; 35] = [
 /// The outputs only `imu_array` fills.
 pub const ARRAY_OUTPUTS: std::ops::Range<usize> = 13..35;
 
+/// Indices into [`OUTPUTS`] the master reads by meaning.
+pub mod output {
+    /// The one output every controller must have: the tread-speed command.
+    pub const U: usize = 0;
+    pub const X_CM_EST: usize = 1;
+    pub const X_CM_DOT_EST: usize = 2;
+    pub const X_ZMP_EST: usize = 3;
+    pub const X_ZMP_DES: usize = 4;
+    pub const INNOVATION: [usize; 3] = [6, 7, 8];
+    pub const NIS: usize = 9;
+    /// `mpc_status`, `mpc_iterations`, `mpc_fallbacks`.
+    pub const MPC: [usize; 3] = [10, 11, 12];
+    /// `array_pitch_rad`, `array_pitch_rate_rad_per_s`.
+    pub const ARRAY_PITCH: [usize; 2] = [13, 14];
+    /// The eight FDI outputs, statistic to excluded axes.
+    pub const FDI: std::ops::Range<usize> = 15..23;
+    /// The twelve live noise estimates.
+    pub const SIGMA_EST: std::ops::Range<usize> = 23..35;
+}
+
+/// Which of [`OUTPUTS`] a controller has: bit `i` for `OUTPUTS[i]`. The
+/// testbed's own controller has them all; a controller built elsewhere
+/// needs only [`output::U`], and the master records the others it has.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct OutputSet(u64);
+
+impl OutputSet {
+    pub const ALL: Self = Self((1 << OUTPUTS.len()) - 1);
+    pub const NONE: Self = Self(0);
+
+    pub fn with(self, i: usize) -> Self {
+        Self(self.0 | 1 << i)
+    }
+
+    pub fn has(self, i: usize) -> bool {
+        i < OUTPUTS.len() && self.0 & (1 << i) != 0
+    }
+
+    pub fn has_all(self, indices: impl IntoIterator<Item = usize>) -> bool {
+        indices.into_iter().all(|i| self.has(i))
+    }
+
+    /// How many outputs it holds.
+    pub fn count(self) -> u32 {
+        self.0.count_ones()
+    }
+}
+
+/// Whether a controller must have input `i` of `mode.inputs()` to run a
+/// variant. Direct states: the CM velocity only when the sensor measures
+/// it (else the master sets it, if present, to 0, as the in-process
+/// controller ignores it). IMU array: the triads of the slots the array
+/// fills (`slots_used`) and the odometry; an empty slot's inputs are set to
+/// 0 when present.
+pub fn input_required(mode: MeasurementMode, i: usize, measure_velocity: bool, slots_used: usize) -> bool {
+    match mode {
+        MeasurementMode::DirectStates => i != 1 || measure_velocity,
+        MeasurementMode::ImuOdometry => true,
+        MeasurementMode::ImuArray => i >= N_TRIAD_INPUTS || i / 6 < slots_used,
+    }
+}
+
 impl MeasurementMode {
     /// The inputs this mode reads.
     pub fn inputs(self) -> &'static [Signal] {
@@ -334,5 +396,35 @@ mod tests {
         };
         assert_eq!(ControllerOutputs::from_array(o.to_array()), o);
         assert_eq!(OUTPUTS[0].name, "u_m_per_s");
+    }
+
+    #[test]
+    fn output_indices_name_the_outputs_they_say() {
+        assert_eq!(OUTPUTS[output::U].name, "u_m_per_s");
+        assert_eq!(OUTPUTS[output::X_CM_EST].name, "x_cm_est_m");
+        assert_eq!(OUTPUTS[output::X_ZMP_DES].name, "x_zmp_des_m");
+        assert_eq!(OUTPUTS[output::NIS].name, "nis");
+        assert_eq!(OUTPUTS[output::MPC[0]].name, "mpc_status");
+        assert_eq!(OUTPUTS[output::ARRAY_PITCH[0]].name, "array_pitch_rad");
+        assert_eq!(OUTPUTS[output::FDI.start].name, "fdi_gyro_statistic");
+        assert_eq!(OUTPUTS[output::FDI.end - 1].name, "fdi_accel_excluded");
+        assert_eq!(output::SIGMA_EST.end, OUTPUTS.len());
+        assert_eq!(ARRAY_OUTPUTS, output::ARRAY_PITCH[0]..output::SIGMA_EST.end);
+        let some = OutputSet::NONE.with(output::U).with(output::NIS);
+        assert!(some.has(output::U) && some.has(output::NIS) && !some.has(output::X_CM_EST));
+        assert!(OutputSet::ALL.has_all(0..OUTPUTS.len()) && !OutputSet::ALL.has(OUTPUTS.len()));
+    }
+
+    #[test]
+    fn required_inputs_follow_the_variant() {
+        use MeasurementMode::*;
+        assert!(input_required(DirectStates, 0, false, 0) && !input_required(DirectStates, 1, false, 0));
+        assert!(input_required(DirectStates, 1, true, 0));
+        assert!((0..4).all(|i| input_required(ImuOdometry, i, false, 0)));
+        // Four slots: their 24 triad inputs and the odometry, not slots 5-6.
+        let required: Vec<usize> =
+            (0..IMU_ARRAY_INPUTS.len()).filter(|&i| input_required(ImuArray, i, false, 4)).collect();
+        assert_eq!(required.len(), 24 + 2);
+        assert!(!required.contains(&24) && required.contains(&N_TRIAD_INPUTS));
     }
 }

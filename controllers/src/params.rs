@@ -871,6 +871,12 @@ impl ControllerParams {
 
 impl ControllerParams {
     /// The slots' mounts, as the rows `array_imu{k}_*` hold them.
+    /// How many array slots these parameters fill: slots 1 to n (the last
+    /// with any axis), 0 without an array.
+    pub fn array_slots_used(&self) -> usize {
+        self.slot_params().iter().rposition(|(_, bits)| *bits != 0).map_or(0, |k| k + 1)
+    }
+
     fn slot_params(&self) -> [([f64; 4], u32); MAX_TRIADS] {
         [
             (

@@ -30,22 +30,33 @@ pub use unit::{ControllerUnit, InProcessUnit, UnitError};
 
 use record::RecordError;
 
+/// A simulated time as a message shows it: to the nanosecond, so that the
+/// 251st 10-ms step reads 2.51, not 2.5100000000000002.
+struct Seconds(f64);
+
+impl std::fmt::Display for Seconds {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let rounded = (self.0 * 1e9).round() / 1e9;
+        write!(f, "{}", if rounded.is_finite() { rounded } else { self.0 })
+    }
+}
+
 /// Why a run stopped before its end.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
-    #[error("the plant state became non-finite at t = {time_s} s; the run stopped there")]
+    #[error("the plant state became non-finite at t = {} s; the run stopped there", Seconds(*.time_s))]
     Unstable { time_s: f64 },
     #[error(
-        "the energy grew from {from_j:.6} J to {to_j:.6} J at t = {time_s} s without any input: the integration is unstable; the run stopped there"
+        "the energy grew from {from_j:.6} J to {to_j:.6} J at t = {} s without any input: the integration is unstable; the run stopped there", Seconds(*.time_s)
     )]
     EnergyGrew { time_s: f64, from_j: f64, to_j: f64 },
-    #[error("at t = {time_s} s")]
+    #[error("at t = {} s", Seconds(*.time_s))]
     Controller {
         time_s: f64,
         #[source]
         source: UnitError,
     },
-    #[error("at t = {time_s} s the controller's {what} measurement had no sample yet")]
+    #[error("at t = {} s the controller's {what} measurement had no sample yet", Seconds(*.time_s))]
     NoMeasurement { time_s: f64, what: &'static str },
     #[error("a model refused its parameters")]
     Model(#[from] models::ParamError),

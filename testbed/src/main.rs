@@ -165,6 +165,10 @@ enum BenchCommand {
         /// Steps per timed loop.
         #[arg(long, default_value_t = 1_000_000)]
         steps: u64,
+        /// Also time this controller FMU (any that meets the controller
+        /// interface for direct states), through the same master path.
+        #[arg(long, value_name = "FILE")]
+        foreign: Option<PathBuf>,
         #[arg(long)]
         json: bool,
     },
@@ -358,10 +362,10 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
             }
             Ok(())
         }
-        Command::Bench(BenchCommand::FmuStep { steps, json }) => {
+        Command::Bench(BenchCommand::FmuStep { steps, foreign, json }) => {
             let controller = fmu::build(FmuKind::BalanceController, true)?;
             let peer = fmu::build(FmuKind::PassThrough, true)?;
-            emit(&bench::fmu_step(&controller, &peer, steps.max(1))?, json)
+            emit(&bench::fmu_step(&controller, &peer, foreign.as_deref(), steps.max(1))?, json)
         }
         Command::Bench(BenchCommand::Rtf { scenarios, rounds, json }) => {
             emit(&bench::rtf(&scenarios, rounds.max(1))?, json)

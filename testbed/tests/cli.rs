@@ -1327,3 +1327,57 @@ fn jobs_do_not_change_results() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--jobs"), "{}", String::from_utf8_lossy(&out.stderr));
 }
+
+#[test]
+fn fmu_parameters_that_no_fmu_could_take_are_refused_with_their_line() {
+    refused(
+        "fmu-params-own",
+        "name = \"x\"\n[controller]\nkp_per_s2 = 8.0\n[controller.fmu_parameters]\nkp_per_s2 = 3.0\n",
+        &["scenario.toml:5:1", "controller.fmu_parameters.kp_per_s2", "testbed's own", "`[controller] kp_per_s2`"],
+    );
+    refused(
+        "fmu-params-own-estimator",
+        "name = \"x\"\n[controller.fmu_parameters]\nr_x_cm_m2 = 1e-4\n",
+        &["scenario.toml:3:1", "`[estimator] r_x_cm_m2`"],
+    );
+    refused(
+        "fmu-params-array",
+        "name = \"x\"\n[controller.fmu_parameters]\ngains = [1, 2]\n",
+        &[
+            "scenario.toml:3:9",
+            "controller.fmu_parameters.gains",
+            "invalid type: array",
+            "float, integer, boolean or string",
+        ],
+    );
+    refused(
+        "fmu-params-nan",
+        "name = \"x\"\n[controller.fmu_parameters]\ngain = nan\n",
+        &["scenario.toml:3:8", "controller.fmu_parameters.gain", "NaN is out of range", "a finite number"],
+    );
+    refused(
+        "fmu-params-table",
+        "name = \"x\"\n[controller.fmu_parameters.inner]\ngain = 1.0\n",
+        &["fmu_parameters.inner is a table"],
+    );
+}
+
+#[test]
+fn fmu_parameters_without_an_fmu_are_refused_before_any_trial() {
+    let dir = scratch("fmu-params-in-process");
+    let path = write(&dir, "name = \"x\"\nduration_s = 1.0\n[controller.fmu_parameters]\ngain = 1.0\n");
+    let out_dir = dir.join("runs");
+    for args in [
+        vec!["run", path.to_str().unwrap(), "--out", out_dir.to_str().unwrap()],
+        vec!["compare", path.to_str().unwrap()],
+    ] {
+        let out = testbed(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        for e in ["scenario.toml:4", "sets fmu_parameters but runs the controller in process", "--controller-fmu"] {
+            assert!(stderr.contains(e), "`{e}` missing from: {stderr}");
+        }
+    }
+    assert!(!out_dir.exists(), "a refused run created {}", out_dir.display());
+    let _ = std::fs::remove_dir_all(&dir);
+}

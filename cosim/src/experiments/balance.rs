@@ -9,8 +9,10 @@
 use std::path::{Path, PathBuf};
 
 use analysis::metrics::balance::{Fall, first_fall, has_fallen, rms_over_window};
+use controllers::interface::{OutputSet, output};
 use controllers::{
-    ControllerOutputs, ControllerParams, ImuArrayMeasurement, ImuOdometryMeasurement, MeasurementMode, StateMeasurement,
+    ControllerOutputs, ControllerParams, ImuArrayMeasurement, ImuOdometryMeasurement, MAX_TRIADS, MeasurementMode,
+    StateMeasurement,
 };
 use models::balance::{BalancePlant, BearBody, BearPlant, LinearPlant, NonlinearPendulum, PitchReadout};
 use models::sensors::{DirectStateMeasurement, DirectStateSensor, OdometryReading, TreadOdometry};
@@ -151,6 +153,8 @@ pub struct Variant {
     pub controller: ControllerParams,
     /// Run the controller from this FMU instead of in process.
     pub controller_fmu: Option<PathBuf>,
+    /// `[controller.fmu_parameters]`: the FMU's own parameters, by name.
+    pub fmu_parameters: Vec<crate::unit::fmu::FmuParameter>,
 }
 
 impl Variant {
@@ -307,6 +311,8 @@ pub struct BalanceBus {
     array_mode: bool,
     /// With a live noise estimate, the array's IMUs, whose estimates follow.
     sigma_columns: usize,
+    /// The controller's outputs there are: the others' cells stay empty.
+    declared: OutputSet,
 }
 
 impl BalanceBus {
@@ -327,9 +333,12 @@ impl CarriesImus for BalanceBus {
 }
 
 impl Recordable for BalanceBus {
-    fn row(&self, out: &mut [Option<f64>]) {
+    fn row(&self, cells: &mut [Option<f64>]) {
         let (m, o) = (self.direct, &self.outputs);
         let pitch = self.imu_pitch();
+        // A controller FMU's output that is not there is not a 0.
+        let out = |i: usize, v: f64| self.declared.has(i).then_some(v);
+        let mpc = |i: usize, v: f64| (o.mpc_status >= 0.0 && self.declared.has(i)).then_some(v);
         let values = [
             Some(self.now.t_s),
             Some(self.truth.x_cm_m),
@@ -342,26 +351,26 @@ impl Recordable for BalanceBus {
             m.map(|m| m.x_cm_m),
             m.and_then(|m| m.x_cm_dot_m_per_s),
             m.map(|m| m.x_zmp_m),
-            Some(o.x_hat[0]),
-            Some(o.x_hat[1]),
-            Some(o.x_hat[2]),
+            out(output::X_CM_EST, o.x_hat[0]),
+            out(output::X_CM_DOT_EST, o.x_hat[1]),
+            out(output::X_ZMP_EST, o.x_hat[2]),
             Some(o.u_m_per_s),
-            Some(o.x_zmp_des_m),
-            Some(o.innovation[0]),
-            Some(o.innovation[1]),
-            Some(o.innovation[2]),
-            Some(o.nis),
+            out(output::X_ZMP_DES, o.x_zmp_des_m),
+            out(output::INNOVATION[0], o.innovation[0]),
+            out(output::INNOVATION[1], o.innovation[1]),
+            out(output::INNOVATION[2], o.innovation[2]),
+            out(output::NIS, o.nis),
             Some(self.odometry.position_m),
             Some(self.odometry.speed_m_per_s),
             Some(self.contact_force_n),
             pitch.map(|p| p.0.to_degrees()),
             pitch.map(|p| p.1.to_degrees()),
             // No MPC, no MPC columns.
-            (o.mpc_status >= 0.0).then_some(o.mpc_status),
-            (o.mpc_status >= 0.0).then_some(o.mpc_iterations),
-            (o.mpc_status >= 0.0).then_some(o.mpc_fallbacks),
+            mpc(output::MPC[0], o.mpc_status),
+            mpc(output::MPC[1], o.mpc_iterations),
+            mpc(output::MPC[2], o.mpc_fallbacks),
         ];
-        out[..values.len()].copy_from_slice(&values);
+        cells[..values.len()].copy_from_slice(&values);
         let mut at = values.len();
         // The controller publishes sample k's pitch and test from the step
         // after t_k (no direct feedthrough): at t = 0 it has taken none.
@@ -379,8 +388,10 @@ impl Recordable for BalanceBus {
                 f64::from(a.gyro_excluded),
                 f64::from(a.accel_excluded),
             ];
-            for (cell, v) in out[at..at + fdi.len()].iter_mut().zip(fdi) {
-                *cell = Some(v);
+            // ARRAY_COLUMNS are the array's outputs in OUTPUTS' order.
+            let first = output::ARRAY_PITCH[0];
+            for (k, (cell, v)) in cells[at..at + fdi.len()].iter_mut().zip(fdi).enumerate() {
+                *cell = out(first + k, v);
             }
         }
         if self.array_mode {
@@ -389,15 +400,16 @@ impl Recordable for BalanceBus {
         let n = self.sigma_columns;
         for k in 0..n {
             let recorded = self.now.step > 0;
-            out[at + k] = recorded.then(|| o.array.gyro_sigma_est[k].to_degrees());
-            out[at + n + k] = recorded.then(|| o.array.accel_sigma_est[k]);
+            let (g, a) = (output::SIGMA_EST.start + k, output::SIGMA_EST.start + MAX_TRIADS + k);
+            cells[at + k] = out(g, o.array.gyro_sigma_est[k].to_degrees()).filter(|_| recorded);
+            cells[at + n + k] = out(a, o.array.accel_sigma_est[k]).filter(|_| recorded);
         }
         at += 2 * n;
         let n = self.array_cells.len();
         for (k, &(imu, axis)) in self.array_cells.iter().enumerate() {
             let s = self.mounts.reading(imu).sample;
-            out[at + k] = s.map(|s| s.gyro_rad_per_s[axis].to_degrees());
-            out[at + n + k] = s.map(|s| s.accel_m_per_s2[axis]);
+            cells[at + k] = s.map(|s| s.gyro_rad_per_s[axis].to_degrees());
+            cells[at + n + k] = s.map(|s| s.accel_m_per_s2[axis]);
         }
     }
 }
@@ -813,9 +825,13 @@ pub fn run_trial(
     };
     let mpc_fallbacks = trace.col("mpc_fallbacks").last().copied().filter(|v| v.is_finite()).unwrap_or(0.0) as u32;
     let every = ((t.variant.controller_params().sample_period_s / pendulum.dt_s).round() as usize).max(1);
-    let fdi = array_mode.then(|| fdi_outcome(t.variant, &trace, every));
+    // A controller FMU without the FDI or the fused pitch outputs gives no
+    // figures of them.
+    let declared = unit.declared_outputs();
+    let fdi = (array_mode && declared.has_all(output::FDI)).then(|| fdi_outcome(t.variant, &trace, every));
     let imu_mode = t.variant.truth.measurement_mode() != MeasurementMode::DirectStates;
-    let pitch_error_rms_deg = (imu_mode && fall.is_none())
+    let pitch_measured = !array_mode || declared.has(output::ARRAY_PITCH[0]);
+    let pitch_error_rms_deg = (imu_mode && pitch_measured && fall.is_none())
         .then(|| pitch_error_rms_deg(&trace, array_mode, every, t.experiment.rms_window_s))
         .flatten();
     Ok(TrialOutcome { rms_m, fall, steps: done.steps, mpc_fallbacks, trace, fdi, pitch_error_rms_deg })
@@ -845,6 +861,7 @@ fn wire_and_run(
         array_cells: Vec::new(),
         array_mode: params.measurement_mode == MeasurementMode::ImuArray,
         sigma_columns: if params.fdi_noise_window_s > 0.0 { v.truth.array().len() } else { 0 },
+        declared: unit.declared_outputs(),
     };
     plant.publish_motion(&mut bus);
     let mut imus = Vec::new();

@@ -1,11 +1,13 @@
 //! The seam between the engine and a controller: set the measurement,
-//! `do_step(t, h)`, read the outputs. Two implementations give the same
-//! numbers, bit for bit: the controller in process, and the same controller
-//! inside its FMU, loaded through FMI import ([`fmu::FmuUnit`]).
+//! `do_step(t, h)`, read the outputs. The controller in process, and any
+//! controller FMU loaded through FMI import ([`fmu::FmuUnit`]); the testbed's
+//! own FMU gives the in-process numbers bit for bit.
 
+pub mod fmi2_slave;
 pub mod fmu;
-mod fmu_log;
+mod python_runtime;
 
+use controllers::interface::OutputSet;
 use controllers::{
     BalanceController, ControllerOutputs, ImuArrayMeasurement, ImuOdometryMeasurement, StateMeasurement,
 };
@@ -30,6 +32,11 @@ pub trait ControllerUnit {
     fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), UnitError>;
     /// The outputs at the current communication point.
     fn outputs(&mut self) -> Result<ControllerOutputs, UnitError>;
+    /// Which of the interface's outputs it has; the recording leaves the
+    /// others' cells empty.
+    fn declared_outputs(&self) -> OutputSet {
+        OutputSet::ALL
+    }
 }
 
 /// The controller in process.

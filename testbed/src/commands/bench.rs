@@ -5,13 +5,10 @@ use std::ffi::OsStr;
 use std::path::Path;
 use std::time::Instant;
 
-use controllers::interface::{DIRECT_STATE_INPUTS, OUTPUTS};
 use controllers::{BalanceController, ControllerParams, StateMeasurement};
 use cosim::experiments::balance::{BalanceExperiment, BalanceTrial, Truth, Variant, run_trial};
-use cosim::{Experiment, InProcessUnit, Trial};
-use fmi::fmi2::import::Fmi2Import;
-use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
-use fmi::traits::FmiImport;
+use cosim::unit::fmu::ControllerFmu;
+use cosim::{ControllerUnit, Experiment, InProcessUnit, Trial};
 use serde::Serialize;
 
 use super::CommandError;
@@ -88,29 +85,37 @@ fn measurement(k: u64) -> [f64; 3] {
     [0.1 * (-(t % 10.0)).exp(), -0.01, 1e-3 * (t % 6.0)]
 }
 
+/// Steps per fresh instance. The bench's measurement is open loop, and a
+/// KF + PD controller fed measurements its commands do not move diverges
+/// (its command grows 13-fold every 20 s): the loop restarts from a fresh
+/// instance every 10 s, outside the timing, so that every timed step does
+/// finite arithmetic. (Until 2026-12-15 it ran 10^6 steps on one instance,
+/// whose command overflowed after 150 s.)
+const STEPS_PER_INSTANCE: u64 = 1000;
+
+/// One communication step through the master's own path: the FMU bound
+/// by name to the controller interface as any controller FMU is
+/// (`cosim::unit::fmu`), set the measurement, doStep, get the outputs.
 fn time_fmu(path: &Path, name: &str, steps: u64) -> Result<Timing, CommandError> {
-    let fail = |e: String| CommandError::run(format!("{}: {e}", path.display()));
-    let import: Fmi2Import = fmi::import::from_path(path).map_err(|e| fail(e.to_string()))?;
-    let md = import.model_description();
-    let vr = |n: &str| md.model_variable_by_name(n).map(|v| v.value_reference).map_err(|e| fail(e.to_string()));
-    let ins: Vec<u32> = DIRECT_STATE_INPUTS.iter().map(|s| vr(s.name)).collect::<Result<_, _>>()?;
-    let outs: Vec<u32> = OUTPUTS.iter().map(|s| vr(s.name)).collect::<Result<_, _>>()?;
-    let mut inst: InstanceCS = import.instantiate_cs("bench", false, false).map_err(|e| fail(e.to_string()))?;
-    Common::setup_experiment(&mut inst, None, 0.0, None).map_err(|e| fail(e.to_string()))?;
-    Common::enter_initialization_mode(&mut inst).map_err(|e| fail(e.to_string()))?;
-    Common::exit_initialization_mode(&mut inst).map_err(|e| fail(e.to_string()))?;
-    let mut y = [0.0; OUTPUTS.len()];
-    let mut in_do_step = 0.0;
-    let start = Instant::now();
-    for k in 0..steps {
-        inst.set_real(&ins, &measurement(k)).map_err(|e| fail(e.to_string()))?;
-        let t0 = Instant::now();
-        inst.do_step(k as f64 * 0.01, 0.01, true).map_err(|e| fail(e.to_string()))?;
-        in_do_step += t0.elapsed().as_secs_f64();
-        inst.get_real(&outs, &mut y).map_err(|e| fail(e.to_string()))?;
+    let fail = |e: cosim::UnitError| CommandError::run(format!("{}: {e}", path.display()));
+    let fmu = ControllerFmu::load(path).map_err(fail)?;
+    let params = ControllerParams::default();
+    let (mut total, mut in_do_step, mut done) = (0.0, 0.0, 0);
+    while done < steps {
+        let n = STEPS_PER_INSTANCE.min(steps - done);
+        let mut unit = fmu.instantiate("bench", &params, &[]).map_err(fail)?;
+        let start = Instant::now();
+        for k in 0..n {
+            let [a, b, z] = measurement(k);
+            unit.set_measurement(&StateMeasurement::new(a, b, z)).map_err(fail)?;
+            let t0 = Instant::now();
+            unit.do_step(k as f64 * 0.01, 0.01).map_err(fail)?;
+            in_do_step += t0.elapsed().as_secs_f64();
+            std::hint::black_box(unit.outputs().map_err(fail)?);
+        }
+        total += start.elapsed().as_secs_f64();
+        done += n;
     }
-    let total = start.elapsed().as_secs_f64();
-    std::hint::black_box(y);
     Ok(Timing {
         name: name.into(),
         steps,
@@ -120,18 +125,22 @@ fn time_fmu(path: &Path, name: &str, steps: u64) -> Result<Timing, CommandError>
 }
 
 fn time_in_process(steps: u64) -> Timing {
-    let mut c = BalanceController::new(&ControllerParams::default()).expect("the paper's configuration builds");
-    let mut in_do_step = 0.0;
-    let start = Instant::now();
-    for k in 0..steps {
-        let [a, b, z] = measurement(k);
-        c.set_measurement(StateMeasurement::new(a, b, z)).expect("finite");
-        let t0 = Instant::now();
-        c.do_step(k as f64 * 0.01, 0.01).expect("valid step");
-        in_do_step += t0.elapsed().as_secs_f64();
-        std::hint::black_box(c.outputs());
+    let (mut total, mut in_do_step, mut done) = (0.0, 0.0, 0);
+    while done < steps {
+        let n = STEPS_PER_INSTANCE.min(steps - done);
+        let mut c = BalanceController::new(&ControllerParams::default()).expect("the paper's configuration builds");
+        let start = Instant::now();
+        for k in 0..n {
+            let [a, b, z] = measurement(k);
+            c.set_measurement(StateMeasurement::new(a, b, z)).expect("finite");
+            let t0 = Instant::now();
+            c.do_step(k as f64 * 0.01, 0.01).expect("valid step");
+            in_do_step += t0.elapsed().as_secs_f64();
+            std::hint::black_box(c.outputs());
+        }
+        total += start.elapsed().as_secs_f64();
+        done += n;
     }
-    let total = start.elapsed().as_secs_f64();
     Timing {
         name: "in-process BalanceController".into(),
         steps,
@@ -141,18 +150,28 @@ fn time_in_process(steps: u64) -> Timing {
 }
 
 /// The cost of one communication step of the BalanceController FMU in
-/// steady-state-KF mode, from a Rust master (the `fmi` crate), beside the
-/// PassThrough FMU and the in-process controller.
-pub fn fmu_step(controller: &Path, pass_through: &Path, steps: u64) -> Result<FmuStepBench, CommandError> {
+/// steady-state-KF mode, from the testbed's master, beside the PassThrough
+/// FMU, the in-process controller, and any other controller FMU.
+pub fn fmu_step(
+    controller: &Path,
+    pass_through: &Path,
+    foreign: Option<&Path>,
+    steps: u64,
+) -> Result<FmuStepBench, CommandError> {
     // Interleave two rounds so that load on a shared machine hits all alike;
     // keep each loop's faster round.
     let mut best: Vec<Timing> = Vec::new();
     for _ in 0..2 {
-        let round = [
+        let mut round = vec![
             time_fmu(controller, "BalanceController FMU (steady-state KF)", steps)?,
             time_fmu(pass_through, "PassThrough FMU (peer)", steps)?,
             time_in_process(steps),
         ];
+        if let Some(path) = foreign {
+            let name =
+                path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
+            round.push(time_fmu(path, &format!("{name} (--foreign)"), steps)?);
+        }
         if best.is_empty() {
             best = round.to_vec();
         } else {

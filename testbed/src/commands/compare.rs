@@ -1,7 +1,6 @@
 //! `testbed compare`: every variant × seeded trials, with the source paper's
 //! figure beside each row.
 
-use controllers::ParamEnum;
 use cosim::Experiment;
 use cosim::experiments::balance::{BalanceTrial, run_trial};
 use cosim::{RunError, Trial};
@@ -104,11 +103,12 @@ pub fn compare(scenario: &Scenario, opts: &CompareOptions) -> Result<CompareRepo
             }
         }
         let ok: Vec<f64> = per_trial.iter().flatten().copied().collect();
+        let (estimator, law) = units.labels(v);
         rows.push(CompareRow {
             variant: v.name.clone(),
             truth: v.truth.name(),
-            estimator: v.controller.estimator.name(),
-            law: v.controller.law.name(),
+            estimator,
+            law,
             measure_velocity: v.sensor.measure_velocity,
             rms_m: (!ok.is_empty()).then(|| ok.iter().sum::<f64>() / ok.len() as f64),
             fell_trials,

@@ -19,7 +19,7 @@ pub fn build(kind: FmuKind, release: bool) -> Result<std::path::PathBuf, Command
         // The XML came from this binary, the library from the fresh build: a
         // stale testbed would pack a GUID the library refuses.
         let fmu = ControllerFmu::load(&path).map_err(|e| CommandError::because("the packed FMU does not load", e))?;
-        fmu.instantiate("build_check", &ControllerParams::default()).map_err(|e| {
+        fmu.instantiate("build_check", &ControllerParams::default(), &[]).map_err(|e| {
             CommandError::because(
                 "the packed FMU does not instantiate; rebuild the testbed (bin/testbed rebuilds it) and retry",
                 e,
@@ -70,7 +70,13 @@ pub fn check(path: &Path) -> Result<FmuCheck, CommandError> {
     let loaded = ControllerFmu::load(path).map_err(|e| e.to_string());
     let fmu = match loaded {
         Ok(f) => {
-            line("load", Ok("co-simulation FMU with the BalanceController variables".into()));
+            line(
+                "load",
+                Ok(format!(
+                    "co-simulation FMU with {} of the controller interface's outputs",
+                    f.declared_outputs().count()
+                )),
+            );
             f
         }
         Err(e) => {
@@ -99,7 +105,7 @@ pub fn check(path: &Path) -> Result<FmuCheck, CommandError> {
 
     let round_trip = (|| -> Result<String, String> {
         let cfg = ControllerParams::default();
-        let mut unit = fmu.instantiate("check_state", &cfg).map_err(|e| e.to_string())?;
+        let mut unit = fmu.instantiate("check_state", &cfg, &[]).map_err(|e| e.to_string())?;
         let run = |u: &mut FmuUnit, from: usize, n: usize| -> Result<Vec<f64>, String> {
             let mut trace = Vec::new();
             for k in from..from + n {
@@ -121,7 +127,7 @@ pub fn check(path: &Path) -> Result<FmuCheck, CommandError> {
             return Err("get/set FMU state: stepping again from a restored state gave other outputs".into());
         }
         let bytes = unit.serialize_state(&state).map_err(|e| e.to_string())?;
-        let mut fresh = fmu.instantiate("check_restore", &cfg).map_err(|e| e.to_string())?;
+        let mut fresh = fmu.instantiate("check_restore", &cfg, &[]).map_err(|e| e.to_string())?;
         let restored = fresh.deserialize_state(&bytes).map_err(|e| e.to_string())?;
         fresh.restore_state(&restored).map_err(|e| e.to_string())?;
         let third = run(&mut fresh, 250, 100)?;
@@ -133,7 +139,8 @@ pub fn check(path: &Path) -> Result<FmuCheck, CommandError> {
     line("FMU state", round_trip);
 
     let refusal = (|| -> Result<String, String> {
-        let mut unit = fmu.instantiate("check_refusal", &ControllerParams::default()).map_err(|e| e.to_string())?;
+        let mut unit =
+            fmu.instantiate("check_refusal", &ControllerParams::default(), &[]).map_err(|e| e.to_string())?;
         match unit.do_step(0.0, 0.0) {
             Err(e) => Ok(format!("doStep with h = 0 refused: {e}")),
             Ok(()) => Err("doStep with h = 0 was accepted".into()),

@@ -116,6 +116,18 @@ impl Controllers {
         self.override_fmu.as_deref().or(v.controller_fmu.as_deref())
     }
 
+    /// The estimator's and the law's names for a report: the scenario's,
+    /// unless the variant runs an FMU that does not take them as parameters
+    /// (a controller of its own, whose insides the testbed cannot name).
+    pub fn labels(&self, v: &Variant) -> (&'static str, &'static str) {
+        let fmu = self.fmu_of(v).and_then(|p| self.loaded.get(p));
+        let named = |param: &str| fmu.is_none_or(|f| f.declares_parameter(param));
+        (
+            if named("estimator") { controllers::ParamEnum::name(v.controller.estimator) } else { "fmu" },
+            if named("law") { controllers::ParamEnum::name(v.controller.law) } else { "fmu" },
+        )
+    }
+
     /// Unpacks the FMU `v` runs with, once, so that [`Controllers::make_loaded`]
     /// can instantiate it from any thread.
     pub fn load(&mut self, v: &Variant) -> Result<(), CommandError> {
@@ -124,6 +136,23 @@ impl Controllers {
         {
             let fmu = ControllerFmu::load(&path).map_err(|e| CommandError::Usage(e.to_string()))?;
             self.loaded.insert(path, fmu);
+        }
+        match self.fmu_of(v) {
+            // Every error an FMU can be found to have before it steps is
+            // found here, before any trial runs.
+            Some(path) => {
+                let fmu = &self.loaded[path];
+                fmu.check(&v.controller_params(), &v.fmu_parameters)
+                    .map_err(|e| CommandError::Usage(format!("variant `{}`: {e}", v.name)))?;
+            }
+            None => {
+                if let Some(p) = v.fmu_parameters.first() {
+                    return Err(CommandError::Usage(format!(
+                        "{}: variant `{}` sets fmu_parameters but runs the controller in process; give it `[controller] fmu = \"FILE\"` or run with --controller-fmu FILE",
+                        p.origin, v.name
+                    )));
+                }
+            }
         }
         Ok(())
     }
@@ -145,8 +174,9 @@ impl Controllers {
             CommandError::Usage(format!("{}: the FMU was not loaded before its trials", path.display()))
         })?;
         let name = format!("{}_{trial}", v.name);
-        let unit =
-            fmu.instantiate(&name, &params).map_err(|e| CommandError::because(format!("variant `{}`", v.name), e))?;
+        let unit = fmu
+            .instantiate(&name, &params, &v.fmu_parameters)
+            .map_err(|e| CommandError::because(format!("variant `{}`", v.name), e))?;
         Ok(Box::new(unit))
     }
 }

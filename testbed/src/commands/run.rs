@@ -294,14 +294,15 @@ fn balance(scenario: &Scenario, b: &BalanceExperiment, opts: &RunOptions) -> Res
             };
             plot::cm_position(&plot_path, &format!("{} / {}", scenario.name, v.name), &series)
                 .map_err(|e| CommandError::run(format!("cannot draw {}: {e}", plot_path.display())))?;
+            let (estimator, law) = units.labels(v);
             let summary = RunSummary {
                 scenario: scenario.name.clone(),
                 variant: v.name.clone(),
                 seed,
                 trial: 0,
                 truth: v.truth.name(),
-                estimator: controllers::ParamEnum::name(v.controller.estimator),
-                law: controllers::ParamEnum::name(v.controller.law),
+                estimator,
+                law,
                 measure_velocity: v.sensor.measure_velocity,
                 duration_s: b.duration_s,
                 rms_window_s: b.rms_window_s,

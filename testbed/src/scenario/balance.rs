@@ -246,6 +246,7 @@ fn variant(src: &Source, f: &ScenarioFile, v: Input, duration_s: f64) -> Result<
         odometry_sample_period_s,
         controller: controller.params,
         controller_fmu: controller.fmu,
+        fmu_parameters: controller.fmu_parameters,
     })
 }
 

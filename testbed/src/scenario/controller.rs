@@ -10,6 +10,7 @@ use controllers::config::samples_per_control;
 use controllers::params::{ParamType, Section};
 use controllers::{BalanceController, ConfigError, ControllerParams, PARAMS, ParamKey, ParamSpec, Value};
 use cosim::experiments::balance::Truth;
+use cosim::unit::fmu::{FmuParameter, FmuValue};
 use models::BalanceState;
 use models::sensors::DirectStateSensor;
 use toml::Spanned;
@@ -29,6 +30,8 @@ pub struct ControllerSetup {
     pub params: ControllerParams,
     /// `[controller] fmu`: run the controller from this FMU.
     pub fmu: Option<PathBuf>,
+    /// `[controller.fmu_parameters]`, checked against the FMU when it loads.
+    pub fmu_parameters: Vec<FmuParameter>,
 }
 
 /// A key the scenario wrote: which parameter, and where.
@@ -77,14 +80,21 @@ pub fn resolve(
     let mpc = t.controller.table("mpc").cloned().unwrap_or_default();
     let fdi = t.controller.table("fdi").cloned().unwrap_or_default();
     for (name, _) in &t.controller.tables {
-        if !["mpc", "fdi"].contains(&name.get_ref().as_str()) {
+        if !["mpc", "fdi", "fmu_parameters"].contains(&name.get_ref().as_str()) {
             return Err(src.field_error(
                 Some(name.span()),
                 name.get_ref(),
-                format!("no table `controller.{}`; allowed: `controller.mpc`, `controller.fdi`", name.get_ref()),
+                format!(
+                    "no table `controller.{}`; allowed: `controller.mpc`, `controller.fdi`, `controller.fmu_parameters`",
+                    name.get_ref()
+                ),
             ));
         }
     }
+    let fmu_parameters = match t.controller.table("fmu_parameters") {
+        Some(table) => fmu_parameters(src, table)?,
+        None => Vec::new(),
+    };
     if let Some((name, _)) = t.estimator.tables.iter().chain(&mpc.tables).chain(&fdi.tables).next() {
         return Err(src.field_error(Some(name.span()), name.get_ref(), format!("no table `{}` here", name.get_ref())));
     }
@@ -182,7 +192,61 @@ pub fn resolve(
     // solves the Riccati equation: a model with no steady-state filter is
     // refused here, not halfway through a run.
     BalanceController::new(&p).map_err(refused)?;
-    Ok(ControllerSetup { params: p, fmu })
+    Ok(ControllerSetup { params: p, fmu, fmu_parameters })
+}
+
+/// `[controller.fmu_parameters]`: a foreign FMU's own parameters, by its
+/// modelDescription names. Their types are the FMU's, checked when it is
+/// loaded; here only what no FMU could take is refused, and the testbed's
+/// own parameters, which have one place to be set.
+fn fmu_parameters(src: &Source, table: &ParamTable) -> Result<Vec<FmuParameter>, ScenarioError> {
+    if let Some((name, _)) = table.tables.first() {
+        return Err(src.field_error(
+            Some(name.span()),
+            name.get_ref(),
+            format!("fmu_parameters.{} is a table; expected a float, integer, boolean or string", name.get_ref()),
+        ));
+    }
+    let mut out = Vec::new();
+    for (key, value) in &table.entries {
+        let name = key.get_ref();
+        if let Some(spec) = PARAMS.iter().find(|s| s.name == name) {
+            let table = spec.section.table().unwrap_or("controller");
+            return Err(src.field_error(
+                Some(key.span()),
+                name,
+                format!(
+                    "`{name}` is the testbed's own controller parameter, set on every FMU that declares it; write it as `[{table}] {}`",
+                    spec.toml_key
+                ),
+            ));
+        }
+        let v = match value.get_ref() {
+            toml::Value::Float(x) => FmuValue::Real(*x),
+            toml::Value::Integer(i) => FmuValue::Integer(*i),
+            toml::Value::Boolean(b) => FmuValue::Boolean(*b),
+            toml::Value::String(s) => FmuValue::String(s.clone()),
+            other => {
+                return Err(src.field_error(
+                    Some(value.span()),
+                    name,
+                    format!("invalid type: {}, expected a float, integer, boolean or string", other.type_str()),
+                ));
+            }
+        };
+        if let FmuValue::Real(x) = v
+            && !x.is_finite()
+        {
+            return Err(src.field_error(
+                Some(value.span()),
+                name,
+                format!("{x} is out of range; allowed: a finite number"),
+            ));
+        }
+        let (line, _) = src.position(key.span().start);
+        out.push(FmuParameter { name: name.clone(), value: v, origin: format!("{}:{line}", src.path.display()) });
+    }
+    Ok(out)
 }
 
 fn shown(v: Value) -> String {

@@ -1,0 +1,378 @@
+//! One FMI 2.0 Co-Simulation instance, called through the FMU's own
+//! function table (`fmi_sys`'s bindings; the `fmi` crate unpacks the FMU and
+//! reads its modelDescription).
+//!
+//! Why not the `fmi` crate's `Instance`: it installs a logger callback that
+//! reads the category string without checking it for NULL and aborts on a
+//! logged fmi2Pending, and it gives no way to install another. PythonFMU
+//! logs an exception in `do_step` with a NULL category, so a foreign
+//! controller's ordinary error report took the whole testbed down (SIGSEGV).
+//! This instance installs `csrc/fmi2_logger.c`, which takes NULL anywhere,
+//! and keeps each instance's messages apart through the callback's
+//! component environment, whichever thread the FMU logs from.
+
+use std::ffi::{CStr, CString, c_char, c_int, c_void};
+use std::sync::Mutex;
+
+use fmi::fmi2::import::Fmi2Import;
+use fmi::traits::FmiImport;
+use fmi_sys::fmi2 as c;
+
+/// What an FMI call returned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    Ok,
+    Warning,
+    Discard,
+    Error,
+    Fatal,
+    Pending,
+}
+
+impl Status {
+    fn of(s: c::fmi2Status) -> Self {
+        match s {
+            c::fmi2Status_fmi2OK => Status::Ok,
+            c::fmi2Status_fmi2Warning => Status::Warning,
+            c::fmi2Status_fmi2Discard => Status::Discard,
+            c::fmi2Status_fmi2Error => Status::Error,
+            c::fmi2Status_fmi2Pending => Status::Pending,
+            // fmi2Fatal, and anything the standard does not define.
+            _ => Status::Fatal,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Ok => "fmi2OK",
+            Status::Warning => "fmi2Warning",
+            Status::Discard => "fmi2Discard",
+            Status::Error => "fmi2Error",
+            Status::Fatal => "fmi2Fatal",
+            Status::Pending => "fmi2Pending",
+        }
+    }
+}
+
+/// An FMI call that did not return fmi2OK or fmi2Warning.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CallError {
+    pub call: &'static str,
+    pub status: Status,
+    /// The FMU's last warning or error message, if it logged one.
+    pub logged: Option<String>,
+}
+
+impl std::fmt::Display for CallError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} returned {}", self.call, self.status.name())?;
+        if self.status == Status::Pending {
+            write!(f, " (asynchronous co-simulation is not supported; step synchronously)")?;
+        }
+        if let Some(log) = &self.logged {
+            write!(f, "; the FMU logged: {log}")?;
+        }
+        Ok(())
+    }
+}
+
+/// Where one instance's logger callback writes: its latest warning or
+/// error, kept for the error that follows it.
+#[derive(Debug, Default)]
+struct LogSink {
+    last: Mutex<Option<String>>,
+}
+
+unsafe extern "C" {
+    /// `csrc/fmi2_logger.c`.
+    fn testbed_fmi2_logger(
+        environment: *mut c_void,
+        instance: *const c_char,
+        status: c::fmi2Status,
+        category: *const c_char,
+        message: *const c_char,
+        ...
+    );
+}
+
+/// Called by `testbed_fmi2_logger` with the formatted message; any pointer
+/// may be NULL. Must not unwind into C.
+#[unsafe(no_mangle)]
+extern "C" fn testbed_fmi2_log(
+    environment: *mut c_void,
+    instance: *const c_char,
+    status: c_int,
+    category: *const c_char,
+    message: *const c_char,
+) {
+    let text = |p: *const c_char| {
+        if p.is_null() { String::new() } else { unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned() }
+    };
+    let status = Status::of(status as c::fmi2Status);
+    if environment.is_null() || !matches!(status, Status::Warning | Status::Error | Status::Fatal | Status::Discard) {
+        return;
+    }
+    // SAFETY: the environment is the `LogSink` its instance owns, boxed and
+    // alive until after fmi2FreeInstance.
+    let sink = unsafe { &*(environment as *const LogSink) };
+    let (instance, category, message) = (text(instance), text(category), text(message));
+    let line = if category.is_empty() {
+        format!("{instance}: [{}] {message}", status.name())
+    } else {
+        format!("{instance}: [{} {category}] {message}", status.name())
+    };
+    if let Ok(mut last) = sink.last.lock() {
+        *last = Some(line);
+    }
+}
+
+/// The functions every co-simulation FMU must export; checked at load, so
+/// that no call meets a missing one.
+pub fn missing_functions(b: &c::Fmi2Binding) -> Vec<&'static str> {
+    let required = [
+        ("fmi2Instantiate", b.fmi2Instantiate.is_ok()),
+        ("fmi2FreeInstance", b.fmi2FreeInstance.is_ok()),
+        ("fmi2SetupExperiment", b.fmi2SetupExperiment.is_ok()),
+        ("fmi2EnterInitializationMode", b.fmi2EnterInitializationMode.is_ok()),
+        ("fmi2ExitInitializationMode", b.fmi2ExitInitializationMode.is_ok()),
+        ("fmi2SetReal", b.fmi2SetReal.is_ok()),
+        ("fmi2SetInteger", b.fmi2SetInteger.is_ok()),
+        ("fmi2SetBoolean", b.fmi2SetBoolean.is_ok()),
+        ("fmi2SetString", b.fmi2SetString.is_ok()),
+        ("fmi2GetReal", b.fmi2GetReal.is_ok()),
+        ("fmi2DoStep", b.fmi2DoStep.is_ok()),
+    ];
+    required.into_iter().filter(|(_, ok)| !ok).map(|(name, _)| name).collect()
+}
+
+/// A saved FMU state, valid for the instance that saved it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SavedState(usize);
+
+/// One instance. Frees its saved states and itself when dropped, unless
+/// the FMU returned fmi2Fatal: the standard then allows no further call,
+/// not even fmi2FreeInstance, so the instance is leaked.
+pub struct Slave {
+    binding: c::Fmi2Binding,
+    component: c::fmi2Component,
+    // Both read by the FMU until fmi2FreeInstance: boxed, so they stay put.
+    _callbacks: Box<c::fmi2CallbackFunctions>,
+    log: Box<LogSink>,
+    states: Vec<c::fmi2FMUstate>,
+    fatal: bool,
+}
+
+// SAFETY: an FMI 2.0 instance may be used from any thread, one call at a
+// time, which `&mut self` on every call ensures.
+unsafe impl Send for Slave {}
+
+impl Slave {
+    /// Instantiates the FMU's co-simulation model; the loader's error
+    /// (a missing library or symbol) or the FMU's refusal as text.
+    pub fn instantiate(import: &Fmi2Import, name: &str, logging_on: bool) -> Result<Self, String> {
+        let md = import.model_description();
+        let cs = md.co_simulation.as_ref().ok_or("not a co-simulation FMU")?;
+        let binding = import.binding(&cs.model_identifier).map_err(|e| e.to_string())?;
+        let missing = missing_functions(&binding);
+        if !missing.is_empty() {
+            return Err(format!("its binary lacks {}", missing.join(", ")));
+        }
+        let log = Box::<LogSink>::default();
+        let callbacks = Box::new(c::fmi2CallbackFunctions {
+            logger: Some(testbed_fmi2_logger),
+            allocateMemory: Some(libc::calloc),
+            freeMemory: Some(libc::free),
+            stepFinished: None,
+            componentEnvironment: &*log as *const LogSink as *mut c_void,
+        });
+        let cstr = |s: &str, what: &str| CString::new(s).map_err(|_| format!("its {what} holds a NUL byte"));
+        let instance = cstr(name, "instance name")?;
+        let guid = cstr(&md.guid, "GUID")?;
+        let resources = cstr(&import.canonical_resource_path_string(), "resource path")?;
+        // SAFETY: every pointer is valid for the call; callbacks and log
+        // outlive the instance.
+        let component = unsafe {
+            binding.fmi2Instantiate(
+                instance.as_ptr(),
+                c::fmi2Type_fmi2CoSimulation,
+                guid.as_ptr(),
+                resources.as_ptr(),
+                &*callbacks,
+                0,
+                i32::from(logging_on),
+            )
+        };
+        if component.is_null() {
+            let logged = log.last.lock().ok().and_then(|mut l| l.take());
+            return Err(match logged {
+                Some(l) => format!("fmi2Instantiate returned NULL; the FMU logged: {l}"),
+                None => "fmi2Instantiate returned NULL".to_string(),
+            });
+        }
+        Ok(Self { binding, component, _callbacks: callbacks, log, states: Vec::new(), fatal: false })
+    }
+
+    fn check(&mut self, call: &'static str, status: c::fmi2Status) -> Result<(), CallError> {
+        match Status::of(status) {
+            Status::Ok | Status::Warning => Ok(()),
+            status => {
+                self.fatal |= status == Status::Fatal;
+                let logged = self.log.last.lock().ok().and_then(|mut l| l.take());
+                Err(CallError { call, status, logged })
+            }
+        }
+    }
+
+    /// A call on a dead instance is refused here, not made.
+    fn alive(&self, call: &'static str) -> Result<(), CallError> {
+        if self.fatal { Err(CallError { call, status: Status::Fatal, logged: None }) } else { Ok(()) }
+    }
+
+    pub fn setup_experiment(&mut self, start_time_s: f64) -> Result<(), CallError> {
+        self.alive("fmi2SetupExperiment")?;
+        let s = unsafe { self.binding.fmi2SetupExperiment(self.component, 0, 0.0, start_time_s, 0, 0.0) };
+        self.check("fmi2SetupExperiment", s)
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> Result<(), CallError> {
+        self.alive("fmi2EnterInitializationMode")?;
+        let s = unsafe { self.binding.fmi2EnterInitializationMode(self.component) };
+        self.check("fmi2EnterInitializationMode", s)
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> Result<(), CallError> {
+        self.alive("fmi2ExitInitializationMode")?;
+        let s = unsafe { self.binding.fmi2ExitInitializationMode(self.component) };
+        self.check("fmi2ExitInitializationMode", s)
+    }
+
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), values.len(), "one value per reference");
+        self.alive("fmi2SetReal")?;
+        let s = unsafe { self.binding.fmi2SetReal(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        self.check("fmi2SetReal", s)
+    }
+
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), values.len(), "one value per reference");
+        self.alive("fmi2SetInteger")?;
+        let s = unsafe { self.binding.fmi2SetInteger(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        self.check("fmi2SetInteger", s)
+    }
+
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), values.len(), "one value per reference");
+        self.alive("fmi2SetBoolean")?;
+        let v: Vec<c::fmi2Boolean> = values.iter().map(|&b| i32::from(b)).collect();
+        let s = unsafe { self.binding.fmi2SetBoolean(self.component, vrs.as_ptr(), vrs.len(), v.as_ptr()) };
+        self.check("fmi2SetBoolean", s)
+    }
+
+    pub fn set_string(&mut self, vrs: &[u32], values: &[CString]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), values.len(), "one value per reference");
+        self.alive("fmi2SetString")?;
+        let v: Vec<c::fmi2String> = values.iter().map(|s| s.as_ptr()).collect();
+        let s = unsafe { self.binding.fmi2SetString(self.component, vrs.as_ptr(), vrs.len(), v.as_ptr()) };
+        self.check("fmi2SetString", s)
+    }
+
+    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), values.len(), "one value per reference");
+        self.alive("fmi2GetReal")?;
+        let s = unsafe { self.binding.fmi2GetReal(self.component, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) };
+        self.check("fmi2GetReal", s)
+    }
+
+    pub fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), CallError> {
+        self.alive("fmi2DoStep")?;
+        let s = unsafe { self.binding.fmi2DoStep(self.component, t_s, h_s, 1) };
+        self.check("fmi2DoStep", s)
+    }
+
+    fn has_states(&self, call: &'static str) -> Result<(), CallError> {
+        let b = &self.binding;
+        let all = b.fmi2GetFMUstate.is_ok()
+            && b.fmi2SetFMUstate.is_ok()
+            && b.fmi2FreeFMUstate.is_ok()
+            && b.fmi2SerializedFMUstateSize.is_ok()
+            && b.fmi2SerializeFMUstate.is_ok()
+            && b.fmi2DeSerializeFMUstate.is_ok();
+        if all {
+            self.alive(call)
+        } else {
+            Err(CallError {
+                call,
+                status: Status::Error,
+                logged: Some("the FMU exports no FMU-state functions".into()),
+            })
+        }
+    }
+
+    pub fn get_state(&mut self) -> Result<SavedState, CallError> {
+        self.has_states("fmi2GetFMUstate")?;
+        let mut state: c::fmi2FMUstate = std::ptr::null_mut();
+        let s = unsafe { self.binding.fmi2GetFMUstate(self.component, &mut state) };
+        self.check("fmi2GetFMUstate", s)?;
+        self.states.push(state);
+        Ok(SavedState(self.states.len() - 1))
+    }
+
+    pub fn set_state(&mut self, state: SavedState) -> Result<(), CallError> {
+        self.has_states("fmi2SetFMUstate")?;
+        let Some(&ptr) = self.states.get(state.0) else {
+            return Err(CallError {
+                call: "fmi2SetFMUstate",
+                status: Status::Error,
+                logged: Some("no such saved state".into()),
+            });
+        };
+        let s = unsafe { self.binding.fmi2SetFMUstate(self.component, ptr) };
+        self.check("fmi2SetFMUstate", s)
+    }
+
+    pub fn serialize_state(&mut self, state: SavedState) -> Result<Vec<u8>, CallError> {
+        self.has_states("fmi2SerializeFMUstate")?;
+        let Some(&ptr) = self.states.get(state.0) else {
+            return Err(CallError {
+                call: "fmi2SerializeFMUstate",
+                status: Status::Error,
+                logged: Some("no such saved state".into()),
+            });
+        };
+        let mut size = 0usize;
+        let s = unsafe { self.binding.fmi2SerializedFMUstateSize(self.component, ptr, &mut size) };
+        self.check("fmi2SerializedFMUstateSize", s)?;
+        let mut bytes = vec![0u8; size];
+        let s = unsafe { self.binding.fmi2SerializeFMUstate(self.component, ptr, bytes.as_mut_ptr().cast(), size) };
+        self.check("fmi2SerializeFMUstate", s)?;
+        Ok(bytes)
+    }
+
+    pub fn deserialize_state(&mut self, bytes: &[u8]) -> Result<SavedState, CallError> {
+        self.has_states("fmi2DeSerializeFMUstate")?;
+        let mut state: c::fmi2FMUstate = std::ptr::null_mut();
+        let s = unsafe {
+            self.binding.fmi2DeSerializeFMUstate(self.component, bytes.as_ptr().cast(), bytes.len(), &mut state)
+        };
+        self.check("fmi2DeSerializeFMUstate", s)?;
+        self.states.push(state);
+        Ok(SavedState(self.states.len() - 1))
+    }
+}
+
+impl Drop for Slave {
+    fn drop(&mut self) {
+        if self.fatal {
+            return;
+        }
+        // SAFETY: the component is live; each state was handed out by it.
+        unsafe {
+            if self.binding.fmi2FreeFMUstate.is_ok() {
+                for state in &mut self.states {
+                    self.binding.fmi2FreeFMUstate(self.component, state);
+                }
+            }
+            self.binding.fmi2FreeInstance(self.component);
+        }
+    }
+}

@@ -6,11 +6,15 @@
 //!   runs in process.
 //! - [`passthrough`]: a model with the same inputs and outputs that computes
 //!   nothing, the peer of the FMU benchmark.
+//! - [`bear_plant`]: the `BearPlant` model, the testbed's Rapier BEAR and
+//!   its sensors, so that another master can close the loop.
 //!
-//! The shared libraries are built by the `fmu/BalanceController` and
-//! `fmu/PassThrough` crates, each one line of [`fmi2_exports!`].
+//! The shared libraries are built by the `fmu/BalanceController`,
+//! `fmu/PassThrough` and `fmu/BearPlant` crates, each one line of
+//! [`fmi2_exports!`].
 
 pub mod balance;
+pub mod bear_plant;
 pub mod fmi2;
 pub mod passthrough;
 

@@ -23,8 +23,11 @@ impl Rate {
 /// moves a sample however long the run (Drake's integer next-sample rule).
 /// Any other period keeps its rate on average: event n falls on the first
 /// step at or after its instant, late by less than one step.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) enum Clock {
+///
+/// Public, and serializable with its place, for a master that steps outside
+/// [`super::run`]: a plant FMU samples its sensors on these same clocks.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum Clock {
     EveryStep,
     Stride { offset: u64, stride: u64 },
     Fractional { steps_per_event: f64, offset_steps: f64, next: u64, next_step: u64 },

@@ -18,8 +18,7 @@
 
 mod clock;
 
-pub(crate) use clock::Clock;
-pub use clock::Rate;
+pub use clock::{Clock, Rate};
 
 use crate::RunError;
 

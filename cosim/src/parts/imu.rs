@@ -9,7 +9,7 @@ use crate::engine::{Flow, Now, Part, Rate};
 use crate::experiments::MountBody;
 
 /// An IMU's latest sample, held until the next.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy, Default, serde::Serialize, serde::Deserialize)]
 pub struct ImuReading {
     pub sample: Option<ImuSample>,
     /// The step it was taken on.
@@ -25,7 +25,7 @@ impl ImuReading {
 
 /// The motion of every body of an experiment an IMU can ride, as the plant
 /// last published it, and each IMU's latest reading.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Mounts<B> {
     /// In the order of `B::ALL`.
     motions: Vec<BodyMotion>,
@@ -67,6 +67,9 @@ pub trait CarriesImus {
     fn mounts(&mut self) -> &mut Mounts<Self::Body>;
 }
 
+/// Serializable with its random streams' places, so that a saved plant FMU
+/// draws on where it left off.
+#[derive(Clone, serde::Serialize, serde::Deserialize)]
 pub struct ImuPart<Body> {
     /// Which of the bus's IMUs this is.
     pub index: usize,

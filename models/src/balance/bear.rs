@@ -11,7 +11,7 @@ use crate::params::{self, ParamError};
 use crate::sensors::imu::BodyMotion;
 
 /// Something that happens to the body during a run.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Disturbance {
     /// An impulse along x on the body's centre of mass at `time_s`, N·s.
     Impulse { time_s: f64, impulse_n_s: f64 },
@@ -35,7 +35,7 @@ impl Disturbance {
 }
 
 /// The BEAR beyond the paper's point mass: its base and treads.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BearParams {
     /// Mass, link length, gravity and dt of the point-mass pendulum.
     pub pendulum: PendulumParams,
@@ -113,7 +113,7 @@ impl BearParams {
 }
 
 /// The BEAR's bodies a sensor can ride on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum BearBody {
     /// The 100 kg body; its frame has the origin at the hinge, y up the
     /// link (the point mass at `(0, l, 0)`), z along the hinge axis.
@@ -145,7 +145,7 @@ impl BearBody {
 /// turns the body by −pitch about z, and the sensor's tilt by `−s·pitch`
 /// with `s = ±1` the sensor z's direction along body z. So
 /// `pitch = −s·(tilt − tilt_upright)` and `pitch rate = −s·ω_z`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PitchReadout {
     sign: f64,
     tilt_upright_rad: f64,
@@ -187,6 +187,14 @@ const BALL_RADIUS_M: f64 = 0.05;
 
 /// The BEAR on Rapier, behind [`BalancePlant`]. The ZMP is the base's
 /// position; the lean is the link's angle from vertical.
+///
+/// Serializable whole: Rapier's `serde-serialize` saves the world (bodies,
+/// joints with their coordinates and velocities, contacts and their warm
+/// starts, islands, broad phase) and leaves out only its pipelines' scratch
+/// buffers, so a deserialized plant steps on exactly as the original would
+/// (`a_deserialized_plant_steps_on_bit_for_bit`). It is cloned through
+/// that same round trip: Rapier's world is not `Clone`.
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct BearPlant {
     params: BearParams,
     world: PhysicsWorld,
@@ -200,8 +208,22 @@ pub struct BearPlant {
     pending: Vec<(f64, Disturbance)>,
     /// Every reported contact: only the body's collider asks for force
     /// events, and only a ball can reach it.
+    /// Rebuilt, not saved: it only sums one step's events.
+    #[serde(skip, default = "ContactForces::all")]
     strikes: ContactForces,
     last_contact_force_n: f64,
+    /// A force along x on the body's centre of mass, held step after step
+    /// until changed, N: a master's input, beside the scheduled
+    /// disturbances.
+    external_force_n: f64,
+}
+
+impl Clone for BearPlant {
+    fn clone(&self) -> Self {
+        // Our own types into our own buffer: the encoding cannot fail.
+        let bytes = postcard::to_stdvec(self).expect("a BearPlant serializes");
+        postcard::from_bytes(&bytes).expect("a serialized BearPlant deserializes")
+    }
 }
 
 impl BearPlant {
@@ -270,6 +292,7 @@ impl BearPlant {
             pending,
             strikes: ContactForces::all(),
             last_contact_force_n: 0.0,
+            external_force_n: 0.0,
         };
         plant.set_initial(initial);
         Ok(plant)
@@ -361,6 +384,12 @@ impl BearPlant {
         self.time_s
     }
 
+    /// Pushes the body along x with `force_n` at every step from the next
+    /// on, until set again (0 ends it).
+    pub fn set_external_force_n(&mut self, force_n: f64) {
+        self.external_force_n = force_n;
+    }
+
     fn apply_disturbances(&mut self, t0: f64, t1: f64) {
         let dt = t1 - t0;
         let eps = 1e-9 * dt;
@@ -437,6 +466,9 @@ impl BalancePlant for BearPlant {
         }
         let t0 = self.time_s;
         self.apply_disturbances(t0, t0 + dt);
+        if self.external_force_n != 0.0 {
+            self.world.bodies[self.body].add_force(Vector::new(self.external_force_n, 0.0, 0.0), true);
+        }
         self.last_contact_force_n = self.strikes.step(&mut self.world);
         self.world.bodies[self.body].reset_forces(false);
         self.time_s = t0 + dt;
@@ -481,6 +513,41 @@ mod tests {
             b.step(0.5);
         }
         assert!((b.base_speed_m_per_s() - 0.5).abs() < 0.01, "{}", b.base_speed_m_per_s());
+    }
+
+    /// Saved mid-run (a ball in flight, then in contact) and restored from
+    /// bytes, the plant steps on exactly as the one never saved.
+    #[test]
+    fn a_deserialized_plant_steps_on_bit_for_bit() {
+        let mut p = paper_bear();
+        p.disturbances.push(Disturbance::Strike { time_s: 0.3, mass_kg: 2.0, speed_m_per_s: 4.0, restitution: 0.8 });
+        p.disturbances.push(Disturbance::Force { time_s: 0.05, duration_s: 0.1, force_n: 20.0 });
+        let u = |k: usize| 0.2 * (k as f64 * 0.01).sin();
+        let trace = |b: &mut BearPlant, from: usize, n: usize| -> Vec<[f64; 5]> {
+            (from..from + n)
+                .map(|k| {
+                    b.step(u(k));
+                    let s = b.state();
+                    [s.x_cm_m, s.x_cm_dot_m_per_s, s.x_zmp_m, b.theta_rad(), b.contact_force_n()]
+                })
+                .collect()
+        };
+        let mut original = BearPlant::new(p, BalanceState::new(0.05, 0.0, 0.0)).unwrap();
+        let mut at = 0;
+        let mut peak_force_n: f64 = 0.0;
+        // Once with the ball in flight, once just before it strikes.
+        for save_at in [150, 298] {
+            trace(&mut original, at, save_at - at);
+            let bytes = postcard::to_stdvec(&original).unwrap();
+            let mut restored: BearPlant = postcard::from_bytes(&bytes).unwrap();
+            let mut cloned = original.clone();
+            let a = trace(&mut original, save_at, 100);
+            assert_eq!(a, trace(&mut restored, save_at, 100), "restored from bytes at step {save_at}");
+            assert_eq!(a, trace(&mut cloned, save_at, 100), "cloned at step {save_at}");
+            peak_force_n = a.iter().fold(peak_force_n, |m, r| m.max(r[4]));
+            at = save_at + 100;
+        }
+        assert!(peak_force_n > 0.0, "the ball struck inside a compared stretch");
     }
 
     #[test]

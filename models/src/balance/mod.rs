@@ -16,7 +16,7 @@ use crate::PAPER_GRAVITY_M_PER_S2;
 use crate::params::{self, ParamError};
 
 /// The balance state of paper §3.3.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct BalanceState {
     /// Horizontal position of the centre of mass, m.
     pub x_cm_m: f64,
@@ -27,6 +27,11 @@ pub struct BalanceState {
 }
 
 impl BalanceState {
+    /// Where a balance run starts unless told: the paper's 10-cm lean at
+    /// rest (appendix A). The testbed's `[plant]` and the plant FMUs both
+    /// default to it.
+    pub const PAPER_INITIAL: BalanceState = BalanceState { x_cm_m: 0.1, x_cm_dot_m_per_s: 0.0, x_zmp_m: 0.0 };
+
     pub fn new(x_cm_m: f64, x_cm_dot_m_per_s: f64, x_zmp_m: f64) -> Self {
         Self { x_cm_m, x_cm_dot_m_per_s, x_zmp_m }
     }
@@ -42,7 +47,7 @@ impl BalanceState {
 
 /// Physical constants of the point-mass pendulum, with the paper's values
 /// (§3.3, appendix A) as defaults.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PendulumParams {
     /// Point mass at the centre of mass, kg.
     pub mass_kg: f64,

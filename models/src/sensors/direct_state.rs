@@ -13,7 +13,7 @@ use crate::params::{self, ParamError};
 pub const PAPER_SIGMA_RAD: f64 = 1.848 / 6.0 * std::f64::consts::PI / 180.0;
 
 /// The shape of the additive noise.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum NoiseDistribution {
     /// `σ·N(0, 1)`: the appendix's noise line `randn(...) * sqrt(R)`.
     #[default]
@@ -27,7 +27,7 @@ pub enum NoiseDistribution {
 
 /// A CM-position offset that appears at an impact, as the paper's IMU read
 /// ≈10° wrong after a strike (§4.1, Table 1; +0.1736 m in §4.2).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ImpactOffset {
     /// When the offset appears, s.
     pub time_s: f64,
@@ -51,7 +51,7 @@ impl ImpactOffset {
 }
 
 /// One sample of the direct-state sensor.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DirectStateMeasurement {
     pub x_cm_m: f64,
     /// `None` when the sensor does not measure the CM velocity.
@@ -60,7 +60,7 @@ pub struct DirectStateMeasurement {
 }
 
 /// Noisy direct measurement of `[x_cm, ẋ_cm, x_zmp]`.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DirectStateSensor {
     /// Noise σ on the CM position, m.
     pub sigma_x_cm_m: f64,

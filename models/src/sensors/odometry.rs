@@ -7,14 +7,14 @@ use rand_distr::{Distribution, StandardNormal};
 use crate::params::{self, ParamError};
 
 /// One odometry sample.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct OdometryReading {
     pub position_m: f64,
     pub speed_m_per_s: f64,
 }
 
 /// Base position and speed with white noise and quantization.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TreadOdometry {
     /// Noise σ on the position, m.
     pub sigma_position_m: f64,

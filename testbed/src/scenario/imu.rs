@@ -12,8 +12,8 @@ use super::common::{degrees, positive, span};
 use super::file::{ImuArrayLayer, ImuLayer, OrientationLayer, ShockLayer, TriadLayer, value};
 use super::source::{ScenarioError, Source, show};
 
-/// An IMU's sample period unless told: the 3DM-GX1's and the MT-i's 100 Hz.
-pub const DEFAULT_SAMPLE_PERIOD_S: f64 = 0.01;
+/// An IMU's sample period unless told.
+pub const DEFAULT_SAMPLE_PERIOD_S: f64 = ImuConfig::DEFAULT_SAMPLE_PERIOD_S;
 
 /// Where an IMU's table sits: a lone `[imu]`, or entry `i` of `[[imus]]`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -34,7 +34,7 @@ pub fn resolve<B: MountBody>(
 ) -> Result<MountedImu<B>, ScenarioError> {
     let l = layer.get_ref();
     let (imu_name, axes) = name_and_axes(src, l, slot)?;
-    let name = value(&l.preset, "3dm-gx1".to_string());
+    let name = value(&l.preset, Preset::DEFAULT.name().to_string());
     let preset = Preset::from_name(&name).ok_or_else(|| {
         let names: Vec<&str> = Preset::ALL.iter().map(|p| p.name()).collect();
         src.field_error(span(&l.preset), "preset", format!("no preset `{name}`; allowed: {}", names.join(", ")))

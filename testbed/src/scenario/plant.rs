@@ -37,9 +37,9 @@ pub fn resolve(
     };
     pendulum.validate().map_err(|e| site.param(|f| p.span_of(f), e))?;
     check_steps(duration_s, pendulum.dt_s).map_err(|m| site.at(p.span_of("dt_s"), "dt_s", m))?;
-    let x0 = BalanceState::default();
+    let x0 = BalanceState::PAPER_INITIAL;
     let initial = BalanceState::new(
-        value(&p.x_cm_0_m, PAPER_X_CM_0_M),
+        value(&p.x_cm_0_m, x0.x_cm_m),
         value(&p.x_cm_dot_0_m_per_s, x0.x_cm_dot_m_per_s),
         value(&p.x_zmp_0_m, x0.x_zmp_m),
     );
@@ -70,9 +70,6 @@ pub fn resolve(
     };
     Ok(PlantSetup { truth, pendulum, initial, bear })
 }
-
-/// The paper's 10-cm initial lean (appendix A).
-const PAPER_X_CM_0_M: f64 = 0.1;
 
 fn bear(
     site: &Site,

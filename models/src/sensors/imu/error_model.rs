@@ -15,7 +15,7 @@ use crate::params::{self, ParamError};
 
 /// A first-order Gauss–Markov process `ẋ = −x/τ + w` (Eq. 51), given by its
 /// steady-state standard deviation and its correlation time.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GaussMarkov {
     pub sigma: f64,
     pub tau_s: f64,
@@ -23,7 +23,7 @@ pub struct GaussMarkov {
 
 /// The paper's bias instability (Eq. 54): a new `N(0, σ²)` value every
 /// `period_s`, held in between.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BiasInstability {
     pub sigma: f64,
     pub period_s: f64,
@@ -31,7 +31,7 @@ pub struct BiasInstability {
 
 /// The error terms of one sensor axis. Biases and noise are in the sensor's
 /// unit (rad/s, m/s²); scale factors are dimensionless.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct AxisErrors {
     /// `S_C`.
     pub scale_constant: f64,
@@ -56,7 +56,7 @@ pub struct AxisErrors {
 }
 
 /// A triad's error model.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TriadErrors {
     pub axes: [AxisErrors; 3],
     /// The six small misalignment angles of Eq. 49, rad:
@@ -88,7 +88,7 @@ impl Default for TriadErrors {
 }
 
 /// The running state of a triad's random processes.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TriadState {
     scale_rc: [f64; 3],
     bias_rc: [f64; 3],

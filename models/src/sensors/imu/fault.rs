@@ -13,7 +13,7 @@ use rand_distr::{Distribution, StandardNormal};
 use crate::params::{self, ParamError};
 
 /// Which triad of an IMU.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum ImuChannel {
     /// The rate gyros, rad/s.
     Gyro,
@@ -41,7 +41,7 @@ impl ImuChannel {
 }
 
 /// What a dead sensor outputs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum DeadOutput {
     Zero,
     /// Not a number: a bus error, a driver reporting garbage.
@@ -50,7 +50,7 @@ pub enum DeadOutput {
 
 /// How a faulty axis departs from its fault-free output `y` (the value of
 /// the channel's unit: rad/s or m/s²).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum FaultKind {
     /// `y + b` from the onset on.
     BiasStep { bias: f64 },
@@ -84,7 +84,7 @@ impl FaultKind {
 }
 
 /// One fault on one axis of one triad.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ImuFault {
     pub channel: ImuChannel,
     /// 0, 1, 2 for the sensor's x, y, z.
@@ -122,7 +122,7 @@ impl ImuFault {
 }
 
 /// The faults of one IMU and what they remember (a stuck output).
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct FaultSchedule {
     faults: Vec<ImuFault>,
     held: Vec<Option<f64>>,

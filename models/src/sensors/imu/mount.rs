@@ -5,7 +5,7 @@ use rapier3d_f64::math::{Rotation, Vector};
 use crate::params::ParamError;
 
 /// How the sensor's axes are turned against the body's.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum MountOrientation {
     /// Sensor axes along the body's.
     Aligned,
@@ -52,7 +52,7 @@ impl MountOrientation {
 }
 
 /// An IMU fixed to a body.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ImuMount {
     /// The sensor's origin in the body's own frame (the frame Rapier poses,
     /// not the centre of mass), m.

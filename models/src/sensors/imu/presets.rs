@@ -6,14 +6,14 @@ use super::error_model::{AxisErrors, BiasInstability, TriadErrors};
 use crate::STANDARD_GRAVITY_M_PER_S2;
 
 /// A whole IMU: its gyro triad (rad/s) and accelerometer triad (m/s²).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct ImuErrors {
     pub gyro: TriadErrors,
     pub accel: TriadErrors,
 }
 
 /// The named presets.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Preset {
     XsensMti,
     Gx1,
@@ -23,6 +23,9 @@ pub enum Preset {
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
 impl Preset {
+    /// An `[imu]` without a preset: the robot-balance paper's sensor.
+    pub const DEFAULT: Preset = Preset::Gx1;
+
     pub const ALL: [Preset; 3] = [Preset::XsensMti, Preset::Gx1, Preset::Ideal];
 
     /// The name scenarios use.

@@ -16,7 +16,7 @@ use rapier3d_f64::prelude::RigidBody;
 use super::mount::ImuMount;
 
 /// A rigid body's motion at one instant, as Rapier holds it.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BodyMotion {
     /// The body frame in the world.
     pub pose: Pose,
@@ -59,14 +59,14 @@ impl BodyMotion {
 }
 
 /// The ideal reading of a triad pair, sensor frame.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct IdealReading {
     pub gyro_rad_per_s: [f64; 3],
     pub specific_force_m_per_s2: [f64; 3],
 }
 
 /// Inverse strapdown for one mounted IMU.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Strapdown {
     lever: Vector,
     body_from_sensor: Rotation,

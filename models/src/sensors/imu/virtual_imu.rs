@@ -25,7 +25,7 @@ use crate::params::{self, ParamError};
 /// rigs hit across the link (the sensor's x), while a tracked base's jerks
 /// reach a body IMU along the link (its y) through the rigid link, as large
 /// as a strike once both clip at the accelerometers' range.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ShockModel {
     /// A shock is a sample whose measured specific force along the sensor's
     /// x axis exceeds this in magnitude, m/s².
@@ -48,7 +48,7 @@ impl ShockModel {
 }
 
 /// Everything that defines one virtual IMU.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ImuConfig {
     pub errors: ImuErrors,
     pub mount: ImuMount,
@@ -63,6 +63,10 @@ pub struct ImuConfig {
 }
 
 impl ImuConfig {
+    /// An IMU's sample period unless told: the 3DM-GX1's and the MT-i's
+    /// 100 Hz.
+    pub const DEFAULT_SAMPLE_PERIOD_S: f64 = 0.01;
+
     pub fn validate(&self) -> Result<(), ParamError> {
         self.errors.gyro.validate()?;
         self.errors.accel.validate()?;
@@ -76,7 +80,7 @@ impl ImuConfig {
 }
 
 /// One sample of the IMU's outputs.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct ImuSample {
     /// What a perfect IMU would have read.
     pub ideal: IdealReading,
@@ -91,7 +95,7 @@ pub struct ImuSample {
 }
 
 /// The parametric model's running state.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy, Default, serde::Serialize, serde::Deserialize)]
 struct ShockState {
     in_shock: bool,
     /// ∫ (|f_x| − threshold) dt and ∫ f_x dt over the current shock.
@@ -100,6 +104,7 @@ struct ShockState {
     offset_deg: f64,
 }
 
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct VirtualImu {
     config: ImuConfig,
     gravity_m_per_s2: f64,

@@ -177,9 +177,13 @@ static TABLE: [Variable<M>; N] = [
     output(&OUTPUTS[17], 17),
     output(&OUTPUTS[18], 18),
     output(&OUTPUTS[19], 19),
-    real("plant.mass_kg", "kg", "Point mass of the body", |m, _| m.bear.pendulum.mass_kg, |m, _, v| {
-        m.bear.pendulum.mass_kg = v
-    }),
+    real(
+        "plant.mass_kg",
+        "kg",
+        "Point mass of the body",
+        |m, _| m.bear.pendulum.mass_kg,
+        |m, _, v| m.bear.pendulum.mass_kg = v,
+    ),
     real(
         "plant.link_length_m",
         "m",
@@ -230,9 +234,7 @@ static TABLE: [Variable<M>; N] = [
         |m, _| m.initial.x_zmp_m,
         |m, _, v| m.initial.x_zmp_m = v,
     ),
-    real("plant.base_mass_kg", "kg", "The tracked base", |m, _| m.bear.base_mass_kg, |m, _, v| {
-        m.bear.base_mass_kg = v
-    }),
+    real("plant.base_mass_kg", "kg", "The tracked base", |m, _| m.bear.base_mass_kg, |m, _, v| m.bear.base_mass_kg = v),
     real(
         "plant.tread_speed_limit_m_per_s",
         "m/s",

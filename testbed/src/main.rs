@@ -288,9 +288,26 @@ enum FmuCommand {
         /// Build the library with optimisations.
         #[arg(long)]
         release: bool,
-        /// Which FMU: the controller, or its benchmark peer.
+        /// Which FMU: the controller, its benchmark peer, or the Rapier BEAR.
         #[arg(long, value_enum, default_value = "balance-controller")]
         model: Model,
+    },
+    /// Print the parameter values with which BearPlant.fmu and
+    /// BalanceController.fmu run one trial of a scenario's variant, as the
+    /// testbed resolves it (for another master, e.g. python/balance_fmu).
+    StartValues {
+        scenario: PathBuf,
+        /// The variant (needed when the scenario declares several).
+        #[arg(long)]
+        variant: Option<String>,
+        /// Override the scenario's seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// The trial's index (testbed run records trial 0).
+        #[arg(long, default_value_t = 0)]
+        trial: u64,
+        #[arg(long)]
+        json: bool,
     },
     /// Load an FMU through FMI import, run a short closed loop and its state
     /// round trips, and report pass/fail.
@@ -305,6 +322,7 @@ enum FmuCommand {
 enum Model {
     BalanceController,
     PassThrough,
+    BearPlant,
 }
 
 fn execute(cli: Cli) -> Result<(), CommandError> {
@@ -341,8 +359,13 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
             let kind = match model {
                 Model::BalanceController => FmuKind::BalanceController,
                 Model::PassThrough => FmuKind::PassThrough,
+                Model::BearPlant => FmuKind::BearPlant,
             };
             print_text(&format!("{}\n", fmu::build(kind, release)?.display()))
+        }
+        Command::Fmu(FmuCommand::StartValues { scenario: path, variant, seed, trial, json }) => {
+            let s = scenario::load(&path)?;
+            emit(&fmu::start_values(&s, variant.as_deref(), seed, trial)?, json)
         }
         Command::Fmu(FmuCommand::Check { fmu: path, json }) => {
             if !path.is_file() {

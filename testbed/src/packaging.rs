@@ -16,6 +16,8 @@ pub enum FmuKind {
     BalanceController,
     /// Its benchmark peer: same variables, copies inputs to outputs.
     PassThrough,
+    /// The Rapier BEAR and its sensors.
+    BearPlant,
 }
 
 impl FmuKind {
@@ -23,6 +25,7 @@ impl FmuKind {
         match self {
             FmuKind::BalanceController => "BalanceController",
             FmuKind::PassThrough => "PassThrough",
+            FmuKind::BearPlant => "BearPlant",
         }
     }
 
@@ -30,6 +33,7 @@ impl FmuKind {
         match self {
             FmuKind::BalanceController => "balance-controller-fmu",
             FmuKind::PassThrough => "pass-through-fmu",
+            FmuKind::BearPlant => "bear-plant-fmu",
         }
     }
 
@@ -40,6 +44,7 @@ impl FmuKind {
         match self {
             FmuKind::BalanceController => of::<fmu::balance::BalanceControllerModel>(),
             FmuKind::PassThrough => of::<fmu::passthrough::PassThroughModel>(),
+            FmuKind::BearPlant => of::<fmu::bear_plant::BearPlantModel>(),
         }
     }
 }

@@ -19,6 +19,7 @@
 mod table;
 
 use cosim::engine::{Clock, Now, Part, Rate};
+use cosim::experiments::balance::{Truth, Variant};
 use cosim::parts::imu::{CarriesImus, ImuPart, Mounts};
 use cosim::{Stream, Trial};
 use models::balance::{BalancePlant, BearBody, BearParams, BearPlant, PitchReadout};
@@ -185,6 +186,62 @@ static INFO: ModelInfo = ModelInfo {
 };
 
 impl BearPlantModel {
+    /// The model a testbed variant runs, trial `trial` of `seed`: its
+    /// `[plant]`, `[sensor]`, `[odometry]` and `[imu]` as the scenario
+    /// resolved them. Refused when the FMU cannot hold the variant: another
+    /// plant, scheduled disturbances (drive `disturbance_force_n` instead),
+    /// more than one IMU, or an IMU with more than a preset and a period.
+    pub fn from_variant(v: &Variant, seed: u64, trial: u64) -> Result<Self, String> {
+        let Truth::Rapier { bear, imus, .. } = &v.truth else {
+            return Err(format!(
+                "variant `{}` runs the {} plant; BearPlant is plant.truth = \"rapier\"",
+                v.name,
+                v.truth.name()
+            ));
+        };
+        if !bear.disturbances.is_empty() {
+            return Err(format!(
+                "variant `{}` schedules [[disturbances]]; BearPlant takes a push through its disturbance_force_n input instead",
+                v.name
+            ));
+        }
+        let (seed, trial) = match (i32::try_from(seed), i32::try_from(trial)) {
+            (Ok(s), Ok(t)) => (s, t),
+            _ => return Err(format!("seed {seed} and trial {trial} must fit an FMI Integer (at most {})", i32::MAX)),
+        };
+        let mut m = Self {
+            bear: bear.clone(),
+            initial: v.initial_state,
+            sensor: v.sensor.clone(),
+            sample_period_s: v.controller_params().sample_period_s,
+            odometry: v.odometry,
+            odometry_sample_period_s: v.odometry_sample_period_s,
+            seed,
+            trial,
+            ..Self::new()
+        };
+        match imus.as_slice() {
+            [] => {}
+            [imu] => {
+                m.imu_preset = imu.preset;
+                m.imu_sample_period_s = imu.config.sample_period_s;
+                if imu.body != BearBody::Body || !imu.faults.is_empty() || imu.config != m.imu_config() {
+                    return Err(format!(
+                        "variant `{}`: BearPlant's IMU takes [imu] preset and sample_period_s only (on the body, at its CM, aligned, no faults)",
+                        v.name
+                    ));
+                }
+            }
+            _ => return Err(format!("variant `{}` carries {} IMUs; BearPlant has one", v.name, imus.len())),
+        }
+        Ok(m)
+    }
+
+    /// The outputs at the current communication point, in [`OUTPUTS`]' order.
+    pub fn outputs(&self) -> &[f64] {
+        &self.outputs
+    }
+
     /// The body IMU's configuration: the preset, mounted at the body's
     /// centre of mass with its axes along the body's, the preset's
     /// on-board filter; the testbed's `[imu]` with only `preset` and

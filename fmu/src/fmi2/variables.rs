@@ -233,6 +233,12 @@ impl<M> Variable<M> {
     }
 }
 
+/// Every parameter's value in `m`, by name, in table order: the start
+/// values a master sets to configure an FMU as `m` is.
+pub fn parameter_values<M>(vars: &[Variable<M>], m: &M) -> Vec<(&'static str, Start)> {
+    vars.iter().filter(|v| v.causality == Causality::Parameter).filter_map(|v| Some((v.name, v.start(m)?))).collect()
+}
+
 /// Checks a table for the mistakes XML generation cannot show: duplicate
 /// names, start values outside the range or the enumeration they belong to.
 pub fn check_table<M>(vars: &[Variable<M>], fresh: &M) -> Result<(), String> {

@@ -26,6 +26,18 @@ pub fn build(kind: FmuKind, release: bool) -> Result<std::path::PathBuf, Command
             )
         })?;
     }
+    if kind == FmuKind::BearPlant {
+        // The same staleness check, without a controller to configure: a
+        // GUID the library refuses fails fmi2Instantiate.
+        let import: fmi::fmi2::import::Fmi2Import =
+            fmi::import::from_path(&path).map_err(|e| CommandError::because("the packed FMU does not load", e))?;
+        import.instantiate_cs("build_check", false, true).map_err(|e| {
+            CommandError::because(
+                "the packed FMU does not instantiate; rebuild the testbed (bin/testbed rebuilds it) and retry",
+                e,
+            )
+        })?;
+    }
     Ok(path)
 }
 
@@ -143,4 +155,175 @@ pub fn check(path: &Path) -> Result<FmuCheck, CommandError> {
 
     let passed = checks.iter().all(|c| c.passed);
     Ok(FmuCheck { fmu: path.display().to_string(), passed, checks })
+}
+
+/// What `testbed fmu start-values` prints: the parameter values that make
+/// BearPlant.fmu and BalanceController.fmu run one trial of a scenario's
+/// variant, as the testbed resolves it, by the FMUs' variable names.
+#[derive(Debug, Clone, Serialize)]
+pub struct StartValues {
+    pub scenario: String,
+    pub variant: String,
+    pub seed: u64,
+    pub trial: u64,
+    /// The communication step that reproduces the testbed: its physics
+    /// step, s.
+    pub dt_s: f64,
+    pub duration_s: f64,
+    #[serde(rename = "BearPlant")]
+    pub plant: serde_json::Map<String, serde_json::Value>,
+    #[serde(rename = "BalanceController")]
+    pub controller: serde_json::Map<String, serde_json::Value>,
+}
+
+impl Report for StartValues {
+    fn table(&self) -> String {
+        let mut out = format!(
+            "{} / {}: seed {}, trial {}, dt {} s, {} s\n",
+            self.scenario, self.variant, self.seed, self.trial, self.dt_s, self.duration_s
+        );
+        for (fmu, values) in [("BearPlant", &self.plant), ("BalanceController", &self.controller)] {
+            out.push_str(&format!("{fmu}:\n"));
+            for (k, v) in values {
+                out.push_str(&format!("  {k} = {v}\n"));
+            }
+        }
+        out
+    }
+}
+
+fn json_values<M: fmu::fmi2::Fmi2Model>(m: &M) -> serde_json::Map<String, serde_json::Value> {
+    use fmu::fmi2::Start;
+    fmu::fmi2::variables::parameter_values(M::variables(), m)
+        .into_iter()
+        .map(|(name, v)| {
+            let v = match v {
+                Start::Real(x) => serde_json::json!(x),
+                Start::Integer(i) => serde_json::json!(i),
+                Start::Boolean(b) => serde_json::json!(b),
+            };
+            (name.to_string(), v)
+        })
+        .collect()
+}
+
+/// The start values of the two FMUs for trial `trial` of `variant` (the
+/// only one when the scenario declares none).
+pub fn start_values(
+    s: &scenario::Scenario,
+    variant: Option<&str>,
+    seed: Option<u64>,
+    trial: u64,
+) -> Result<StartValues, CommandError> {
+    let Experiment::Balance(b) = &s.experiment else {
+        return Err(CommandError::Usage(format!(
+            "{}: a {} scenario; the plant FMUs run balance scenarios",
+            s.path.display(),
+            s.experiment.kind_name()
+        )));
+    };
+    let v = match variant {
+        Some(name) => b.variants.get(name).ok_or_else(|| {
+            CommandError::Usage(format!("no variant `{name}`; the scenario has {}", b.variants.names().join(", ")))
+        })?,
+        None => match b.variants.as_slice() {
+            [only] => only,
+            _ => {
+                return Err(CommandError::Usage(format!(
+                    "the scenario has variants; pick one with --variant ({})",
+                    b.variants.names().join(", ")
+                )));
+            }
+        },
+    };
+    let seed = seed.unwrap_or(s.seed);
+    let plant = fmu::bear_plant::BearPlantModel::from_variant(v, seed, trial).map_err(CommandError::Usage)?;
+    let mut controller = <fmu::balance::BalanceControllerModel as fmu::fmi2::Fmi2Model>::new();
+    controller.params = v.controller_params();
+    Ok(StartValues {
+        scenario: s.name.clone(),
+        variant: v.name.clone(),
+        seed,
+        trial,
+        dt_s: v.dt_s(),
+        duration_s: b.duration_s,
+        plant: json_values(&plant),
+        controller: json_values(&controller),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use controllers::BalanceController;
+    use cosim::InProcessUnit;
+    use fmu::bear_plant::{BearPlantModel, OUTPUTS};
+    use fmu::fmi2::Fmi2Model;
+
+    fn output(name: &str) -> usize {
+        OUTPUTS.iter().position(|s| s.name == name).unwrap()
+    }
+
+    /// BearPlant's model, stepped by a master in the engine's order beside
+    /// the in-process controller, gives the testbed's own run of
+    /// `bear_balance` / `rapier_kf` to the last bit: the same plant, the same
+    /// sensor noise from the same stream, the same instants.
+    #[test]
+    fn the_plant_model_in_another_master_reproduces_the_testbed_bit_for_bit() {
+        let s = scenario::load(&crate::packaging::workspace_root().join("scenarios/bear_balance.toml")).unwrap();
+        let Experiment::Balance(mut b) = s.experiment.clone() else { unreachable!() };
+        b.duration_s = 3.0;
+        let v = b.variants.get("rapier_kf").unwrap();
+        let trial = BalanceTrial { experiment: &b, variant: v, trial: Trial::new(s.seed, 0) };
+        let mut unit = InProcessUnit(BalanceController::new(&v.controller_params()).unwrap());
+        let testbed = run_trial(&trial, &mut unit, None).unwrap();
+        let expected = testbed.trace.col("x_cm_true_m");
+
+        let mut plant = BearPlantModel::from_variant(v, s.seed, 0).unwrap();
+        plant.exit_initialization(0.0).unwrap();
+        let mut controller = InProcessUnit(BalanceController::new(&v.controller_params()).unwrap());
+        let dt = v.dt_s();
+        let steps = (b.duration_s / dt).round() as u64;
+        let (x_cm, meas) = (output("x_cm_true_m"), output("x_cm_meas_m"));
+        let mut got = Vec::new();
+        for k in 0..=steps {
+            let t = k as f64 * dt;
+            let y = plant.outputs().to_vec();
+            got.push(y[x_cm]);
+            // The held sample every step: the controller takes it at its
+            // own sample instants, which are the sensor's.
+            controller.set_measurement(&StateMeasurement::new(y[meas], y[meas + 1], y[meas + 2])).unwrap();
+            let u = controller.outputs().unwrap().u_m_per_s;
+            if k == steps {
+                break;
+            }
+            plant.u_m_per_s = u;
+            plant.do_step(t, dt).unwrap();
+            controller.do_step(t, dt).unwrap();
+        }
+        assert_eq!(got.len(), expected.len());
+        assert_eq!(got, expected);
+        // And it balanced, so the equality is of a loop that did something.
+        assert!(got.iter().any(|x| x.abs() < 0.02) && got[0] == 0.1);
+    }
+
+    /// BearPlant.fmu's start values are the testbed's defaults: a rapier
+    /// scenario that writes nothing resolves to a fresh model's parameters.
+    #[test]
+    fn a_fresh_plant_fmu_is_the_testbeds_default_rapier_plant() {
+        let text = "name = \"d\"\n[plant]\ntruth = \"rapier\"\n[sensor]\nmeasurement = \"imu_odometry\"\n[imu]\n";
+        let s = scenario::parse(std::path::Path::new("d.toml"), text).unwrap();
+        let sv = start_values(&s, None, None, 0).unwrap();
+        assert_eq!(sv.plant, json_values(&BearPlantModel::new()));
+        // Without [imu] too (the FMU's IMU then is the default one).
+        let text = "name = \"d\"\n[plant]\ntruth = \"rapier\"\n";
+        let s = scenario::parse(std::path::Path::new("d.toml"), text).unwrap();
+        assert_eq!(start_values(&s, None, None, 0).unwrap().plant, json_values(&BearPlantModel::new()));
+        // A written key shows.
+        let text = "name = \"d\"\nseed = 5\n[plant]\ntruth = \"rapier\"\nbase_mass_kg = 70.0\n";
+        let s = scenario::parse(std::path::Path::new("d.toml"), text).unwrap();
+        let sv = start_values(&s, None, None, 3).unwrap();
+        assert_eq!(sv.plant["plant.base_mass_kg"], serde_json::json!(70.0));
+        assert_eq!((sv.plant["seed"].clone(), sv.plant["trial"].clone()), (serde_json::json!(5), serde_json::json!(3)));
+    }
 }

@@ -27,24 +27,18 @@ def enumerations(model):
     }
 
 
-class BalanceControllerFMU:
-    """One instance of the FMU, unpacked into a temporary folder.
+class FmuInstance:
+    """One instance of any FMI 2.0 co-simulation FMU, unpacked into a
+    temporary folder: variables by name, parameters by name (an enumeration
+    takes its item's name too), all read from its modelDescription.xml."""
 
-    ``start(**parameters)`` resets the instance, sets parameters by name and
-    initializes it at t = 0; ``step(t, h, y)`` sets the measurement ``y``
-    (x_cm, x_cm_dot, x_zmp), steps, and returns the tread-speed command.
-    An enumeration parameter takes its item's name or its value.
-    """
-
-    def __init__(self, path, instance_name="balance"):
+    def __init__(self, path, instance_name):
         self.path = str(path)
         self.model = read_model_description(self.path)
         self.variables = {v.name: v for v in self.model.modelVariables}
-        missing = [n for n in DIRECT_STATE_INPUTS if n not in self.variables]
-        if missing:
-            raise ValueError(f"{self.path} lacks the controller inputs {missing}")
         self.enumerations = enumerations(self.model)
         self.parameters = [v.name for v in self.model.modelVariables if v.causality == "parameter"]
+        self.input_names = [v.name for v in self.model.modelVariables if v.causality == "input"]
         self.output_names = [v.name for v in self.model.modelVariables if v.causality == "output"]
         self._unzipdir = extract(self.path)
         self.slave = FMU2Slave(
@@ -54,9 +48,6 @@ class BalanceControllerFMU:
             instanceName=instance_name,
         )
         self.slave.instantiate()
-        self._in = [self.vr(n) for n in DIRECT_STATE_INPUTS]
-        self._out = [self.vr(n) for n in self.output_names]
-        self._u = self.vr("u_m_per_s")
 
     def vr(self, name):
         return self.variables[name].valueReference
@@ -85,23 +76,13 @@ class BalanceControllerFMU:
             else:
                 raise TypeError(f"{name}: unsupported type {v.type}")
 
-    def start(self, **parameters):
-        """Reset, set ``parameters``, initialize; returns the first command."""
+    def initialize(self, **parameters):
+        """Reset, set ``parameters``, initialize at t = 0."""
         self.slave.reset()
         self.slave.setupExperiment(startTime=0.0)
         self.set_parameters(**parameters)
         self.slave.enterInitializationMode()
         self.slave.exitInitializationMode()
-        return self.slave.getReal([self._u])[0]
-
-    def step(self, t, h, y):
-        """Measurement ``y`` in, one communication step, command out."""
-        self.slave.setReal(self._in, [float(y[0]), float(y[1]), float(y[2])])
-        self.slave.doStep(t, h)
-        return self.slave.getReal([self._u])[0]
-
-    def outputs(self):
-        return dict(zip(self.output_names, self.slave.getReal(self._out)))
 
     def close(self):
         try:
@@ -118,3 +99,37 @@ class BalanceControllerFMU:
 
     def __exit__(self, *exc):
         self.close()
+
+
+class BalanceControllerFMU(FmuInstance):
+    """One instance of the BalanceController FMU.
+
+    ``start(**parameters)`` resets the instance, sets parameters by name and
+    initializes it at t = 0; ``step(t, h, y)`` sets the measurement ``y``
+    (x_cm, x_cm_dot, x_zmp), steps, and returns the tread-speed command.
+    An enumeration parameter takes its item's name or its value.
+    """
+
+    def __init__(self, path, instance_name="balance"):
+        super().__init__(path, instance_name)
+        missing = [n for n in DIRECT_STATE_INPUTS if n not in self.variables]
+        if missing:
+            self.close()
+            raise ValueError(f"{self.path} lacks the controller inputs {missing}")
+        self._in = [self.vr(n) for n in DIRECT_STATE_INPUTS]
+        self._out = [self.vr(n) for n in self.output_names]
+        self._u = self.vr("u_m_per_s")
+
+    def start(self, **parameters):
+        """Reset, set ``parameters``, initialize; returns the first command."""
+        self.initialize(**parameters)
+        return self.slave.getReal([self._u])[0]
+
+    def step(self, t, h, y):
+        """Measurement ``y`` in, one communication step, command out."""
+        self.slave.setReal(self._in, [float(y[0]), float(y[1]), float(y[2])])
+        self.slave.doStep(t, h)
+        return self.slave.getReal([self._u])[0]
+
+    def outputs(self):
+        return dict(zip(self.output_names, self.slave.getReal(self._out)))

@@ -45,12 +45,16 @@ def plant_alone(start, commands):
         plant.initialize(**start["BearPlant"])
         u, outs = [plant.vr("u_m_per_s")], [plant.vr(n) for n in plant.output_names]
         s = plant.slave
-        began = time.perf_counter()
+        clock = time.perf_counter
+        in_do_step = 0.0
+        began = clock()
         for k, c in enumerate(commands[:-1]):
             s.setReal(u, [c])
+            t0 = clock()
             s.doStep(k * dt, dt)
+            in_do_step += clock() - t0
             s.getReal(outs)
-        return time.perf_counter() - began
+        return clock() - began, in_do_step
 
 
 def two_fmus(start):
@@ -73,11 +77,19 @@ def main():
     start = start_values(SCENARIO, variant="rapier_kf", testbed=TESTBED)
     commands = recorded_commands()
     simulated_s = start["duration_s"]
-    best = {"fmpy: BearPlant.fmu alone": [], "fmpy: BearPlant.fmu + BalanceController.fmu": [], "in process (testbed bench rtf)": []}
+    best = {
+        "fmpy: BearPlant.fmu alone (set u, doStep, get 20 outputs)": [],
+        "of which inside fmi2DoStep": [],
+        "fmpy: BearPlant.fmu + BalanceController.fmu (balance_fmu.couple)": [],
+        "in process (testbed bench rtf, bear_balance rapier_kf)": [],
+    }
+    names = list(best)
     for _ in range(rounds):
-        best["fmpy: BearPlant.fmu alone"].append(plant_alone(start, commands))
-        best["fmpy: BearPlant.fmu + BalanceController.fmu"].append(two_fmus(start))
-        best["in process (testbed bench rtf)"].append(in_process())
+        whole, inside = plant_alone(start, commands)
+        best[names[0]].append(whole)
+        best[names[1]].append(inside)
+        best[names[2]].append(two_fmus(start))
+        best[names[3]].append(in_process())
     steps = len(commands) - 1
     print("| loop | wall | real-time factor | µs / physics step |")
     print("| --- | --- | --- | --- |")

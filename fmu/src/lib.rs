@@ -8,6 +8,8 @@
 //!   nothing, the peer of the FMU benchmark.
 //! - [`bear_plant`]: the `BearPlant` model, the testbed's Rapier BEAR and
 //!   its sensors, so that another master can close the loop.
+//! - [`pendulum_rig`]: the `PendulumRig` model, the testbed's Rapier
+//!   pendulum test bed, its encoder and IMU, on a schedule.
 //!
 //! The shared libraries are built by the `fmu/BalanceController`,
 //! `fmu/PassThrough` and `fmu/BearPlant` crates, each one line of
@@ -17,6 +19,7 @@ pub mod balance;
 pub mod bear_plant;
 pub mod fmi2;
 pub mod passthrough;
+pub mod pendulum_rig;
 
 /// The exports of both libraries checked against the FMI headers' function
 /// types as `fmi-sys` generates them with bindgen.

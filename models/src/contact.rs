@@ -13,9 +13,12 @@ use rapier3d_f64::prelude::*;
 /// (strictly), and only if one of them has `CONTACT_FORCE_EVENTS` active.
 ///
 /// The handler gets `&self` and must be `Sync`, hence the `Mutex`.
+#[derive(serde::Serialize, serde::Deserialize)]
 pub(crate) struct ContactForces {
     /// Only pairs with this collider in them count; `None` counts every pair.
     only: Option<ColliderHandle>,
+    /// Zeroed at every step: nothing to save.
+    #[serde(skip)]
     total_n: Mutex<f64>,
 }
 

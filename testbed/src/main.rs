@@ -288,13 +288,15 @@ enum FmuCommand {
         /// Build the library with optimisations.
         #[arg(long)]
         release: bool,
-        /// Which FMU: the controller, its benchmark peer, or the Rapier BEAR.
+        /// Which FMU: the controller, its benchmark peer, the Rapier BEAR, or
+        /// the Rapier pendulum rig.
         #[arg(long, value_enum, default_value = "balance-controller")]
         model: Model,
     },
     /// Print the parameter values with which BearPlant.fmu and
-    /// BalanceController.fmu run one trial of a scenario's variant, as the
-    /// testbed resolves it (for another master, e.g. python/balance_fmu).
+    /// BalanceController.fmu run one trial of a balance scenario's variant
+    /// (or PendulumRig.fmu a pendulum_rig scenario), as the testbed resolves
+    /// it (for another master, e.g. python/balance_fmu).
     StartValues {
         scenario: PathBuf,
         /// The variant (needed when the scenario declares several).
@@ -323,6 +325,7 @@ enum Model {
     BalanceController,
     PassThrough,
     BearPlant,
+    PendulumRig,
 }
 
 fn execute(cli: Cli) -> Result<(), CommandError> {
@@ -360,6 +363,7 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
                 Model::BalanceController => FmuKind::BalanceController,
                 Model::PassThrough => FmuKind::PassThrough,
                 Model::BearPlant => FmuKind::BearPlant,
+                Model::PendulumRig => FmuKind::PendulumRig,
             };
             print_text(&format!("{}\n", fmu::build(kind, release)?.display()))
         }

@@ -18,6 +18,8 @@ pub enum FmuKind {
     PassThrough,
     /// The Rapier BEAR and its sensors.
     BearPlant,
+    /// The Rapier pendulum test bed, its encoder and IMU.
+    PendulumRig,
 }
 
 impl FmuKind {
@@ -26,6 +28,7 @@ impl FmuKind {
             FmuKind::BalanceController => "BalanceController",
             FmuKind::PassThrough => "PassThrough",
             FmuKind::BearPlant => "BearPlant",
+            FmuKind::PendulumRig => "PendulumRig",
         }
     }
 
@@ -34,6 +37,7 @@ impl FmuKind {
             FmuKind::BalanceController => "balance-controller-fmu",
             FmuKind::PassThrough => "pass-through-fmu",
             FmuKind::BearPlant => "bear-plant-fmu",
+            FmuKind::PendulumRig => "pendulum-rig-fmu",
         }
     }
 
@@ -45,6 +49,7 @@ impl FmuKind {
             FmuKind::BalanceController => of::<fmu::balance::BalanceControllerModel>(),
             FmuKind::PassThrough => of::<fmu::passthrough::PassThroughModel>(),
             FmuKind::BearPlant => of::<fmu::bear_plant::BearPlantModel>(),
+            FmuKind::PendulumRig => of::<fmu::pendulum_rig::PendulumRigModel>(),
         }
     }
 }

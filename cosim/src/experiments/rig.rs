@@ -18,7 +18,7 @@ use crate::record::{Recordable, Recorder, RecorderPart, Trace};
 use crate::trial::{Stream, Trial};
 
 /// What happens at a scheduled time.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum RigAction {
     /// Lock the link at this angle (a pin through the link and the arc).
     Hold {
@@ -35,7 +35,7 @@ pub enum RigAction {
     },
 }
 
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RigEvent {
     pub t_s: f64,
     pub action: RigAction,

@@ -116,6 +116,15 @@ pub enum Kind<M: 'static> {
     },
 }
 
+// By hand: a derive would ask `M: Copy`, and a row is plain data whatever
+// the model (so that const tables can be assembled from rows).
+impl<M> Clone for Kind<M> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<M> Copy for Kind<M> {}
+
 /// A start value as the XML writes it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Start {
@@ -156,6 +165,13 @@ pub struct Variable<M: 'static> {
     pub index: usize,
     pub kind: Kind<M>,
 }
+
+impl<M> Clone for Variable<M> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<M> Copy for Variable<M> {}
 
 impl<M> Variable<M> {
     /// A continuous Real input set through `set`, read through `get`, with

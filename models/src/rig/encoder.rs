@@ -4,7 +4,7 @@
 /// The paper's fit of the encoder error against the true angle, Eq. 24:
 /// `err_deg = 7.07·sin(0.0350·θ_deg + 1.43) − 6.23`, smallest at 0° and
 /// ±180°, largest (≈ −13°) at ±90°.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SineError {
     pub amplitude_deg: f64,
     /// Per degree of true angle.
@@ -25,7 +25,7 @@ impl SineError {
 
 /// An angle encoder: the true angle, plus a systematic error, quantized to
 /// whole counts.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Encoder {
     /// Counts per revolution; `None` reads a continuous angle.
     pub counts_per_rev: Option<u32>,

@@ -10,7 +10,7 @@ use crate::params::{self, ParamError};
 /// it. Pins stand in holes on an arc of `hole_radius_m` every 10° from −90°
 /// to 90°; a pin stops the link by its side face, so a link falling onto a
 /// pin at hole angle h comes to rest at h ± [`RigParams::pin_contact_offset_rad`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RigParams {
     /// Integration step, s.
     pub dt_s: f64,

@@ -19,7 +19,7 @@ pub struct RigStep {
 }
 
 /// The rig's bodies, by the names scenarios use to mount an IMU on one.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum RigBody {
     /// The swinging link with its shelf; its frame has the origin at the
     /// pivot, x along the swing, y up the link (hanging: −y is down).
@@ -45,6 +45,10 @@ impl RigBody {
 
 /// The rig. Angles are the paper's: 0 hanging straight down, positive
 /// toward +x, 90° horizontal.
+///
+/// Serializable whole (Rapier's `serde-serialize`, as [`crate::balance::BearPlant`]),
+/// and cloned through that round trip.
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct PendulumRig {
     params: RigParams,
     world: PhysicsWorld,
@@ -61,6 +65,14 @@ pub struct PendulumRig {
     /// the IMU collide with nothing).
     forces: ContactForces,
     time_s: f64,
+}
+
+impl Clone for PendulumRig {
+    fn clone(&self) -> Self {
+        // Our own types into our own buffer: the encoding cannot fail.
+        let bytes = postcard::to_stdvec(self).expect("a PendulumRig serializes");
+        postcard::from_bytes(&bytes).expect("a serialized PendulumRig deserializes")
+    }
 }
 
 impl PendulumRig {
@@ -293,6 +305,36 @@ mod tests {
         rig.hold(from_deg.to_radians());
         rig.release();
         rig
+    }
+
+    /// Saved mid-fall and just before the strike on a pin, and restored
+    /// from bytes, the rig steps on exactly as the one never saved.
+    #[test]
+    fn a_deserialized_rig_steps_on_bit_for_bit() {
+        let mut rig = PendulumRig::new(RigParams::default()).unwrap();
+        rig.insert_pin(0.0);
+        rig.hold(90f64.to_radians());
+        rig.release();
+        let trace = |r: &mut PendulumRig, n: usize| -> Vec<[f64; 3]> {
+            (0..n)
+                .map(|_| {
+                    let s = r.step();
+                    [r.angle_rad(), r.rate_rad_per_s(), s.contact_force_n]
+                })
+                .collect()
+        };
+        let mut peak_force_n: f64 = 0.0;
+        for lead in [100, 80] {
+            trace(&mut rig, lead);
+            let bytes = postcard::to_stdvec(&rig).unwrap();
+            let mut restored: PendulumRig = postcard::from_bytes(&bytes).unwrap();
+            let mut cloned = rig.clone();
+            let a = trace(&mut rig, 200);
+            assert_eq!(a, trace(&mut restored, 200));
+            assert_eq!(a, trace(&mut cloned, 200));
+            peak_force_n = a.iter().fold(peak_force_n, |m, r| m.max(r[2]));
+        }
+        assert!(peak_force_n > 0.0, "the link struck the pin inside a compared stretch");
     }
 
     #[test]

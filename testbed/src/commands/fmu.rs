@@ -26,7 +26,7 @@ pub fn build(kind: FmuKind, release: bool) -> Result<std::path::PathBuf, Command
             )
         })?;
     }
-    if kind == FmuKind::BearPlant {
+    if matches!(kind, FmuKind::BearPlant | FmuKind::PendulumRig) {
         // The same staleness check, without a controller to configure: a
         // GUID the library refuses fails fmi2Instantiate.
         let import: fmi::fmi2::import::Fmi2Import =
@@ -158,33 +158,35 @@ pub fn check(path: &Path) -> Result<FmuCheck, CommandError> {
 }
 
 /// What `testbed fmu start-values` prints: the parameter values that make
-/// BearPlant.fmu and BalanceController.fmu run one trial of a scenario's
-/// variant, as the testbed resolves it, by the FMUs' variable names.
+/// BearPlant.fmu and BalanceController.fmu run one trial of a balance
+/// scenario's variant (PendulumRig.fmu a pendulum_rig scenario), as the
+/// testbed resolves it, by the FMUs' variable names.
 #[derive(Debug, Clone, Serialize)]
 pub struct StartValues {
     pub scenario: String,
-    pub variant: String,
+    /// The balance variant; none for a rig.
+    pub variant: Option<String>,
     pub seed: u64,
     pub trial: u64,
     /// The communication step that reproduces the testbed: its physics
     /// step, s.
     pub dt_s: f64,
     pub duration_s: f64,
-    #[serde(rename = "BearPlant")]
-    pub plant: serde_json::Map<String, serde_json::Value>,
-    #[serde(rename = "BalanceController")]
-    pub controller: serde_json::Map<String, serde_json::Value>,
+    /// By model identifier: each FMU's parameters by name.
+    #[serde(flatten)]
+    pub fmus: serde_json::Map<String, serde_json::Value>,
 }
 
 impl Report for StartValues {
     fn table(&self) -> String {
+        let variant = self.variant.as_ref().map_or(String::new(), |v| format!(" / {v}"));
         let mut out = format!(
-            "{} / {}: seed {}, trial {}, dt {} s, {} s\n",
-            self.scenario, self.variant, self.seed, self.trial, self.dt_s, self.duration_s
+            "{}{variant}: seed {}, trial {}, dt {} s, {} s\n",
+            self.scenario, self.seed, self.trial, self.dt_s, self.duration_s
         );
-        for (fmu, values) in [("BearPlant", &self.plant), ("BalanceController", &self.controller)] {
+        for (fmu, values) in &self.fmus {
             out.push_str(&format!("{fmu}:\n"));
-            for (k, v) in values {
+            for (k, v) in values.as_object().into_iter().flatten() {
                 out.push_str(&format!("  {k} = {v}\n"));
             }
         }
@@ -215,12 +217,34 @@ pub fn start_values(
     seed: Option<u64>,
     trial: u64,
 ) -> Result<StartValues, CommandError> {
-    let Experiment::Balance(b) = &s.experiment else {
-        return Err(CommandError::Usage(format!(
-            "{}: a {} scenario; the plant FMUs run balance scenarios",
-            s.path.display(),
-            s.experiment.kind_name()
-        )));
+    let seed = seed.unwrap_or(s.seed);
+    let b = match &s.experiment {
+        Experiment::Balance(b) => b,
+        Experiment::PendulumRig(r) => {
+            if let Some(name) = variant {
+                return Err(CommandError::Usage(format!("no variant `{name}`: a pendulum_rig scenario has none")));
+            }
+            let rig =
+                fmu::pendulum_rig::PendulumRigModel::from_experiment(r, seed, trial).map_err(CommandError::Usage)?;
+            let mut fmus = serde_json::Map::new();
+            fmus.insert("PendulumRig".into(), json_values(&rig).into());
+            return Ok(StartValues {
+                scenario: s.name.clone(),
+                variant: None,
+                seed,
+                trial,
+                dt_s: r.params.dt_s,
+                duration_s: r.duration_s,
+                fmus,
+            });
+        }
+        other => {
+            return Err(CommandError::Usage(format!(
+                "{}: a {} scenario; the plant FMUs run balance and pendulum_rig scenarios",
+                s.path.display(),
+                other.kind_name()
+            )));
+        }
     };
     let v = match variant {
         Some(name) => b.variants.get(name).ok_or_else(|| {
@@ -236,19 +260,20 @@ pub fn start_values(
             }
         },
     };
-    let seed = seed.unwrap_or(s.seed);
     let plant = fmu::bear_plant::BearPlantModel::from_variant(v, seed, trial).map_err(CommandError::Usage)?;
     let mut controller = <fmu::balance::BalanceControllerModel as fmu::fmi2::Fmi2Model>::new();
     controller.params = v.controller_params();
+    let mut fmus = serde_json::Map::new();
+    fmus.insert("BearPlant".into(), json_values(&plant).into());
+    fmus.insert("BalanceController".into(), json_values(&controller).into());
     Ok(StartValues {
         scenario: s.name.clone(),
-        variant: v.name.clone(),
+        variant: Some(v.name.clone()),
         seed,
         trial,
         dt_s: v.dt_s(),
         duration_s: b.duration_s,
-        plant: json_values(&plant),
-        controller: json_values(&controller),
+        fmus,
     })
 }
 
@@ -307,23 +332,80 @@ mod tests {
         assert!(got.iter().any(|x| x.abs() < 0.02) && got[0] == 0.1);
     }
 
+    /// PendulumRig's model gives `testbed run scenarios/impact_at_0deg.toml`'s
+    /// recording to the last bit: the fall, the strike, the rest on the pin,
+    /// the encoder and the IMU (its noise from the testbed's stream).
+    #[test]
+    fn the_rig_model_reproduces_the_testbeds_impact_run_bit_for_bit() {
+        use fmu::pendulum_rig::{OUTPUTS as RIG, PendulumRigModel};
+        let s = scenario::load(&crate::packaging::workspace_root().join("scenarios/impact_at_0deg.toml")).unwrap();
+        let Experiment::PendulumRig(mut r) = s.experiment.clone() else { unreachable!() };
+        r.duration_s = 1.6;
+        let testbed = cosim::experiments::rig::run(&r, Trial::new(s.seed, 0), None).unwrap();
+        let mut rig = PendulumRigModel::from_experiment(&r, s.seed, 0).unwrap();
+        rig.exit_initialization(0.0).unwrap();
+        let dt = r.params.dt_s;
+        let steps = (r.duration_s / dt).round() as usize;
+        let at = |name: &str| RIG.iter().position(|o| o.name == name).unwrap();
+        let pairs = [
+            ("theta_true_deg", at("theta_true_rad")),
+            ("omega_true_deg_per_s", at("omega_true_rad_per_s")),
+            ("theta_imu_deg", at("theta_imu_rad")),
+            ("gyro_z_deg_per_s", at("imu_gyro_z_rad_per_s")),
+        ];
+        let mut ours: Vec<Vec<f64>> = vec![Vec::new(); pairs.len() + 2];
+        for k in 0..=steps {
+            let y = rig.outputs();
+            for (j, (_, i)) in pairs.iter().enumerate() {
+                ours[j].push(y[*i].to_degrees());
+            }
+            ours[pairs.len()].push(y[at("contact_force_n")]);
+            ours[pairs.len() + 1].push(y[at("imu_accel_x_m_per_s2")]);
+            if k < steps {
+                rig.do_step(k as f64 * dt, dt).unwrap();
+            }
+        }
+        for (j, (column, _)) in pairs.iter().enumerate() {
+            assert_eq!(ours[j], testbed.trace.col(column), "{column}");
+        }
+        assert_eq!(ours[pairs.len()], testbed.trace.col("contact_force_n"));
+        assert_eq!(ours[pairs.len() + 1], testbed.trace.col("accel_x_m_per_s2"));
+        // The encoder reads whole counts in degrees; through radians and back
+        // it keeps them to rounding.
+        let enc = testbed.trace.col("theta_encoder_deg");
+        assert!(testbed.impact.is_some(), "the link struck the pin");
+        assert!(enc.iter().any(|e| *e != enc[0]));
+    }
+
+    /// PendulumRig.fmu's start values are a default rig scenario's.
+    #[test]
+    fn a_fresh_rig_fmu_is_the_testbeds_default_rig() {
+        use fmu::pendulum_rig::PendulumRigModel;
+        let text = "name = \"d\"\nexperiment = \"pendulum_rig\"\n[imu]\n";
+        let s = scenario::parse(std::path::Path::new("d.toml"), text).unwrap();
+        let sv = start_values(&s, None, None, 0).unwrap();
+        assert_eq!(sv.fmus["PendulumRig"], serde_json::Value::from(json_values(&PendulumRigModel::new())));
+        assert!(start_values(&s, Some("x"), None, 0).is_err());
+    }
+
     /// BearPlant.fmu's start values are the testbed's defaults: a rapier
     /// scenario that writes nothing resolves to a fresh model's parameters.
     #[test]
     fn a_fresh_plant_fmu_is_the_testbeds_default_rapier_plant() {
         let text = "name = \"d\"\n[plant]\ntruth = \"rapier\"\n[sensor]\nmeasurement = \"imu_odometry\"\n[imu]\n";
         let s = scenario::parse(std::path::Path::new("d.toml"), text).unwrap();
-        let sv = start_values(&s, None, None, 0).unwrap();
-        assert_eq!(sv.plant, json_values(&BearPlantModel::new()));
+        let plant = |sv: StartValues| sv.fmus["BearPlant"].clone();
+        let fresh = serde_json::Value::from(json_values(&BearPlantModel::new()));
+        assert_eq!(plant(start_values(&s, None, None, 0).unwrap()), fresh);
         // Without [imu] too (the FMU's IMU then is the default one).
         let text = "name = \"d\"\n[plant]\ntruth = \"rapier\"\n";
         let s = scenario::parse(std::path::Path::new("d.toml"), text).unwrap();
-        assert_eq!(start_values(&s, None, None, 0).unwrap().plant, json_values(&BearPlantModel::new()));
+        assert_eq!(plant(start_values(&s, None, None, 0).unwrap()), fresh);
         // A written key shows.
         let text = "name = \"d\"\nseed = 5\n[plant]\ntruth = \"rapier\"\nbase_mass_kg = 70.0\n";
         let s = scenario::parse(std::path::Path::new("d.toml"), text).unwrap();
-        let sv = start_values(&s, None, None, 3).unwrap();
-        assert_eq!(sv.plant["plant.base_mass_kg"], serde_json::json!(70.0));
-        assert_eq!((sv.plant["seed"].clone(), sv.plant["trial"].clone()), (serde_json::json!(5), serde_json::json!(3)));
+        let sv = plant(start_values(&s, None, None, 3).unwrap());
+        assert_eq!(sv["plant.base_mass_kg"], serde_json::json!(70.0));
+        assert_eq!((sv["seed"].clone(), sv["trial"].clone()), (serde_json::json!(5), serde_json::json!(3)));
     }
 }

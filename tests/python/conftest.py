@@ -41,6 +41,14 @@ def bear_plant_fmu_path():
 
 
 @pytest.fixture(scope="session")
+def pendulum_rig_fmu_path():
+    """target/fmu/PendulumRig.fmu, freshly built (release)."""
+    path = pathlib.Path(run_testbed("fmu", "build", "--release", "--model", "pendulum-rig").strip())
+    assert path.is_file(), path
+    return path
+
+
+@pytest.fixture(scope="session")
 def paper_table2_rows():
     """The Foundation issue's figures, from `testbed compare` in process."""
     rows = json.loads(run_testbed("compare", "scenarios/paper_table2.toml", "--json"))["rows"]

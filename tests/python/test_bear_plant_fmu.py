@@ -87,3 +87,32 @@ def test_two_fmus_in_python_reproduce_testbed_run(bear_plant_fmu_path, fmu_path,
         assert np.max(np.abs(ours[a] - testbed[b])) <= 1e-9, a
     # A loop that balanced from the 10-cm lean, not a trivially equal one.
     assert testbed["x_cm_true_m"][0] == 0.1 and np.max(np.abs(testbed["x_cm_true_m"][-10_000:])) < 0.02
+
+
+def test_pendulum_rig_fmu_validates_and_simulate_fmu_reproduces_testbed_run(pendulum_rig_fmu_path, tmp_path):
+    """PendulumRig.fmu, configured as the testbed resolves impact_at_0deg,
+    simulated by fmpy.simulate_fmu: the recording of `testbed run`."""
+    assert validate_fmu(str(pendulum_rig_fmu_path)) == []
+    scenario = ROOT / "scenarios" / "impact_at_0deg.toml"
+    run_testbed("run", scenario, "--out", tmp_path)
+    testbed = read_csv(tmp_path / "impact_at_0deg" / "timeseries.csv")
+    start = start_values(scenario)
+    assert start["variant"] is None and start["PendulumRig"]["event3.action"] == 3
+    r = simulate_fmu(
+        str(pendulum_rig_fmu_path),
+        stop_time=start["duration_s"],
+        output_interval=start["dt_s"],
+        start_values=start["PendulumRig"],
+        output=["theta_true_rad", "theta_encoder_rad", "theta_imu_rad", "imu_gyro_z_rad_per_s", "contact_force_n", "pins"],
+    )
+    assert len(r) == len(testbed["t_s"]) == 12_001
+    for ours, theirs in [
+        ("theta_true_rad", "theta_true_deg"),
+        ("theta_encoder_rad", "theta_encoder_deg"),
+        ("theta_imu_rad", "theta_imu_deg"),
+        ("imu_gyro_z_rad_per_s", "gyro_z_deg_per_s"),
+    ]:
+        assert np.max(np.abs(np.degrees(r[ours]) - testbed[theirs])) <= 1e-9, ours
+    assert np.max(np.abs(r["contact_force_n"] - testbed["contact_force_n"])) <= 1e-9
+    # The run struck the pin, rested on it, and swung on once it was pulled.
+    assert testbed["contact_force_n"].max() > 0 and r["pins"][0] == 1 and r["pins"][-1] == 0

@@ -16,9 +16,11 @@
 //! [`fmi2_exports!`].
 
 pub mod balance;
+#[cfg(feature = "plants")]
 pub mod bear_plant;
 pub mod fmi2;
 pub mod passthrough;
+#[cfg(feature = "plants")]
 pub mod pendulum_rig;
 
 /// The exports of both libraries checked against the FMI headers' function

@@ -16,6 +16,10 @@ pub enum FmuKind {
     BalanceController,
     /// Its benchmark peer: same variables, copies inputs to outputs.
     PassThrough,
+    /// The Rapier BEAR and its sensors.
+    BearPlant,
+    /// The Rapier pendulum test bed, its encoder and IMU.
+    PendulumRig,
 }
 
 impl FmuKind {
@@ -23,6 +27,8 @@ impl FmuKind {
         match self {
             FmuKind::BalanceController => "BalanceController",
             FmuKind::PassThrough => "PassThrough",
+            FmuKind::BearPlant => "BearPlant",
+            FmuKind::PendulumRig => "PendulumRig",
         }
     }
 
@@ -30,6 +36,8 @@ impl FmuKind {
         match self {
             FmuKind::BalanceController => "balance-controller-fmu",
             FmuKind::PassThrough => "pass-through-fmu",
+            FmuKind::BearPlant => "bear-plant-fmu",
+            FmuKind::PendulumRig => "pendulum-rig-fmu",
         }
     }
 
@@ -40,6 +48,8 @@ impl FmuKind {
         match self {
             FmuKind::BalanceController => of::<fmu::balance::BalanceControllerModel>(),
             FmuKind::PassThrough => of::<fmu::passthrough::PassThroughModel>(),
+            FmuKind::BearPlant => of::<fmu::bear_plant::BearPlantModel>(),
+            FmuKind::PendulumRig => of::<fmu::pendulum_rig::PendulumRigModel>(),
         }
     }
 }

@@ -168,15 +168,25 @@ enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
-    /// Real-time factors of bear_balance and impact_at_0deg on Rapier at
-    /// 1 ms, beside the analytic pendulum in the same loop.
+    /// Real-time factors of bear_balance, bear_impact and impact_at_0deg on
+    /// Rapier at 1 ms, beside the analytic pendulum in the same loop, the
+    /// Rapier floor (each BEAR plant alone) and the BEAR chain in MuJoCo
+    /// (run with --python).
     Rtf {
-        /// Folder holding bear_balance.toml and impact_at_0deg.toml.
+        /// Folder holding bear_balance.toml, bear_impact.toml and
+        /// impact_at_0deg.toml.
         #[arg(long, default_value = "scenarios")]
         scenarios: PathBuf,
-        /// Rounds per run; the fastest counts.
+        /// Interleaved rounds of every loop; each loop's fastest counts.
         #[arg(long, default_value_t = 3)]
         rounds: usize,
+        /// The Python with mujoco (bin/setup makes .venv).
+        #[arg(long, default_value = ".venv/bin/python")]
+        python: PathBuf,
+        /// Fail if the MuJoCo peer cannot be started (by default it is left
+        /// out, and the report says why).
+        #[arg(long)]
+        peer: bool,
         #[arg(long)]
         json: bool,
     },
@@ -363,8 +373,9 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
             let peer = fmu::build(FmuKind::PassThrough, true)?;
             emit(&bench::fmu_step(&controller, &peer, steps.max(1))?, json)
         }
-        Command::Bench(BenchCommand::Rtf { scenarios, rounds, json }) => {
-            emit(&bench::rtf(&scenarios, rounds.max(1))?, json)
+        Command::Bench(BenchCommand::Rtf { scenarios, rounds, python, peer, json }) => {
+            let args = bench::RtfBenchArgs { scenarios, rounds: rounds.max(1), python, require_peer: peer };
+            emit(&bench::rtf(&args)?, json)
         }
         Command::Bench(BenchCommand::Allan { samples, rounds, python, json }) => {
             if samples < analysis::allan::MIN_SAMPLES {

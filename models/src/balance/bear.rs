@@ -181,6 +181,64 @@ impl PitchReadout {
     }
 }
 
+/// The BEAR chain's coordinates at one instant, and what they read out as.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BearChain {
+    pub base_x_m: f64,
+    pub base_speed_m_per_s: f64,
+    /// The link's angle from vertical, positive with the body toward +x.
+    pub lean_rad: f64,
+    pub lean_rate_rad_per_s: f64,
+    pub link_length_m: f64,
+}
+
+impl BearChain {
+    /// The paper's states: the ZMP is the base's position.
+    pub fn state(&self) -> BalanceState {
+        let (x, x_dot, lean, lean_rate, l) =
+            (self.base_x_m, self.base_speed_m_per_s, self.lean_rad, self.lean_rate_rad_per_s, self.link_length_m);
+        BalanceState { x_cm_m: x + l * lean.sin(), x_cm_dot_m_per_s: x_dot + l * lean.cos() * lean_rate, x_zmp_m: x }
+    }
+
+    /// The paper's θ: the link's angle from the ground.
+    pub fn theta_rad(&self) -> f64 {
+        std::f64::consts::FRAC_PI_2 - self.lean_rad
+    }
+
+    /// The motion of one of the BEAR's bodies, for a sensor riding it.
+    ///
+    /// Why from the joint coordinates and not the link bodies: a multibody
+    /// link's rigid-body velocity can trail its joint rates by a step (see
+    /// `tests/imu_rig.rs`), and an IMU differences velocities; the chain's
+    /// own coordinates are current and consistent with the pose. A body IMU
+    /// does see real spikes along the link when the treads jerk: the rigid
+    /// link passes on the part of the base's acceleration along it
+    /// (`a·sin(lean)`, 20 m/s² for a 200 m/s² kick at 0.1 rad).
+    pub fn motion(&self, which: BearBody) -> BodyMotion {
+        let (x, x_dot, lean, lean_rate) =
+            (self.base_x_m, self.base_speed_m_per_s, self.lean_rad, self.lean_rate_rad_per_s);
+        match which {
+            BearBody::Base => BodyMotion {
+                pose: Pose::from_translation(Vector::new(x, 0.0, 0.0)),
+                linvel_m_per_s: Vector::new(x_dot, 0.0, 0.0),
+                angvel_rad_per_s: Vector::ZERO,
+                center_of_mass_m: Vector::new(x, 0.0, 0.0),
+            },
+            BearBody::Body => {
+                let l = self.link_length_m;
+                let (s, c) = lean.sin_cos();
+                // A lean toward +x is a rotation by −lean about z.
+                BodyMotion {
+                    pose: Pose::from_parts(Vector::new(x, 0.0, 0.0), Rotation::from_rotation_z(-lean)),
+                    linvel_m_per_s: Vector::new(x_dot + l * c * lean_rate, -l * s * lean_rate, 0.0),
+                    angvel_rad_per_s: Vector::new(0.0, 0.0, -lean_rate),
+                    center_of_mass_m: Vector::new(x + l * s, l * c, 0.0),
+                }
+            }
+        }
+    }
+}
+
 /// Radius of the body's collider and of a striking ball, m.
 const BODY_RADIUS_M: f64 = 0.15;
 const BALL_RADIUS_M: f64 = 0.05;
@@ -295,51 +353,27 @@ impl BearPlant {
         place_links(mb, &mut self.world.bodies);
     }
 
-    /// (base x, base ẋ, lean, lean rate); lean is positive with the body
-    /// toward +x.
-    fn coordinates(&self) -> (f64, f64, f64, f64) {
+    /// The chain's coordinates now: everything the plant reads out, from
+    /// one look-up of the multibody (a sensor loop reads the state, the
+    /// lean and each carried body's motion every step).
+    pub fn chain(&self) -> BearChain {
         let (mb, id_s) = self.world.multibody_joints.get(self.slide).expect("slide");
         let (_, id_h) = self.world.multibody_joints.get(self.hinge).expect("hinge");
         let ls = mb.link(id_s).expect("slide link");
         let lh = mb.link(id_h).expect("hinge link");
-        (
-            joint_coord(ls, PRISMATIC),
-            joint_rate(mb, ls, PRISMATIC),
-            -joint_coord(lh, REVOLUTE),
-            -joint_rate(mb, lh, REVOLUTE),
-        )
+        BearChain {
+            base_x_m: joint_coord(ls, PRISMATIC),
+            base_speed_m_per_s: joint_rate(mb, ls, PRISMATIC),
+            lean_rad: -joint_coord(lh, REVOLUTE),
+            lean_rate_rad_per_s: -joint_rate(mb, lh, REVOLUTE),
+            link_length_m: self.params.pendulum.link_length_m,
+        }
     }
 
-    /// The motion of one of the BEAR's bodies, for a sensor riding it.
-    ///
-    /// Why from the joint coordinates and not the link bodies: a multibody
-    /// link's rigid-body velocity can trail its joint rates by a step (see
-    /// `tests/imu_rig.rs`), and an IMU differences velocities; the chain's
-    /// own coordinates are current and consistent with the pose. A body IMU
-    /// does see real spikes along the link when the treads jerk: the rigid
-    /// link passes on the part of the base's acceleration along it
-    /// (`a·sin(lean)`, 20 m/s² for a 200 m/s² kick at 0.1 rad).
+    /// The motion of one of the BEAR's bodies, for a sensor riding it
+    /// ([`BearChain::motion`]).
     pub fn motion(&self, which: BearBody) -> BodyMotion {
-        let (x, x_dot, lean, lean_rate) = self.coordinates();
-        match which {
-            BearBody::Base => BodyMotion {
-                pose: Pose::from_translation(Vector::new(x, 0.0, 0.0)),
-                linvel_m_per_s: Vector::new(x_dot, 0.0, 0.0),
-                angvel_rad_per_s: Vector::ZERO,
-                center_of_mass_m: Vector::new(x, 0.0, 0.0),
-            },
-            BearBody::Body => {
-                let l = self.params.pendulum.link_length_m;
-                let (s, c) = lean.sin_cos();
-                // A lean toward +x is a rotation by −lean about z.
-                BodyMotion {
-                    pose: Pose::from_parts(Vector::new(x, 0.0, 0.0), Rotation::from_rotation_z(-lean)),
-                    linvel_m_per_s: Vector::new(x_dot + l * c * lean_rate, -l * s * lean_rate, 0.0),
-                    angvel_rad_per_s: Vector::new(0.0, 0.0, -lean_rate),
-                    center_of_mass_m: Vector::new(x + l * s, l * c, 0.0),
-                }
-            }
-        }
+        self.chain().motion(which)
     }
 
     /// The world's gravity, m/s² (for a sensor's specific force).
@@ -349,7 +383,7 @@ impl BearPlant {
 
     /// Base speed, m/s (what tread odometry reads).
     pub fn base_speed_m_per_s(&self) -> f64 {
-        self.coordinates().1
+        self.chain().base_speed_m_per_s
     }
 
     /// Contact force of a striking ball on the body during the last step, N.
@@ -364,8 +398,9 @@ impl BearPlant {
     fn apply_disturbances(&mut self, t0: f64, t1: f64) {
         let dt = t1 - t0;
         let eps = 1e-9 * dt;
-        for d in self.params.disturbances.clone() {
-            match d {
+        // Runs every step: the schedule is read in place, nothing allocated.
+        for d in &self.params.disturbances {
+            match *d {
                 // A multibody link's velocity comes from its joint coordinates,
                 // so an impulse goes in as the force that delivers it in one
                 // step; Rapier's multibody dynamics take the links' forces.
@@ -382,13 +417,16 @@ impl BearPlant {
                 _ => {}
             }
         }
+        if !self.pending.iter().any(|(launch, _)| *launch < t1 - eps) {
+            return;
+        }
         let due: Vec<Disturbance> =
             self.pending.iter().filter(|(launch, _)| *launch < t1 - eps).map(|(_, d)| *d).collect();
         self.pending.retain(|(launch, _)| *launch >= t1 - eps);
         for d in due {
             if let Disturbance::Strike { time_s, mass_kg, speed_m_per_s, restitution } = d {
-                let (x_base, _, lean, _) = self.coordinates();
-                let l = self.params.pendulum.link_length_m;
+                let c = self.chain();
+                let (x_base, lean, l) = (c.base_x_m, c.lean_rad, c.link_length_m);
                 let (x_cm, y_cm) = (x_base + l * lean.sin(), l * lean.cos());
                 let gap = BODY_RADIUS_M + BALL_RADIUS_M;
                 let flight = (time_s - t0).max(0.0);
@@ -415,13 +453,11 @@ impl BearPlant {
 
 impl BalancePlant for BearPlant {
     fn state(&self) -> BalanceState {
-        let (x, x_dot, lean, lean_rate) = self.coordinates();
-        let l = self.params.pendulum.link_length_m;
-        BalanceState { x_cm_m: x + l * lean.sin(), x_cm_dot_m_per_s: x_dot + l * lean.cos() * lean_rate, x_zmp_m: x }
+        self.chain().state()
     }
 
     fn theta_rad(&self) -> f64 {
-        std::f64::consts::FRAC_PI_2 - self.coordinates().2
+        self.chain().theta_rad()
     }
 
     fn step(&mut self, u_m_per_s: f64) {

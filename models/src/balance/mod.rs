@@ -8,7 +8,7 @@ mod bear;
 mod linear;
 mod pendsim;
 
-pub use bear::{BearBody, BearParams, BearPlant, Disturbance, PitchReadout};
+pub use bear::{BearBody, BearChain, BearParams, BearPlant, Disturbance, PitchReadout};
 pub use linear::LinearPlant;
 pub use pendsim::NonlinearPendulum;
 

@@ -12,7 +12,7 @@ use analysis::metrics::balance::{Fall, first_fall, has_fallen, rms_over_window};
 use controllers::{
     ControllerOutputs, ControllerParams, ImuArrayMeasurement, ImuOdometryMeasurement, MeasurementMode, StateMeasurement,
 };
-use models::balance::{BalancePlant, BearBody, BearPlant, LinearPlant, NonlinearPendulum, PitchReadout};
+use models::balance::{BalancePlant, BearBody, BearChain, BearPlant, LinearPlant, NonlinearPendulum, PitchReadout};
 use models::sensors::{DirectStateMeasurement, DirectStateSensor, OdometryReading, TreadOdometry};
 use models::{BalanceState, BearParams, PendulumParams};
 use rand_chacha::ChaCha8Rng;
@@ -405,7 +405,9 @@ impl Recordable for BalanceBus {
 /// The truth, analytic or Rapier.
 enum PlantBox {
     Analytic(Box<dyn BalancePlant>),
-    Rapier(Box<BearPlant>),
+    /// With the chain's coordinates since the last step: read from the
+    /// multibody once per step, however many readouts take them.
+    Rapier(Box<BearPlant>, BearChain),
 }
 
 /// The plant: publishes its state at each step, steps with the controller's
@@ -418,13 +420,10 @@ struct PlantPart {
 
 impl PlantPart {
     fn new(truth: &Truth, x0: BalanceState) -> Result<Self, RunError> {
+        let analytic = |p: Box<dyn BalancePlant>| Self { plant: PlantBox::Analytic(p), carries: Vec::new() };
         Ok(match truth {
-            Truth::Linear(p) => {
-                Self { plant: PlantBox::Analytic(Box::new(LinearPlant::new(*p, x0)?)), carries: Vec::new() }
-            }
-            Truth::Nonlinear(p) => {
-                Self { plant: PlantBox::Analytic(Box::new(NonlinearPendulum::new(*p, x0)?)), carries: Vec::new() }
-            }
+            Truth::Linear(p) => analytic(Box::new(LinearPlant::new(*p, x0)?)),
+            Truth::Nonlinear(p) => analytic(Box::new(NonlinearPendulum::new(*p, x0)?)),
             Truth::Rapier { bear, imus, .. } => {
                 let mut carries: Vec<BearBody> = Vec::new();
                 for m in imus {
@@ -432,22 +431,17 @@ impl PlantPart {
                         carries.push(m.body);
                     }
                 }
-                Self { plant: PlantBox::Rapier(Box::new(BearPlant::new(bear.clone(), x0)?)), carries }
+                let plant = Box::new(BearPlant::new(bear.clone(), x0)?);
+                let chain = plant.chain();
+                Self { plant: PlantBox::Rapier(plant, chain), carries }
             }
         })
     }
 
-    fn plant(&self) -> &dyn BalancePlant {
-        match &self.plant {
-            PlantBox::Analytic(p) => p.as_ref(),
-            PlantBox::Rapier(p) => p.as_ref(),
-        }
-    }
-
     fn publish_motion(&self, bus: &mut BalanceBus) {
-        if let PlantBox::Rapier(bear) = &self.plant {
+        if let PlantBox::Rapier(_, chain) = &self.plant {
             for &body in &self.carries {
-                bus.mounts.set_motion(body, bear.motion(body));
+                bus.mounts.set_motion(body, chain.motion(body));
             }
         }
     }
@@ -459,19 +453,18 @@ impl Part<BalanceBus> for PlantPart {
     }
 
     fn on_event(&mut self, _: usize, bus: &mut BalanceBus, now: &Now) -> Result<Flow, RunError> {
-        let p = self.plant();
-        let truth = p.state();
+        let (truth, zmp_speed_m_per_s, theta_rad, contact_force_n) = match &self.plant {
+            PlantBox::Analytic(p) => (p.state(), p.zmp_speed_m_per_s(), p.theta_rad(), 0.0),
+            PlantBox::Rapier(p, c) => (c.state(), c.base_speed_m_per_s, c.theta_rad(), p.contact_force_n()),
+        };
         if !truth.is_finite() {
             return Err(RunError::Unstable { time_s: now.t_s });
         }
         bus.now = *now;
         bus.truth = truth;
-        bus.zmp_speed_m_per_s = p.zmp_speed_m_per_s();
-        bus.theta_rad = p.theta_rad();
-        bus.contact_force_n = match &self.plant {
-            PlantBox::Analytic(_) => 0.0,
-            PlantBox::Rapier(b) => b.contact_force_n(),
-        };
+        bus.zmp_speed_m_per_s = zmp_speed_m_per_s;
+        bus.theta_rad = theta_rad;
+        bus.contact_force_n = contact_force_n;
         Ok(Flow::Continue)
     }
 
@@ -479,7 +472,10 @@ impl Part<BalanceBus> for PlantPart {
         let u = bus.outputs.u_m_per_s;
         match &mut self.plant {
             PlantBox::Analytic(p) => p.step(u),
-            PlantBox::Rapier(p) => p.step(u),
+            PlantBox::Rapier(p, chain) => {
+                p.step(u);
+                *chain = p.chain();
+            }
         }
         self.publish_motion(bus);
         Ok(())

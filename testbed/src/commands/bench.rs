@@ -210,7 +210,12 @@ impl RealTime {
 pub struct StepRatio {
     pub loop_name: String,
     pub peer: String,
+    /// Best over best.
     pub ratio: f64,
+    /// The two loops' ratio within each round (run one after the other, so
+    /// under the same load): its median, smallest and largest.
+    pub median_of_rounds: f64,
+    pub range_of_rounds: [f64; 2],
     /// The figure the ratio must stay under, where there is one.
     pub target: Option<f64>,
 }
@@ -234,13 +239,16 @@ impl Report for RtfBench {
                 r.name, r.simulated_s, r.wall_s, r.real_time_factor, r.us_per_physics_step
             ));
         }
-        out.push_str(&format!("\nper-step ratios, best of {} interleaved rounds:\n", self.rounds));
+        out.push_str(&format!("\nper-step ratios, best over best of {} interleaved rounds:\n", self.rounds));
         for r in &self.ratios {
             let target = match r.target {
                 Some(t) => format!("  (target ≤ {t}: {})", if r.ratio <= t { "met" } else { "NOT met" }),
                 None => String::new(),
             };
-            out.push_str(&format!("  {} / {}: {:.3}{target}\n", r.loop_name, r.peer, r.ratio));
+            out.push_str(&format!(
+                "  {} / {}: {:.3}, per round median {:.3} (range {:.3}–{:.3}){target}\n",
+                r.loop_name, r.peer, r.ratio, r.median_of_rounds, r.range_of_rounds[0], r.range_of_rounds[1]
+            ));
         }
         out.push_str(&format!("MuJoCo peer: {}\n", self.mujoco_peer));
         out
@@ -382,10 +390,12 @@ pub fn rtf(args: &RtfBenchArgs) -> Result<RtfBench, CommandError> {
     const IMPACT_FLOOR: &str = "floor: bear_impact's plant alone (strike), constant command";
     const MUJOCO: &str = "peer: the BEAR chain in MuJoCo, constant command";
     const RIG: &str = "impact_at_0deg (Rapier rig, 1 ms)";
-    let mut best = [f64::INFINITY; 7];
+    // Each round's wall time of every loop, in the order of the names.
+    let names = [BALANCE, BALANCE_FLOOR, ANALYTIC, IMPACT, IMPACT_FLOOR, RIG, MUJOCO];
+    let mut rounds: Vec<[f64; 7]> = Vec::with_capacity(args.rounds);
     let mut mujoco_peer: Option<Result<String, String>> = None;
     for _ in 0..args.rounds {
-        let times = [
+        let mut times = [
             balance_once(BALANCE, seed, &bear, &v)?,
             rapier_floor_once(BALANCE_FLOOR, bear.duration_s, &v)?,
             balance_once(ANALYTIC, seed, &bear, &analytic)?,
@@ -397,51 +407,55 @@ pub fn rtf(args: &RtfBenchArgs) -> Result<RtfBench, CommandError> {
                     .map_err(|e| CommandError::because("impact_at_0deg", e))?;
                 t0.elapsed().as_secs_f64()
             },
+            f64::NAN,
         ];
-        for (b, t) in best.iter_mut().zip(times) {
-            *b = b.min(t);
-        }
-        if matches!(mujoco_peer, Some(Err(_))) {
-            continue;
-        }
-        match mujoco_once(&args.python, bear.duration_s, &v) {
-            Ok((t, name)) => {
-                best[6] = best[6].min(t);
-                mujoco_peer = Some(Ok(name));
+        if !matches!(mujoco_peer, Some(Err(_))) {
+            match mujoco_once(&args.python, bear.duration_s, &v) {
+                Ok((t, name)) => {
+                    times[6] = t;
+                    mujoco_peer = Some(Ok(name));
+                }
+                Err(PeerError::NotStarted(why)) if !args.require_peer => {
+                    mujoco_peer = Some(Err(format!("not run: {why} (with --peer this is an error)")));
+                }
+                Err(e) => return Err(e.into()),
             }
-            Err(PeerError::NotStarted(why)) if !args.require_peer => {
-                mujoco_peer = Some(Err(format!("not run: {why} (with --peer this is an error)")));
-            }
-            Err(e) => return Err(e.into()),
         }
+        rounds.push(times);
     }
+    let best = |i: usize| rounds.iter().map(|r| r[i]).fold(f64::INFINITY, f64::min);
     let dt = v.dt_s();
     let mut runs = vec![
-        RealTime::new(BALANCE, bear.duration_s, dt, best[0]),
-        RealTime::new(BALANCE_FLOOR, bear.duration_s, dt, best[1]),
-        RealTime::new(ANALYTIC, bear.duration_s, dt, best[2]),
-        RealTime::new(IMPACT, struck.duration_s, imu_kf.dt_s(), best[3]),
-        RealTime::new(IMPACT_FLOOR, struck.duration_s, imu_kf.dt_s(), best[4]),
-        RealTime::new(RIG, rig.duration_s, rig.params.dt_s, best[5]),
+        RealTime::new(BALANCE, bear.duration_s, dt, best(0)),
+        RealTime::new(BALANCE_FLOOR, bear.duration_s, dt, best(1)),
+        RealTime::new(ANALYTIC, bear.duration_s, dt, best(2)),
+        RealTime::new(IMPACT, struck.duration_s, imu_kf.dt_s(), best(3)),
+        RealTime::new(IMPACT_FLOOR, struck.duration_s, imu_kf.dt_s(), best(4)),
+        RealTime::new(RIG, rig.duration_s, rig.params.dt_s, best(5)),
     ];
-    let per_step = |runs: &[RealTime], name: &str| {
-        runs.iter().find(|r| r.name == name).map_or(f64::NAN, |r| r.us_per_physics_step)
+    // Per step: MuJoCo runs bear_balance's duration, as the floor beside it.
+    let steps = |i: usize| {
+        let (duration, dt) = if i == 3 || i == 4 { (struck.duration_s, imu_kf.dt_s()) } else { (bear.duration_s, dt) };
+        (duration / dt).round()
     };
-    let ratio = |runs: &[RealTime], a: &str, b: &str, target: Option<f64>| StepRatio {
-        loop_name: a.into(),
-        peer: b.into(),
-        ratio: per_step(runs, a) / per_step(runs, b),
-        target,
+    let ratio = |a: usize, b: usize, target: Option<f64>| {
+        let mut per_round: Vec<f64> = rounds.iter().map(|r| (r[a] / steps(a)) / (r[b] / steps(b))).collect();
+        per_round.sort_by(f64::total_cmp);
+        StepRatio {
+            loop_name: names[a].into(),
+            peer: names[b].into(),
+            ratio: (best(a) / steps(a)) / (best(b) / steps(b)),
+            median_of_rounds: per_round[per_round.len() / 2],
+            range_of_rounds: [per_round[0], per_round[per_round.len() - 1]],
+            target,
+        }
     };
-    let mut ratios = vec![
-        ratio(&runs, BALANCE, BALANCE_FLOOR, Some(FLOOR_TARGET)),
-        ratio(&runs, IMPACT, IMPACT_FLOOR, Some(FLOOR_TARGET)),
-    ];
+    let mut ratios = vec![ratio(0, 1, Some(FLOOR_TARGET)), ratio(3, 4, Some(FLOOR_TARGET))];
     let mujoco_peer = match mujoco_peer {
         Some(Ok(name)) => {
-            runs.push(RealTime::new(MUJOCO, bear.duration_s, dt, best[6]));
-            ratios.push(ratio(&runs, BALANCE, MUJOCO, None));
-            ratios.push(ratio(&runs, BALANCE_FLOOR, MUJOCO, None));
+            runs.push(RealTime::new(MUJOCO, bear.duration_s, dt, best(6)));
+            ratios.push(ratio(0, 6, None));
+            ratios.push(ratio(1, 6, None));
             name
         }
         Some(Err(why)) => why,

@@ -26,8 +26,19 @@ impl Rate {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum Clock {
     EveryStep,
-    Stride { offset: u64, stride: u64 },
-    Fractional { steps_per_event: f64, offset_steps: f64, next: u64, next_step: u64 },
+    /// `next` is the next step due: the clock counts up instead of dividing
+    /// each step (a 64-bit division costs more than the rest of `due`).
+    Stride {
+        offset: u64,
+        stride: u64,
+        next: u64,
+    },
+    Fractional {
+        steps_per_event: f64,
+        offset_steps: f64,
+        next: u64,
+        next_step: u64,
+    },
 }
 
 /// `x` as a whole number, if it is one to 1e-9 relative.
@@ -43,7 +54,7 @@ impl Clock {
             Rate::Periodic { period_s, offset_s } => {
                 let (steps, offset) = (period_s / dt_s, offset_s / dt_s);
                 match (whole(steps), whole(offset)) {
-                    (Some(stride), Some(offset)) if stride >= 1 => Clock::Stride { offset, stride },
+                    (Some(stride), Some(offset)) if stride >= 1 => Clock::Stride { offset, stride, next: offset },
                     _ => Clock::Fractional {
                         steps_per_event: steps,
                         offset_steps: offset,
@@ -66,7 +77,20 @@ impl Clock {
     pub fn due(&mut self, k: u64) -> bool {
         match self {
             Clock::EveryStep => true,
-            Clock::Stride { offset, stride } => k >= *offset && (k - *offset).is_multiple_of(*stride),
+            Clock::Stride { offset, stride, next } => {
+                if k == *next {
+                    *next += *stride;
+                    return true;
+                }
+                if k < *next {
+                    return false;
+                }
+                // A caller that skipped steps: the answer by arithmetic, and
+                // the count picked up after k.
+                let due = (k - *offset).is_multiple_of(*stride);
+                *next = *offset + ((k - *offset) / *stride + 1) * *stride;
+                due
+            }
             Clock::Fractional { steps_per_event, offset_steps, next, next_step } => {
                 if k < *next_step {
                     return false;

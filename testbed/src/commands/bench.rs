@@ -312,7 +312,7 @@ fn rapier_floor_once(name: &str, duration_s: f64, variant: &Variant) -> Result<f
 }
 
 /// One run of `bench/peers/bear_mujoco.py`: the BEAR chain of `variant` in
-/// MuJoCo for `duration_s`, its best of `rounds` inner rounds, and its
+/// MuJoCo for `duration_s`: the best of its two inner rounds, and its
 /// version.
 fn mujoco_once(python: &Path, duration_s: f64, variant: &Variant) -> Result<(f64, String), PeerError> {
     let Truth::Rapier { bear, .. } = &variant.truth else {
@@ -433,19 +433,29 @@ pub fn rtf(args: &RtfBenchArgs) -> Result<RtfBench, CommandError> {
         RealTime::new(IMPACT_FLOOR, struck.duration_s, imu_kf.dt_s(), best(4)),
         RealTime::new(RIG, rig.duration_s, rig.params.dt_s, best(5)),
     ];
-    // Per step: MuJoCo runs bear_balance's duration, as the floor beside it.
-    let steps = |i: usize| {
-        let (duration, dt) = if i == 3 || i == 4 { (struck.duration_s, imu_kf.dt_s()) } else { (bear.duration_s, dt) };
-        (duration / dt).round()
-    };
+    // Physics steps of each loop, in the order of the names (MuJoCo runs
+    // bear_balance's).
+    let (balance_steps, struck_steps) = ((bear.duration_s / dt).round(), (struck.duration_s / imu_kf.dt_s()).round());
+    let steps = [
+        balance_steps,
+        balance_steps,
+        balance_steps,
+        struck_steps,
+        struck_steps,
+        (rig.duration_s / rig.params.dt_s).round(),
+        balance_steps,
+    ];
     let ratio = |a: usize, b: usize, target: Option<f64>| {
-        let mut per_round: Vec<f64> = rounds.iter().map(|r| (r[a] / steps(a)) / (r[b] / steps(b))).collect();
+        let mut per_round: Vec<f64> = rounds.iter().map(|r| (r[a] / steps[a]) / (r[b] / steps[b])).collect();
         per_round.sort_by(f64::total_cmp);
         StepRatio {
             loop_name: names[a].into(),
             peer: names[b].into(),
-            ratio: (best(a) / steps(a)) / (best(b) / steps(b)),
-            median_of_rounds: per_round[per_round.len() / 2],
+            ratio: (best(a) / steps[a]) / (best(b) / steps[b]),
+            median_of_rounds: {
+                let n = per_round.len();
+                (per_round[(n - 1) / 2] + per_round[n / 2]) / 2.0
+            },
             range_of_rounds: [per_round[0], per_round[per_round.len() - 1]],
             target,
         }

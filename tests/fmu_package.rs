@@ -57,6 +57,27 @@ fn the_library_exports_exactly_the_fmi_functions() {
 }
 
 #[test]
+fn the_plant_libraries_export_exactly_the_fmi_functions_too() {
+    // They link the testbed's engine, but not its FMI import, whose logger
+    // callbacks would be exported beside the 34.
+    use testbed::packaging::{FmuKind, build};
+    for kind in [FmuKind::BearPlant, FmuKind::PendulumRig] {
+        let fmu = build(kind, true).unwrap_or_else(|e| panic!("{e}"));
+        let dir = scratch_dir(&format!("package-nm-{}", kind.model_identifier()));
+        zip::ZipArchive::new(std::fs::File::open(&fmu).unwrap()).unwrap().extract(&dir).unwrap();
+        let so = dir.join(format!("binaries/linux64/{}.so", kind.model_identifier()));
+        let out = Command::new("nm").args(["-D", "--defined-only"]).arg(&so).output().expect("nm");
+        let exported: BTreeSet<String> = String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .filter_map(|l| l.split_whitespace().nth(2))
+            .map(String::from)
+            .collect();
+        let expected: BTreeSet<String> = symbols::functions().map(String::from).collect();
+        assert_eq!(exported, expected, "{}", kind.model_identifier());
+    }
+}
+
+#[test]
 fn the_description_is_the_table_and_the_guid_follows_it() {
     let xml = std::fs::read_to_string(unpacked("xml").join("modelDescription.xml")).unwrap();
     assert_eq!(xml, description::model_description::<BalanceControllerModel>());

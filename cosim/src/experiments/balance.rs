@@ -154,7 +154,7 @@ pub struct Variant {
     /// Run the controller from this FMU instead of in process.
     pub controller_fmu: Option<PathBuf>,
     /// `[controller.fmu_parameters]`: the FMU's own parameters, by name.
-    pub fmu_parameters: Vec<crate::unit::fmu::FmuParameter>,
+    pub fmu_parameters: Vec<crate::unit::fmu_parameters::FmuParameter>,
 }
 
 impl Variant {

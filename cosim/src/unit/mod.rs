@@ -3,8 +3,12 @@
 //! controller FMU loaded through FMI import ([`fmu::FmuUnit`]); the testbed's
 //! own FMU gives the in-process numbers bit for bit.
 
+#[cfg(feature = "fmi-import")]
 pub mod fmi2_slave;
+#[cfg(feature = "fmi-import")]
 pub mod fmu;
+pub mod fmu_parameters;
+#[cfg(feature = "fmi-import")]
 mod python_runtime;
 
 use controllers::interface::OutputSet;

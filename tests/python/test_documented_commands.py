@@ -72,8 +72,10 @@ def shortened(command):
 
 def scratch_folder(tmp_path):
     """A folder that sees the repository's scenarios (the long ones
-    shortened) and build outputs."""
+    shortened), build outputs and test fixtures."""
     (tmp_path / "target").symlink_to(ROOT / "target")
+    # The test fixtures the README builds from (a PythonFMU controller).
+    (tmp_path / "tests").symlink_to(ROOT / "tests")
     scenarios = tmp_path / "scenarios"
     scenarios.mkdir()
     for path in (ROOT / "scenarios").iterdir():

@@ -153,17 +153,20 @@ def test_a_failing_fmu_fails_its_trials_and_compare_goes_on(python_fmus, tmp_pat
             assert text in f["error"], (text, f["error"])
 
 
-def test_run_keeps_the_recording_up_to_the_failure(python_fmus, tmp_path):
-    s = scenario(tmp_path, "mis", MISBEHAVING.format(fmu=python_fmus["MisbehavingController"], mode=1))
+@pytest.mark.parametrize("mode, says", [(1, "deliberate failure"), (2, "fmi2Discard"), (3, "is NaN")])
+def test_run_keeps_the_recording_up_to_the_failure(python_fmus, tmp_path, mode, says):
+    s = scenario(tmp_path, "mis", MISBEHAVING.format(fmu=python_fmus["MisbehavingController"], mode=mode))
     r = cli("run", s, "--out", tmp_path / "runs")
     assert r.returncode == 1
     csv_path = tmp_path / "runs" / "misbehaving" / "timeseries.csv"
     assert f"the recording so far is in {csv_path}" in r.stderr
-    assert "deliberate failure" in r.stderr
+    assert says in r.stderr
     with open(csv_path) as f:
         rows = list(csv.DictReader(f))
-    # Every step up to the one whose doStep failed, t = 2.5 s.
+    # Every step up to t = 2.5 s: the doStep from there failed, or the
+    # command read at 2.51 s was NaN before that step was recorded.
     assert len(rows) == 251 and float(rows[-1]["t_s"]) == 2.5
+    assert all(float(row["u_m_per_s"]) == float(row["u_m_per_s"]) for row in rows), "a NaN reached the recording"
 
 
 def test_a_missing_interface_variable_is_one_error_naming_every_one(python_fmus):

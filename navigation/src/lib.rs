@@ -1,0 +1,45 @@
+//! Inertial navigation on the WGS-84 ellipsoid, the navigation side of the
+//! redundant-IMU seed (§2.5, §5.2): a reference trajectory, the perfect
+//! IMU outputs it implies, and the strapdown mechanization that turns IMU
+//! outputs back into a trajectory.
+//!
+//! Everything is in the local-level frame NED (x north, y east, z down) on
+//! the WGS-84 ellipsoid, SI inside (rad, m, s); degrees appear only in a
+//! [`MotionDefinition`], the form a scenario writes.
+//!
+//! - [`earth`]: the ellipsoid (radii of curvature), normal gravity
+//!   (Somigliana), the Earth rate and transport rate in NED, the frames'
+//!   orientations.
+//! - [`trajectory`]: a [`MotionDefinition`] (initial position, velocity and
+//!   attitude, then segments of constant body rate and acceleration),
+//!   validated once into a [`Trajectory`] that names any bad field, and
+//!   integrated at a rate into [`TrajectorySample`]s: position, velocity,
+//!   attitude, the exact ω_ib^b and f^b, and the interval integrals the
+//!   emulation needs.
+//! - [`emulation`]: the inverse strapdown (Eq. 47): the perfect gyro and
+//!   accelerometer readings of an IMU at any [`ImuPlacement`] (lever arm,
+//!   orientation), Earth rate, transport rate and gravity included. Sensor
+//!   errors are not added here (that is `models::sensors::imu`, §5.3).
+//! - [`mechanization`]: [`Mechanization`], the strapdown navigator in NED
+//!   (Eq. 35): `step(gyro_rad_per_s, accel_m_per_s2, dt_s)`.
+//!
+//! Fed the emulated perfect IMU, the mechanization reproduces the
+//! reference (`tests/perfect_imu.rs`): the two are built to agree to
+//! second order in the sample interval, so what a navigation experiment
+//! measures is the sensors' errors, not the emulation's.
+//!
+//! This crate depends on no simulator: it is what a GPS/INS runs, plus the
+//! reference it is scored against.
+
+pub mod earth;
+pub mod emulation;
+pub mod mechanization;
+pub mod trajectory;
+
+pub use earth::Position;
+pub use emulation::{ImuPlacement, PerfectReading};
+pub use mechanization::Mechanization;
+pub use trajectory::{
+    Acceleration, InitialDefinition, MotionDefinition, MotionError, NavState, Segment, SegmentDefinition, Trajectory,
+    TrajectorySample,
+};

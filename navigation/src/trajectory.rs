@@ -158,6 +158,10 @@ const MAX_SUBSTEP_S: f64 = 2.5e-3;
 /// sums of durations and sample times are k/rate, and rounding must not
 /// open a sliver of a segment between them.
 const TIME_TOLERANCE_S: f64 = 1e-9;
+/// The heights a trajectory may start at, m: the normal-gravity series
+/// (`earth::normal_gravity_m_per_s2`) is good to tens of kilometres.
+const MIN_HEIGHT_M: f64 = -10_000.0;
+const MAX_HEIGHT_M: f64 = 100_000.0;
 /// How far from 1 a definition's quaternion norm may be.
 const QUATERNION_NORM_TOLERANCE: f64 = 1e-6;
 
@@ -196,12 +200,12 @@ impl MotionDefinition {
                 allowed: "-180 ..= 180 degrees",
             });
         }
-        let h = finite("initial.height_m".into(), i.height_m)?;
-        if h <= -0.5 * earth::SEMI_MINOR_AXIS_M {
+        let h = i.height_m;
+        if !(h.is_finite() && (MIN_HEIGHT_M..=MAX_HEIGHT_M).contains(&h)) {
             return Err(MotionError::OutOfRange {
                 field: "initial.height_m".into(),
                 value: h,
-                allowed: "a height above half the Earth's polar radius below the ellipsoid",
+                allowed: "-10000 ..= 100000 m (where the normal-gravity model holds)",
             });
         }
         let velocity = finite3("initial.velocity_ned_m_per_s", i.velocity_ned_m_per_s)?;
@@ -265,10 +269,6 @@ impl MotionDefinition {
 /// Layout: lat, lon, h | v (3) | q w, x, y, z | ∫f (3) | ∫Ω² (9, column-major).
 type Y = SVector<f64, 22>;
 
-fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
-    v.cross_matrix()
-}
-
 /// The instantaneous kinematics at a state under a segment.
 struct Kinematics {
     acceleration_ned: Vector3<f64>,
@@ -313,7 +313,7 @@ fn derivative(y: &Y, seg: &Segment) -> Y {
     d[8] = q_dot.j;
     d[9] = q_dot.k;
     d.fixed_rows_mut::<3>(10).copy_from(&k.specific_force_b);
-    let w = skew(&k.rate_ib_b);
+    let w = k.rate_ib_b.cross_matrix();
     d.fixed_rows_mut::<9>(13).copy_from_slice((w * w).as_slice());
     d
 }
@@ -468,6 +468,9 @@ mod tests {
             refused(InitialDefinition { longitude_deg: 181.0, ..initial() }, vec![still(1.0)]),
             "initial.longitude_deg"
         );
+        assert_eq!(refused(InitialDefinition { height_m: -2e4, ..initial() }, vec![still(1.0)]), "initial.height_m");
+        let nan_v = InitialDefinition { velocity_ned_m_per_s: [0.0, 0.0, f64::NAN], ..initial() };
+        assert_eq!(refused(nan_v, vec![still(1.0)]), "initial.velocity_ned_m_per_s[2]");
         assert_eq!(refused(initial(), vec![]), "segments");
         let both = SegmentDefinition {
             body_acceleration_m_per_s2: Some([1.0, 0.0, 0.0]),
@@ -477,6 +480,21 @@ mod tests {
         assert_eq!(refused(initial(), vec![both]), "segments[0]");
         let nan_rate = SegmentDefinition { angular_rate_deg_per_s: [0.0, f64::INFINITY, 0.0], ..still(1.0) };
         assert_eq!(refused(initial(), vec![still(1.0), nan_rate]), "segments[1].angular_rate_deg_per_s[1]");
+    }
+
+    #[test]
+    fn sampling_refuses_a_bad_rate_and_a_run_over_the_pole() {
+        let t = MotionDefinition { initial: initial(), segments: vec![still(1.0)] }.validate().unwrap();
+        for rate in [0.0, -10.0, f64::NAN] {
+            assert_eq!(field_of(t.sample(rate).unwrap_err()), "rate_hz");
+        }
+        // 0.01° short of the limit is 1.1 km; 100 m/s north covers it in 11 s.
+        let near_pole = InitialDefinition { latitude_deg: 89.89, velocity_ned_m_per_s: [100.0, 0.0, 0.0], ..initial() };
+        let t = MotionDefinition { initial: near_pole, segments: vec![still(20.0)] }.validate().unwrap();
+        match t.sample(10.0).unwrap_err() {
+            MotionError::LeavesLatitudeRange { time_s, .. } => assert!((10.0..13.0).contains(&time_s), "{time_s}"),
+            other => panic!("{other}"),
+        }
     }
 
     #[test]

@@ -123,6 +123,24 @@ pub fn inertial_from_ecef(time_s: f64) -> UnitQuaternion<f64> {
     UnitQuaternion::from_axis_angle(&Vector3::z_axis(), EARTH_RATE_RAD_PER_S * time_s)
 }
 
+/// How normal gravity at a point a small `offset_ned_m` away differs from
+/// gravity at `position`, both in `position`'s NED axes, m/s², to first
+/// order in offset/R: the vertical part falls with height (the free-air
+/// gradient) and grows toward the poles, and the horizontal part points back toward `position`
+/// because the normal there is turned by offset/R. An IMU on a lever arm
+/// feels this, and a mechanization at its own position assumes it.
+pub fn gravity_difference_ned_m_per_s2(position: &Position, offset_ned_m: &Vector3<f64>) -> Vector3<f64> {
+    let (lat, h) = (position.latitude_rad, position.height_m);
+    let g = normal_gravity_m_per_s2(lat, h);
+    let m_h = meridian_radius_m(lat) + h;
+    let n_h = prime_vertical_radius_m(lat) + h;
+    Vector3::new(
+        -g * offset_ned_m.x / m_h,
+        -g * offset_ned_m.y / n_h,
+        normal_gravity_m_per_s2(lat + offset_ned_m.x / m_h, h - offset_ned_m.z) - g,
+    )
+}
+
 /// The metres between two nearby positions, north, east and down: the
 /// differences of latitude and longitude scaled by the radii at `a`. For
 /// the errors of a navigation solution against its reference.
@@ -198,6 +216,28 @@ mod tests {
         assert!((c * Vector3::y() - east).norm() < 1e-15);
         let north = Vector3::new(-lat.sin() * lon.cos(), -lat.sin() * lon.sin(), lat.cos());
         assert!((c * Vector3::x() - north).norm() < 1e-15);
+    }
+
+    #[test]
+    fn gravity_a_little_away_is_the_model_there_turned_into_the_local_axes() {
+        let p = Position { latitude_rad: 0.8, longitude_rad: 0.1, height_m: 300.0 };
+        let offset = Vector3::new(40.0, -25.0, -60.0);
+        let d = gravity_difference_ned_m_per_s2(&p, &offset);
+        // The same from the full model: the point's own NED gravity, turned
+        // through ECEF into p's axes.
+        let m_h = meridian_radius_m(p.latitude_rad) + p.height_m;
+        let n_h = prime_vertical_radius_m(p.latitude_rad) + p.height_m;
+        let q = Position {
+            latitude_rad: p.latitude_rad + offset.x / m_h,
+            longitude_rad: p.longitude_rad + offset.y / (n_h * p.latitude_rad.cos()),
+            height_m: p.height_m - offset.z,
+        };
+        let turn =
+            ecef_from_ned(p.latitude_rad, p.longitude_rad).inverse() * ecef_from_ned(q.latitude_rad, q.longitude_rad);
+        let expected = turn * gravity_ned_m_per_s2(&q) - gravity_ned_m_per_s2(&p);
+        // What is left is second order, (offset/R)²·g ≈ 1e-9 m/s².
+        assert!((d - expected).norm() < 5e-9, "{d:?} {expected:?}");
+        assert!(d.z < 0.0 && d.x < 0.0 && d.y > 0.0, "{d:?}");
     }
 
     #[test]

@@ -19,6 +19,7 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
+use crate::earth;
 use crate::trajectory::TrajectorySample;
 
 /// Where an IMU sits on the body, and how it is turned.
@@ -67,11 +68,20 @@ impl ImuPlacement {
         // A point at l accelerates by ω̇×l + ω×(ω×l) more than the origin.
         // ∫ω̇ dt is the change of ω_ib^b, a segment's jump included (each
         // sample holds the rate from its instant on), and ∫[ω×]² dt the
-        // trajectory integrated. The gravity gradient over l (3e-6 s⁻² per
-        // metre) is left out.
+        // trajectory integrated.
         let rate_change = current.angular_rate_ib_b_rad_per_s - previous.angular_rate_ib_b_rad_per_s;
-        let dv_b =
-            current.specific_force_integral_b_m_per_s + rate_change.cross(&l) + current.centripetal_integral_per_s * l;
+        let kinematic = rate_change.cross(&l) + current.centripetal_integral_per_s * l;
+        // And it feels its own gravitation: the normal gravity there, less
+        // the Earth's centripetal pull at l, which ω×(ω×l) already holds
+        // (ω_ib contains ω_ie). It changes slowly: the mean of the two ends.
+        let gravitation_change_b = |s: &TrajectorySample| {
+            let l_n = s.state.attitude * l;
+            let w_ie = earth::earth_rate_ned_rad_per_s(s.state.position.latitude_rad);
+            let dg = earth::gravity_difference_ned_m_per_s2(&s.state.position, &l_n) + w_ie.cross(&w_ie.cross(&l_n));
+            s.state.attitude.inverse() * dg
+        };
+        let gravitation = (gravitation_change_b(previous) + gravitation_change_b(current)) * (0.5 * dt);
+        let dv_b = current.specific_force_integral_b_m_per_s + kinematic - gravitation;
         PerfectReading {
             time_s: current.time_s,
             dt_s: dt,
@@ -89,7 +99,6 @@ impl ImuPlacement {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::earth;
     use crate::trajectory::{InitialDefinition, MotionDefinition, SegmentDefinition};
 
     const LAT_DEG: f64 = 46.5;
@@ -127,11 +136,12 @@ mod tests {
         let r = turned.reading(&samples[0], &samples[1]);
         assert!((r.accel_m_per_s2 - Vector3::new(g, 0.0, 0.0)).norm() < 1e-12, "{r:?}");
         assert!((r.gyro_rad_per_s - Vector3::new(w * lat.sin(), 0.0, w * lat.cos())).norm() < 1e-13, "{r:?}");
-        // A lever arm changes nothing at rest but the Earth's own centripetal
-        // pull, already inside g, and ω_ie²·l ≈ 5e-9 m/s² per metre.
-        let offset = ImuPlacement { lever_arm_b_m: Vector3::new(1.0, -2.0, 0.5), ..Default::default() };
-        let d = offset.reading(&samples[0], &samples[1]).accel_m_per_s2 - Vector3::new(0.0, 0.0, -g);
-        assert!(d.norm() < 2e-8, "{d:?}");
+        // At rest, an IMU on a lever arm reads the gravity of its own point:
+        // 1 m higher (body z is down), 3.1e-6 m/s² less.
+        let above = ImuPlacement { lever_arm_b_m: Vector3::new(0.0, 0.0, -1.0), ..Default::default() };
+        let z = above.reading(&samples[0], &samples[1]).accel_m_per_s2.z;
+        let expected = -earth::normal_gravity_m_per_s2(lat, 401.0);
+        assert!((z - expected).abs() < 1e-12 && (z + g) > 3e-6, "{z} {expected}");
     }
 
     #[test]

@@ -66,7 +66,22 @@ impl Table {
     /// empty, and are not checked): an analysis of one column of a wide
     /// recording parses that column alone. Cells are read as bytes, with no
     /// UTF-8 pass over the fields nobody asked for.
+    ///
+    /// A plain file (no quoted field, no carriage return, no blank line,
+    /// every row as wide as the header) is split at newlines and its chunks
+    /// parsed on every core; anything else, and every file with a bad cell,
+    /// goes through the `csv` reader, whose messages name the place.
     pub fn read_where(path: &Path, keep: impl Fn(&str) -> bool) -> Result<Self, SeriesError> {
+        if let Ok(bytes) = std::fs::read(path)
+            && let Some((headers, columns)) = plain::read(&bytes, &keep)
+        {
+            return Ok(Self { path: path.to_path_buf(), headers, columns });
+        }
+        Self::read_with_csv(path, keep)
+    }
+
+    /// The `csv` crate's reading: every dialect it accepts, and the errors.
+    fn read_with_csv(path: &Path, keep: impl Fn(&str) -> bool) -> Result<Self, SeriesError> {
         let read_err = |source| SeriesError::Read { path: path.to_path_buf(), source };
         let mut reader = csv::Reader::from_path(path).map_err(read_err)?;
         let headers: Vec<String> = reader.headers().map_err(read_err)?.iter().map(|h| h.trim().to_string()).collect();
@@ -78,18 +93,12 @@ impl Table {
             row += 1;
             for &j in &wanted {
                 let cell = record.get(j).unwrap_or(b"").trim_ascii();
-                let value = if cell.is_empty() {
-                    f64::NAN
-                } else {
-                    std::str::from_utf8(cell).ok().and_then(|c| c.parse::<f64>().ok()).ok_or_else(|| {
-                        SeriesError::NotANumber {
-                            path: path.to_path_buf(),
-                            row,
-                            column: headers[j].clone(),
-                            text: String::from_utf8_lossy(cell).into_owned(),
-                        }
-                    })?
-                };
+                let value = plain::cell(cell).ok_or_else(|| SeriesError::NotANumber {
+                    path: path.to_path_buf(),
+                    row,
+                    column: headers[j].clone(),
+                    text: String::from_utf8_lossy(cell).into_owned(),
+                })?;
                 columns[j].push(value);
             }
         }
@@ -133,6 +142,109 @@ impl Table {
     pub fn even_rate_hz(&self, time_column: Option<&str>) -> Result<f64, SeriesError> {
         let (name, t) = self.time_column(time_column)?;
         even_rate_hz(&self.path, name, t)
+    }
+}
+
+/// The reading of a plain CSV file on every core.
+mod plain {
+    use memchr::{memchr, memchr2};
+    use rayon::prelude::*;
+
+    /// Chunks smaller than this are not worth a thread.
+    const MIN_CHUNK_BYTES: usize = 1 << 20;
+
+    /// A trimmed cell's value: empty is NaN; `None` when it is no number.
+    pub(super) fn cell(cell: &[u8]) -> Option<f64> {
+        if cell.is_empty() {
+            return Some(f64::NAN);
+        }
+        std::str::from_utf8(cell).ok()?.parse::<f64>().ok()
+    }
+
+    /// Headers and the kept columns (the others empty), or `None` when the
+    /// file is not plain or holds a cell that is no number: the `csv`
+    /// reader then reads it again and says what and where.
+    pub(super) fn read(bytes: &[u8], keep: &dyn Fn(&str) -> bool) -> Option<(Vec<String>, Vec<Vec<f64>>)> {
+        // Quotes may hide separators, a lone carriage return ends a record
+        // for `csv`, and a byte-order mark is stripped by it: all left to it.
+        if bytes.starts_with(b"\xEF\xBB\xBF") {
+            return None;
+        }
+        let header_end = memchr(b'\n', bytes)?;
+        let header = std::str::from_utf8(&bytes[..header_end]).ok()?;
+        if header.is_empty() || header.contains(['"', '\r']) {
+            return None;
+        }
+        let headers: Vec<String> = header.split(',').map(|h| h.trim().to_string()).collect();
+        let wanted: Vec<usize> = (0..headers.len()).filter(|&j| keep(&headers[j])).collect();
+        let body = &bytes[header_end + 1..];
+        let parts = chunks(body, (rayon::current_num_threads() * 4).max(1));
+        let parsed: Vec<Vec<Vec<f64>>> =
+            parts.par_iter().map(|c| parse_chunk(c, headers.len(), &wanted)).collect::<Option<_>>()?;
+        let mut columns = vec![Vec::new(); headers.len()];
+        for (w, &j) in wanted.iter().enumerate() {
+            let mut all = Vec::with_capacity(parsed.iter().map(|p| p[w].len()).sum());
+            for p in &parsed {
+                all.extend_from_slice(&p[w]);
+            }
+            columns[j] = all;
+        }
+        Some((headers, columns))
+    }
+
+    /// `body` cut after newlines into about `n` pieces, in order.
+    fn chunks(body: &[u8], n: usize) -> Vec<&[u8]> {
+        let size = (body.len() / n).max(MIN_CHUNK_BYTES);
+        let mut out = Vec::with_capacity(n + 1);
+        let mut rest = body;
+        while rest.len() > size {
+            let Some(nl) = memchr(b'\n', &rest[size..]) else { break };
+            let (head, tail) = rest.split_at(size + nl + 1);
+            out.push(head);
+            rest = tail;
+        }
+        if !rest.is_empty() {
+            out.push(rest);
+        }
+        out
+    }
+
+    /// The `wanted` columns of whole rows of `width` cells; `None` at the
+    /// first thing that is not plain or not a number.
+    fn parse_chunk(chunk: &[u8], width: usize, wanted: &[usize]) -> Option<Vec<Vec<f64>>> {
+        if memchr2(b'"', b'\r', chunk).is_some() {
+            return None;
+        }
+        let rows_guess = chunk.len() / (8 * width).max(1);
+        let mut out: Vec<Vec<f64>> = wanted.iter().map(|_| Vec::with_capacity(rows_guess)).collect();
+        // The kept cells of the row being read, by position in `wanted`.
+        let mut field = 0;
+        let mut start = 0;
+        let mut next_wanted = 0;
+        // Separators come every few bytes: a plain scan beats a vector
+        // search restarted at each.
+        let ends = chunk.iter().enumerate().filter(|(_, c)| matches!(c, b',' | b'\n')).map(|(i, _)| i);
+        for end in ends.chain((chunk.last() != Some(&b'\n')).then_some(chunk.len())) {
+            let row_end = end == chunk.len() || chunk[end] == b'\n';
+            if row_end && field == 0 && end == start {
+                // A blank line: `csv` skips it, so the rows would not count alike.
+                return None;
+            }
+            if next_wanted < wanted.len() && wanted[next_wanted] == field {
+                out[next_wanted].push(cell(chunk[start..end].trim_ascii())?);
+                next_wanted += 1;
+            }
+            field += 1;
+            start = end + 1;
+            if row_end {
+                if field != width {
+                    return None;
+                }
+                field = 0;
+                next_wanted = 0;
+            }
+        }
+        Some(out)
     }
 }
 

@@ -76,12 +76,13 @@ pub fn oadev_at(y: &[f64], rate_hz: f64, m: &[usize]) -> AllanCurve {
         adev: Vec::new(),
         adev_err: Vec::new(),
     };
-    for &mj in m {
-        if mj == 0 || phase.len() < 2 * mj + 2 {
-            continue;
-        }
+    // Each tau is its own pass over the phase: on every core, in order.
+    use rayon::prelude::*;
+    let kept: Vec<usize> = m.iter().copied().filter(|&mj| mj > 0 && phase.len() >= 2 * mj + 2).collect();
+    let sums: Vec<f64> =
+        kept.par_iter().map(|&mj| second_difference_sum_sq(&phase, mj, phase.len() - 2 * mj)).collect();
+    for (&mj, &s) in kept.iter().zip(&sums) {
         let n = phase.len() - 2 * mj;
-        let s = second_difference_sum_sq(&phase, mj, n);
         let adev = (s / (2.0 * n as f64)).sqrt() / mj as f64 * rate_hz;
         curve.m.push(mj);
         curve.taus_s.push(mj as f64 / rate_hz);

@@ -174,13 +174,14 @@ fn pairs(d: f64, n1: f64, n2: f64) -> f64 {
 pub fn avar_covariance(model: &NoiseModel, n_samples: usize, m: &[usize]) -> DMatrix<f64> {
     let phase = Phase::new(model);
     let k = m.len();
+    // Every pair is a sum of its own: on every core.
+    use rayon::prelude::*;
+    let pairs: Vec<(usize, usize)> = (0..k).flat_map(|i| (i..k).map(move |j| (i, j))).collect();
+    let values: Vec<f64> = pairs.par_iter().map(|&(i, j)| pair_covariance(&phase, n_samples, m[i], m[j])).collect();
     let mut c = DMatrix::zeros(k, k);
-    for i in 0..k {
-        for j in i..k {
-            let v = pair_covariance(&phase, n_samples, m[i], m[j]);
-            c[(i, j)] = v;
-            c[(j, i)] = v;
-        }
+    for (&(i, j), &v) in pairs.iter().zip(&values) {
+        c[(i, j)] = v;
+        c[(j, i)] = v;
     }
     c
 }

@@ -364,16 +364,25 @@ fn solve(
             return None;
         }
     }
-    let a = |i: usize, k: usize| d.cols[k][i] / (sigma[i] * scale[k]);
+    // One row of the scaled design: its divisions done once per row, not
+    // once per entry of the normal matrix they feed.
+    let row_of = |i: usize| {
+        let mut ai = [0.0f64; MAX_TERMS];
+        for k in 0..p {
+            ai[k] = d.cols[k][i] / (sigma[i] * scale[k]);
+        }
+        ai
+    };
     let mut g = [[0.0f64; MAX_TERMS]; MAX_TERMS];
     let mut rhs = [0.0f64; MAX_TERMS];
     for i in 0..n {
         let bi = b(i);
+        let ai = row_of(i);
         for k in 0..p {
-            let aik = a(i, k);
+            let aik = ai[k];
             rhs[k] += aik * bi;
             for l in 0..=k {
-                g[k][l] += aik * a(i, l);
+                g[k][l] += aik * ai[l];
             }
         }
     }
@@ -409,7 +418,8 @@ fn solve(
     let x = solve_l(&rhs);
     s.chi2 = (0..n)
         .map(|i| {
-            let r = (0..p).map(|k| a(i, k) * x[k]).sum::<f64>() - b(i);
+            let ai = row_of(i);
+            let r = (0..p).map(|k| ai[k] * x[k]).sum::<f64>() - b(i);
             r * r
         })
         .sum();
@@ -457,7 +467,7 @@ fn candidate(rows: &[Row], basis: &Basis, terms: &[Term], t_bi_s: f64, fixed: Op
     let mut own = vec![0.0; rows.len()];
     // A model that goes negative somewhere has no likelihood, but its
     // coefficients still say which term to drop (see
-    // [`positive_candidate`]): returned with an infinite deviance.
+    // [`Memo::positive`]): returned with an infinite deviance.
     let unusable = |mut s: Solution| {
         s.deviance = f64::INFINITY;
         Some(s)
@@ -495,23 +505,45 @@ fn candidate(rows: &[Row], basis: &Basis, terms: &[Term], t_bi_s: f64, fixed: Op
     Some(s)
 }
 
-/// [`candidate`] with every free coefficient positive: a term that comes
-/// out negative is dropped (the most negative first) and the rest refitted.
-fn positive_candidate(
-    rows: &[Row],
-    basis: &Basis,
-    terms: &[Term],
-    t_bi_s: f64,
-    fixed: Option<Fixed>,
-) -> Option<Solution> {
-    let mut terms = terms.to_vec();
-    loop {
-        let s = candidate(rows, basis, &terms, t_bi_s, fixed)?;
-        let worst = s.coef.iter().enumerate().filter(|(_, c)| **c <= 0.0).min_by(|a, b| a.1.total_cmp(b.1));
-        match worst {
-            None => return Some(s),
-            Some((k, _)) => {
-                terms.remove(k);
+/// Candidate fits already made at one held coefficient, by their ordered
+/// terms and, when the bias instability is among them or held, the hold
+/// time: a profile tries every hold, and once the bias instability is
+/// dropped the fits left do not depend on the hold, so they are the same
+/// fit over and over.
+#[derive(Default)]
+struct Memo(std::sync::Mutex<std::collections::HashMap<(u32, u64), Option<Solution>>>);
+
+impl Memo {
+    /// [`candidate`], made once per key (the same numbers as a fresh one;
+    /// only the hold it is reported at differs).
+    fn candidate(&self, rows: &[Row], basis: &Basis, terms: &[Term], t_bi_s: f64, fixed: Fixed) -> Option<Solution> {
+        let with_bi = fixed.term == Term::BiasInstability || terms.contains(&Term::BiasInstability);
+        let order = terms.iter().fold(0u32, |code, t| code * 8 + term_index(*t) as u32 + 1);
+        let key = (order, if with_bi { t_bi_s.to_bits() } else { 0 });
+        if let Some(s) = self.0.lock().expect("no panic holds it").get(&key) {
+            return s.clone().map(|mut s| {
+                s.t_bi_s = t_bi_s;
+                s
+            });
+        }
+        let s = candidate(rows, basis, terms, t_bi_s, Some(fixed));
+        self.0.lock().expect("no panic holds it").insert(key, s.clone());
+        s
+    }
+
+    /// [`candidate`] with every free coefficient positive: a term that
+    /// comes out negative is dropped (the most negative first) and the
+    /// rest refitted.
+    fn positive(&self, rows: &[Row], basis: &Basis, terms: &[Term], t_bi_s: f64, fixed: Fixed) -> Option<Solution> {
+        let mut terms = terms.to_vec();
+        loop {
+            let s = self.candidate(rows, basis, &terms, t_bi_s, fixed)?;
+            let worst = s.coef.iter().enumerate().filter(|(_, c)| **c <= 0.0).min_by(|a, b| a.1.total_cmp(b.1));
+            match worst {
+                None => return Some(s),
+                Some((k, _)) => {
+                    terms.remove(k);
+                }
             }
         }
     }
@@ -556,6 +588,12 @@ struct Dependence {
     /// `λ` of each term the reference holds, and of its hold time.
     own: [Option<f64>; 5],
     hold: Option<f64>,
+    /// `λ` of the terms the reference leaves out, by term and hold time
+    /// (the hold matters to the bias instability only): the model search
+    /// and every interval ask for the same few again and again, and each
+    /// is a sandwich of the whole covariance. The rows never change under
+    /// one `Dependence`.
+    extra: std::sync::Mutex<std::collections::HashMap<(usize, u64), f64>>,
 }
 
 /// The sandwich of one fit: `H⁻¹` and `H⁻¹JH⁻¹`, in the parameters'
@@ -576,7 +614,8 @@ impl Sandwich {
 
 impl Dependence {
     fn new(cov: DMatrix<f64>, rows: &[Row], basis: &Basis, reference: Solution) -> Self {
-        let mut d = Dependence { cov, reference: reference.clone(), own: [None; 5], hold: None };
+        let mut d =
+            Dependence { cov, reference: reference.clone(), own: [None; 5], hold: None, extra: Default::default() };
         if let Some(w) = d.sandwich(rows, basis, &reference, None) {
             for (k, t) in reference.terms.iter().enumerate() {
                 d.own[term_index(*t)] = Some(w.lambda(k));
@@ -594,7 +633,14 @@ impl Dependence {
         if let Some(l) = self.own[term_index(t)] {
             return l;
         }
-        self.sandwich(rows, basis, &self.reference, Some((t, hold))).map_or(1.0, |w| w.lambda(w.h_inv.nrows() - 1))
+        let key = (term_index(t), if t == Term::BiasInstability { hold.to_bits() } else { 0 });
+        if let Some(l) = self.extra.lock().expect("no panic holds it").get(&key) {
+            return *l;
+        }
+        let l =
+            self.sandwich(rows, basis, &self.reference, Some((t, hold))).map_or(1.0, |w| w.lambda(w.h_inv.nrows() - 1));
+        self.extra.lock().expect("no panic holds it").insert(key, l);
+        l
     }
 
     /// The effective number of parameters of `s`: its terms' `λ`, and its
@@ -745,10 +791,10 @@ fn interval(
     // miss the best subset: start also from the terms `chosen` holds.
     let own: Vec<Term> = chosen.terms.iter().copied().filter(|x| *x != t).collect();
     let starts: Vec<&[Term]> = if own == others { vec![&others] } else { vec![&own, &others] };
-    let margin = |c: f64, k: usize| {
+    let margin = |c: f64, k: usize, memo: &Memo| {
         let mut best = f64::INFINITY;
         for terms in &starts {
-            if let Some(s) = positive_candidate(rows, basis, terms, holds[k], Some(Fixed { term: t, coef: c })) {
+            if let Some(s) = memo.positive(rows, basis, terms, holds[k], Fixed { term: t, coef: c }) {
                 best = best.min(s.deviance - limits[k]);
                 if best <= 0.0 {
                     break;
@@ -761,19 +807,36 @@ fn interval(
     // deviance is smooth in ln T: every third hold first, then the
     // neighbours of the best of those.
     let inside = |c: f64| {
+        let memo = Memo::default();
         if holds.len() <= 6 {
-            return (0..holds.len()).any(|k| margin(c, k) <= 0.0);
+            return (0..holds.len()).any(|k| margin(c, k, &memo) <= 0.0);
         }
-        let mut coarse: Vec<(usize, f64)> = Vec::new();
-        for k in (0..holds.len()).step_by(3) {
-            let v = margin(c, k);
-            if v <= 0.0 {
-                return true;
-            }
-            coarse.push((k, v));
+        // The coarse holds on every core. One inside ends the search (the
+        // others then need no value); else every value is the serial one.
+        use rayon::prelude::*;
+        use std::sync::atomic::{AtomicBool, Ordering};
+        let found = AtomicBool::new(false);
+        let ks: Vec<usize> = (0..holds.len()).step_by(3).collect();
+        let coarse: Vec<(usize, f64)> = ks
+            .par_iter()
+            .map(|&k| {
+                if found.load(Ordering::Relaxed) {
+                    return (k, f64::INFINITY);
+                }
+                let v = margin(c, k, &memo);
+                if v <= 0.0 {
+                    found.store(true, Ordering::Relaxed);
+                }
+                (k, v)
+            })
+            .collect();
+        if found.load(Ordering::Relaxed) {
+            return true;
         }
         let (k_best, _) = coarse.iter().copied().min_by(|a, b| a.1.total_cmp(&b.1)).expect("holds");
-        (k_best.saturating_sub(2)..(k_best + 3).min(holds.len())).filter(|k| k % 3 != 0).any(|k| margin(c, k) <= 0.0)
+        (k_best.saturating_sub(2)..(k_best + 3).min(holds.len()))
+            .filter(|k| k % 3 != 0)
+            .any(|k| margin(c, k, &memo) <= 0.0)
     };
     let c_hat = chosen.terms.iter().position(|x| *x == t).map_or(0.0, |k| chosen.coef[k]);
     // A coefficient at which the term alone reaches some measured point:
@@ -841,9 +904,10 @@ fn profile_at(
     let with_bi = t == Term::BiasInstability || others.contains(&Term::BiasInstability);
     let holds: Vec<f64> = if with_bi { periods.to_vec() } else { vec![chosen.t_bi_s] };
     let mut best: Option<Solution> = None;
+    let memo = Memo::default();
     for &h in &holds {
         for terms in [&own, &others] {
-            if let Some(s) = positive_candidate(rows, basis, terms, h, Some(Fixed { term: t, coef: c }))
+            if let Some(s) = memo.positive(rows, basis, terms, h, Fixed { term: t, coef: c })
                 && best.as_ref().is_none_or(|b| s.deviance < b.deviance)
             {
                 best = Some(s);

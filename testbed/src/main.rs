@@ -196,14 +196,20 @@ enum BenchCommand {
     },
     /// Overlapping Allan deviation of 1,080,000 samples at octave taus,
     /// beside allantools (the peer, run with --python) on the same series,
-    /// times and values compared.
+    /// times and values compared; then `testbed allan` end to end on a CSV
+    /// against pandas.read_csv + allantools.oadev in a warm Python session.
     Allan {
         #[arg(long, default_value_t = 1_080_000)]
         samples: usize,
         /// Timed rounds of each; best and median reported.
         #[arg(long, default_value_t = 20)]
         rounds: usize,
-        /// The Python with allantools (bin/setup makes .venv).
+        /// Rows of the CSV on which `testbed allan` is timed end to end
+        /// against pandas.read_csv + allantools.oadev in a warm Python
+        /// session (interleaved rounds); 0 leaves that part out.
+        #[arg(long, default_value_t = 1_080_000)]
+        csv_rows: usize,
+        /// The Python with allantools and pandas (bin/setup makes .venv).
         #[arg(long, default_value = ".venv/bin/python")]
         python: PathBuf,
         #[arg(long)]
@@ -408,14 +414,20 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
             let args = bench::RtfBenchArgs { scenarios, rounds: rounds.max(1), python, require_peer: peer };
             emit(&bench::rtf(&args)?, json)
         }
-        Command::Bench(BenchCommand::Allan { samples, rounds, python, json }) => {
+        Command::Bench(BenchCommand::Allan { samples, rounds, csv_rows, python, json }) => {
             if samples < analysis::allan::MIN_SAMPLES {
                 return Err(CommandError::Usage(format!(
                     "--samples {samples}: at least {} are needed",
                     analysis::allan::MIN_SAMPLES
                 )));
             }
-            emit(&bench::allan(samples, rounds.max(1), &python)?, json)
+            if csv_rows > 0 && csv_rows < analysis::allan::MIN_SAMPLES {
+                return Err(CommandError::Usage(format!(
+                    "--csv-rows {csv_rows}: 0, or at least {}",
+                    analysis::allan::MIN_SAMPLES
+                )));
+            }
+            emit(&bench::allan(samples, rounds.max(1), csv_rows, &python)?, json)
         }
         Command::Bench(BenchCommand::AllanCoverage { scenario, runs, seed, jobs, sigmas, independent_taus, json }) => {
             if runs == 0 || sigmas.is_empty() || sigmas.iter().any(|k| !(k.is_finite() && *k > 0.0)) {

@@ -72,7 +72,7 @@ impl Table {
     /// parsed on every core; anything else, and every file with a bad cell,
     /// goes through the `csv` reader, whose messages name the place.
     pub fn read_where(path: &Path, keep: impl Fn(&str) -> bool) -> Result<Self, SeriesError> {
-        if let Ok(bytes) = std::fs::read(path)
+        if let Some(bytes) = plain::bytes(path)
             && let Some((headers, columns)) = plain::read(&bytes, &keep)
         {
             return Ok(Self { path: path.to_path_buf(), headers, columns });
@@ -152,6 +152,22 @@ mod plain {
 
     /// Chunks smaller than this are not worth a thread.
     const MIN_CHUNK_BYTES: usize = 1 << 20;
+
+    /// The file's bytes, its pieces read on every core: a fresh buffer
+    /// costs a page fault per page, which one thread alone pays as much as
+    /// the copy. `None` on any failure (the `csv` reader then says why).
+    pub(super) fn bytes(path: &std::path::Path) -> Option<Vec<u8>> {
+        use std::os::unix::fs::FileExt;
+        let file = std::fs::File::open(path).ok()?;
+        let len = usize::try_from(file.metadata().ok()?.len()).ok()?;
+        let mut buf = vec![0u8; len];
+        buf.par_chunks_mut(MIN_CHUNK_BYTES)
+            .enumerate()
+            .try_for_each(|(i, piece)| file.read_exact_at(piece, (i * MIN_CHUNK_BYTES) as u64).ok())?;
+        // A file that grew while read is left to the reader that streams it.
+        let mut probe = [0u8; 1];
+        (file.read_at(&mut probe, len as u64).ok()? == 0).then_some(buf)
+    }
 
     /// A trimmed cell's value: empty is NaN; `None` when it is no number.
     pub(super) fn cell(cell: &[u8]) -> Option<f64> {
@@ -375,6 +391,55 @@ mod tests {
         assert!(e.contains("4 samples, fewer than the 10"), "{e}");
         let e = t.even_rate_hz(None).unwrap_err().to_string();
         assert!(e.contains("uneven") && e.contains("row 5") && e.contains("refused, not resampled"), "{e}");
+    }
+
+    /// The reading on every core gives the `csv` reader's columns, or its
+    /// error, on plain files (one of several chunks) and on every dialect
+    /// it leaves to that reader.
+    #[test]
+    fn plain_reading_equals_the_csv_reader() {
+        let dir = std::env::temp_dir().join(format!("analysis-series-plain-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut big = String::from("t_s, a ,b\n");
+        for i in 0..120_000 {
+            big.push_str(&format!(
+                "{},{},{}\n",
+                i as f64 / 100.0,
+                (i * 7919 % 101) as f64 / 7.0,
+                if i % 977 == 0 { "" } else { " 2.5e-3" }
+            ));
+        }
+        let cases = [
+            big.clone(),
+            big.trim_end().to_string(),
+            big.replace('\n', "\r\n"),
+            format!("{big}\n1,2,3\n"),
+            format!("{big}1,\"2\",3\n"),
+            format!("{big}1,2\n"),
+            format!("{big}1,oops,3\n"),
+            format!("\u{feff}{big}"),
+            "t_s,a,b\n".to_string(),
+            "t_s,a,b".to_string(),
+        ];
+        let same =
+            |x: &[f64], y: &[f64]| x.len() == y.len() && x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits());
+        for (k, text) in cases.iter().enumerate() {
+            let path = dir.join(format!("{k}.csv"));
+            std::fs::write(&path, text).unwrap();
+            let keep = |h: &str| h == "a" || h == "b";
+            match (Table::read_where(&path, keep), Table::read_with_csv(&path, keep)) {
+                (Ok(p), Ok(c)) => {
+                    assert_eq!(p.headers, c.headers, "case {k}");
+                    assert!(p.columns.iter().zip(&c.columns).all(|(x, y)| same(x, y)), "case {k}");
+                }
+                (Err(p), Err(c)) => assert_eq!(p.to_string(), c.to_string(), "case {k}"),
+                (p, c) => panic!("case {k}: {:?} against {:?}", p.map(|t| t.headers), c.map(|t| t.headers)),
+            }
+        }
+        assert!(
+            plain::read(big.as_bytes(), &|h| h == "a").is_some_and(|(_, c)| c[1].len() == 120_000 && c[0].is_empty())
+        );
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

@@ -328,28 +328,41 @@ const MAX_TERMS: usize = 5;
 /// the one-sigma bar `sigma[i]` in variance; `None` when the normal matrix
 /// is singular. Small and called millions of times in a profile: the
 /// normal equations live on the stack.
+/// One weighted LS solution of `p` terms, on the stack: a reweighting makes
+/// many and keeps one.
+#[derive(Debug, Clone, Copy)]
+struct Fit {
+    p: usize,
+    coef: [f64; MAX_TERMS],
+    std_err: [f64; MAX_TERMS],
+    chi2: f64,
+}
+
+impl Fit {
+    fn coef(&self) -> &[f64] {
+        &self.coef[..self.p]
+    }
+
+    fn solution(&self, terms: &[Term], t_bi_s: f64, fixed: Option<Fixed>) -> Solution {
+        Solution {
+            terms: terms.to_vec(),
+            t_bi_s,
+            coef: self.coef().to_vec(),
+            std_err: self.std_err[..self.p].to_vec(),
+            fixed,
+            chi2: self.chi2,
+            deviance: 0.0,
+        }
+    }
+}
+
 #[allow(clippy::needless_range_loop)]
-fn solve(
-    rows: &[Row],
-    sigma: &[f64],
-    d: &Design,
-    terms: &[Term],
-    t_bi_s: f64,
-    fixed: Option<Fixed>,
-) -> Option<Solution> {
-    let (n, p) = (rows.len(), terms.len());
+fn solve(rows: &[Row], sigma: &[f64], d: &Design, p: usize) -> Option<Fit> {
+    let n = rows.len();
     if n <= p || p > MAX_TERMS {
         return None;
     }
-    let mut s = Solution {
-        terms: terms.to_vec(),
-        t_bi_s,
-        coef: Vec::new(),
-        std_err: Vec::new(),
-        fixed,
-        chi2: 0.0,
-        deviance: 0.0,
-    };
+    let mut s = Fit { p, coef: [0.0; MAX_TERMS], std_err: [0.0; MAX_TERMS], chi2: 0.0 };
     let b = |i: usize| (rows[i].avar - d.offset[i]) / sigma[i];
     if p == 0 {
         s.chi2 = (0..n).map(|i| b(i) * b(i)).sum();
@@ -423,16 +436,16 @@ fn solve(
             r * r
         })
         .sum();
-    s.coef = (0..p).map(|k| x[k] / scale[k]).collect();
+    for k in 0..p {
+        s.coef[k] = x[k] / scale[k];
+    }
     // diag(G⁻¹) by columns of the identity.
-    s.std_err = (0..p)
-        .map(|k| {
-            let mut e = [0.0f64; MAX_TERMS];
-            e[k] = 1.0;
-            solve_l(&e)[k].max(0.0).sqrt() / scale[k]
-        })
-        .collect();
-    s.coef.iter().chain(&s.std_err).all(|v| v.is_finite()).then_some(s)
+    for k in 0..p {
+        let mut e = [0.0f64; MAX_TERMS];
+        e[k] = 1.0;
+        s.std_err[k] = solve_l(&e)[k].max(0.0).sqrt() / scale[k];
+    }
+    s.coef().iter().chain(&s.std_err[..p]).all(|v| v.is_finite()).then_some(s)
 }
 
 /// The bias-instability hold times scanned: 24 per decade from 8 samples
@@ -463,28 +476,30 @@ fn period_grid(rate_hz: f64, tau_max_s: f64) -> Vec<f64> {
 fn candidate(rows: &[Row], basis: &Basis, terms: &[Term], t_bi_s: f64, fixed: Option<Fixed>) -> Option<Solution> {
     let design = Design::new(rows, basis, terms, t_bi_s, fixed);
     let measured: Vec<f64> = rows.iter().map(|r| 2.0 * r.avar * r.rel).collect();
-    let mut s = solve(rows, &measured, &design, terms, t_bi_s, fixed)?;
-    let mut own = vec![0.0; rows.len()];
+    let p = terms.len();
+    let mut s = solve(rows, &measured, &design, p)?;
+    let mut own = measured;
     // A model that goes negative somewhere has no likelihood, but its
     // coefficients still say which term to drop (see
     // [`Memo::positive`]): returned with an infinite deviance.
-    let unusable = |mut s: Solution| {
+    let unusable = |s: Fit| {
+        let mut s = s.solution(terms, t_bi_s, fixed);
         s.deviance = f64::INFINITY;
         Some(s)
     };
     for _ in 0..50 {
         for (i, r) in rows.iter().enumerate() {
-            let m = design.model(&s.coef, i);
+            let m = design.model(s.coef(), i);
             if m.is_nan() || m <= 0.0 {
                 return unusable(s);
             }
             own[i] = 2.0 * m * r.rel;
         }
-        let next = solve(rows, &own, &design, terms, t_bi_s, fixed)?;
+        let next = solve(rows, &own, &design, p)?;
         let change = next
-            .coef
+            .coef()
             .iter()
-            .zip(&s.coef)
+            .zip(s.coef())
             .map(|(a, b)| (a - b).abs() / a.abs().max(b.abs()).max(f64::MIN_POSITIVE))
             .fold(0.0, f64::max);
         s = next;
@@ -494,13 +509,14 @@ fn candidate(rows: &[Row], basis: &Basis, terms: &[Term], t_bi_s: f64, fixed: Op
     }
     let mut deviance = 0.0;
     for (i, r) in rows.iter().enumerate() {
-        let m = design.model(&s.coef, i);
+        let m = design.model(s.coef(), i);
         if m.is_nan() || m <= 0.0 {
             return unusable(s);
         }
         let q = r.avar / m;
         deviance += r.nu() * (q - 1.0 - q.ln());
     }
+    let mut s = s.solution(terms, t_bi_s, fixed);
     s.deviance = if deviance.is_nan() { f64::INFINITY } else { deviance };
     Some(s)
 }

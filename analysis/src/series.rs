@@ -72,18 +72,30 @@ impl Table {
     /// parsed on every core; anything else, and every file with a bad cell,
     /// goes through the `csv` reader, whose messages name the place.
     pub fn read_where(path: &Path, keep: impl Fn(&str) -> bool) -> Result<Self, SeriesError> {
-        if let Some(bytes) = plain::bytes(path)
-            && let Some((headers, columns)) = plain::read(&bytes, &keep)
+        let bytes = plain::bytes(path);
+        if let Some(b) = &bytes
+            && let Some((headers, columns)) = plain::read(b, &keep)
         {
             return Ok(Self { path: path.to_path_buf(), headers, columns });
         }
-        Self::read_with_csv(path, keep)
+        match bytes {
+            // The bytes already read, not the file again.
+            Some(b) => Self::read_with_csv(path, csv::Reader::from_reader(b.as_slice()), keep),
+            None => {
+                let reader = csv::Reader::from_path(path)
+                    .map_err(|source| SeriesError::Read { path: path.to_path_buf(), source })?;
+                Self::read_with_csv(path, reader, keep)
+            }
+        }
     }
 
     /// The `csv` crate's reading: every dialect it accepts, and the errors.
-    fn read_with_csv(path: &Path, keep: impl Fn(&str) -> bool) -> Result<Self, SeriesError> {
+    fn read_with_csv<R: std::io::Read>(
+        path: &Path,
+        mut reader: csv::Reader<R>,
+        keep: impl Fn(&str) -> bool,
+    ) -> Result<Self, SeriesError> {
         let read_err = |source| SeriesError::Read { path: path.to_path_buf(), source };
-        let mut reader = csv::Reader::from_path(path).map_err(read_err)?;
         let headers: Vec<String> = reader.headers().map_err(read_err)?.iter().map(|h| h.trim().to_string()).collect();
         let wanted: Vec<usize> = (0..headers.len()).filter(|&j| keep(&headers[j])).collect();
         let mut columns = vec![Vec::new(); headers.len()];
@@ -427,7 +439,8 @@ mod tests {
             let path = dir.join(format!("{k}.csv"));
             std::fs::write(&path, text).unwrap();
             let keep = |h: &str| h == "a" || h == "b";
-            match (Table::read_where(&path, keep), Table::read_with_csv(&path, keep)) {
+            let from_file = csv::Reader::from_path(&path).unwrap();
+            match (Table::read_where(&path, keep), Table::read_with_csv(&path, from_file, keep)) {
                 (Ok(p), Ok(c)) => {
                     assert_eq!(p.headers, c.headers, "case {k}");
                     assert!(p.columns.iter().zip(&c.columns).all(|(x, y)| same(x, y)), "case {k}");

@@ -66,9 +66,36 @@ impl Table {
     /// empty, and are not checked): an analysis of one column of a wide
     /// recording parses that column alone. Cells are read as bytes, with no
     /// UTF-8 pass over the fields nobody asked for.
+    ///
+    /// A plain file (no quoted field, no carriage return, no blank line,
+    /// every row as wide as the header) is split at newlines and its chunks
+    /// parsed on every core; anything else, and every file with a bad cell,
+    /// goes through the `csv` reader, whose messages name the place.
     pub fn read_where(path: &Path, keep: impl Fn(&str) -> bool) -> Result<Self, SeriesError> {
+        let bytes = plain::bytes(path);
+        if let Some(b) = &bytes
+            && let Some((headers, columns)) = plain::read(b, &keep)
+        {
+            return Ok(Self { path: path.to_path_buf(), headers, columns });
+        }
+        match bytes {
+            // The bytes already read, not the file again.
+            Some(b) => Self::read_with_csv(path, csv::Reader::from_reader(b.as_slice()), keep),
+            None => {
+                let reader = csv::Reader::from_path(path)
+                    .map_err(|source| SeriesError::Read { path: path.to_path_buf(), source })?;
+                Self::read_with_csv(path, reader, keep)
+            }
+        }
+    }
+
+    /// The `csv` crate's reading: every dialect it accepts, and the errors.
+    fn read_with_csv<R: std::io::Read>(
+        path: &Path,
+        mut reader: csv::Reader<R>,
+        keep: impl Fn(&str) -> bool,
+    ) -> Result<Self, SeriesError> {
         let read_err = |source| SeriesError::Read { path: path.to_path_buf(), source };
-        let mut reader = csv::Reader::from_path(path).map_err(read_err)?;
         let headers: Vec<String> = reader.headers().map_err(read_err)?.iter().map(|h| h.trim().to_string()).collect();
         let wanted: Vec<usize> = (0..headers.len()).filter(|&j| keep(&headers[j])).collect();
         let mut columns = vec![Vec::new(); headers.len()];
@@ -78,18 +105,12 @@ impl Table {
             row += 1;
             for &j in &wanted {
                 let cell = record.get(j).unwrap_or(b"").trim_ascii();
-                let value = if cell.is_empty() {
-                    f64::NAN
-                } else {
-                    std::str::from_utf8(cell).ok().and_then(|c| c.parse::<f64>().ok()).ok_or_else(|| {
-                        SeriesError::NotANumber {
-                            path: path.to_path_buf(),
-                            row,
-                            column: headers[j].clone(),
-                            text: String::from_utf8_lossy(cell).into_owned(),
-                        }
-                    })?
-                };
+                let value = plain::cell(cell).ok_or_else(|| SeriesError::NotANumber {
+                    path: path.to_path_buf(),
+                    row,
+                    column: headers[j].clone(),
+                    text: String::from_utf8_lossy(cell).into_owned(),
+                })?;
                 columns[j].push(value);
             }
         }
@@ -133,6 +154,125 @@ impl Table {
     pub fn even_rate_hz(&self, time_column: Option<&str>) -> Result<f64, SeriesError> {
         let (name, t) = self.time_column(time_column)?;
         even_rate_hz(&self.path, name, t)
+    }
+}
+
+/// The reading of a plain CSV file on every core.
+mod plain {
+    use memchr::{memchr, memchr2};
+    use rayon::prelude::*;
+
+    /// Chunks smaller than this are not worth a thread.
+    const MIN_CHUNK_BYTES: usize = 1 << 20;
+
+    /// The file's bytes, its pieces read on every core: a fresh buffer
+    /// costs a page fault per page, which one thread alone pays as much as
+    /// the copy. `None` on any failure (the `csv` reader then says why).
+    pub(super) fn bytes(path: &std::path::Path) -> Option<Vec<u8>> {
+        use std::os::unix::fs::FileExt;
+        let file = std::fs::File::open(path).ok()?;
+        let len = usize::try_from(file.metadata().ok()?.len()).ok()?;
+        let mut buf = vec![0u8; len];
+        buf.par_chunks_mut(MIN_CHUNK_BYTES)
+            .enumerate()
+            .try_for_each(|(i, piece)| file.read_exact_at(piece, (i * MIN_CHUNK_BYTES) as u64).ok())?;
+        // A file that grew while read is left to the reader that streams it.
+        let mut probe = [0u8; 1];
+        (file.read_at(&mut probe, len as u64).ok()? == 0).then_some(buf)
+    }
+
+    /// A trimmed cell's value: empty is NaN; `None` when it is no number.
+    pub(super) fn cell(cell: &[u8]) -> Option<f64> {
+        if cell.is_empty() {
+            return Some(f64::NAN);
+        }
+        std::str::from_utf8(cell).ok()?.parse::<f64>().ok()
+    }
+
+    /// Headers and the kept columns (the others empty), or `None` when the
+    /// file is not plain or holds a cell that is no number: the `csv`
+    /// reader then reads it again and says what and where.
+    pub(super) fn read(bytes: &[u8], keep: &dyn Fn(&str) -> bool) -> Option<(Vec<String>, Vec<Vec<f64>>)> {
+        // Quotes may hide separators, a lone carriage return ends a record
+        // for `csv`, and a byte-order mark is stripped by it: all left to it.
+        if bytes.starts_with(b"\xEF\xBB\xBF") {
+            return None;
+        }
+        let header_end = memchr(b'\n', bytes)?;
+        let header = std::str::from_utf8(&bytes[..header_end]).ok()?;
+        if header.is_empty() || header.contains(['"', '\r']) {
+            return None;
+        }
+        let headers: Vec<String> = header.split(',').map(|h| h.trim().to_string()).collect();
+        let wanted: Vec<usize> = (0..headers.len()).filter(|&j| keep(&headers[j])).collect();
+        let body = &bytes[header_end + 1..];
+        let parts = chunks(body, (rayon::current_num_threads() * 4).max(1));
+        let parsed: Vec<Vec<Vec<f64>>> =
+            parts.par_iter().map(|c| parse_chunk(c, headers.len(), &wanted)).collect::<Option<_>>()?;
+        let mut columns = vec![Vec::new(); headers.len()];
+        for (w, &j) in wanted.iter().enumerate() {
+            let mut all = Vec::with_capacity(parsed.iter().map(|p| p[w].len()).sum());
+            for p in &parsed {
+                all.extend_from_slice(&p[w]);
+            }
+            columns[j] = all;
+        }
+        Some((headers, columns))
+    }
+
+    /// `body` cut after newlines into about `n` pieces, in order.
+    fn chunks(body: &[u8], n: usize) -> Vec<&[u8]> {
+        let size = (body.len() / n).max(MIN_CHUNK_BYTES);
+        let mut out = Vec::with_capacity(n + 1);
+        let mut rest = body;
+        while rest.len() > size {
+            let Some(nl) = memchr(b'\n', &rest[size..]) else { break };
+            let (head, tail) = rest.split_at(size + nl + 1);
+            out.push(head);
+            rest = tail;
+        }
+        if !rest.is_empty() {
+            out.push(rest);
+        }
+        out
+    }
+
+    /// The `wanted` columns of whole rows of `width` cells; `None` at the
+    /// first thing that is not plain or not a number.
+    fn parse_chunk(chunk: &[u8], width: usize, wanted: &[usize]) -> Option<Vec<Vec<f64>>> {
+        if memchr2(b'"', b'\r', chunk).is_some() {
+            return None;
+        }
+        let rows_guess = chunk.len() / (8 * width).max(1);
+        let mut out: Vec<Vec<f64>> = wanted.iter().map(|_| Vec::with_capacity(rows_guess)).collect();
+        // The kept cells of the row being read, by position in `wanted`.
+        let mut field = 0;
+        let mut start = 0;
+        let mut next_wanted = 0;
+        // Separators come every few bytes: a plain scan beats a vector
+        // search restarted at each.
+        let ends = chunk.iter().enumerate().filter(|(_, c)| matches!(c, b',' | b'\n')).map(|(i, _)| i);
+        for end in ends.chain((chunk.last() != Some(&b'\n')).then_some(chunk.len())) {
+            let row_end = end == chunk.len() || chunk[end] == b'\n';
+            if row_end && field == 0 && end == start {
+                // A blank line: `csv` skips it, so the rows would not count alike.
+                return None;
+            }
+            if next_wanted < wanted.len() && wanted[next_wanted] == field {
+                out[next_wanted].push(cell(chunk[start..end].trim_ascii())?);
+                next_wanted += 1;
+            }
+            field += 1;
+            start = end + 1;
+            if row_end {
+                if field != width {
+                    return None;
+                }
+                field = 0;
+                next_wanted = 0;
+            }
+        }
+        Some(out)
     }
 }
 
@@ -263,6 +403,56 @@ mod tests {
         assert!(e.contains("4 samples, fewer than the 10"), "{e}");
         let e = t.even_rate_hz(None).unwrap_err().to_string();
         assert!(e.contains("uneven") && e.contains("row 5") && e.contains("refused, not resampled"), "{e}");
+    }
+
+    /// The reading on every core gives the `csv` reader's columns, or its
+    /// error, on plain files (one of several chunks) and on every dialect
+    /// it leaves to that reader.
+    #[test]
+    fn plain_reading_equals_the_csv_reader() {
+        let dir = std::env::temp_dir().join(format!("analysis-series-plain-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut big = String::from("t_s, a ,b\n");
+        for i in 0..120_000 {
+            big.push_str(&format!(
+                "{},{},{}\n",
+                i as f64 / 100.0,
+                (i * 7919 % 101) as f64 / 7.0,
+                if i % 977 == 0 { "" } else { " 2.5e-3" }
+            ));
+        }
+        let cases = [
+            big.clone(),
+            big.trim_end().to_string(),
+            big.replace('\n', "\r\n"),
+            format!("{big}\n1,2,3\n"),
+            format!("{big}1,\"2\",3\n"),
+            format!("{big}1,2\n"),
+            format!("{big}1,oops,3\n"),
+            format!("\u{feff}{big}"),
+            "t_s,a,b\n".to_string(),
+            "t_s,a,b".to_string(),
+        ];
+        let same =
+            |x: &[f64], y: &[f64]| x.len() == y.len() && x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits());
+        for (k, text) in cases.iter().enumerate() {
+            let path = dir.join(format!("{k}.csv"));
+            std::fs::write(&path, text).unwrap();
+            let keep = |h: &str| h == "a" || h == "b";
+            let from_file = csv::Reader::from_path(&path).unwrap();
+            match (Table::read_where(&path, keep), Table::read_with_csv(&path, from_file, keep)) {
+                (Ok(p), Ok(c)) => {
+                    assert_eq!(p.headers, c.headers, "case {k}");
+                    assert!(p.columns.iter().zip(&c.columns).all(|(x, y)| same(x, y)), "case {k}");
+                }
+                (Err(p), Err(c)) => assert_eq!(p.to_string(), c.to_string(), "case {k}"),
+                (p, c) => panic!("case {k}: {:?} against {:?}", p.map(|t| t.headers), c.map(|t| t.headers)),
+            }
+        }
+        assert!(
+            plain::read(big.as_bytes(), &|h| h == "a").is_some_and(|(_, c)| c[1].len() == 120_000 && c[0].is_empty())
+        );
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

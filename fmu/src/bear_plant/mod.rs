@@ -364,16 +364,10 @@ impl Fmi2Model for BearPlantModel {
     }
 
     fn do_step(&mut self, _t_s: f64, h_s: f64) -> Result<(), String> {
+        let dt = self.running.as_ref().ok_or("the plant is not initialized")?.dt_s;
+        let n = crate::fmi2::whole_steps(h_s, dt, "plant")?;
         let mut r = self.running.take().ok_or("the plant is not initialized")?;
-        let dt = r.dt_s;
-        let n = (h_s / dt).round();
-        if !(n >= 1.0 && (h_s / dt - n).abs() <= 1e-6) {
-            self.running = Some(r);
-            return Err(format!(
-                "communicationStepSize = {h_s} s is not a whole multiple of plant.dt_s = {dt} s: the plant steps at its own dt"
-            ));
-        }
-        let result = (0..n as u64).try_for_each(|_| r.step(self));
+        let result = (0..n).try_for_each(|_| r.step(self));
         r.outputs(&mut self.outputs);
         self.running = Some(r);
         result

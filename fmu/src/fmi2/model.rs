@@ -45,3 +45,36 @@ pub trait Fmi2Model: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// Advances from `t_s` to `t_s + h_s` (both already checked).
     fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), String>;
 }
+
+/// How many of its own fixed steps `dt_s` a model takes in one
+/// communication step `h_s`: a model that integrates at its own dt (a
+/// Rapier world) cannot take part of one, so any other `h_s` is refused.
+/// `what` names the model in the message (`plant`, `rig`: its `dt_s` is
+/// `<what>.dt_s`).
+pub fn whole_steps(h_s: f64, dt_s: f64, what: &str) -> Result<u64, String> {
+    let n = (h_s / dt_s).round();
+    if n >= 1.0 && (h_s / dt_s - n).abs() <= 1e-6 {
+        Ok(n as u64)
+    } else {
+        Err(format!(
+            "communicationStepSize = {h_s} s is not a whole multiple of {what}.dt_s = {dt_s} s: the {what} steps at its own dt"
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::whole_steps;
+
+    #[test]
+    fn a_step_is_a_whole_number_of_the_models_own() {
+        assert_eq!(whole_steps(0.01, 0.001, "plant"), Ok(10));
+        assert_eq!(whole_steps(0.001, 0.001, "plant"), Ok(1));
+        // Accumulated rounding in a master's h is not a partial step.
+        assert_eq!(whole_steps(0.1 + 0.2 - 0.29, 0.001, "plant"), Ok(10));
+        let e = whole_steps(0.0015, 0.001, "rig").unwrap_err();
+        assert!(e.contains("0.0015 s is not a whole multiple of rig.dt_s = 0.001 s"), "{e}");
+        assert!(whole_steps(0.0004, 0.001, "plant").is_err());
+        assert!(whole_steps(f64::NAN, 0.001, "plant").is_err());
+    }
+}

@@ -355,17 +355,11 @@ impl Fmi2Model for PendulumRigModel {
     }
 
     fn do_step(&mut self, _t_s: f64, h_s: f64) -> Result<(), String> {
+        let dt = self.running.as_ref().ok_or("the rig is not initialized")?.dt_s;
+        let n = crate::fmi2::whole_steps(h_s, dt, "rig")?;
         let mut r = self.running.take().ok_or("the rig is not initialized")?;
-        let dt = r.dt_s;
-        let n = (h_s / dt).round();
-        if !(n >= 1.0 && (h_s / dt - n).abs() <= 1e-6) {
-            self.running = Some(r);
-            return Err(format!(
-                "communicationStepSize = {h_s} s is not a whole multiple of rig.dt_s = {dt} s: the rig steps at its own dt"
-            ));
-        }
         let encoder = self.encoder;
-        let result = (0..n as u64).try_for_each(|_| r.step(&encoder));
+        let result = (0..n).try_for_each(|_| r.step(&encoder));
         r.outputs(&mut self.outputs);
         self.running = Some(r);
         result

@@ -145,13 +145,7 @@ mod panics {
     fn a_panicking_step_returns_error_and_leaves_the_instance_in_error() {
         let name = CString::new("p").unwrap();
         let guid = CString::new(guid::<Panicky>()).unwrap();
-        let callbacks = fmi2CallbackFunctions {
-            logger: None,
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: std::ptr::null_mut(),
-        };
+        let callbacks = fmi2CallbackFunctions::NONE;
         unsafe {
             let c = x::instantiate::<Panicky>(
                 name.as_ptr(),

@@ -925,13 +925,7 @@ mod tests {
     unsafe fn instance() -> fmi2Component {
         let name = CString::new("calls").unwrap();
         let guid = CString::new(guid::<P>()).unwrap();
-        let callbacks = fmi2CallbackFunctions {
-            logger: None,
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: std::ptr::null_mut(),
-        };
+        let callbacks = fmi2CallbackFunctions::NONE;
         let c = unsafe { instantiate::<P>(name.as_ptr(), fmi2CoSimulation, guid.as_ptr(), null(), &callbacks, 0, 0) };
         assert!(!c.is_null());
         c

@@ -62,3 +62,16 @@ pub struct fmi2CallbackFunctions {
     pub stepFinished: fmi2StepFinished,
     pub componentEnvironment: fmi2ComponentEnvironment,
 }
+
+impl fmi2CallbackFunctions {
+    /// A master that passes no callbacks at all (FMI 2.0 allows a NULL
+    /// logger): what the tests instantiate with when only statuses matter.
+    #[cfg(test)]
+    pub const NONE: Self = Self {
+        logger: None,
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut(),
+    };
+}

@@ -29,13 +29,7 @@ const ACTS: [(&str, i32); 5] =
 fn instance(reals: &[(&str, f64)], integers: &[(&str, i32)]) -> fmi2Component {
     let name = CString::new("rig").unwrap();
     let guid = CString::new(guid::<P>()).unwrap();
-    let callbacks = fmi2CallbackFunctions {
-        logger: None,
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: std::ptr::null_mut(),
-    };
+    let callbacks = fmi2CallbackFunctions::NONE;
     unsafe {
         let c = x::instantiate::<P>(name.as_ptr(), fmi2CoSimulation, guid.as_ptr(), std::ptr::null(), &callbacks, 0, 0);
         assert!(!c.is_null());

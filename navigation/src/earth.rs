@@ -154,6 +154,19 @@ pub fn ned_offset_m(a: &Position, b: &Position) -> Vector3<f64> {
     )
 }
 
+/// The position a small `offset_ned_m` (north, east, down, m) away from
+/// `a`: the inverse of [`ned_offset_m`], with the radii at `a`. For lever
+/// arms, GPS errors and a filter's position correction.
+pub fn offset_position(a: &Position, offset_ned_m: &Vector3<f64>) -> Position {
+    let m_h = meridian_radius_m(a.latitude_rad) + a.height_m;
+    let n_h = prime_vertical_radius_m(a.latitude_rad) + a.height_m;
+    Position {
+        latitude_rad: a.latitude_rad + offset_ned_m.x / m_h,
+        longitude_rad: a.longitude_rad + offset_ned_m.y / (n_h * a.latitude_rad.cos()),
+        height_m: a.height_m - offset_ned_m.z,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -33,12 +33,20 @@
 
 pub mod earth;
 pub mod emulation;
+pub mod gps;
 pub mod mechanization;
+pub mod navigator;
+pub mod scoring;
+pub mod sensor_model;
 pub mod trajectory;
 
 pub use earth::Position;
 pub use emulation::{ImuPlacement, PerfectReading};
+pub use gps::{GpsConfig, GpsFix, GpsReceiver, Outage};
 pub use mechanization::Mechanization;
+pub use navigator::{FdiSettings, InitialUncertainty, MechanizationKind, NavImu, Navigator, NavigatorConfig};
+pub use scoring::{NavErrors, Nees, nees};
+pub use sensor_model::{AxisModel, SensorModel};
 pub use trajectory::{
     Acceleration, InitialDefinition, MotionDefinition, MotionError, NavState, Segment, SegmentDefinition, Trajectory,
     TrajectorySample,

@@ -1,0 +1,72 @@
+//! What the navigation filter assumes of its sensors: per sensing axis a
+//! white noise and a bias that wanders as a first-order Gauss–Markov
+//! process (redundant-IMU seed Eq. 36, §2.5.1: "only a bias term is
+//! considered"), plus a random walk and a turn-on spread.
+//!
+//! This is the filter's model, not the truth: the emulated sensors carry
+//! the full error model of §5.3 (`models::sensors::imu`), and a
+//! [`SensorModel`] is derived from it by whoever builds the experiment.
+
+/// One sensing axis, in its unit (rad/s for a gyro, m/s² for an
+/// accelerometer).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AxisModel {
+    /// White-noise density, unit/√Hz: a sample at rate fs has σ·√fs.
+    pub white_noise_density: f64,
+    /// Steady-state σ of the Gauss–Markov bias, unit.
+    pub bias_sigma: f64,
+    /// Its correlation time 1/β, s (> 0).
+    pub bias_tau_s: f64,
+    /// The bias's random walk, unit/√s.
+    pub bias_random_walk_per_sqrt_s: f64,
+    /// σ of the bias at switch-on on top of the Gauss–Markov part, unit.
+    pub initial_bias_sigma: f64,
+}
+
+impl AxisModel {
+    /// A noise-only axis: no bias to estimate beyond a tiny one, so that
+    /// the filter stays well posed.
+    pub fn white(white_noise_density: f64) -> Self {
+        Self {
+            white_noise_density,
+            bias_sigma: 0.0,
+            bias_tau_s: 3600.0,
+            bias_random_walk_per_sqrt_s: 0.0,
+            initial_bias_sigma: 0.0,
+        }
+    }
+
+    /// The σ of the bias when the filter starts.
+    pub fn bias_sigma_at_start(&self) -> f64 {
+        self.bias_sigma.hypot(self.initial_bias_sigma)
+    }
+
+    /// The bias's process-noise density, unit²/s: 2βσ² of the Gauss–Markov
+    /// part plus the random walk's.
+    pub fn bias_process_noise(&self) -> f64 {
+        2.0 * self.bias_sigma * self.bias_sigma / self.bias_tau_s
+            + self.bias_random_walk_per_sqrt_s * self.bias_random_walk_per_sqrt_s
+    }
+
+    pub(crate) fn validate(&self, field: &str) -> Result<(), String> {
+        let ok = |v: f64| v.is_finite() && v >= 0.0;
+        if !(ok(self.white_noise_density) && self.white_noise_density > 0.0) {
+            return Err(format!("{field}.white_noise_density = {} must be finite and > 0", self.white_noise_density));
+        }
+        if !(ok(self.bias_sigma) && ok(self.bias_random_walk_per_sqrt_s) && ok(self.initial_bias_sigma)) {
+            return Err(format!("{field}: bias σ, random walk and initial σ must be finite and >= 0"));
+        }
+        if !(self.bias_tau_s.is_finite() && self.bias_tau_s > 0.0) {
+            return Err(format!("{field}.bias_tau_s = {} must be finite and > 0", self.bias_tau_s));
+        }
+        Ok(())
+    }
+}
+
+/// A whole IMU as the filter sees it: x, y, z of its gyro and its
+/// accelerometer triads, in the sensor's axes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorModel {
+    pub gyro: [AxisModel; 3],
+    pub accel: [AxisModel; 3],
+}

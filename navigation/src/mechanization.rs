@@ -67,6 +67,11 @@ impl Mechanization {
         self.time_s
     }
 
+    /// Replaces the state (a filter's correction), keeping the time.
+    pub fn set_state(&mut self, state: NavState) {
+        self.state = state;
+    }
+
     /// Integrates one reading: `gyro_rad_per_s` the rotation turned against
     /// the inertial frame over the interval divided by it, `accel_m_per_s2`
     /// the mean specific force, both in body axes, over `dt_s` seconds.

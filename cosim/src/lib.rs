@@ -62,4 +62,8 @@ pub enum RunError {
     Model(#[from] models::ParamError),
     #[error("the recording")]
     Record(#[from] RecordError),
+    #[error("the reference trajectory")]
+    Trajectory(#[from] navigation::MotionError),
+    #[error("the navigator refused its configuration")]
+    Navigator(#[from] navigation::navigator::NavigatorError),
 }

@@ -34,6 +34,10 @@ pub enum Stream {
     Imu(u32),
     /// The draws of the n-th IMU's faults (its extra noise).
     ImuFault(u32),
+    /// A navigation trial's GPS receiver.
+    Gps,
+    /// The error of a navigation trial's initial estimate.
+    NavInitial,
 }
 
 impl Stream {
@@ -46,6 +50,8 @@ impl Stream {
             Stream::Odometry => u64::from_be_bytes(*b"odometry"),
             Stream::Imu(n) => u64::from_be_bytes(*b"imu_bear").wrapping_add(u64::from(n)),
             Stream::ImuFault(n) => u64::from_be_bytes(*b"imufault").wrapping_add(u64::from(n)),
+            Stream::Gps => u64::from_be_bytes(*b"gps_rcvr"),
+            Stream::NavInitial => u64::from_be_bytes(*b"nav_init"),
         }
     }
 }
@@ -76,6 +82,8 @@ mod tests {
             draw(7, 3, Stream::Imu(1)),
             draw(7, 3, Stream::ImuFault(0)),
             draw(7, 3, Stream::ImuFault(1)),
+            draw(7, 3, Stream::Gps),
+            draw(7, 3, Stream::NavInitial),
             draw(7, 4, Stream::StateSensor),
             draw(8, 3, Stream::StateSensor),
         ];

@@ -3,6 +3,7 @@
 
 pub mod balance;
 pub mod emulation;
+pub mod navigation;
 pub mod rig;
 
 use models::balance::BearBody;
@@ -11,6 +12,7 @@ use models::sensors::imu::{ImuConfig, ImuFault, Preset};
 
 pub use balance::BalanceExperiment;
 pub use emulation::EmulationExperiment;
+pub use navigation::NavigationExperiment;
 pub use rig::RigExperiment;
 
 /// An experiment, resolved.
@@ -22,6 +24,9 @@ pub enum Experiment {
     PendulumRig(RigExperiment),
     /// A virtual IMU alone on a platform following a reference trajectory.
     ImuEmulation(EmulationExperiment),
+    /// A GPS/INS on redundant IMUs along a reference trajectory, over
+    /// variants and Monte Carlo trials.
+    Navigation(NavigationExperiment),
 }
 
 impl Experiment {
@@ -31,6 +36,7 @@ impl Experiment {
             Experiment::Balance(_) => "balance",
             Experiment::PendulumRig(_) => "pendulum_rig",
             Experiment::ImuEmulation(_) => "imu_emulation",
+            Experiment::Navigation(_) => "navigation",
         }
     }
 }

@@ -1,0 +1,340 @@
+//! One navigation trial on the engine, whose clock is the IMUs' sample
+//! period. Parts, in order each step:
+//!
+//! 1. the IMU array: each IMU's perfect reading over the interval ending
+//!    now (Eq. 47, from the shared reference), through its own error model
+//!    (§5.3) on its own random stream;
+//! 2. the navigator: the readings in (every step after t = 0); at each GPS
+//!    epoch the receiver's fix (none in an outage) and its update; at each
+//!    GPS epoch (t = 0 included) its solution published;
+//! 3. the recorder, at the GPS rate: the errors against the reference,
+//!    the filter's σ, the NEES and, when a fix was taken, the NIS.
+
+use std::path::Path;
+
+use models::sensors::imu::{ImuErrors, TriadState};
+use nalgebra::{SMatrix, UnitQuaternion, Vector3};
+use navigation::{
+    GpsReceiver, ImuPlacement, NavErrors, NavImu, NavState, Navigator, NavigatorConfig, TrajectorySample, earth, nees,
+};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+use super::filter_model::sensor_model;
+use super::{NavVariant, NavigationExperiment};
+use crate::RunError;
+use crate::engine::{self, Flow, Now, Part, Rate};
+use crate::record::{Recordable, Recorder, RecorderPart, Trace};
+use crate::trial::{Stream, Trial};
+
+/// The nine error axes, as summary keys name them, with their units.
+pub const AXES: [(&str, &str); 9] = [
+    ("position_north", "m"),
+    ("position_east", "m"),
+    ("position_down", "m"),
+    ("velocity_north", "m_per_s"),
+    ("velocity_east", "m_per_s"),
+    ("velocity_down", "m_per_s"),
+    ("roll", "deg"),
+    ("pitch", "deg"),
+    ("heading", "deg"),
+];
+
+/// The filter's σ columns: position and velocity NED, attitude about NED.
+const SIGMAS: [(&str, &str); 9] = [
+    ("position_north", "m"),
+    ("position_east", "m"),
+    ("position_down", "m"),
+    ("velocity_north", "m_per_s"),
+    ("velocity_east", "m_per_s"),
+    ("velocity_down", "m_per_s"),
+    ("attitude_north", "deg"),
+    ("attitude_east", "deg"),
+    ("attitude_down", "deg"),
+];
+
+/// The NEES and NIS columns, after the errors and the σ.
+pub const STATISTICS: [&str; 5] = ["nees_position", "nees_velocity", "nees_attitude", "nees", "nis"];
+
+/// The CSV header: `t_s`, `<axis>_error_<unit>` for [`AXES`],
+/// `<axis>_sigma_<unit>` for the filter's σ, then [`STATISTICS`].
+pub fn columns() -> Vec<String> {
+    let mut c = vec!["t_s".to_string()];
+    c.extend(AXES.iter().map(|(a, u)| format!("{a}_error_{u}")));
+    c.extend(SIGMAS.iter().map(|(a, u)| format!("{a}_sigma_{u}")));
+    c.extend(STATISTICS.iter().map(|s| s.to_string()));
+    c
+}
+
+/// One trial of one variant.
+#[derive(Debug, Clone, Copy)]
+pub struct NavTrial<'a> {
+    pub experiment: &'a NavigationExperiment,
+    pub variant: &'a NavVariant,
+    pub trial: Trial,
+}
+
+/// One trial's figures over its GPS epochs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrialMetrics {
+    /// Per [`AXES`] axis: the RMS and the largest magnitude of the error.
+    pub rms: [f64; 9],
+    pub max: [f64; 9],
+    /// Mean NEES: position, velocity, attitude, all nine.
+    pub nees: [f64; 4],
+    /// Mean NIS over the fixes taken; NaN with none.
+    pub nis: f64,
+    pub fixes: u64,
+    pub epochs: u64,
+}
+
+/// What one trial produced.
+#[derive(Debug, Clone)]
+pub struct TrialOutcome {
+    pub metrics: TrialMetrics,
+    /// Every recorded column, one row per GPS epoch.
+    pub trace: Trace,
+    /// IMU samples integrated.
+    pub imu_samples: u64,
+}
+
+/// The signals the parts exchange.
+struct NavBus<'a> {
+    samples: &'a [TrajectorySample],
+    gyro: Vec<Vector3<f64>>,
+    accel: Vec<Vector3<f64>>,
+    /// The navigator's solution as last published, and its covariance.
+    estimate: NavState,
+    covariance: SMatrix<f64, 9, 9>,
+    /// The NIS of the latest epoch's fix; `None` in an outage.
+    nis: Option<f64>,
+    step: usize,
+    t_s: f64,
+}
+
+impl Recordable for NavBus<'_> {
+    fn row(&self, out: &mut [Option<f64>]) {
+        let truth = &self.samples[self.step].state;
+        let e = NavErrors::between(&self.estimate, truth);
+        let errors = [e.position_ned_m, e.velocity_ned_m_per_s, e.euler_rad.map(f64::to_degrees)];
+        out[0] = Some(self.t_s);
+        for (g, v) in errors.iter().enumerate() {
+            for i in 0..3 {
+                out[1 + 3 * g + i] = Some(v[i]);
+            }
+        }
+        for i in 0..9 {
+            let s = self.covariance[(i, i)].max(0.0).sqrt();
+            out[10 + i] = Some(if i >= 6 { s.to_degrees() } else { s });
+        }
+        let n = nees(&e, &self.covariance);
+        for (k, v) in [n.position, n.velocity, n.attitude, n.all].into_iter().enumerate() {
+            out[19 + k] = Some(v);
+        }
+        out[23] = self.nis;
+    }
+}
+
+/// One emulated IMU: where it sits and its error processes.
+struct EmulatedImu {
+    placement: ImuPlacement,
+    gyro: TriadState,
+    accel: TriadState,
+    rng: ChaCha8Rng,
+}
+
+/// Every IMU of the variant, read off the reference each step.
+struct ImuArrayPart<'e> {
+    errors: &'e ImuErrors,
+    imus: Vec<EmulatedImu>,
+}
+
+impl<'a> Part<NavBus<'a>> for ImuArrayPart<'_> {
+    fn rates(&self) -> Vec<Rate> {
+        vec![Rate::EveryStep]
+    }
+
+    fn on_event(&mut self, _: usize, bus: &mut NavBus<'a>, now: &Now) -> Result<Flow, RunError> {
+        let k = bus.step;
+        if k == 0 {
+            return Ok(Flow::Continue);
+        }
+        let (prev, cur) = (&bus.samples[k - 1], &bus.samples[k]);
+        for (n, imu) in self.imus.iter_mut().enumerate() {
+            let r = imu.placement.reading(prev, cur);
+            let (w, f) = (r.gyro_rad_per_s, r.accel_m_per_s2);
+            let (w, f) = ([w.x, w.y, w.z], [f.x, f.y, f.z]);
+            let g = self.errors.gyro.sample(&mut imu.gyro, w, f, now.t_s, r.dt_s, &mut imu.rng);
+            let a = self.errors.accel.sample(&mut imu.accel, f, f, now.t_s, r.dt_s, &mut imu.rng);
+            bus.gyro[n] = Vector3::from(g);
+            bus.accel[n] = Vector3::from(a);
+        }
+        Ok(Flow::Continue)
+    }
+}
+
+/// The GPS/INS and its receiver.
+struct NavigatorPart {
+    navigator: Navigator,
+    receiver: GpsReceiver<ChaCha8Rng>,
+    gps_period_s: f64,
+}
+
+const IMU_EVENT: usize = 0;
+const GPS_EVENT: usize = 1;
+
+impl<'a> Part<NavBus<'a>> for NavigatorPart {
+    fn rates(&self) -> Vec<Rate> {
+        // The fixes from the first epoch after the start; the solution
+        // published at every epoch, t = 0 included.
+        let p = self.gps_period_s;
+        vec![Rate::EveryStep, Rate::Periodic { period_s: p, offset_s: p }, Rate::every(p)]
+    }
+
+    fn on_event(&mut self, event: usize, bus: &mut NavBus<'a>, _: &Now) -> Result<Flow, RunError> {
+        match event {
+            IMU_EVENT if bus.step > 0 => self.navigator.imu(&bus.gyro, &bus.accel),
+            IMU_EVENT => {}
+            GPS_EVENT => {
+                bus.nis = self.receiver.fix(&bus.samples[bus.step]).map(|fix| self.navigator.gps(&fix).nis);
+            }
+            _ => {
+                bus.estimate = *self.navigator.state();
+                bus.covariance = self.navigator.nav_covariance();
+            }
+        }
+        Ok(Flow::Continue)
+    }
+}
+
+/// Keeps the step on the bus; first, so every part sees it.
+struct Clock;
+
+impl<'a> Part<NavBus<'a>> for Clock {
+    fn rates(&self) -> Vec<Rate> {
+        vec![Rate::EveryStep]
+    }
+
+    fn on_event(&mut self, _: usize, bus: &mut NavBus<'a>, now: &Now) -> Result<Flow, RunError> {
+        bus.step = now.step as usize;
+        bus.t_s = bus.samples[bus.step].time_s;
+        Ok(Flow::Continue)
+    }
+}
+
+fn normal3(rng: &mut impl Rng, sigma: [f64; 3]) -> Vector3<f64> {
+    Vector3::from_fn(|i, _| {
+        let n: f64 = StandardNormal.sample(rng);
+        sigma[i] * n
+    })
+}
+
+/// The trial's initial estimate: the truth at t = 0 off by the filter's
+/// initial σ, in the filter's conventions (position and velocity
+/// estimate − truth, attitude C_est = exp(−φ)·C_true as `scoring` takes φ).
+pub fn initial_estimate(e: &NavigationExperiment, truth: &NavState, trial: &Trial) -> NavState {
+    let mut rng = trial.rng(Stream::NavInitial);
+    let u = &e.initial_uncertainty;
+    let dp = normal3(&mut rng, u.sigma_position_ned_m);
+    let dv = normal3(&mut rng, u.sigma_velocity_ned_m_per_s);
+    let phi = normal3(&mut rng, u.sigma_attitude_ned_rad);
+    NavState {
+        position: earth::offset_position(&truth.position, &dp),
+        velocity_ned_m_per_s: truth.velocity_ned_m_per_s + dv,
+        attitude: UnitQuaternion::from_scaled_axis(-phi) * truth.attitude,
+    }
+}
+
+/// The navigator's configuration for a variant.
+pub fn navigator_config(e: &NavigationExperiment, v: &NavVariant) -> NavigatorConfig {
+    let model = sensor_model(&e.errors);
+    let imus = v.layout.body_from_sensor(v.imus).into_iter().map(|q| NavImu { body_from_sensor: q, model }).collect();
+    NavigatorConfig {
+        mechanization: v.mechanization,
+        imus,
+        imu_period_s: 1.0 / e.imu_rate_hz,
+        gps_lever_arm_b_m: e.gps.lever_arm_b_m,
+        initial_uncertainty: e.initial_uncertainty,
+        fdi: e.fdi,
+        propagation_period_s: e.propagation_period_s,
+    }
+}
+
+/// Runs one trial, recording every GPS epoch into `csv` if given (flushed
+/// whatever the outcome).
+pub fn run_trial(t: &NavTrial, csv: Option<&Path>) -> Result<TrialOutcome, RunError> {
+    let e = t.experiment;
+    let samples = e.samples()?;
+    let recorder = match csv {
+        Some(path) => Recorder::new(&columns(), None).with_csv(path)?,
+        None => Recorder::new(&columns(), None),
+    };
+    let gps_period_s = 1.0 / e.gps.rate_hz;
+    let mut record = RecorderPart { recorder, rate: Rate::every(gps_period_s) };
+    record.recorder.reserve((e.duration_s() * e.gps.rate_hz) as usize + 2);
+    let result = wire_and_run(t, &samples, &mut record);
+    record.recorder.flush()?;
+    let steps = result?;
+    let trace = record.recorder.into_trace();
+    Ok(TrialOutcome { metrics: metrics(&trace), trace, imu_samples: steps })
+}
+
+fn wire_and_run(t: &NavTrial, samples: &[TrajectorySample], record: &mut RecorderPart) -> Result<u64, RunError> {
+    let (e, v) = (t.experiment, t.variant);
+    let h = 1.0 / e.imu_rate_hz;
+    let truth0 = samples[0].state;
+    let navigator = Navigator::new(navigator_config(e, v), initial_estimate(e, &truth0, &t.trial))?;
+    let receiver = GpsReceiver::new(e.gps.clone(), t.trial.rng(Stream::Gps));
+    let mut nav = NavigatorPart { navigator, receiver, gps_period_s: 1.0 / e.gps.rate_hz };
+    let imus = v
+        .layout
+        .body_from_sensor(v.imus)
+        .into_iter()
+        .enumerate()
+        .map(|(n, q)| {
+            let mut rng = t.trial.rng(Stream::Imu(n as u32));
+            let gyro = e.errors.gyro.start(&mut rng);
+            let accel = e.errors.accel.start(&mut rng);
+            let placement = ImuPlacement { lever_arm_b_m: Vector3::zeros(), body_from_sensor: q };
+            EmulatedImu { placement, gyro, accel, rng }
+        })
+        .collect();
+    let mut array = ImuArrayPart { errors: &e.errors, imus };
+    let mut bus = NavBus {
+        samples,
+        gyro: vec![Vector3::zeros(); v.imus],
+        accel: vec![Vector3::zeros(); v.imus],
+        estimate: truth0,
+        covariance: SMatrix::zeros(),
+        nis: None,
+        step: 0,
+        t_s: 0.0,
+    };
+    let steps = (samples.len() - 1) as u64;
+    engine::run(&mut [&mut Clock, &mut array, &mut nav, record], &mut bus, h, steps)?;
+    Ok(steps)
+}
+
+/// The trial's metrics from its trace.
+pub fn metrics(trace: &Trace) -> TrialMetrics {
+    let cols = columns();
+    let mean = |v: &[f64]| {
+        let ok: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+        if ok.is_empty() { f64::NAN } else { ok.iter().sum::<f64>() / ok.len() as f64 }
+    };
+    let mut m = TrialMetrics { rms: [0.0; 9], max: [0.0; 9], nees: [0.0; 4], nis: f64::NAN, fixes: 0, epochs: 0 };
+    for i in 0..9 {
+        let v = trace.col(&cols[1 + i]);
+        m.rms[i] = (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt();
+        m.max[i] = v.iter().fold(0.0, |a: f64, x| a.max(x.abs()));
+    }
+    for (k, name) in STATISTICS[..4].iter().enumerate() {
+        m.nees[k] = mean(trace.col(name));
+    }
+    let nis = trace.col("nis");
+    m.fixes = nis.iter().filter(|x| x.is_finite()).count() as u64;
+    m.nis = mean(nis);
+    m.epochs = trace.rows() as u64;
+    m
+}

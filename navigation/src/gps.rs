@@ -100,14 +100,22 @@ impl GpsConfig {
             (ratio - ratio.round()).abs() < 1e-9 * ratio.max(1.0) && ratio.round() >= 1.0,
             &format!("a rate that divides the IMU's {imu_rate_hz} Hz (IMU rate / rate_hz a whole number)"),
         )?;
-        for (name, v) in [("sigma_position_m", self.sigma_position_ned_m), ("sigma_velocity_m_per_s", self.sigma_velocity_ned_m_per_s)] {
+        for (name, v) in [
+            ("sigma_position_m", self.sigma_position_ned_m),
+            ("sigma_velocity_m_per_s", self.sigma_velocity_ned_m_per_s),
+        ] {
             for (i, s) in v.into_iter().enumerate() {
                 check(&format!("{name}[{i}]"), s, s.is_finite() && s > 0.0, "a finite number > 0")?;
             }
         }
         if let Some(c) = self.correlated_position {
             for (i, s) in c.sigma_ned.into_iter().enumerate() {
-                check(&format!("correlated.sigma_position_m[{i}]"), s, s.is_finite() && s >= 0.0, "a finite number >= 0")?;
+                check(
+                    &format!("correlated.sigma_position_m[{i}]"),
+                    s,
+                    s.is_finite() && s >= 0.0,
+                    "a finite number >= 0",
+                )?;
             }
             check("correlated.tau_s", c.tau_s, c.tau_s.is_finite() && c.tau_s > 0.0, "a finite number > 0")?;
         }
@@ -115,8 +123,18 @@ impl GpsConfig {
             check(&format!("lever_arm_b_m[{i}]"), *l, l.is_finite() && l.abs() <= 100.0, "|value| <= 100 m")?;
         }
         for (k, o) in self.outages.iter().enumerate() {
-            check(&format!("outages[{k}].start_s"), o.start_s, o.start_s.is_finite() && o.start_s >= 0.0, "a finite number >= 0")?;
-            check(&format!("outages[{k}].duration_s"), o.duration_s, o.duration_s.is_finite() && o.duration_s > 0.0, "a finite number > 0")?;
+            check(
+                &format!("outages[{k}].start_s"),
+                o.start_s,
+                o.start_s.is_finite() && o.start_s >= 0.0,
+                "a finite number >= 0",
+            )?;
+            check(
+                &format!("outages[{k}].duration_s"),
+                o.duration_s,
+                o.duration_s.is_finite() && o.duration_s > 0.0,
+                "a finite number > 0",
+            )?;
         }
         Ok(())
     }
@@ -196,7 +214,8 @@ impl<R: Rng> GpsReceiver<R> {
             let dt = self.last_time_s.map_or(0.0, |t0| t - t0);
             let phi = (-dt / g.tau_s).exp();
             for i in 0..3 {
-                self.correlated_m[i] = phi * self.correlated_m[i] + g.sigma_ned[i] * (1.0 - phi * phi).sqrt() * n[6 + i];
+                self.correlated_m[i] =
+                    phi * self.correlated_m[i] + g.sigma_ned[i] * (1.0 - phi * phi).sqrt() * n[6 + i];
             }
         }
         self.last_time_s = Some(t);

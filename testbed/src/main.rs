@@ -57,8 +57,9 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Run every variant of a balance scenario over seeded trials and
-    /// tabulate the RMS balance error beside the paper's figure.
+    /// Run every variant over seeded trials: a balance scenario's RMS
+    /// balance error beside the paper's figure, or a navigation scenario's
+    /// errors, NEES and improvement over one IMU beside the seed's.
     Compare {
         scenario: PathBuf,
         /// Trials per variant, replacing the scenario's.
@@ -77,6 +78,14 @@ enum Command {
         /// same whatever the number.
         #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
         jobs: Option<u32>,
+        /// A navigation comparison's compare.json and improvement.svg land
+        /// in DIR/<scenario name>/compare/ (a balance comparison writes
+        /// nothing).
+        #[arg(long, default_value = "runs", value_name = "DIR")]
+        out: PathBuf,
+        /// Replace an earlier comparison there instead of refusing.
+        #[arg(long)]
+        overwrite: bool,
         /// Print {"rows": [...]} as JSON on stdout.
         #[arg(long)]
         json: bool,
@@ -288,6 +297,17 @@ enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// An hour of GPS/INS at 100 Hz per mechanization and IMU count (one
+    /// trial each, IMU emulation included), beside the single-IMU filter.
+    Nav {
+        #[arg(long, default_value = "scenarios/nav_bench_1h.toml")]
+        scenario: PathBuf,
+        /// Interleaved rounds; each variant's fastest counts.
+        #[arg(long, default_value_t = 3)]
+        rounds: usize,
+        #[arg(long)]
+        json: bool,
+    },
     /// Emulate a static IMU recording with the xsens-mti error model,
     /// beside the ideal IMU in the same loop.
     Imu {
@@ -356,13 +376,11 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
             let opts = run::RunOptions { out, seed, variants, overwrite, json, controller_fmu, jobs };
             emit(&run::execute(&s, &opts)?, json)
         }
-        Command::Compare { scenario: path, trials, variants, seed, controller_fmu, jobs, json } => {
+        Command::Compare { scenario: path, trials, variants, seed, controller_fmu, jobs, out, overwrite, json } => {
             let s = scenario::load(&path)?;
             let jobs = jobs.map(|n| n as usize);
-            emit(
-                &compare::compare(&s, &compare::CompareOptions { trials, variants, seed, json, controller_fmu, jobs })?,
-                json,
-            )
+            let opts = compare::CompareOptions { trials, variants, seed, json, controller_fmu, jobs };
+            emit(&compare::execute(&s, &opts, &out, overwrite)?, json)
         }
         Command::Check { scenario: path } => print_text(&check::describe(&check::check(&path)?)),
         Command::PushLimit { scenario: path, variants, trials, seed, controller_fmu, jobs, json } => {
@@ -448,6 +466,7 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
             let args = bench::FdiBenchArgs { tests, rounds: rounds.max(1), python, require_peer: peer };
             emit(&bench::fdi(&geometry::parse_layout(&layout)?, &args)?, json)
         }
+        Command::Bench(BenchCommand::Nav { scenario, rounds, json }) => emit(&bench::nav(&scenario, rounds)?, json),
         Command::Bench(BenchCommand::Imu { hours, rate_hz, json }) => {
             if !(hours.is_finite() && hours > 0.0 && rate_hz.is_finite() && rate_hz > 0.0) {
                 return Err(CommandError::Usage(format!(

@@ -846,7 +846,7 @@ fn compare_refuses_an_imu_emulation() {
     let out = testbed(&["compare", path.to_str().unwrap(), "--json"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains("compare runs balance experiments") && stderr.contains("imu_emulation"), "{stderr}");
+    assert!(stderr.contains("compare runs balance and navigation experiments") && stderr.contains("imu_emulation"), "{stderr}");
     assert!(out.stdout.is_empty());
 }
 
@@ -1379,5 +1379,127 @@ fn fmu_parameters_without_an_fmu_are_refused_before_any_trial() {
         }
     }
     assert!(!out_dir.exists(), "a refused run created {}", out_dir.display());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A small navigation scenario; `extra` is appended, `motion` replaces the
+/// motion tables.
+fn navigation_scenario(motion: &str, extra: &str) -> String {
+    format!(
+        r#"name = "nav"
+experiment = "navigation"
+trials = 2
+
+[imu]
+preset = "xsens-mti"
+sample_period_s = 0.01
+{extra}
+{motion}"#
+    )
+}
+
+const NAV_MOTION: &str = r#"
+[motion.initial]
+latitude_deg = 46.0
+longitude_deg = 6.7
+height_m = 1700.0
+
+[[motion.segments]]
+duration_s = 5.0
+
+[[motion.segments]]
+duration_s = 5.0
+body_acceleration_m_per_s2 = [1.0, 0.0, 0.0]
+"#;
+
+#[test]
+fn navigation_negative_segment_duration() {
+    let motion = NAV_MOTION.replace("duration_s = 5.0\nbody", "duration_s = -5.0\nbody");
+    refused(
+        "nav-negative-duration",
+        &navigation_scenario(&motion, ""),
+        &["scenario.toml:19:", "duration_s", "-5", "allowed"],
+    );
+}
+
+#[test]
+fn navigation_non_unit_quaternion() {
+    let motion = NAV_MOTION.replace("height_m = 1700.0", "height_m = 1700.0\nattitude_wxyz = [1.0, 0.2, 0.0, 0.0]");
+    refused("nav-quaternion", &navigation_scenario(&motion, ""), &["scenario.toml:14:", "attitude_wxyz", "unit"]);
+}
+
+#[test]
+fn navigation_latitude_out_of_range() {
+    let motion = NAV_MOTION.replace("latitude_deg = 46.0", "latitude_deg = 95.0");
+    refused("nav-latitude", &navigation_scenario(&motion, ""), &["scenario.toml:11:", "latitude_deg", "95", "allowed"]);
+}
+
+#[test]
+fn navigation_gps_rate_not_dividing_the_imu_rate() {
+    refused(
+        "nav-gps-rate",
+        &navigation_scenario(NAV_MOTION, "[gps]\nrate_hz = 3.0\n"),
+        &["scenario.toml:9:", "rate_hz", "3", "allowed", "divides"],
+    );
+}
+
+#[test]
+fn navigation_unknown_key_and_bad_variant() {
+    refused(
+        "nav-unknown-key",
+        &navigation_scenario(NAV_MOTION, "[gps]\nrate_hx = 1.0\n"),
+        &["scenario.toml:9:", "rate_hx", "unknown field"],
+    );
+    refused(
+        "nav-single-of-four",
+        &navigation_scenario(NAV_MOTION, "[[variants]]\nname = \"s\"\nmechanization = \"single\"\nimus = 4\n"),
+        &["scenario.toml:11:", "imus", "allowed: 1"],
+    );
+}
+
+#[test]
+fn navigation_run_and_compare_write_their_files_the_same_at_any_thread_count() {
+    let dir = scratch("nav-run");
+    let text = navigation_scenario(
+        NAV_MOTION,
+        "[[variants]]\nname = \"extended_3\"\nmechanization = \"extended\"\nimus = 3\n",
+    );
+    let path = write(&dir, &text);
+    let p = path.to_str().unwrap();
+    let out = dir.join("runs");
+    let o = out.to_str().unwrap();
+    let run = testbed(&["run", p, "--out", o, "--json"]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 2, "{v}");
+    for r in runs {
+        let name = r["variant"].as_str().unwrap();
+        for f in ["timeseries.csv", "errors.svg", "summary.json"] {
+            assert!(out.join("nav").join(name).join(f).is_file(), "{name}/{f} missing");
+        }
+        assert_eq!(r["axes"].as_array().unwrap().len(), 9);
+        assert!(r["nees"].as_f64().unwrap().is_finite());
+        // 10 s at 10 Hz, t = 0 included.
+        let csv = std::fs::read_to_string(out.join("nav").join(name).join("timeseries.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 1 + 101, "{name}");
+    }
+    let compare = |jobs: &str, sub: &str| {
+        let o = dir.join(sub);
+        let c = testbed(&["compare", p, "--out", o.to_str().unwrap(), "--jobs", jobs, "--json"]);
+        assert!(c.status.success(), "{}", String::from_utf8_lossy(&c.stderr));
+        assert!(o.join("nav").join("compare").join("improvement.svg").is_file());
+        let mut v: serde_json::Value = serde_json::from_slice(&c.stdout).unwrap();
+        v["report"] = serde_json::Value::Null;
+        v["plot"] = serde_json::Value::Null;
+        v
+    };
+    let (one, two) = (compare("1", "c1"), compare("2", "c2"));
+    assert_eq!(one, two, "the comparison depends on the thread count");
+    assert_eq!(one["rows"].as_array().unwrap().len(), 2);
+    assert!(one["rows"][1]["improvement"]["average_rms"]["value"].as_f64().unwrap().is_finite());
+    // A second comparison into the same folder is refused without --overwrite.
+    let again = testbed(&["compare", p, "--out", dir.join("c1").to_str().unwrap()]);
+    assert_eq!(again.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -81,9 +81,9 @@ impl Channel {
         let sigma_sample: Vec<f64> = models.iter().map(|m| m.white_noise_density / dt_s.sqrt()).collect();
         let l = models.len();
         let combiner = match kind {
-            MechanizationKind::Single => Combiner::Single {
-                body_from_sensor: imus[0].body_from_sensor.to_rotation_matrix().into_inner(),
-            },
+            MechanizationKind::Single => {
+                Combiner::Single { body_from_sensor: imus[0].body_from_sensor.to_rotation_matrix().into_inner() }
+            }
             _ => {
                 let directions: Vec<Vector3<f64>> = imus
                     .iter()

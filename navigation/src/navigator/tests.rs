@@ -110,7 +110,8 @@ impl TruthAxis {
 /// The initial estimate: the truth moved by a draw of the filter's initial
 /// uncertainty.
 fn perturbed(truth: &NavState, u: &InitialUncertainty, rng: &mut ChaCha8Rng) -> NavState {
-    let d = |s: [f64; 3], rng: &mut ChaCha8Rng| Vector3::new(s[0] * normal(rng), s[1] * normal(rng), s[2] * normal(rng));
+    let d =
+        |s: [f64; 3], rng: &mut ChaCha8Rng| Vector3::new(s[0] * normal(rng), s[1] * normal(rng), s[2] * normal(rng));
     let dr = d(u.sigma_position_ned_m, rng);
     let dv = d(u.sigma_velocity_ned_m_per_s, rng);
     let phi = d(u.sigma_attitude_ned_rad, rng);
@@ -247,7 +248,8 @@ fn each_mechanization_finds_the_bias_its_closed_form_says() {
         for k in 1..truth.len() {
             let r = placement.reading(&truth[k - 1], &truth[k]);
             let gyro = vec![r.gyro_rad_per_s; 4];
-            let accel: Vec<Vector3<f64>> = biases.iter().map(|b| r.accel_m_per_s2 + Vector3::new(0.0, 0.0, *b)).collect();
+            let accel: Vec<Vector3<f64>> =
+                biases.iter().map(|b| r.accel_m_per_s2 + Vector3::new(0.0, 0.0, *b)).collect();
             nav.imu(&gyro, &accel);
             if k % 100 == 0 {
                 let mut fix = gps.fix(&truth[k]).unwrap();
@@ -338,4 +340,3 @@ fn the_extended_state_carries_every_axis_bias() {
     assert_eq!(Navigator::new(config(MechanizationKind::Synthetic, 4), initial).unwrap().state_len(), 15);
     assert_eq!(Navigator::new(config(MechanizationKind::Extended, 10), initial).unwrap().state_len(), 69);
 }
-

@@ -17,8 +17,10 @@ use crate::output::Report;
 
 mod fdi;
 mod mpc;
+mod nav;
 pub use fdi::{FdiBench, FdiBenchArgs, FdiTiming, fdi};
 pub use mpc::{HorizonBench, MpcBench, MpcBenchArgs, TickTimes, mpc};
+pub use nav::{NavBench, NavTiming, nav};
 
 /// Why a Python peer gave no result.
 #[derive(Debug)]

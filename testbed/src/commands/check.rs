@@ -7,6 +7,7 @@ use controllers::{ParamEnum, RaisedWindow};
 use cosim::Experiment;
 use cosim::experiments::balance::BalanceExperiment;
 use cosim::experiments::emulation::EmulationExperiment;
+use cosim::experiments::navigation::NavigationExperiment;
 use cosim::experiments::rig::RigExperiment;
 use models::sensors::imu::MountOrientation;
 
@@ -24,6 +25,7 @@ pub fn describe(s: &Scenario) -> String {
         Experiment::Balance(b) => balance(&head, s, b),
         Experiment::PendulumRig(r) => rig(&head, r),
         Experiment::ImuEmulation(e) => emulation(&head, s, e),
+        Experiment::Navigation(n) => navigation(&head, s, n),
     }
 }
 
@@ -162,4 +164,34 @@ fn emulation(head: &str, s: &Scenario, e: &EmulationExperiment) -> String {
         (e.duration_s / h).round() as u64 + 1,
         s.seed
     )
+}
+
+fn navigation(head: &str, s: &Scenario, n: &NavigationExperiment) -> String {
+    let g = &n.gps;
+    let outages: Vec<String> =
+        g.outages.iter().map(|o| format!("[{}, {}) s", o.start_s, o.start_s + o.duration_s)).collect();
+    let mut out = format!(
+        "{head}, {} s of motion ({} segments), {} IMU at {} Hz, GPS at {} Hz (σ {:?} m, {:?} m/s{}{}), {} trial(s) for compare, seed {}\n",
+        n.duration_s(),
+        n.trajectory.segments().len(),
+        n.preset.name(),
+        n.imu_rate_hz,
+        g.rate_hz,
+        g.sigma_position_ned_m,
+        g.sigma_velocity_ned_m_per_s,
+        g.correlated_position.map_or(String::new(), |c| format!(", correlated σ {:?} m τ {} s", c.sigma_ned, c.tau_s)),
+        if outages.is_empty() { String::new() } else { format!(", outages {}", outages.join(", ")) },
+        n.trials,
+        s.seed
+    );
+    for v in &n.variants {
+        out.push_str(&format!(
+            "  {:<16} {:<10} {:>2} IMU(s) {}\n",
+            v.name,
+            v.mechanization.name(),
+            v.imus,
+            v.layout.name()
+        ));
+    }
+    out
 }

@@ -5,8 +5,11 @@ use cosim::Experiment;
 use cosim::experiments::balance::{BalanceTrial, run_trial};
 use cosim::{RunError, Trial};
 
+use super::navigation::NavCompareOptions;
 use super::{CommandError, Controllers};
+use crate::output::Report;
 use crate::progress;
+use crate::report::navigation::NavCompareReport;
 use crate::report::{CompareReport, CompareRow, TrialFailure};
 use crate::scenario::Scenario;
 
@@ -26,12 +29,62 @@ pub struct CompareOptions {
     pub jobs: Option<usize>,
 }
 
+/// What `compare` produced: a balance table or a navigation comparison.
+#[derive(Debug, Clone, serde::Serialize)]
+#[serde(untagged)]
+pub enum CompareOutput {
+    Balance(CompareReport),
+    Navigation(NavCompareReport),
+}
+
+impl Report for CompareOutput {
+    fn table(&self) -> String {
+        match self {
+            CompareOutput::Balance(b) => b.table(),
+            CompareOutput::Navigation(n) => n.table(),
+        }
+    }
+}
+
+/// Compares the scenario's variants: a balance scenario's RMS balance
+/// error, or a navigation scenario's errors and improvement over one IMU
+/// (written under `out`).
+pub fn execute(
+    scenario: &Scenario,
+    opts: &CompareOptions,
+    out: &std::path::Path,
+    overwrite: bool,
+) -> Result<CompareOutput, CommandError> {
+    match &scenario.experiment {
+        Experiment::Navigation(n) => {
+            if opts.controller_fmu.is_some() {
+                return Err(CommandError::Usage(format!(
+                    "{}: a navigation scenario has no balance controller; drop --controller-fmu",
+                    scenario.path.display()
+                )));
+            }
+            let o = NavCompareOptions {
+                trials: opts.trials,
+                variants: opts.variants.clone(),
+                seed: opts.seed,
+                json: opts.json,
+                jobs: opts.jobs,
+                out: out.to_path_buf(),
+                overwrite,
+            };
+            super::navigation::compare(scenario, n, &o).map(CompareOutput::Navigation)
+        }
+        _ => compare(scenario, opts).map(CompareOutput::Balance),
+    }
+}
+
+/// [`execute`] on a balance scenario.
 pub fn compare(scenario: &Scenario, opts: &CompareOptions) -> Result<CompareReport, CommandError> {
     let b = match &scenario.experiment {
         Experiment::Balance(b) => b,
         other => {
             return Err(CommandError::Usage(format!(
-                "{}: compare runs balance experiments over seeded trials; this scenario's experiment is `{}`: run it with `testbed run`",
+                "{}: compare runs balance and navigation experiments over seeded trials; this scenario's experiment is `{}`: run it with `testbed run`",
                 scenario.path.display(),
                 other.kind_name()
             )));

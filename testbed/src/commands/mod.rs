@@ -9,6 +9,7 @@ pub mod compare;
 pub mod fdi;
 pub mod fmu;
 pub mod geometry;
+pub mod navigation;
 pub mod push_limit;
 pub mod run;
 

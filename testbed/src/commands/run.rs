@@ -1,6 +1,6 @@
 //! `testbed run`: one recorded run of the scenario's experiment: a trial of
-//! each balance variant (or of the one named), a rig schedule, or an IMU
-//! emulation.
+//! each balance variant (or of the one named), a rig schedule, an IMU
+//! emulation, or a trial of each navigation variant.
 
 use std::path::{Path, PathBuf};
 
@@ -57,6 +57,7 @@ pub enum RunReport {
     Balance(BalanceRuns),
     Rig(RigSummary),
     Emulation(EmulationSummary),
+    Navigation(crate::report::navigation::NavRuns),
 }
 
 /// The runs of a balance scenario: `{"scenario", "runs": [...]}` when it
@@ -88,6 +89,7 @@ impl Report for RunReport {
             RunReport::Balance(b) => run_table(&b.runs),
             RunReport::Rig(r) => r.table(),
             RunReport::Emulation(e) => e.table(),
+            RunReport::Navigation(n) => n.table(),
         }
     }
 }
@@ -102,6 +104,7 @@ pub fn execute(s: &Scenario, opts: &RunOptions) -> Result<RunReport, CommandErro
         })),
         Experiment::PendulumRig(r) => pendulum_rig(s, r, opts).map(RunReport::Rig),
         Experiment::ImuEmulation(e) => imu_emulation(s, e, opts).map(RunReport::Emulation),
+        Experiment::Navigation(n) => super::navigation::run(s, n, opts).map(RunReport::Navigation),
     }
 }
 

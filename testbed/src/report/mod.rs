@@ -3,6 +3,7 @@
 
 pub mod allan;
 pub mod characterize;
+pub mod navigation;
 pub mod plot;
 
 use serde::Serialize;

@@ -102,3 +102,111 @@ pub fn rig_angle(
     chart.draw_series(LineSeries::new(pts(true_deg), RED.stroke_width(1))).map_err(|e| e.to_string())?;
     root.present().map_err(|e| e.to_string())
 }
+
+/// A navigation trial's errors against time: position, velocity and
+/// attitude (roll, pitch, heading), each panel its three axes (north/roll
+/// red, east/pitch green, down/heading blue) with the filter's ±σ of the
+/// same colour, dashed.
+pub fn nav_errors(path: &Path, title: &str, t_s: &[f64], panels: &[NavPanel; 3]) -> Result<(), String> {
+    let root = SVGBackend::new(path, (900, 900)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let areas = root.split_evenly((3, 1));
+    let t_max = t_s.last().copied().unwrap_or(1.0).max(1e-9);
+    let colours = [RED, GREEN, BLUE];
+    for (area, p) in areas.iter().zip(panels) {
+        let all = p.errors.iter().chain(&p.sigmas).flat_map(|v| v.iter()).copied().filter(|v| v.is_finite());
+        let hi = all.fold(0.0f64, |m, v| m.max(v.abs()));
+        let hi = if hi > 0.0 { 1.05 * hi } else { 1.0 };
+        let mut chart = ChartBuilder::on(area)
+            .caption(format!("{title}: {}", p.caption), ("sans-serif", 15))
+            .margin(10)
+            .x_label_area_size(32)
+            .y_label_area_size(64)
+            .build_cartesian_2d(0.0..t_max, -hi..hi)
+            .map_err(|e| e.to_string())?;
+        chart.configure_mesh().x_desc("time (s)").y_desc(p.unit).draw().map_err(|e| e.to_string())?;
+        for (k, colour) in colours.iter().enumerate() {
+            chart
+                .draw_series(LineSeries::new(points(t_s, &p.errors[k]), colour.stroke_width(1)))
+                .map_err(|e| e.to_string())?;
+            for sign in [1.0, -1.0] {
+                let s: Vec<(f64, f64)> = points(t_s, &p.sigmas[k]).map(|(t, v)| (t, sign * v)).collect();
+                chart
+                    .draw_series(DashedLineSeries::new(s, 4, 4, colour.mix(0.6).stroke_width(1)))
+                    .map_err(|e| e.to_string())?;
+            }
+        }
+    }
+    root.present().map_err(|e| e.to_string())
+}
+
+/// One panel of [`nav_errors`].
+pub struct NavPanel {
+    pub caption: String,
+    pub unit: &'static str,
+    pub errors: [Vec<f64>; 3],
+    pub sigmas: [Vec<f64>; 3],
+}
+
+/// One line of [`nav_improvement`]: a mechanization's improvement over one
+/// IMU against the number of IMUs, in %.
+pub struct ImprovementLine {
+    pub label: String,
+    /// (IMUs, average RMS %, average max %) per group: position, velocity,
+    /// orientation.
+    pub points: [Vec<(f64, f64, f64)>; 3],
+}
+
+/// The redundant-IMU seed's Figs. 54–56: the improvement of position,
+/// velocity and orientation over one IMU against the number of IMUs, the
+/// RMS (solid) and the maximum (dashed) errors, one colour per
+/// mechanization, with the 1 − 1/√n of the noise alone in grey.
+pub fn nav_improvement(path: &Path, title: &str, lines: &[ImprovementLine]) -> Result<(), String> {
+    let root = SVGBackend::new(path, (900, 900)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let areas = root.split_evenly((3, 1));
+    let n_max = lines.iter().flat_map(|l| l.points.iter().flatten()).map(|p| p.0).fold(1.0f64, f64::max);
+    let colours = [RED, BLUE, GREEN, MAGENTA, CYAN];
+    for (g, (area, group)) in areas.iter().zip(["position", "velocity", "orientation"]).enumerate() {
+        let ys = lines.iter().flat_map(|l| l.points[g].iter().flat_map(|p| [p.1, p.2]));
+        let (lo, hi) = ys
+            .filter(|v| v.is_finite())
+            .fold((0.0f64, 100.0 * (1.0 - 1.0 / n_max.sqrt())), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        let mut chart = ChartBuilder::on(area)
+            .caption(format!("{title}: {group} improvement over 1 IMU"), ("sans-serif", 15))
+            .margin(10)
+            .x_label_area_size(32)
+            .y_label_area_size(56)
+            .build_cartesian_2d(0.5..n_max + 0.5, (lo - 5.0)..(hi + 5.0))
+            .map_err(|e| e.to_string())?;
+        chart.configure_mesh().x_desc("IMUs").y_desc("improvement (%)").draw().map_err(|e| e.to_string())?;
+        let root_n: Vec<(f64, f64)> =
+            (1..=n_max as u32).map(|n| (f64::from(n), 100.0 * (1.0 - 1.0 / f64::from(n).sqrt()))).collect();
+        chart
+            .draw_series(DashedLineSeries::new(root_n, 3, 5, BLACK.mix(0.4).stroke_width(1)))
+            .map_err(|e| e.to_string())?;
+        for (line, colour) in lines.iter().zip(colours.iter().cycle()) {
+            let rms: Vec<(f64, f64)> = line.points[g].iter().map(|p| (p.0, p.1)).collect();
+            let max: Vec<(f64, f64)> = line.points[g].iter().map(|p| (p.0, p.2)).collect();
+            chart
+                .draw_series(LineSeries::new(rms.clone(), colour.stroke_width(2)))
+                .map_err(|e| e.to_string())?
+                .label(format!("{} RMS", line.label))
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], colour.stroke_width(2)));
+            chart.draw_series(rms.iter().map(|p| Circle::new(*p, 3, colour.filled()))).map_err(|e| e.to_string())?;
+            chart
+                .draw_series(DashedLineSeries::new(max, 5, 4, colour.stroke_width(1)))
+                .map_err(|e| e.to_string())?
+                .label(format!("{} max", line.label))
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], colour.stroke_width(1)));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::LowerRight)
+            .draw()
+            .map_err(|e| e.to_string())?;
+    }
+    root.present().map_err(|e| e.to_string())
+}

@@ -319,6 +319,9 @@ pub enum ExperimentName {
     /// An IMU alone on a body that follows a reference trajectory (the
     /// redundant-IMU paper §5.7's emulation); `static` holds it still.
     ImuEmulation,
+    /// A GPS/INS on redundant IMUs along a reference trajectory (its own
+    /// file shape: `navigation_file`).
+    Navigation,
 }
 
 impl ExperimentName {
@@ -327,6 +330,7 @@ impl ExperimentName {
             ExperimentName::Balance => "balance",
             ExperimentName::PendulumRig => "pendulum_rig",
             ExperimentName::ImuEmulation => "imu_emulation",
+            ExperimentName::Navigation => "navigation",
         }
     }
 }

@@ -13,6 +13,9 @@ mod emulation;
 mod fault;
 mod file;
 mod imu;
+mod motion;
+mod navigation;
+mod navigation_file;
 mod odometry;
 mod plant;
 mod rig;
@@ -51,6 +54,7 @@ impl Scenario {
             Experiment::Balance(b) => b.duration_s,
             Experiment::PendulumRig(r) => r.duration_s,
             Experiment::ImuEmulation(e) => e.duration_s,
+            Experiment::Navigation(n) => n.duration_s(),
         }
     }
 }
@@ -70,6 +74,11 @@ pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
 /// Validates scenario text; `path` is only used in messages and results.
 pub fn parse(path: &Path, text: &str) -> Result<Scenario, ScenarioError> {
     let src = Source::new(path, text.to_string());
+    // A navigation scenario's file has a shape of its own; a file that does
+    // not parse at all is reported by the general reader below.
+    if let Ok(navigation_file::KindOnly { experiment: Some(ExperimentName::Navigation) }) = toml::from_str(text) {
+        return navigation::parse(&src, text);
+    }
     let file: ScenarioFile = toml::from_str(text).map_err(|e| {
         let span = e.span();
         let field = span.clone().map(|s| src.key_path_at(s.start)).unwrap_or_default();
@@ -142,6 +151,13 @@ fn resolve(src: &Source, f: &ScenarioFile) -> Result<Scenario, ScenarioError> {
         ExperimentName::Balance => Experiment::Balance(balance::resolve(src, f, duration_s)?),
         ExperimentName::PendulumRig => Experiment::PendulumRig(rig::resolve(src, f, duration_s)?),
         ExperimentName::ImuEmulation => Experiment::ImuEmulation(emulation::resolve(src, f, duration_s)?),
+        ExperimentName::Navigation => {
+            return Err(src.field_error(
+                f.experiment.as_ref().map(|e| e.span()),
+                "experiment",
+                "a navigation scenario is read by its own reader".into(),
+            ));
+        }
     };
     // A rig run is plotted whole unless told otherwise; a balance run's
     // first 10 s (the paper's Figs. 4.10–4.15).

@@ -24,7 +24,9 @@ use std::sync::{Arc, OnceLock};
 use controllers::redundancy::Layout;
 use models::sensors::imu::{ImuErrors, Preset};
 use nalgebra::UnitQuaternion;
-use navigation::{FdiSettings, GpsConfig, InitialUncertainty, MechanizationKind, MotionError, Trajectory, TrajectorySample};
+use navigation::{
+    FdiSettings, GpsConfig, InitialUncertainty, MechanizationKind, MotionError, Trajectory, TrajectorySample,
+};
 
 pub use summary::{AxisSummary, Band, VariantSummary};
 pub use trial::{NavTrial, TrialMetrics, TrialOutcome, run_trial};
@@ -108,8 +110,18 @@ pub struct NavigationExperiment {
     /// Monte Carlo trials per variant for a comparison.
     pub trials: u32,
     pub variants: Vec<NavVariant>,
+    /// How often the solution is scored against the reference, Hz: a whole
+    /// multiple of the GPS rate that divides the IMU rate
+    /// ([`NavigationExperiment::default_score_rate_hz`] unless set).
+    pub score_rate_hz: f64,
+    /// Epochs before this time are recorded but not scored (the filter's
+    /// convergence from its initial uncertainty), s.
+    pub score_from_s: f64,
     samples: SharedSamples,
 }
+
+/// The scoring rate a navigation experiment aims for, Hz.
+pub const SCORE_RATE_HZ: f64 = 10.0;
 
 /// The name of the baseline every comparison is made against.
 pub const BASELINE: &str = "single_1";
@@ -128,6 +140,7 @@ impl NavigationExperiment {
         trials: u32,
         variants: Vec<NavVariant>,
     ) -> Self {
+        let score_rate_hz = Self::default_score_rate_hz(imu_rate_hz, gps.rate_hz);
         Self {
             trajectory,
             imu_rate_hz,
@@ -139,8 +152,27 @@ impl NavigationExperiment {
             propagation_period_s,
             trials,
             variants,
+            score_rate_hz,
+            score_from_s: 0.0,
             samples: SharedSamples::default(),
         }
+    }
+
+    /// [`SCORE_RATE_HZ`] when it is a whole multiple of the GPS rate and
+    /// divides the IMU rate; the GPS rate when that is faster; otherwise
+    /// the IMU rate.
+    pub fn default_score_rate_hz(imu_rate_hz: f64, gps_rate_hz: f64) -> f64 {
+        if gps_rate_hz >= SCORE_RATE_HZ {
+            return gps_rate_hz;
+        }
+        if Self::valid_score_rate(SCORE_RATE_HZ, imu_rate_hz, gps_rate_hz) { SCORE_RATE_HZ } else { imu_rate_hz }
+    }
+
+    /// Whether `score_rate_hz` is a whole multiple of the GPS rate and
+    /// divides the IMU rate.
+    pub fn valid_score_rate(score_rate_hz: f64, imu_rate_hz: f64, gps_rate_hz: f64) -> bool {
+        let whole = |x: f64| x >= 1.0 - 1e-9 && (x - x.round()).abs() < 1e-9 * x.max(1.0);
+        score_rate_hz.is_finite() && whole(score_rate_hz / gps_rate_hz) && whole(imu_rate_hz / score_rate_hz)
     }
 
     pub fn duration_s(&self) -> f64 {

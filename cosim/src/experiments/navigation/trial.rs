@@ -7,8 +7,11 @@
 //! 2. the navigator: the readings in (every step after t = 0); at each GPS
 //!    epoch the receiver's fix (none in an outage) and its update; at each
 //!    GPS epoch (t = 0 included) its solution published;
-//! 3. the recorder, at the GPS rate: the errors against the reference,
-//!    the filter's σ, the NEES and, when a fix was taken, the NIS.
+//! 3. the recorder, at the scoring rate (a whole multiple of the GPS
+//!    rate): the errors against the reference, the filter's σ, the NEES
+//!    and, at the epochs a fix was taken, the NIS. Scoring between the
+//!    fixes is what shows the inertial part: at the fixes alone the
+//!    position is the receiver's.
 
 use std::path::Path;
 
@@ -75,7 +78,7 @@ pub struct NavTrial<'a> {
     pub trial: Trial,
 }
 
-/// One trial's figures over its GPS epochs.
+/// One trial's figures over its scoring epochs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrialMetrics {
     /// Per [`AXES`] axis: the RMS and the largest magnitude of the error.
@@ -179,6 +182,7 @@ struct NavigatorPart {
     navigator: Navigator,
     receiver: GpsReceiver<ChaCha8Rng>,
     gps_period_s: f64,
+    score_period_s: f64,
 }
 
 const IMU_EVENT: usize = 0;
@@ -187,9 +191,9 @@ const GPS_EVENT: usize = 1;
 impl<'a> Part<NavBus<'a>> for NavigatorPart {
     fn rates(&self) -> Vec<Rate> {
         // The fixes from the first epoch after the start; the solution
-        // published at every epoch, t = 0 included.
+        // published at every scoring epoch, t = 0 included.
         let p = self.gps_period_s;
-        vec![Rate::EveryStep, Rate::Periodic { period_s: p, offset_s: p }, Rate::every(p)]
+        vec![Rate::EveryStep, Rate::Periodic { period_s: p, offset_s: p }, Rate::every(self.score_period_s)]
     }
 
     fn on_event(&mut self, event: usize, bus: &mut NavBus<'a>, _: &Now) -> Result<Flow, RunError> {
@@ -219,6 +223,8 @@ impl<'a> Part<NavBus<'a>> for Clock {
     fn on_event(&mut self, _: usize, bus: &mut NavBus<'a>, now: &Now) -> Result<Flow, RunError> {
         bus.step = now.step as usize;
         bus.t_s = bus.samples[bus.step].time_s;
+        // A NIS belongs to the step its fix was taken in.
+        bus.nis = None;
         Ok(Flow::Continue)
     }
 }
@@ -261,8 +267,8 @@ pub fn navigator_config(e: &NavigationExperiment, v: &NavVariant) -> NavigatorCo
     }
 }
 
-/// Runs one trial, recording every GPS epoch into `csv` if given (flushed
-/// whatever the outcome).
+/// Runs one trial, recording every scoring epoch into `csv` if given
+/// (flushed whatever the outcome).
 pub fn run_trial(t: &NavTrial, csv: Option<&Path>) -> Result<TrialOutcome, RunError> {
     let e = t.experiment;
     let samples = e.samples()?;
@@ -270,14 +276,13 @@ pub fn run_trial(t: &NavTrial, csv: Option<&Path>) -> Result<TrialOutcome, RunEr
         Some(path) => Recorder::new(&columns(), None).with_csv(path)?,
         None => Recorder::new(&columns(), None),
     };
-    let gps_period_s = 1.0 / e.gps.rate_hz;
-    let mut record = RecorderPart { recorder, rate: Rate::every(gps_period_s) };
-    record.recorder.reserve((e.duration_s() * e.gps.rate_hz) as usize + 2);
+    let mut record = RecorderPart { recorder, rate: Rate::every(1.0 / e.score_rate_hz) };
+    record.recorder.reserve((e.duration_s() * e.score_rate_hz) as usize + 2);
     let result = wire_and_run(t, &samples, &mut record);
     record.recorder.flush()?;
     let steps = result?;
     let trace = record.recorder.into_trace();
-    Ok(TrialOutcome { metrics: metrics(&trace), trace, imu_samples: steps })
+    Ok(TrialOutcome { metrics: metrics(&trace, e.score_from_s), trace, imu_samples: steps })
 }
 
 fn wire_and_run(t: &NavTrial, samples: &[TrajectorySample], record: &mut RecorderPart) -> Result<u64, RunError> {
@@ -286,7 +291,8 @@ fn wire_and_run(t: &NavTrial, samples: &[TrajectorySample], record: &mut Recorde
     let truth0 = samples[0].state;
     let navigator = Navigator::new(navigator_config(e, v), initial_estimate(e, &truth0, &t.trial))?;
     let receiver = GpsReceiver::new(e.gps.clone(), t.trial.rng(Stream::Gps));
-    let mut nav = NavigatorPart { navigator, receiver, gps_period_s: 1.0 / e.gps.rate_hz };
+    let mut nav =
+        NavigatorPart { navigator, receiver, gps_period_s: 1.0 / e.gps.rate_hz, score_period_s: 1.0 / e.score_rate_hz };
     let imus = v
         .layout
         .body_from_sensor(v.imus)
@@ -316,25 +322,28 @@ fn wire_and_run(t: &NavTrial, samples: &[TrajectorySample], record: &mut Recorde
     Ok(steps)
 }
 
-/// The trial's metrics from its trace.
-pub fn metrics(trace: &Trace) -> TrialMetrics {
+/// The trial's metrics from its trace, over the epochs from `from_s` on
+/// (the filter's convergence before it is recorded but not scored).
+pub fn metrics(trace: &Trace, from_s: f64) -> TrialMetrics {
     let cols = columns();
+    let first = trace.col("t_s").iter().position(|t| *t >= from_s - 1e-9).unwrap_or(trace.rows());
+    let col = |name: &str| &trace.col(name)[first..];
     let mean = |v: &[f64]| {
         let ok: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
         if ok.is_empty() { f64::NAN } else { ok.iter().sum::<f64>() / ok.len() as f64 }
     };
     let mut m = TrialMetrics { rms: [0.0; 9], max: [0.0; 9], nees: [0.0; 4], nis: f64::NAN, fixes: 0, epochs: 0 };
     for i in 0..9 {
-        let v = trace.col(&cols[1 + i]);
+        let v = col(&cols[1 + i]);
         m.rms[i] = (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt();
         m.max[i] = v.iter().fold(0.0, |a: f64, x| a.max(x.abs()));
     }
     for (k, name) in STATISTICS[..4].iter().enumerate() {
-        m.nees[k] = mean(trace.col(name));
+        m.nees[k] = mean(col(name));
     }
-    let nis = trace.col("nis");
+    let nis = col("nis");
     m.fixes = nis.iter().filter(|x| x.is_finite()).count() as u64;
     m.nis = mean(nis);
-    m.epochs = trace.rows() as u64;
+    m.epochs = (trace.rows() - first) as u64;
     m
 }

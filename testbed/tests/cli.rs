@@ -846,7 +846,10 @@ fn compare_refuses_an_imu_emulation() {
     let out = testbed(&["compare", path.to_str().unwrap(), "--json"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains("compare runs balance and navigation experiments") && stderr.contains("imu_emulation"), "{stderr}");
+    assert!(
+        stderr.contains("compare runs balance and navigation experiments") && stderr.contains("imu_emulation"),
+        "{stderr}"
+    );
     assert!(out.stdout.is_empty());
 }
 

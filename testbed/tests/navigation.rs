@@ -32,6 +32,15 @@ fn compare(name: &str, variants: &[&str]) -> NavCompareReport {
     compare_text(&path, &text, variants, &format!("{name}-{}", variants.join("-")))
 }
 
+/// The scenario's text with `tables` (overrides of the preset, as
+/// `[imu.gyro]`/`[imu.accel]` tables) after its `[imu]` table's keys.
+fn with_imu_tables(path: &Path, tables: &str) -> String {
+    let text = std::fs::read_to_string(path).unwrap();
+    let at = "sample_period_s = 0.01\n";
+    assert!(text.contains(at), "{} has no `{at}` to add the tables after", path.display());
+    text.replacen(at, &format!("{at}\n{tables}"), 1)
+}
+
 fn average_rms(r: &NavCompareReport, variant: &str) -> Improvement {
     r.row(variant).unwrap().improvement.as_ref().unwrap().average_rms
 }
@@ -112,6 +121,26 @@ fn the_single_imu_filter_is_consistent_on_the_full_error_model() {
     }
 }
 
+/// The one unmodelled error that puts the full model's joint NEES at the
+/// top of its band and lifts it with the number of IMUs: the MT-i's
+/// sensing bandwidth (gyro 40 Hz, accelerometer 30 Hz), whose lag on the
+/// slalom's steps in rate and acceleration is the same in every sensor and
+/// so does not average down. Without it the joint NEES of one, four and
+/// ten IMUs lies inside its 95 % χ²(9) band, with either mechanization.
+#[test]
+fn without_the_sensing_bandwidth_the_filter_is_consistent_with_any_number_of_imus() {
+    let path = scenario_file("nav_redundancy.toml");
+    let text = with_imu_tables(&path, "[imu.gyro]\nbandwidth_hz = 0.0\n\n[imu.accel]\nbandwidth_hz = 0.0\n");
+    let variants = ["single_1", "synthetic_4", "extended_4", "synthetic_10", "extended_10"];
+    let r = compare_text(&path, &text, &variants, "bandwidth-off");
+    for v in variants {
+        let s = &r.row(v).unwrap().summary;
+        println!("{v}: NEES {:.2} (band [{:.2}, {:.2}]), NIS {:.2}", s.nees, s.nees_band.low, s.nees_band.high, s.nis);
+        assert!(s.nees_band.contains(s.nees), "{v}: NEES {:.2} outside {:?}", s.nees, s.nees_band);
+        assert!(s.nis_band.contains(s.nis), "{v}: NIS {:.2} outside {:?}", s.nis, s.nis_band);
+    }
+}
+
 /// Seed §5.8: the orientation of the triads does not matter. With
 /// accelerometer axes alike (the gyros' already are), four aligned triads
 /// and four on a tetrahedron improve on one IMU by the same within twice
@@ -119,10 +148,9 @@ fn the_single_imu_filter_is_consistent_on_the_full_error_model() {
 #[test]
 fn aligned_and_tetrahedron_triads_agree_when_their_axes_are_alike() {
     let path = scenario_file("nav_orientation.toml");
-    let text = std::fs::read_to_string(&path).unwrap().replacen(
-        "sample_period_s = 0.01\n",
-        "sample_period_s = 0.01\n\n[imu.accel]\nwhite_noise_density = 2.1e-3\nbias_instability_sigma = 2.0e-4\nbias_instability_period_s = 35.0\nbias_random_walk_per_sqrt_s = 0.0\n",
-        1,
+    let text = with_imu_tables(
+        &path,
+        "[imu.accel]\nwhite_noise_density = 2.1e-3\nbias_instability_sigma = 2.0e-4\nbias_instability_period_s = 35.0\nbias_random_walk_per_sqrt_s = 0.0\n",
     );
     let r = compare_text(&path, &text, &[], "orientation");
     for m in ["synthetic", "extended"] {

@@ -7,7 +7,7 @@ use cosim::experiments::balance::{BalanceExperiment, Truth, Variant, Variants};
 use models::balance::{BearBody, PitchReadout};
 use toml::Spanned;
 
-use super::common::{Site, check_name, renamed, span};
+use super::common::{self, Site, check_name, renamed, span};
 use super::file::{
     FaultLayer, ImuLayer, MeasurementName, ParamTable, PlantLayer, ScenarioFile, SensorLayer, TruthName, value,
 };
@@ -18,14 +18,7 @@ use super::source::{ScenarioError, Source, show};
 const SETTLE_S: f64 = 5.0;
 
 pub fn resolve(src: &Source, f: &ScenarioFile, duration_s: f64) -> Result<BalanceExperiment, ScenarioError> {
-    let trials = value(&f.trials, DEFAULT_TRIALS);
-    if !(1..=MAX_TRIALS).contains(&trials) {
-        return Err(src.field_error(
-            span(&f.trials),
-            "trials",
-            format!("{trials} is out of range; allowed: 1 ..= {MAX_TRIALS}"),
-        ));
-    }
+    let trials = common::trials(src, &f.trials, DEFAULT_TRIALS)?;
     let rms_end_s = value(&f.rms_end_s, duration_s);
     let rms_start_s = value(&f.rms_start_s, if rms_end_s > SETTLE_S { SETTLE_S } else { 0.0 });
     if !(rms_end_s.is_finite() && rms_end_s > 0.0 && rms_end_s <= duration_s) {
@@ -165,11 +158,10 @@ pub fn resolve(src: &Source, f: &ScenarioFile, duration_s: f64) -> Result<Balanc
             ));
         }
     }
-    Ok(BalanceExperiment { duration_s, trials: trials as u32, rms_window_s: [rms_start_s, rms_end_s], variants })
+    Ok(BalanceExperiment { duration_s, trials, rms_window_s: [rms_start_s, rms_end_s], variants })
 }
 
 const DEFAULT_TRIALS: i64 = 10;
-pub const MAX_TRIALS: i64 = 100_000;
 
 fn paper_rms(src: &Source, f: &Option<Spanned<f64>>) -> Result<Option<f64>, ScenarioError> {
     match f {

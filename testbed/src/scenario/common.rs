@@ -38,6 +38,46 @@ pub fn check_name(src: &Source, name: &Spanned<String>, field: &str) -> Result<(
     Ok(())
 }
 
+/// The random seed: an integer ≥ 0, 0 unless given.
+pub fn seed(src: &Source, f: &Option<Spanned<i64>>) -> Result<u64, ScenarioError> {
+    let seed = value(f, 0);
+    if seed < 0 {
+        return Err(src.field_error(span(f), "seed", format!("{seed} is out of range; allowed: an integer >= 0")));
+    }
+    Ok(seed as u64)
+}
+
+/// Monte Carlo trials a scenario may ask for.
+pub const MAX_TRIALS: i64 = 100_000;
+
+/// The number of Monte Carlo trials: 1 ..= [`MAX_TRIALS`], `default`
+/// unless given.
+pub fn trials(src: &Source, f: &Option<Spanned<i64>>, default: i64) -> Result<u32, ScenarioError> {
+    let trials = value(f, default);
+    if !(1..=MAX_TRIALS).contains(&trials) {
+        return Err(src.field_error(
+            span(f),
+            "trials",
+            format!("{trials} is out of range; allowed: 1 ..= {MAX_TRIALS}"),
+        ));
+    }
+    Ok(trials as u32)
+}
+
+/// How much of a run its plot shows, s: finite and > 0, `default` unless
+/// given.
+pub fn plot_window_s(src: &Source, f: &Option<Spanned<f64>>, default: f64) -> Result<f64, ScenarioError> {
+    let plot_window_s = value(f, default);
+    if !(plot_window_s.is_finite() && plot_window_s > 0.0) {
+        return Err(src.field_error(
+            span(f),
+            "plot_window_s",
+            format!("{} is out of range; allowed: a finite number > 0", show(plot_window_s)),
+        ));
+    }
+    Ok(plot_window_s)
+}
+
 /// An optional number that must be finite and > 0.
 pub fn positive(src: &Source, f: &Option<Spanned<f64>>, field: &str) -> Result<Option<f64>, ScenarioError> {
     match f {

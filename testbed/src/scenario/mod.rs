@@ -129,14 +129,7 @@ fn refuse_foreign(src: &Source, f: &ScenarioFile, kind: ExperimentName) -> Resul
 fn resolve(src: &Source, f: &ScenarioFile) -> Result<Scenario, ScenarioError> {
     check_name(src, &f.name, "name")?;
     common::renamed(src, &f.seed_rms_m, "seed_rms_m", "paper_rms_m", "`seed` names the random seed only")?;
-    let seed = value(&f.seed, 0);
-    if seed < 0 {
-        return Err(src.field_error(
-            span(&f.seed),
-            "seed",
-            format!("{seed} is out of range; allowed: an integer >= 0"),
-        ));
-    }
+    let seed = common::seed(src, &f.seed)?;
     let duration_s = value(&f.duration_s, DEFAULT_DURATION_S);
     if !(duration_s.is_finite() && duration_s > 0.0) {
         return Err(src.field_error(
@@ -165,19 +158,12 @@ fn resolve(src: &Source, f: &ScenarioFile) -> Result<Scenario, ScenarioError> {
         ExperimentName::Balance => DEFAULT_PLOT_WINDOW_S.min(duration_s),
         _ => duration_s,
     };
-    let plot_window_s = value(&f.plot_window_s, default_plot);
-    if !(plot_window_s.is_finite() && plot_window_s > 0.0) {
-        return Err(src.field_error(
-            span(&f.plot_window_s),
-            "plot_window_s",
-            format!("{} is out of range; allowed: a finite number > 0", show(plot_window_s)),
-        ));
-    }
+    let plot_window_s = common::plot_window_s(src, &f.plot_window_s, default_plot)?;
     Ok(Scenario {
         path: src.path.clone(),
         name: f.name.get_ref().clone(),
         description: f.description.clone(),
-        seed: seed as u64,
+        seed,
         plot_window_s,
         experiment,
     })

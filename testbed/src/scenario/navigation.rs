@@ -9,7 +9,7 @@ use navigation::{FdiSettings, InitialUncertainty, MechanizationKind};
 use toml::Spanned;
 
 use super::Scenario;
-use super::common::{check_name, span};
+use super::common::{self, check_name, span};
 use super::file::value;
 use super::imu::ImuSlot;
 use super::navigation_file::{NavVariantLayer, NavigationFile, NavigationLayer};
@@ -18,7 +18,6 @@ use super::source::{ScenarioError, Source, show};
 /// The IMUs a navigator may be given.
 pub const MAX_IMUS: i64 = 10;
 const DEFAULT_TRIALS: i64 = 20;
-const MAX_TRIALS: i64 = 100_000;
 /// The reference is held in memory at the IMU rate (≈ 0.3 kB a sample).
 const MAX_SAMPLES: f64 = 5e6;
 /// The covariance's propagation period unless told, s (rounded to whole
@@ -33,43 +32,22 @@ pub fn parse(src: &Source, text: &str) -> Result<Scenario, ScenarioError> {
         src.error(span, field, e.message().trim().to_string())
     })?;
     check_name(src, &f.name, "name")?;
-    let seed = value(&f.seed, 0);
-    if seed < 0 {
-        return Err(src.field_error(
-            span(&f.seed),
-            "seed",
-            format!("{seed} is out of range; allowed: an integer >= 0"),
-        ));
-    }
+    let seed = common::seed(src, &f.seed)?;
     let experiment = resolve(src, &f)?;
     let duration_s = experiment.duration_s();
-    let plot_window_s = value(&f.plot_window_s, duration_s);
-    if !(plot_window_s.is_finite() && plot_window_s > 0.0) {
-        return Err(src.field_error(
-            span(&f.plot_window_s),
-            "plot_window_s",
-            format!("{} is out of range; allowed: a finite number > 0", show(plot_window_s)),
-        ));
-    }
+    let plot_window_s = common::plot_window_s(src, &f.plot_window_s, duration_s)?;
     Ok(Scenario {
         path: src.path.clone(),
         name: f.name.get_ref().clone(),
         description: f.description.clone(),
-        seed: seed as u64,
+        seed,
         plot_window_s,
         experiment: cosim::Experiment::Navigation(experiment),
     })
 }
 
 fn resolve(src: &Source, f: &NavigationFile) -> Result<NavigationExperiment, ScenarioError> {
-    let trials = value(&f.trials, DEFAULT_TRIALS);
-    if !(1..=MAX_TRIALS).contains(&trials) {
-        return Err(src.field_error(
-            span(&f.trials),
-            "trials",
-            format!("{trials} is out of range; allowed: 1 ..= {MAX_TRIALS}"),
-        ));
-    }
+    let trials = common::trials(src, &f.trials, DEFAULT_TRIALS)?;
     let trajectory = super::motion::trajectory(src, f)?;
     let Some(imu) = &f.imu else {
         return Err(src.error(
@@ -135,7 +113,7 @@ fn resolve(src: &Source, f: &NavigationFile) -> Result<NavigationExperiment, Sce
         initial_uncertainty,
         fdi,
         propagation_period_s,
-        trials as u32,
+        trials,
         variants,
     );
     let score = nav.and_then(|n| n.get_ref().score_rate_hz.as_ref());

@@ -65,11 +65,13 @@ mod tests {
         let bi = g.bias_instability.unwrap();
         assert_eq!(m.gyro[0].white_noise_density, g.white_noise_density);
         assert_eq!(m.gyro[0].bias_sigma, bi.sigma);
-        assert_eq!(m.gyro[0].bias_tau_s, bi.period_s);
+        // The correlation time is a variance-weighted mean of the parts'
+        // (one part here): equal to rounding.
+        assert!((m.gyro[0].bias_tau_s - bi.period_s).abs() < 1e-12 * bi.period_s);
         assert_eq!(m.gyro[0].bias_random_walk_per_sqrt_s, g.bias_random_walk_per_sqrt_s);
         assert_eq!(m.gyro[0].initial_bias_sigma, 0.0);
         // The accelerometers differ per axis (Table 3): z has no random walk.
-        assert_eq!(m.accel[1].bias_tau_s, 9.0);
+        assert!((m.accel[1].bias_tau_s - 9.0).abs() < 1e-12 * 9.0);
         assert_eq!(m.accel[2].bias_random_walk_per_sqrt_s, 0.0);
         assert_eq!(m.accel[0].white_noise_density, 7.2e-3);
     }

@@ -6,6 +6,9 @@
 //! This is the filter's model, not the truth: the emulated sensors carry
 //! the full error model of §5.3 (`models::sensors::imu`), and a
 //! [`SensorModel`] is derived from it by whoever builds the experiment.
+//!
+//! Beyond the seed: the sensing element's first-order bandwidth, whose lag
+//! the navigator undoes (see [`AxisModel::bandwidth_hz`]).
 
 /// One sensing axis, in its unit (rad/s for a gyro, m/s² for an
 /// accelerometer).
@@ -21,6 +24,14 @@ pub struct AxisModel {
     pub bias_random_walk_per_sqrt_s: f64,
     /// σ of the bias at switch-on on top of the Gauss–Markov part, unit.
     pub initial_bias_sigma: f64,
+    /// First-order bandwidth of the sensing element before its noise is
+    /// added, Hz; 0 for none. The navigator inverts the discrete lag: its
+    /// delay (≈ 0.9 ms for 40 Hz at 100 Hz) is the same in every sensor of
+    /// one model, so it does not average down with redundancy, and a
+    /// turning body's attitude and velocity would trail by ω·delay and
+    /// a·delay. The inverse's gain is 1 at low frequency, so the
+    /// integrated noise the filter's white model describes is unchanged.
+    pub bandwidth_hz: f64,
 }
 
 impl AxisModel {
@@ -33,6 +44,19 @@ impl AxisModel {
             bias_tau_s: 3600.0,
             bias_random_walk_per_sqrt_s: 0.0,
             initial_bias_sigma: 0.0,
+            bandwidth_hz: 0.0,
+        }
+    }
+
+    /// The lead that undoes the bandwidth's lag on samples `dt_s` apart:
+    /// y_k = y_{k−1} + α(x_k − y_{k−1}) gives x_k = y_k + c·(y_k − y_{k−1})
+    /// with c = (1 − α)/α, α = 1 − exp(−2π·f·dt). 0 with no bandwidth.
+    pub fn lag_lead(&self, dt_s: f64) -> f64 {
+        if self.bandwidth_hz > 0.0 {
+            let alpha = 1.0 - (-2.0 * std::f64::consts::PI * self.bandwidth_hz * dt_s).exp();
+            (1.0 - alpha) / alpha
+        } else {
+            0.0
         }
     }
 
@@ -58,6 +82,9 @@ impl AxisModel {
         }
         if !(self.bias_tau_s.is_finite() && self.bias_tau_s > 0.0) {
             return Err(format!("{field}.bias_tau_s = {} must be finite and > 0", self.bias_tau_s));
+        }
+        if !ok(self.bandwidth_hz) {
+            return Err(format!("{field}.bandwidth_hz = {} must be finite and >= 0", self.bandwidth_hz));
         }
         Ok(())
     }

@@ -95,8 +95,9 @@ fn errors_fall_with_the_number_of_imus_but_slower_than_the_noise() {
 }
 
 /// The fault-free single-IMU filter against the xsens-mti truth (the whole
-/// error model, not the filter's): the mean NIS within its 95 % χ²(6) band
-/// over the trials, and each group's NEES within its χ²(3) band.
+/// error model, not the filter's): the mean NEES within its 95 % χ²(9) band
+/// over the trials, each group's within its χ²(3) band, and the mean NIS
+/// within its χ²(6) band.
 #[test]
 fn the_single_imu_filter_is_consistent_on_the_full_error_model() {
     let r = compare("nav_redundancy.toml", &["single_1"]);
@@ -115,30 +116,40 @@ fn the_single_imu_filter_is_consistent_on_the_full_error_model() {
         s.nis_band.low,
         s.nis_band.high
     );
+    assert!(s.nees_band.contains(s.nees), "NEES {:.2} outside {:?}", s.nees, s.nees_band);
     assert!(s.nis_band.contains(s.nis), "NIS {:.2} outside {:?}", s.nis, s.nis_band);
     for (g, v) in [("position", s.nees_position), ("velocity", s.nees_velocity), ("attitude", s.nees_attitude)] {
         assert!(s.nees_group_band.contains(v), "{g} NEES {v:.2} outside {:?}", s.nees_group_band);
     }
 }
 
-/// The one unmodelled error that puts the full model's joint NEES at the
-/// top of its band and lifts it with the number of IMUs: the MT-i's
-/// sensing bandwidth (gyro 40 Hz, accelerometer 30 Hz), whose lag on the
-/// slalom's steps in rate and acceleration is the same in every sensor and
-/// so does not average down. Without it the joint NEES of one, four and
-/// ten IMUs lies inside its 95 % χ²(9) band, with either mechanization.
+/// Redundancy must not cost consistency: on the full xsens-mti model the
+/// joint NEES of one, four and ten IMUs, either mechanization, lies in its
+/// 95 % χ²(9) band, and the NIS in its χ²(6) band. It holds because the
+/// navigator undoes the MT-i's bandwidth lag (gyro 40 Hz, accelerometer
+/// 30 Hz): told `compensate_bandwidth = false`, the lag, the same in every
+/// sensor, does not average down while the noise does, and ten IMUs' NEES
+/// leaves the band.
 #[test]
-fn without_the_sensing_bandwidth_the_filter_is_consistent_with_any_number_of_imus() {
-    let path = scenario_file("nav_redundancy.toml");
-    let text = with_imu_tables(&path, "[imu.gyro]\nbandwidth_hz = 0.0\n\n[imu.accel]\nbandwidth_hz = 0.0\n");
+fn the_filter_is_consistent_with_any_number_of_imus_once_the_bandwidth_lag_is_undone() {
     let variants = ["single_1", "synthetic_4", "extended_4", "synthetic_10", "extended_10"];
-    let r = compare_text(&path, &text, &variants, "bandwidth-off");
+    let r = compare("nav_redundancy.toml", &variants);
     for v in variants {
         let s = &r.row(v).unwrap().summary;
         println!("{v}: NEES {:.2} (band [{:.2}, {:.2}]), NIS {:.2}", s.nees, s.nees_band.low, s.nees_band.high, s.nis);
         assert!(s.nees_band.contains(s.nees), "{v}: NEES {:.2} outside {:?}", s.nees, s.nees_band);
         assert!(s.nis_band.contains(s.nis), "{v}: NIS {:.2} outside {:?}", s.nis, s.nis_band);
     }
+    let path = scenario_file("nav_redundancy.toml");
+    let text = std::fs::read_to_string(&path).unwrap().replacen(
+        "[navigation]\n",
+        "[navigation]\ncompensate_bandwidth = false\n",
+        1,
+    );
+    let r = compare_text(&path, &text, &["extended_10"], "lag-kept");
+    let s = &r.row("extended_10").unwrap().summary;
+    println!("extended_10 with the lag kept: NEES {:.2}", s.nees);
+    assert!(s.nees > s.nees_band.high, "extended_10 with the lag kept: NEES {:.2} in {:?}", s.nees, s.nees_band);
 }
 
 /// Seed §5.8: the orientation of the triads does not matter. With

@@ -37,6 +37,14 @@ pub(super) struct ParityMeasurement {
 }
 
 #[derive(Debug, Clone)]
+struct LagInverse {
+    lead: Vec<f64>,
+    previous: Vec<f64>,
+    /// Scratch: c·(y_k − y_{k−1}) per raw axis.
+    step: Vec<f64>,
+}
+
+#[derive(Debug, Clone)]
 pub(super) struct Channel {
     kind: MechanizationKind,
     /// 0 gyros, 1 accelerometers: the index into [`FdiReport`]'s arrays.
@@ -59,6 +67,11 @@ pub(super) struct Channel {
     last_good: Vec<f64>,
     /// Scratch: the sample's raw axes, then bias-corrected.
     z: Vec<f64>,
+    /// Per raw axis: the lead that undoes its bandwidth's lag
+    /// ([`AxisModel::lag_lead`]), and its last finite reading (NaN before
+    /// the first, and after a dead one, so that no gap is differenced).
+    /// `None` when no axis has a bandwidth.
+    lag: Option<LagInverse>,
     /// (axis, tests running it was isolated).
     streak: Option<(usize, u32)>,
     parity: Option<ParitySum>,
@@ -107,6 +120,9 @@ impl Channel {
             ),
             _ => None,
         };
+        let lead: Vec<f64> = models.iter().map(|m| m.lag_lead(dt_s)).collect();
+        let lag =
+            lead.iter().any(|&c| c > 0.0).then(|| LagInverse { lead, previous: vec![f64::NAN; l], step: vec![0.0; l] });
         let states = if kind == MechanizationKind::Extended { l } else { 3 };
         let parity = match (&detector, kind) {
             (Some(d), MechanizationKind::Extended) => Some(ParitySum { sum: DVector::zeros(d.dof()), samples: 0 }),
@@ -124,6 +140,7 @@ impl Channel {
             pi: DMatrix::zeros(3, states),
             last_good: vec![0.0; l],
             z: vec![0.0; l],
+            lag,
             streak: None,
             parity,
         };
@@ -226,6 +243,16 @@ impl Channel {
         for j in 0..l {
             self.z[j] = readings[j / 3][j % 3];
         }
+        if let Some(lag) = &mut self.lag {
+            // The lead is added to the body-frame vector at the end, through
+            // the same raw-to-body map: the FDI and the parity sums see the
+            // sensors' own samples, whose noise the detector's σ describe.
+            for j in 0..l {
+                let (y, prev) = (self.z[j], lag.previous[j]);
+                lag.step[j] = if y.is_finite() && prev.is_finite() { lag.lead[j] * (y - prev) } else { 0.0 };
+                lag.previous[j] = y;
+            }
+        }
         for j in 0..l {
             if self.z[j].is_finite() {
                 self.last_good[j] = self.z[j];
@@ -245,7 +272,7 @@ impl Channel {
             }
         }
         self.test(time_s, report);
-        let (out, bias) = match &self.combiner {
+        let (mut out, bias) = match &self.combiner {
             Combiner::Single { body_from_sensor } => {
                 let raw = Vector3::new(self.z[0] - self.bias[0], self.z[1] - self.bias[1], self.z[2] - self.bias[2]);
                 (body_from_sensor * raw, Vector3::zeros())
@@ -258,6 +285,18 @@ impl Channel {
                 }
             }
         };
+        if let Some(lag) = &self.lag {
+            out += match &self.combiner {
+                Combiner::Single { body_from_sensor } => {
+                    body_from_sensor * Vector3::new(lag.step[0], lag.step[1], lag.step[2])
+                }
+                Combiner::Fused(f) => {
+                    // Excluded axes have zero columns, and a dead axis's step is 0.
+                    let g = f.gain();
+                    (0..l).filter(|&j| lag.step[j] != 0.0).map(|j| g.column(j) * lag.step[j]).sum()
+                }
+            };
+        }
         if let (Some(p), Some(d)) = (self.parity.as_mut(), self.detector.as_ref()) {
             // Eq. 20 on the scaled healthy axes: p = P·diag(σ₀/σ)·(z − b̂).
             let s0 = d.sigma_ref();

@@ -52,6 +52,7 @@ fn gyro_model() -> AxisModel {
         bias_tau_s: 200.0,
         bias_random_walk_per_sqrt_s: 0.0,
         initial_bias_sigma: 0.1f64.to_radians(),
+        bandwidth_hz: 0.0,
     }
 }
 
@@ -62,6 +63,7 @@ fn accel_model() -> AxisModel {
         bias_tau_s: 300.0,
         bias_random_walk_per_sqrt_s: 0.0,
         initial_bias_sigma: 0.02,
+        bandwidth_hz: 0.0,
     }
 }
 
@@ -271,6 +273,57 @@ fn each_mechanization_finds_the_bias_its_closed_form_says() {
             }
         }
         assert_eq!(nav.fdi().excluded, vec![], "{}: a bias spread of 4 cm/s² is no fault here", kind.name());
+    }
+}
+
+/// Sensors behind a first-order bandwidth (40 Hz gyro, 30 Hz accelerometer,
+/// as the MT-i's) on a slalom of 30 °/s turns: told the bandwidth, every
+/// mechanization undoes the lag to rounding; not told, the attitude trails
+/// by ω·delay (≈ 0.5 mrad) and the velocity by about a·delay, whatever the
+/// number of IMUs, since the lag is the same in every one.
+#[test]
+fn the_bandwidth_lag_is_undone_when_the_filter_knows_it() {
+    let turn = |yaw_deg_per_s: f64| SegmentDefinition {
+        duration_s: 3.0,
+        angular_rate_deg_per_s: [0.0, 0.0, yaw_deg_per_s],
+        body_acceleration_m_per_s2: Some([0.0, yaw_deg_per_s.to_radians() * 12.0, 0.0]),
+        ..Default::default()
+    };
+    let push =
+        SegmentDefinition { duration_s: 6.0, body_acceleration_m_per_s2: Some([2.0, 0.0, 0.0]), ..Default::default() };
+    let truth = samples(vec![push, turn(30.0), turn(-30.0), turn(30.0)]);
+    let lag = |bandwidth_hz: f64| 1.0 - (-2.0 * std::f64::consts::PI * bandwidth_hz * DT_S).exp();
+    let (alpha_gyro, alpha_accel) = (lag(40.0), lag(30.0));
+    let placement = ImuPlacement::default();
+    for kind in MechanizationKind::ALL {
+        let mut worst = [[0.0f64; 2]; 2];
+        for (told, w) in [true, false].into_iter().zip(worst.iter_mut()) {
+            let mut cfg = config(kind, 4);
+            for imu in &mut cfg.imus {
+                imu.model.gyro.iter_mut().for_each(|a| a.bandwidth_hz = if told { 40.0 } else { 0.0 });
+                imu.model.accel.iter_mut().for_each(|a| a.bandwidth_hz = if told { 30.0 } else { 0.0 });
+            }
+            let mut nav = Navigator::new(cfg, truth[0].state).unwrap();
+            let (mut gyro, mut accel) = (None::<Vector3<f64>>, None::<Vector3<f64>>);
+            for k in 1..truth.len() {
+                let r = placement.reading(&truth[k - 1], &truth[k]);
+                let g = gyro.map_or(r.gyro_rad_per_s, |y| y + alpha_gyro * (r.gyro_rad_per_s - y));
+                let a = accel.map_or(r.accel_m_per_s2, |y| y + alpha_accel * (r.accel_m_per_s2 - y));
+                (gyro, accel) = (Some(g), Some(a));
+                nav.imu(&[g; 4], &[a; 4]);
+                let e = NavErrors::between(nav.state(), &truth[k].state);
+                w[0] = w[0].max(e.attitude_ned_rad.norm());
+                w[1] = w[1].max(e.velocity_ned_m_per_s.norm());
+            }
+        }
+        let [[att_told, vel_told], [att_not, vel_not]] = worst;
+        println!(
+            "{}: attitude {att_told:.2e} vs {att_not:.2e} rad, velocity {vel_told:.2e} vs {vel_not:.2e} m/s",
+            kind.name()
+        );
+        assert!(att_not > 3e-4 && vel_not > 3e-3, "{}: the lag should show untold", kind.name());
+        assert!(att_told < 1e-2 * att_not, "{}: attitude {att_told:e} told, {att_not:e} not", kind.name());
+        assert!(vel_told < 1e-2 * vel_not, "{}: velocity {vel_told:e} told, {vel_not:e} not", kind.name());
     }
 }
 

@@ -144,6 +144,9 @@ fn resolve(src: &Source, f: &NavigationFile) -> Result<NavigationExperiment, Sce
         }
         experiment.score_from_s = t;
     }
+    if let Some(c) = nav.and_then(|n| n.get_ref().compensate_bandwidth.as_ref()) {
+        experiment.compensate_bandwidth = *c.get_ref();
+    }
     Ok(experiment)
 }
 

@@ -94,6 +94,8 @@ pub struct NavigationLayer {
     pub score_rate_hz: Option<Spanned<f64>>,
     /// Epochs before this time are recorded but not scored, s.
     pub score_from_s: Option<Spanned<f64>>,
+    /// Whether the navigator undoes the sensors' bandwidth lag (true).
+    pub compensate_bandwidth: Option<Spanned<bool>>,
 }
 
 /// One `[[variants]]` entry.

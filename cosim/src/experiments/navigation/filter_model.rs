@@ -12,13 +12,15 @@
 //! - the random constant σ (and a constant bias, which the filter does not
 //!   know either): the bias's σ at switch-on;
 //! - an axis without noise (the ideal preset): [`AxisModel::white`] of a
-//!   tiny density, so that the filter stays well posed.
+//!   tiny density, so that the filter stays well posed;
+//! - the triad's first-order bandwidth: as is, for the navigator to undo
+//!   its lag, unless the experiment says not to.
 //!
 //! What the filter does not model (scale factors, misalignment,
-//! g-sensitivity, bandwidth, quantization) stays unmodelled: the truth is
-//! the full model.
+//! g-sensitivity, quantization) stays unmodelled: the truth is the full
+//! model.
 
-use models::sensors::imu::{AxisErrors, ImuErrors};
+use models::sensors::imu::{AxisErrors, ImuErrors, TriadErrors};
 use navigation::{AxisModel, SensorModel};
 
 /// The white-noise density given an axis that has none, unit/√Hz.
@@ -44,12 +46,16 @@ pub fn axis_model(a: &AxisErrors) -> AxisModel {
     m
 }
 
-/// The filter's model of a whole IMU.
-pub fn sensor_model(errors: &ImuErrors) -> SensorModel {
-    SensorModel {
-        gyro: errors.gyro.axes.each_ref().map(axis_model),
-        accel: errors.accel.axes.each_ref().map(axis_model),
-    }
+/// The filter's model of a whole IMU: each axis's terms, and its triad's
+/// bandwidth when the navigator is to undo its lag (`compensate_bandwidth`).
+pub fn sensor_model(errors: &ImuErrors, compensate_bandwidth: bool) -> SensorModel {
+    let triad = |t: &TriadErrors| {
+        t.axes.each_ref().map(|a| AxisModel {
+            bandwidth_hz: if compensate_bandwidth { t.bandwidth_hz } else { 0.0 },
+            ..axis_model(a)
+        })
+    };
+    SensorModel { gyro: triad(&errors.gyro), accel: triad(&errors.accel) }
 }
 
 #[cfg(test)]
@@ -60,7 +66,7 @@ mod tests {
     #[test]
     fn the_xsens_preset_maps_term_by_term() {
         let e = Preset::XsensMti.errors();
-        let m = sensor_model(&e);
+        let m = sensor_model(&e, false);
         let g = &e.gyro.axes[0];
         let bi = g.bias_instability.unwrap();
         assert_eq!(m.gyro[0].white_noise_density, g.white_noise_density);
@@ -74,11 +80,16 @@ mod tests {
         assert!((m.accel[1].bias_tau_s - 9.0).abs() < 1e-12 * 9.0);
         assert_eq!(m.accel[2].bias_random_walk_per_sqrt_s, 0.0);
         assert_eq!(m.accel[0].white_noise_density, 7.2e-3);
+        // The bandwidth only when the navigator is to undo it.
+        assert!(m.gyro.iter().chain(&m.accel).all(|a| a.bandwidth_hz == 0.0));
+        let m = sensor_model(&e, true);
+        assert!(m.gyro.iter().all(|a| a.bandwidth_hz == e.gyro.bandwidth_hz && a.bandwidth_hz > 0.0));
+        assert!(m.accel.iter().all(|a| a.bandwidth_hz == e.accel.bandwidth_hz && a.bandwidth_hz > 0.0));
     }
 
     #[test]
     fn an_ideal_axis_is_white_and_tiny_and_the_constants_start_the_bias() {
-        let m = sensor_model(&Preset::Ideal.errors());
+        let m = sensor_model(&Preset::Ideal.errors(), true);
         for a in m.gyro.iter().chain(&m.accel) {
             assert_eq!(*a, AxisModel::white(TINY_WHITE_NOISE_DENSITY));
         }

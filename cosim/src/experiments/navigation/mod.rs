@@ -117,6 +117,9 @@ pub struct NavigationExperiment {
     /// Epochs before this time are recorded but not scored (the filter's
     /// convergence from its initial uncertainty), s.
     pub score_from_s: f64,
+    /// Whether the navigator knows the sensors' bandwidth and undoes its
+    /// lag (true unless set).
+    pub compensate_bandwidth: bool,
     samples: SharedSamples,
 }
 
@@ -154,6 +157,7 @@ impl NavigationExperiment {
             variants,
             score_rate_hz,
             score_from_s: 0.0,
+            compensate_bandwidth: true,
             samples: SharedSamples::default(),
         }
     }

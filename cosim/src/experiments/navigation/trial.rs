@@ -254,7 +254,7 @@ pub fn initial_estimate(e: &NavigationExperiment, truth: &NavState, trial: &Tria
 
 /// The navigator's configuration for a variant.
 pub fn navigator_config(e: &NavigationExperiment, v: &NavVariant) -> NavigatorConfig {
-    let model = sensor_model(&e.errors);
+    let model = sensor_model(&e.errors, e.compensate_bandwidth);
     let imus = v.layout.body_from_sensor(v.imus).into_iter().map(|q| NavImu { body_from_sensor: q, model }).collect();
     NavigatorConfig {
         mechanization: v.mechanization,

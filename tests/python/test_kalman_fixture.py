@@ -16,7 +16,11 @@ def test_committed_fixture_matches_scipy():
             ours = np.array(committed["cases"][name][key])
             theirs = np.array(case[key])
             assert ours.shape == theirs.shape, (name, key)
-            np.testing.assert_allclose(ours, theirs, rtol=1e-10, atol=0, err_msg=f"{name}: {key}")
+            # Round-off in LAPACK depends on the CPU's kernels: an element
+            # that nearly cancels (1e-11 beside 1e-6) is held to the
+            # matrix's scale, the others to 1e-10 of themselves.
+            atol = 1e-12 * np.abs(theirs).max()
+            np.testing.assert_allclose(ours, theirs, rtol=1e-10, atol=atol, err_msg=f"{name}: {key}")
 
 
 def test_fixture_solves_the_riccati_equation():

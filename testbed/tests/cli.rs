@@ -1458,6 +1458,11 @@ fn navigation_unknown_key_and_bad_variant() {
         &navigation_scenario(NAV_MOTION, "[[variants]]\nname = \"s\"\nmechanization = \"single\"\nimus = 4\n"),
         &["scenario.toml:11:", "imus", "allowed: 1"],
     );
+    refused(
+        "nav-compensate-type",
+        &navigation_scenario(NAV_MOTION, "[navigation]\ncompensate_bandwidth = \"yes\"\n"),
+        &["scenario.toml:9:", "navigation.compensate_bandwidth", "expected a boolean"],
+    );
 }
 
 #[test]

@@ -178,6 +178,26 @@ fn aligned_and_tetrahedron_triads_agree_when_their_axes_are_alike() {
     }
 }
 
+/// Why the orientation matters on Table 3's accelerometers (x 5.5× noisier
+/// than y): least squares gives the aligned array's vertical axis four z
+/// axes (fused density 1.05 mm/s²/√Hz) and the tetrahedron's a mix of all
+/// three (1.68), so the tetrahedron's down velocity is the worse, trial by
+/// trial (the trials share their sensors' streams), by more than twice the
+/// paired standard error.
+#[test]
+fn on_table_3_accelerometers_the_tetrahedron_loses_on_the_vertical() {
+    const VELOCITY_DOWN: usize = 5;
+    let r = compare("nav_orientation.toml", &["synthetic_aligned", "synthetic_tetrahedron"]);
+    let per_trial = |v: &str| r.row(v).unwrap().rms_per_trial.iter().map(|t| t[VELOCITY_DOWN]).collect::<Vec<_>>();
+    let d: Vec<f64> =
+        per_trial("synthetic_tetrahedron").iter().zip(per_trial("synthetic_aligned")).map(|(t, a)| t - a).collect();
+    let n = d.len() as f64;
+    let mean = d.iter().sum::<f64>() / n;
+    let se = (d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt();
+    println!("down velocity RMS, tetrahedron − aligned: {:+.2} ± {:.2} mm/s over {n} trials", 1e3 * mean, 1e3 * se);
+    assert!(mean > 2.0 * se, "tetrahedron − aligned down velocity {mean:.2e} ± {se:.2e} m/s");
+}
+
 /// A 20-s outage mid-slalom: four IMUs cut the largest position error by
 /// more than a third, ten by more than four.
 #[test]

@@ -62,6 +62,10 @@ pub(super) struct Channel {
     bias: DVector<f64>,
     /// Π: a bias-state error's effect on the body-frame vector (3 × states).
     pi: DMatrix<f64>,
+    /// The body-frame vector's white-noise density (see
+    /// [`Channel::body_noise_density`]), kept with Π: both change only when
+    /// the fusion does, and the filter reads it at every propagation.
+    noise_density: Matrix3<f64>,
     /// The last finite value of each raw axis, held for a dead one nothing
     /// can exclude.
     last_good: Vec<f64>,
@@ -138,6 +142,7 @@ impl Channel {
             sigma_sample,
             bias: DVector::zeros(states),
             pi: DMatrix::zeros(3, states),
+            noise_density: Matrix3::zeros(),
             last_good: vec![0.0; l],
             z: vec![0.0; l],
             lag,
@@ -180,9 +185,17 @@ impl Channel {
         }
     }
 
+    /// Π and the body noise density, after any change of the fusion.
     fn rebuild_pi(&mut self) {
+        let g = self.raw_to_body();
+        let mut density = Matrix3::zeros();
+        for (j, m) in self.models.iter().enumerate() {
+            let c = Vector3::new(g[(0, j)], g[(1, j)], g[(2, j)]);
+            density += c * c.transpose() * (m.white_noise_density * m.white_noise_density);
+        }
+        self.noise_density = density;
         self.pi = match (&self.combiner, self.kind) {
-            (Combiner::Single { .. }, _) | (_, MechanizationKind::Extended) => self.raw_to_body(),
+            (Combiner::Single { .. }, _) | (_, MechanizationKind::Extended) => g,
             _ => DMatrix::identity(3, 3),
         };
     }
@@ -190,13 +203,7 @@ impl Channel {
     /// The white-noise density of the body-frame vector, unit²·s: G·diag(d²)·Gᵀ
     /// with G the raw-to-body map.
     pub fn body_noise_density(&self) -> Matrix3<f64> {
-        let g = self.raw_to_body();
-        let mut out = Matrix3::zeros();
-        for (j, m) in self.models.iter().enumerate() {
-            let c = Vector3::new(g[(0, j)], g[(1, j)], g[(2, j)]);
-            out += c * c.transpose() * (m.white_noise_density * m.white_noise_density);
-        }
-        out
+        self.noise_density
     }
 
     /// Per bias state: its decay rate β = 1/τ (1/s), and the process-noise

@@ -30,24 +30,43 @@ pub(crate) fn select_variants<'a>(
     b: &'a BalanceExperiment,
     names: &[String],
 ) -> Result<Vec<&'a Variant>, CommandError> {
+    select_named(scenario, b.variants.as_slice(), names, |v| &v.name)
+}
+
+/// The items of `all` that `names` names (by `name_of`), in that order, or
+/// all of them when it names none; an unknown or repeated name is refused,
+/// the unknown with the names `scenario` allows.
+pub(crate) fn select_named<'a, T>(
+    scenario: &std::path::Path,
+    all: &'a [T],
+    names: &[String],
+    name_of: impl Fn(&T) -> &str,
+) -> Result<Vec<&'a T>, CommandError> {
     if names.is_empty() {
-        return Ok(b.variants.as_slice().iter().collect());
+        return Ok(all.iter().collect());
     }
-    let mut chosen: Vec<&Variant> = Vec::with_capacity(names.len());
+    let mut chosen: Vec<&T> = Vec::with_capacity(names.len());
     for name in names {
-        let v = b.variants.get(name).ok_or_else(|| {
+        let v = all.iter().find(|v| name_of(v) == name).ok_or_else(|| {
+            let allowed: Vec<&str> = all.iter().map(&name_of).collect();
             CommandError::Usage(format!(
                 "{}: no variant named `{name}`; allowed: {}",
                 scenario.display(),
-                b.variants.names().join(", ")
+                allowed.join(", ")
             ))
         })?;
-        if chosen.iter().any(|c| c.name == v.name) {
+        if chosen.iter().any(|c| name_of(c) == name) {
             return Err(CommandError::Usage(format!("--variant {name} is given twice")));
         }
         chosen.push(v);
     }
     Ok(chosen)
+}
+
+/// Writes `value` as pretty JSON with a final newline.
+pub(crate) fn write_json(path: &std::path::Path, value: &impl serde::Serialize) -> Result<(), CommandError> {
+    std::fs::write(path, serde_json::to_string_pretty(value).expect("reports serialise") + "\n")
+        .map_err(|e| CommandError::because(format!("cannot write {}", path.display()), e))
 }
 
 /// How an analysis (`allan`, `characterize`) reads time and writes its

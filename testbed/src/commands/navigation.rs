@@ -8,7 +8,7 @@ use cosim::Trial;
 use cosim::experiments::navigation::trial::columns;
 use cosim::experiments::navigation::{BASELINE, NavTrial, NavVariant, NavigationExperiment, VariantSummary, run_trial};
 
-use super::CommandError;
+use super::{CommandError, write_json};
 use crate::progress;
 use crate::report::navigation::{
     Improvements, NavCompareReport, NavCompareRow, NavRunSummary, NavRuns, seed_average_rms_improvement,
@@ -22,24 +22,7 @@ fn select<'a>(
     n: &'a NavigationExperiment,
     names: &[String],
 ) -> Result<Vec<&'a NavVariant>, CommandError> {
-    if names.is_empty() {
-        return Ok(n.variants.iter().collect());
-    }
-    let mut chosen: Vec<&NavVariant> = Vec::with_capacity(names.len());
-    for name in names {
-        let v = n.variant(name).ok_or_else(|| {
-            CommandError::Usage(format!(
-                "{}: no variant named `{name}`; allowed: {}",
-                s.path.display(),
-                n.variant_names().join(", ")
-            ))
-        })?;
-        if chosen.iter().any(|c| c.name == v.name) {
-            return Err(CommandError::Usage(format!("--variant {name} is given twice")));
-        }
-        chosen.push(v);
-    }
-    Ok(chosen)
+    super::select_named(&s.path, &n.variants, names, |v| &v.name)
 }
 
 fn no_controller(s: &Scenario, controller_fmu: &Option<PathBuf>) -> Result<(), CommandError> {
@@ -55,11 +38,6 @@ fn no_controller(s: &Scenario, controller_fmu: &Option<PathBuf>) -> Result<(), C
 fn is_nav_folder(dir: &Path) -> bool {
     let ours = |d: &Path| d.join("summary.json").is_file() || d.join("compare.json").is_file();
     ours(dir) || std::fs::read_dir(dir).map(|e| e.flatten().any(|e| ours(&e.path()))).unwrap_or(false)
-}
-
-fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<(), CommandError> {
-    std::fs::write(path, serde_json::to_string_pretty(value).expect("reports serialise") + "\n")
-        .map_err(|e| CommandError::because(format!("cannot write {}", path.display()), e))
 }
 
 /// `testbed run`: trial 0 of each variant into `<out>/<name>/<variant>/`.

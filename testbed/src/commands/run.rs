@@ -163,9 +163,7 @@ fn single_run_dir(scenario: &Scenario, opts: &RunOptions, kind: &str) -> Result<
 }
 
 fn write_summary(dir: &Path, summary: &impl Serialize) -> Result<(), CommandError> {
-    let path = dir.join("summary.json");
-    std::fs::write(&path, serde_json::to_string_pretty(summary).expect("summary serialises") + "\n")
-        .map_err(|e| CommandError::because(format!("cannot write {}", path.display()), e))
+    super::write_json(&dir.join("summary.json"), summary)
 }
 
 /// A run that stopped: the cause, and where the recording so far is.

@@ -2,7 +2,7 @@
 //! to [`MAX_TRIADS`] IMUs fused into one body-frame triad of rates and
 //! specific forces (the synthetic IMU, redundant-IMU paper §2.5.2), checked
 //! by the parity test and cut down by isolation (§2.4.2), and the robot's
-//! tilt filter ([`crate::attitude`]) run on the fused triad to give the
+//! tilt filter (the `attitude` crate) run on the fused triad to give the
 //! body's pitch and pitch rate.
 //!
 //! One sample at a time, in the order a real front end would: dead
@@ -23,8 +23,8 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-use crate::attitude::{TiltEstimate, TiltFilter};
-use crate::params::{EnumDef, ParamEnum};
+use attitude::{TiltEstimate, TiltFilter};
+use paramtable::{EnumDef, ParamEnum};
 use crate::redundancy::{Geometry, ParityDetector, RedundancyError, RedundancyNoiseEstimator, SyntheticImu};
 
 /// The most IMU triads an array measurement carries.

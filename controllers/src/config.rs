@@ -8,7 +8,7 @@ use crate::balance_law::PdZmpLaw;
 use crate::estimators::KalmanNoise;
 use crate::model::{LipModel, MeasurementMode};
 use crate::mpc::MpcConfig;
-use crate::params::{EnumDef, ParamEnum};
+use paramtable::{EnumDef, ParamEnum};
 
 /// Which estimator feeds the balance law.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

@@ -6,7 +6,37 @@ use nalgebra::Vector3;
 
 use crate::array::{ArrayReport, ImuArrayMeasurement, MAX_TRIADS};
 use crate::model::{ImuOdometryMeasurement, MeasurementMode, StateMeasurement};
-use crate::unit::ControllerOutputs;
+
+/// What the controller publishes at the current communication point.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct ControllerOutputs {
+    /// Tread-speed command `u = ẋ_zmp`, m/s, held until the next control
+    /// tick.
+    pub u_m_per_s: f64,
+    /// The estimate `x̂[k|k−1]` of `[x_cm, ẋ_cm, x_zmp]` at the current
+    /// time, before the current measurement.
+    pub x_hat: Vector3<f64>,
+    /// Desired ZMP of the last control tick, m (Eq. 14).
+    pub x_zmp_des_m: f64,
+    /// Desired CM acceleration of the last control tick, m/s² (Eq. 13).
+    pub x_cm_dd_des_m_per_s2: f64,
+    /// Innovation of the last sample taken.
+    pub innovation: Vector3<f64>,
+    /// Normalised innovation squared of the last sample taken.
+    pub nis: f64,
+    /// The MPC's status at the last control tick ([`crate::MpcStatus::code`]: 0
+    /// solved, 1 solved to reduced accuracy, 2..6 not solved, so the PD law
+    /// commanded); −1 when the law is PD.
+    pub mpc_status: f64,
+    /// The QP solver's iterations at the last control tick (0 for PD).
+    pub mpc_iterations: f64,
+    /// Control ticks so far at which the MPC did not solve and PD commanded.
+    pub mpc_fallbacks: f64,
+    /// With `measurement_mode = imu_array`, the front end's last sample
+    /// (all zero otherwise).
+    pub array: crate::array::ArrayReport,
+}
 
 /// One input or output.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

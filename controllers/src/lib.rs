@@ -11,13 +11,13 @@
 //! - [`balance_law`]: PD → ZMP → P (Eq. 13–15).
 //! - [`mpc`]: the MPC-ZMP law's core, a QP per control tick on the same
 //!   model (clarabel), with the limits of the treads.
-//! - [`attitude`]: the tilt filter, the robot's attitude output from a gyro
-//!   and accelerometers (also the virtual IMUs' on-board firmware).
 //! - [`array`]: the front end of a redundant IMU array on the robot: the
 //!   synthetic IMU, parity-space FDI and the tilt filter on the fused triad.
 //! - [`params`]: every parameter declared once ([`PARAMS`]); a
 //!   [`ControllerParams`] is what a controller is built from.
 //! - [`interface`]: the inputs and outputs a master sees.
+//! - [`measurement`]: [`Measurement`], what the controller is handed at a
+//!   sample, one kind per measurement mode.
 //! - [`redundancy`]: redundant IMUs (redundant-IMU paper §2.2–2.4): sensor
 //!   geometry and layouts, the synthetic IMU, noise from redundancy, and
 //!   parity-space fault detection and isolation.
@@ -25,11 +25,11 @@
 //!   set a measurement, `do_step(t, h)`, read the outputs.
 
 pub mod array;
-pub mod attitude;
 pub mod balance_law;
 pub mod config;
 pub mod estimators;
 pub mod interface;
+pub mod measurement;
 pub mod model;
 pub mod mpc;
 pub mod params;
@@ -45,4 +45,6 @@ pub use estimators::{Estimator, Innovation, StateEstimator};
 pub use model::{ImuOdometryMeasurement, LipModel, MeasuredChannels, MeasurementMode, StateMeasurement};
 pub use mpc::{MpcConfig, MpcError, MpcPrediction, MpcStatus, MpcTick, MpcZmpLaw, QpData, QpSize};
 pub use params::{ConfigError, ControllerParams, PARAMS, ParamEnum, ParamKey, ParamSpec, Value};
-pub use unit::{BalanceController, ControllerOutputs, StepError};
+pub use interface::ControllerOutputs;
+pub use measurement::Measurement;
+pub use unit::{BalanceController, StepError};

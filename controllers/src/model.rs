@@ -3,7 +3,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::params::{EnumDef, ParamEnum};
+use paramtable::{EnumDef, ParamEnum};
 
 /// Constants of the discrete model `x[k+1] = A·x[k] + B·u[k] + G·w[k]` over
 /// the state `[x_cm, ẋ_cm, x_zmp]` and the input `u = ẋ_zmp`.

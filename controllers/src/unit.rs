@@ -9,40 +9,12 @@ use crate::array::{ArrayFrontEnd, ImuArrayMeasurement};
 use crate::balance_law::{PdZmpLaw, ZmpCommand};
 use crate::config::{BalanceControllerConfig, EstimatorKind, RaisedR, samples_per_control};
 use crate::estimators::{Estimator, Innovation, RawEstimator, StateEstimator, SteadyStateKf, TimeVaryingKf};
+use crate::interface::{ControllerOutputs, N_TRIAD_INPUTS};
+use crate::measurement::Measurement;
 use crate::model::{ImuOdometryMeasurement, MeasurementMode, StateMeasurement};
+use paramtable::ParamEnum;
 use crate::mpc::{MpcTick, MpcZmpLaw};
 use crate::params::{ConfigError, ControllerParams};
-
-/// What the controller publishes at the current communication point.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct ControllerOutputs {
-    /// Tread-speed command `u = ẋ_zmp`, m/s, held until the next control
-    /// tick.
-    pub u_m_per_s: f64,
-    /// The estimate `x̂[k|k−1]` of `[x_cm, ẋ_cm, x_zmp]` at the current
-    /// time, before the current measurement.
-    pub x_hat: Vector3<f64>,
-    /// Desired ZMP of the last control tick, m (Eq. 14).
-    pub x_zmp_des_m: f64,
-    /// Desired CM acceleration of the last control tick, m/s² (Eq. 13).
-    pub x_cm_dd_des_m_per_s2: f64,
-    /// Innovation of the last sample taken.
-    pub innovation: Vector3<f64>,
-    /// Normalised innovation squared of the last sample taken.
-    pub nis: f64,
-    /// The MPC's status at the last control tick ([`crate::MpcStatus::code`]: 0
-    /// solved, 1 solved to reduced accuracy, 2..6 not solved, so the PD law
-    /// commanded); −1 when the law is PD.
-    pub mpc_status: f64,
-    /// The QP solver's iterations at the last control tick (0 for PD).
-    pub mpc_iterations: f64,
-    /// Control ticks so far at which the MPC did not solve and PD commanded.
-    pub mpc_fallbacks: f64,
-    /// With `measurement_mode = imu_array`, the front end's last sample
-    /// (all zero otherwise).
-    pub array: crate::array::ArrayReport,
-}
 
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum StepError {
@@ -52,8 +24,12 @@ pub enum StepError {
     TimeMismatch { expected: f64, got: f64 },
     #[error("measurement {field} = {value} is not finite")]
     NonFiniteInput { field: &'static str, value: f64 },
-    #[error("the controller reads its measurement in mode {mode:?}; this input belongs to the other mode")]
-    WrongMode { mode: MeasurementMode },
+    #[error(
+        "the controller measures with measurement_mode = {}; it was handed a `{}` measurement",
+        mode.name(),
+        given.name()
+    )]
+    WrongMode { mode: MeasurementMode, given: MeasurementMode },
     #[error(
         "input {input} = {value} is not finite and the array cannot exclude it (fdi mode is not isolate, or too few \
          axes would remain)"
@@ -236,56 +212,45 @@ impl BalanceController {
         self.time_s
     }
 
-    /// The measurement the next sample will take. Held until replaced.
-    pub fn set_measurement(&mut self, y: StateMeasurement) -> Result<(), StepError> {
-        if self.config.measurement_mode != MeasurementMode::DirectStates {
-            return Err(StepError::WrongMode { mode: self.config.measurement_mode });
+    /// The measurement the next sample takes, held until replaced: of the
+    /// kind the controller's measurement mode reads, refused otherwise (and
+    /// then nothing changes).
+    ///
+    /// - Direct states are taken as they are.
+    /// - A pitch IMU and tread odometry become the states by the
+    ///   measurement model of a point mass on the configured link
+    ///   ([`ImuOdometryMeasurement::to_states`]): the one place the
+    ///   conversion happens.
+    /// - An array's raw readings are held; at each sample the front end
+    ///   ([`crate::array`]) fuses, tests and filters them to the pitch, and
+    ///   the pitch becomes the states as with a single IMU. Their
+    ///   non-finite values are checked at the sample, where the front end
+    ///   can exclude a dead axis; the odometry must be finite.
+    pub fn set_measurement(&mut self, m: impl Into<Measurement>) -> Result<(), StepError> {
+        let m = m.into();
+        let mode = self.config.measurement_mode;
+        if m.mode() != mode {
+            return Err(StepError::WrongMode { mode, given: m.mode() });
         }
-        for (input, value) in crate::interface::DIRECT_STATE_INPUTS.iter().zip(y.to_array()) {
-            let field = input.name;
-            if !value.is_finite() {
-                return Err(StepError::NonFiniteInput { field, value });
-            }
-        }
-        self.measurement = y;
-        Ok(())
-    }
-
-    /// The readings of a pitch IMU and tread odometry, converted to the
-    /// states by the measurement model of a point mass on the configured
-    /// link ([`ImuOdometryMeasurement::to_states`]): the one place the
-    /// conversion happens. Held as [`BalanceController::set_measurement`]
-    /// holds a direct one.
-    pub fn set_imu_odometry(&mut self, m: ImuOdometryMeasurement) -> Result<(), StepError> {
-        if self.config.measurement_mode != MeasurementMode::ImuOdometry {
-            return Err(StepError::WrongMode { mode: self.config.measurement_mode });
-        }
-        for (input, value) in crate::interface::IMU_ODOMETRY_INPUTS.iter().zip(m.to_array()) {
+        let inputs = mode.inputs();
+        let checked = match m {
+            // The array's triads are checked at the sample; its odometry
+            // here.
+            Measurement::ImuArray(_) => &inputs[N_TRIAD_INPUTS..],
+            _ => inputs,
+        };
+        let values = m.values();
+        let at = inputs.len() - checked.len();
+        for (input, &value) in checked.iter().zip(&values[at..]) {
             if !value.is_finite() {
                 return Err(StepError::NonFiniteInput { field: input.name, value });
             }
         }
-        self.measurement = m.to_states(self.config.link_length_m);
-        Ok(())
-    }
-
-    /// The raw readings of the array's IMUs and tread odometry, held as
-    /// [`BalanceController::set_measurement`] holds a direct one. At each
-    /// sample the front end ([`crate::array`]) fuses, tests and filters
-    /// them to the pitch, and the pitch becomes the states as in
-    /// `imu_odometry`. Non-finite values are checked at the sample, where
-    /// the front end can exclude a dead axis; the odometry must be finite.
-    pub fn set_imu_array(&mut self, m: &ImuArrayMeasurement) -> Result<(), StepError> {
-        if self.config.measurement_mode != MeasurementMode::ImuArray {
-            return Err(StepError::WrongMode { mode: self.config.measurement_mode });
+        match m {
+            Measurement::DirectStates(y) => self.measurement = y,
+            Measurement::ImuOdometry(m) => self.measurement = m.to_states(self.config.link_length_m),
+            Measurement::ImuArray(m) => self.array_measurement = m,
         }
-        for (field, value) in [("tread_position_m", m.tread_position_m), ("tread_speed_m_per_s", m.tread_speed_m_per_s)]
-        {
-            if !value.is_finite() {
-                return Err(StepError::NonFiniteInput { field, value });
-            }
-        }
-        self.array_measurement = *m;
         Ok(())
     }
 
@@ -531,15 +496,15 @@ mod tests {
             tread_speed_m_per_s: 0.3,
         };
         direct.set_measurement(m.to_states(1.0)).unwrap();
-        imu.set_imu_odometry(m).unwrap();
+        imu.set_measurement(m).unwrap();
         direct.do_step(0.0, 0.01).unwrap();
         imu.do_step(0.0, 0.01).unwrap();
         assert_eq!(direct.outputs(), imu.outputs());
         let bad = ImuOdometryMeasurement { pitch_rad: f64::NAN, ..m };
-        assert!(matches!(imu.set_imu_odometry(bad), Err(StepError::NonFiniteInput { field: "imu_pitch_rad", .. })));
+        assert!(matches!(imu.set_measurement(bad), Err(StepError::NonFiniteInput { field: "imu_pitch_rad", .. })));
         // Each mode takes its own inputs only.
         assert!(matches!(imu.set_measurement(m.to_states(1.0)), Err(StepError::WrongMode { .. })));
-        assert!(matches!(direct.set_imu_odometry(m), Err(StepError::WrongMode { .. })));
+        assert!(matches!(direct.set_measurement(m), Err(StepError::WrongMode { .. })));
     }
 
     /// An NIS trigger opens the same window a schedule would have given:

@@ -56,6 +56,11 @@ pub enum RunError {
         #[source]
         source: UnitError,
     },
+    #[error(
+        "a step to t = {} s is not a whole number of dt_s = {} s steps on from t = {} s",
+        Seconds(*.time_s), Seconds(*.dt_s), Seconds(*.now_s)
+    )]
+    OffClock { time_s: f64, now_s: f64, dt_s: f64 },
     #[error("at t = {} s the controller's {what} measurement had no sample yet", Seconds(*.time_s))]
     NoMeasurement { time_s: f64, what: &'static str },
     #[error("a model refused its parameters")]

@@ -22,6 +22,8 @@ pub mod fmi2;
 pub mod passthrough;
 #[cfg(feature = "plants")]
 pub mod pendulum_rig;
+#[cfg(feature = "plants")]
+mod plant_params;
 
 /// The exports of both libraries checked against the FMI headers' function
 /// types as `fmi-sys` generates them with bindgen.
@@ -121,6 +123,8 @@ mod panics {
     };
 
     impl Fmi2Model for Panicky {
+        type Error = std::convert::Infallible;
+
         fn info() -> &'static ModelInfo {
             &INFO
         }
@@ -130,13 +134,13 @@ mod panics {
         fn new() -> Self {
             Panicky
         }
-        fn exit_initialization(&mut self, _: f64) -> Result<(), String> {
+        fn exit_initialization(&mut self, _: f64) -> Result<(), Self::Error> {
             Ok(())
         }
-        fn update_calculated(&mut self) -> Result<(), String> {
+        fn update_calculated(&mut self) -> Result<(), Self::Error> {
             Ok(())
         }
-        fn do_step(&mut self, _: f64, _: f64) -> Result<(), String> {
+        fn do_step(&mut self, _: f64, _: f64) -> Result<(), Self::Error> {
             panic!("a bug in the model")
         }
     }

@@ -71,6 +71,8 @@ const fn build() -> [Variable<P>; N_IN + N_OUT] {
 static TABLE: [Variable<P>; N_IN + N_OUT] = build();
 
 impl Fmi2Model for PassThroughModel {
+    type Error = std::convert::Infallible;
+
     fn info() -> &'static ModelInfo {
         &INFO
     }
@@ -83,15 +85,15 @@ impl Fmi2Model for PassThroughModel {
         Self { inputs: vec![0.0; N_IN], outputs: vec![0.0; N_OUT] }
     }
 
-    fn exit_initialization(&mut self, _start_time_s: f64) -> Result<(), String> {
+    fn exit_initialization(&mut self, _start_time_s: f64) -> Result<(), Self::Error> {
         Ok(())
     }
 
-    fn update_calculated(&mut self) -> Result<(), String> {
+    fn update_calculated(&mut self) -> Result<(), Self::Error> {
         Ok(())
     }
 
-    fn do_step(&mut self, _t_s: f64, _h_s: f64) -> Result<(), String> {
+    fn do_step(&mut self, _t_s: f64, _h_s: f64) -> Result<(), Self::Error> {
         for (i, o) in self.outputs.iter_mut().enumerate() {
             *o = self.inputs[i % N_IN];
         }

@@ -12,6 +12,8 @@
 //! - [`sensors`]: the robot-balance paper's direct-state measurement, tread
 //!   odometry, and virtual IMUs on Rapier bodies with the redundant-IMU
 //!   paper's MEMS error model.
+//! - [`table`]: every plant and sensor parameter declared once, from which
+//!   the scenario sections and the plant FMUs' variables are read.
 //! - [`params`]: the parameter-range error every constructor returns, so a
 //!   scenario loader can point at the offending field.
 //! - [`PAPER_GRAVITY_M_PER_S2`], [`STANDARD_GRAVITY_M_PER_S2`]: the two
@@ -24,6 +26,7 @@ mod multibody;
 pub mod params;
 pub mod rig;
 pub mod sensors;
+pub mod table;
 
 pub use balance::{
     BalancePlant, BalanceState, BearParams, BearPlant, Disturbance, LinearPlant, NonlinearPendulum, PendulumParams,

@@ -1,5 +1,7 @@
 //! Parameter validation shared by every model constructor.
 
+use std::borrow::Cow;
+
 use thiserror::Error;
 
 /// A parameter outside its physical range.
@@ -11,7 +13,26 @@ use thiserror::Error;
 pub struct ParamError {
     pub field: &'static str,
     pub value: f64,
-    pub allowed: &'static str,
+    pub allowed: Cow<'static, str>,
+}
+
+/// A table row's refusal ([`crate::table`]), named by its key.
+impl From<paramtable::Invalid> for ParamError {
+    fn from(e: paramtable::Invalid) -> Self {
+        let value = match e.value {
+            paramtable::Value::Real(x) => x,
+            paramtable::Value::Integer(i) | paramtable::Value::Enum(i) => f64::from(i),
+            paramtable::Value::Boolean(b) => f64::from(u8::from(b)),
+            paramtable::Value::Vector3([x, ..]) => x,
+        };
+        ParamError { field: e.key, value, allowed: e.allowed.into() }
+    }
+}
+
+/// Every row of `rows` in range in `p`: the one-parameter half of a
+/// model's `validate`.
+pub fn check_rows<P>(rows: &[paramtable::Param<P>], p: &P) -> Result<(), ParamError> {
+    paramtable::check_all(rows, p).map_err(ParamError::from)
 }
 
 /// Requires a finite value strictly greater than zero.
@@ -19,7 +40,7 @@ pub fn positive(field: &'static str, value: f64) -> Result<f64, ParamError> {
     if value.is_finite() && value > 0.0 {
         Ok(value)
     } else {
-        Err(ParamError { field, value, allowed: "a finite number > 0" })
+        Err(ParamError { field, value, allowed: "a finite number > 0".into() })
     }
 }
 
@@ -28,18 +49,18 @@ pub fn non_negative(field: &'static str, value: f64) -> Result<f64, ParamError> 
     if value.is_finite() && value >= 0.0 {
         Ok(value)
     } else {
-        Err(ParamError { field, value, allowed: "a finite number >= 0" })
+        Err(ParamError { field, value, allowed: "a finite number >= 0".into() })
     }
 }
 
 /// Requires a finite value.
 pub fn finite(field: &'static str, value: f64) -> Result<f64, ParamError> {
-    if value.is_finite() { Ok(value) } else { Err(ParamError { field, value, allowed: "a finite number" }) }
+    if value.is_finite() { Ok(value) } else { Err(ParamError { field, value, allowed: "a finite number".into() }) }
 }
 
 /// Requires a finite value in `(0, max]`.
 pub fn positive_at_most(field: &'static str, value: f64, max: f64, allowed: &'static str) -> Result<f64, ParamError> {
-    if value.is_finite() && value > 0.0 && value <= max { Ok(value) } else { Err(ParamError { field, value, allowed }) }
+    if value.is_finite() && value > 0.0 && value <= max { Ok(value) } else { Err(ParamError { field, value, allowed: allowed.into() }) }
 }
 
 #[cfg(test)]

@@ -23,7 +23,7 @@ pub use clock::{Clock, Rate};
 use crate::RunError;
 
 /// Where the clock is.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Now {
     /// The physics step, from 0.
     pub step: u64,
@@ -63,28 +63,149 @@ pub struct Finished {
     pub stopped: bool,
 }
 
-/// Runs `parts` on `bus` for steps `0..=steps` of `dt_s`.
-pub fn run<B>(parts: &mut [&mut dyn Part<B>], bus: &mut B, dt_s: f64, steps: u64) -> Result<Finished, RunError> {
-    let mut clocks: Vec<Vec<Clock>> =
-        parts.iter().map(|p| p.rates().into_iter().map(|r| Clock::new(r, dt_s)).collect()).collect();
-    for k in 0..=steps {
-        let now = Now { step: k, t_s: k as f64 * dt_s, dt_s };
-        let mut stop = false;
-        for (part, clocks) in parts.iter_mut().zip(clocks.iter_mut()) {
+/// `T` as a part, through a reference: the engine's own runs hold parts
+/// that outlive them (a recorder read afterwards).
+impl<B, T: Part<B> + ?Sized> Part<B> for &mut T {
+    fn rates(&self) -> Vec<Rate> {
+        (**self).rates()
+    }
+    fn on_event(&mut self, event: usize, bus: &mut B, now: &Now) -> Result<Flow, RunError> {
+        (**self).on_event(event, bus, now)
+    }
+    fn advance(&mut self, bus: &mut B, now: &Now) -> Result<(), RunError> {
+        (**self).advance(bus, now)
+    }
+}
+
+/// An experiment's parts on their bus and their clocks, stepped on demand:
+/// the engine's one loop, for a run to its end ([`run`]) or a master that
+/// steps it a communication step at a time (a plant FMU's `fmi2DoStep`).
+///
+/// Serializable when its parts and bus are, with each clock's place: a
+/// saved plant FMU steps on from where it was, bit for bit.
+#[derive(Clone, serde::Serialize, serde::Deserialize)]
+pub struct Stepper<P, B> {
+    parts: Vec<P>,
+    /// Each part's clocks, one per event, in the part's order.
+    clocks: Vec<Vec<Clock>>,
+    bus: B,
+    dt_s: f64,
+    /// The step whose events ran last; `None` before [`Stepper::start`].
+    step: Option<u64>,
+}
+
+impl<P, B> std::fmt::Debug for Stepper<P, B> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Stepper").field("step", &self.step).field("parts", &self.parts.len()).finish_non_exhaustive()
+    }
+}
+
+impl<B, P: Part<B>> Stepper<P, B> {
+    /// `parts`, in the order their events run each step, on `bus`, on a
+    /// physics clock of `dt_s`.
+    pub fn new(parts: Vec<P>, bus: B, dt_s: f64) -> Self {
+        let clocks = parts.iter().map(|p| p.rates().into_iter().map(|r| Clock::new(r, dt_s)).collect()).collect();
+        Self { parts, clocks, bus, dt_s, step: None }
+    }
+
+    /// Runs the events of t = 0.
+    pub fn start(&mut self) -> Result<Flow, RunError> {
+        debug_assert!(self.step.is_none(), "started twice");
+        self.events(0)
+    }
+
+    /// Advances every part over one step, then runs the events at its end.
+    pub fn step(&mut self) -> Result<Flow, RunError> {
+        let k = self.step.expect("a stepper steps once started");
+        let now = self.now_at(k);
+        for part in self.parts.iter_mut() {
+            part.advance(&mut self.bus, &now)?;
+        }
+        self.events(k + 1)
+    }
+
+    /// Steps until the clock reads `t_s`, which must fall on a step at or
+    /// after the current one; stops early, at the end of a step, if a part
+    /// says so.
+    pub fn advance_to(&mut self, t_s: f64) -> Result<Flow, RunError> {
+        let target = self.step_at(t_s)?;
+        while self.step.is_some_and(|k| k < target) {
+            if self.step()? == Flow::Stop {
+                return Ok(Flow::Stop);
+            }
+        }
+        Ok(Flow::Continue)
+    }
+
+    /// The step `t_s` falls on (to 1e-9 of a step), if it is not in the
+    /// past.
+    fn step_at(&self, t_s: f64) -> Result<u64, RunError> {
+        let now = self.step.unwrap_or(0);
+        let steps = t_s / self.dt_s;
+        let n = steps.round();
+        if !(n.is_finite() && (steps - n).abs() <= 1e-9 * n.max(1.0) && n >= now as f64) {
+            return Err(RunError::OffClock { time_s: t_s, now_s: now as f64 * self.dt_s, dt_s: self.dt_s });
+        }
+        Ok(n as u64)
+    }
+
+    fn now_at(&self, step: u64) -> Now {
+        Now { step, t_s: step as f64 * self.dt_s, dt_s: self.dt_s }
+    }
+
+    fn events(&mut self, k: u64) -> Result<Flow, RunError> {
+        let now = self.now_at(k);
+        self.step = Some(k);
+        let mut flow = Flow::Continue;
+        for (part, clocks) in self.parts.iter_mut().zip(self.clocks.iter_mut()) {
             for (event, clock) in clocks.iter_mut().enumerate() {
-                if clock.due(k) && part.on_event(event, bus, &now)? == Flow::Stop {
-                    stop = true;
+                if clock.due(k) && part.on_event(event, &mut self.bus, &now)? == Flow::Stop {
+                    flow = Flow::Stop;
                 }
             }
         }
-        if stop || k == steps {
-            return Ok(Finished { steps: k + 1, stopped: stop && k < steps });
-        }
-        for part in parts.iter_mut() {
-            part.advance(bus, &now)?;
-        }
+        Ok(flow)
     }
-    unreachable!("the loop returns at its last step")
+
+    /// Where the clock is: the last step whose events ran.
+    pub fn now(&self) -> Now {
+        self.now_at(self.step.unwrap_or(0))
+    }
+
+    pub fn dt_s(&self) -> f64 {
+        self.dt_s
+    }
+
+    /// The signals as the last events left them.
+    pub fn bus(&self) -> &B {
+        &self.bus
+    }
+
+    /// For a master that drives the bus's inputs (a plant FMU's command).
+    pub fn bus_mut(&mut self) -> &mut B {
+        &mut self.bus
+    }
+
+    pub fn parts(&self) -> &[P] {
+        &self.parts
+    }
+
+    pub fn into_bus(self) -> B {
+        self.bus
+    }
+}
+
+/// Runs `parts` on `bus` for steps `0..=steps` of `dt_s`, or until a part
+/// stops it.
+pub fn run<B, P: Part<B>>(parts: Vec<P>, bus: B, dt_s: f64, steps: u64) -> Result<Finished, RunError> {
+    let mut s = Stepper::new(parts, bus, dt_s);
+    let mut flow = s.start()?;
+    let mut k = 0;
+    while flow == Flow::Continue && k < steps {
+        flow = s.step()?;
+        k += 1;
+    }
+    Ok(Finished { steps: k + 1, stopped: flow == Flow::Stop && k < steps })
 }
 
 #[cfg(test)]
@@ -122,9 +243,14 @@ mod tests {
     fn events_fire_at_their_rates_in_part_order_and_a_stop_ends_the_run() {
         let mut a = Probe { rates: vec![Rate::EveryStep, Rate::every(0.3)], stop_at: None, advanced: 0 };
         let mut b = Probe { rates: vec![Rate::every(0.2)], stop_at: None, advanced: 0 };
-        let mut log = Vec::new();
-        let done = run(&mut [&mut a, &mut b], &mut log, 0.1, 6).unwrap();
-        assert_eq!(done, Finished { steps: 7, stopped: false });
+        let mut s = Stepper::new(vec![&mut a as &mut dyn Part<_>, &mut b], Vec::new(), 0.1);
+        assert_eq!(s.start().unwrap(), Flow::Continue);
+        assert_eq!(s.advance_to(0.3).unwrap(), Flow::Continue);
+        assert_eq!(s.advance_to(0.6).unwrap(), Flow::Continue);
+        assert_eq!(s.now().step, 6);
+        assert!(s.advance_to(0.55).is_err(), "off the clock");
+        assert!(s.advance_to(0.5).is_err(), "in the past");
+        let log = s.into_bus();
         assert_eq!(a.advanced, 6, "no advance after the last step");
         let at = |k: u64| log.iter().filter(|e| e.0 == k).map(|e| e.2).collect::<Vec<_>>();
         assert_eq!(at(0), vec![0, 1, 0]);
@@ -133,8 +259,7 @@ mod tests {
         assert_eq!(at(6), vec![0, 1, 0]);
 
         let mut c = Probe { rates: vec![Rate::EveryStep], stop_at: Some(2), advanced: 0 };
-        let mut log = Vec::new();
-        let done = run(&mut [&mut c], &mut log, 0.1, 10).unwrap();
+        let done = run(vec![&mut c], Vec::new(), 0.1, 10).unwrap();
         assert_eq!(done, Finished { steps: 3, stopped: true });
         assert_eq!(c.advanced, 2);
     }

@@ -101,7 +101,7 @@ pub fn run(e: &EmulationExperiment, trial: Trial, csv: Option<&Path>) -> Result<
         let mut imu = ImuPart::new(0, Platform, e.imu.config, gravity, trial.rng(Stream::Imu(0)))?
             .with_faults(&e.imu.faults, trial.rng(Stream::ImuFault(0)))?;
         let steps = (e.duration_s / h).round() as u64;
-        engine::run(&mut [&mut Clock, &mut imu, &mut record], &mut bus, h, steps)
+        engine::run(vec![&mut Clock as &mut dyn Part<EmulationBus>, &mut imu, &mut record], bus, h, steps)
     })();
     record.recorder.flush()?;
     let done = result?;

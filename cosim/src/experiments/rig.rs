@@ -12,7 +12,7 @@ use models::rig::{CompoundPendulum, Encoder, PendulumRig, RigBody, RigParams};
 
 use super::MountedImu;
 use crate::RunError;
-use crate::engine::{self, Flow, Now, Part, Rate};
+use crate::engine::{self, Flow, Now, Part, Rate, Stepper};
 use crate::parts::imu::{CarriesImus, ImuPart, Mounts};
 use crate::record::{Recordable, Recorder, RecorderPart, Trace};
 use crate::trial::{Stream, Trial};
@@ -46,8 +46,8 @@ pub struct RigEvent {
 pub struct RigExperiment {
     pub duration_s: f64,
     pub params: RigParams,
+    /// The angle encoder, at its own period.
     pub encoder: Encoder,
-    pub encoder_sample_period_s: f64,
     /// An IMU on the link (or the arc), if the scenario mounts one.
     pub imu: Option<MountedImu<RigBody>>,
     /// In time order; a sweep is expanded into its holds.
@@ -91,6 +91,7 @@ pub const COLUMNS: [&str; 17] = [
 ];
 
 /// The signals the parts exchange.
+#[derive(Clone, serde::Serialize, serde::Deserialize)]
 pub struct RigBus {
     now: Now,
     /// The schedule's actions due now, applied by the rig.
@@ -145,12 +146,13 @@ impl Recordable for RigBus {
 }
 
 /// Applies the schedule: the actions due at each step go on the bus.
-struct SchedulePart<'e> {
-    events: &'e [RigEvent],
+#[derive(Clone, serde::Serialize, serde::Deserialize)]
+pub struct SchedulePart {
+    events: Vec<RigEvent>,
     next: usize,
 }
 
-impl Part<RigBus> for SchedulePart<'_> {
+impl Part<RigBus> for SchedulePart {
     fn rates(&self) -> Vec<Rate> {
         vec![Rate::EveryStep]
     }
@@ -167,7 +169,8 @@ impl Part<RigBus> for SchedulePart<'_> {
 }
 
 /// The Rapier rig: the actions applied, its state published, a step taken.
-struct RigPart {
+#[derive(Clone, serde::Serialize, serde::Deserialize)]
+pub struct RigPart {
     rig: PendulumRig,
     /// The energy a free swing may not exceed: that of the last release.
     energy_ceiling_j: f64,
@@ -231,14 +234,14 @@ impl Part<RigBus> for RigPart {
     }
 }
 
-struct EncoderPart {
+#[derive(Clone, serde::Serialize, serde::Deserialize)]
+pub struct EncoderPart {
     encoder: Encoder,
-    period_s: f64,
 }
 
 impl Part<RigBus> for EncoderPart {
     fn rates(&self) -> Vec<Rate> {
-        vec![Rate::every(self.period_s)]
+        vec![Rate::every(self.encoder.sample_period_s)]
     }
 
     fn on_event(&mut self, _: usize, bus: &mut RigBus, _: &Now) -> Result<Flow, RunError> {
@@ -296,33 +299,50 @@ pub struct RigOutcome {
     pub link: CompoundPendulum,
 }
 
-/// Runs the schedule for the experiment's duration, recording every step
-/// into `csv` if given (flushed whatever the outcome); an unstable run stops
-/// with the time and the cause.
-pub fn run(e: &RigExperiment, trial: Trial, csv: Option<&Path>) -> Result<RigOutcome, RunError> {
-    let recorder = match csv {
-        Some(path) => Recorder::new(&COLUMNS, None).with_csv(path)?,
-        None => Recorder::new(&COLUMNS, None),
-    };
-    let mut record = RecorderPart { recorder, rate: Rate::EveryStep };
-    record.recorder.reserve((e.duration_s / e.params.dt_s).round() as usize + 1);
-    let mut rig = RigPart {
-        rig: PendulumRig::new(e.params)?,
-        energy_ceiling_j: f64::INFINITY,
-        release: None,
-        carries: e.imu.as_ref().map(|m| m.body),
-    };
-    let result = wire_and_run(e, trial, &mut rig, &mut record);
-    record.recorder.flush()?;
-    result?;
-    let trace = record.recorder.into_trace();
-    let impact = impact(e, &rig, &trace);
-    Ok(RigOutcome { trace, impact, link: rig.rig.compound() })
+/// A part of the rig's world.
+#[derive(Clone, serde::Serialize, serde::Deserialize)]
+pub enum RigWorldPart {
+    Schedule(SchedulePart),
+    Rig(Box<RigPart>),
+    Encoder(EncoderPart),
+    Imu(Box<ImuPart<RigBody>>),
 }
 
-fn wire_and_run(e: &RigExperiment, trial: Trial, rig: &mut RigPart, record: &mut RecorderPart) -> Result<(), RunError> {
+impl Part<RigBus> for RigWorldPart {
+    fn rates(&self) -> Vec<Rate> {
+        match self {
+            RigWorldPart::Schedule(p) => p.rates(),
+            RigWorldPart::Rig(p) => p.rates(),
+            RigWorldPart::Encoder(p) => p.rates(),
+            RigWorldPart::Imu(p) => Part::<RigBus>::rates(&**p),
+        }
+    }
+
+    fn on_event(&mut self, event: usize, bus: &mut RigBus, now: &Now) -> Result<Flow, RunError> {
+        match self {
+            RigWorldPart::Schedule(p) => p.on_event(event, bus, now),
+            RigWorldPart::Rig(p) => p.on_event(event, bus, now),
+            RigWorldPart::Encoder(p) => p.on_event(event, bus, now),
+            RigWorldPart::Imu(p) => p.on_event(event, bus, now),
+        }
+    }
+
+    fn advance(&mut self, bus: &mut RigBus, now: &Now) -> Result<(), RunError> {
+        match self {
+            RigWorldPart::Schedule(p) => p.advance(bus, now),
+            RigWorldPart::Rig(p) => p.advance(bus, now),
+            RigWorldPart::Encoder(p) => p.advance(bus, now),
+            RigWorldPart::Imu(p) => p.advance(bus, now),
+        }
+    }
+}
+
+/// The rig's world for trial `trial`: schedule → rig → encoder → IMU, on a
+/// fresh bus. The testbed records it; the `PendulumRig` FMU holds these
+/// very parts in a [`Stepper`].
+pub fn world(e: &RigExperiment, trial: Trial) -> Result<(Vec<RigWorldPart>, RigBus), RunError> {
     let dt = e.params.dt_s;
-    let mut bus = RigBus {
+    let bus = RigBus {
         now: Now { step: 0, t_s: 0.0, dt_s: dt },
         due: Vec::new(),
         theta_rad: 0.0,
@@ -334,23 +354,88 @@ fn wire_and_run(e: &RigExperiment, trial: Trial, rig: &mut RigPart, record: &mut
         encoder_deg: f64::NAN,
         mounts: Mounts::new(1),
     };
-    let mut schedule = SchedulePart { events: &e.events, next: 0 };
-    let mut encoder = EncoderPart { encoder: e.encoder, period_s: e.encoder_sample_period_s };
-    let gravity = [0.0, -e.params.gravity_m_per_s2, 0.0];
-    let mut imu = match &e.imu {
-        Some(m) => Some(
-            ImuPart::new(0, m.body, m.config, gravity, trial.rng(Stream::Imu(0)))?
-                .with_faults(&m.faults, trial.rng(Stream::ImuFault(0)))?,
-        ),
-        None => None,
+    let rig = RigPart {
+        rig: PendulumRig::new(e.params)?,
+        energy_ceiling_j: f64::INFINITY,
+        release: None,
+        carries: e.imu.as_ref().map(|m| m.body),
     };
-    let mut parts: Vec<&mut dyn Part<RigBus>> = vec![&mut schedule, rig, &mut encoder];
-    if let Some(i) = imu.as_mut() {
-        parts.push(i);
+    let mut parts = vec![
+        RigWorldPart::Schedule(SchedulePart { events: e.events.clone(), next: 0 }),
+        RigWorldPart::Rig(Box::new(rig)),
+        RigWorldPart::Encoder(EncoderPart { encoder: e.encoder }),
+    ];
+    if let Some(m) = &e.imu {
+        let gravity = [0.0, -e.params.gravity_m_per_s2, 0.0];
+        let imu = ImuPart::new(0, m.body, m.config, gravity, trial.rng(Stream::Imu(0)))?
+            .with_faults(&m.faults, trial.rng(Stream::ImuFault(0)))?;
+        parts.push(RigWorldPart::Imu(Box::new(imu)));
     }
-    parts.push(record);
-    let steps = (e.duration_s / dt).round() as u64;
-    engine::run(&mut parts, &mut bus, dt, steps).map(|_| ())
+    Ok((parts, bus))
+}
+
+/// The rig's world of a plant FMU, its events at t = 0 run.
+pub fn world_stepper(e: &RigExperiment, trial: Trial) -> Result<Stepper<RigWorldPart, RigBus>, RunError> {
+    let (parts, bus) = world(e, trial)?;
+    let mut s = Stepper::new(parts, bus, e.params.dt_s);
+    s.start()?;
+    Ok(s)
+}
+
+impl RigBus {
+    pub fn theta_rad(&self) -> f64 {
+        self.theta_rad
+    }
+    pub fn omega_rad_per_s(&self) -> f64 {
+        self.omega_rad_per_s
+    }
+    pub fn energy_j(&self) -> f64 {
+        self.energy_j
+    }
+    pub fn held(&self) -> bool {
+        self.held
+    }
+    pub fn pins(&self) -> usize {
+        self.pins
+    }
+    /// Contact force of the step that ended now, N.
+    pub fn contact_force_n(&self) -> f64 {
+        self.contact_force_n
+    }
+    /// The encoder's latest reading, °.
+    pub fn encoder_deg(&self) -> f64 {
+        self.encoder_deg
+    }
+    pub fn mounts(&self) -> &Mounts<RigBody> {
+        &self.mounts
+    }
+}
+
+/// Runs the schedule for the experiment's duration, recording every step
+/// into `csv` if given (flushed whatever the outcome); an unstable run stops
+/// with the time and the cause.
+pub fn run(e: &RigExperiment, trial: Trial, csv: Option<&Path>) -> Result<RigOutcome, RunError> {
+    let recorder = match csv {
+        Some(path) => Recorder::new(&COLUMNS, None).with_csv(path)?,
+        None => Recorder::new(&COLUMNS, None),
+    };
+    let mut record = RecorderPart { recorder, rate: Rate::EveryStep };
+    record.recorder.reserve((e.duration_s / e.params.dt_s).round() as usize + 1);
+    let result = world(e, trial).and_then(|(mut world, bus)| {
+        let mut parts: Vec<&mut dyn Part<RigBus>> = world.iter_mut().map(|p| p as &mut dyn Part<RigBus>).collect();
+        parts.push(&mut record);
+        let steps = (e.duration_s / e.params.dt_s).round() as u64;
+        engine::run(parts, bus, e.params.dt_s, steps)?;
+        Ok(world)
+    });
+    record.recorder.flush()?;
+    let world = result?;
+    let Some(RigWorldPart::Rig(rig)) = world.into_iter().find(|p| matches!(p, RigWorldPart::Rig(_))) else {
+        unreachable!("the rig's world has its rig")
+    };
+    let trace = record.recorder.into_trace();
+    let impact = impact(e, &rig, &trace);
+    Ok(RigOutcome { trace, impact, link: rig.rig.compound() })
 }
 
 fn impact(e: &RigExperiment, rig: &RigPart, trace: &Trace) -> Option<Impact> {

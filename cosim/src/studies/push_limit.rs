@@ -126,7 +126,7 @@ pub struct PushLimit {
 /// BEAR is returned as it is).
 pub fn pushed(v: &Variant, impulse_n_s: f64) -> Variant {
     let mut v = v.clone();
-    if let Truth::Rapier { bear, .. } = &mut v.truth {
+    if let Truth::Rapier(bear) = &mut v.truth {
         for d in &mut bear.disturbances {
             if let Disturbance::Impulse { impulse_n_s: j, .. } = d {
                 *j = impulse_n_s;
@@ -150,7 +150,7 @@ pub fn push_limit(
     opts: &PushLimitOptions,
     unit: &mut MakeUnit<'_>,
 ) -> Result<PushLimit, PushLimitError> {
-    let Truth::Rapier { bear, .. } = &v.truth else { return Err(PushLimitError::NoImpulse(v.name.clone())) };
+    let Truth::Rapier(bear) = &v.truth else { return Err(PushLimitError::NoImpulse(v.name.clone())) };
     let impulses = bear.disturbances.iter().filter(|d| matches!(d, Disturbance::Impulse { .. })).count();
     if impulses != 1 || bear.disturbances.len() != 1 {
         return Err(PushLimitError::NoImpulse(v.name.clone()));

@@ -76,6 +76,32 @@ impl std::fmt::Display for CallError {
     }
 }
 
+/// Why an FMU did not instantiate.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum InstantiateError {
+    #[error("not a co-simulation FMU")]
+    NotCoSimulation,
+    /// The dynamic loader's message (a missing library or symbol).
+    #[error("{0}")]
+    Binary(String),
+    #[error("its binary lacks {}", .0.join(", "))]
+    MissingFunctions(Vec<&'static str>),
+    #[error("its {0} holds a NUL byte")]
+    NulByte(&'static str),
+    #[error("fmi2Instantiate returned NULL{}", logged.as_ref().map(|l| format!("; the FMU logged: {l}")).unwrap_or_default())]
+    Refused { logged: Option<String> },
+}
+
+impl InstantiateError {
+    /// Whether the loader says the binary wants the Python C API (a
+    /// PythonFMU's), which the process can then provide.
+    pub fn wants_python(&self) -> bool {
+        matches!(self, InstantiateError::Binary(why) if super::python_runtime::is_missing_python(why))
+    }
+}
+
+impl std::error::Error for CallError {}
+
 /// Where one instance's logger callback writes: its latest warning or
 /// error, kept for the error that follows it.
 #[derive(Debug, Default)]
@@ -168,14 +194,14 @@ unsafe impl Send for Slave {}
 
 impl Slave {
     /// Instantiates the FMU's co-simulation model; the loader's error
-    /// (a missing library or symbol) or the FMU's refusal as text.
-    pub fn instantiate(import: &Fmi2Import, name: &str, logging_on: bool) -> Result<Self, String> {
+    /// (a missing library or symbol) or the FMU's refusal.
+    pub fn instantiate(import: &Fmi2Import, name: &str, logging_on: bool) -> Result<Self, InstantiateError> {
         let md = import.model_description();
-        let cs = md.co_simulation.as_ref().ok_or("not a co-simulation FMU")?;
-        let binding = import.binding(&cs.model_identifier).map_err(|e| e.to_string())?;
+        let cs = md.co_simulation.as_ref().ok_or(InstantiateError::NotCoSimulation)?;
+        let binding = import.binding(&cs.model_identifier).map_err(|e| InstantiateError::Binary(e.to_string()))?;
         let missing = missing_functions(&binding);
         if !missing.is_empty() {
-            return Err(format!("its binary lacks {}", missing.join(", ")));
+            return Err(InstantiateError::MissingFunctions(missing));
         }
         let log = Box::<LogSink>::default();
         let callbacks = Box::new(c::fmi2CallbackFunctions {
@@ -185,7 +211,7 @@ impl Slave {
             stepFinished: None,
             componentEnvironment: &*log as *const LogSink as *mut c_void,
         });
-        let cstr = |s: &str, what: &str| CString::new(s).map_err(|_| format!("its {what} holds a NUL byte"));
+        let cstr = |s: &str, what: &'static str| CString::new(s).map_err(|_| InstantiateError::NulByte(what));
         let instance = cstr(name, "instance name")?;
         let guid = cstr(&md.guid, "GUID")?;
         let resources = cstr(&import.canonical_resource_path_string(), "resource path")?;
@@ -204,10 +230,7 @@ impl Slave {
         };
         if component.is_null() {
             let logged = log.last.lock().ok().and_then(|mut l| l.take());
-            return Err(match logged {
-                Some(l) => format!("fmi2Instantiate returned NULL; the FMU logged: {l}"),
-                None => "fmi2Instantiate returned NULL".to_string(),
-            });
+            return Err(InstantiateError::Refused { logged });
         }
         Ok(Self { binding, component, _callbacks: callbacks, log, states: Vec::new(), fatal: false })
     }

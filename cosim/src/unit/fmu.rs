@@ -17,21 +17,17 @@ use std::sync::Arc;
 
 use controllers::interface::{DIRECT_STATE_INPUTS, IMU_ARRAY_INPUTS, IMU_ODOMETRY_INPUTS, OUTPUTS, OutputSet, Signal};
 use controllers::interface::{input_required, output};
-use controllers::{
-    ControllerOutputs, ControllerParams, ImuArrayMeasurement, ImuOdometryMeasurement, MeasurementMode, PARAMS,
-    ParamEnum, StateMeasurement, Value,
-};
+use controllers::{ControllerOutputs, ControllerParams, Measurement, MeasurementMode, PARAMS, Value};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::schema::{Causality, ScalarVariable, ScalarVariableElement};
 use fmi::traits::FmiImport;
 
 use super::fmi2_slave::{CallError, SavedState, Slave};
+use super::fmu_parameters::Refusal;
 use super::{ControllerUnit, UnitError, python_runtime};
 
-/// Where a user reads what a controller FMU must declare.
-pub const INTERFACE_DOC: &str = "README.md, section \"The controller interface\"";
-
 pub use super::fmu_parameters::{FmuParameter, FmuValue};
+pub use super::INTERFACE_DOC;
 
 /// One parameter value as the FMU's declared type takes it.
 #[derive(Debug, Clone)]
@@ -105,13 +101,15 @@ pub struct ControllerFmu {
 }
 
 fn failed(context: &str, e: CallError) -> UnitError {
-    if context.is_empty() { UnitError(e.to_string()) } else { UnitError(format!("{context}: {e}")) }
+    UnitError::Call { context: context.to_string(), source: e }
 }
 
 /// What one trial's instance reads and writes: value references and the
 /// slots of the measurement's and the outputs' arrays they stand for.
 #[derive(Debug, Clone, Default)]
 struct Binding {
+    /// The measurement mode the inputs are of.
+    mode: MeasurementMode,
     input_refs: Vec<u32>,
     /// For each input reference, its index in the measurement's
     /// `to_array()`.
@@ -127,14 +125,11 @@ impl ControllerFmu {
     /// variables it declares. A co-simulation FMU is all this asks; whether
     /// it can run a given variant is [`ControllerFmu::check`]'s question.
     pub fn load(path: &Path) -> Result<Self, UnitError> {
-        let shown = path.display();
         let import: Fmi2Import =
-            fmi::import::from_path(path).map_err(|e| UnitError(format!("cannot load FMU {shown}: {e}")))?;
+            fmi::import::from_path(path).map_err(|source| UnitError::Load { path: path.to_path_buf(), source })?;
         let md = import.model_description();
         if md.co_simulation.is_none() {
-            return Err(UnitError(format!(
-                "{shown} is not a co-simulation FMU (the testbed steps controllers with fmi2DoStep)"
-            )));
+            return Err(UnitError::NotCoSimulation { path: path.to_path_buf() });
         }
         Ok(Self {
             path: path.to_path_buf(),
@@ -170,7 +165,7 @@ impl ControllerFmu {
             MeasurementMode::ImuArray => (&IMU_ARRAY_INPUTS[..], &self.array_inputs),
         };
         let slots = params.array_slots_used();
-        let mut b = Binding::default();
+        let mut b = Binding { mode, ..Binding::default() };
         let mut missing = Vec::new();
         for (i, (s, r)) in signals.iter().zip(&declared.refs).enumerate() {
             match r {
@@ -194,30 +189,17 @@ impl ControllerFmu {
         if !b.declared.has(output::U) {
             missing.push(format!("Real output `{}` ({})", OUTPUTS[output::U].name, OUTPUTS[output::U].unit));
         }
-        let wrong: Vec<&String> = declared.wrong.iter().chain(&self.outputs.wrong).collect();
+        let wrong: Vec<String> = declared.wrong.iter().chain(&self.outputs.wrong).cloned().collect();
         if missing.is_empty() && wrong.is_empty() {
             return Ok(b);
         }
-        let mut why = Vec::new();
-        if !missing.is_empty() {
-            why.push(format!("it lacks {}", missing.join(", ")));
-        }
-        if !wrong.is_empty() {
-            why.push(wrong.iter().map(|w| w.as_str()).collect::<Vec<_>>().join("; "));
-        }
-        Err(UnitError(format!(
-            "{} cannot run a `measurement_mode = {}` controller: {}. What a controller FMU must declare: {INTERFACE_DOC}",
-            self.path.display(),
-            mode.name(),
-            why.join("; ")
-        )))
+        Err(UnitError::Interface { path: self.path.clone(), mode, missing, wrong })
     }
 
     /// The testbed's own parameters this FMU declares, with the values
     /// `params` gives them; those it does not declare are not its business.
     fn own_settings(&self, params: &ControllerParams) -> Result<Vec<(u32, Setting, String)>, UnitError> {
         let md = self.import.model_description();
-        let shown = self.path.display();
         let mut out = Vec::new();
         for spec in &PARAMS {
             let Ok(v) = md.model_variable_by_name(spec.name) else { continue };
@@ -232,12 +214,12 @@ impl ControllerFmu {
                 ) => Setting::Integer(x),
                 (Value::Boolean(x), ScalarVariableElement::Boolean(_)) => Setting::Boolean(x),
                 (_, _) => {
-                    return Err(UnitError(format!(
-                        "{shown}: parameter `{}` is declared {} in its modelDescription; the testbed's parameter of that name is {}",
-                        spec.name,
-                        declared_type(v),
-                        spec.ty.name()
-                    )));
+                    return Err(UnitError::ParameterType {
+                        path: self.path.clone(),
+                        name: spec.name,
+                        declared: declared_type(v),
+                        expected: spec.ty.name(),
+                    });
                 }
             };
             out.push((v.value_reference, setting, format!("`{}` = {}", spec.name, spec.get(params))));
@@ -249,7 +231,7 @@ impl ControllerFmu {
     /// each must name a parameter of the FMU, with a value of its type.
     fn extra_settings(&self, extra: &[FmuParameter]) -> Result<Vec<(u32, Setting, String)>, UnitError> {
         let md = self.import.model_description();
-        let shown = self.path.display();
+        let fmu = self.path.display().to_string();
         let parameters = || {
             let names: Vec<String> = md
                 .model_variables
@@ -262,60 +244,47 @@ impl ControllerFmu {
         };
         let mut out = Vec::new();
         for p in extra {
-            let at = &p.origin;
+            let refused = |why| UnitError::FmuParameter { origin: p.origin.clone(), name: p.name.clone(), why };
             let v = md.model_variable_by_name(&p.name).map_err(|_| {
-                UnitError(format!(
-                    "{at}: fmu_parameters.{}: {shown} has no variable `{}`; its parameters: {}",
-                    p.name,
-                    p.name,
-                    parameters()
-                ))
+                refused(Refusal::NoSuchVariable { fmu: fmu.clone(), name: p.name.clone(), parameters: parameters() })
             })?;
             if v.causality != Causality::Parameter {
-                return Err(UnitError(format!(
-                    "{at}: fmu_parameters.{}: `{}` is {} {} of {shown}, not a parameter; its parameters: {}",
-                    p.name,
-                    p.name,
-                    declared_type(v),
-                    causality_name(&v.causality),
-                    parameters()
-                )));
+                return Err(refused(Refusal::NotAParameter {
+                    fmu: fmu.clone(),
+                    name: p.name.clone(),
+                    declared: declared_type(v),
+                    causality: causality_name(&v.causality),
+                    parameters: parameters(),
+                }));
             }
             let setting = match (&p.value, &v.elem) {
                 (FmuValue::Real(x), ScalarVariableElement::Real(_)) => Some(Setting::Real(*x)),
                 // A TOML integer is a fine Real.
                 (FmuValue::Integer(x), ScalarVariableElement::Real(_)) => Some(Setting::Real(*x as f64)),
                 (FmuValue::Integer(x), ScalarVariableElement::Integer(_) | ScalarVariableElement::Enumeration) => {
-                    Some(Setting::Integer(i32::try_from(*x).map_err(|_| {
-                        UnitError(format!(
-                            "{at}: fmu_parameters.{}: {x} is out of range; allowed: a 32-bit integer (fmi2Integer)",
-                            p.name
-                        ))
-                    })?))
+                    Some(Setting::Integer(i32::try_from(*x).map_err(|_| refused(Refusal::NotAnI32(*x)))?))
                 }
                 (FmuValue::Boolean(x), ScalarVariableElement::Boolean(_)) => Some(Setting::Boolean(*x)),
                 (FmuValue::String(s), ScalarVariableElement::String) => {
-                    Some(Setting::String(CString::new(s.as_str()).map_err(|_| {
-                        UnitError(format!("{at}: fmu_parameters.{}: a string with a NUL byte", p.name))
-                    })?))
+                    Some(Setting::String(CString::new(s.as_str()).map_err(|_| refused(Refusal::NulByte))?))
                 }
                 _ => None,
             };
             let Some(setting) = setting else {
-                let want = match v.elem {
+                let expected = match v.elem {
                     ScalarVariableElement::Real(_) => "a float",
                     ScalarVariableElement::Integer(_) | ScalarVariableElement::Enumeration => "an integer",
                     ScalarVariableElement::Boolean(_) => "a boolean",
                     ScalarVariableElement::String => "a string",
                 };
-                return Err(UnitError(format!(
-                    "{at}: fmu_parameters.{}: invalid type: {} `{}`, expected {want}: {shown} declares `{}` {}",
-                    p.name,
-                    p.value.kind(),
-                    p.value,
-                    p.name,
-                    declared_type(v)
-                )));
+                return Err(refused(Refusal::WrongType {
+                    kind: p.value.kind(),
+                    value: p.value.clone(),
+                    expected,
+                    fmu: fmu.clone(),
+                    name: p.name.clone(),
+                    declared: declared_type(v),
+                }));
             };
             out.push((v.value_reference, setting, format!("`{}` = {}", p.name, p.value)));
         }
@@ -345,13 +314,17 @@ impl ControllerFmu {
         settings.extend(self.extra_settings(extra)?);
         let shown = self.path.display();
         let first = match Slave::instantiate(&self.import, name, true) {
-            Err(e) if python_runtime::is_missing_python(&e) => {
-                python_runtime::ensure_loaded().map_err(|why| UnitError(format!("{shown}: {e}: {why}")))?;
+            Err(binary) if binary.wants_python() => {
+                python_runtime::ensure_loaded().map_err(|source| UnitError::PythonRuntime {
+                    path: self.path.clone(),
+                    binary,
+                    source,
+                })?;
                 Slave::instantiate(&self.import, name, true)
             }
             other => other,
         };
-        let mut inst = first.map_err(|e| UnitError(format!("{shown}: cannot instantiate: {e}")))?;
+        let mut inst = first.map_err(|source| UnitError::Instantiate { path: self.path.clone(), source })?;
         let context = shown.to_string();
         inst.setup_experiment(0.0).map_err(|e| failed(&context, e))?;
         for (vr, setting, what) in &settings {
@@ -399,16 +372,15 @@ impl FmuUnit {
 }
 
 impl ControllerUnit for FmuUnit {
-    fn set_measurement(&mut self, y: &StateMeasurement) -> Result<(), UnitError> {
-        self.set_inputs(&y.to_array())
-    }
-
-    fn set_imu_odometry(&mut self, m: &ImuOdometryMeasurement) -> Result<(), UnitError> {
-        self.set_inputs(&m.to_array())
-    }
-
-    fn set_imu_array(&mut self, m: &ImuArrayMeasurement) -> Result<(), UnitError> {
-        self.set_inputs(&m.to_array())
+    fn set_measurement(&mut self, m: &Measurement) -> Result<(), UnitError> {
+        // The binding is the variant's mode's: a measurement of another
+        // kind is the master's mistake, refused as the in-process
+        // controller refuses it.
+        if m.mode() != self.binding.mode {
+            let (mode, given) = (self.binding.mode, m.mode());
+            return Err(UnitError::Refused(controllers::StepError::WrongMode { mode, given }));
+        }
+        self.set_inputs(&m.values())
     }
 
     fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), UnitError> {
@@ -427,7 +399,7 @@ impl ControllerUnit for FmuUnit {
         // recorded as they are (an infinite NIS is a finding, not a fault).
         let u = all[output::U];
         if !u.is_finite() {
-            return Err(UnitError(format!("fmi2GetReal: output `{}` is {u}", OUTPUTS[output::U].name)));
+            return Err(UnitError::NonFiniteOutput { name: OUTPUTS[output::U].name, value: u });
         }
         Ok(ControllerOutputs::from_array(all))
     }

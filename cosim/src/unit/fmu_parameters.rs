@@ -42,3 +42,26 @@ pub struct FmuParameter {
     /// FMU is loaded.
     pub origin: String,
 }
+
+/// Why an FMU cannot take a `[controller.fmu_parameters]` entry.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Refusal {
+    /// `parameters`: what it has instead, `` `name` (Type) `` each.
+    #[error("{fmu} has no variable `{name}`; its parameters: {parameters}")]
+    NoSuchVariable { fmu: String, name: String, parameters: String },
+    #[error("`{name}` is {declared} {causality} of {fmu}, not a parameter; its parameters: {parameters}")]
+    NotAParameter { fmu: String, name: String, declared: &'static str, causality: &'static str, parameters: String },
+    #[error("{0} is out of range; allowed: a 32-bit integer (fmi2Integer)")]
+    NotAnI32(i64),
+    #[error("a string with a NUL byte")]
+    NulByte,
+    #[error("invalid type: {kind} `{value}`, expected {expected}: {fmu} declares `{name}` {declared}")]
+    WrongType {
+        kind: &'static str,
+        value: FmuValue,
+        expected: &'static str,
+        fmu: String,
+        name: String,
+        declared: &'static str,
+    },
+}

@@ -9,29 +9,101 @@ pub mod fmi2_slave;
 pub mod fmu;
 pub mod fmu_parameters;
 #[cfg(feature = "fmi-import")]
-mod python_runtime;
+pub mod python_runtime;
+
+use std::path::PathBuf;
 
 use controllers::interface::OutputSet;
-use controllers::{
-    BalanceController, ControllerOutputs, ImuArrayMeasurement, ImuOdometryMeasurement, StateMeasurement,
-};
+use controllers::{BalanceController, ControllerOutputs, MeasurementMode, Measurement, ParamEnum, StepError};
 
-/// A controller failed a co-simulation call.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("controller: {0}")]
-pub struct UnitError(pub String);
+/// Where a user reads what a controller FMU must declare.
+pub const INTERFACE_DOC: &str = "README.md, section \"The controller interface\"";
+
+/// A controller failed a co-simulation call, or could not be set up for
+/// one.
+#[derive(Debug, thiserror::Error)]
+pub enum UnitError {
+    /// The in-process controller refused a call.
+    #[error("controller: {0}")]
+    Refused(#[from] StepError),
+    /// An FMU file that does not load.
+    #[cfg(feature = "fmi-import")]
+    #[error("controller: cannot load FMU {}: {source}", path.display())]
+    Load {
+        path: PathBuf,
+        #[source]
+        source: fmi::Error,
+    },
+    #[error("controller: {} is not a co-simulation FMU (the testbed steps controllers with fmi2DoStep)", path.display())]
+    NotCoSimulation { path: PathBuf },
+    /// An FMU that lacks, or declares otherwise, a variable the variant's
+    /// measurement mode needs.
+    #[error(
+        "controller: {} cannot run a `measurement_mode = {}` controller: {}. What a controller FMU must declare: {INTERFACE_DOC}",
+        path.display(),
+        mode.name(),
+        interface_problems(missing, wrong)
+    )]
+    Interface { path: PathBuf, mode: MeasurementMode, missing: Vec<String>, wrong: Vec<String> },
+    /// A testbed parameter the FMU declares with another type.
+    #[error(
+        "controller: {}: parameter `{name}` is declared {declared} in its modelDescription; the testbed's parameter of that name is {expected}",
+        path.display()
+    )]
+    ParameterType { path: PathBuf, name: &'static str, declared: &'static str, expected: &'static str },
+    /// A `[controller.fmu_parameters]` entry the FMU cannot take; `origin`
+    /// is where the scenario set it (`file:line`).
+    #[error("controller: {origin}: fmu_parameters.{name}: {why}")]
+    FmuParameter { origin: String, name: String, why: fmu_parameters::Refusal },
+    /// The FMU cannot be instantiated (its binary, its refusal).
+    #[cfg(feature = "fmi-import")]
+    #[error("controller: {}: cannot instantiate: {source}", path.display())]
+    Instantiate {
+        path: PathBuf,
+        #[source]
+        source: fmi2_slave::InstantiateError,
+    },
+    /// A PythonFMU's binary, and no Python runtime to give it.
+    #[cfg(feature = "fmi-import")]
+    #[error("controller: {}: {binary}: {source}", path.display())]
+    PythonRuntime {
+        path: PathBuf,
+        binary: fmi2_slave::InstantiateError,
+        #[source]
+        source: python_runtime::PythonRuntimeError,
+    },
+    /// An FMI call that failed, with what the FMU logged.
+    #[cfg(feature = "fmi-import")]
+    #[error("controller: {context}{}{source}", if context.is_empty() { "" } else { ": " })]
+    Call {
+        context: String,
+        #[source]
+        source: fmi2_slave::CallError,
+    },
+    /// A command the plant cannot take.
+    #[error("controller: fmi2GetReal: output `{name}` is {value}")]
+    NonFiniteOutput { name: &'static str, value: f64 },
+    /// A controller implemented outside this crate, with its own error.
+    #[error("controller: {0}")]
+    Other(Box<dyn std::error::Error + Send + Sync>),
+}
+
+fn interface_problems(missing: &[String], wrong: &[String]) -> String {
+    let mut why = Vec::new();
+    if !missing.is_empty() {
+        why.push(format!("it lacks {}", missing.join(", ")));
+    }
+    if !wrong.is_empty() {
+        why.push(wrong.join("; "));
+    }
+    why.join("; ")
+}
 
 /// A balance controller as the engine sees it.
 pub trait ControllerUnit {
-    /// The measurement the controller's next sample takes
-    /// (`measurement_mode = direct_states`).
-    fn set_measurement(&mut self, y: &StateMeasurement) -> Result<(), UnitError>;
-    /// The same from a body IMU and tread odometry
-    /// (`measurement_mode = imu_odometry`); the controller converts it.
-    fn set_imu_odometry(&mut self, m: &ImuOdometryMeasurement) -> Result<(), UnitError>;
-    /// The raw readings of an IMU array and tread odometry
-    /// (`measurement_mode = imu_array`); the controller fuses and tests them.
-    fn set_imu_array(&mut self, m: &ImuArrayMeasurement) -> Result<(), UnitError>;
+    /// The measurement the controller's next sample takes, of the kind its
+    /// measurement mode reads.
+    fn set_measurement(&mut self, m: &Measurement) -> Result<(), UnitError>;
     /// Advances the controller from `t_s` to `t_s + h_s`.
     fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), UnitError>;
     /// The outputs at the current communication point.
@@ -47,20 +119,12 @@ pub trait ControllerUnit {
 pub struct InProcessUnit(pub BalanceController);
 
 impl ControllerUnit for InProcessUnit {
-    fn set_measurement(&mut self, y: &StateMeasurement) -> Result<(), UnitError> {
-        self.0.set_measurement(*y).map_err(|e| UnitError(e.to_string()))
-    }
-
-    fn set_imu_odometry(&mut self, m: &ImuOdometryMeasurement) -> Result<(), UnitError> {
-        self.0.set_imu_odometry(*m).map_err(|e| UnitError(e.to_string()))
-    }
-
-    fn set_imu_array(&mut self, m: &ImuArrayMeasurement) -> Result<(), UnitError> {
-        self.0.set_imu_array(m).map_err(|e| UnitError(e.to_string()))
+    fn set_measurement(&mut self, m: &Measurement) -> Result<(), UnitError> {
+        Ok(self.0.set_measurement(*m)?)
     }
 
     fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), UnitError> {
-        self.0.do_step(t_s, h_s).map_err(|e| UnitError(e.to_string()))
+        Ok(self.0.do_step(t_s, h_s)?)
     }
 
     fn outputs(&mut self) -> Result<ControllerOutputs, UnitError> {

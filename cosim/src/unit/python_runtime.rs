@@ -20,26 +20,41 @@ pub fn is_missing_python(error: &str) -> bool {
 
 /// The loaded runtime, kept for the life of the process (an FMU instance
 /// may call into it until exit).
-static RUNTIME: OnceLock<Result<(PathBuf, libloading::os::unix::Library), String>> = OnceLock::new();
+static RUNTIME: OnceLock<Result<(PathBuf, libloading::os::unix::Library), PythonRuntimeError>> = OnceLock::new();
+
+/// Why the Python runtime did not load; each says what to do.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PythonRuntimeError {
+    #[error("it needs the Python runtime, and `{python}` does not run ({why}); set TESTBED_PYTHON to a Python 3 interpreter")]
+    NoInterpreter { python: String, why: String },
+    #[error("it needs the Python runtime, and `{python}` could not say where its library is: {stderr}")]
+    NoLibraryPath { python: String, stderr: String },
+    #[error(
+        "it needs the Python runtime, and {} (from `{python}`) does not load: {why}; point TESTBED_PYTHON at a Python built with --enable-shared",
+        library.display()
+    )]
+    NotLoadable { library: PathBuf, python: String, why: String },
+}
 
 /// Loads the Python runtime once; the path it was loaded from, or why not.
-pub fn ensure_loaded() -> Result<PathBuf, String> {
+pub fn ensure_loaded() -> Result<PathBuf, PythonRuntimeError> {
     RUNTIME.get_or_init(load).as_ref().map(|(path, _)| path.clone()).map_err(Clone::clone)
 }
 
-fn load() -> Result<(PathBuf, libloading::os::unix::Library), String> {
+fn load() -> Result<(PathBuf, libloading::os::unix::Library), PythonRuntimeError> {
     let python = std::env::var_os("TESTBED_PYTHON").unwrap_or_else(|| "python3".into());
     let shown = PathBuf::from(&python).display().to_string();
     let ask = "import os, sysconfig; \
                print(os.path.join(sysconfig.get_config_var('LIBDIR') or '', sysconfig.get_config_var('INSTSONAME') or ''))";
-    let out = Command::new(&python).args(["-c", ask]).output().map_err(|e| {
-        format!("it needs the Python runtime, and `{shown}` does not run ({e}); set TESTBED_PYTHON to a Python 3 interpreter")
-    })?;
+    let out = Command::new(&python)
+        .args(["-c", ask])
+        .output()
+        .map_err(|e| PythonRuntimeError::NoInterpreter { python: shown.clone(), why: e.to_string() })?;
     if !out.status.success() {
-        return Err(format!(
-            "it needs the Python runtime, and `{shown}` could not say where its library is: {}",
-            String::from_utf8_lossy(&out.stderr).trim()
-        ));
+        return Err(PythonRuntimeError::NoLibraryPath {
+            python: shown,
+            stderr: String::from_utf8_lossy(&out.stderr).trim().to_string(),
+        });
     }
     let path = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
     // A static-only build (no shared library) cannot host an FMU.
@@ -54,10 +69,7 @@ fn load() -> Result<(PathBuf, libloading::os::unix::Library), String> {
             Err(e) => last = e.to_string(),
         }
     }
-    Err(format!(
-        "it needs the Python runtime, and {} (from `{shown}`) does not load: {last}; point TESTBED_PYTHON at a Python built with --enable-shared",
-        path.display()
-    ))
+    Err(PythonRuntimeError::NotLoadable { library: path, python: shown, why: last })
 }
 
 #[cfg(test)]

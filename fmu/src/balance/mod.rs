@@ -6,9 +6,7 @@ mod table;
 pub use table::ENUM_TYPES;
 
 use controllers::interface::{IMU_ARRAY_INPUTS, N_TRIAD_INPUTS};
-use controllers::{
-    BalanceController, ControllerParams, ImuArrayMeasurement, ImuOdometryMeasurement, MeasurementMode, StateMeasurement,
-};
+use controllers::{BalanceController, ConfigError, ControllerParams, Measurement, MeasurementMode, StepError};
 use serde::{Deserialize, Serialize};
 
 use crate::fmi2::{Fmi2Model, ModelInfo, Variable};
@@ -35,15 +33,29 @@ pub struct BalanceControllerModel {
     /// A parameter value the parameter table refused, reported when the
     /// controller is built (the FMI layer checks bounds first, so this is a
     /// guard, not a path a master should reach).
-    rejected: Option<String>,
+    #[serde(skip)]
+    rejected: Option<ConfigError>,
+}
+
+/// Why the controller cannot start or step.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BalanceControllerError {
+    /// Its parameters do not make a controller.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// It refused a step or its inputs.
+    #[error(transparent)]
+    Step(#[from] StepError),
+    #[error("the controller is not initialized")]
+    NotInitialized,
 }
 
 impl BalanceControllerModel {
-    fn build(&self) -> Result<BalanceController, String> {
+    fn build(&self) -> Result<BalanceController, BalanceControllerError> {
         if let Some(why) = &self.rejected {
-            return Err(why.clone());
+            return Err(why.clone().into());
         }
-        BalanceController::new(&self.params).map_err(|e| e.to_string())
+        Ok(BalanceController::new(&self.params)?)
     }
 }
 
@@ -58,6 +70,8 @@ static INFO: ModelInfo = ModelInfo {
 };
 
 impl Fmi2Model for BalanceControllerModel {
+    type Error = BalanceControllerError;
+
     fn info() -> &'static ModelInfo {
         &INFO
     }
@@ -80,7 +94,7 @@ impl Fmi2Model for BalanceControllerModel {
         }
     }
 
-    fn exit_initialization(&mut self, start_time_s: f64) -> Result<(), String> {
+    fn exit_initialization(&mut self, start_time_s: f64) -> Result<(), BalanceControllerError> {
         let controller = self.build()?;
         self.start_time_s = start_time_s;
         self.outputs = controller.outputs().to_array().to_vec();
@@ -88,34 +102,31 @@ impl Fmi2Model for BalanceControllerModel {
         Ok(())
     }
 
-    fn update_calculated(&mut self) -> Result<(), String> {
+    fn update_calculated(&mut self) -> Result<(), BalanceControllerError> {
         self.outputs = self.build()?.outputs().to_array().to_vec();
         Ok(())
     }
 
-    fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), String> {
-        let (d, i) = (self.direct, self.imu);
-        let c = self.controller.as_mut().ok_or("the controller is not initialized")?;
-        // Through the controller's own entry for each mode, so that a bad
-        // input is named as the master set it (imu_pitch_rad, not x_cm_m).
-        match self.params.measurement_mode {
-            MeasurementMode::DirectStates => c.set_measurement(StateMeasurement::new(d[0], d[1], d[2])),
-            MeasurementMode::ImuOdometry => c.set_imu_odometry(ImuOdometryMeasurement {
-                pitch_rad: i[0],
-                pitch_rate_rad_per_s: i[1],
-                tread_position_m: i[2],
-                tread_speed_m_per_s: i[3],
-            }),
+    fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), BalanceControllerError> {
+        let mode = self.params.measurement_mode;
+        let c = self.controller.as_mut().ok_or(BalanceControllerError::NotInitialized)?;
+        // The inputs of the mode, in its order: the measurement the master
+        // set, so that a bad input is named as it set it (imu_pitch_rad,
+        // not x_cm_m).
+        let mut v = [0.0; IMU_ARRAY_INPUTS.len()];
+        let values: &[f64] = match mode {
+            MeasurementMode::DirectStates => &self.direct,
+            MeasurementMode::ImuOdometry => &self.imu,
             MeasurementMode::ImuArray => {
-                let mut v = [0.0; IMU_ARRAY_INPUTS.len()];
                 v[..N_TRIAD_INPUTS].copy_from_slice(&self.array);
-                v[N_TRIAD_INPUTS..].copy_from_slice(&i[2..]);
-                c.set_imu_array(&ImuArrayMeasurement::from_array(&v))
+                v[N_TRIAD_INPUTS..].copy_from_slice(&self.imu[2..]);
+                &v
             }
-        }
-        .map_err(|e| e.to_string())?;
+        };
+        let m = Measurement::from_values(mode, values).expect("the inputs of its mode");
+        c.set_measurement(m)?;
         // The controller's clock starts at 0; the master's at its start time.
-        c.do_step(t_s - self.start_time_s, h_s).map_err(|e| e.to_string())?;
+        c.do_step(t_s - self.start_time_s, h_s)?;
         self.outputs.copy_from_slice(&c.outputs().to_array());
         Ok(())
     }

@@ -120,7 +120,7 @@ fn boolean(m: &M, i: usize) -> bool {
 /// range) runs again when the controller is built.
 fn set(m: &mut M, i: usize, v: Value) {
     if let Err(e) = m.params.set(PARAMS[i].key, v) {
-        m.rejected = Some(e.to_string());
+        m.rejected = Some(e);
     }
 }
 
@@ -153,6 +153,7 @@ const fn parameter(i: usize) -> Variable<M> {
             get: code,
             set: Some(|m, i, v| set(m, i, Value::Enum(v))),
         },
+        ParamType::Vector3 => panic!("the controller has no vector parameters"),
     };
     Variable {
         name: spec.name,

@@ -1,27 +1,32 @@
-//! The `BearPlant` variable table. Value references are the row numbers;
-//! `modelDescription.xml` and the get/set dispatch are generated from it.
-//!
-//! The parameters are named by their scenario keys (`plant.mass_kg` is
-//! `[plant] mass_kg`) and read and write the testbed's own types in the
-//! model, so a row holds no default: a start value is a fresh model's, the
-//! testbed's. Ranges are the types' own `validate`, run at
-//! `fmi2ExitInitializationMode`, whose error names the key.
+//! The `BearPlant` variable table, generated: the command and push inputs,
+//! the outputs, and a parameter for every row of the plant and sensor
+//! table (`models::table`) it holds, named by its scenario key
+//! (`plant.mass_kg` is `[plant] mass_kg`), then the FMU's own (the
+//! direct-state sensor's period, the seed and the trial). Value references
+//! are positions in this generated list; masters and tests find them by
+//! name. Start values are a fresh model's, the testbed's defaults; ranges
+//! are the rows'.
 //!
 //! The measurement outputs are named as the controller's inputs
 //! (`controllers::interface`), so a master connects the two FMUs by name.
 
 use controllers::interface::{DIRECT_STATE_INPUTS, IMU_ODOMETRY_INPUTS, OUTPUTS as CONTROLLER_OUTPUTS, Signal};
 use models::sensors::NoiseDistribution;
-use models::sensors::imu::Preset;
+use models::sensors::imu::{ImuChoice, Preset};
+use models::sensors::{DirectStateSensor, TreadOdometry};
+use models::table;
+use models::{BalanceState, BearParams, PendulumParams};
+use paramtable::ParamEnum;
 
 use super::BearPlantModel as M;
 use crate::fmi2::{Causality, EnumType, Kind, Variability, Variable};
+use crate::plant_params::{count, enum_type, put, section};
 
 const fn signal(name: &'static str, unit: &'static str, doc: &'static str) -> Signal {
     Signal { name, unit, doc }
 }
 
-/// The outputs, in the order `Running::outputs` writes them.
+/// The outputs, in the order `BearPlantModel::write_outputs` writes them.
 pub const OUTPUTS: [Signal; 20] = [
     signal("x_cm_true_m", "m", "True CM position"),
     signal("x_cm_dot_true_m_per_s", "m/s", "True CM velocity"),
@@ -47,313 +52,107 @@ pub const OUTPUTS: [Signal; 20] = [
     signal("contact_force_n", "N", "Force of a striking object on the body during the last physics step"),
 ];
 
-/// `[sensor] noise` and `[imu] preset`, items named as the scenario's values.
-pub static ENUM_TYPES: [EnumType; 2] = [
-    EnumType {
-        name: "NoiseDistribution",
-        description: "The direct-state sensor's noise shape ([sensor] noise)",
-        items: &[
-            ("gaussian", 1, "sigma * N(0, 1)"),
-            ("paper_uniform", 2, "sigma * (U[0,1) - 0.5): the appendix's first measurement line"),
-        ],
-    },
-    EnumType {
-        name: "ImuPreset",
-        description: "The body IMU's error model ([imu] preset)",
-        items: &[
-            ("xsens-mti", 1, "Xsens MT-i, Allan-variance figures of the redundant-IMU paper's Table 3"),
-            ("3dm-gx1", 2, "MicroStrain 3DM-GX1, the robot-balance paper's sensor"),
-            ("ideal", 3, "No errors"),
-        ],
-    },
-];
+/// `[sensor] noise` and `[imu] preset`, from the table's enumerations.
+pub static ENUM_TYPES: [EnumType; 2] = [enum_type(NoiseDistribution::DEF), enum_type(Preset::DEF)];
 
-/// The enumerations' items in the models' own order: `code - 1` indexes
-/// these (checked against [`ENUM_TYPES`] by a test).
-pub const NOISES: [NoiseDistribution; 2] = [NoiseDistribution::Gaussian, NoiseDistribution::PaperUniform];
-pub const PRESETS: [Preset; 3] = Preset::ALL;
+section!(pendulum: M, PendulumParams, table::PENDULUM, |m| &m.bear.pendulum, |m| &mut m.bear.pendulum);
+section!(initial: M, BalanceState, table::INITIAL, |m| &m.initial, |m| &mut m.initial);
+section!(bear: M, BearParams, table::BEAR, |m| &m.bear, |m| &mut m.bear);
+section!(sensor: M, DirectStateSensor, table::DIRECT_STATE, |m| &m.sensor, |m| &mut m.sensor);
+section!(odometry: M, TreadOdometry, table::ODOMETRY, |m| &m.odometry, |m| &mut m.odometry);
+section!(imu: M, ImuChoice, table::IMU, |m| &m.imu, |m| &mut m.imu);
 
-const fn input(s: &Signal, doc: &'static str, get: fn(&M, usize) -> f64, set: fn(&mut M, usize, f64)) -> Variable<M> {
-    Variable::real_input(s.name, doc, s.unit, 0, true, get, set)
+const fn input(name: &'static str, doc: &'static str, unit: &'static str, get: fn(&M, usize) -> f64, set: fn(&mut M, usize, f64)) -> Variable<M> {
+    Variable::real_input(name, doc, unit, 0, true, get, set)
 }
 
 const fn output(s: &Signal, index: usize) -> Variable<M> {
     Variable::real_output(s.name, s.doc, s.unit, index, |m, i| m.outputs[i])
 }
 
-const fn parameter(name: &'static str, description: &'static str, kind: Kind<M>) -> Variable<M> {
-    Variable {
-        name,
-        description,
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        initial: None,
-        index: 0,
-        kind,
-    }
+const fn own(name: &'static str, description: &'static str, kind: Kind<M>) -> Variable<M> {
+    Variable { name, description, causality: Causality::Parameter, variability: Variability::Fixed, initial: None, index: 0, kind }
 }
 
-const fn real(
-    name: &'static str,
-    unit: &'static str,
-    description: &'static str,
-    get: fn(&M, usize) -> f64,
-    set: fn(&mut M, usize, f64),
-) -> Variable<M> {
-    parameter(
-        name,
-        description,
-        Kind::Real { unit: Some(unit), min: None, max: None, finite_only: true, get, set: Some(set) },
-    )
-}
+/// The FMU's own parameters, after the table's.
+const OWN: [Variable<M>; 3] = [
+    own(
+        "sensor.sample_period_s",
+        "Direct-state sensor period: the testbed's [controller] sample_period_s (a whole number of plant.dt_s)",
+        Kind::Real {
+            unit: Some("s"),
+            min: Some(f64::MIN_POSITIVE),
+            max: None,
+            finite_only: true,
+            get: |m, _| m.sample_period_s,
+            set: Some(|m, _, v| m.sample_period_s = v),
+        },
+    ),
+    own(
+        "seed",
+        "The scenario's seed: every random stream is drawn from it as the testbed draws it",
+        Kind::Integer { min: Some(0), max: None, get: |m, _| m.seed, set: Some(|m, _, v| m.seed = v) },
+    ),
+    own(
+        "trial",
+        "The trial's index (testbed run: 0; compare: 0 .. trials-1)",
+        Kind::Integer { min: Some(0), max: None, get: |m, _| m.trial, set: Some(|m, _, v| m.trial = v) },
+    ),
+];
 
-const fn integer(
-    name: &'static str,
-    description: &'static str,
-    get: fn(&M, usize) -> i32,
-    set: fn(&mut M, usize, i32),
-) -> Variable<M> {
-    parameter(name, description, Kind::Integer { min: Some(0), max: None, get, set: Some(set) })
-}
+const N_INPUTS: usize = 2;
+const N: usize = N_INPUTS
+    + OUTPUTS.len()
+    + count(table::PENDULUM)
+    + count(table::INITIAL)
+    + count(table::BEAR)
+    + count(table::DIRECT_STATE)
+    + count(table::ODOMETRY)
+    + count(table::IMU)
+    + OWN.len();
 
-fn noise_code(m: &M, _: usize) -> i32 {
-    NOISES.iter().position(|n| *n == m.sensor.distribution).map_or(0, |i| i as i32 + 1)
-}
-
-fn preset_code(m: &M, _: usize) -> i32 {
-    PRESETS.iter().position(|p| *p == m.imu_preset).map_or(0, |i| i as i32 + 1)
-}
-
-// The FMI layer has checked a code against the enumeration before a set.
-fn set_noise(m: &mut M, _: usize, code: i32) {
-    if let Some(n) = NOISES.get((code - 1) as usize) {
-        m.sensor.distribution = *n;
-    }
-}
-
-fn set_preset(m: &mut M, _: usize, code: i32) {
-    if let Some(p) = PRESETS.get((code - 1) as usize) {
-        m.imu_preset = *p;
-    }
-}
-
-const N_PARAMETERS: usize = 28;
-const N: usize = 2 + OUTPUTS.len() + N_PARAMETERS;
-
-/// Inputs, outputs, parameters.
-static TABLE: [Variable<M>; N] = [
-    input(
-        &CONTROLLER_OUTPUTS[0],
+const fn build() -> [Variable<M>; N] {
+    const PLACEHOLDER: Variable<M> = output(&OUTPUTS[0], 0);
+    let mut t = [PLACEHOLDER; N];
+    t[0] = input(
+        CONTROLLER_OUTPUTS[0].name,
         "Tread speed command: the motor's target, clipped to the tread limits and ramped at their acceleration",
+        CONTROLLER_OUTPUTS[0].unit,
         |m, _| m.u_m_per_s,
         |m, _, v| m.u_m_per_s = v,
-    ),
-    Variable::real_input(
+    );
+    t[1] = input(
         "disturbance_force_n",
         "A force along x on the body's centre of mass, applied at every physics step while set, N",
         "N",
-        0,
-        true,
         |m, _| m.disturbance_force_n,
         |m, _, v| m.disturbance_force_n = v,
-    ),
-    output(&OUTPUTS[0], 0),
-    output(&OUTPUTS[1], 1),
-    output(&OUTPUTS[2], 2),
-    output(&OUTPUTS[3], 3),
-    output(&OUTPUTS[4], 4),
-    output(&OUTPUTS[5], 5),
-    output(&OUTPUTS[6], 6),
-    output(&OUTPUTS[7], 7),
-    output(&OUTPUTS[8], 8),
-    output(&OUTPUTS[9], 9),
-    output(&OUTPUTS[10], 10),
-    output(&OUTPUTS[11], 11),
-    output(&OUTPUTS[12], 12),
-    output(&OUTPUTS[13], 13),
-    output(&OUTPUTS[14], 14),
-    output(&OUTPUTS[15], 15),
-    output(&OUTPUTS[16], 16),
-    output(&OUTPUTS[17], 17),
-    output(&OUTPUTS[18], 18),
-    output(&OUTPUTS[19], 19),
-    real(
-        "plant.mass_kg",
-        "kg",
-        "Point mass of the body",
-        |m, _| m.bear.pendulum.mass_kg,
-        |m, _, v| m.bear.pendulum.mass_kg = v,
-    ),
-    real(
-        "plant.link_length_m",
-        "m",
-        "Massless link from the hinge (ZMP) to the body's CM",
-        |m, _| m.bear.pendulum.link_length_m,
-        |m, _, v| m.bear.pendulum.link_length_m = v,
-    ),
-    real(
-        "plant.z_cm_m",
-        "m",
-        "CM height assumed by the linear model (checked against the link)",
-        |m, _| m.bear.pendulum.z_cm_m,
-        |m, _, v| m.bear.pendulum.z_cm_m = v,
-    ),
-    real(
-        "plant.vertical_force_n",
-        "N",
-        "Vertical force assumed by the linear model",
-        |m, _| m.bear.pendulum.vertical_force_n,
-        |m, _, v| m.bear.pendulum.vertical_force_n = v,
-    ),
-    real(
-        "plant.gravity_m_per_s2",
-        "m/s2",
-        "Gravity of the Rapier world",
-        |m, _| m.bear.pendulum.gravity_m_per_s2,
-        |m, _, v| m.bear.pendulum.gravity_m_per_s2 = v,
-    ),
-    real(
-        "plant.dt_s",
-        "s",
-        "Rapier's step; every communication step is a whole number of them",
-        |m, _| m.bear.pendulum.dt_s,
-        |m, _, v| m.bear.pendulum.dt_s = v,
-    ),
-    real("plant.x_cm_0_m", "m", "Initial CM position", |m, _| m.initial.x_cm_m, |m, _, v| m.initial.x_cm_m = v),
-    real(
-        "plant.x_cm_dot_0_m_per_s",
-        "m/s",
-        "Initial CM velocity",
-        |m, _| m.initial.x_cm_dot_m_per_s,
-        |m, _, v| m.initial.x_cm_dot_m_per_s = v,
-    ),
-    real(
-        "plant.x_zmp_0_m",
-        "m",
-        "Initial ZMP (base) position",
-        |m, _| m.initial.x_zmp_m,
-        |m, _, v| m.initial.x_zmp_m = v,
-    ),
-    real("plant.base_mass_kg", "kg", "The tracked base", |m, _| m.bear.base_mass_kg, |m, _, v| m.bear.base_mass_kg = v),
-    real(
-        "plant.tread_speed_limit_m_per_s",
-        "m/s",
-        "Tread speed limit: commands beyond it are clipped",
-        |m, _| m.bear.tread_speed_limit_m_per_s,
-        |m, _, v| m.bear.tread_speed_limit_m_per_s = v,
-    ),
-    real(
-        "plant.tread_accel_limit_m_per_s2",
-        "m/s2",
-        "Tread acceleration limit: the motor's target ramps toward the command no faster",
-        |m, _| m.bear.tread_accel_limit_m_per_s2,
-        |m, _, v| m.bear.tread_accel_limit_m_per_s2 = v,
-    ),
-    real(
-        "plant.motor_factor",
-        "1",
-        "Rapier velocity-motor gain (large for tight tread-speed tracking)",
-        |m, _| m.bear.motor_factor,
-        |m, _, v| m.bear.motor_factor = v,
-    ),
-    parameter(
-        "sensor.noise",
-        "Noise shape of the direct-state sensor",
-        Kind::Enumeration { declared_type: &ENUM_TYPES[0], get: noise_code, set: Some(set_noise) },
-    ),
-    real(
-        "sensor.sigma_x_cm_m",
-        "m",
-        "Direct-state sensor: noise sigma on x_cm",
-        |m, _| m.sensor.sigma_x_cm_m,
-        |m, _, v| m.sensor.sigma_x_cm_m = v,
-    ),
-    real(
-        "sensor.sigma_x_cm_dot_m_per_s",
-        "m/s",
-        "Direct-state sensor: noise sigma on x_cm_dot",
-        |m, _| m.sensor.sigma_x_cm_dot_m_per_s,
-        |m, _, v| m.sensor.sigma_x_cm_dot_m_per_s = v,
-    ),
-    real(
-        "sensor.sigma_x_zmp_m",
-        "m",
-        "Direct-state sensor: noise sigma on x_zmp",
-        |m, _| m.sensor.sigma_x_zmp_m,
-        |m, _, v| m.sensor.sigma_x_zmp_m = v,
-    ),
-    parameter(
-        "sensor.measure_velocity",
-        "Whether the sensor measures x_cm_dot (else x_cm_dot_meas_m_per_s reads 0)",
-        Kind::Boolean { get: |m, _| m.sensor.measure_velocity, set: Some(|m, _, v| m.sensor.measure_velocity = v) },
-    ),
-    real(
-        "sensor.sample_period_s",
-        "s",
-        "Direct-state sensor period: the testbed's [controller] sample_period_s (a whole number of plant.dt_s)",
-        |m, _| m.sample_period_s,
-        |m, _, v| m.sample_period_s = v,
-    ),
-    real(
-        "odometry.sigma_position_m",
-        "m",
-        "Tread odometry: noise sigma on the position",
-        |m, _| m.odometry.sigma_position_m,
-        |m, _, v| m.odometry.sigma_position_m = v,
-    ),
-    real(
-        "odometry.sigma_speed_m_per_s",
-        "m/s",
-        "Tread odometry: noise sigma on the speed",
-        |m, _| m.odometry.sigma_speed_m_per_s,
-        |m, _, v| m.odometry.sigma_speed_m_per_s = v,
-    ),
-    real(
-        "odometry.position_lsb_m",
-        "m",
-        "Tread odometry: position resolution (0 for none)",
-        |m, _| m.odometry.position_lsb_m,
-        |m, _, v| m.odometry.position_lsb_m = v,
-    ),
-    real(
-        "odometry.speed_lsb_m_per_s",
-        "m/s",
-        "Tread odometry: speed resolution (0 for none)",
-        |m, _| m.odometry.speed_lsb_m_per_s,
-        |m, _, v| m.odometry.speed_lsb_m_per_s = v,
-    ),
-    real(
-        "odometry.sample_period_s",
-        "s",
-        "Tread odometry period (a whole number of plant.dt_s)",
-        |m, _| m.odometry_sample_period_s,
-        |m, _, v| m.odometry_sample_period_s = v,
-    ),
-    parameter(
-        "imu.preset",
-        "Error model of the body IMU (on the body at its CM, axes along the body's)",
-        Kind::Enumeration { declared_type: &ENUM_TYPES[1], get: preset_code, set: Some(set_preset) },
-    ),
-    real(
-        "imu.sample_period_s",
-        "s",
-        "Body IMU period (at least plant.dt_s)",
-        |m, _| m.imu_sample_period_s,
-        |m, _, v| m.imu_sample_period_s = v,
-    ),
-    integer(
-        "seed",
-        "The scenario's seed: every random stream is drawn from it as the testbed draws it",
-        |m, _| m.seed,
-        |m, _, v| m.seed = v,
-    ),
-    integer(
-        "trial",
-        "The trial's index (testbed run: 0; compare: 0 .. trials-1)",
-        |m, _| m.trial,
-        |m, _, v| m.trial = v,
-    ),
-];
+    );
+    let mut at = N_INPUTS;
+    let mut k = 0;
+    while k < OUTPUTS.len() {
+        t[at] = output(&OUTPUTS[k], k);
+        at += 1;
+        k += 1;
+    }
+    // The order of the scenario's sections: [plant] (pendulum, start,
+    // BEAR), [sensor], [odometry], [imu].
+    at = put(&mut t, at, pendulum::ROWS, &pendulum::ACCESS, &ENUM_TYPES);
+    at = put(&mut t, at, initial::ROWS, &initial::ACCESS, &ENUM_TYPES);
+    at = put(&mut t, at, bear::ROWS, &bear::ACCESS, &ENUM_TYPES);
+    at = put(&mut t, at, sensor::ROWS, &sensor::ACCESS, &ENUM_TYPES);
+    // The sensor's period sits with the sensor.
+    t[at] = OWN[0];
+    at += 1;
+    at = put(&mut t, at, odometry::ROWS, &odometry::ACCESS, &ENUM_TYPES);
+    at = put(&mut t, at, imu::ROWS, &imu::ACCESS, &ENUM_TYPES);
+    t[at] = OWN[1];
+    t[at + 1] = OWN[2];
+    assert!(at + 2 == N, "every variable has its place");
+    t
+}
+
+static TABLE: [Variable<M>; N] = build();
 
 pub fn variables() -> &'static [Variable<M>] {
     &TABLE

@@ -134,7 +134,7 @@ impl<M: Fmi2Model> Inner<M> {
         let reads_output =
             vrs.iter().any(|&vr| M::variables().get(vr as usize).is_some_and(|v| v.causality == Causality::Output));
         if phase == Phase::InitializationMode && reads_output {
-            self.core.model.update_calculated()?;
+            self.core.model.update_calculated().map_err(|e| format!("{call}: {}", super::error_chain(&e)))?;
         }
         Ok(())
     }
@@ -289,7 +289,7 @@ impl<M: Fmi2Model> Inner<M> {
         self.core
             .model
             .exit_initialization(self.core.start_time_s)
-            .map_err(|e| format!("fmi2ExitInitializationMode: {e}"))?;
+            .map_err(|e| format!("fmi2ExitInitializationMode: {}", super::error_chain(&e)))?;
         self.core.phase = Phase::StepComplete;
         self.event("initialized");
         Ok(())
@@ -305,7 +305,7 @@ impl<M: Fmi2Model> Inner<M> {
         }
         if let Err(e) = self.core.model.do_step(t_s, h_s) {
             self.core.phase = Phase::Error;
-            return Err(format!("fmi2DoStep at t = {t_s} s: {e}"));
+            return Err(format!("fmi2DoStep at t = {t_s} s: {}", super::error_chain(&e)));
         }
         self.core.time_s = t_s + h_s;
         Ok(())

@@ -18,6 +18,6 @@ pub mod symbols;
 pub mod variables;
 
 pub use description::{guid, model_description};
-pub use model::{Fmi2Model, ModelInfo, whole_steps};
+pub use model::{Fmi2Model, ModelInfo, StepSizeError, error_chain, whole_steps};
 pub use state_machine::{Function, Phase, PhaseMask};
 pub use variables::{Causality, EnumType, Initial, Kind, Start, Variability, Variable};

@@ -25,6 +25,10 @@ pub struct ModelInfo {
 /// states and the value-reference dispatch (through [`Fmi2Model::variables`]);
 /// the model owns only its equations.
 pub trait Fmi2Model: Clone + Send + Serialize + DeserializeOwned + 'static {
+    /// Why the model refuses to initialize or step; logged with its causes
+    /// and returned to the master as fmi2Error.
+    type Error: std::error::Error + Send + Sync + 'static;
+
     fn info() -> &'static ModelInfo;
 
     /// The variable table; a variable's value reference is its index.
@@ -36,14 +40,14 @@ pub trait Fmi2Model: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// Called by `fmi2ExitInitializationMode`: check the parameters and build
     /// whatever stepping needs. On error nothing changes and the instance
     /// stays in initialization mode.
-    fn exit_initialization(&mut self, start_time_s: f64) -> Result<(), String>;
+    fn exit_initialization(&mut self, start_time_s: f64) -> Result<(), Self::Error>;
 
     /// Makes calculated outputs consistent with the parameters and inputs set
     /// so far; called before outputs are read in initialization mode.
-    fn update_calculated(&mut self) -> Result<(), String>;
+    fn update_calculated(&mut self) -> Result<(), Self::Error>;
 
     /// Advances from `t_s` to `t_s + h_s` (both already checked).
-    fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), String>;
+    fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), Self::Error>;
 }
 
 /// How many of its own fixed steps `dt_s` a model takes in one
@@ -51,15 +55,39 @@ pub trait Fmi2Model: Clone + Send + Serialize + DeserializeOwned + 'static {
 /// Rapier world) cannot take part of one, so any other `h_s` is refused.
 /// `what` names the model in the message (`plant`, `rig`: its `dt_s` is
 /// `<what>.dt_s`).
-pub fn whole_steps(h_s: f64, dt_s: f64, what: &str) -> Result<u64, String> {
+pub fn whole_steps(h_s: f64, dt_s: f64, what: &'static str) -> Result<u64, StepSizeError> {
     let n = (h_s / dt_s).round();
     if n >= 1.0 && (h_s / dt_s - n).abs() <= 1e-6 {
         Ok(n as u64)
     } else {
-        Err(format!(
-            "communicationStepSize = {h_s} s is not a whole multiple of {what}.dt_s = {dt_s} s: the {what} steps at its own dt"
-        ))
+        Err(StepSizeError { h_s, dt_s, what })
     }
+}
+
+/// A communication step that is not a whole number of a model's own steps.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("communicationStepSize = {h_s} s is not a whole multiple of {what}.dt_s = {dt_s} s: the {what} steps at its own dt")]
+pub struct StepSizeError {
+    pub h_s: f64,
+    pub dt_s: f64,
+    /// The model's name in its parameters (`plant`, `rig`).
+    pub what: &'static str,
+}
+
+/// An error and every cause under it, on one line: `a: b: c`.
+pub fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut out = e.to_string();
+    let mut next = e.source();
+    while let Some(e) = next {
+        let text = e.to_string();
+        // A transparent wrapper repeats its inner message.
+        if !out.ends_with(&text) {
+            out.push_str(": ");
+            out.push_str(&text);
+        }
+        next = e.source();
+    }
+    out
 }
 
 #[cfg(test)]
@@ -72,7 +100,7 @@ mod tests {
         assert_eq!(whole_steps(0.001, 0.001, "plant"), Ok(1));
         // Accumulated rounding in a master's h is not a partial step.
         assert_eq!(whole_steps(0.1 + 0.2 - 0.29, 0.001, "plant"), Ok(10));
-        let e = whole_steps(0.0015, 0.001, "rig").unwrap_err();
+        let e = whole_steps(0.0015, 0.001, "rig").unwrap_err().to_string();
         assert!(e.contains("0.0015 s is not a whole multiple of rig.dt_s = 0.001 s"), "{e}");
         assert!(whole_steps(0.0004, 0.001, "plant").is_err());
         assert!(whole_steps(f64::NAN, 0.001, "plant").is_err());

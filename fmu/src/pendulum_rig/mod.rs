@@ -2,26 +2,22 @@
 //! on its revolute joint, the pins at the 10° holes, holds and releases), its
 //! angle encoder and the IMU on the link's shelf, behind FMI 2.0.
 //!
-//! As for `BearPlant`, nothing is a second copy: the rig, encoder and IMU
-//! are the testbed's types (`models::rig`, cosim's [`ImuPart`]), the
-//! schedule is cosim's [`RigEvent`]s applied as its rig experiment applies
-//! them, the samples fall on cosim's engine [`Clock`]s, and the IMU draws
-//! from the testbed's stream. The schedule is a parameter: [`N_EVENTS`]
-//! slots of time, action and angle, which `testbed fmu start-values` fills
-//! from a scenario's `[[events]]`.
-//!
-//! Within a physics step the order is the engine's (`cosim::experiments::rig`):
-//! at each instant the due actions, the truth, the encoder, the IMU; then
-//! the rig steps and the IMU's strapdown integrates over the step.
+//! As for `BearPlant`, nothing is a second copy: the FMU holds the rig
+//! experiment's own world (`cosim::experiments::rig::world`: schedule, rig,
+//! encoder and IMU parts on their bus and clocks) in the engine's
+//! [`Stepper`], and the IMU draws from the testbed's stream. The schedule is
+//! a parameter: [`N_EVENTS`] slots of time, action and angle, which
+//! `testbed fmu start-values` fills from a scenario's `[[events]]`.
 
 mod table;
 
-use cosim::engine::{Clock, Now, Part, Rate};
-use cosim::experiments::rig::{RigAction, RigEvent, RigExperiment};
-use cosim::parts::imu::{CarriesImus, ImuPart, Mounts};
-use cosim::{Stream, Trial};
-use models::rig::{Encoder, PendulumRig, RigBody, RigParams};
-use models::sensors::imu::{ImuConfig, ImuMount, MountOrientation, Preset, TiltFilter};
+use cosim::engine::Stepper;
+use cosim::experiments::MountedImu;
+use cosim::experiments::rig::{RigAction, RigBus, RigEvent, RigExperiment, RigWorldPart, world_stepper};
+use cosim::Trial;
+use models::ParamError;
+use models::rig::{Encoder, RigBody, RigParams};
+use models::sensors::imu::{ImuChoice, ImuConfig, ImuMount, MountOrientation, TiltFilter};
 use serde::{Deserialize, Serialize};
 
 pub use table::{ACTIONS, ENUM_TYPES, N_EVENTS, OUTPUTS};
@@ -29,18 +25,16 @@ pub use table::{ACTIONS, ENUM_TYPES, N_EVENTS, OUTPUTS};
 use crate::fmi2::{Fmi2Model, ModelInfo, Variable};
 
 /// One instance: the testbed's own parameter types, the schedule's slots,
-/// and once initialized the running rig.
+/// and once initialized the running world.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct PendulumRigModel {
     /// `[rig]`.
     pub rig: RigParams,
     /// `[encoder]`.
     pub encoder: Encoder,
-    pub encoder_sample_period_s: f64,
     /// `[imu] preset` and `sample_period_s` of the IMU on the link's shelf,
     /// mounted as a default `[imu]`: at the shelf's IMU centre, aligned.
-    pub imu_preset: Preset,
-    pub imu_sample_period_s: f64,
+    pub imu: ImuChoice,
     /// The schedule's slots: time, action (a code of [`ACTIONS`]; 1, none,
     /// for an empty slot) and the hold angle or pin hole, °.
     pub event_t_s: [f64; N_EVENTS],
@@ -48,125 +42,57 @@ pub struct PendulumRigModel {
     pub event_angle_deg: [f64; N_EVENTS],
     pub seed: i32,
     pub trial: i32,
-    running: Option<Box<Running>>,
+    /// A parameter value its row refused after the FMI layer's checks.
+    #[serde(skip)]
+    rejected: Option<paramtable::Invalid>,
+    running: Option<Box<Stepper<RigWorldPart, RigBus>>>,
     /// In [`OUTPUTS`]' order.
     outputs: Vec<f64>,
 }
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
-struct Bus {
-    mounts: Mounts<RigBody>,
+/// Why the rig cannot start or step.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum PendulumRigError {
+    /// A parameter refused, by its `section.key`.
+    #[error("{section}.{source}")]
+    Parameter {
+        section: &'static str,
+        #[source]
+        source: ParamError,
+    },
+    #[error(transparent)]
+    Row(#[from] paramtable::Invalid),
+    #[error("encoder.sample_period_s = {period_s} s is not a whole multiple (>= 1) of rig.dt_s = {dt_s} s")]
+    EncoderNotWholeSteps { period_s: f64, dt_s: f64 },
+    #[error("imu.sample_period_s = {period_s} s is out of range; allowed: at least rig.dt_s ({dt_s} s)")]
+    ImuFasterThanRig { period_s: f64, dt_s: f64 },
+    #[error("seed = {seed} and trial = {trial} must be >= 0")]
+    NegativeSeed { seed: i32, trial: i32 },
+    #[error("event{slot}.t_s = {t_s} is out of range; allowed: a finite time >= 0")]
+    EventTime { slot: usize, t_s: f64 },
+    #[error("event{slot}.t_s = {t_s} s is before the event it follows; give events in time order")]
+    EventOrder { slot: usize, t_s: f64 },
+    #[error("event{slot}.angle_deg = {hole_deg}° is not a hole; allowed: multiples of 10° from -90° to 90°")]
+    NotAHole { slot: usize, hole_deg: f64 },
+    #[error("event{slot}.angle_deg = {angle_deg} is not finite")]
+    HoldAngle { slot: usize, angle_deg: f64 },
+    #[error("the rig is not initialized")]
+    NotInitialized,
+    #[error(transparent)]
+    Step(#[from] crate::fmi2::StepSizeError),
+    #[error("the rig stopped: {0}")]
+    Run(String),
 }
 
-impl CarriesImus for Bus {
-    type Body = RigBody;
-    fn mounts(&mut self) -> &mut Mounts<RigBody> {
-        &mut self.mounts
-    }
-}
-
-#[derive(Clone, Serialize, Deserialize)]
-struct Running {
-    rig: PendulumRig,
-    bus: Bus,
-    imu: ImuPart<RigBody>,
-    encoder_clock: Clock,
-    imu_clock: Clock,
-    /// The schedule in time order, and the next event's place in it.
-    events: Vec<RigEvent>,
-    next_event: usize,
-    /// The energy a free swing may not exceed: the last release's.
-    energy_ceiling_j: f64,
-    step: u64,
-    dt_s: f64,
-    contact_force_n: f64,
-    encoder_deg: f64,
-}
-
-impl std::fmt::Debug for Running {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Running").field("step", &self.step).finish_non_exhaustive()
-    }
-}
-
-impl Running {
-    fn now(&self) -> Now {
-        Now { step: self.step, t_s: self.step as f64 * self.dt_s, dt_s: self.dt_s }
-    }
-
-    fn publish_motion(&mut self) {
-        self.bus.mounts.set_motion(RigBody::Link, self.rig.motion(RigBody::Link));
-    }
-
-    /// The current instant's events: the due actions, the checks, then each
-    /// sensor due.
-    fn events(&mut self, encoder: &Encoder) -> Result<(), String> {
-        let now = self.now();
-        let tol = 1e-9 * now.dt_s;
-        while self.next_event < self.events.len() && self.events[self.next_event].t_s <= now.t_s + tol {
-            match self.events[self.next_event].action {
-                RigAction::Hold { angle_deg } => self.rig.hold(angle_deg.to_radians()),
-                RigAction::Release => {
-                    self.rig.release();
-                    self.energy_ceiling_j = self.rig.energy_j() * 1.01 + 1e-6;
-                }
-                RigAction::InsertPin { hole_deg } => self.rig.insert_pin(hole_deg),
-                RigAction::RemovePin { hole_deg } => {
-                    self.rig.remove_pin(hole_deg);
-                }
-            }
-            self.next_event += 1;
-        }
-        let (theta, omega, energy) = (self.rig.angle_rad(), self.rig.rate_rad_per_s(), self.rig.energy_j());
-        if !(theta.is_finite() && omega.is_finite()) {
-            return Err(format!("the rig's state became non-finite at t = {} s", now.t_s));
-        }
-        if !self.rig.is_held() && energy > self.energy_ceiling_j {
-            return Err(format!(
-                "the energy grew from {:.6} J to {energy:.6} J at t = {} s without any input: the integration is unstable",
-                self.energy_ceiling_j, now.t_s
-            ));
-        }
-        // A hold may have moved the link just now.
-        self.publish_motion();
-        if self.encoder_clock.due(now.step) {
-            self.encoder_deg = encoder.read_deg(theta.to_degrees());
-        }
-        if self.imu_clock.due(now.step) {
-            self.imu.on_event(0, &mut self.bus, &now).map_err(|e| e.to_string())?;
-        }
-        Ok(())
-    }
-
-    fn step(&mut self, encoder: &Encoder) -> Result<(), String> {
-        let now = self.now();
-        self.contact_force_n = self.rig.step().contact_force_n;
-        self.publish_motion();
-        self.imu.advance(&mut self.bus, &now).map_err(|e| e.to_string())?;
-        self.step += 1;
-        self.events(encoder)
-    }
-
-    fn outputs(&self, out: &mut [f64]) {
-        let imu = self.bus.mounts.reading(0).sample.unwrap_or_default();
-        let values = [
-            self.rig.angle_rad(),
-            self.rig.rate_rad_per_s(),
-            self.encoder_deg.to_radians(),
-            imu.tilt_rad,
-            imu.gyro_rad_per_s[0],
-            imu.gyro_rad_per_s[1],
-            imu.gyro_rad_per_s[2],
-            imu.accel_m_per_s2[0],
-            imu.accel_m_per_s2[1],
-            imu.accel_m_per_s2[2],
-            self.contact_force_n,
-            self.rig.energy_j(),
-            f64::from(u8::from(self.rig.is_held())),
-            self.rig.pin_count() as f64,
-        ];
-        out.copy_from_slice(&values);
-    }
+/// Why a testbed rig experiment is not a `PendulumRig`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum NotAPendulumRig {
+    #[error("the schedule has {0} events; PendulumRig holds {N_EVENTS} (a sweep expands into one per hold)")]
+    TooManyEvents(usize),
+    #[error("seed {seed} and trial {trial} must fit an FMI Integer (at most {})", i32::MAX)]
+    TooLarge { seed: u64, trial: u64 },
+    #[error("PendulumRig's IMU takes [imu] preset and sample_period_s only (on the link's shelf, aligned, no faults)")]
+    Imu,
 }
 
 static INFO: ModelInfo = ModelInfo {
@@ -183,37 +109,23 @@ impl PendulumRigModel {
     /// The model of a testbed rig experiment, trial `trial` of `seed`.
     /// Refused when the FMU cannot hold it: more events than slots, or an
     /// IMU with more than a preset and a period, or with faults.
-    pub fn from_experiment(e: &RigExperiment, seed: u64, trial: u64) -> Result<Self, String> {
+    pub fn from_experiment(e: &RigExperiment, seed: u64, trial: u64) -> Result<Self, NotAPendulumRig> {
         if e.events.len() > N_EVENTS {
-            return Err(format!(
-                "the schedule has {} events; PendulumRig holds {N_EVENTS} (a sweep expands into one per hold)",
-                e.events.len()
-            ));
+            return Err(NotAPendulumRig::TooManyEvents(e.events.len()));
         }
         let (seed, trial) = match (i32::try_from(seed), i32::try_from(trial)) {
             (Ok(s), Ok(t)) => (s, t),
-            _ => return Err(format!("seed {seed} and trial {trial} must fit an FMI Integer (at most {})", i32::MAX)),
+            _ => return Err(NotAPendulumRig::TooLarge { seed, trial }),
         };
-        let mut m = Self {
-            rig: e.params,
-            encoder: e.encoder,
-            encoder_sample_period_s: e.encoder_sample_period_s,
-            seed,
-            trial,
-            ..Self::new()
-        };
+        let mut m = Self { rig: e.params, encoder: e.encoder, seed, trial, ..Self::new() };
         for (k, ev) in e.events.iter().enumerate() {
             m.event_t_s[k] = ev.t_s;
             (m.event_action[k], m.event_angle_deg[k]) = table::code_of(ev.action);
         }
         if let Some(imu) = &e.imu {
-            m.imu_preset = imu.preset;
-            m.imu_sample_period_s = imu.config.sample_period_s;
+            m.imu = ImuChoice { preset: imu.preset, sample_period_s: imu.config.sample_period_s };
             if imu.body != RigBody::Link || !imu.faults.is_empty() || imu.config != m.imu_config() {
-                return Err(
-                    "PendulumRig's IMU takes [imu] preset and sample_period_s only (on the link's shelf, aligned, no faults)"
-                        .into(),
-                );
+                return Err(NotAPendulumRig::Imu);
             }
         }
         Ok(m)
@@ -223,9 +135,9 @@ impl PendulumRigModel {
     /// preset and period.
     pub fn imu_config(&self) -> ImuConfig {
         ImuConfig {
-            errors: self.imu_preset.errors(),
+            errors: self.imu.preset.errors(),
             mount: ImuMount { lever_arm_m: self.rig.shelf_imu_center_m(), orientation: MountOrientation::Aligned },
-            sample_period_s: self.imu_sample_period_s,
+            sample_period_s: self.imu.sample_period_s,
             filter: TiltFilter::default(),
             shock: None,
         }
@@ -236,30 +148,26 @@ impl PendulumRigModel {
         &self.outputs
     }
 
-    fn schedule(&self) -> Result<Vec<RigEvent>, String> {
+    fn schedule(&self) -> Result<Vec<RigEvent>, PendulumRigError> {
         let mut events = Vec::new();
         for k in 0..N_EVENTS {
             let Some(action) = table::action_of(self.event_action[k], self.event_angle_deg[k]) else { continue };
             let t_s = self.event_t_s[k];
-            let n = k + 1;
+            let slot = k + 1;
             if !(t_s.is_finite() && t_s >= 0.0) {
-                return Err(format!("event{n}.t_s = {t_s} is out of range; allowed: a finite time >= 0"));
+                return Err(PendulumRigError::EventTime { slot, t_s });
             }
             if events.last().is_some_and(|e: &RigEvent| e.t_s > t_s) {
-                return Err(format!(
-                    "event{n}.t_s = {t_s} s is before the event it follows; give events in time order"
-                ));
+                return Err(PendulumRigError::EventOrder { slot, t_s });
             }
             match action {
                 RigAction::InsertPin { hole_deg } | RigAction::RemovePin { hole_deg }
                     if !models::rig::is_hole(hole_deg) =>
                 {
-                    return Err(format!(
-                        "event{n}.angle_deg = {hole_deg}° is not a hole; allowed: multiples of 10° from -90° to 90°"
-                    ));
+                    return Err(PendulumRigError::NotAHole { slot, hole_deg });
                 }
                 RigAction::Hold { angle_deg } if !angle_deg.is_finite() => {
-                    return Err(format!("event{n}.angle_deg = {angle_deg} is not finite"));
+                    return Err(PendulumRigError::HoldAngle { slot, angle_deg });
                 }
                 _ => {}
             }
@@ -268,52 +176,76 @@ impl PendulumRigModel {
         Ok(events)
     }
 
-    fn start(&self) -> Result<Running, String> {
+    /// The testbed experiment these parameters are.
+    fn experiment(&self) -> Result<RigExperiment, PendulumRigError> {
+        if let Some(e) = &self.rejected {
+            return Err(e.clone().into());
+        }
         let dt = self.rig.dt_s;
-        let rig = PendulumRig::new(self.rig).map_err(|e| format!("rig.{e}"))?;
-        let n = self.encoder_sample_period_s / dt;
+        self.rig.validate().map_err(|source| PendulumRigError::Parameter { section: "rig", source })?;
+        let n = self.encoder.sample_period_s / dt;
         if !(n.is_finite() && n.round() >= 1.0 && (n - n.round()).abs() <= 1e-9 * n.round()) {
-            return Err(format!(
-                "encoder.sample_period_s = {} s is not a whole multiple (>= 1) of rig.dt_s = {dt} s",
-                self.encoder_sample_period_s
-            ));
+            return Err(PendulumRigError::EncoderNotWholeSteps { period_s: self.encoder.sample_period_s, dt_s: dt });
         }
-        if !(self.imu_sample_period_s.is_finite() && self.imu_sample_period_s >= dt * (1.0 - 1e-9)) {
-            return Err(format!(
-                "imu.sample_period_s = {} s is out of range; allowed: at least rig.dt_s ({dt} s)",
-                self.imu_sample_period_s
-            ));
+        let period_s = self.imu.sample_period_s;
+        if !(period_s.is_finite() && period_s >= dt * (1.0 - 1e-9)) {
+            return Err(PendulumRigError::ImuFasterThanRig { period_s, dt_s: dt });
         }
+        Ok(RigExperiment {
+            // The FMU's master decides how long it runs.
+            duration_s: f64::INFINITY,
+            params: self.rig,
+            encoder: self.encoder,
+            imu: Some(MountedImu {
+                name: "imu".into(),
+                preset: self.imu.preset,
+                body: RigBody::Link,
+                config: self.imu_config(),
+                axes: [true; 3],
+                faults: Vec::new(),
+            }),
+            events: self.schedule()?,
+        })
+    }
+
+    fn start(&self) -> Result<Stepper<RigWorldPart, RigBus>, PendulumRigError> {
+        let e = self.experiment()?;
         let (seed, index) = match (u64::try_from(self.seed), u64::try_from(self.trial)) {
             (Ok(s), Ok(i)) => (s, i),
-            _ => return Err(format!("seed = {} and trial = {} must be >= 0", self.seed, self.trial)),
+            _ => return Err(PendulumRigError::NegativeSeed { seed: self.seed, trial: self.trial }),
         };
-        let events = self.schedule()?;
-        let gravity = [0.0, -self.rig.gravity_m_per_s2, 0.0];
-        let imu =
-            ImuPart::new(0, RigBody::Link, self.imu_config(), gravity, Trial::new(seed, index).rng(Stream::Imu(0)))
-                .map_err(|e| format!("imu: {e}"))?;
-        let imu_clock = Clock::new(Part::<Bus>::rates(&imu)[0], dt);
-        let mut r = Running {
-            rig,
-            bus: Bus { mounts: Mounts::new(1) },
-            imu,
-            encoder_clock: Clock::new(Rate::every(self.encoder_sample_period_s), dt),
-            imu_clock,
-            events,
-            next_event: 0,
-            energy_ceiling_j: f64::INFINITY,
-            step: 0,
-            dt_s: dt,
-            contact_force_n: 0.0,
-            encoder_deg: f64::NAN,
-        };
-        r.events(&self.encoder)?;
-        Ok(r)
+        world_stepper(&e, Trial::new(seed, index)).map_err(|e| match e {
+            cosim::RunError::Model(source) => PendulumRigError::Parameter { section: "rig", source },
+            other => PendulumRigError::Run(other.to_string()),
+        })
+    }
+
+    fn write_outputs(&mut self, world: &Stepper<RigWorldPart, RigBus>) {
+        let bus = world.bus();
+        let imu = bus.mounts().reading(0).sample.unwrap_or_default();
+        let values = [
+            bus.theta_rad(),
+            bus.omega_rad_per_s(),
+            bus.encoder_deg().to_radians(),
+            imu.tilt_rad,
+            imu.gyro_rad_per_s[0],
+            imu.gyro_rad_per_s[1],
+            imu.gyro_rad_per_s[2],
+            imu.accel_m_per_s2[0],
+            imu.accel_m_per_s2[1],
+            imu.accel_m_per_s2[2],
+            bus.contact_force_n(),
+            bus.energy_j(),
+            f64::from(u8::from(bus.held())),
+            bus.pins() as f64,
+        ];
+        self.outputs.copy_from_slice(&values);
     }
 }
 
 impl Fmi2Model for PendulumRigModel {
+    type Error = PendulumRigError;
+
     fn info() -> &'static ModelInfo {
         &INFO
     }
@@ -328,40 +260,41 @@ impl Fmi2Model for PendulumRigModel {
         Self {
             rig: RigParams::default(),
             encoder: Encoder::default(),
-            encoder_sample_period_s: Encoder::PAPER_SAMPLE_PERIOD_S,
-            imu_preset: Preset::DEFAULT,
-            imu_sample_period_s: ImuConfig::DEFAULT_SAMPLE_PERIOD_S,
+            imu: ImuChoice::default(),
             event_t_s: [0.0; N_EVENTS],
             event_action: [table::NONE; N_EVENTS],
             event_angle_deg: [0.0; N_EVENTS],
             seed: 0,
             trial: 0,
+            rejected: None,
             running: None,
             outputs: vec![0.0; OUTPUTS.len()],
         }
     }
 
-    fn exit_initialization(&mut self, _start_time_s: f64) -> Result<(), String> {
-        let r = self.start()?;
-        r.outputs(&mut self.outputs);
-        self.running = Some(Box::new(r));
+    fn exit_initialization(&mut self, _start_time_s: f64) -> Result<(), PendulumRigError> {
+        let world = self.start()?;
+        self.write_outputs(&world);
+        self.running = Some(Box::new(world));
         Ok(())
     }
 
-    fn update_calculated(&mut self) -> Result<(), String> {
-        let r = self.start()?;
-        r.outputs(&mut self.outputs);
+    fn update_calculated(&mut self) -> Result<(), PendulumRigError> {
+        let world = self.start()?;
+        self.write_outputs(&world);
         Ok(())
     }
 
-    fn do_step(&mut self, _t_s: f64, h_s: f64) -> Result<(), String> {
-        let dt = self.running.as_ref().ok_or("the rig is not initialized")?.dt_s;
-        let n = crate::fmi2::whole_steps(h_s, dt, "rig")?;
-        let mut r = self.running.take().ok_or("the rig is not initialized")?;
-        let encoder = self.encoder;
-        let result = (0..n).try_for_each(|_| r.step(&encoder));
-        r.outputs(&mut self.outputs);
-        self.running = Some(r);
+    fn do_step(&mut self, _t_s: f64, h_s: f64) -> Result<(), PendulumRigError> {
+        let mut world = self.running.take().ok_or(PendulumRigError::NotInitialized)?;
+        let result = (|| {
+            let n = crate::fmi2::whole_steps(h_s, world.dt_s(), "rig")?;
+            let to = (world.now().step + n) as f64 * world.dt_s();
+            world.advance_to(to).map_err(|e| PendulumRigError::Run(e.to_string()))?;
+            Ok(())
+        })();
+        self.write_outputs(&world);
+        self.running = Some(world);
         result
     }
 }

@@ -1,15 +1,20 @@
-//! The `PendulumRig` variable table. Parameters are named by their scenario
-//! keys (`rig.link_length_m` is `[rig] link_length_m`; `event3.t_s` the
-//! third `[[events]]` entry's `t_s`) and read and write the testbed's own
-//! types in the model, so no row holds a default.
+//! The `PendulumRig` variable table, generated: the outputs, a parameter for
+//! every row of the plant and sensor table (`models::table`) it holds, named
+//! by its scenario key (`rig.link_length_m` is `[rig] link_length_m`), the
+//! seed and trial, and the schedule's slots (`event3.t_s` is the third
+//! `[[events]]` entry's `t_s`). Start values are a fresh model's, the
+//! testbed's defaults; ranges are the rows'.
 
 use controllers::interface::Signal;
 use cosim::experiments::rig::RigAction;
-use models::rig::SineError;
-use models::sensors::imu::Preset;
+use models::rig::{Encoder, RigParams};
+use models::sensors::imu::{ImuChoice, Preset};
+use models::table;
+use paramtable::ParamEnum;
 
 use super::PendulumRigModel as M;
 use crate::fmi2::{Causality, EnumType, Kind, Variability, Variable};
+use crate::plant_params::{count, enum_type, put, section};
 
 const fn signal(name: &'static str, unit: &'static str, doc: &'static str) -> Signal {
     Signal { name, unit, doc }
@@ -48,20 +53,15 @@ pub const ACTIONS: [(&str, i32, &str); 5] = [
     ("remove_pin", 5, "Pull the pin from the hole at angle_deg"),
 ];
 
+/// `[[events]] action` and `[imu] preset`.
 pub static ENUM_TYPES: [EnumType; 2] = [
     EnumType { name: "RigAction", description: "What a scheduled event does ([[events]] action)", items: &ACTIONS },
-    EnumType {
-        name: "ImuPreset",
-        description: "The IMU's error model ([imu] preset)",
-        items: &[
-            ("xsens-mti", 1, "Xsens MT-i, Allan-variance figures of the redundant-IMU paper's Table 3"),
-            ("3dm-gx1", 2, "MicroStrain 3DM-GX1, the robot-balance paper's sensor"),
-            ("ideal", 3, "No errors"),
-        ],
-    },
+    enum_type(Preset::DEF),
 ];
 
-pub const PRESETS: [Preset; 3] = Preset::ALL;
+section!(rig: M, RigParams, table::RIG, |m| &m.rig, |m| &mut m.rig);
+section!(encoder: M, Encoder, table::ENCODER, |m| &m.encoder, |m| &mut m.encoder);
+section!(imu: M, ImuChoice, table::IMU, |m| &m.imu, |m| &mut m.imu);
 
 /// A slot's action from its code and angle; `None` for an empty slot.
 pub fn action_of(code: i32, angle_deg: f64) -> Option<RigAction> {
@@ -100,16 +100,6 @@ const fn parameter(name: &'static str, description: &'static str, index: usize, 
     }
 }
 
-const fn real(
-    name: &'static str,
-    unit: &'static str,
-    description: &'static str,
-    get: fn(&M, usize) -> f64,
-    set: fn(&mut M, usize, f64),
-) -> Variable<M> {
-    real_at(name, unit, description, 0, get, set)
-}
-
 const fn real_at(
     name: &'static str,
     unit: &'static str,
@@ -126,15 +116,21 @@ const fn real_at(
     )
 }
 
-fn preset_code(m: &M, _: usize) -> i32 {
-    PRESETS.iter().position(|p| *p == m.imu_preset).map_or(0, |i| i as i32 + 1)
-}
-
-fn set_preset(m: &mut M, _: usize, code: i32) {
-    if let Some(p) = PRESETS.get((code - 1) as usize) {
-        m.imu_preset = *p;
-    }
-}
+/// The FMU's own parameters, after the table's.
+const OWN: [Variable<M>; 2] = [
+    parameter(
+        "seed",
+        "The scenario's seed: the IMU's stream is drawn from it as the testbed draws it",
+        0,
+        Kind::Integer { min: Some(0), max: None, get: |m, _| m.seed, set: Some(|m, _, v| m.seed = v) },
+    ),
+    parameter(
+        "trial",
+        "The trial's index (testbed run: 0)",
+        0,
+        Kind::Integer { min: Some(0), max: None, get: |m, _| m.trial, set: Some(|m, _, v| m.trial = v) },
+    ),
+];
 
 macro_rules! slot_names {
     ($($k:literal)*) => {
@@ -144,171 +140,8 @@ macro_rules! slot_names {
 
 const SLOT_NAMES: [[&str; 3]; N_EVENTS] = slot_names!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16);
 
-const N_FIXED: usize = 25;
+const N_FIXED: usize = count(table::RIG) + count(table::ENCODER) + count(table::IMU) + OWN.len();
 const N: usize = OUTPUTS.len() + N_FIXED + 3 * N_EVENTS;
-
-/// The rows that are not the schedule's.
-const fn fixed() -> [Variable<M>; N_FIXED] {
-    [
-        real(
-            "rig.dt_s",
-            "s",
-            "Rapier's step; every communication step is a whole number of them",
-            |m, _| m.rig.dt_s,
-            |m, _, v| m.rig.dt_s = v,
-        ),
-        real(
-            "rig.gravity_m_per_s2",
-            "m/s2",
-            "Gravity",
-            |m, _| m.rig.gravity_m_per_s2,
-            |m, _, v| m.rig.gravity_m_per_s2 = v,
-        ),
-        real(
-            "rig.link_length_m",
-            "m",
-            "Link length, pivot to tip",
-            |m, _| m.rig.link_length_m,
-            |m, _, v| m.rig.link_length_m = v,
-        ),
-        real("rig.link_width_m", "m", "Link width", |m, _| m.rig.link_width_m, |m, _, v| m.rig.link_width_m = v),
-        real(
-            "rig.link_thickness_m",
-            "m",
-            "Link thickness",
-            |m, _| m.rig.link_thickness_m,
-            |m, _, v| m.rig.link_thickness_m = v,
-        ),
-        real(
-            "rig.density_kg_per_m3",
-            "kg/m3",
-            "Density of the link and shelf",
-            |m, _| m.rig.density_kg_per_m3,
-            |m, _, v| m.rig.density_kg_per_m3 = v,
-        ),
-        real(
-            "rig.shelf_length_m",
-            "m",
-            "Shelf length",
-            |m, _| m.rig.shelf_length_m,
-            |m, _, v| m.rig.shelf_length_m = v,
-        ),
-        real("rig.shelf_depth_m", "m", "Shelf depth", |m, _| m.rig.shelf_depth_m, |m, _, v| m.rig.shelf_depth_m = v),
-        real(
-            "rig.imu_mass_kg",
-            "kg",
-            "The IMU's mass on the shelf",
-            |m, _| m.rig.imu_mass_kg,
-            |m, _, v| m.rig.imu_mass_kg = v,
-        ),
-        real_at(
-            "rig.imu_size_m[1]",
-            "m",
-            "The IMU's size along x",
-            0,
-            |m, i| m.rig.imu_size_m[i],
-            |m, i, v| m.rig.imu_size_m[i] = v,
-        ),
-        real_at(
-            "rig.imu_size_m[2]",
-            "m",
-            "The IMU's size along y",
-            1,
-            |m, i| m.rig.imu_size_m[i],
-            |m, i, v| m.rig.imu_size_m[i] = v,
-        ),
-        real_at(
-            "rig.imu_size_m[3]",
-            "m",
-            "The IMU's size along z",
-            2,
-            |m, i| m.rig.imu_size_m[i],
-            |m, i, v| m.rig.imu_size_m[i] = v,
-        ),
-        real(
-            "rig.bearing_friction_n_m",
-            "N.m",
-            "Bearing friction torque",
-            |m, _| m.rig.bearing_friction_n_m,
-            |m, _, v| m.rig.bearing_friction_n_m = v,
-        ),
-        real(
-            "rig.hold_move_rate_deg_per_s",
-            "deg/s",
-            "How fast a hold moves the link to its angle",
-            |m, _| m.rig.hold_move_rate_deg_per_s,
-            |m, _, v| m.rig.hold_move_rate_deg_per_s = v,
-        ),
-        real(
-            "rig.hole_radius_m",
-            "m",
-            "Radius of the pin holes' circle",
-            |m, _| m.rig.hole_radius_m,
-            |m, _, v| m.rig.hole_radius_m = v,
-        ),
-        real("rig.pin_radius_m", "m", "Pin radius", |m, _| m.rig.pin_radius_m, |m, _, v| m.rig.pin_radius_m = v),
-        real(
-            "rig.restitution",
-            "1",
-            "Restitution of a strike on a pin",
-            |m, _| m.rig.restitution,
-            |m, _, v| m.rig.restitution = v,
-        ),
-        real("rig.friction", "1", "Friction of the link on a pin", |m, _| m.rig.friction, |m, _, v| m.rig.friction = v),
-        parameter(
-            "encoder.counts_per_rev",
-            "Encoder counts per revolution; 0 reads a continuous angle",
-            0,
-            Kind::Integer {
-                min: Some(0),
-                max: Some(1 << 24),
-                get: |m, _| m.encoder.counts_per_rev.map_or(0, |c| c as i32),
-                set: Some(|m, _, v| m.encoder.counts_per_rev = (v > 0).then_some(v as u32)),
-            },
-        ),
-        parameter(
-            "encoder.systematic_error",
-            "Whether the encoder carries the paper's systematic error (Eq. 24)",
-            0,
-            Kind::Boolean {
-                get: |m, _| m.encoder.systematic.is_some(),
-                set: Some(|m, _, v| m.encoder.systematic = v.then_some(SineError::PAPER)),
-            },
-        ),
-        real(
-            "encoder.sample_period_s",
-            "s",
-            "Encoder period (a whole number of rig.dt_s)",
-            |m, _| m.encoder_sample_period_s,
-            |m, _, v| m.encoder_sample_period_s = v,
-        ),
-        parameter(
-            "imu.preset",
-            "Error model of the IMU on the link's shelf",
-            0,
-            Kind::Enumeration { declared_type: &ENUM_TYPES[1], get: preset_code, set: Some(set_preset) },
-        ),
-        real(
-            "imu.sample_period_s",
-            "s",
-            "IMU period (at least rig.dt_s)",
-            |m, _| m.imu_sample_period_s,
-            |m, _, v| m.imu_sample_period_s = v,
-        ),
-        parameter(
-            "seed",
-            "The scenario's seed: the IMU's stream is drawn from it as the testbed draws it",
-            0,
-            Kind::Integer { min: Some(0), max: None, get: |m, _| m.seed, set: Some(|m, _, v| m.seed = v) },
-        ),
-        parameter(
-            "trial",
-            "The trial's index (testbed run: 0)",
-            0,
-            Kind::Integer { min: Some(0), max: None, get: |m, _| m.trial, set: Some(|m, _, v| m.trial = v) },
-        ),
-    ]
-}
 
 const fn build() -> [Variable<M>; N] {
     const PLACEHOLDER: Variable<M> = output(&OUTPUTS[0], 0);
@@ -318,14 +151,15 @@ const fn build() -> [Variable<M>; N] {
         t[k] = output(&OUTPUTS[k], k);
         k += 1;
     }
-    let fixed = fixed();
-    let mut i = 0;
-    while i < N_FIXED {
-        t[OUTPUTS.len() + i] = fixed[i];
-        i += 1;
-    }
+    // The order of the scenario's sections: [rig], [encoder], [imu].
+    let mut at = OUTPUTS.len();
+    at = put(&mut t, at, rig::ROWS, &rig::ACCESS, &ENUM_TYPES);
+    at = put(&mut t, at, encoder::ROWS, &encoder::ACCESS, &ENUM_TYPES);
+    at = put(&mut t, at, imu::ROWS, &imu::ACCESS, &ENUM_TYPES);
+    t[at] = OWN[0];
+    t[at + 1] = OWN[1];
+    let first = at + 2;
     let mut s = 0;
-    let first = OUTPUTS.len() + N_FIXED;
     while s < N_EVENTS {
         let [t_name, action_name, angle_name] = SLOT_NAMES[s];
         t[first + 3 * s] =
@@ -350,6 +184,7 @@ const fn build() -> [Variable<M>; N] {
         );
         s += 1;
     }
+    assert!(first + 3 * N_EVENTS == N, "every variable has its place");
     t
 }
 

@@ -75,15 +75,12 @@ impl BearParams {
 
     pub fn validate(&self) -> Result<(), ParamError> {
         self.pendulum.validate()?;
-        params::positive("base_mass_kg", self.base_mass_kg)?;
-        params::positive("tread_speed_limit_m_per_s", self.tread_speed_limit_m_per_s)?;
-        params::positive("tread_accel_limit_m_per_s2", self.tread_accel_limit_m_per_s2)?;
-        params::positive("motor_factor", self.motor_factor)?;
+        params::check_rows(crate::table::BEAR, self)?;
         if !(1..=64).contains(&self.solver_substeps) {
             return Err(ParamError {
                 field: "solver_substeps",
                 value: self.solver_substeps as f64,
-                allowed: "1 ..= 64",
+                allowed: "1 ..= 64".into(),
             });
         }
         for d in &self.disturbances {
@@ -100,10 +97,10 @@ impl BearParams {
                     params::positive("mass_kg", mass_kg)?;
                     params::finite("speed_m_per_s", speed_m_per_s)?;
                     if speed_m_per_s == 0.0 {
-                        return Err(ParamError { field: "speed_m_per_s", value: 0.0, allowed: "non-zero" });
+                        return Err(ParamError { field: "speed_m_per_s", value: 0.0, allowed: "non-zero".into() });
                     }
                     if !(0.0..=1.0).contains(&restitution) {
-                        return Err(ParamError { field: "restitution", value: restitution, allowed: "0 ..= 1" });
+                        return Err(ParamError { field: "restitution", value: restitution, allowed: "0 ..= 1".into() });
                     }
                 }
             }
@@ -160,7 +157,7 @@ impl PitchReadout {
             return Err(ParamError {
                 field: "orientation",
                 value: z.z,
-                allowed: "a mount whose sensor z axis lies along the BEAR's hinge (the body's z, ±)",
+                allowed: "a mount whose sensor z axis lies along the BEAR's hinge (the body's z, ±)".into(),
             });
         }
         // The specific force upright, +g along world (= body) y, in the
@@ -182,7 +179,7 @@ impl PitchReadout {
 }
 
 /// The BEAR chain's coordinates at one instant, and what they read out as.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BearChain {
     pub base_x_m: f64,
     pub base_speed_m_per_s: f64,

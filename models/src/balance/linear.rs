@@ -13,7 +13,7 @@ use crate::params::ParamError;
 ///
 /// The CM accelerates away from the ZMP in proportion to their distance
 /// (Eq. 8, 9); the ZMP integrates the tread speed (Eq. 11).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct LinearPlant {
     params: PendulumParams,
     state: BalanceState,

@@ -80,13 +80,7 @@ impl Default for PendulumParams {
 impl PendulumParams {
     /// Checks every constant against its physical range.
     pub fn validate(&self) -> Result<(), ParamError> {
-        params::positive_at_most("mass_kg", self.mass_kg, 1e6, "0 < mass_kg <= 1e6")?;
-        params::positive_at_most("link_length_m", self.link_length_m, 1e3, "0 < link_length_m <= 1000")?;
-        params::positive_at_most("z_cm_m", self.z_cm_m, 1e3, "0 < z_cm_m <= 1000")?;
-        params::positive("vertical_force_n", self.vertical_force_n)?;
-        params::non_negative("gravity_m_per_s2", self.gravity_m_per_s2)?;
-        params::positive_at_most("dt_s", self.dt_s, 1.0, "0 < dt_s <= 1 s")?;
-        Ok(())
+        params::check_rows(crate::table::PENDULUM, self)
     }
 
     /// The horizontal CM–ZMP distance at which the robot counts as fallen:
@@ -121,7 +115,7 @@ pub(crate) fn check_initial_state(p: &PendulumParams, x0: &BalanceState) -> Resu
         return Err(ParamError {
             field: "x_cm_0_m",
             value: x0.x_cm_m,
-            allowed: "|x_cm_0_m - x_zmp_0_m| < link_length_m",
+            allowed: "|x_cm_0_m - x_zmp_0_m| < link_length_m".into(),
         });
     }
     Ok(())

@@ -23,7 +23,7 @@ use crate::params::ParamError;
 /// type carries θ and θ̇ across steps instead, which lets the master hold `u`
 /// for any number of steps; the two agree to rounding (see the
 /// `plant_steps` regression test).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct NonlinearPendulum {
     params: PendulumParams,
     theta_rad: f64,

@@ -31,13 +31,15 @@ pub struct Encoder {
     pub counts_per_rev: Option<u32>,
     /// The systematic error; `None` for none.
     pub systematic: Option<SineError>,
+    /// Sample period, s.
+    pub sample_period_s: f64,
 }
 
 impl Default for Encoder {
     /// The paper's encoder: Eq. 24 and a 12-bit (4096-count) Hall-effect
     /// sensor, 0.088° per count.
     fn default() -> Self {
-        Self { counts_per_rev: Some(4096), systematic: Some(SineError::PAPER) }
+        Self { counts_per_rev: Some(4096), systematic: Some(SineError::PAPER), sample_period_s: Self::PAPER_SAMPLE_PERIOD_S }
     }
 }
 
@@ -66,7 +68,7 @@ mod tests {
     #[test]
     fn eq24_matches_the_papers_table_1() {
         // Table 1: the link at rest at 6.05° read 6.88° on the encoder.
-        let e = Encoder { counts_per_rev: None, systematic: Some(SineError::PAPER) };
+        let e = Encoder { counts_per_rev: None, systematic: Some(SineError::PAPER), ..Encoder::default() };
         assert!((e.read_deg(6.05) - 6.88).abs() < 0.01, "{}", e.read_deg(6.05));
         // Largest error near ±90°, about −13°, symmetric.
         let err90 = SineError::PAPER.error_deg(90.0);
@@ -76,10 +78,10 @@ mod tests {
 
     #[test]
     fn quantizes_to_whole_counts() {
-        let e = Encoder { counts_per_rev: Some(360), systematic: None };
+        let e = Encoder { counts_per_rev: Some(360), systematic: None, ..Encoder::default() };
         assert_eq!(e.read_deg(10.4), 10.0);
         assert_eq!(e.read_deg(10.6), 11.0);
-        let ideal = Encoder { counts_per_rev: None, systematic: None };
+        let ideal = Encoder { counts_per_rev: None, systematic: None, ..Encoder::default() };
         assert_eq!(ideal.read_deg(12.345), 12.345);
     }
 }

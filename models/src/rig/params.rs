@@ -84,31 +84,12 @@ impl RigParams {
     }
 
     pub fn validate(&self) -> Result<(), ParamError> {
-        params::positive("dt_s", self.dt_s)?;
-        params::non_negative("gravity_m_per_s2", self.gravity_m_per_s2)?;
-        params::positive("link_length_m", self.link_length_m)?;
-        params::positive("link_width_m", self.link_width_m)?;
-        params::positive("link_thickness_m", self.link_thickness_m)?;
-        params::positive("density_kg_per_m3", self.density_kg_per_m3)?;
-        params::positive("shelf_length_m", self.shelf_length_m)?;
-        params::positive("shelf_depth_m", self.shelf_depth_m)?;
-        params::positive("imu_mass_kg", self.imu_mass_kg)?;
-        for v in self.imu_size_m {
-            params::positive("imu_size_m", v)?;
-        }
-        params::non_negative("bearing_friction_n_m", self.bearing_friction_n_m)?;
-        params::positive("hold_move_rate_deg_per_s", self.hold_move_rate_deg_per_s)?;
-        params::positive("hole_radius_m", self.hole_radius_m)?;
-        params::positive("pin_radius_m", self.pin_radius_m)?;
-        if !(0.0..=1.0).contains(&self.restitution) {
-            return Err(ParamError { field: "restitution", value: self.restitution, allowed: "0 ..= 1" });
-        }
-        params::non_negative("friction", self.friction)?;
+        params::check_rows(crate::table::RIG, self)?;
         if self.link_width_m / 2.0 + self.pin_radius_m >= self.hole_radius_m {
             return Err(ParamError {
                 field: "hole_radius_m",
                 value: self.hole_radius_m,
-                allowed: "> link_width_m / 2 + pin_radius_m (the pins must clear the pivot)",
+                allowed: "> link_width_m / 2 + pin_radius_m (the pins must clear the pivot)".into(),
             });
         }
         Ok(())

@@ -25,6 +25,18 @@ pub enum NoiseDistribution {
     PaperUniform,
 }
 
+impl paramtable::ParamEnum for NoiseDistribution {
+    const DEF: &'static paramtable::EnumDef = &paramtable::EnumDef {
+        name: "NoiseDistribution",
+        doc: "The direct-state sensor's noise shape ([sensor] noise)",
+        items: &[
+            ("gaussian", 1, "sigma * N(0, 1)"),
+            ("paper_uniform", 2, "sigma * (U[0,1) - 0.5): the appendix's first measurement line"),
+        ],
+    };
+    const ALL: &'static [Self] = &[NoiseDistribution::Gaussian, NoiseDistribution::PaperUniform];
+}
+
 /// A CM-position offset that appears at an impact, as the paper's IMU read
 /// ≈10° wrong after a strike (§4.1, Table 1; +0.1736 m in §4.2).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -39,6 +51,9 @@ pub struct ImpactOffset {
 }
 
 impl ImpactOffset {
+    /// No offset: what a scenario's first `impact_*` key starts from.
+    pub const NONE: ImpactOffset = ImpactOffset { time_s: 0.0, offset_m: 0.0, decay_m_per_s: 0.0 };
+
     /// The offset at time `t_s`: zero before the impact, then shrinking
     /// linearly to zero and staying there.
     pub fn at(&self, t_s: f64) -> f64 {
@@ -91,13 +106,9 @@ impl Default for DirectStateSensor {
 
 impl DirectStateSensor {
     pub fn validate(&self) -> Result<(), ParamError> {
-        params::non_negative("sigma_x_cm_m", self.sigma_x_cm_m)?;
-        params::non_negative("sigma_x_cm_dot_m_per_s", self.sigma_x_cm_dot_m_per_s)?;
-        params::non_negative("sigma_x_zmp_m", self.sigma_x_zmp_m)?;
-        if let Some(i) = &self.impact {
-            params::non_negative("impact_time_s", i.time_s)?;
-            params::finite("impact_offset_m", i.offset_m)?;
-            params::non_negative("impact_decay_m_per_s", i.decay_m_per_s)?;
+        params::check_rows(crate::table::DIRECT_STATE, self)?;
+        if self.impact.is_some() {
+            params::check_rows(crate::table::IMPACT, self)?;
         }
         Ok(())
     }

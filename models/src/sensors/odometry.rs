@@ -6,6 +6,7 @@ use rand_distr::{Distribution, StandardNormal};
 
 use crate::params::{self, ParamError};
 
+
 /// One odometry sample.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct OdometryReading {
@@ -24,12 +25,21 @@ pub struct TreadOdometry {
     pub position_lsb_m: f64,
     /// Speed resolution, m/s; 0 for none.
     pub speed_lsb_m_per_s: f64,
+    /// Sample period, s.
+    pub sample_period_s: f64,
 }
 
 impl Default for TreadOdometry {
-    /// A clean odometer: 0.1 mm counts, no noise.
+    /// A clean odometer: 0.1 mm counts, no noise, every 10 ms (the
+    /// controller's sample period).
     fn default() -> Self {
-        Self { sigma_position_m: 0.0, sigma_speed_m_per_s: 0.0, position_lsb_m: 1e-4, speed_lsb_m_per_s: 0.0 }
+        Self {
+            sigma_position_m: 0.0,
+            sigma_speed_m_per_s: 0.0,
+            position_lsb_m: 1e-4,
+            speed_lsb_m_per_s: 0.0,
+            sample_period_s: 0.01,
+        }
     }
 }
 
@@ -39,11 +49,7 @@ fn quantize(v: f64, lsb: f64) -> f64 {
 
 impl TreadOdometry {
     pub fn validate(&self) -> Result<(), ParamError> {
-        params::non_negative("odometry_sigma_position_m", self.sigma_position_m)?;
-        params::non_negative("odometry_sigma_speed_m_per_s", self.sigma_speed_m_per_s)?;
-        params::non_negative("odometry_position_lsb_m", self.position_lsb_m)?;
-        params::non_negative("odometry_speed_lsb_m_per_s", self.speed_lsb_m_per_s)?;
-        Ok(())
+        params::check_rows(crate::table::ODOMETRY, self)
     }
 
     /// Reads the true base position and speed. Always draws two normals, so
@@ -71,7 +77,7 @@ mod tests {
             sigma_position_m: 0.0,
             sigma_speed_m_per_s: 0.0,
             position_lsb_m: 0.01,
-            speed_lsb_m_per_s: 0.0,
+            ..TreadOdometry::default()
         };
         let r = clean.sample(0.123, 0.5, &mut rng);
         assert!((r.position_m - 0.12).abs() < 1e-12);

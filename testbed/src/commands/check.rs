@@ -40,7 +40,7 @@ fn balance(head: &str, s: &Scenario, b: &BalanceExperiment) -> String {
     );
     for v in variants {
         let c = &v.controller;
-        let measurement = match v.truth.body_imu() {
+        let measurement = match v.body_imu() {
             Some(i) => format!(
                 "IMU {} on the {} every {} s{} + odometry",
                 i.preset.name(),
@@ -52,8 +52,8 @@ fn balance(head: &str, s: &Scenario, b: &BalanceExperiment) -> String {
             ),
             None => "direct states".to_string(),
         };
-        let imus = v.truth.imus();
-        let array = v.truth.array();
+        let imus = &v.imus;
+        let array = v.array();
         let measurement = if !array.is_empty() {
             let names: Vec<&str> = array.iter().map(|m| m.name.as_str()).collect();
             let p = v.controller_params();
@@ -134,7 +134,7 @@ fn rig(head: &str, r: &RigExperiment) -> String {
         r.duration_s,
         r.params.dt_s,
         r.events.len(),
-        r.encoder_sample_period_s,
+        r.encoder.sample_period_s,
         r.imu.as_ref().map_or(String::new(), |i| format!(
             ", IMU {} on the {} every {} s",
             i.preset.name(),

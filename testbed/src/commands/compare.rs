@@ -171,7 +171,7 @@ pub fn compare(scenario: &Scenario, opts: &CompareOptions) -> Result<CompareRepo
             paper_rms_m: v.paper_rms_m,
             controller_fmu: units.fmu_of(v).map(|p| p.display().to_string()),
             pitch_error_rms_deg: (!pitch.is_empty()).then(|| pitch.iter().sum::<f64>() / pitch.len() as f64),
-            fdi: (v.truth.measurement_mode() == controllers::MeasurementMode::ImuArray
+            fdi: (v.measurement_mode() == controllers::MeasurementMode::ImuArray
                 && v.controller.fdi_mode != controllers::FdiMode::Off)
                 .then(|| crate::report::FdiSummary::of(&fdi)),
         });

@@ -123,7 +123,7 @@ pub fn check(path: &Path) -> Result<FmuCheck, CommandError> {
             for k in from..from + n {
                 let t = k as f64 * 0.01;
                 let y = StateMeasurement::new(0.1 * (-(t)).exp(), -0.05, 0.01 * (t).sin());
-                u.set_measurement(&y).map_err(|e| e.to_string())?;
+                u.set_measurement(&y.into()).map_err(|e| e.to_string())?;
                 u.do_step(t, 0.01).map_err(|e| e.to_string())?;
                 let o = u.outputs().map_err(|e| e.to_string())?;
                 trace.extend([o.u_m_per_s, o.x_hat[0], o.x_hat[1], o.x_hat[2], o.nis]);
@@ -232,7 +232,8 @@ pub fn start_values(
                 return Err(CommandError::Usage(format!("no variant `{name}`: a pendulum_rig scenario has none")));
             }
             let rig =
-                fmu::pendulum_rig::PendulumRigModel::from_experiment(r, seed, trial).map_err(CommandError::Usage)?;
+                fmu::pendulum_rig::PendulumRigModel::from_experiment(r, seed, trial)
+                    .map_err(|e| CommandError::Usage(e.to_string()))?;
             let mut fmus = serde_json::Map::new();
             fmus.insert("PendulumRig".into(), json_values(&rig).into());
             return Ok(StartValues {
@@ -267,7 +268,8 @@ pub fn start_values(
             }
         },
     };
-    let plant = fmu::bear_plant::BearPlantModel::from_variant(v, seed, trial).map_err(CommandError::Usage)?;
+    let plant = fmu::bear_plant::BearPlantModel::from_variant(v, seed, trial)
+        .map_err(|e| CommandError::Usage(e.to_string()))?;
     let mut controller = <fmu::balance::BalanceControllerModel as fmu::fmi2::Fmi2Model>::new();
     controller.params = v.controller_params();
     let mut fmus = serde_json::Map::new();
@@ -324,7 +326,7 @@ mod tests {
             got.push(y[x_cm]);
             // The held sample every step: the controller takes it at its
             // own sample instants, which are the sensor's.
-            controller.set_measurement(&StateMeasurement::new(y[meas], y[meas + 1], y[meas + 2])).unwrap();
+            controller.set_measurement(&StateMeasurement::new(y[meas], y[meas + 1], y[meas + 2]).into()).unwrap();
             let u = controller.outputs().unwrap().u_m_per_s;
             if k == steps {
                 break;

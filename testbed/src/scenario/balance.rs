@@ -3,16 +3,15 @@
 
 use std::ops::Range;
 
-use cosim::experiments::balance::{BalanceExperiment, Truth, Variant, Variants};
+use cosim::experiments::balance::{BalanceExperiment, Sensing, Truth, Variant, Variants};
 use models::balance::{BearBody, PitchReadout};
 use toml::Spanned;
 
-use super::common::{self, Site, check_name, renamed, span};
-use super::file::{
-    FaultLayer, ImuLayer, MeasurementName, ParamTable, PlantLayer, ScenarioFile, SensorLayer, TruthName, value,
-};
+use super::common::{self, check_name, renamed, span};
+use super::file::{FaultLayer, ImuLayer, MeasurementName, ParamTable, ScenarioFile, TruthName, value};
 use super::imu::ImuSlot;
 use super::source::{ScenarioError, Source, show};
+use super::table::Section;
 
 /// The paper's 5 s of settling before its RMS window.
 const SETTLE_S: f64 = 5.0;
@@ -107,7 +106,7 @@ pub fn resolve(src: &Source, f: &ScenarioFile, duration_s: f64) -> Result<Balanc
                 fallback: Some(v.name.span()),
             };
             let variant = variant(src, f, input, duration_s)?;
-            if let (Some(own), None) = (v.faults.as_ref().and_then(|l| l.first()), variant.truth.body_imu()) {
+            if let (Some(own), true) = (v.faults.as_ref().and_then(|l| l.first()), variant.imus.is_empty()) {
                 return Err(src.field_error(
                     Some(own.span()),
                     "faults",
@@ -117,7 +116,7 @@ pub fn resolve(src: &Source, f: &ScenarioFile, duration_s: f64) -> Result<Balanc
                     ),
                 ));
             }
-            if let (Some(own), None) = (&v.imu, variant.truth.body_imu()) {
+            if let (Some(own), true) = (&v.imu, variant.imus.is_empty()) {
                 return Err(src.field_error(
                     Some(own.span()),
                     "imu",
@@ -136,7 +135,7 @@ pub fn resolve(src: &Source, f: &ScenarioFile, duration_s: f64) -> Result<Balanc
         .filter_map(|c| c.tables.iter().find(|(n, _)| n.get_ref() == "fdi").map(|(n, _)| n.span()))
         .next();
     if let Some(at) = fdi_tables
-        && variants.as_slice().iter().all(|v| v.truth.measurement_mode() != controllers::MeasurementMode::ImuArray)
+        && variants.as_slice().iter().all(|v| !matches!(v.sensing, Sensing::ImuArray { .. }))
     {
         return Err(src.field_error(
             Some(at),
@@ -149,7 +148,7 @@ pub fn resolve(src: &Source, f: &ScenarioFile, duration_s: f64) -> Result<Balanc
         .chain([("faults", f.faults.first().map(|l| l.span()))]);
     for (table, at) in unused {
         if let Some(at) = at
-            && variants.as_slice().iter().all(|v| v.truth.body_imu().is_none())
+            && variants.as_slice().iter().all(|v| v.imus.is_empty())
         {
             return Err(src.field_error(
                 Some(at),
@@ -180,8 +179,8 @@ struct Input<'a> {
     name: String,
     description: Option<String>,
     paper_rms_m: Option<f64>,
-    plant: PlantLayer,
-    sensor: SensorLayer,
+    plant: ParamTable,
+    sensor: ParamTable,
     estimator: ParamTable,
     controller: ParamTable,
     imu: Option<Spanned<ImuLayer>>,
@@ -191,17 +190,20 @@ struct Input<'a> {
 }
 
 fn variant(src: &Source, f: &ScenarioFile, v: Input, duration_s: f64) -> Result<Variant, ScenarioError> {
-    let site = |section| Site { src, section, fallback: v.fallback.clone() };
-    let plant = super::plant::resolve(&site("plant"), &v.plant, &f.disturbances, duration_s)?;
-    let sensor = super::sensor::resolve(&site("sensor"), &v.sensor)?;
+    let section = |name, table| Section { src, name, table, fallback: v.fallback.clone() };
+    let plant_section = section("plant", &v.plant);
+    let sensor_section = section("sensor", &v.sensor);
+    let plant = super::plant::resolve(&plant_section, &f.disturbances, duration_s)?;
+    let sensor = super::sensor::resolve(&sensor_section)?;
     let pendulum = plant.pendulum;
-    let truth = match (plant.bear, sensor.measurement) {
-        (None, MeasurementName::DirectStates) if plant.truth == TruthName::Linear => Truth::Linear(pendulum),
-        (None, MeasurementName::DirectStates) => Truth::Nonlinear(pendulum),
+    let (truth, imus, sensing) = match (plant.bear, sensor.measurement) {
+        (None, MeasurementName::DirectStates) if plant.truth == TruthName::Linear => {
+            (Truth::Linear(pendulum), Vec::new(), Sensing::DirectStates)
+        }
+        (None, MeasurementName::DirectStates) => (Truth::Nonlinear(pendulum), Vec::new(), Sensing::DirectStates),
         (None, m) => {
             let name = if m == MeasurementName::ImuArray { "imu_array" } else { "imu_odometry" };
-            return Err(site("sensor").at(
-                v.sensor.span_of("measurement"),
+            return Err(sensor_section.at(
                 "measurement",
                 format!(
                     "`{name}` needs plant.truth = \"rapier\" (the IMU rides a Rapier body); this variant's truth is `{}`",
@@ -209,33 +211,35 @@ fn variant(src: &Source, f: &ScenarioFile, v: Input, duration_s: f64) -> Result<
                 ),
             ));
         }
-        (Some(bear), MeasurementName::DirectStates) => Truth::Rapier { bear, imus: Vec::new(), array: Vec::new() },
+        (Some(bear), MeasurementName::DirectStates) => (Truth::Rapier(bear), Vec::new(), Sensing::DirectStates),
         (Some(bear), measurement) => {
-            let imus_and_array = bear_imus(src, f, &v, measurement, pendulum.link_length_m, pendulum.dt_s)?;
-            let (mut imus, array) = imus_and_array;
+            let (mut imus, sensing) = bear_imus(src, f, &v, measurement, pendulum.link_length_m, pendulum.dt_s)?;
             super::fault::resolve(src, v.faults, &mut imus, duration_s)?;
-            Truth::Rapier { bear, imus, array }
+            (Truth::Rapier(bear), imus, sensing)
         }
     };
     let controller = super::controller::resolve(
         src,
         super::controller::Tables { controller: &v.controller, estimator: &v.estimator, fallback: v.fallback.clone() },
         &truth,
+        &imus,
+        &sensing,
         &plant.initial,
         &sensor.sensor,
-        v.plant.span_of("dt_s"),
+        plant_section.span_of("dt_s"),
     )?;
-    let (odometry, odometry_sample_period_s) =
+    let odometry =
         super::odometry::resolve(src, f.odometry.as_ref(), pendulum.dt_s, controller.params.sample_period_s)?;
     Ok(Variant {
         name: v.name,
         description: v.description,
         paper_rms_m: v.paper_rms_m,
         truth,
+        imus,
+        sensing,
         initial_state: plant.initial,
         sensor: sensor.sensor,
         odometry,
-        odometry_sample_period_s,
         controller: controller.params,
         controller_fmu: controller.fmu,
         fmu_parameters: controller.fmu_parameters,
@@ -243,8 +247,9 @@ fn variant(src: &Source, f: &ScenarioFile, v: Input, duration_s: f64) -> Result<
 }
 
 /// Every IMU of a BEAR variant that measures with IMUs, in stream order
-/// (`[imu]` or `[[imus]]`, then `[imu_array]`'s), and the indices of the
-/// ones the controller fuses in `imu_array` mode (none otherwise).
+/// (`[imu]` or `[[imus]]`, then `[imu_array]`'s), and what the controller
+/// reads of them: the first's pitch (`imu_odometry`), or the fused array's
+/// raw readings (`imu_array`).
 fn bear_imus(
     src: &Source,
     f: &ScenarioFile,
@@ -252,7 +257,7 @@ fn bear_imus(
     measurement: MeasurementName,
     l: f64,
     dt: f64,
-) -> Result<(Vec<cosim::MountedImu<BearBody>>, Vec<usize>), ScenarioError> {
+) -> Result<(Vec<cosim::MountedImu<BearBody>>, Sensing), ScenarioError> {
     // Without [imu_array], imu_array fuses all [[imus]]: none of them reads
     // the pitch alone.
     let fuses_imus = measurement == MeasurementName::ImuArray && f.imu_array.is_none();
@@ -290,14 +295,19 @@ fn bear_imus(
         }
     }
     if measurement != MeasurementName::ImuArray {
-        return Ok((imus, Vec::new()));
+        // The first IMU reads the pitch; bear_imu has checked its readout.
+        let rotation = imus[0].config.mount.orientation.body_from_sensor().unwrap_or_default();
+        let readout = PitchReadout::new(rotation).map_err(|e| {
+            src.field_error(v.imu.as_ref().map(|l| l.span()), "orientation", format!("{}; allowed: {}", show(e.value), e.allowed))
+        })?;
+        return Ok((imus, Sensing::ImuOdometry { readout }));
     }
     let (array, at): (Vec<usize>, _) = match (&f.imu_array, f.imus.first()) {
         (Some(a), _) => ((first_generated..imus.len()).collect(), Some(a.span())),
         (None, Some(first)) => ((0..imus.len()).collect(), Some(first.span())),
         (None, None) => {
             return Err(src.field_error(
-                v.sensor.span_of("measurement").or(v.fallback.clone()),
+                v.sensor.entries.iter().find(|(k, _)| k.get_ref() == "measurement").map(|(_, v)| v.span()).or(v.fallback.clone()),
                 "measurement",
                 "`imu_array` fuses an array: add [imu_array] (a layout) or [[imus]] (two or more IMUs)".into(),
             ));
@@ -340,7 +350,7 @@ fn bear_imus(
     if let Err(e) = p.to_config() {
         return Err(src.field_error(at, "imus", format!("the array cannot be fused: {e}")));
     }
-    Ok((imus, array))
+    Ok((imus, Sensing::ImuArray { slots: array }))
 }
 
 /// The `[imu]` a BEAR variant measures its pitch with: on the `body` (the

@@ -9,7 +9,9 @@ use std::path::PathBuf;
 use controllers::config::samples_per_control;
 use controllers::params::{ParamType, Section};
 use controllers::{BalanceController, ConfigError, ControllerParams, PARAMS, ParamKey, ParamSpec, Value};
-use cosim::experiments::balance::Truth;
+use cosim::MountedImu;
+use cosim::experiments::balance::{Sensing, Truth};
+use models::balance::BearBody;
 use cosim::unit::fmu::{FmuParameter, FmuValue};
 use models::BalanceState;
 use models::sensors::DirectStateSensor;
@@ -41,10 +43,13 @@ struct Written {
     value_span: Range<usize>,
 }
 
+#[allow(clippy::too_many_arguments)]
 pub fn resolve(
     src: &Source,
     t: Tables,
     truth: &Truth,
+    imus: &[MountedImu<BearBody>],
+    sensing: &Sensing,
     x0: &BalanceState,
     sensor: &DirectStateSensor,
     plant_dt_span: Option<Range<usize>>,
@@ -53,7 +58,7 @@ pub fn resolve(
     let d = ControllerParams::default();
     // The MPC knows the treads it commands: the BEAR's limits on Rapier.
     let (u_max, a_max) = match truth {
-        Truth::Rapier { bear, .. } => (bear.tread_speed_limit_m_per_s, bear.tread_accel_limit_m_per_s2),
+        Truth::Rapier(bear) => (bear.tread_speed_limit_m_per_s, bear.tread_accel_limit_m_per_s2),
         _ => (d.mpc_u_max_m_per_s, d.mpc_a_max_m_per_s2),
     };
     // The controller assumes the plant it balances, starts from its initial
@@ -63,12 +68,12 @@ pub fn resolve(
         mass_kg: plant.mass_kg,
         vertical_force_n: plant.vertical_force_n,
         z_cm_m: plant.z_cm_m,
-        sample_period_s: if matches!(truth, Truth::Rapier { .. }) { d.sample_period_s } else { plant.dt_s },
+        sample_period_s: if matches!(truth, Truth::Rapier(_)) { d.sample_period_s } else { plant.dt_s },
         x_cm_0_est_m: x0.x_cm_m,
         x_cm_dot_0_est_m_per_s: x0.x_cm_dot_m_per_s,
         x_zmp_0_est_m: x0.x_zmp_m,
         link_length_m: plant.link_length_m,
-        measurement_mode: truth.measurement_mode(),
+        measurement_mode: sensing.mode(),
         measure_velocity: sensor.measure_velocity,
         mpc_u_max_m_per_s: u_max,
         mpc_a_max_m_per_s2: a_max,
@@ -76,7 +81,11 @@ pub fn resolve(
     };
     let mut written: Vec<Written> = Vec::new();
     let mut fmu = None;
-    cosim::experiments::balance::set_array_params(&truth.array(), plant.gravity_m_per_s2, &mut p);
+    let array: Vec<&MountedImu<BearBody>> = match sensing {
+        Sensing::ImuArray { slots } => slots.iter().map(|&i| &imus[i]).collect(),
+        _ => Vec::new(),
+    };
+    cosim::experiments::balance::set_array_params(&array, plant.gravity_m_per_s2, &mut p);
     let mpc = t.controller.table("mpc").cloned().unwrap_or_default();
     let fdi = t.controller.table("fdi").cloned().unwrap_or_default();
     for (name, _) in &t.controller.tables {
@@ -249,12 +258,7 @@ fn fmu_parameters(src: &Source, table: &ParamTable) -> Result<Vec<FmuParameter>,
     Ok(out)
 }
 
-fn shown(v: Value) -> String {
-    match v {
-        Value::Real(x) => show(x),
-        other => other.to_string(),
-    }
-}
+use super::table::shown;
 
 fn out_of_range(src: &Source, span: Range<usize>, spec: &ParamSpec, e: &ConfigError) -> ScenarioError {
     let message = match e {
@@ -279,35 +283,11 @@ fn unknown_key(src: &Source, section: Section, key: &Spanned<String>) -> Scenari
 
 /// A TOML value as the parameter's type.
 fn convert(src: &Source, spec: &ParamSpec, v: &Spanned<toml::Value>) -> Result<Value, ScenarioError> {
-    let wrong = |expected: String| {
-        let got = v.get_ref();
-        src.field_error(
-            Some(v.span()),
-            spec.toml_key,
-            format!("invalid type: {} `{got}`, expected {expected}", got.type_str()),
-        )
+    let range = match spec.ty {
+        ParamType::Integer => spec.range.describe(),
+        _ => String::new(),
     };
-    match (spec.ty, v.get_ref()) {
-        (ParamType::Real, toml::Value::Float(x)) => Ok(Value::Real(*x)),
-        (ParamType::Real, toml::Value::Integer(i)) => Ok(Value::Real(*i as f64)),
-        (ParamType::Integer, toml::Value::Integer(i)) => {
-            i32::try_from(*i).map(Value::Integer).map_err(|_| wrong(format!("an integer, {}", spec.range.describe())))
-        }
-        (ParamType::Boolean, toml::Value::Boolean(b)) => Ok(Value::Boolean(*b)),
-        (ParamType::Enum(def), toml::Value::String(s)) => def.code_of(s).map(Value::Enum).ok_or_else(|| {
-            let names: Vec<String> = def.items.iter().map(|(n, _, _)| format!("`{n}`")).collect();
-            src.field_error(
-                Some(v.span()),
-                spec.toml_key,
-                format!("unknown variant `{s}`, expected one of {}", names.join(", ")),
-            )
-        }),
-        (ParamType::Enum(def), _) => Err(wrong(format!(
-            "one of {}",
-            def.items.iter().map(|(n, _, _)| format!("\"{n}\"")).collect::<Vec<_>>().join(", ")
-        ))),
-        (ty, _) => Err(wrong(ty.name().into())),
-    }
+    super::table::convert(src, spec.toml_key, spec.ty, &range, v)
 }
 
 fn fmu_path(src: &Source, v: &Spanned<toml::Value>) -> Result<PathBuf, ScenarioError> {

@@ -70,16 +70,6 @@ impl TruthName {
     }
 }
 
-/// The measurement noise's distribution.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum NoiseName {
-    Gaussian,
-    PaperUniform,
-    /// The old name of `paper_uniform`, refused with a hint.
-    SeedUniform,
-}
-
 /// What the controller measures its states with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
@@ -120,38 +110,6 @@ layer! {
     }
 }
 
-layer! {
-    /// `[plant]`: the truth and its physical constants.
-    PlantLayer {
-        truth: TruthName,
-        mass_kg: f64,
-        link_length_m: f64,
-        z_cm_m: f64,
-        vertical_force_n: f64,
-        gravity_m_per_s2: f64,
-        dt_s: f64,
-        x_cm_0_m: f64,
-        x_cm_dot_0_m_per_s: f64,
-        x_zmp_0_m: f64,
-        /// `truth = "rapier"`: the tracked base and its motor.
-        base_mass_kg: f64,
-        tread_speed_limit_m_per_s: f64,
-        tread_accel_limit_m_per_s2: f64,
-        motor_factor: f64,
-    }
-}
-
-layer! {
-    /// `[odometry]`: tread odometry, recorded beside the states.
-    OdometryLayer {
-        sigma_position_m: f64,
-        sigma_speed_m_per_s: f64,
-        position_lsb_m: f64,
-        speed_lsb_m_per_s: f64,
-        sample_period_s: f64,
-    }
-}
-
 /// What a disturbance is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -178,25 +136,12 @@ pub struct DisturbanceLayer {
     pub restitution: Option<Spanned<f64>>,
 }
 
-layer! {
-    /// `[sensor]`: the direct-state measurement model.
-    SensorLayer {
-        measurement: MeasurementName,
-        noise: NoiseName,
-        sigma_x_cm_m: f64,
-        sigma_x_cm_dot_m_per_s: f64,
-        sigma_x_zmp_m: f64,
-        measure_velocity: bool,
-        impact_time_s: f64,
-        impact_offset_m: f64,
-        impact_decay_m_per_s: f64,
-    }
-}
-
-/// `[controller]` or `[estimator]` as written: every key with where it
-/// was set, and the tables nested in it (`[controller.mpc]`). Their keys are
-/// the controller's parameter table's (`controllers::PARAMS`), so they are
-/// checked against it, not declared here.
+/// A table whose keys are parameter rows' (`[plant]`, `[sensor]`,
+/// `[odometry]`, `[rig]`, `[encoder]` against `models::table`;
+/// `[controller]`, `[estimator]` against `controllers::PARAMS`) as written:
+/// every key with where it was set, and the tables nested in it
+/// (`[controller.mpc]`). The keys are checked against the rows, not
+/// declared here.
 #[derive(Debug, Clone, Default)]
 pub struct ParamTable {
     /// In the order written.
@@ -332,38 +277,6 @@ impl ExperimentName {
             ExperimentName::ImuEmulation => "imu_emulation",
             ExperimentName::Navigation => "navigation",
         }
-    }
-}
-
-layer! {
-    /// `[rig]`: the pendulum test bed's dimensions and contact.
-    RigLayer {
-        dt_s: f64,
-        gravity_m_per_s2: f64,
-        link_length_m: f64,
-        link_width_m: f64,
-        link_thickness_m: f64,
-        density_kg_per_m3: f64,
-        shelf_length_m: f64,
-        shelf_depth_m: f64,
-        imu_mass_kg: f64,
-        imu_size_m: Vec<f64>,
-        bearing_friction_n_m: f64,
-        hold_move_rate_deg_per_s: f64,
-        hole_radius_m: f64,
-        pin_radius_m: f64,
-        restitution: f64,
-        friction: f64,
-    }
-}
-
-layer! {
-    /// `[encoder]`: the rig's angle encoder.
-    EncoderLayer {
-        /// 0 reads a continuous angle.
-        counts_per_rev: i64,
-        systematic_error: bool,
-        sample_period_s: f64,
     }
 }
 
@@ -557,8 +470,8 @@ pub struct VariantLayer {
     pub paper_rms_m: Option<Spanned<f64>>,
     /// The old name of `paper_rms_m`, refused with a hint.
     pub seed_rms_m: Option<Spanned<toml::Value>>,
-    pub plant: Option<PlantLayer>,
-    pub sensor: Option<SensorLayer>,
+    pub plant: Option<ParamTable>,
+    pub sensor: Option<ParamTable>,
     pub estimator: Option<ParamTable>,
     pub controller: Option<ParamTable>,
     /// Overrides of the file's `[imu]`, field by field (a nested table such
@@ -586,20 +499,20 @@ pub struct ScenarioFile {
     /// The old name of `paper_rms_m`, refused with a hint.
     pub seed_rms_m: Option<Spanned<toml::Value>>,
     #[serde(default)]
-    pub plant: PlantLayer,
+    pub plant: ParamTable,
     #[serde(default)]
-    pub sensor: SensorLayer,
+    pub sensor: ParamTable,
     #[serde(default)]
     pub estimator: ParamTable,
     #[serde(default)]
     pub controller: ParamTable,
     #[serde(default)]
     pub variants: Vec<VariantLayer>,
-    pub odometry: Option<Spanned<OdometryLayer>>,
+    pub odometry: Option<Spanned<ParamTable>>,
     #[serde(default)]
     pub disturbances: Vec<DisturbanceLayer>,
-    pub rig: Option<Spanned<RigLayer>>,
-    pub encoder: Option<Spanned<EncoderLayer>>,
+    pub rig: Option<Spanned<ParamTable>>,
+    pub encoder: Option<Spanned<ParamTable>>,
     pub imu: Option<Spanned<ImuLayer>>,
     /// An array of IMUs (instead of `[imu]`).
     #[serde(default)]

@@ -21,6 +21,7 @@ mod plant;
 mod rig;
 mod sensor;
 mod source;
+mod table;
 
 pub use source::{ScenarioError, Source};
 

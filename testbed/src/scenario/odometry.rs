@@ -1,43 +1,41 @@
-//! `[odometry]`: the tread odometry recorded beside the states.
+//! `[odometry]`: the tread odometry recorded beside the states. The keys
+//! are the odometry table's rows (`models::table::ODOMETRY`).
 
 use controllers::config::samples_per_control;
 use models::sensors::TreadOdometry;
+use models::table::ODOMETRY;
 use toml::Spanned;
 
-use super::file::{OdometryLayer, value};
+use super::file::ParamTable;
 use super::source::{ScenarioError, Source, show};
+use super::table::{Section, keys};
 
-/// The odometry and its sample period (the controller's unless told).
+/// The odometry, sampled at the controller's period unless told.
 pub fn resolve(
     src: &Source,
-    layer: Option<&Spanned<OdometryLayer>>,
+    layer: Option<&Spanned<ParamTable>>,
     dt_s: f64,
     default_period_s: f64,
-) -> Result<(TreadOdometry, f64), ScenarioError> {
-    let empty = OdometryLayer::default();
-    let o = layer.map_or(&empty, |l| l.get_ref());
-    let d = TreadOdometry::default();
-    let odo = TreadOdometry {
-        sigma_position_m: value(&o.sigma_position_m, d.sigma_position_m),
-        sigma_speed_m_per_s: value(&o.sigma_speed_m_per_s, d.sigma_speed_m_per_s),
-        position_lsb_m: value(&o.position_lsb_m, d.position_lsb_m),
-        speed_lsb_m_per_s: value(&o.speed_lsb_m_per_s, d.speed_lsb_m_per_s),
+) -> Result<TreadOdometry, ScenarioError> {
+    let empty = ParamTable::default();
+    let s = Section {
+        src,
+        name: "odometry",
+        table: layer.map_or(&empty, |l| l.get_ref()),
+        fallback: layer.map(|l| l.span()),
     };
-    odo.validate().map_err(|e| {
-        let field = e.field.trim_start_matches("odometry_");
-        src.field_error(
-            o.span_of(field).or(layer.map(|l| l.span())),
-            field,
-            format!("{} is out of range; allowed: {}", show(e.value), e.allowed),
-        )
-    })?;
-    let period = value(&o.sample_period_s, default_period_s);
-    if samples_per_control(period, dt_s).is_none() {
-        return Err(src.field_error(
-            o.span_of("sample_period_s").or(layer.map(|l| l.span())),
+    s.check_keys(&keys(ODOMETRY).collect::<Vec<_>>())?;
+    let mut odo = TreadOdometry { sample_period_s: default_period_s, ..TreadOdometry::default() };
+    s.apply(ODOMETRY, &mut odo)?;
+    odo.validate().map_err(|e| s.refused(e))?;
+    if samples_per_control(odo.sample_period_s, dt_s).is_none() {
+        return Err(s.at(
             "sample_period_s",
-            format!("{} is out of range; allowed: a whole multiple (>= 1) of plant.dt_s ({dt_s})", show(period)),
+            format!(
+                "{} is out of range; allowed: a whole multiple (>= 1) of plant.dt_s ({dt_s})",
+                show(odo.sample_period_s)
+            ),
         ));
     }
-    Ok((odo, period))
+    Ok(odo)
 }

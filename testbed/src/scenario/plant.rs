@@ -1,10 +1,14 @@
-//! `[plant]` and `[[disturbances]]`: the truth and what happens to it.
+//! `[plant]` and `[[disturbances]]`: the truth and what happens to it. The
+//! keys are the plant table's rows (`models::table::{PENDULUM, INITIAL,
+//! BEAR}`) and `truth`.
 
+use models::table::{BEAR, INITIAL, PENDULUM};
 use models::{BalanceState, BearParams, LinearPlant, PendulumParams};
 
-use super::common::{Site, check_steps};
-use super::file::{DisturbanceLayer, PlantLayer, TruthName, value};
+use super::common::check_steps;
+use super::file::{DisturbanceLayer, TruthName};
 use super::source::ScenarioError;
+use super::table::{Section, keys};
 
 /// A resolved `[plant]`.
 pub struct PlantSetup {
@@ -15,51 +19,41 @@ pub struct PlantSetup {
     pub bear: Option<BearParams>,
 }
 
-pub fn resolve(
-    site: &Site,
-    p: &PlantLayer,
-    disturbances: &[DisturbanceLayer],
-    duration_s: f64,
-) -> Result<PlantSetup, ScenarioError> {
-    let truth = value(&p.truth, TruthName::Nonlinear);
+/// `[plant]`'s keys: `truth`, then the rows'.
+fn plant_keys() -> Vec<&'static str> {
+    std::iter::once("truth").chain(keys(PENDULUM)).chain(keys(INITIAL)).chain(keys(BEAR)).collect()
+}
+
+/// The truth `[plant] truth` names (nonlinear unless told).
+pub fn truth(s: &Section) -> Result<TruthName, ScenarioError> {
+    let Some(v) = s.value_of("truth") else { return Ok(TruthName::Nonlinear) };
+    v.get_ref().clone().try_into::<TruthName>().map_err(|e| s.src.field_error(Some(v.span()), "truth", e.message().trim().into()))
+}
+
+pub fn resolve(s: &Section, disturbances: &[DisturbanceLayer], duration_s: f64) -> Result<PlantSetup, ScenarioError> {
+    s.check_keys(&plant_keys())?;
+    let truth = truth(s)?;
     // Rapier steps at 1 ms; the paper's analytic plants at 10 ms.
-    let d = PendulumParams {
+    let mut pendulum = PendulumParams {
         dt_s: if truth == TruthName::Rapier { BearParams::DEFAULT_DT_S } else { PendulumParams::default().dt_s },
         ..PendulumParams::default()
     };
-    let pendulum = PendulumParams {
-        mass_kg: value(&p.mass_kg, d.mass_kg),
-        link_length_m: value(&p.link_length_m, d.link_length_m),
-        z_cm_m: value(&p.z_cm_m, d.z_cm_m),
-        vertical_force_n: value(&p.vertical_force_n, d.vertical_force_n),
-        gravity_m_per_s2: value(&p.gravity_m_per_s2, d.gravity_m_per_s2),
-        dt_s: value(&p.dt_s, d.dt_s),
-    };
-    pendulum.validate().map_err(|e| site.param(|f| p.span_of(f), e))?;
-    check_steps(duration_s, pendulum.dt_s).map_err(|m| site.at(p.span_of("dt_s"), "dt_s", m))?;
-    let x0 = BalanceState::PAPER_INITIAL;
-    let initial = BalanceState::new(
-        value(&p.x_cm_0_m, x0.x_cm_m),
-        value(&p.x_cm_dot_0_m_per_s, x0.x_cm_dot_m_per_s),
-        value(&p.x_zmp_0_m, x0.x_zmp_m),
-    );
+    s.apply(PENDULUM, &mut pendulum)?;
+    pendulum.validate().map_err(|e| s.refused(e))?;
+    check_steps(duration_s, pendulum.dt_s).map_err(|m| s.at("dt_s", m))?;
+    let mut initial = BalanceState::PAPER_INITIAL;
+    s.apply(INITIAL, &mut initial)?;
     // The plants check the initial state on construction; build one here so
     // a bad one is reported against the file.
-    LinearPlant::new(pendulum, initial).map_err(|e| site.param(|f| p.span_of(f), e))?;
+    LinearPlant::new(pendulum, initial).map_err(|e| s.refused(e))?;
     let bear = match truth {
-        TruthName::Rapier => Some(bear(site, pendulum, p, disturbances)?),
+        TruthName::Rapier => Some(bear(s, pendulum, disturbances)?),
         _ => {
-            for field in ["base_mass_kg", "tread_speed_limit_m_per_s", "tread_accel_limit_m_per_s2", "motor_factor"] {
-                if let Some(span) = p.span_of(field) {
-                    return Err(site.at(
-                        Some(span),
-                        field,
-                        format!("applies to truth = \"rapier\" only; this plant is {}", truth.name()),
-                    ));
-                }
+            if let Some(key) = s.writes_any(BEAR) {
+                return Err(s.at(key, format!("applies to truth = \"rapier\" only; this plant is {}", truth.name())));
             }
             if let Some(d) = disturbances.first() {
-                return Err(site.src.field_error(
+                return Err(s.src.field_error(
                     Some(d.kind.span()),
                     "kind",
                     "disturbances need truth = \"rapier\"".into(),
@@ -71,20 +65,12 @@ pub fn resolve(
     Ok(PlantSetup { truth, pendulum, initial, bear })
 }
 
-fn bear(
-    site: &Site,
-    pendulum: PendulumParams,
-    p: &PlantLayer,
-    disturbances: &[DisturbanceLayer],
-) -> Result<BearParams, ScenarioError> {
+fn bear(s: &Section, pendulum: PendulumParams, disturbances: &[DisturbanceLayer]) -> Result<BearParams, ScenarioError> {
     let mut b = BearParams::paper(pendulum);
-    b.base_mass_kg = value(&p.base_mass_kg, b.base_mass_kg);
-    b.tread_speed_limit_m_per_s = value(&p.tread_speed_limit_m_per_s, b.tread_speed_limit_m_per_s);
-    b.tread_accel_limit_m_per_s2 = value(&p.tread_accel_limit_m_per_s2, b.tread_accel_limit_m_per_s2);
-    b.motor_factor = value(&p.motor_factor, b.motor_factor);
+    s.apply(BEAR, &mut b)?;
     for d in disturbances {
-        b.disturbances.push(super::disturbance::resolve(site.src, d, &b)?);
+        b.disturbances.push(super::disturbance::resolve(s.src, d, &b)?);
     }
-    b.validate().map_err(|e| site.param(|f| p.span_of(f), e))?;
+    b.validate().map_err(|e| s.refused(e))?;
     Ok(b)
 }

@@ -5,87 +5,49 @@ use std::ops::Range;
 
 use controllers::config::samples_per_control;
 use cosim::experiments::rig::{RigAction, RigEvent, RigExperiment};
-use models::rig::{Encoder, RigBody, RigParams, SineError, is_hole};
+use models::rig::{Encoder, RigBody, RigParams, is_hole};
+use models::table::{ENCODER, RIG};
 use toml::Spanned;
 
 use super::common::{check_steps, span};
-use super::file::{ActionName, EncoderLayer, EventLayer, RigLayer, ScenarioFile, value};
-use super::source::{ScenarioError, Source, show};
+use super::file::{ActionName, EventLayer, ParamTable, ScenarioFile};
+use super::source::{ScenarioError, Source};
+use super::table::{Section, keys};
+
+/// An optional table as a section (`empty` when the scenario has none).
+fn section<'a>(
+    src: &'a Source,
+    name: &'static str,
+    table: Option<&'a Spanned<ParamTable>>,
+    empty: &'a ParamTable,
+) -> Section<'a> {
+    Section { src, name, table: table.map_or(empty, |t| t.get_ref()), fallback: table.map(|t| t.span()) }
+}
 
 fn err_at(src: &Source, span: Option<Range<usize>>, field: &str, message: String) -> ScenarioError {
     src.field_error(span, field, message)
 }
 
 pub fn resolve(src: &Source, f: &ScenarioFile, duration_s: f64) -> Result<RigExperiment, ScenarioError> {
-    let (rig, encoder, imu, events, faults) =
-        (f.rig.as_ref(), f.encoder.as_ref(), f.imu.as_ref(), &f.events, &f.faults);
-    let empty = RigLayer::default();
-    let r = rig.map_or(&empty, |s| s.get_ref());
-    let d = RigParams::default();
-    let imu_size = value(&r.imu_size_m, d.imu_size_m.to_vec());
-    if imu_size.len() != 3 {
-        return Err(err_at(
-            src,
-            span(&r.imu_size_m),
-            "imu_size_m",
-            format!("has {} entries; allowed: 3 lengths [x, y, z] in metres", imu_size.len()),
-        ));
-    }
-    let params = RigParams {
-        dt_s: value(&r.dt_s, d.dt_s),
-        gravity_m_per_s2: value(&r.gravity_m_per_s2, d.gravity_m_per_s2),
-        link_length_m: value(&r.link_length_m, d.link_length_m),
-        link_width_m: value(&r.link_width_m, d.link_width_m),
-        link_thickness_m: value(&r.link_thickness_m, d.link_thickness_m),
-        density_kg_per_m3: value(&r.density_kg_per_m3, d.density_kg_per_m3),
-        shelf_length_m: value(&r.shelf_length_m, d.shelf_length_m),
-        shelf_depth_m: value(&r.shelf_depth_m, d.shelf_depth_m),
-        imu_mass_kg: value(&r.imu_mass_kg, d.imu_mass_kg),
-        imu_size_m: [imu_size[0], imu_size[1], imu_size[2]],
-        bearing_friction_n_m: value(&r.bearing_friction_n_m, d.bearing_friction_n_m),
-        hold_move_rate_deg_per_s: value(&r.hold_move_rate_deg_per_s, d.hold_move_rate_deg_per_s),
-        hole_radius_m: value(&r.hole_radius_m, d.hole_radius_m),
-        pin_radius_m: value(&r.pin_radius_m, d.pin_radius_m),
-        restitution: value(&r.restitution, d.restitution),
-        friction: value(&r.friction, d.friction),
-    };
-    params.validate().map_err(|e| {
-        let fallback = rig.map(|s| s.span());
-        let field_span = r.span_of(e.field).or(fallback);
-        err_at(src, field_span, e.field, format!("{} is out of range; allowed: {}", show(e.value), e.allowed))
-    })?;
-    check_steps(duration_s, params.dt_s)
-        .map_err(|m| err_at(src, r.span_of("dt_s").or(rig.map(|s| s.span())), "dt_s", m))?;
+    let (imu, events, faults) = (f.imu.as_ref(), &f.events, &f.faults);
+    let empty = ParamTable::default();
+    let rig = section(src, "rig", f.rig.as_ref(), &empty);
+    rig.check_keys(&keys(RIG).collect::<Vec<_>>())?;
+    let mut params = RigParams::default();
+    rig.apply(RIG, &mut params)?;
+    params.validate().map_err(|e| rig.refused(e))?;
+    check_steps(duration_s, params.dt_s).map_err(|m| rig.at("dt_s", m))?;
 
-    let empty_enc = EncoderLayer::default();
-    let en = encoder.map_or(&empty_enc, |s| s.get_ref());
-    let d_enc = Encoder::default();
-    let counts = value(&en.counts_per_rev, d_enc.counts_per_rev.map_or(0, i64::from));
-    if !(0..=1 << 24).contains(&counts) {
-        return Err(err_at(
-            src,
-            span(&en.counts_per_rev),
-            "counts_per_rev",
-            format!("{counts} is out of range; allowed: 0 (continuous) ..= 16777216"),
-        ));
-    }
-    let encoder_model = Encoder {
-        counts_per_rev: (counts > 0).then_some(counts as u32),
-        systematic: if value(&en.systematic_error, d_enc.systematic.is_some()) {
-            d_enc.systematic.or(Some(SineError::PAPER))
-        } else {
-            None
-        },
-    };
-    let encoder_sample_period_s = value(&en.sample_period_s, Encoder::PAPER_SAMPLE_PERIOD_S);
-    if samples_per_control(encoder_sample_period_s, params.dt_s).is_none() {
-        return Err(err_at(
-            src,
-            span(&en.sample_period_s),
+    let en = section(src, "encoder", f.encoder.as_ref(), &empty);
+    en.check_keys(&keys(ENCODER).collect::<Vec<_>>())?;
+    let mut encoder = Encoder::default();
+    en.apply(ENCODER, &mut encoder)?;
+    if samples_per_control(encoder.sample_period_s, params.dt_s).is_none() {
+        return Err(en.at(
             "sample_period_s",
             format!(
-                "{encoder_sample_period_s} is out of range; allowed: a whole multiple (>= 1) of rig.dt_s ({})",
-                params.dt_s
+                "{} is out of range; allowed: a whole multiple (>= 1) of rig.dt_s ({})",
+                encoder.sample_period_s, params.dt_s
             ),
         ));
     }
@@ -102,7 +64,7 @@ pub fn resolve(src: &Source, f: &ScenarioFile, duration_s: f64) -> Result<RigExp
     };
     super::fault::resolve(src, faults, imu.as_mut().map(std::slice::from_mut).unwrap_or_default(), duration_s)?;
     let events = schedule(src, events, &params)?;
-    Ok(RigExperiment { duration_s, params, encoder: encoder_model, encoder_sample_period_s, imu, events })
+    Ok(RigExperiment { duration_s, params, encoder, imu, events })
 }
 
 fn need(src: &Source, e: &EventLayer, f: &Option<Spanned<f64>>, field: &str) -> Result<f64, ScenarioError> {

@@ -307,7 +307,7 @@ fn wire_and_run(t: &NavTrial, samples: &[TrajectorySample], record: &mut Recorde
         })
         .collect();
     let mut array = ImuArrayPart { errors: &e.errors, imus };
-    let mut bus = NavBus {
+    let bus = NavBus {
         samples,
         gyro: vec![Vector3::zeros(); v.imus],
         accel: vec![Vector3::zeros(); v.imus],
@@ -318,7 +318,7 @@ fn wire_and_run(t: &NavTrial, samples: &[TrajectorySample], record: &mut Recorde
         t_s: 0.0,
     };
     let steps = (samples.len() - 1) as u64;
-    engine::run(&mut [&mut Clock, &mut array, &mut nav, record], &mut bus, h, steps)?;
+    engine::run(vec![&mut Clock as &mut dyn Part<NavBus>, &mut array, &mut nav, record], bus, h, steps)?;
     Ok(steps)
 }
 

@@ -97,7 +97,7 @@ pub struct ImuFault {
 impl ImuFault {
     pub fn validate(&self) -> Result<(), ParamError> {
         if self.axis > 2 {
-            return Err(ParamError { field: "axis", value: self.axis as f64, allowed: "0, 1 or 2 (x, y, z)" });
+            return Err(ParamError { field: "axis", value: self.axis as f64, allowed: "0, 1 or 2 (x, y, z)".into() });
         }
         params::non_negative("time_s", self.from_s)?;
         match self.kind {
@@ -109,7 +109,7 @@ impl ImuFault {
             }
             FaultKind::Noise { factor } => {
                 if !(factor.is_finite() && factor >= 1.0) {
-                    return Err(ParamError { field: "factor", value: factor, allowed: "a finite number >= 1" });
+                    return Err(ParamError { field: "factor", value: factor, allowed: "a finite number >= 1".into() });
                 }
             }
             FaultKind::ScaleFactorStep { step } => {

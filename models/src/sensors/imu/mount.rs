@@ -26,7 +26,7 @@ impl MountOrientation {
     /// The rotation taking sensor-frame vectors into the body frame.
     pub fn body_from_sensor(&self) -> Result<Rotation, ParamError> {
         let finite = |field: &'static str, v: f64| -> Result<f64, ParamError> {
-            if v.is_finite() { Ok(v) } else { Err(ParamError { field, value: v, allowed: "a finite angle" }) }
+            if v.is_finite() { Ok(v) } else { Err(ParamError { field, value: v, allowed: "a finite angle".into() }) }
         };
         Ok(match *self {
             MountOrientation::Aligned => Rotation::IDENTITY,
@@ -43,7 +43,7 @@ impl MountOrientation {
                 let q = [w, x, y, z];
                 let norm = q.iter().map(|c| c * c).sum::<f64>().sqrt();
                 if !(norm.is_finite() && norm > 1e-9) {
-                    return Err(ParamError { field: "quaternion", value: norm, allowed: "a finite, non-zero norm" });
+                    return Err(ParamError { field: "quaternion", value: norm, allowed: "a finite, non-zero norm".into() });
                 }
                 Rotation::from_xyzw(x / norm, y / norm, z / norm, w / norm)
             }

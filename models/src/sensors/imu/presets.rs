@@ -50,6 +50,35 @@ impl Preset {
     }
 }
 
+impl paramtable::ParamEnum for Preset {
+    const DEF: &'static paramtable::EnumDef = &paramtable::EnumDef {
+        name: "ImuPreset",
+        doc: "An IMU's error model ([imu] preset)",
+        items: &[
+            ("xsens-mti", 1, "Xsens MT-i, Allan-variance figures of the redundant-IMU paper's Table 3"),
+            ("3dm-gx1", 2, "MicroStrain 3DM-GX1, the robot-balance paper's sensor"),
+            ("ideal", 3, "No errors"),
+        ],
+    };
+    const ALL: &'static [Self] = &Preset::ALL;
+}
+
+/// An IMU named by its error model and sample period: what a scenario's
+/// `[imu]` starts from, and all a plant FMU's IMU is declared with (it sits
+/// where the experiment mounts a default IMU).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ImuChoice {
+    pub preset: Preset,
+    /// Sample period, s.
+    pub sample_period_s: f64,
+}
+
+impl Default for ImuChoice {
+    fn default() -> Self {
+        Self { preset: Preset::DEFAULT, sample_period_s: super::ImuConfig::DEFAULT_SAMPLE_PERIOD_S }
+    }
+}
+
 /// Table 3 of the redundant-IMU paper (§5.6): white noise, bias instability
 /// (σ, T_BI) and random walk from Allan variance, per axis; the range,
 /// bandwidth and 16-bit resolution of the MT-i datasheet.
@@ -132,6 +161,9 @@ mod tests {
 
     #[test]
     fn presets_by_name_and_valid() {
+        for p in Preset::ALL {
+            assert_eq!(paramtable::ParamEnum::name(p), p.name(), "the enumeration names the preset as scenarios do");
+        }
         for p in Preset::ALL {
             assert_eq!(Preset::from_name(p.name()), Some(p));
             let e = p.errors();

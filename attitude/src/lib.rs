@@ -1,9 +1,13 @@
 //! The tilt filter: a gyro integrated, pulled toward the accelerometers'
 //! tilt at a bounded rate. It is the on-board attitude output of the
-//! 3DM-GX1 that the virtual IMUs emulate (`models::sensors::imu` uses it as
+//! 3DM-GX1 that the virtual IMUs emulate (`models::sensors::imu` runs it as
 //! the sensor's firmware), and the robot's own attitude filter on the
-//! synthetic IMU of a redundant array: one filter, so that the single IMU
-//! and the array compare like for like.
+//! synthetic IMU of a redundant array (`controllers::array`): one filter, so
+//! that the single IMU and the array compare like for like.
+//!
+//! A crate of its own, below both: the simulated world (`models`) and what
+//! runs on the robot (`controllers`) share the algorithm, and neither
+//! depends on the other.
 //!
 //! The papers' rigs move in one plane, so this is the tilt about the sensor's
 //! z axis. Its error after a strike comes from the mechanism, not a model of

@@ -1,0 +1,199 @@
+//! What a balance trial records: the columns, and each row from the bus.
+
+use controllers::MAX_TRIADS;
+use controllers::interface::{OutputSet, output};
+use models::balance::BearBody;
+
+use super::world::BalanceBus;
+use super::{Sensing, Variant};
+use crate::experiments::MountedImu;
+use crate::record::Recordable;
+
+/// The CSV header of a balance run with at most one IMU; an array's
+/// columns follow ([`columns`]).
+pub const COLUMNS: [&str; 26] = [
+    "t_s",
+    "x_cm_true_m",
+    "x_cm_dot_true_m_per_s",
+    "x_zmp_true_m",
+    "x_zmp_dot_true_m_per_s",
+    "theta_true_deg",
+    "x_cm_meas_m",
+    "x_cm_dot_meas_m_per_s",
+    "x_zmp_meas_m",
+    "x_cm_est_m",
+    "x_cm_dot_est_m_per_s",
+    "x_zmp_est_m",
+    "u_m_per_s",
+    "x_zmp_des_m",
+    "innovation_x_cm_m",
+    "innovation_x_cm_dot_m_per_s",
+    "innovation_x_zmp_m",
+    "nis",
+    "odometry_position_m",
+    "odometry_speed_m_per_s",
+    "contact_force_n",
+    "pitch_imu_deg",
+    "pitch_rate_imu_deg_per_s",
+    "mpc_status",
+    "mpc_iterations",
+    "mpc_fallbacks",
+];
+
+/// The columns of `imu_array` mode, after [`COLUMNS`]: the controller's
+/// fused pitch and its fault detection (`controllers::array`).
+pub const ARRAY_COLUMNS: [&str; 10] = [
+    "pitch_array_deg",
+    "pitch_rate_array_deg_per_s",
+    "fdi_gyro_statistic_rad2_per_s2",
+    "fdi_gyro_threshold_rad2_per_s2",
+    "fdi_accel_statistic_m2_per_s4",
+    "fdi_accel_threshold_m2_per_s4",
+    "fdi_gyro_alarm",
+    "fdi_accel_alarm",
+    "fdi_gyro_excluded",
+    "fdi_accel_excluded",
+];
+
+/// The CSV header of a run of `v`: [`COLUMNS`], then, fusing an array,
+/// [`ARRAY_COLUMNS`] (and each fused IMU's live noise estimate), then, with
+/// more than one IMU, each IMU's measured axes,
+/// `<name>_gyro_<axis>_deg_per_s` and `<name>_accel_<axis>_m_per_s2`.
+pub fn columns(v: &Variant) -> Vec<String> {
+    let mut c: Vec<String> = COLUMNS.iter().map(|s| s.to_string()).collect();
+    if let Sensing::ImuArray { .. } = v.sensing {
+        c.extend(ARRAY_COLUMNS.iter().map(|s| s.to_string()));
+        if v.controller.fdi_noise_window_s > 0.0 {
+            let names: Vec<&str> = v.array().iter().map(|m| m.name.as_str()).collect();
+            c.extend(names.iter().map(|n| format!("{n}_gyro_sigma_est_deg_per_s")));
+            c.extend(names.iter().map(|n| format!("{n}_accel_sigma_est_m_per_s2")));
+        }
+    }
+    for (name, axis) in array_cells(&v.imus) {
+        c.push(format!("{name}_gyro_{axis}_deg_per_s"));
+    }
+    for (name, axis) in array_cells(&v.imus) {
+        c.push(format!("{name}_accel_{axis}_m_per_s2"));
+    }
+    c
+}
+
+/// `(IMU name, axis)` of every recorded array cell, in column order.
+fn array_cells(imus: &[MountedImu<BearBody>]) -> Vec<(&str, &'static str)> {
+    if imus.len() < 2 {
+        return Vec::new();
+    }
+    imus.iter()
+        .flat_map(|m| ["x", "y", "z"].into_iter().zip(m.axes).filter(|(_, on)| *on).map(|(a, _)| (m.name.as_str(), a)))
+        .collect()
+}
+
+/// What a row holds beyond [`COLUMNS`], decided once per trial.
+#[derive(Debug, Clone, Default)]
+pub(super) struct Layout {
+    /// `(IMU index, axis index)` of each recorded array cell, in column
+    /// order (the gyros', then the same again for the accelerometers).
+    array_cells: Vec<(usize, usize)>,
+    /// Whether the controller fuses an array ([`ARRAY_COLUMNS`] recorded).
+    array_mode: bool,
+    /// With a live noise estimate, the array's IMUs, whose estimates follow.
+    sigma_columns: usize,
+    /// The controller's outputs there are: the others' cells stay empty.
+    declared: OutputSet,
+}
+
+impl Layout {
+    pub(super) fn new(v: &Variant, declared: OutputSet) -> Self {
+        let array_mode = matches!(v.sensing, Sensing::ImuArray { .. });
+        let array_cells = if v.imus.len() > 1 {
+            v.imus.iter().enumerate().flat_map(|(n, m)| (0..3).filter(|&a| m.axes[a]).map(move |a| (n, a))).collect()
+        } else {
+            Vec::new()
+        };
+        let sigma_columns = if v.controller.fdi_noise_window_s > 0.0 { v.array().len() } else { 0 };
+        Self { array_cells, array_mode, sigma_columns, declared }
+    }
+}
+
+impl Recordable for BalanceBus {
+    fn row(&self, cells: &mut [Option<f64>]) {
+        let (m, o, layout) = (self.direct, &self.outputs, &self.recording);
+        let pitch = self.imu_pitch();
+        // A controller FMU's output that is not there is not a 0.
+        let out = |i: usize, v: f64| layout.declared.has(i).then_some(v);
+        let mpc = |i: usize, v: f64| (o.mpc_status >= 0.0 && layout.declared.has(i)).then_some(v);
+        let now = self.now();
+        let values = [
+            Some(now.t_s),
+            Some(self.truth.x_cm_m),
+            Some(self.truth.x_cm_dot_m_per_s),
+            Some(self.truth.x_zmp_m),
+            Some(self.zmp_speed_m_per_s),
+            Some(self.theta_rad.to_degrees()),
+            // The IMU mode's measurement is the pitch and the odometry; the
+            // controller alone turns them into states.
+            m.map(|m| m.x_cm_m),
+            m.and_then(|m| m.x_cm_dot_m_per_s),
+            m.map(|m| m.x_zmp_m),
+            out(output::X_CM_EST, o.x_hat[0]),
+            out(output::X_CM_DOT_EST, o.x_hat[1]),
+            out(output::X_ZMP_EST, o.x_hat[2]),
+            Some(o.u_m_per_s),
+            out(output::X_ZMP_DES, o.x_zmp_des_m),
+            out(output::INNOVATION[0], o.innovation[0]),
+            out(output::INNOVATION[1], o.innovation[1]),
+            out(output::INNOVATION[2], o.innovation[2]),
+            out(output::NIS, o.nis),
+            Some(self.odometry.position_m),
+            Some(self.odometry.speed_m_per_s),
+            Some(self.contact_force_n),
+            pitch.map(|p| p.0.to_degrees()),
+            pitch.map(|p| p.1.to_degrees()),
+            // No MPC, no MPC columns.
+            mpc(output::MPC[0], o.mpc_status),
+            mpc(output::MPC[1], o.mpc_iterations),
+            mpc(output::MPC[2], o.mpc_fallbacks),
+        ];
+        cells[..values.len()].copy_from_slice(&values);
+        let mut at = values.len();
+        // The controller publishes sample k's pitch and test from the step
+        // after t_k (no direct feedthrough): at t = 0 it has taken none.
+        if layout.array_mode && now.step > 0 {
+            let a = &o.array;
+            let fdi = [
+                a.pitch_rad.to_degrees(),
+                a.pitch_rate_rad_per_s.to_degrees(),
+                a.gyro_statistic,
+                a.gyro_threshold,
+                a.accel_statistic,
+                a.accel_threshold,
+                f64::from(u8::from(a.gyro_alarm)),
+                f64::from(u8::from(a.accel_alarm)),
+                f64::from(a.gyro_excluded),
+                f64::from(a.accel_excluded),
+            ];
+            // ARRAY_COLUMNS are the array's outputs in OUTPUTS' order.
+            let first = output::ARRAY_PITCH[0];
+            for (k, (cell, v)) in cells[at..at + fdi.len()].iter_mut().zip(fdi).enumerate() {
+                *cell = out(first + k, v);
+            }
+        }
+        if layout.array_mode {
+            at += ARRAY_COLUMNS.len();
+        }
+        let n = layout.sigma_columns;
+        for k in 0..n {
+            let recorded = now.step > 0;
+            let (g, a) = (output::SIGMA_EST.start + k, output::SIGMA_EST.start + MAX_TRIADS + k);
+            cells[at + k] = out(g, o.array.gyro_sigma_est[k].to_degrees()).filter(|_| recorded);
+            cells[at + n + k] = out(a, o.array.accel_sigma_est[k]).filter(|_| recorded);
+        }
+        at += 2 * n;
+        let n = layout.array_cells.len();
+        for (k, &(imu, axis)) in layout.array_cells.iter().enumerate() {
+            let s = self.mounts.reading(imu).sample;
+            cells[at + k] = s.map(|s| s.gyro_rad_per_s[axis].to_degrees());
+            cells[at + n + k] = s.map(|s| s.accel_m_per_s2[axis]);
+        }
+    }
+}

@@ -2,6 +2,7 @@
 //! ends the program quietly, as ripgrep does.
 
 use std::io::Write;
+use std::process::ExitCode;
 
 use serde::Serialize;
 
@@ -25,4 +26,19 @@ pub fn emit<R: Report>(report: &R, json: bool) -> Result<(), CommandError> {
 pub fn print_text(text: &str) -> Result<(), CommandError> {
     let mut out = std::io::stdout().lock();
     out.write_all(text.as_bytes()).and_then(|_| out.flush()).map_err(CommandError::Output)
+}
+
+/// The exit of a command that returned `result`: 0 on success and on a
+/// reader that went away (`| head`: nothing more to say, as ripgrep), else
+/// the error's code with its chain on stderr.
+pub fn finish(result: Result<(), CommandError>) -> ExitCode {
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.is_broken_pipe() => ExitCode::SUCCESS,
+        Err(e) => {
+            // Stderr closed too: nobody to tell, but the exit code still says.
+            let _ = writeln!(std::io::stderr(), "error: {}", e.chain());
+            ExitCode::from(e.exit_code())
+        }
+    }
 }

@@ -236,25 +236,9 @@ fn compare_runs_the_named_variants_in_the_order_given() {
 }
 
 #[test]
-fn bench_mpc_refuses_what_it_cannot_time() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let push = root.join("scenarios/push_recovery.toml");
-    let rig = root.join("scenarios/impact_at_0deg.toml");
-    for (args, expected) in [
-        (vec!["--scenario", push.to_str().unwrap(), "--variant", "pd_kf"], "variant `pd_kf` runs the PD law"),
-        (
-            vec!["--scenario", push.to_str().unwrap(), "--variant", "nope"],
-            "no variant named `nope`; allowed: pd_kf, mpc_kf",
-        ),
-        (vec!["--scenario", rig.to_str().unwrap()], "bench mpc needs a balance scenario"),
-        (vec!["--scenario", push.to_str().unwrap(), "--horizon", "1"], "--horizon 1"),
-        (vec!["--scenario", push.to_str().unwrap(), "--impulse-n-s=-5"], "--impulse-n-s -5"),
-    ] {
-        let out = testbed(&[&["bench", "mpc"][..], &args[..]].concat());
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
-        assert!(stderr.contains(expected), "{args:?}: {stderr}");
-    }
+fn bench_is_not_a_testbed_command() {
+    // The benchmark harness is its own binary (bin/bench).
+    usage_error(&["bench", "rtf"], &["unrecognized subcommand 'bench'"]);
 }
 
 #[test]
@@ -1155,8 +1139,6 @@ fn fdi_monte_carlo_refuses_what_it_cannot_simulate() {
     ] {
         usage_error(&[&["fdi-monte-carlo"][..], &args[..]].concat(), &[expected]);
     }
-    usage_error(&["bench", "fdi", "--tests", "0"], &["--tests 0"]);
-    usage_error(&["bench", "fdi", "--layout", "cone:3:50"], &["cannot", "4"]);
     // A small run: JSON of the documented shape, the same twice.
     let args = ["fdi-monte-carlo", "--bias-sigmas", "0,5", "--trials", "2000", "--json"];
     let (a, b) = (testbed(&args), testbed(&args));

@@ -2,7 +2,6 @@
 //! matches the scenario's experiment once, and runs it or refuses it.
 
 pub mod allan;
-pub mod bench;
 pub mod characterize;
 pub mod check;
 pub mod compare;
@@ -25,7 +24,7 @@ pub use crate::error::CommandError;
 
 /// The variants `--variant` names, in the order given, or every variant
 /// when it names none. An unknown name is refused with the allowed ones.
-pub(crate) fn select_variants<'a>(
+pub fn select_variants<'a>(
     scenario: &std::path::Path,
     b: &'a BalanceExperiment,
     names: &[String],

@@ -1,4 +1,4 @@
-//! `testbed bench mpc`: what one MPC-ZMP tick costs, on the ticks of a real
+//! `bench mpc`: what one MPC-ZMP tick costs, on the ticks of a real
 //! closed loop.
 //!
 //! The BEAR of a balance scenario is pushed and balanced by the MPC law at
@@ -24,11 +24,11 @@ use cosim::{ControllerUnit, Experiment, Trial, UnitError};
 use nalgebra::Vector3;
 use serde::Serialize;
 
-use crate::commands::CommandError;
-use crate::output::Report;
-use crate::scenario;
+use testbed::commands::{CommandError, select_variants};
+use testbed::output::Report;
+use testbed::scenario;
 
-/// What `testbed bench mpc` is asked to do.
+/// What `bench mpc` is asked to do.
 #[derive(Debug, Clone)]
 pub struct MpcBenchArgs {
     /// A balance scenario on the Rapier BEAR with one impulse.
@@ -224,7 +224,7 @@ pub fn mpc(args: &MpcBenchArgs) -> Result<MpcBench, CommandError> {
             s.experiment.kind_name()
         )));
     };
-    let v = super::super::select_variants(&s.path, b, std::slice::from_ref(&args.variant))?[0];
+    let v = select_variants(&s.path, b, std::slice::from_ref(&args.variant))?[0];
     if v.controller.law != controllers::BalanceLaw::MpcZmp {
         return Err(CommandError::Usage(format!(
             "{}: variant `{}` runs the PD law; name a variant with law = \"mpc_zmp\"",
@@ -459,7 +459,7 @@ fn run_peer(
     let file = std::env::temp_dir().join(format!("testbed-bench-mpc-{}.json", std::process::id()));
     std::fs::write(&file, problem.to_string())
         .map_err(|e| CommandError::run(format!("cannot write {}: {e}", file.display())))?;
-    let peer = super::run_python_peer(python, "mpc_clarabel.py", &[file.as_os_str()], "clarabel");
+    let peer = crate::run_python_peer(python, "mpc_clarabel.py", &[file.as_os_str()], "clarabel");
     let _ = std::fs::remove_file(&file);
     let peer = peer?;
     let floats = |k: &str| -> Vec<f64> {

@@ -1,4 +1,4 @@
-//! `testbed bench nav`: an hour of GPS/INS at the IMU rate, per
+//! `bench nav`: an hour of GPS/INS at the IMU rate, per
 //! mechanization and IMU count, through the same trial `testbed compare`
 //! runs (the IMUs' full error model emulated from the reference, the
 //! navigator, the receiver, the scoring). The peer, in the same process and
@@ -12,9 +12,9 @@ use cosim::Trial;
 use cosim::experiments::navigation::{NavTrial, run_trial};
 use serde::Serialize;
 
-use super::super::CommandError;
-use crate::output::Report;
-use crate::scenario::{self, Scenario};
+use testbed::commands::CommandError;
+use testbed::output::Report;
+use testbed::scenario::{self, Scenario};
 
 /// One configuration's timing.
 #[derive(Debug, Clone, Serialize)]

@@ -1,4 +1,4 @@
-//! `testbed bench fdi`: parity tests per second, ours
+//! `bench fdi`: parity tests per second, ours
 //! (`ParityDetector::test_slice`: the scaled S precomputed, no allocation)
 //! beside two peers on identical measurement vectors: the same test written
 //! the plain nalgebra way (S precomputed too, but each call builds a
@@ -17,11 +17,12 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-use super::{PeerError, run_python_peer};
-use crate::commands::CommandError;
-use crate::output::Report;
+use testbed::commands::CommandError;
+use testbed::output::Report;
 
-/// What `testbed bench fdi` is asked to do, beside the layout.
+use crate::{PeerError, run_python_peer};
+
+/// What `bench fdi` is asked to do, beside the layout.
 #[derive(Debug, Clone)]
 pub struct FdiBenchArgs {
     /// Parity tests per timed loop.

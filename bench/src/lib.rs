@@ -1,8 +1,12 @@
-//! `testbed bench`: speed figures measured side by side in one invocation,
-//! so that the ratios hold on a shared, noisy machine.
+//! `bench`: the benchmark harness. Speed figures measured side by side in
+//! one invocation, so that the ratios hold on a shared, noisy machine; the
+//! Python peers it runs live beside it, in `bench/peers/`.
+//!
+//! It uses the `testbed` library only for what users' commands also use:
+//! scenarios, reports, the FMU build, `testbed run` and `testbed allan`.
 
 use std::ffi::OsStr;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use controllers::{BalanceController, ControllerParams, StateMeasurement};
@@ -12,8 +16,8 @@ use cosim::{ControllerUnit, Experiment, InProcessUnit, Trial};
 use models::balance::{BalancePlant, BearPlant};
 use serde::Serialize;
 
-use super::CommandError;
-use crate::output::Report;
+use testbed::commands::CommandError;
+use testbed::output::Report;
 
 mod fdi;
 mod mpc;
@@ -48,7 +52,7 @@ pub(crate) fn run_python_peer(
     args: &[&OsStr],
     needs: &str,
 ) -> Result<serde_json::Value, PeerError> {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../bench/peers").join(script);
+    let script = peers_dir().join(script);
     let out = std::process::Command::new(python).arg(&script).args(args).output().map_err(|e| {
         PeerError::NotStarted(format!(
             "cannot run the peer with {}: {e}; run bin/setup to create .venv",
@@ -63,6 +67,25 @@ pub(crate) fn run_python_peer(
         )));
     }
     serde_json::from_slice(&out.stdout).map_err(|e| PeerError::Failed(format!("the peer printed no JSON ({e})")))
+}
+
+/// `bench/peers/`, where the Python peers live.
+fn peers_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("peers")
+}
+
+/// The `testbed` binary beside this one (bin/bench builds both), whose
+/// commands some benchmarks time as a user runs them.
+fn testbed_exe() -> Result<PathBuf, CommandError> {
+    let bench = std::env::current_exe().map_err(|e| CommandError::run(format!("cannot find the bench binary: {e}")))?;
+    let exe = bench.with_file_name(format!("testbed{}", std::env::consts::EXE_SUFFIX));
+    if !exe.is_file() {
+        return Err(CommandError::run(format!(
+            "{}: no testbed binary beside bench to time; build it with `cargo build --release -p testbed` (bin/bench does)",
+            exe.display()
+        )));
+    }
+    Ok(exe)
 }
 
 /// One timed loop.
@@ -276,7 +299,7 @@ impl Report for RtfBench {
     }
 }
 
-/// `testbed bench imu`: emulated recordings' real-time factors.
+/// `bench imu`: emulated recordings' real-time factors.
 #[derive(Debug, Clone, Serialize)]
 pub struct ImuBench {
     pub runs: Vec<RealTime>,
@@ -364,7 +387,7 @@ fn mujoco_once(python: &Path, duration_s: f64, variant: &Variant) -> Result<(f64
 
 /// The balance experiment of the scenario `file` and its variant `name`.
 fn balance_variant(dir: &Path, file: &str, name: &str) -> Result<(u64, BalanceExperiment, Variant), CommandError> {
-    let s = crate::scenario::load(&dir.join(file))?;
+    let s = testbed::scenario::load(&dir.join(file))?;
     let Experiment::Balance(b) = s.experiment else {
         return Err(CommandError::Usage(format!("{file} is not a balance scenario")));
     };
@@ -372,7 +395,7 @@ fn balance_variant(dir: &Path, file: &str, name: &str) -> Result<(u64, BalanceEx
     Ok((s.seed, b, v))
 }
 
-/// What `testbed bench rtf` is told.
+/// What `bench rtf` is told.
 #[derive(Debug, Clone)]
 pub struct RtfBenchArgs {
     /// Folder holding bear_balance.toml, bear_impact.toml and impact_at_0deg.toml.
@@ -400,7 +423,7 @@ pub fn rtf(args: &RtfBenchArgs) -> Result<RtfBench, CommandError> {
     let mut analytic = v.clone();
     analytic.truth = Truth::Nonlinear(*v.truth.pendulum());
     let (struck_seed, struck, imu_kf) = balance_variant(dir, "bear_impact.toml", "imu_kf")?;
-    let impact = crate::scenario::load(&dir.join("impact_at_0deg.toml"))?;
+    let impact = testbed::scenario::load(&dir.join("impact_at_0deg.toml"))?;
     let Experiment::PendulumRig(rig) = &impact.experiment else {
         return Err(CommandError::Usage("impact_at_0deg.toml is not a pendulum_rig scenario".into()));
     };
@@ -531,7 +554,7 @@ pub fn imu(hours: f64, rate_hz: f64) -> Result<ImuBench, CommandError> {
     Ok(ImuBench { runs })
 }
 
-/// `testbed bench allan`: our overlapping Allan deviation against
+/// `bench allan`: our overlapping Allan deviation against
 /// allantools' on the same series, in one invocation.
 #[derive(Debug, Clone, Serialize)]
 pub struct AllanBench {
@@ -671,8 +694,9 @@ fn allan_end_to_end(rows: usize, rounds: usize, python: &Path) -> Result<AllanEn
     std::fs::create_dir_all(&dir).map_err(|e| CommandError::run(format!("cannot create {}: {e}", dir.display())))?;
     let (csv, out) = (dir.join("allan.csv"), dir.join("allan"));
     let (column, rate) = ("gyro_x_deg_per_s", "100");
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../bench/peers/allantools_csv.py");
+    let script = peers_dir().join("allantools_csv.py");
     let result = (|| {
+        let exe = testbed_exe()?;
         let mut peer = Command::new(python)
             .arg(&script)
             .args([csv.as_os_str(), OsStr::new(column), OsStr::new(rate), OsStr::new(&rows.to_string())])
@@ -702,7 +726,6 @@ fn allan_end_to_end(rows: usize, rounds: usize, python: &Path) -> Result<AllanEn
             })
         };
         let hello = answer("start-up line")?;
-        let exe = std::env::current_exe().map_err(|e| CommandError::run(format!("cannot find testbed: {e}")))?;
         let args: Vec<&OsStr> = vec![
             OsStr::new("allan"),
             csv.as_os_str(),
@@ -858,7 +881,7 @@ pub fn allan(samples: usize, rounds: usize, csv_rows: usize, python: &Path) -> R
     })
 }
 
-/// One term of one axis over the runs of `testbed bench allan-coverage`.
+/// One term of one axis over the runs of `bench allan-coverage`.
 #[derive(Debug, Clone, Serialize)]
 pub struct TermCoverage {
     pub column: String,
@@ -912,12 +935,12 @@ pub struct AxisSpread {
 pub struct CoverageRun {
     pub seed: u64,
     pub column: String,
-    pub params: crate::report::allan::Params,
+    pub params: testbed::report::allan::Params,
     /// Per width, as `sigmas`: the intervals.
-    pub intervals: Vec<crate::report::allan::ParamIntervals>,
+    pub intervals: Vec<testbed::report::allan::ParamIntervals>,
 }
 
-/// `testbed bench allan-coverage`: how often the intervals of `testbed
+/// `bench allan-coverage`: how often the intervals of `testbed
 /// allan` hold the values an emulation was given.
 #[derive(Debug, Clone, Serialize)]
 pub struct AllanCoverage {
@@ -1024,7 +1047,7 @@ impl Report for AllanCoverage {
 
 /// One column of one coverage run: its report (at the first width) and
 /// its intervals at every width.
-type ColumnResult = (crate::report::allan::AllanReport, Vec<crate::report::allan::ParamIntervals>);
+type ColumnResult = (testbed::report::allan::AllanReport, Vec<testbed::report::allan::ParamIntervals>);
 
 /// The `q`-quantile of sorted `v` (nearest rank).
 fn quantile(v: &[f64], q: f64) -> f64 {
@@ -1044,14 +1067,14 @@ pub fn allan_coverage(
     sigmas: &[f64],
     independent_taus: bool,
 ) -> Result<AllanCoverage, CommandError> {
-    use super::allan::{AllanArgs, analyse};
-    use super::run::{RunOptions, run_emulation_scenario};
-    use crate::report::allan::{AllanReport, ParamIntervals, PerTerm};
     use analysis::allan::{AllanCurve, IdentifyOptions, Term, identify};
     use std::sync::Mutex;
     use std::sync::atomic::{AtomicUsize, Ordering};
+    use testbed::commands::allan::{AllanArgs, analyse};
+    use testbed::commands::run::{RunOptions, run_emulation_scenario};
+    use testbed::report::allan::{AllanReport, ParamIntervals, PerTerm};
 
-    let scenario = crate::scenario::load(scenario_path)?;
+    let scenario = testbed::scenario::load(scenario_path)?;
     let Experiment::ImuEmulation(e) = &scenario.experiment else {
         return Err(CommandError::Usage(format!("{}: not an imu_emulation scenario", scenario_path.display())));
     };
@@ -1063,7 +1086,7 @@ pub fn allan_coverage(
     let results: Mutex<Vec<(u64, Vec<ColumnResult>)>> = Mutex::new(Vec::new());
     let identify_time = Mutex::new((0.0f64, 0usize));
     let failure: Mutex<Option<CommandError>> = Mutex::new(None);
-    let bar = crate::progress::bar(runs as u64, "coverage", false);
+    let bar = testbed::progress::bar(runs as u64, "coverage", false);
     let start = Instant::now();
     std::thread::scope(|scope| {
         for _ in 0..jobs.max(1) {

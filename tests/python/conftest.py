@@ -17,6 +17,12 @@ def run_testbed(*args):
     return out.stdout
 
 
+def run_bench(*args):
+    """Runs the benchmark harness (built by bin/bench) and returns its stdout."""
+    out = subprocess.run([str(ROOT / "bin" / "bench"), *map(str, args)], check=True, capture_output=True, text=True, cwd=ROOT)
+    return out.stdout
+
+
 @pytest.fixture(scope="session")
 def fmu_path():
     """target/fmu/BalanceController.fmu, freshly built (release)."""

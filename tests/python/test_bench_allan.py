@@ -1,4 +1,4 @@
-"""`testbed bench allan` (issues #6 and #14 part 3): the shape of its report,
+"""`bin/bench allan` (issues #6 and #14 part 3): the shape of its report,
 the oadev peer's and the end-to-end peer's.
 
 The timings go to BENCHMARKS.md; what is checked here is that both peers
@@ -15,11 +15,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from conftest import run_testbed
+from conftest import run_bench
 
 
 def bench(*args):
-    return json.loads(run_testbed("bench", "allan", "--samples", "20000", "--rounds", "2", "--python", sys.executable, "--json", *args))
+    return json.loads(run_bench("allan", "--samples", "20000", "--rounds", "2", "--python", sys.executable, "--json", *args))
 
 
 def test_end_to_end_peer_reads_the_same_file():

@@ -1,9 +1,9 @@
-"""`testbed bench fdi` times the test it says it times (issue #13).
+"""`bin/bench fdi` times the test it says it times (issue #13).
 
 The timings go to BENCHMARKS.md; what is checked here is that the three
 loops of the benchmark run one parity test: ours, the nalgebra peer and
 the NumPy peer (`bench/peers/fdi_numpy.py`, fed the measurement vectors
-the testbed wrote) flag and isolate the same samples, on a layout that
+the bench wrote) flag and isolate the same samples, on a layout that
 isolates and on one that cannot (four axes), and that the NumPy peer is
 left out, or required, as asked.
 """
@@ -15,13 +15,13 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import ROOT, run_testbed
+from conftest import ROOT, run_bench
 
 
 @pytest.mark.parametrize("layout, axes, isolates", [("dodecahedron", 6, True), ("tetrahedron", 12, True), ("cone:4:optimal", 4, False)])
 def test_the_three_loops_take_the_same_decisions(layout, axes, isolates):
-    out = run_testbed(
-        "bench", "fdi", "--layout", layout, "--tests", "200000", "--rounds", "1",
+    out = run_bench(
+        "fdi", "--layout", layout, "--tests", "200000", "--rounds", "1",
         "--python", sys.executable, "--peer", "--json",
     )
     bench = json.loads(out)
@@ -39,7 +39,7 @@ def test_the_three_loops_take_the_same_decisions(layout, axes, isolates):
 
 def bench_fdi(*args):
     return subprocess.run(
-        [str(ROOT / "bin" / "testbed"), "bench", "fdi", "--tests", "1000", "--rounds", "1", *args],
+        [str(ROOT / "bin" / "bench"), "fdi", "--tests", "1000", "--rounds", "1", *args],
         capture_output=True, text=True, cwd=ROOT,
     )
 

@@ -1,21 +1,21 @@
-"""`testbed bench mpc` solves the problem it says it times (issue #11).
+"""`bin/bench mpc` solves the problem it says it times (issue #11).
 
 The timings themselves go to BENCHMARKS.md; what is checked here is that
 the three solvers of the benchmark solve one QP: the replay reproduces the
 closed loop's commands bit for bit, Python's clarabel (the peer, fed the
-matrices the testbed wrote) and a solver rebuilt every tick agree with ours
+matrices the bench wrote) and a solver rebuilt every tick agree with ours
 on every tick's command and iteration count, and the pushed BEAR stood.
 """
 
 import json
 import sys
 
-from conftest import ROOT, run_testbed
+from conftest import ROOT, run_bench
 
 
 def test_the_peer_and_the_rebuilt_solver_solve_the_laws_qp():
-    out = run_testbed(
-        "bench", "mpc", "--scenario", ROOT / "scenarios" / "push_recovery.toml",
+    out = run_bench(
+        "mpc", "--scenario", ROOT / "scenarios" / "push_recovery.toml",
         "--horizon", "20", "--rounds", "1", "--python", sys.executable, "--json",
     )
     bench = json.loads(out)

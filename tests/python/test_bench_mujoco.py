@@ -1,4 +1,4 @@
-"""The MuJoCo peer of `testbed bench rtf` simulates the BEAR it claims to.
+"""The MuJoCo peer of `bin/bench rtf` simulates the BEAR it claims to.
 
 The timings go to BENCHMARKS.md; checked here is the physics the peer times:
 the step count, a lean that falls as a point mass on a fixed pivot does
@@ -14,7 +14,7 @@ import sys
 import pytest
 from scipy.integrate import solve_ivp
 
-from conftest import ROOT, run_testbed
+from conftest import ROOT, run_bench
 
 pytest.importorskip("mujoco")
 
@@ -53,7 +53,7 @@ def test_the_treads_track_the_commanded_speed():
 
 
 def test_bench_rtf_runs_the_floors_and_the_peer_side_by_side():
-    bench = json.loads(run_testbed("bench", "rtf", "--rounds", "1", "--python", sys.executable, "--peer", "--json"))
+    bench = json.loads(run_bench("rtf", "--rounds", "1", "--python", sys.executable, "--peer", "--json"))
     assert bench["rounds"] == 1 and bench["mujoco_peer"].startswith("mujoco ")
     runs = {r["name"]: r for r in bench["runs"]}
     assert len(runs) == 7 and all(r["us_per_physics_step"] > 0 for r in runs.values())

@@ -1,5 +1,5 @@
 """Benchmark: the real-time factor of BearPlant.fmu stepped by fmpy, beside
-the in-process plant (`testbed bench rtf`, the same machine, interleaved).
+the in-process plant (`bin/bench rtf`, the same machine, interleaved).
 
 Three loops over bear_balance / rapier_kf's 100 s at 1-ms steps:
 
@@ -8,7 +8,7 @@ Three loops over bear_balance / rapier_kf's 100 s at 1-ms steps:
   plant does what it does in the closed loop;
 - ``fmpy: BearPlant.fmu + BalanceController.fmu``: the Python master
   (``balance_fmu.couple``), the whole loop;
-- ``in process``: `testbed bench rtf`'s bear_balance row (plant, sensor,
+- ``in process``: `bin/bench rtf`'s bear_balance row (plant, sensor,
   controller in Rust, no recording).
 
     bin/testbed fmu build --release && bin/testbed fmu build --release --model bear-plant
@@ -27,6 +27,8 @@ from balance_fmu import FmuInstance, couple, start_values
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 TESTBED = ROOT / "target" / "release" / "testbed"
+# The harness, built on first use.
+BENCH = ROOT / "bin" / "bench"
 PLANT = ROOT / "target" / "fmu" / "BearPlant.fmu"
 CONTROLLER = ROOT / "target" / "fmu" / "BalanceController.fmu"
 SCENARIO = ROOT / "scenarios" / "bear_balance.toml"
@@ -64,7 +66,7 @@ def two_fmus(start):
 
 
 def in_process():
-    out = subprocess.run([TESTBED, "bench", "rtf", "--rounds", "1", "--json"], check=True, capture_output=True, text=True)
+    out = subprocess.run([BENCH, "rtf", "--rounds", "1", "--json"], check=True, capture_output=True, text=True)
     runs = json.loads(out.stdout)["runs"]
     row = next(r for r in runs if r["name"].startswith("bear_balance"))
     return row["wall_s"]
@@ -81,7 +83,7 @@ def main():
         "fmpy: BearPlant.fmu alone (set u, doStep, get 20 outputs)": [],
         "of which inside fmi2DoStep": [],
         "fmpy: BearPlant.fmu + BalanceController.fmu (balance_fmu.couple)": [],
-        "in process (testbed bench rtf, bear_balance rapier_kf)": [],
+        "in process (bin/bench rtf, bear_balance rapier_kf)": [],
     }
     names = list(best)
     for _ in range(rounds):

@@ -4,7 +4,7 @@
 //! allan` then identifies, from the CSV alone, the terms that model was
 //! given.
 //!
-//! The test asserts only what the coverage study (`testbed bench
+//! The test asserts only what the coverage study (`bin/bench
 //! allan-coverage --runs 100 --seed 1 --sigmas 2,3,4`, BENCHMARKS.md
 //! "Allan intervals that cover") found to hold for the vast majority of
 //! recordings, not what one lucky draw shows. Per axis:

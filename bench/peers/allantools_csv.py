@@ -1,4 +1,4 @@
-"""End-to-end peer of `testbed bench allan`: a warm Python session's
+"""End-to-end peer of `bin/bench allan`: a warm Python session's
 `pandas.read_csv` of one column and `allantools.oadev` at octave taus, the
 work `testbed allan FILE --column C --rate R` does before its fit.
 
@@ -8,8 +8,8 @@ Writes CSV first (ROWS rows of `t_s,COLUMN`: t at RATE_HZ and white noise of
 does), imports and warms up once, then prints one JSON line with the
 versions and the file's size. Each line "go" on stdin then times one round
 (read + oadev) and answers one JSON line with its seconds and the round's
-taus and deviations; end of input ends the session. The testbed drives
-the rounds, so that they interleave with its own.
+taus and deviations; end of input ends the session. The bench drives the
+rounds, so that they interleave with its own.
 """
 
 import json

@@ -1,5 +1,5 @@
-"""Peer of `testbed bench allan`: allantools' overlapping Allan deviation at
-octave taus, timed on the series the testbed wrote.
+"""Peer of `bin/bench allan`: allantools' overlapping Allan deviation at
+octave taus, timed on the series the bench wrote.
 
 Usage: allantools_oadev.py SERIES.f64 RATE_HZ ROUNDS
 Reads little-endian float64 samples, runs

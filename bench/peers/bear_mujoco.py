@@ -1,4 +1,4 @@
-"""Peer of `testbed bench rtf`: the BEAR chain in MuJoCo, a velocity-driven
+"""Peer of `bin/bench rtf`: the BEAR chain in MuJoCo, a velocity-driven
 slider (the tracked base) carrying a hinge (the body on its link), stepped
 with a constant tread-speed command and nothing else in the loop.
 

@@ -1,5 +1,5 @@
-"""Peer of `testbed bench fdi`: the parity test (redundant-IMU paper
-§2.4.2) on every measurement vector the testbed wrote, vectorised in NumPy.
+"""Peer of `bin/bench fdi`: the parity test (redundant-IMU paper
+§2.4.2) on every measurement vector the bench wrote, vectorised in NumPy.
 
 Usage: fdi_numpy.py PROBLEM.json
 PROBLEM.json holds the layout's projector S = I − H(HᵀH)⁻¹Hᵀ (row-major,
@@ -14,7 +14,7 @@ axis) are written once. Prints one JSON object: the versions, the block
 size, the BLAS threads, and the best and median wall times.
 
 If NumPy is missing it prints `{"unavailable": why}` and exits 0, so that
-`testbed bench fdi` can go on without its peer.
+`bin/bench fdi` can go on without its peer.
 """
 
 import json

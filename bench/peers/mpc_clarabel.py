@@ -1,5 +1,5 @@
-"""Peer of `testbed bench mpc`: the MPC-ZMP law's QP solved by Python's
-`clarabel` package, fed the matrices and the per-tick updates the testbed
+"""Peer of `bin/bench mpc`: the MPC-ZMP law's QP solved by Python's
+`clarabel` package, fed the matrices and the per-tick updates the bench
 wrote.
 
 Usage: mpc_clarabel.py PROBLEM.json
@@ -7,7 +7,7 @@ Builds one solver from P, q, A, b and the cones (settings as the law's:
 max_iter, time_limit, presolve, no dropped zeros), then for every round and
 every tick writes the tick's entries of b (`solver.update(b=(rows,
 values))`) and solves, timing the update and the solve together as the
-testbed times its own. Prints one JSON object: the versions, every time in
+bench times its own. Prints one JSON object: the versions, every time in
 seconds (round-major), and the first round's u_0 and iterations per tick.
 """
 

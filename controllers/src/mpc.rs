@@ -151,7 +151,7 @@ impl Default for MpcConfig {
             // Over 20 000 random states within the model's range (N = 20) a
             // solve took 7 iterations (median), 10 (p99), 13 at most. After
             // a 180 N·s push on the BEAR the ticks take up to 20 at N = 20
-            // and 28 at N = 50 (`testbed bench mpc`): a cap of 25 made the
+            // and 28 at N = 50 (`bin/bench mpc`): a cap of 25 made the
             // N = 50 law fall back to PD at the push and fall. 50 leaves
             // room at both; ~2 ms at ~40 µs per iteration (N = 20) here.
             max_iterations: 50,
@@ -382,7 +382,7 @@ pub struct QpSize {
 
 /// The QP exactly as the law hands it to clarabel, before a tick writes
 /// its entries of `b` ([`MpcZmpLaw::tick_entries`]): for a peer solver fed
-/// the identical problem (`testbed bench mpc`).
+/// the identical problem (`bin/bench mpc`).
 #[derive(Debug, Clone)]
 pub struct QpData {
     /// Upper triangle of P, CSC.

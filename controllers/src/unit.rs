@@ -216,7 +216,7 @@ impl BalanceController {
     /// With the MPC law: how many ticks it has run since the reset, what
     /// the last one solved from (`x̂[k|k−1]` and the held command, as
     /// [`MpcZmpLaw::command`] takes them) and its result. For benchmarks
-    /// that replay a closed loop's ticks (`testbed bench mpc`).
+    /// that replay a closed loop's ticks (`bin/bench mpc`).
     pub fn mpc_last_tick(&self) -> Option<(u64, Vector3<f64>, f64, MpcTick)> {
         self.mpc.as_ref()?;
         let [x0, x1, x2, u] = self.mpc_input;

@@ -147,12 +147,13 @@ def test_every_readme_command_runs_as_written(tmp_path):
 
 
 def scenario_header_commands(path):
-    """The `testbed …` commands in a scenario file's header comment."""
+    """The `testbed …` (and `bench …`) commands in a scenario file's header
+    comment."""
     commands = []
     for line in path.read_text().splitlines():
         if not line.startswith("#"):
             break
-        m = re.match(r"#\s+(testbed\s.*?)(\s+#.*)?$", line)
+        m = re.match(r"#\s+((?:testbed|bench)\s.*?)(\s+#.*)?$", line)
         if m:
             commands.append("bin/" + m.group(1).strip())
     return commands
@@ -187,7 +188,7 @@ def test_shortening_adds_one_trial_to_studies_only():
 
 def test_every_scenario_documents_how_to_run_it():
     for path in SCENARIOS:
-        assert scenario_header_commands(path), f"{path.name}: its header names no `testbed` command"
+        assert scenario_header_commands(path), f"{path.name}: its header names no `testbed` (or `bench`) command"
 
 
 EXAMPLES = sorted((ROOT / "python" / "examples").glob("*.py"))

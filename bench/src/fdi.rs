@@ -20,7 +20,7 @@ use serde::Serialize;
 use testbed::commands::CommandError;
 use testbed::output::Report;
 
-use crate::{PeerError, run_python_peer};
+use crate::peer::{PeerError, run_python_peer};
 
 /// What `bench fdi` is asked to do, beside the layout.
 #[derive(Debug, Clone)]

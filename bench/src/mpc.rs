@@ -459,7 +459,7 @@ fn run_peer(
     let file = std::env::temp_dir().join(format!("testbed-bench-mpc-{}.json", std::process::id()));
     std::fs::write(&file, problem.to_string())
         .map_err(|e| CommandError::run(format!("cannot write {}: {e}", file.display())))?;
-    let peer = crate::run_python_peer(python, "mpc_clarabel.py", &[file.as_os_str()], "clarabel");
+    let peer = crate::peer::run_python_peer(python, "mpc_clarabel.py", &[file.as_os_str()], "clarabel");
     let _ = std::fs::remove_file(&file);
     let peer = peer?;
     let floats = |k: &str| -> Vec<f64> {

@@ -1,0 +1,150 @@
+//! `bench fmu-step`: one FMU communication step from the testbed's master,
+//! beside the PassThrough FMU and the controller in process.
+
+use std::path::Path;
+use std::time::Instant;
+
+use controllers::{BalanceController, ControllerParams, StateMeasurement};
+use cosim::ControllerUnit;
+use cosim::unit::fmu::ControllerFmu;
+use serde::Serialize;
+use testbed::commands::CommandError;
+use testbed::output::Report;
+
+/// One timed loop.
+#[derive(Debug, Clone, Serialize)]
+pub struct Timing {
+    pub name: String,
+    pub steps: u64,
+    /// Whole step: set the 3 inputs, doStep, get the 10 outputs.
+    pub ns_per_step: f64,
+    /// `fmi2DoStep` (or `do_step`) alone.
+    pub ns_per_do_step: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct FmuStepBench {
+    pub timings: Vec<Timing>,
+    /// BalanceController's whole step over PassThrough's.
+    pub ratio_to_pass_through: f64,
+}
+
+fn measurement(k: u64) -> [f64; 3] {
+    let t = k as f64 * 0.01;
+    [0.1 * (-(t % 10.0)).exp(), -0.01, 1e-3 * (t % 6.0)]
+}
+
+/// Steps per fresh instance. The bench's measurement is open loop, and a
+/// KF + PD controller fed measurements its commands do not move diverges
+/// (its command grows 13-fold every 20 s): the loop restarts from a fresh
+/// instance every 10 s, outside the timing, so that every timed step does
+/// finite arithmetic. (Until 2026-12-15 it ran 10^6 steps on one instance,
+/// whose command overflowed after 150 s.)
+const STEPS_PER_INSTANCE: u64 = 1000;
+
+/// One communication step through the master's own path: the FMU bound
+/// by name to the controller interface as any controller FMU is
+/// (`cosim::unit::fmu`), set the measurement, doStep, get the outputs.
+fn time_fmu(path: &Path, name: &str, steps: u64) -> Result<Timing, CommandError> {
+    let fail = |e: cosim::UnitError| CommandError::run(format!("{}: {e}", path.display()));
+    let fmu = ControllerFmu::load(path).map_err(fail)?;
+    let params = ControllerParams::default();
+    let (mut total, mut in_do_step, mut done) = (0.0, 0.0, 0);
+    while done < steps {
+        let n = STEPS_PER_INSTANCE.min(steps - done);
+        let mut unit = fmu.instantiate("bench", &params, &[]).map_err(fail)?;
+        let start = Instant::now();
+        for k in 0..n {
+            let [a, b, z] = measurement(k);
+            unit.set_measurement(&StateMeasurement::new(a, b, z)).map_err(fail)?;
+            let t0 = Instant::now();
+            unit.do_step(k as f64 * 0.01, 0.01).map_err(fail)?;
+            in_do_step += t0.elapsed().as_secs_f64();
+            std::hint::black_box(unit.outputs().map_err(fail)?);
+        }
+        total += start.elapsed().as_secs_f64();
+        done += n;
+    }
+    Ok(Timing {
+        name: name.into(),
+        steps,
+        ns_per_step: total / steps as f64 * 1e9,
+        ns_per_do_step: in_do_step / steps as f64 * 1e9,
+    })
+}
+
+fn time_in_process(steps: u64) -> Timing {
+    let (mut total, mut in_do_step, mut done) = (0.0, 0.0, 0);
+    while done < steps {
+        let n = STEPS_PER_INSTANCE.min(steps - done);
+        let mut c = BalanceController::new(&ControllerParams::default()).expect("the paper's configuration builds");
+        let start = Instant::now();
+        for k in 0..n {
+            let [a, b, z] = measurement(k);
+            c.set_measurement(StateMeasurement::new(a, b, z)).expect("finite");
+            let t0 = Instant::now();
+            c.do_step(k as f64 * 0.01, 0.01).expect("valid step");
+            in_do_step += t0.elapsed().as_secs_f64();
+            std::hint::black_box(c.outputs());
+        }
+        total += start.elapsed().as_secs_f64();
+        done += n;
+    }
+    Timing {
+        name: "in-process BalanceController".into(),
+        steps,
+        ns_per_step: total / steps as f64 * 1e9,
+        ns_per_do_step: in_do_step / steps as f64 * 1e9,
+    }
+}
+
+/// The cost of one communication step of the BalanceController FMU in
+/// steady-state-KF mode, from the testbed's master, beside the PassThrough
+/// FMU, the in-process controller, and any other controller FMU.
+pub fn fmu_step(
+    controller: &Path,
+    pass_through: &Path,
+    foreign: Option<&Path>,
+    steps: u64,
+) -> Result<FmuStepBench, CommandError> {
+    // Interleave two rounds so that load on a shared machine hits all alike;
+    // keep each loop's faster round.
+    let mut best: Vec<Timing> = Vec::new();
+    for _ in 0..2 {
+        let mut round = vec![
+            time_fmu(controller, "BalanceController FMU (steady-state KF)", steps)?,
+            time_fmu(pass_through, "PassThrough FMU (peer)", steps)?,
+            time_in_process(steps),
+        ];
+        if let Some(path) = foreign {
+            let name =
+                path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
+            round.push(time_fmu(path, &format!("{name} (--foreign)"), steps)?);
+        }
+        if best.is_empty() {
+            best = round.to_vec();
+        } else {
+            for (b, r) in best.iter_mut().zip(round) {
+                if r.ns_per_step < b.ns_per_step {
+                    *b = r;
+                }
+            }
+        }
+    }
+    let ratio = best[0].ns_per_step / best[1].ns_per_step;
+    Ok(FmuStepBench { timings: best, ratio_to_pass_through: ratio })
+}
+
+impl Report for FmuStepBench {
+    fn table(&self) -> String {
+        let mut out = format!("{:<42} {:>10} {:>14} {:>16}\n", "loop", "steps", "ns/step", "ns/doStep");
+        for t in &self.timings {
+            out.push_str(&format!(
+                "{:<42} {:>10} {:>14.0} {:>16.0}\n",
+                t.name, t.steps, t.ns_per_step, t.ns_per_do_step
+            ));
+        }
+        out.push_str(&format!("BalanceController / PassThrough, whole step: {:.2}x\n", self.ratio_to_pass_through));
+        out
+    }
+}

@@ -2,8 +2,10 @@
 //! the same series, and `testbed allan` end to end against pandas +
 //! allantools in a warm Python session.
 
-use std::ffi::OsStr;
+use std::ffi::{OsStr, OsString};
+use std::io::{BufRead, BufReader, Lines, Write};
 use std::path::{Path, PathBuf};
+use std::process::{Child, ChildStderr, ChildStdin, ChildStdout, Command, Stdio};
 use std::time::Instant;
 
 use serde::Serialize;
@@ -170,79 +172,23 @@ fn compare_adev(ours_taus: &[f64], ours: &[f64], peer_taus: &[f64], peer: &[f64]
 /// file BENCHMARKS.md's command makes) and stays up between rounds; each
 /// round runs our process once, then asks the peer for one of its own.
 fn allan_end_to_end(rows: usize, rounds: usize, python: &Path) -> Result<AllanEndToEnd, CommandError> {
-    use std::io::{BufRead, BufReader, Write};
-    use std::process::{Command, Stdio};
     let dir = std::env::temp_dir().join(format!("testbed-bench-allan-e2e-{}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| CommandError::run(format!("cannot create {}: {e}", dir.display())))?;
     let (csv, out) = (dir.join("allan.csv"), dir.join("allan"));
     let (column, rate) = ("gyro_x_deg_per_s", "100");
-    let script = peers_dir().join("allantools_csv.py");
     let result = (|| {
-        let exe = testbed_exe()?;
-        let mut peer = Command::new(python)
-            .arg(&script)
-            .args([csv.as_os_str(), OsStr::new(column), OsStr::new(rate), OsStr::new(&rows.to_string())])
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .map_err(|e| {
-                PeerError::NotStarted(format!(
-                    "cannot run the peer with {}: {e}; run bin/setup to create .venv",
-                    python.display()
-                ))
-            })?;
-        let mut stdin = peer.stdin.take().expect("piped");
-        let mut lines = BufReader::new(peer.stdout.take().expect("piped")).lines();
-        let mut stderr = peer.stderr.take().expect("piped");
-        let mut answer = |what: &str| -> Result<serde_json::Value, PeerError> {
-            let line = lines.next().and_then(Result::ok).unwrap_or_default();
-            serde_json::from_str(&line).map_err(|_| {
-                let mut text = String::new();
-                let _ = std::io::Read::read_to_string(&mut stderr, &mut text);
-                PeerError::Failed(format!(
-                    "the peer {} gave no {what}: {}; run bin/setup to install pandas and allantools",
-                    script.display(),
-                    text.trim()
-                ))
-            })
-        };
-        let hello = answer("start-up line")?;
-        let args: Vec<&OsStr> = vec![
-            OsStr::new("allan"),
-            csv.as_os_str(),
-            OsStr::new("--column"),
-            OsStr::new(column),
-            OsStr::new("--rate"),
-            OsStr::new(rate),
-            OsStr::new("--json"),
-            OsStr::new("--out"),
-            out.as_os_str(),
-            OsStr::new("--overwrite"),
-        ];
-        let ours_once = || -> Result<f64, CommandError> {
-            let t0 = Instant::now();
-            let o = Command::new(&exe).args(&args).stdout(Stdio::null()).stderr(Stdio::piped()).output();
-            let elapsed = t0.elapsed().as_secs_f64();
-            match o {
-                Ok(o) if o.status.success() => Ok(elapsed),
-                Ok(o) => {
-                    Err(CommandError::run(format!("testbed allan failed: {}", String::from_utf8_lossy(&o.stderr))))
-                }
-                Err(e) => Err(CommandError::run(format!("cannot run {}: {e}", exe.display()))),
-            }
-        };
+        let ours = OursCommand::new(&csv, column, rate, &out)?;
+        let mut peer = CsvPeer::start(python, &csv, column, rate, rows)?;
+        let hello = peer.answer("start-up line")?;
         // Both read the file once before timing, so each round finds it cached.
-        ours_once()?;
-        let (mut ours, mut theirs, mut last) = (Vec::new(), Vec::new(), serde_json::Value::Null);
+        ours.once()?;
+        let (mut ours_t, mut theirs, mut last) = (Vec::new(), Vec::new(), serde_json::Value::Null);
         for _ in 0..rounds {
-            ours.push(ours_once()?);
-            writeln!(stdin, "go").map_err(|e| PeerError::Failed(format!("the peer stopped: {e}")))?;
-            last = answer("round")?;
+            ours_t.push(ours.once()?);
+            last = peer.round()?;
             theirs.push(last["s"].as_f64().unwrap_or(f64::NAN));
         }
-        drop(stdin);
-        let _ = peer.wait();
+        peer.finish();
         let report: serde_json::Value = std::fs::read_to_string(out.join("allan.json"))
             .ok()
             .and_then(|t| serde_json::from_str(&t).ok())
@@ -257,13 +203,12 @@ fn allan_end_to_end(rows: usize, rounds: usize, python: &Path) -> Result<AllanEn
             &list(&last, "adev"),
         );
         let best = |t: &[f64]| t.iter().copied().fold(f64::INFINITY, f64::min);
-        let (ours_best_s, peer_best_s) = (best(&ours), best(&theirs));
-        let (ours_median_s, peer_median_s) = (median_s(&ours), median_s(&theirs));
-        let shown: Vec<String> = args.iter().map(|a| a.to_string_lossy().into_owned()).collect();
+        let (ours_best_s, peer_best_s) = (best(&ours_t), best(&theirs));
+        let (ours_median_s, peer_median_s) = (median_s(&ours_t), median_s(&theirs));
         Ok::<_, CommandError>(AllanEndToEnd {
             rows,
             csv_bytes: std::fs::metadata(&csv).map_or(0, |m| m.len()),
-            command: format!("testbed {}", shown.join(" ")),
+            command: ours.shown(),
             rounds,
             ours_best_s,
             ours_median_s,
@@ -283,6 +228,111 @@ fn allan_end_to_end(rows: usize, rounds: usize, python: &Path) -> Result<AllanEn
     })();
     let _ = std::fs::remove_dir_all(&dir);
     result
+}
+
+/// `testbed allan CSV --column C --rate R --json --out OUT --overwrite`, as
+/// the end-to-end part times it: a whole process of the testbed binary.
+struct OursCommand {
+    exe: PathBuf,
+    args: Vec<OsString>,
+}
+
+impl OursCommand {
+    fn new(csv: &Path, column: &str, rate: &str, out: &Path) -> Result<Self, CommandError> {
+        let args = [
+            OsStr::new("allan"),
+            csv.as_os_str(),
+            OsStr::new("--column"),
+            OsStr::new(column),
+            OsStr::new("--rate"),
+            OsStr::new(rate),
+            OsStr::new("--json"),
+            OsStr::new("--out"),
+            out.as_os_str(),
+            OsStr::new("--overwrite"),
+        ];
+        Ok(Self { exe: testbed_exe()?, args: args.iter().map(|a| a.to_os_string()).collect() })
+    }
+
+    /// One run, its wall time.
+    fn once(&self) -> Result<f64, CommandError> {
+        let t0 = Instant::now();
+        let o = Command::new(&self.exe).args(&self.args).stdout(Stdio::null()).stderr(Stdio::piped()).output();
+        let elapsed = t0.elapsed().as_secs_f64();
+        match o {
+            Ok(o) if o.status.success() => Ok(elapsed),
+            Ok(o) => Err(CommandError::run(format!("testbed allan failed: {}", String::from_utf8_lossy(&o.stderr)))),
+            Err(e) => Err(CommandError::run(format!("cannot run {}: {e}", self.exe.display()))),
+        }
+    }
+
+    /// The command as a user would type it.
+    fn shown(&self) -> String {
+        let shown: Vec<String> = self.args.iter().map(|a| a.to_string_lossy().into_owned()).collect();
+        format!("testbed {}", shown.join(" "))
+    }
+}
+
+/// The warm Python session of `bench/peers/allantools_csv.py`: one JSON
+/// line at start-up, then one per round asked for.
+struct CsvPeer {
+    child: Child,
+    stdin: ChildStdin,
+    lines: Lines<BufReader<ChildStdout>>,
+    stderr: ChildStderr,
+    script: PathBuf,
+}
+
+impl CsvPeer {
+    /// Starts the peer, which writes the CSV of `rows` first.
+    fn start(python: &Path, csv: &Path, column: &str, rate: &str, rows: usize) -> Result<Self, PeerError> {
+        let script = peers_dir().join("allantools_csv.py");
+        let mut child = Command::new(python)
+            .arg(&script)
+            .args([csv.as_os_str(), OsStr::new(column), OsStr::new(rate), OsStr::new(&rows.to_string())])
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .map_err(|e| {
+                PeerError::NotStarted(format!(
+                    "cannot run the peer with {}: {e}; run bin/setup to create .venv",
+                    python.display()
+                ))
+            })?;
+        let stdin = child.stdin.take().expect("piped");
+        let lines = BufReader::new(child.stdout.take().expect("piped")).lines();
+        let stderr = child.stderr.take().expect("piped");
+        Ok(Self { child, stdin, lines, stderr, script })
+    }
+
+    /// The peer's next line, `what` naming it for the message when there
+    /// is none.
+    fn answer(&mut self, what: &str) -> Result<serde_json::Value, PeerError> {
+        let line = self.lines.next().and_then(Result::ok).unwrap_or_default();
+        serde_json::from_str(&line).map_err(|_| {
+            let mut text = String::new();
+            let _ = std::io::Read::read_to_string(&mut self.stderr, &mut text);
+            PeerError::Failed(format!(
+                "the peer {} gave no {what}: {}; run bin/setup to install pandas and allantools",
+                self.script.display(),
+                text.trim()
+            ))
+        })
+    }
+
+    /// One timed round of the peer's own.
+    fn round(&mut self) -> Result<serde_json::Value, PeerError> {
+        writeln!(self.stdin, "go").map_err(|e| PeerError::Failed(format!("the peer stopped: {e}")))?;
+        self.answer("round")
+    }
+
+    /// Ends the session (end of input) and waits for the peer.
+    fn finish(self) {
+        let Self { mut child, stdin, .. } = self;
+        drop(stdin);
+        let _ = child.wait();
+    }
 }
 
 /// Times `analysis::allan::oadev` on `samples` of an emulated xsens-mti gyro

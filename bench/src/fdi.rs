@@ -65,6 +65,43 @@ pub struct FdiBench {
     pub numpy_decisions_agree: Option<bool>,
 }
 
+impl FdiTiming {
+    fn new(name: &str, tests: u64, best_s: f64, median_s: f64) -> Self {
+        Self {
+            name: name.into(),
+            tests,
+            best_s,
+            median_s,
+            tests_per_s: tests as f64 / best_s,
+            ns_per_test: best_s / tests as f64 * 1e9,
+        }
+    }
+
+    /// From each round's time: the best and the median.
+    fn of_rounds(name: &str, tests: u64, mut times: Vec<f64>) -> Self {
+        times.sort_by(f64::total_cmp);
+        Self::new(name, tests, times[0], times[times.len() / 2])
+    }
+}
+
+/// `n` measurement vectors of `l` axes, one after the other: unit noise, a
+/// 5σ bias on a random axis in one sample of ten, so that both alarm
+/// branches run.
+fn measurements(l: usize, n: usize) -> Vec<f64> {
+    let mut rng = ChaCha8Rng::seed_from_u64(2008);
+    let mut data = vec![0.0; n * l];
+    for k in 0..n {
+        let z = &mut data[k * l..(k + 1) * l];
+        for zi in z.iter_mut() {
+            *zi = rand_distr::Distribution::<f64>::sample(&rand_distr::StandardNormal, &mut rng);
+        }
+        if rng.random_bool(0.1) {
+            z[rng.random_range(0..l)] += 5.0;
+        }
+    }
+    data
+}
+
 /// The peer: what a first implementation looks like.
 fn peer_test(s: &DMatrix<f64>, s_diag: &[f64], threshold: f64, can_isolate: bool, z: &[f64]) -> (bool, Option<usize>) {
     let zv = DVector::from_column_slice(z);
@@ -89,20 +126,7 @@ pub fn fdi(layout: &Layout, args: &FdiBenchArgs) -> Result<FdiBench, CommandErro
     let detector = ParityDetector::new(g.clone(), 1.0, 1e-3)
         .map_err(|e| CommandError::Usage(format!("--layout {}: {e}; the parity test cannot run", layout.name())))?;
     let l = g.len();
-    // Measurements: unit noise, a 5σ bias on a random axis in one sample of
-    // ten, so that both alarm branches run.
-    let mut rng = ChaCha8Rng::seed_from_u64(2008);
-    let n = tests as usize;
-    let mut data = vec![0.0; n * l];
-    for k in 0..n {
-        let z = &mut data[k * l..(k + 1) * l];
-        for zi in z.iter_mut() {
-            *zi = rand_distr::Distribution::<f64>::sample(&rand_distr::StandardNormal, &mut rng);
-        }
-        if rng.random_bool(0.1) {
-            z[rng.random_range(0..l)] += 5.0;
-        }
-    }
+    let data = measurements(l, tests as usize);
     let s = g.parity_projector();
     let s_diag: Vec<f64> = (0..l).map(|i| s[(i, i)]).collect();
     let threshold = detector.threshold();
@@ -136,31 +160,12 @@ pub fn fdi(layout: &Layout, args: &FdiBenchArgs) -> Result<FdiBench, CommandErro
         peer_t.push(t0.elapsed().as_secs_f64());
         std::hint::black_box(alarms);
     }
-    let timing = |name: &str, mut t: Vec<f64>| {
-        t.sort_by(f64::total_cmp);
-        let best = t[0];
-        FdiTiming {
-            name: name.into(),
-            tests,
-            best_s: best,
-            median_s: t[t.len() / 2],
-            tests_per_s: tests as f64 / best,
-            ns_per_test: best / tests as f64 * 1e9,
-        }
-    };
-    let ours = timing("ours: ParityDetector::test_slice (no allocation)", ours_t);
-    let peer = timing("peer: nalgebra DVector per call (f = S·z allocated)", peer_t);
+    let ours = FdiTiming::of_rounds("ours: ParityDetector::test_slice (no allocation)", tests, ours_t);
+    let peer = FdiTiming::of_rounds("peer: nalgebra DVector per call (f = S·z allocated)", tests, peer_t);
     let problem = NumpyProblem { s: &s, s_diag: &s_diag, threshold, can_isolate, data: &data, tests, rounds };
     let (numpy_peer, numpy) = match run_numpy(&problem, &args.python) {
         Ok((name, decisions, best_s, median_s)) => {
-            let t = FdiTiming {
-                name: "peer: NumPy, the batch vectorised (F = Z·S)".into(),
-                tests,
-                best_s,
-                median_s,
-                tests_per_s: tests as f64 / best_s,
-                ns_per_test: best_s / tests as f64 * 1e9,
-            };
+            let t = FdiTiming::new("peer: NumPy, the batch vectorised (F = Z·S)", tests, best_s, median_s);
             let agree = decisions.len() == ours_out.len()
                 && decisions.iter().zip(&ours_out).all(|(d, o)| *d == decision_code(*o));
             (name, Some((t, agree)))

@@ -7,7 +7,7 @@ use serde::Serialize;
 use testbed::commands::CommandError;
 use testbed::output::Report;
 
-use crate::rtf::RealTime;
+use crate::rtf::{RealTime, runs_table};
 
 /// `bench imu`: emulated recordings' real-time factors.
 #[derive(Debug, Clone, Serialize)]
@@ -17,14 +17,7 @@ pub struct ImuBench {
 
 impl Report for ImuBench {
     fn table(&self) -> String {
-        let mut out = format!("{:<58} {:>10} {:>9} {:>8} {:>10}\n", "run", "sim_s", "wall_s", "RTF", "us/step");
-        for r in &self.runs {
-            out.push_str(&format!(
-                "{:<58} {:>10.1} {:>9.4} {:>8.0} {:>10.2}\n",
-                r.name, r.simulated_s, r.wall_s, r.real_time_factor, r.us_per_physics_step
-            ));
-        }
-        out
+        runs_table(&self.runs)
     }
 }
 

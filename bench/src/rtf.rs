@@ -7,6 +7,7 @@ use std::time::Instant;
 
 use controllers::BalanceController;
 use cosim::experiments::balance::{BalanceExperiment, BalanceTrial, Truth, Variant, run_trial};
+use cosim::experiments::rig::RigExperiment;
 use cosim::{Experiment, InProcessUnit, Trial};
 use models::balance::{BalancePlant, BearPlant};
 use serde::Serialize;
@@ -37,6 +38,19 @@ impl RealTime {
     }
 }
 
+/// The runs as a table: name, simulated and wall time, real-time factor,
+/// µs per physics step.
+pub(crate) fn runs_table(runs: &[RealTime]) -> String {
+    let mut out = format!("{:<58} {:>10} {:>9} {:>8} {:>10}\n", "run", "sim_s", "wall_s", "RTF", "us/step");
+    for r in runs {
+        out.push_str(&format!(
+            "{:<58} {:>10.1} {:>9.4} {:>8.0} {:>10.2}\n",
+            r.name, r.simulated_s, r.wall_s, r.real_time_factor, r.us_per_physics_step
+        ));
+    }
+    out
+}
+
 /// One loop's time per physics step over another's, both from the same
 /// invocation.
 #[derive(Debug, Clone, Serialize)]
@@ -65,13 +79,7 @@ pub struct RtfBench {
 
 impl Report for RtfBench {
     fn table(&self) -> String {
-        let mut out = format!("{:<58} {:>10} {:>9} {:>8} {:>10}\n", "run", "sim_s", "wall_s", "RTF", "us/step");
-        for r in &self.runs {
-            out.push_str(&format!(
-                "{:<58} {:>10.1} {:>9.4} {:>8.0} {:>10.2}\n",
-                r.name, r.simulated_s, r.wall_s, r.real_time_factor, r.us_per_physics_step
-            ));
-        }
+        let mut out = runs_table(&self.runs);
         out.push_str(&format!("\nper-step ratios, best over best of {} interleaved rounds:\n", self.rounds));
         for r in &self.ratios {
             let target = match r.target {
@@ -170,6 +178,106 @@ pub struct RtfBenchArgs {
 /// How much our loop on a Rapier balance variant costs over its floor.
 const FLOOR_TARGET: f64 = 1.2;
 
+/// The loops' names, in the order of each round's times.
+const BALANCE: &str = "bear_balance rapier_kf (Rapier BEAR, 1 ms)";
+const BALANCE_FLOOR: &str = "floor: bear_balance's plant alone, constant command";
+const ANALYTIC: &str = "peer: the same loop on the analytic pendulum (1 ms)";
+const IMPACT: &str = "bear_impact imu_kf (Rapier BEAR + body IMU, 1 ms)";
+const IMPACT_FLOOR: &str = "floor: bear_impact's plant alone (strike), constant command";
+const RIG: &str = "impact_at_0deg (Rapier rig, 1 ms)";
+const MUJOCO: &str = "peer: the BEAR chain in MuJoCo, constant command";
+const NAMES: [&str; 7] = [BALANCE, BALANCE_FLOOR, ANALYTIC, IMPACT, IMPACT_FLOOR, RIG, MUJOCO];
+/// MuJoCo's place in a round.
+const MUJOCO_AT: usize = 6;
+
+/// What `bench rtf` times, read from its three scenarios.
+struct Loops {
+    /// bear_balance: its seed, experiment, `rapier_kf`, and `rapier_kf` on
+    /// the analytic pendulum.
+    seed: u64,
+    bear: BalanceExperiment,
+    v: Variant,
+    analytic: Variant,
+    /// bear_impact: its seed, experiment and `imu_kf`.
+    struck_seed: u64,
+    struck: BalanceExperiment,
+    imu_kf: Variant,
+    /// impact_at_0deg: its seed and experiment.
+    rig_seed: u64,
+    rig: RigExperiment,
+}
+
+impl Loops {
+    fn load(dir: &Path) -> Result<Self, CommandError> {
+        let (seed, bear, v) = balance_variant(dir, "bear_balance.toml", "rapier_kf")?;
+        let mut analytic = v.clone();
+        analytic.truth = Truth::Nonlinear(*v.truth.pendulum());
+        let (struck_seed, struck, imu_kf) = balance_variant(dir, "bear_impact.toml", "imu_kf")?;
+        let impact = testbed::scenario::load(&dir.join("impact_at_0deg.toml"))?;
+        let Experiment::PendulumRig(rig) = impact.experiment else {
+            return Err(CommandError::Usage("impact_at_0deg.toml is not a pendulum_rig scenario".into()));
+        };
+        Ok(Self { seed, bear, v, analytic, struck_seed, struck, imu_kf, rig_seed: impact.seed, rig })
+    }
+
+    /// One round: the wall time of every loop but MuJoCo's (NaN), in the
+    /// order of [`NAMES`].
+    fn round(&self) -> Result<[f64; 7], CommandError> {
+        Ok([
+            balance_once(BALANCE, self.seed, &self.bear, &self.v)?,
+            rapier_floor_once(BALANCE_FLOOR, self.bear.duration_s, &self.v)?,
+            balance_once(ANALYTIC, self.seed, &self.bear, &self.analytic)?,
+            balance_once(IMPACT, self.struck_seed, &self.struck, &self.imu_kf)?,
+            rapier_floor_once(IMPACT_FLOOR, self.struck.duration_s, &self.imu_kf)?,
+            {
+                let t0 = Instant::now();
+                cosim::experiments::rig::run(&self.rig, Trial::new(self.rig_seed, 0), None)
+                    .map_err(|e| CommandError::because("impact_at_0deg", e))?;
+                t0.elapsed().as_secs_f64()
+            },
+            f64::NAN,
+        ])
+    }
+
+    /// Physics steps of each loop, in the order of [`NAMES`] (MuJoCo runs
+    /// bear_balance's).
+    fn steps(&self) -> [f64; 7] {
+        let (balance, struck) =
+            ((self.bear.duration_s / self.v.dt_s()).round(), (self.struck.duration_s / self.imu_kf.dt_s()).round());
+        [balance, balance, balance, struck, struck, (self.rig.duration_s / self.rig.params.dt_s).round(), balance]
+    }
+
+    /// The real-time factor of every loop but MuJoCo's, from its best time.
+    fn runs(&self, best: impl Fn(usize) -> f64) -> Vec<RealTime> {
+        let (dt, struck_dt) = (self.v.dt_s(), self.imu_kf.dt_s());
+        vec![
+            RealTime::new(BALANCE, self.bear.duration_s, dt, best(0)),
+            RealTime::new(BALANCE_FLOOR, self.bear.duration_s, dt, best(1)),
+            RealTime::new(ANALYTIC, self.bear.duration_s, dt, best(2)),
+            RealTime::new(IMPACT, self.struck.duration_s, struck_dt, best(3)),
+            RealTime::new(IMPACT_FLOOR, self.struck.duration_s, struck_dt, best(4)),
+            RealTime::new(RIG, self.rig.duration_s, self.rig.params.dt_s, best(5)),
+        ]
+    }
+}
+
+/// Loop `a`'s time per physics step over loop `b`'s, best over best and
+/// within each round.
+fn step_ratio(rounds: &[[f64; 7]], steps: &[f64; 7], a: usize, b: usize, target: Option<f64>) -> StepRatio {
+    let best = |i: usize| rounds.iter().map(|r| r[i]).fold(f64::INFINITY, f64::min);
+    let mut per_round: Vec<f64> = rounds.iter().map(|r| (r[a] / steps[a]) / (r[b] / steps[b])).collect();
+    per_round.sort_by(f64::total_cmp);
+    let n = per_round.len();
+    StepRatio {
+        loop_name: NAMES[a].into(),
+        peer: NAMES[b].into(),
+        ratio: (best(a) / steps[a]) / (best(b) / steps[b]),
+        median_of_rounds: (per_round[(n - 1) / 2] + per_round[n / 2]) / 2.0,
+        range_of_rounds: [per_round[0], per_round[n - 1]],
+        target,
+    }
+}
+
 /// Real-time factors of one `bear_balance` trial (100 s at 1 ms, the KF
 /// variant, no recording), one `bear_impact` trial (the body IMU), and
 /// `impact_at_0deg`, beside their peers: the same balance loop on the
@@ -178,45 +286,16 @@ const FLOOR_TARGET: f64 = 1.2;
 /// in MuJoCo. Every loop runs once per round, the rounds interleaved, so
 /// that load on a shared machine hits all alike; each keeps its fastest.
 pub fn rtf(args: &RtfBenchArgs) -> Result<RtfBench, CommandError> {
-    let dir = args.scenarios.as_path();
-    let (seed, bear, v) = balance_variant(dir, "bear_balance.toml", "rapier_kf")?;
-    let mut analytic = v.clone();
-    analytic.truth = Truth::Nonlinear(*v.truth.pendulum());
-    let (struck_seed, struck, imu_kf) = balance_variant(dir, "bear_impact.toml", "imu_kf")?;
-    let impact = testbed::scenario::load(&dir.join("impact_at_0deg.toml"))?;
-    let Experiment::PendulumRig(rig) = &impact.experiment else {
-        return Err(CommandError::Usage("impact_at_0deg.toml is not a pendulum_rig scenario".into()));
-    };
-    const BALANCE: &str = "bear_balance rapier_kf (Rapier BEAR, 1 ms)";
-    const BALANCE_FLOOR: &str = "floor: bear_balance's plant alone, constant command";
-    const ANALYTIC: &str = "peer: the same loop on the analytic pendulum (1 ms)";
-    const IMPACT: &str = "bear_impact imu_kf (Rapier BEAR + body IMU, 1 ms)";
-    const IMPACT_FLOOR: &str = "floor: bear_impact's plant alone (strike), constant command";
-    const MUJOCO: &str = "peer: the BEAR chain in MuJoCo, constant command";
-    const RIG: &str = "impact_at_0deg (Rapier rig, 1 ms)";
+    let loops = Loops::load(&args.scenarios)?;
     // Each round's wall time of every loop, in the order of the names.
-    let names = [BALANCE, BALANCE_FLOOR, ANALYTIC, IMPACT, IMPACT_FLOOR, RIG, MUJOCO];
     let mut rounds: Vec<[f64; 7]> = Vec::with_capacity(args.rounds);
     let mut mujoco_peer: Option<Result<String, String>> = None;
     for _ in 0..args.rounds {
-        let mut times = [
-            balance_once(BALANCE, seed, &bear, &v)?,
-            rapier_floor_once(BALANCE_FLOOR, bear.duration_s, &v)?,
-            balance_once(ANALYTIC, seed, &bear, &analytic)?,
-            balance_once(IMPACT, struck_seed, &struck, &imu_kf)?,
-            rapier_floor_once(IMPACT_FLOOR, struck.duration_s, &imu_kf)?,
-            {
-                let t0 = Instant::now();
-                cosim::experiments::rig::run(rig, Trial::new(impact.seed, 0), None)
-                    .map_err(|e| CommandError::because("impact_at_0deg", e))?;
-                t0.elapsed().as_secs_f64()
-            },
-            f64::NAN,
-        ];
+        let mut times = loops.round()?;
         if !matches!(mujoco_peer, Some(Err(_))) {
-            match mujoco_once(&args.python, bear.duration_s, &v) {
+            match mujoco_once(&args.python, loops.bear.duration_s, &loops.v) {
                 Ok((t, name)) => {
-                    times[6] = t;
+                    times[MUJOCO_AT] = t;
                     mujoco_peer = Some(Ok(name));
                 }
                 Err(PeerError::NotStarted(why)) if !args.require_peer => {
@@ -228,48 +307,15 @@ pub fn rtf(args: &RtfBenchArgs) -> Result<RtfBench, CommandError> {
         rounds.push(times);
     }
     let best = |i: usize| rounds.iter().map(|r| r[i]).fold(f64::INFINITY, f64::min);
-    let dt = v.dt_s();
-    let mut runs = vec![
-        RealTime::new(BALANCE, bear.duration_s, dt, best(0)),
-        RealTime::new(BALANCE_FLOOR, bear.duration_s, dt, best(1)),
-        RealTime::new(ANALYTIC, bear.duration_s, dt, best(2)),
-        RealTime::new(IMPACT, struck.duration_s, imu_kf.dt_s(), best(3)),
-        RealTime::new(IMPACT_FLOOR, struck.duration_s, imu_kf.dt_s(), best(4)),
-        RealTime::new(RIG, rig.duration_s, rig.params.dt_s, best(5)),
-    ];
-    // Physics steps of each loop, in the order of the names (MuJoCo runs
-    // bear_balance's).
-    let (balance_steps, struck_steps) = ((bear.duration_s / dt).round(), (struck.duration_s / imu_kf.dt_s()).round());
-    let steps = [
-        balance_steps,
-        balance_steps,
-        balance_steps,
-        struck_steps,
-        struck_steps,
-        (rig.duration_s / rig.params.dt_s).round(),
-        balance_steps,
-    ];
-    let ratio = |a: usize, b: usize, target: Option<f64>| {
-        let mut per_round: Vec<f64> = rounds.iter().map(|r| (r[a] / steps[a]) / (r[b] / steps[b])).collect();
-        per_round.sort_by(f64::total_cmp);
-        StepRatio {
-            loop_name: names[a].into(),
-            peer: names[b].into(),
-            ratio: (best(a) / steps[a]) / (best(b) / steps[b]),
-            median_of_rounds: {
-                let n = per_round.len();
-                (per_round[(n - 1) / 2] + per_round[n / 2]) / 2.0
-            },
-            range_of_rounds: [per_round[0], per_round[per_round.len() - 1]],
-            target,
-        }
-    };
+    let mut runs = loops.runs(best);
+    let steps = loops.steps();
+    let ratio = |a: usize, b: usize, target: Option<f64>| step_ratio(&rounds, &steps, a, b, target);
     let mut ratios = vec![ratio(0, 1, Some(FLOOR_TARGET)), ratio(3, 4, Some(FLOOR_TARGET))];
     let mujoco_peer = match mujoco_peer {
         Some(Ok(name)) => {
-            runs.push(RealTime::new(MUJOCO, bear.duration_s, dt, best(6)));
-            ratios.push(ratio(0, 6, None));
-            ratios.push(ratio(1, 6, None));
+            runs.push(RealTime::new(MUJOCO, loops.bear.duration_s, loops.v.dt_s(), best(MUJOCO_AT)));
+            ratios.push(ratio(0, MUJOCO_AT, None));
+            ratios.push(ratio(1, MUJOCO_AT, None));
             name
         }
         Some(Err(why)) => why,

@@ -56,7 +56,7 @@ fn time_fmu(path: &Path, name: &str, steps: u64) -> Result<Timing, CommandError>
         let start = Instant::now();
         for k in 0..n {
             let [a, b, z] = measurement(k);
-            unit.set_measurement(&StateMeasurement::new(a, b, z)).map_err(fail)?;
+            unit.set_measurement(&StateMeasurement::new(a, b, z).into()).map_err(fail)?;
             let t0 = Instant::now();
             unit.do_step(k as f64 * 0.01, 0.01).map_err(fail)?;
             in_do_step += t0.elapsed().as_secs_f64();

@@ -167,6 +167,11 @@ struct RecordedTick {
     tick: MpcTick,
 }
 
+/// A replay that would miss ticks: the loop stepped over more than one.
+#[derive(Debug, thiserror::Error)]
+#[error("{0} MPC ticks in one step: step the loop at most a control period")]
+struct TooManyTicks(u64);
+
 /// The controller in process, keeping every MPC tick's input.
 struct Tap {
     controller: BalanceController,
@@ -178,10 +183,7 @@ impl Tap {
     fn keep(&mut self) -> Result<(), UnitError> {
         if let Some((n, x_hat, u_held, tick)) = self.controller.mpc_last_tick() {
             if n > self.seen + 1 {
-                return Err(UnitError(format!(
-                    "{} MPC ticks in one step: step the loop at most a control period",
-                    n - self.seen
-                )));
+                return Err(UnitError::Other(Box::new(TooManyTicks(n - self.seen))));
             }
             if n > self.seen {
                 self.ticks.push(RecordedTick { x_hat, u_held, tick });
@@ -193,20 +195,12 @@ impl Tap {
 }
 
 impl ControllerUnit for Tap {
-    fn set_measurement(&mut self, y: &controllers::StateMeasurement) -> Result<(), UnitError> {
-        self.controller.set_measurement(*y).map_err(|e| UnitError(e.to_string()))
-    }
-
-    fn set_imu_odometry(&mut self, m: &controllers::ImuOdometryMeasurement) -> Result<(), UnitError> {
-        self.controller.set_imu_odometry(*m).map_err(|e| UnitError(e.to_string()))
-    }
-
-    fn set_imu_array(&mut self, m: &controllers::ImuArrayMeasurement) -> Result<(), UnitError> {
-        self.controller.set_imu_array(m).map_err(|e| UnitError(e.to_string()))
+    fn set_measurement(&mut self, m: &controllers::Measurement) -> Result<(), UnitError> {
+        Ok(self.controller.set_measurement(*m)?)
     }
 
     fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), UnitError> {
-        self.controller.do_step(t_s, h_s).map_err(|e| UnitError(e.to_string()))?;
+        self.controller.do_step(t_s, h_s)?;
         self.keep()
     }
 

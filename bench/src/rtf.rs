@@ -110,7 +110,7 @@ fn balance_once(name: &str, seed: u64, experiment: &BalanceExperiment, variant: 
 /// parameters), stepped as many times with a constant command and nothing
 /// else: no sensor, estimator, controller, engine or recorder.
 fn rapier_floor_once(name: &str, duration_s: f64, variant: &Variant) -> Result<f64, CommandError> {
-    let Truth::Rapier { bear, .. } = &variant.truth else {
+    let Truth::Rapier(bear) = &variant.truth else {
         return Err(CommandError::Usage(format!("{name}: the floor needs a Rapier variant")));
     };
     let steps = (duration_s / variant.dt_s()).round() as u64;
@@ -127,7 +127,7 @@ fn rapier_floor_once(name: &str, duration_s: f64, variant: &Variant) -> Result<f
 /// MuJoCo for `duration_s`: the best of its two inner rounds, and its
 /// version.
 fn mujoco_once(python: &Path, duration_s: f64, variant: &Variant) -> Result<(f64, String), PeerError> {
-    let Truth::Rapier { bear, .. } = &variant.truth else {
+    let Truth::Rapier(bear) = &variant.truth else {
         return Err(PeerError::Failed("the MuJoCo peer needs a Rapier variant".into()));
     };
     let p = &bear.pendulum;

@@ -179,6 +179,7 @@ mod tests {
                 controllers::Value::Integer(i) => crate::fmi2::Start::Integer(i),
                 controllers::Value::Enum(c) => crate::fmi2::Start::Integer(c),
                 controllers::Value::Boolean(b) => crate::fmi2::Start::Boolean(b),
+                controllers::Value::Vector3(_) => unreachable!("the controller has no vector parameters"),
             };
             assert_eq!(start, expect, "{}", spec.name);
         }
@@ -216,7 +217,7 @@ mod tests {
 
     #[test]
     fn imu_mode_feeds_converted_states_and_names_a_bad_input() {
-        let imu = ImuOdometryMeasurement {
+        let imu = controllers::ImuOdometryMeasurement {
             pitch_rad: 0.1,
             pitch_rate_rad_per_s: -0.05,
             tread_position_m: 0.2,
@@ -233,7 +234,7 @@ mod tests {
         }
         assert_eq!(via_imu.outputs, direct.outputs);
         via_imu.imu[1] = f64::NAN;
-        let e = via_imu.do_step(0.01, 0.01).unwrap_err();
+        let e = via_imu.do_step(0.01, 0.01).unwrap_err().to_string();
         assert!(e.contains("imu_pitch_rate_rad_per_s"), "{e}");
     }
 

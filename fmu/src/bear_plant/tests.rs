@@ -3,8 +3,8 @@
 
 use std::ffi::CString;
 
-use super::table::{NOISES, PRESETS};
 use super::*;
+use models::sensors::imu::Preset;
 use crate::fmi2::exports as x;
 use crate::fmi2::ffi::*;
 use crate::fmi2::variables::check_table;
@@ -68,8 +68,8 @@ const NOISY: [(&str, f64); 3] =
 fn the_table_is_consistent_and_its_enumerations_are_the_models() {
     check_table(P::variables(), &P::new()).unwrap();
     let presets: Vec<&str> = ENUM_TYPES[1].items.iter().map(|i| i.0).collect();
-    assert_eq!(presets, PRESETS.map(|p| p.name()).to_vec());
-    assert_eq!(ENUM_TYPES[0].items.len(), NOISES.len());
+    assert_eq!(presets, Preset::ALL.map(|p| p.name()).to_vec());
+    assert_eq!(ENUM_TYPES[0].items.len(), 2, "gaussian and paper_uniform");
     let outs: Vec<&str> = P::variables().iter().filter(|v| v.causality == Causality::Output).map(|v| v.name).collect();
     assert_eq!(outs, OUTPUTS.map(|s| s.name).to_vec());
     // What the controller measures with is named as its inputs.
@@ -154,13 +154,13 @@ fn outputs_after_initialization_are_the_start_and_a_step_is_whole_physics_steps(
 fn a_bad_parameter_is_refused_at_initialization_by_its_key() {
     let mut m = P::new();
     m.bear.base_mass_kg = -1.0;
-    let e = m.exit_initialization(0.0).unwrap_err();
-    assert!(e.contains("base_mass_kg"), "{e}");
+    let e = m.exit_initialization(0.0).unwrap_err().to_string();
+    assert!(e.contains("plant.base_mass_kg"), "{e}");
     let mut m = P::new();
-    m.odometry_sample_period_s = 0.0105;
-    let e = m.exit_initialization(0.0).unwrap_err();
+    m.odometry.sample_period_s = 0.0105;
+    let e = m.exit_initialization(0.0).unwrap_err().to_string();
     assert!(e.contains("odometry.sample_period_s"), "{e}");
     let mut m = P::new();
     m.seed = -1;
-    assert!(m.exit_initialization(0.0).unwrap_err().contains("seed"));
+    assert!(m.exit_initialization(0.0).unwrap_err().to_string().contains("seed"));
 }

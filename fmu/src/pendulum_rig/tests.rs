@@ -63,7 +63,7 @@ fn run(c: fmi2Component, from: usize, n: usize) -> Vec<Vec<f64>> {
 fn the_table_is_consistent_and_its_enumerations_are_the_models() {
     check_table(P::variables(), &P::new()).unwrap();
     let presets: Vec<&str> = ENUM_TYPES[1].items.iter().map(|i| i.0).collect();
-    assert_eq!(presets, Preset::ALL.map(|p| p.name()).to_vec());
+    assert_eq!(presets, models::sensors::imu::Preset::ALL.map(|p| p.name()).to_vec());
     for (name, code, _) in ACTIONS {
         match table::action_of(code, 10.0) {
             Some(a) => assert_eq!(table::code_of(a), (code, if name == "release" { 0.0 } else { 10.0 }), "{name}"),
@@ -119,14 +119,14 @@ fn a_bad_schedule_is_refused_at_initialization_by_its_key() {
     let mut m = P::new();
     m.event_action[0] = 4;
     m.event_angle_deg[0] = 45.0;
-    let e = m.exit_initialization(0.0).unwrap_err();
+    let e = m.exit_initialization(0.0).unwrap_err().to_string();
     assert!(e.contains("event1.angle_deg") && e.contains("not a hole"), "{e}");
     let mut m = P::new();
     (m.event_action[0], m.event_t_s[0]) = (3, 2.0);
     (m.event_action[1], m.event_t_s[1]) = (2, 1.0);
-    let e = m.exit_initialization(0.0).unwrap_err();
+    let e = m.exit_initialization(0.0).unwrap_err().to_string();
     assert!(e.contains("event2.t_s"), "{e}");
     let mut m = P::new();
     m.rig.restitution = 2.0;
-    assert!(m.exit_initialization(0.0).unwrap_err().contains("restitution"));
+    assert!(m.exit_initialization(0.0).unwrap_err().to_string().contains("rig.restitution"));
 }

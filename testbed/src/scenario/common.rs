@@ -118,25 +118,3 @@ pub fn renamed<T>(
         None => Ok(()),
     }
 }
-
-/// Where a section's fields are reported: at the field when it was written,
-/// else at `fallback` (the variant's name) named `section.field`.
-pub struct Site<'a> {
-    pub src: &'a Source,
-    pub section: &'static str,
-    pub fallback: Option<Range<usize>>,
-}
-
-impl Site<'_> {
-    pub fn at(&self, span: Option<Range<usize>>, field: &str, message: String) -> ScenarioError {
-        match span {
-            Some(s) => self.src.field_error(Some(s), field, message),
-            None => self.src.error(self.fallback.clone(), format!("{}.{field}", self.section), message),
-        }
-    }
-
-    /// A model's parameter error, at the field its name says.
-    pub fn param(&self, span_of: impl Fn(&str) -> Option<Range<usize>>, e: models::ParamError) -> ScenarioError {
-        self.at(span_of(e.field), e.field, format!("{} is out of range; allowed: {}", show(e.value), e.allowed))
-    }
-}

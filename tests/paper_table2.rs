@@ -50,7 +50,7 @@ fn kf_on_the_linear_truth_reproduces_the_seeds_figure() {
 #[test]
 fn kf_on_the_linear_truth_with_gaussian_noise_matches_the_printed_code() {
     // The appendix code as printed (Gaussian noise) gives ≈1.3e-3 m, not the
-    // paper's 3.75e-4: the finding documented in README, "Table 2".
+    // paper's 3.75e-4: the finding documented in docs/src/table2.md.
     let r = rms(report(), "linear_kf_gaussian");
     assert!((1.0e-3..=1.6e-3).contains(&r), "linear_kf_gaussian {r:e} m outside 1.0e-3 … 1.6e-3");
     assert!(r > 2.5 * rms(report(), "linear_kf"));

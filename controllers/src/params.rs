@@ -270,8 +270,8 @@ pub struct ParamSpec {
 }
 
 impl ParamSpec {
-    /// What the parameter means, as the FMU's description and the README
-    /// say it.
+    /// What the parameter means, as the FMU's description and the guide
+    /// (docs/src/scenarios.md) say it.
     pub const fn doc_const(&self) -> &'static str {
         self.doc.trim_ascii()
     }

@@ -90,7 +90,7 @@ mod tests {
         for (i, a) in all.iter().enumerate() {
             assert!(all[..i].iter().all(|b| b != a), "stream {i} repeats another");
         }
-        // The historical keys: the figures in README were drawn from these.
+        // The historical keys: the figures in README.md and docs/ were drawn from these.
         assert_eq!(u64::from_be_bytes(*b"odometry"), 0x6f64_6f6d_6574_7279);
         assert_eq!(u64::from_be_bytes(*b"imu_bear"), 0x696d_755f_6265_6172);
         let mut plain = ChaCha8Rng::seed_from_u64(7);

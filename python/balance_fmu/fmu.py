@@ -3,7 +3,7 @@
 Nothing here repeats the FMU's variable table: parameter names and types,
 the items of every enumeration and the outputs are read from the FMU's own
 modelDescription.xml when it is opened. The three direct-state inputs are
-the controller interface's (README, "The FMU"), checked to be there.
+the controller interface's (docs/src/controller-interface.md), checked to be there.
 """
 
 import shutil

@@ -950,17 +950,22 @@ fn controller_keys_come_from_the_parameter_table() {
     );
 }
 
-/// The README's `[estimator]` and `[controller]` tables document every key
-/// of the parameter table, so that a parameter added there is not added
-/// silently.
+/// The guide's `[estimator]` and `[controller]` tables (docs/src/scenarios.md)
+/// document every key of the parameter table, so that a parameter added
+/// there is not added silently.
 #[test]
-fn the_readme_documents_every_controller_key() {
-    let readme = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../README.md")).unwrap();
-    let start = readme.find("`[estimator]`:\n").expect("the [estimator] table");
-    let end = readme[start..].find("`[[faults]]`, any number").expect("the end of the [controller.fdi] table") + start;
-    let tables = &readme[start..end];
+fn the_guide_documents_every_controller_key() {
+    let guide =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/src/scenarios.md")).unwrap();
+    let start = guide.find("`[estimator]`:\n").expect("the [estimator] table");
+    let end = guide[start..].find("`[[faults]]`, any number").expect("the end of the [controller.fdi] table") + start;
+    let tables = &guide[start..end];
     for spec in controllers::PARAMS.iter().filter(|s| s.section.table().is_some()) {
-        assert!(tables.contains(&format!("`{}`", spec.toml_key)), "README does not document `{}`", spec.toml_key);
+        assert!(
+            tables.contains(&format!("`{}`", spec.toml_key)),
+            "docs/src/scenarios.md does not document `{}`",
+            spec.toml_key
+        );
     }
 }
 

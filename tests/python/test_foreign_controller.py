@@ -1,5 +1,5 @@
 """Controller FMUs built by another tool, PythonFMU, in the testbed's master
-(issue #12 parts 2 and 3; README, "The controller interface").
+(issue #12 parts 2 and 3; docs/src/controller-interface.md).
 
 The fixtures are Python classes in fixtures/controllers/, built into FMUs
 here with `pythonfmu build`, as their authors would build them."""
@@ -176,7 +176,7 @@ def test_a_missing_interface_variable_is_one_error_naming_every_one(python_fmus)
     for name in ["imu_pitch_rad", "imu_pitch_rate_rad_per_s", "tread_position_m", "tread_speed_m_per_s"]:
         assert f"`{name}`" in r.stderr
     assert "measurement_mode = imu_odometry" in r.stderr
-    assert 'README.md, section "The controller interface"' in r.stderr
+    assert "docs/src/controller-interface.md" in r.stderr
 
 
 @pytest.mark.parametrize(

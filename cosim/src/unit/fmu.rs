@@ -1,7 +1,7 @@
 //! Any controller FMU as a [`ControllerUnit`], loaded through FMI import (the
 //! `fmi` crate): the testbed's own BalanceController, or one built elsewhere
 //! (PythonFMU, a Modelica tool, C) that meets the controller interface of
-//! `controllers::interface` (README, "The controller interface").
+//! `controllers::interface` (docs/src/controller-interface.md).
 //!
 //! The FMU is bound by variable name, never by value reference or position:
 //! the inputs of the variant's measurement mode (those
@@ -29,7 +29,7 @@ use super::fmi2_slave::{CallError, SavedState, Slave};
 use super::{ControllerUnit, UnitError, python_runtime};
 
 /// Where a user reads what a controller FMU must declare.
-pub const INTERFACE_DOC: &str = "README.md, section \"The controller interface\"";
+pub const INTERFACE_DOC: &str = "docs/src/controller-interface.md";
 
 pub use super::fmu_parameters::{FmuParameter, FmuValue};
 

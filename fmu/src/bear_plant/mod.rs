@@ -8,7 +8,7 @@
 //! [`Clock`]s, and every random number comes from cosim's one recipe
 //! ([`Trial::rng`]) with the streams the testbed gives each part. So a
 //! master that steps this FMU with `h = plant.dt_s` in the engine's order
-//! reproduces `testbed run` to the last bit (README, "Two FMUs in fmpy").
+//! reproduces `testbed run` to the last bit (docs/src/fmus.md, "Two FMUs in fmpy").
 //!
 //! Within one physics step the order is the engine's: the plant steps with
 //! the held command, the IMU's strapdown integrates over the step's motion,

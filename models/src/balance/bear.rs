@@ -56,7 +56,7 @@ pub struct BearParams {
 impl BearParams {
     /// The step the BEAR is simulated at unless told otherwise, s: one
     /// Rapier step per millisecond keeps its closed loop on the paper's
-    /// nonlinear model to 1e-6 m (README, "The Rapier test bed").
+    /// nonlinear model to 1e-6 m (docs/src/rig-and-bear.md).
     pub const DEFAULT_DT_S: f64 = 0.001;
 
     /// The paper's robot with 3 m/s and 200 m/s² treads, the latter enough to

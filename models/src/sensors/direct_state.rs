@@ -21,7 +21,7 @@ pub enum NoiseDistribution {
     /// `σ·(U[0,1) − 0.5)`: uniform of full width σ, standard deviation
     /// σ/√12. The appendix draws its first measurement this way
     /// (`(rand(1,3) - 0.5) * sqrt(R)`); the paper's linear-KF row of Table 2
-    /// is reproduced only with this noise (see README, "Table 2").
+    /// is reproduced only with this noise (see docs/src/table2.md).
     PaperUniform,
 }
 

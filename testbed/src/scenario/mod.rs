@@ -3,7 +3,7 @@
 //!
 //! A scenario's `experiment` key picks the kind; each kind's resolver takes
 //! its own sections and refuses the others'. Errors point at file, line,
-//! column and field, and say what is allowed. See README, "Scenario format".
+//! column and field, and say what is allowed. See docs/src/scenarios.md.
 
 mod balance;
 mod common;

@@ -1,12 +1,14 @@
-"""Every command the README shows, every example script, and every command a
-scenario file's header suggests runs as written.
+"""Every command the README and the guide in docs/ show, every example script,
+and every command a scenario file's header suggests runs as written.
 
-The README's shell blocks run in the README's order, in one scratch folder
-that sees the repository's `scenarios/` and `target/` (so `runs/` lands in
-the scratch), because later commands read what earlier ones wrote
-(`characterize` after `run`). A command whose comment says "(exits 2)" is
-meant to show an error and must exit 2; every other must exit 0, and none may
-print a traceback or a panic.
+The shell blocks run in order, the README's first and then each chapter's of
+docs/src in SUMMARY.md's order, in one scratch folder that sees the
+repository's `scenarios/` and `target/` (so `runs/` lands in the scratch),
+because later commands read what earlier ones wrote (`characterize` after
+`run`, a chapter after the README). A command shown on more than one page
+runs once, where it is first shown. A command whose comment says "(exits 2)"
+is meant to show an error and must exit 2; every other must exit 0, and none
+may print a traceback or a panic.
 
 What is not run as written, and why:
 - `bin/test-all`: it is the test suite this file belongs to.
@@ -16,10 +18,10 @@ What is not run as written, and why:
   figures of the full studies are the closed-loop tests' to check.
 - `allan_static_30h` runs for 3 h instead of 30 (`SHORTENED_SCENARIOS`): 30
   h is 10.8 M rows and 1.2 GB of CSV; its commands are the 3-h ones'.
-- A scenario header whose every command the README also shows is run once,
-  with the README's.
-The README's examples on "your own" recordings (`my_log.csv`, `my_rig.csv`)
-run on files this test makes from the testbed's own runs (see `FIXTURES`).
+- A scenario header whose every command the README or docs/ also show is
+  run once, with theirs.
+The examples on "your own" recordings (`my_log.csv`, `my_rig.csv`) run on
+files this test makes from the testbed's own runs (see `FIXTURES`).
 """
 
 import os
@@ -124,26 +126,58 @@ def make_my_rig(folder):
     (folder / "my_rig.csv").write_text(header + "\n" + rest)
 
 
-#: Files a README command reads that the README does not make, by name.
+#: Files a documented command reads that no page makes, by name.
 FIXTURES = {"my_log.csv": make_my_log, "my_rig.csv": make_my_rig}
 
+DOCS = ROOT / "docs" / "src"
 
-def test_every_readme_command_runs_as_written(tmp_path):
-    readme = (ROOT / "README.md").read_text()
+
+def documented_pages():
+    """README.md, then the guide's chapters in SUMMARY.md's order."""
+    summary = (DOCS / "SUMMARY.md").read_text()
+    chapters = re.findall(r"\]\(([^)#\s]+\.md)\)", summary)
+    assert chapters, "docs/src/SUMMARY.md lists no chapter"
+    return [ROOT / "README.md", *(DOCS / c for c in chapters)]
+
+
+def documented_commands():
+    """(page, command, expected exit code) of every page's shell blocks in
+    order, each command once: where it is first shown."""
+    seen = set()
+    commands = []
+    for page in documented_pages():
+        for command, expected in shell_lines(page.read_text()):
+            if command not in seen:
+                seen.add(command)
+                commands.append((page.relative_to(ROOT).as_posix(), command, expected))
+    return commands
+
+
+def test_every_documented_command_runs_as_written(tmp_path):
     folder = scratch_folder(tmp_path)
-    ran = 0
-    for command, expected in shell_lines(readme):
+    ran = {}
+    for page, command, expected in documented_commands():
         if command in NOT_RUN:
             continue
-        # Outputs the README sends to /tmp go to the scratch folder, so a
+        # Outputs a page sends to /tmp go to the scratch folder, so a
         # second run of the test does not meet the first one's folder.
         command = command.replace("/tmp/runs", str(folder / "tmp_runs"))
         for name, make in FIXTURES.items():
             if name in command and not (folder / name).exists():
                 make(folder)
-        check(run_line(shortened(command), folder), command, expected)
-        ran += 1
-    assert ran >= 15, f"only {ran} README commands found: did the blocks move?"
+        check(run_line(shortened(command), folder), f"{page}: {command}", expected)
+        ran[page] = ran.get(page, 0) + 1
+    assert ran.get("README.md", 0) >= 10, f"only {ran.get('README.md', 0)} README commands found: did the blocks move?"
+    assert sum(ran.values()) >= 35, f"only {sum(ran.values())} documented commands found: did the blocks move? {ran}"
+
+
+def test_every_page_with_commands_is_run():
+    # A chapter left out of SUMMARY.md would have its commands left out
+    # here: every page of docs/src with a shell block is one of the pages.
+    pages = set(documented_pages())
+    for path in DOCS.rglob("*.md"):
+        if shell_lines(path.read_text()):
+            assert path in pages, f"{path.relative_to(ROOT)} has shell commands but is not in SUMMARY.md"
 
 
 def scenario_header_commands(path):
@@ -161,7 +195,7 @@ def scenario_header_commands(path):
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
 
 
-README_COMMANDS = {command for command, _ in shell_lines((ROOT / "README.md").read_text())}
+DOCUMENTED_COMMANDS = {command for _, command, _ in documented_commands()}
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
@@ -169,8 +203,8 @@ def test_every_scenario_header_command_runs(path, tmp_path):
     folder = scratch_folder(tmp_path)
     commands = scenario_header_commands(path)
     # Later commands may read an earlier one's output: all run, unless the
-    # README runs every one of them.
-    if all(c in README_COMMANDS for c in commands):
+    # README and docs/ run every one of them.
+    if all(c in DOCUMENTED_COMMANDS for c in commands):
         return
     for command in commands:
         check(run_line(shortened(command), folder), command, 0)
@@ -195,7 +229,7 @@ EXAMPLES = sorted((ROOT / "python" / "examples").glob("*.py"))
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
 def test_every_example_runs_as_a_script(path, fmu_path, tmp_path):
-    # As the README runs them: the interpreter of .venv, a fresh process.
+    # As the docs run them: the interpreter of .venv, a fresh process.
     result = subprocess.run(
         [sys.executable, str(path), str(fmu_path)], cwd=tmp_path, capture_output=True, text=True, env=dict(os.environ)
     )

@@ -1,7 +1,7 @@
 //! Any controller FMU as a [`ControllerUnit`], loaded through FMI import (the
 //! `fmi` crate): the testbed's own BalanceController, or one built elsewhere
 //! (PythonFMU, a Modelica tool, C) that meets the controller interface of
-//! `controllers::interface` (README, "The controller interface").
+//! `controllers::interface` (docs/src/controller-interface.md).
 //!
 //! The FMU is bound by variable name, never by value reference or position:
 //! the inputs of the variant's measurement mode (those

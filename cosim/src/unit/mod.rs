@@ -17,7 +17,7 @@ use controllers::interface::OutputSet;
 use controllers::{BalanceController, ControllerOutputs, MeasurementMode, Measurement, ParamEnum, StepError};
 
 /// Where a user reads what a controller FMU must declare.
-pub const INTERFACE_DOC: &str = "README.md, section \"The controller interface\"";
+pub const INTERFACE_DOC: &str = "docs/src/controller-interface.md";
 
 /// A controller failed a co-simulation call, or could not be set up for
 /// one.

@@ -9,7 +9,7 @@
 //! recipe with the streams the testbed gives each part. `fmi2DoStep(t, h)`
 //! is `advance_to(t + h)`. So a master that steps this FMU with
 //! `h = plant.dt_s` in the engine's order reproduces `testbed run` to the
-//! last bit (README, "Two FMUs in fmpy"): in process and through the FMU
+//! last bit (docs/src/fmus.md, "Two FMUs in fmpy"): in process and through the FMU
 //! are one code.
 //!
 //! Outputs after `fmi2DoStep(t, h)` are the truth and the latest samples at

@@ -10,6 +10,7 @@
 
 mod covariance;
 mod fit;
+mod terms;
 
 pub use covariance::{NoiseModel, avar_covariance, expected_avar};
 pub use fit::{Identified, IdentifyOptions, Term, TermFit, bias_instability_avar, identify, term_avar};

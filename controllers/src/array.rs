@@ -23,9 +23,9 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
+use crate::redundancy::{Geometry, ParityDetector, RedundancyError, RedundancyNoiseEstimator, SyntheticImu};
 use attitude::{TiltEstimate, TiltFilter};
 use paramtable::{EnumDef, ParamEnum};
-use crate::redundancy::{Geometry, ParityDetector, RedundancyError, RedundancyNoiseEstimator, SyntheticImu};
 
 /// The most IMU triads an array measurement carries.
 pub const MAX_TRIADS: usize = 6;

@@ -42,9 +42,9 @@ pub use config::{
     BalanceControllerConfig, BalanceLaw, EstimatorConfig, EstimatorKind, NisTrigger, RaisedR, RaisedWindow,
 };
 pub use estimators::{Estimator, Innovation, StateEstimator};
+pub use interface::ControllerOutputs;
+pub use measurement::Measurement;
 pub use model::{ImuOdometryMeasurement, LipModel, MeasuredChannels, MeasurementMode, StateMeasurement};
 pub use mpc::{MpcConfig, MpcError, MpcPrediction, MpcStatus, MpcTick, MpcZmpLaw, QpData, QpSize};
 pub use params::{ConfigError, ControllerParams, PARAMS, ParamEnum, ParamKey, ParamSpec, Value};
-pub use interface::ControllerOutputs;
-pub use measurement::Measurement;
 pub use unit::{BalanceController, StepError};

@@ -132,38 +132,20 @@ pub struct MpcConfig {
     pub time_limit_s: f64,
 }
 
-impl Default for MpcConfig {
-    fn default() -> Self {
-        Self {
-            horizon: 20,
-            control_period_s: 0.1,
-            mass_kg: 100.0,
-            vertical_force_n: 1000.0,
-            z_cm_m: 1.0,
-            x_cm_des_m: 0.0,
-            tracking_weight_per_m2: 100.0,
-            effort_weight_s2_per_m2: 0.1,
-            rate_weight_s2_per_m2: 0.01,
-            terminal_dcm_weight_per_m2: 1e4,
-            u_max_m_per_s: 3.0,
-            a_max_m_per_s2: 200.0,
-            support_m: None,
-            // Over 20 000 random states within the model's range (N = 20) a
-            // solve took 7 iterations (median), 10 (p99), 13 at most. After
-            // a 180 N·s push on the BEAR the ticks take up to 20 at N = 20
-            // and 28 at N = 50 (`bin/bench mpc`): a cap of 25 made the
-            // N = 50 law fall back to PD at the push and fall. 50 leaves
-            // room at both; ~2 ms at ~40 µs per iteration (N = 20) here.
-            max_iterations: 50,
-            // The median solve takes 0.27 ms and p99 0.45 ms at N = 20. The
-            // cap is checked between iterations, so a solve ends by ~1.05 ms
-            // at worst. It guards real time against a stalled machine and
-            // then makes the result depend on the wall clock: a run that
-            // must be bit-identical (simulation, regression tests) sets it
-            // to infinity and relies on the iteration cap.
-            time_limit_s: 1e-3,
-        }
-    }
+/// The ranges of the MPC's own parameters, the parameter table's
+/// (`[controller.mpc]` in `crate::params`): declared here, used there, so
+/// that `validate` and a scenario's errors are one.
+pub mod range {
+    use paramtable::Range;
+
+    pub const HORIZON: Range = Range::Between(2.0, super::MAX_HORIZON as f64);
+    /// Every weight of the cost.
+    pub const WEIGHT: Range = Range::NonNegative;
+    /// The tread speed and acceleration limits and the support bound.
+    pub const LIMIT: Range = Range::Positive;
+    pub const MAX_ITERATIONS: Range = Range::Between(1.0, 10000.0);
+    /// The wall-clock cap, when there is one.
+    pub const TIME_LIMIT_S: Range = Range::Positive;
 }
 
 /// A configuration value out of range, by field; or a solver that would not
@@ -171,21 +153,21 @@ impl Default for MpcConfig {
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum MpcError {
     #[error("MPC {field} = {value} is out of range; allowed: {allowed}")]
-    OutOfRange { field: &'static str, value: f64, allowed: &'static str },
+    OutOfRange { field: &'static str, value: f64, allowed: String },
     #[error("the MPC's QP solver did not set up: {0}")]
     Setup(String),
 }
 
-fn check(ok: bool, field: &'static str, value: f64, allowed: &'static str) -> Result<(), MpcError> {
-    if ok { Ok(()) } else { Err(MpcError::OutOfRange { field, value, allowed }) }
+fn check(ok: bool, field: &'static str, value: f64, allowed: &str) -> Result<(), MpcError> {
+    if ok { Ok(()) } else { Err(MpcError::OutOfRange { field, value, allowed: allowed.into() }) }
+}
+
+fn within(field: &'static str, value: f64, range: paramtable::Range) -> Result<(), MpcError> {
+    check(range.admits(value), field, value, &range.describe())
 }
 
 fn positive(field: &'static str, value: f64) -> Result<(), MpcError> {
-    check(value.is_finite() && value > 0.0, field, value, "finite and > 0")
-}
-
-fn weight(field: &'static str, value: f64) -> Result<(), MpcError> {
-    check(value.is_finite() && value >= 0.0, field, value, "finite and ≥ 0")
+    within(field, value, paramtable::Range::Positive)
 }
 
 impl MpcConfig {
@@ -196,7 +178,7 @@ impl MpcConfig {
 
     /// Checks every field; the error names the first one out of range.
     pub fn validate(&self) -> Result<(), MpcError> {
-        check((2..=MAX_HORIZON).contains(&self.horizon), "horizon", self.horizon as f64, "an integer in 2..=500")?;
+        within("horizon", self.horizon as f64, range::HORIZON)?;
         positive("control_period_s", self.control_period_s)?;
         positive("mass_kg", self.mass_kg)?;
         positive("vertical_force_n", self.vertical_force_n)?;
@@ -209,12 +191,12 @@ impl MpcConfig {
             "ω·Δt ≤ 10, ω² = vertical_force_n/(mass_kg·z_cm_m)",
         )?;
         check(self.x_cm_des_m.is_finite(), "x_cm_des_m", self.x_cm_des_m, "finite")?;
-        weight("tracking_weight_per_m2", self.tracking_weight_per_m2)?;
-        weight("effort_weight_s2_per_m2", self.effort_weight_s2_per_m2)?;
-        weight("rate_weight_s2_per_m2", self.rate_weight_s2_per_m2)?;
-        weight("terminal_dcm_weight_per_m2", self.terminal_dcm_weight_per_m2)?;
-        positive("u_max_m_per_s", self.u_max_m_per_s)?;
-        positive("a_max_m_per_s2", self.a_max_m_per_s2)?;
+        within("tracking_weight_per_m2", self.tracking_weight_per_m2, range::WEIGHT)?;
+        within("effort_weight_s2_per_m2", self.effort_weight_s2_per_m2, range::WEIGHT)?;
+        within("rate_weight_s2_per_m2", self.rate_weight_s2_per_m2, range::WEIGHT)?;
+        within("terminal_dcm_weight_per_m2", self.terminal_dcm_weight_per_m2, range::WEIGHT)?;
+        within("u_max_m_per_s", self.u_max_m_per_s, range::LIMIT)?;
+        within("a_max_m_per_s2", self.a_max_m_per_s2, range::LIMIT)?;
         check(
             (self.a_max_m_per_s2 * self.control_period_s).is_finite(),
             "a_max_m_per_s2",
@@ -222,9 +204,9 @@ impl MpcConfig {
             "a_max·Δt finite",
         )?;
         if let Some(s) = self.support_m {
-            positive("support_m", s)?;
+            within("support_m", s, range::LIMIT)?;
         }
-        check(self.max_iterations >= 1, "max_iterations", self.max_iterations as f64, "≥ 1")?;
+        within("max_iterations", f64::from(self.max_iterations), range::MAX_ITERATIONS)?;
         check(self.time_limit_s > 0.0, "time_limit_s", self.time_limit_s, "> 0 (may be infinite)")?;
         Ok(())
     }
@@ -800,6 +782,12 @@ mod tests {
     use super::*;
     use crate::LipModel;
 
+    /// The parameter table's law without its support bound, capped at
+    /// 1 ms a solve: the configuration these tests were written against.
+    fn config() -> MpcConfig {
+        MpcConfig { support_m: None, time_limit_s: 1e-3, ..MpcConfig::default() }
+    }
+
     /// No time cap: a test machine running tests in parallel can stall a
     /// solve past 1 ms, and the tests compare results bit for bit.
     fn uncapped(c: MpcConfig) -> MpcConfig {
@@ -856,7 +844,7 @@ mod tests {
             Err(MpcError::OutOfRange { field, .. }) => field,
             other => panic!("expected an error, got {other:?}"),
         };
-        let d = MpcConfig::default();
+        let d = config();
         assert!(d.validate().is_ok());
         assert_eq!(bad(MpcConfig { horizon: 1, ..d }), "horizon");
         assert_eq!(bad(MpcConfig { horizon: MAX_HORIZON + 1, ..d }), "horizon");
@@ -878,9 +866,9 @@ mod tests {
 
     #[test]
     fn qp_has_the_documented_size() {
-        let s = MpcZmpLaw::new(MpcConfig::default()).unwrap().qp_size();
+        let s = MpcZmpLaw::new(config()).unwrap().qp_size();
         assert_eq!((s.variables, s.equality_rows, s.inequality_rows), (84, 64, 80));
-        let c = MpcConfig { support_m: Some(0.2), ..MpcConfig::default() };
+        let c = MpcConfig { support_m: Some(0.2), ..config() };
         let unbuilt = MpcZmpLaw::try_from(c).unwrap();
         assert!(!unbuilt.is_prepared());
         let s2 = unbuilt.qp_size();
@@ -936,13 +924,7 @@ mod tests {
             (20, Vector3::new(0.1, 0.0, 0.0), 0.0, 0.0),
         ] {
             // Limits far away: the optimum is the unconstrained one.
-            let c = MpcConfig {
-                horizon: n,
-                x_cm_des_m: x_des,
-                u_max_m_per_s: 1e3,
-                a_max_m_per_s2: 1e5,
-                ..MpcConfig::default()
-            };
+            let c = MpcConfig { horizon: n, x_cm_des_m: x_des, u_max_m_per_s: 1e3, a_max_m_per_s2: 1e5, ..config() };
             let mut l = law(c);
             let tick = l.command(&x0, u_held);
             assert_eq!(tick.status, MpcStatus::Solved);
@@ -972,7 +954,7 @@ mod tests {
             tracking_weight_per_m2: 0.0,
             rate_weight_s2_per_m2: 0.0,
             terminal_dcm_weight_per_m2: 0.0,
-            ..MpcConfig::default()
+            ..config()
         };
         let tick = law(c).command(&Vector3::new(0.1, 0.2, 0.0), 1.0);
         assert_eq!(tick.status, MpcStatus::Solved);
@@ -981,7 +963,7 @@ mod tests {
 
     #[test]
     fn speed_limit_is_met_exactly_when_active() {
-        let mut l = law(MpcConfig::default());
+        let mut l = law(config());
         for (x0, sign) in [(Vector3::new(0.2, 1.0, 0.0), 1.0), (Vector3::new(-0.2, -1.0, 0.0), -1.0)] {
             let tick = l.command(&x0, 0.0);
             assert_eq!(tick.status, MpcStatus::Solved);
@@ -995,7 +977,7 @@ mod tests {
 
     #[test]
     fn rate_limit_binds_the_first_input() {
-        let c = MpcConfig { a_max_m_per_s2: 5.0, ..MpcConfig::default() };
+        let c = MpcConfig { a_max_m_per_s2: 5.0, ..config() };
         let mut l = law(c);
         let tick = l.command(&Vector3::new(0.2, 1.0, 0.0), -1.0);
         // The plan wants full speed forward; from −1 m/s it may move 0.5.
@@ -1004,7 +986,7 @@ mod tests {
 
     #[test]
     fn a_held_command_beyond_the_limit_is_taken_at_the_limit() {
-        let c = MpcConfig { a_max_m_per_s2: 5.0, ..MpcConfig::default() };
+        let c = MpcConfig { a_max_m_per_s2: 5.0, ..config() };
         let tick = law(c).command(&Vector3::new(-0.2, -1.0, 0.0), 7.0);
         assert_eq!(tick.status, MpcStatus::Solved);
         assert!((tick.u_m_per_s.unwrap() - 2.5).abs() < 1e-7, "{tick:?}");
@@ -1012,7 +994,7 @@ mod tests {
 
     #[test]
     fn non_finite_inputs_are_not_solved() {
-        let mut l = law(MpcConfig::default());
+        let mut l = law(config());
         for (x, u) in [
             (Vector3::new(f64::NAN, 0.0, 0.0), 0.0),
             (Vector3::new(0.0, f64::INFINITY, 0.0), 0.0),
@@ -1037,12 +1019,12 @@ mod tests {
     #[test]
     fn caps_and_infeasibility_give_their_status() {
         let x = Vector3::new(0.1, 0.0, 0.0);
-        let tick = MpcZmpLaw::new(MpcConfig { max_iterations: 1, ..MpcConfig::default() }).unwrap().command(&x, 0.0);
+        let tick = MpcZmpLaw::new(MpcConfig { max_iterations: 1, ..config() }).unwrap().command(&x, 0.0);
         assert_eq!((tick.status, tick.u_m_per_s, tick.iterations), (MpcStatus::MaxIterations, None, 1));
-        let tick = MpcZmpLaw::new(MpcConfig { time_limit_s: 1e-12, ..MpcConfig::default() }).unwrap().command(&x, 0.0);
+        let tick = MpcZmpLaw::new(MpcConfig { time_limit_s: 1e-12, ..config() }).unwrap().command(&x, 0.0);
         assert_eq!((tick.status, tick.u_m_per_s), (MpcStatus::TimeLimit, None));
         // A lean of 0.5 m cannot get inside a 5 cm support in one period.
-        let c = MpcConfig { support_m: Some(0.05), ..MpcConfig::default() };
+        let c = MpcConfig { support_m: Some(0.05), ..config() };
         let tick = law(c).command(&Vector3::new(0.5, 0.0, 0.0), 0.0);
         assert_eq!((tick.status, tick.u_m_per_s), (MpcStatus::Infeasible, None));
         // Inside it, the support limit holds along the plan.
@@ -1069,7 +1051,7 @@ mod tests {
     fn the_time_limit_counts_this_solve_only() {
         // clarabel's own clock for a solve lies inside ours: it must not
         // carry the setup or earlier solves (see `command`).
-        let mut l = law(MpcConfig::default());
+        let mut l = law(config());
         for (x, u) in inputs().iter().cycle().take(300) {
             let t = l.command(x, *u);
             let clarabel_s = l.prepared.as_ref().unwrap().solver.info.solve_time;
@@ -1096,7 +1078,7 @@ mod tests {
 
     #[test]
     fn closed_loop_on_the_linear_model_returns_the_cm_to_the_target() {
-        let mut l = law(MpcConfig::default());
+        let mut l = law(config());
         let (xs, ts) = closed_loop(&mut l, Vector3::new(0.1, 0.0, 0.0), 100);
         assert!(ts.iter().all(|t| t.status == MpcStatus::Solved));
         assert!(ts.iter().all(|t| t.u_m_per_s.unwrap().abs() <= 3.0));
@@ -1105,7 +1087,7 @@ mod tests {
         // Settled within 3 s: 30 ticks.
         assert!(xs[30..].iter().all(|x| x[0].abs() < 2e-3), "{:?}", &xs[25..35]);
         // A desired position elsewhere: the robot drives there and stops.
-        let mut l = law(MpcConfig { x_cm_des_m: 0.5, ..MpcConfig::default() });
+        let mut l = law(MpcConfig { x_cm_des_m: 0.5, ..config() });
         let (xs, _) = closed_loop(&mut l, Vector3::zeros(), 100);
         let last = xs.last().unwrap();
         assert!((last[0] - 0.5).abs() < 1e-4 && last[1].abs() < 1e-4 && (last[2] - 0.5).abs() < 1e-4, "{last}");
@@ -1114,7 +1096,7 @@ mod tests {
     #[test]
     fn a_push_at_the_speed_limit_is_recovered_within_the_limit() {
         // 1.2 m/s of CM velocity (a 120 N·s push on 100 kg) from rest.
-        let mut l = law(MpcConfig::default());
+        let mut l = law(config());
         let (xs, ts) = closed_loop(&mut l, Vector3::new(0.0, 1.2, 0.0), 100);
         let peak = ts.iter().map(|t| t.u_m_per_s.unwrap().abs()).fold(0.0, f64::max);
         assert!(peak > 3.0 - 1e-7 && peak <= 3.0, "the limit binds: {peak}");
@@ -1147,7 +1129,7 @@ mod tests {
 
     #[test]
     fn same_inputs_give_bit_identical_commands() {
-        let c = MpcConfig { support_m: Some(0.3), ..MpcConfig::default() };
+        let c = MpcConfig { support_m: Some(0.3), ..config() };
         let first = commands(&mut law(c));
         assert_eq!(first, commands(&mut law(c)));
         // Interleaving other solves on the same solver changes nothing:
@@ -1169,7 +1151,7 @@ mod tests {
     fn a_rebuilt_solver_gives_bit_identical_commands() {
         // What deserialisation does, without the serde feature: the clone
         // has no solver and builds it on first use.
-        let mut original = law(MpcConfig::default());
+        let mut original = law(config());
         let head = commands(&mut original);
         let mut copy = original.clone();
         assert!(!copy.is_prepared());
@@ -1180,7 +1162,7 @@ mod tests {
     #[cfg(feature = "serde")]
     #[test]
     fn a_deserialized_law_gives_bit_identical_commands() {
-        let mut original = law(MpcConfig { support_m: Some(0.3), x_cm_des_m: 0.05, ..MpcConfig::default() });
+        let mut original = law(MpcConfig { support_m: Some(0.3), x_cm_des_m: 0.05, ..config() });
         let seq = inputs();
         for (x, u) in &seq[..10] {
             original.command(x, *u);
@@ -1195,7 +1177,7 @@ mod tests {
             assert_eq!((a.status, a.iterations), (b.status, b.iterations));
         }
         // An invalid configuration does not deserialise.
-        let bad = MpcConfig { horizon: 1, ..MpcConfig::default() };
+        let bad = MpcConfig { horizon: 1, ..config() };
         let bytes = postcard::to_stdvec(&bad).unwrap();
         assert!(postcard::from_bytes::<MpcZmpLaw>(&bytes).is_err());
     }

@@ -14,7 +14,6 @@ pub use paramtable::{EnumDef, ParamEnum, ParamKind, ParamType, Range, Value};
 use thiserror::Error;
 
 use crate::array::{ArrayConfig, ArraySlot, FdiMode, MAX_TRIADS};
-use attitude::TiltFilter;
 use crate::balance_law::{PdZmpGains, PdZmpLaw};
 use crate::config::{
     BalanceControllerConfig, BalanceLaw, EstimatorConfig, EstimatorKind, NisTrigger, RaisedR, RaisedWindow,
@@ -22,8 +21,9 @@ use crate::config::{
 };
 use crate::estimators::{DareError, KalmanNoise};
 use crate::model::{LipModel, MeasuredChannels, MeasurementMode};
-use crate::mpc::{MpcConfig, MpcError};
+use crate::mpc::{self, MpcConfig, MpcError};
 use crate::redundancy::RedundancyError;
+use attitude::TiltFilter;
 
 /// Where a scenario sets a parameter.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -295,25 +295,25 @@ declare_params! {
     /// nis_triggered: and stays open this long.
     RaisedRHoldS raised_r_hold_s: f64 = 0.0, Estimator, "s", Range::NonNegative;
     /// MPC horizon N in control periods (2 s at the paper's 0.1 s).
-    MpcHorizon mpc_horizon: u32 = 20, ControllerMpc, "1", Range::Between(2.0, 500.0), toml "horizon";
+    MpcHorizon mpc_horizon: u32 = 20, ControllerMpc, "1", mpc::range::HORIZON, toml "horizon";
     /// MPC weight on (x_cm − x_cm_des)² at every step of the horizon.
-    MpcTrackingWeightPerM2 mpc_tracking_weight_per_m2: f64 = 100.0, ControllerMpc, "1/m2", Range::NonNegative,
+    MpcTrackingWeightPerM2 mpc_tracking_weight_per_m2: f64 = 100.0, ControllerMpc, "1/m2", mpc::range::WEIGHT,
         toml "tracking_weight_per_m2";
     /// MPC weight on the tread speed u² (effort).
-    MpcEffortWeightS2PerM2 mpc_effort_weight_s2_per_m2: f64 = 0.1, ControllerMpc, "s2/m2", Range::NonNegative,
+    MpcEffortWeightS2PerM2 mpc_effort_weight_s2_per_m2: f64 = 0.1, ControllerMpc, "s2/m2", mpc::range::WEIGHT,
         toml "effort_weight_s2_per_m2";
     /// MPC weight on the change of u from one period to the next.
-    MpcRateWeightS2PerM2 mpc_rate_weight_s2_per_m2: f64 = 0.01, ControllerMpc, "s2/m2", Range::NonNegative,
+    MpcRateWeightS2PerM2 mpc_rate_weight_s2_per_m2: f64 = 0.01, ControllerMpc, "s2/m2", mpc::range::WEIGHT,
         toml "rate_weight_s2_per_m2";
     /// MPC weight on the capture point's distance from the ZMP at the
     /// horizon's end (x_cm + ẋ_cm/ω − x_zmp)²: ends the plan recoverable.
-    MpcTerminalDcmWeightPerM2 mpc_terminal_dcm_weight_per_m2: f64 = 1e4, ControllerMpc, "1/m2", Range::NonNegative,
+    MpcTerminalDcmWeightPerM2 mpc_terminal_dcm_weight_per_m2: f64 = 1e4, ControllerMpc, "1/m2", mpc::range::WEIGHT,
         toml "terminal_dcm_weight_per_m2";
     /// MPC bound on |u|, the tread speed limit (the plant's, on Rapier).
-    MpcUMaxMPerS mpc_u_max_m_per_s: f64 = 3.0, ControllerMpc, "m/s", Range::Positive, toml "u_max_m_per_s";
+    MpcUMaxMPerS mpc_u_max_m_per_s: f64 = 3.0, ControllerMpc, "m/s", mpc::range::LIMIT, toml "u_max_m_per_s";
     /// MPC bound on |Δu|/Δt, the tread acceleration limit (the plant's, on
     /// Rapier).
-    MpcAMaxMPerS2 mpc_a_max_m_per_s2: f64 = 200.0, ControllerMpc, "m/s2", Range::Positive, toml "a_max_m_per_s2";
+    MpcAMaxMPerS2 mpc_a_max_m_per_s2: f64 = 200.0, ControllerMpc, "m/s2", mpc::range::LIMIT, toml "a_max_m_per_s2";
     /// Whether the MPC bounds the lean |x_zmp − x_cm| by mpc_support_m over
     /// the horizon. On by default: the linear model (Eq. 12) does not know
     /// the robot can fall, and unbounded, the plan after a push runs the
@@ -322,17 +322,17 @@ declare_params! {
     MpcLimitSupport mpc_limit_support: bool = true, ControllerMpc, "1", Range::Any, toml "limit_support";
     /// The bound on the lean |x_zmp − x_cm|, m: 0.3 m is 17° on the
     /// paper's 1 m link, inside the 30° (0.5 m) that counts as a fall.
-    MpcSupportM mpc_support_m: f64 = 0.3, ControllerMpc, "m", Range::Positive, toml "support_m";
+    MpcSupportM mpc_support_m: f64 = 0.3, ControllerMpc, "m", mpc::range::LIMIT, toml "support_m";
     /// The QP solver's iteration cap; a tick that reaches it falls back to
     /// PD. A 180 N·s push takes up to 20 iterations at N = 20, 28 at N = 50.
-    MpcMaxIterations mpc_max_iterations: u32 = 50, ControllerMpc, "1", Range::Between(1.0, 10000.0),
+    MpcMaxIterations mpc_max_iterations: u32 = 50, ControllerMpc, "1", mpc::range::MAX_ITERATIONS,
         toml "max_iterations";
     /// Whether a solve is also capped in wall-clock time (real time; the
     /// outcome then depends on the machine, so runs that must repeat bit
     /// for bit leave it false).
     MpcTimeLimited mpc_time_limited: bool = false, ControllerMpc, "1", Range::Any, toml "time_limited";
     /// The wall-clock cap of one solve when mpc_time_limited is true.
-    MpcTimeLimitS mpc_time_limit_s: f64 = 1e-3, ControllerMpc, "s", Range::Positive, toml "time_limit_s";
+    MpcTimeLimitS mpc_time_limit_s: f64 = 1e-3, ControllerMpc, "s", mpc::range::TIME_LIMIT_S, toml "time_limit_s";
     /// What the IMU array's fault detection does: off, detect (report
     /// only), or isolate (exclude the faulty axis).
     FdiModeKey fdi_mode: FdiMode = FdiMode::Isolate, ControllerFdi, "1", Range::Any, toml "mode";
@@ -600,23 +600,7 @@ impl ControllerParams {
         let mpc = match self.law {
             BalanceLaw::PdZmp => None,
             BalanceLaw::MpcZmp => {
-                let cfg = MpcConfig {
-                    horizon: self.mpc_horizon as usize,
-                    control_period_s: self.control_period_s,
-                    mass_kg: self.mass_kg,
-                    vertical_force_n: self.vertical_force_n,
-                    z_cm_m: self.z_cm_m,
-                    x_cm_des_m: self.x_cm_des_m,
-                    tracking_weight_per_m2: self.mpc_tracking_weight_per_m2,
-                    effort_weight_s2_per_m2: self.mpc_effort_weight_s2_per_m2,
-                    rate_weight_s2_per_m2: self.mpc_rate_weight_s2_per_m2,
-                    terminal_dcm_weight_per_m2: self.mpc_terminal_dcm_weight_per_m2,
-                    u_max_m_per_s: self.mpc_u_max_m_per_s,
-                    a_max_m_per_s2: self.mpc_a_max_m_per_s2,
-                    support_m: self.mpc_limit_support.then_some(self.mpc_support_m),
-                    max_iterations: self.mpc_max_iterations,
-                    time_limit_s: if self.mpc_time_limited { self.mpc_time_limit_s } else { f64::INFINITY },
-                };
+                let cfg = self.mpc_config();
                 cfg.validate().map_err(|e| match e {
                     // Every MPC field is a parameter of its own, under its
                     // own name or with the `mpc_` prefix.
@@ -672,6 +656,36 @@ impl ControllerParams {
             measurement_mode: self.measurement_mode,
             link_length_m: self.link_length_m,
         })
+    }
+}
+
+impl ControllerParams {
+    /// The MPC-ZMP law these parameters describe (`law = "mpc_zmp"`).
+    pub fn mpc_config(&self) -> MpcConfig {
+        MpcConfig {
+            horizon: self.mpc_horizon as usize,
+            control_period_s: self.control_period_s,
+            mass_kg: self.mass_kg,
+            vertical_force_n: self.vertical_force_n,
+            z_cm_m: self.z_cm_m,
+            x_cm_des_m: self.x_cm_des_m,
+            tracking_weight_per_m2: self.mpc_tracking_weight_per_m2,
+            effort_weight_s2_per_m2: self.mpc_effort_weight_s2_per_m2,
+            rate_weight_s2_per_m2: self.mpc_rate_weight_s2_per_m2,
+            terminal_dcm_weight_per_m2: self.mpc_terminal_dcm_weight_per_m2,
+            u_max_m_per_s: self.mpc_u_max_m_per_s,
+            a_max_m_per_s2: self.mpc_a_max_m_per_s2,
+            support_m: self.mpc_limit_support.then_some(self.mpc_support_m),
+            max_iterations: self.mpc_max_iterations,
+            time_limit_s: if self.mpc_time_limited { self.mpc_time_limit_s } else { f64::INFINITY },
+        }
+    }
+}
+
+/// The law of the parameter table's defaults: its one source.
+impl Default for MpcConfig {
+    fn default() -> Self {
+        ControllerParams::default().mpc_config()
     }
 }
 

@@ -12,9 +12,9 @@ use crate::estimators::{Estimator, Innovation, RawEstimator, StateEstimator, Ste
 use crate::interface::{ControllerOutputs, N_TRIAD_INPUTS};
 use crate::measurement::Measurement;
 use crate::model::{ImuOdometryMeasurement, MeasurementMode, StateMeasurement};
-use paramtable::ParamEnum;
 use crate::mpc::{MpcTick, MpcZmpLaw};
 use crate::params::{ConfigError, ControllerParams};
+use paramtable::ParamEnum;
 
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum StepError {

@@ -24,7 +24,8 @@ pub mod studies;
 pub mod trial;
 pub mod unit;
 
-pub use experiments::{Experiment, MountBody, MountedImu, Platform};
+pub use experiments::Experiment;
+pub use parts::imu::{MountBody, MountedImu, Platform};
 pub use trial::{Stream, Trial, substream};
 pub use unit::{ControllerUnit, InProcessUnit, UnitError};
 

@@ -95,14 +95,8 @@ macro_rules! section {
                 set(m, i, Value::Boolean(b))
             }
 
-            pub const ACCESS: $crate::plant_params::Access<$M> = $crate::plant_params::Access {
-                real,
-                set_real,
-                integer,
-                set_integer,
-                boolean,
-                set_boolean,
-            };
+            pub const ACCESS: $crate::plant_params::Access<$M> =
+                $crate::plant_params::Access { real, set_real, integer, set_integer, boolean, set_boolean };
         }
     };
 }

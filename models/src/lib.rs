@@ -22,6 +22,7 @@
 pub mod balance;
 mod contact;
 mod gravity;
+pub mod motion;
 mod multibody;
 pub mod params;
 pub mod rig;

@@ -60,7 +60,11 @@ pub fn finite(field: &'static str, value: f64) -> Result<f64, ParamError> {
 
 /// Requires a finite value in `(0, max]`.
 pub fn positive_at_most(field: &'static str, value: f64, max: f64, allowed: &'static str) -> Result<f64, ParamError> {
-    if value.is_finite() && value > 0.0 && value <= max { Ok(value) } else { Err(ParamError { field, value, allowed: allowed.into() }) }
+    if value.is_finite() && value > 0.0 && value <= max {
+        Ok(value)
+    } else {
+        Err(ParamError { field, value, allowed: allowed.into() })
+    }
 }
 
 #[cfg(test)]

@@ -14,6 +14,10 @@
 
 use paramtable::{Param, Range};
 
+use crate::ParamError;
+use crate::balance::Disturbance;
+use crate::params::{self, check_rows};
+
 use crate::balance::{BalanceState, BearParams, PendulumParams};
 use crate::rig::{Encoder, RigParams, SineError};
 use crate::sensors::imu::{ImuChoice, Preset};
@@ -163,6 +167,84 @@ pub const IMU: &[Param<ImuChoice>] = &paramtable::rows![ImuChoice;
     /// Sample period, at least the physics step.
     imu.sample_period_s: f64 [sample_period_s], "s", Range::Positive;
 ];
+
+// Each model's check of its parameters: the rows' ranges, then the rules
+// between parameters. Here, with the rows they run, so that the models'
+// modules do not depend on the table that describes them.
+
+impl PendulumParams {
+    /// Checks every constant against its physical range.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check_rows(PENDULUM, self)
+    }
+}
+
+impl BearParams {
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.pendulum.validate()?;
+        check_rows(BEAR, self)?;
+        if !(1..=64).contains(&self.solver_substeps) {
+            return Err(ParamError {
+                field: "solver_substeps",
+                value: self.solver_substeps as f64,
+                allowed: "1 ..= 64".into(),
+            });
+        }
+        for d in &self.disturbances {
+            params::non_negative("disturbance_time_s", d.time_s())?;
+            match *d {
+                Disturbance::Impulse { impulse_n_s, .. } => {
+                    params::finite("impulse_n_s", impulse_n_s)?;
+                }
+                Disturbance::Force { duration_s, force_n, .. } => {
+                    params::positive("duration_s", duration_s)?;
+                    params::finite("force_n", force_n)?;
+                }
+                Disturbance::Strike { mass_kg, speed_m_per_s, restitution, .. } => {
+                    params::positive("mass_kg", mass_kg)?;
+                    params::finite("speed_m_per_s", speed_m_per_s)?;
+                    if speed_m_per_s == 0.0 {
+                        return Err(ParamError { field: "speed_m_per_s", value: 0.0, allowed: "non-zero".into() });
+                    }
+                    if !(0.0..=1.0).contains(&restitution) {
+                        return Err(ParamError { field: "restitution", value: restitution, allowed: "0 ..= 1".into() });
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+impl RigParams {
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check_rows(RIG, self)?;
+        if self.link_width_m / 2.0 + self.pin_radius_m >= self.hole_radius_m {
+            return Err(ParamError {
+                field: "hole_radius_m",
+                value: self.hole_radius_m,
+                allowed: "> link_width_m / 2 + pin_radius_m (the pins must clear the pivot)".into(),
+            });
+        }
+        Ok(())
+    }
+}
+
+impl DirectStateSensor {
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check_rows(DIRECT_STATE, self)?;
+        if self.impact.is_some() {
+            check_rows(IMPACT, self)?;
+        }
+        Ok(())
+    }
+}
+
+impl TreadOdometry {
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check_rows(ODOMETRY, self)
+    }
+}
 
 #[cfg(test)]
 mod tests {

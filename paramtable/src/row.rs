@@ -64,7 +64,9 @@ impl<P> Param<P> {
             (ParamType::Real, Value::Real(x)) if self.range.admits(x) => Ok(()),
             (ParamType::Real, Value::Real(_)) => bad(v, self.range.describe_for(self.key)),
             (ParamType::Integer, Value::Integer(i)) if self.range.admits(f64::from(i)) => Ok(()),
-            (ParamType::Integer, Value::Integer(_)) => bad(v, format!("an integer, {}", self.range.describe_for(self.key))),
+            (ParamType::Integer, Value::Integer(_)) => {
+                bad(v, format!("an integer, {}", self.range.describe_for(self.key)))
+            }
             (ParamType::Boolean, Value::Boolean(_)) => Ok(()),
             (ParamType::Enum(def), Value::Enum(c)) if def.name_of(c).is_some() => Ok(()),
             (ParamType::Enum(def), Value::Enum(_)) => bad(v, format!("one of {}", def.item_names())),
@@ -201,11 +203,8 @@ mod tests {
     }
 
     impl ParamEnum for Shape {
-        const DEF: &'static EnumDef = &EnumDef {
-            name: "Shape",
-            doc: "A shape",
-            items: &[("round", 1, "Round"), ("square", 2, "Square")],
-        };
+        const DEF: &'static EnumDef =
+            &EnumDef { name: "Shape", doc: "A shape", items: &[("round", 1, "Round"), ("square", 2, "Square")] };
         const ALL: &'static [Self] = &[Shape::Round, Shape::Square];
     }
 

@@ -7,7 +7,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use testbed::commands::{CommandError, allan, characterize, check, compare, fdi, fmu, geometry, push_limit, run};
+use testbed::commands::{
+    CommandError, allan, characterize, check, compare, fdi, fmu, geometry, params, push_limit, run,
+};
 use testbed::output::{emit, finish, print_text};
 use testbed::packaging::FmuKind;
 use testbed::scenario;
@@ -88,6 +90,18 @@ enum Command {
     },
     /// Validate a scenario without running it.
     Check { scenario: PathBuf },
+    /// Every parameter a scenario can set: key, type, unit, default, range
+    /// and meaning, read off the tables that declare them (the plant's and
+    /// sensors', the controller's).
+    Params {
+        /// Only these tables (`plant`, `sensor`, `odometry`, `rig`,
+        /// `encoder`, `imu`, `controller`, `estimator`, `controller.mpc`,
+        /// `controller.fdi`).
+        tables: Vec<String>,
+        /// Print {"rows": [...]} as JSON on stdout.
+        #[arg(long)]
+        json: bool,
+    },
     /// The largest impulse each variant survives (bisection on the
     /// scenario's one [[disturbances]] impulse, to 1 N·s, every trial of a
     /// probe standing), beside the bound a limited base can reach.
@@ -221,6 +235,7 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
             emit(&compare::execute(&s, &opts, &out, overwrite)?, json)
         }
         Command::Check { scenario: path } => print_text(&check::describe(&check::check(&path)?)),
+        Command::Params { tables, json } => emit(&params::params(&tables)?, json),
         Command::PushLimit { scenario: path, variants, trials, seed, controller_fmu, jobs, json } => {
             let s = scenario::load(&path)?;
             let jobs = jobs.map(|n| n as usize);

@@ -44,7 +44,7 @@
 
 use nalgebra::DMatrix;
 
-use super::fit::{Term, held_sum_variance};
+use super::terms::{Term, held_sum_variance};
 
 /// A noise model in the fit's coefficients: `coef[k]` multiplies the Allan
 /// variance of `Term::ALL[k]` (`Q²`, `N²`, `σ²`, `K²`, `R²`).

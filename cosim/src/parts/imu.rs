@@ -1,12 +1,65 @@
 //! A virtual IMU as a part: its strapdown integrates every physics step on
 //! the motion of the body it rides, and it samples at its own period.
 
-use models::sensors::imu::{BodyMotion, FaultSchedule, ImuConfig, ImuFault, ImuSample, VirtualImu};
+use models::balance::BearBody;
+use models::rig::RigBody;
+use models::sensors::imu::{BodyMotion, FaultSchedule, ImuConfig, ImuFault, ImuSample, Preset, VirtualImu};
 use rand_chacha::ChaCha8Rng;
 
 use crate::RunError;
 use crate::engine::{Flow, Now, Part, Rate};
-use crate::experiments::MountBody;
+
+/// The bodies of an experiment a sensor can ride, by the names scenarios
+/// use.
+pub trait MountBody: Copy + PartialEq + std::fmt::Debug + 'static {
+    /// Every body; the first is where an IMU goes unless told.
+    const ALL: &'static [Self];
+    fn name(self) -> &'static str;
+
+    fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.iter().copied().find(|b| b.name() == name)
+    }
+}
+
+impl MountBody for BearBody {
+    const ALL: &'static [Self] = &[BearBody::Body, BearBody::Base];
+    fn name(self) -> &'static str {
+        BearBody::name(self)
+    }
+}
+
+impl MountBody for RigBody {
+    const ALL: &'static [Self] = &[RigBody::Link, RigBody::Arc];
+    fn name(self) -> &'static str {
+        RigBody::name(self)
+    }
+}
+
+/// The emulated platform: the one body of an IMU emulation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Platform;
+
+impl MountBody for Platform {
+    const ALL: &'static [Self] = &[Platform];
+    fn name(self) -> &'static str {
+        "platform"
+    }
+}
+
+/// A virtual IMU mounted on one of an experiment's bodies.
+#[derive(Debug, Clone)]
+pub struct MountedImu<B> {
+    /// How columns and reports call it (`imu0`, … unless named).
+    pub name: String,
+    pub preset: Preset,
+    pub body: B,
+    pub config: ImuConfig,
+    /// Which of the sensor's x, y, z axes it measures (a single-axis
+    /// sensor measures one); the others are neither recorded nor used.
+    pub axes: [bool; 3],
+    /// Its faults, in the order declared.
+    pub faults: Vec<ImuFault>,
+}
 
 /// An IMU's latest sample, held until the next.
 #[derive(Debug, Clone, Copy, Default, serde::Serialize, serde::Deserialize)]

@@ -26,8 +26,8 @@ use super::fmi2_slave::{CallError, SavedState, Slave};
 use super::fmu_parameters::Refusal;
 use super::{ControllerUnit, UnitError, python_runtime};
 
-pub use super::fmu_parameters::{FmuParameter, FmuValue};
 pub use super::INTERFACE_DOC;
+pub use super::fmu_parameters::{FmuParameter, FmuValue};
 
 /// One parameter value as the FMU's declared type takes it.
 #[derive(Debug, Clone)]

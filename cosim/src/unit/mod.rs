@@ -14,7 +14,7 @@ pub mod python_runtime;
 use std::path::PathBuf;
 
 use controllers::interface::OutputSet;
-use controllers::{BalanceController, ControllerOutputs, MeasurementMode, Measurement, ParamEnum, StepError};
+use controllers::{BalanceController, ControllerOutputs, Measurement, MeasurementMode, ParamEnum, StepError};
 
 /// Where a user reads what a controller FMU must declare.
 pub const INTERFACE_DOC: &str = "docs/src/controller-interface.md";

@@ -25,7 +25,9 @@ static RUNTIME: OnceLock<Result<(PathBuf, libloading::os::unix::Library), Python
 /// Why the Python runtime did not load; each says what to do.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PythonRuntimeError {
-    #[error("it needs the Python runtime, and `{python}` does not run ({why}); set TESTBED_PYTHON to a Python 3 interpreter")]
+    #[error(
+        "it needs the Python runtime, and `{python}` does not run ({why}); set TESTBED_PYTHON to a Python 3 interpreter"
+    )]
     NoInterpreter { python: String, why: String },
     #[error("it needs the Python runtime, and `{python}` could not say where its library is: {stderr}")]
     NoLibraryPath { python: String, stderr: String },

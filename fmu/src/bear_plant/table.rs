@@ -62,7 +62,13 @@ section!(sensor: M, DirectStateSensor, table::DIRECT_STATE, |m| &m.sensor, |m| &
 section!(odometry: M, TreadOdometry, table::ODOMETRY, |m| &m.odometry, |m| &mut m.odometry);
 section!(imu: M, ImuChoice, table::IMU, |m| &m.imu, |m| &mut m.imu);
 
-const fn input(name: &'static str, doc: &'static str, unit: &'static str, get: fn(&M, usize) -> f64, set: fn(&mut M, usize, f64)) -> Variable<M> {
+const fn input(
+    name: &'static str,
+    doc: &'static str,
+    unit: &'static str,
+    get: fn(&M, usize) -> f64,
+    set: fn(&mut M, usize, f64),
+) -> Variable<M> {
     Variable::real_input(name, doc, unit, 0, true, get, set)
 }
 
@@ -71,7 +77,15 @@ const fn output(s: &Signal, index: usize) -> Variable<M> {
 }
 
 const fn own(name: &'static str, description: &'static str, kind: Kind<M>) -> Variable<M> {
-    Variable { name, description, causality: Causality::Parameter, variability: Variability::Fixed, initial: None, index: 0, kind }
+    Variable {
+        name,
+        description,
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        initial: None,
+        index: 0,
+        kind,
+    }
 }
 
 /// The FMU's own parameters, after the table's.

@@ -4,11 +4,11 @@
 use std::ffi::CString;
 
 use super::*;
-use models::sensors::imu::Preset;
 use crate::fmi2::exports as x;
 use crate::fmi2::ffi::*;
 use crate::fmi2::variables::check_table;
 use crate::fmi2::{Causality, guid};
+use models::sensors::imu::Preset;
 
 type P = BearPlantModel;
 

@@ -57,16 +57,14 @@ pub trait Fmi2Model: Clone + Send + Serialize + DeserializeOwned + 'static {
 /// `<what>.dt_s`).
 pub fn whole_steps(h_s: f64, dt_s: f64, what: &'static str) -> Result<u64, StepSizeError> {
     let n = (h_s / dt_s).round();
-    if n >= 1.0 && (h_s / dt_s - n).abs() <= 1e-6 {
-        Ok(n as u64)
-    } else {
-        Err(StepSizeError { h_s, dt_s, what })
-    }
+    if n >= 1.0 && (h_s / dt_s - n).abs() <= 1e-6 { Ok(n as u64) } else { Err(StepSizeError { h_s, dt_s, what }) }
 }
 
 /// A communication step that is not a whole number of a model's own steps.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("communicationStepSize = {h_s} s is not a whole multiple of {what}.dt_s = {dt_s} s: the {what} steps at its own dt")]
+#[error(
+    "communicationStepSize = {h_s} s is not a whole multiple of {what}.dt_s = {dt_s} s: the {what} steps at its own dt"
+)]
 pub struct StepSizeError {
     pub h_s: f64,
     pub dt_s: f64,

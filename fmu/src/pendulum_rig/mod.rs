@@ -11,10 +11,10 @@
 
 mod table;
 
+use cosim::Trial;
 use cosim::engine::Stepper;
 use cosim::experiments::MountedImu;
 use cosim::experiments::rig::{RigAction, RigBus, RigEvent, RigExperiment, RigWorldPart, world_stepper};
-use cosim::Trial;
 use models::ParamError;
 use models::rig::{Encoder, RigBody, RigParams};
 use models::sensors::imu::{ImuChoice, ImuConfig, ImuMount, MountOrientation, TiltFilter};

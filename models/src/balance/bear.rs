@@ -6,9 +6,9 @@ use rapier3d_f64::prelude::*;
 
 use super::{BalancePlant, BalanceState, PendulumParams, check_initial_state};
 use crate::contact::ContactForces;
+use crate::motion::BodyMotion;
 use crate::multibody::{PRISMATIC, REVOLUTE, dof_index, joint_coord, joint_rate, place_links, resolve_root};
-use crate::params::{self, ParamError};
-use crate::sensors::imu::BodyMotion;
+use crate::params::ParamError;
 
 /// Something that happens to the body during a run.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -25,7 +25,7 @@ pub enum Disturbance {
 }
 
 impl Disturbance {
-    fn time_s(&self) -> f64 {
+    pub(crate) fn time_s(&self) -> f64 {
         match *self {
             Disturbance::Impulse { time_s, .. }
             | Disturbance::Force { time_s, .. }
@@ -71,41 +71,6 @@ impl BearParams {
             solver_substeps: 1,
             disturbances: Vec::new(),
         }
-    }
-
-    pub fn validate(&self) -> Result<(), ParamError> {
-        self.pendulum.validate()?;
-        params::check_rows(crate::table::BEAR, self)?;
-        if !(1..=64).contains(&self.solver_substeps) {
-            return Err(ParamError {
-                field: "solver_substeps",
-                value: self.solver_substeps as f64,
-                allowed: "1 ..= 64".into(),
-            });
-        }
-        for d in &self.disturbances {
-            params::non_negative("disturbance_time_s", d.time_s())?;
-            match *d {
-                Disturbance::Impulse { impulse_n_s, .. } => {
-                    params::finite("impulse_n_s", impulse_n_s)?;
-                }
-                Disturbance::Force { duration_s, force_n, .. } => {
-                    params::positive("duration_s", duration_s)?;
-                    params::finite("force_n", force_n)?;
-                }
-                Disturbance::Strike { mass_kg, speed_m_per_s, restitution, .. } => {
-                    params::positive("mass_kg", mass_kg)?;
-                    params::finite("speed_m_per_s", speed_m_per_s)?;
-                    if speed_m_per_s == 0.0 {
-                        return Err(ParamError { field: "speed_m_per_s", value: 0.0, allowed: "non-zero".into() });
-                    }
-                    if !(0.0..=1.0).contains(&restitution) {
-                        return Err(ParamError { field: "restitution", value: restitution, allowed: "0 ..= 1".into() });
-                    }
-                }
-            }
-        }
-        Ok(())
     }
 }
 

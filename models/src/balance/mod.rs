@@ -78,11 +78,6 @@ impl Default for PendulumParams {
 }
 
 impl PendulumParams {
-    /// Checks every constant against its physical range.
-    pub fn validate(&self) -> Result<(), ParamError> {
-        params::check_rows(crate::table::PENDULUM, self)
-    }
-
     /// The horizontal CM–ZMP distance at which the robot counts as fallen:
     /// the link 30° from vertical, `l·sin 30°`.
     pub fn fall_distance_m(&self) -> f64 {

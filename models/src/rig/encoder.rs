@@ -39,7 +39,11 @@ impl Default for Encoder {
     /// The paper's encoder: Eq. 24 and a 12-bit (4096-count) Hall-effect
     /// sensor, 0.088° per count.
     fn default() -> Self {
-        Self { counts_per_rev: Some(4096), systematic: Some(SineError::PAPER), sample_period_s: Self::PAPER_SAMPLE_PERIOD_S }
+        Self {
+            counts_per_rev: Some(4096),
+            systematic: Some(SineError::PAPER),
+            sample_period_s: Self::PAPER_SAMPLE_PERIOD_S,
+        }
     }
 }
 

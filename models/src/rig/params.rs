@@ -1,7 +1,6 @@
 //! The test bed's dimensions, with the paper's hardware as defaults (§3.1).
 
 use crate::PAPER_GRAVITY_M_PER_S2;
-use crate::params::{self, ParamError};
 
 /// Geometry and materials of the pendulum rig. Lengths in metres.
 ///
@@ -81,18 +80,6 @@ impl RigParams {
         let z_shelf = self.link_thickness_m / 2.0 + self.shelf_depth_m / 2.0;
         let y_shelf = -self.link_length_m + self.link_thickness_m / 2.0;
         [0.0, y_shelf + self.link_thickness_m / 2.0 + self.imu_size_m[1] / 2.0, z_shelf]
-    }
-
-    pub fn validate(&self) -> Result<(), ParamError> {
-        params::check_rows(crate::table::RIG, self)?;
-        if self.link_width_m / 2.0 + self.pin_radius_m >= self.hole_radius_m {
-            return Err(ParamError {
-                field: "hole_radius_m",
-                value: self.hole_radius_m,
-                allowed: "> link_width_m / 2 + pin_radius_m (the pins must clear the pivot)".into(),
-            });
-        }
-        Ok(())
     }
 
     /// How far from its hole a pin stops the link: the link's side face

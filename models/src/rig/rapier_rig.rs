@@ -6,9 +6,9 @@ use rapier3d_f64::prelude::*;
 use super::analytic::CompoundPendulum;
 use super::params::RigParams;
 use crate::contact::ContactForces;
+use crate::motion::BodyMotion;
 use crate::multibody::{REVOLUTE, dof_index, joint_coord, joint_rate, place_links, resolve_root};
 use crate::params::ParamError;
-use crate::sensors::imu::BodyMotion;
 
 /// What one step did.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

@@ -6,7 +6,6 @@ use rand::{Rng, RngExt};
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::balance::BalanceState;
-use crate::params::{self, ParamError};
 
 /// The paper's static IMU error, 1.848° over the whole range taken as ±3σ,
 /// σ = 1.848°/6 = 0.308° (§4.1), read as metres through the 1 m link.
@@ -105,14 +104,6 @@ impl Default for DirectStateSensor {
 }
 
 impl DirectStateSensor {
-    pub fn validate(&self) -> Result<(), ParamError> {
-        params::check_rows(crate::table::DIRECT_STATE, self)?;
-        if self.impact.is_some() {
-            params::check_rows(crate::table::IMPACT, self)?;
-        }
-        Ok(())
-    }
-
     fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
         match self.distribution {
             NoiseDistribution::Gaussian => StandardNormal.sample(rng),

@@ -4,9 +4,6 @@
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-use crate::params::{self, ParamError};
-
-
 /// One odometry sample.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct OdometryReading {
@@ -48,10 +45,6 @@ fn quantize(v: f64, lsb: f64) -> f64 {
 }
 
 impl TreadOdometry {
-    pub fn validate(&self) -> Result<(), ParamError> {
-        params::check_rows(crate::table::ODOMETRY, self)
-    }
-
     /// Reads the true base position and speed. Always draws two normals, so
     /// the stream does not depend on which noise is switched on.
     pub fn sample<R: Rng + ?Sized>(&self, position_m: f64, speed_m_per_s: f64, rng: &mut R) -> OdometryReading {

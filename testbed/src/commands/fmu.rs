@@ -231,9 +231,8 @@ pub fn start_values(
             if let Some(name) = variant {
                 return Err(CommandError::Usage(format!("no variant `{name}`: a pendulum_rig scenario has none")));
             }
-            let rig =
-                fmu::pendulum_rig::PendulumRigModel::from_experiment(r, seed, trial)
-                    .map_err(|e| CommandError::Usage(e.to_string()))?;
+            let rig = fmu::pendulum_rig::PendulumRigModel::from_experiment(r, seed, trial)
+                .map_err(|e| CommandError::Usage(e.to_string()))?;
             let mut fmus = serde_json::Map::new();
             fmus.insert("PendulumRig".into(), json_values(&rig).into());
             return Ok(StartValues {

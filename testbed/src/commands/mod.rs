@@ -9,6 +9,7 @@ pub mod fdi;
 pub mod fmu;
 pub mod geometry;
 pub mod navigation;
+pub mod params;
 pub mod push_limit;
 pub mod run;
 
@@ -21,6 +22,39 @@ use cosim::unit::fmu::ControllerFmu;
 use cosim::{ControllerUnit, InProcessUnit};
 
 pub use crate::error::CommandError;
+
+/// How `testbed run` runs a scenario, whatever its kind.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Parent of the run folder: the run lands in `<out>/<scenario name>/`.
+    pub out: PathBuf,
+    /// Replaces the scenario's seed.
+    pub seed: Option<u64>,
+    /// Runs only these variants (all when empty).
+    pub variants: Vec<String>,
+    /// Replace an existing run folder instead of refusing.
+    pub overwrite: bool,
+    pub json: bool,
+    /// Run every variant's controller from this FMU.
+    pub controller_fmu: Option<PathBuf>,
+    /// Variants run at once; every core when `None`. The files are the same
+    /// whatever the number.
+    pub jobs: Option<usize>,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            out: PathBuf::from("runs"),
+            seed: None,
+            variants: Vec::new(),
+            overwrite: false,
+            json: false,
+            controller_fmu: None,
+            jobs: None,
+        }
+    }
+}
 
 /// The variants `--variant` names, in the order given, or every variant
 /// when it names none. An unknown name is refused with the allowed ones.

@@ -41,7 +41,7 @@ fn is_nav_folder(dir: &Path) -> bool {
 }
 
 /// `testbed run`: trial 0 of each variant into `<out>/<name>/<variant>/`.
-pub fn run(s: &Scenario, n: &NavigationExperiment, opts: &super::run::RunOptions) -> Result<NavRuns, CommandError> {
+pub fn run(s: &Scenario, n: &NavigationExperiment, opts: &super::RunOptions) -> Result<NavRuns, CommandError> {
     no_controller(s, &opts.controller_fmu)?;
     let variants = select(s, n, &opts.variants)?;
     let seed = opts.seed.unwrap_or(s.seed);

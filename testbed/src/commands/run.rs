@@ -18,37 +18,7 @@ use crate::report::plot::{self, PlotSeries};
 use crate::report::{EmulationSummary, GivenAxis, RigSummary, RunSummary, run_table};
 use crate::scenario::Scenario;
 
-#[derive(Debug, Clone)]
-pub struct RunOptions {
-    /// Parent of the run folder: the run lands in `<out>/<scenario name>/`.
-    pub out: PathBuf,
-    /// Replaces the scenario's seed.
-    pub seed: Option<u64>,
-    /// Runs only these variants (all when empty).
-    pub variants: Vec<String>,
-    /// Replace an existing run folder instead of refusing.
-    pub overwrite: bool,
-    pub json: bool,
-    /// Run every variant's controller from this FMU.
-    pub controller_fmu: Option<PathBuf>,
-    /// Variants run at once; every core when `None`. The files are the same
-    /// whatever the number.
-    pub jobs: Option<usize>,
-}
-
-impl Default for RunOptions {
-    fn default() -> Self {
-        Self {
-            out: PathBuf::from("runs"),
-            seed: None,
-            variants: Vec::new(),
-            overwrite: false,
-            json: false,
-            controller_fmu: None,
-            jobs: None,
-        }
-    }
-}
+pub use super::RunOptions;
 
 /// What `testbed run` produced.
 #[derive(Debug, Clone, Serialize)]

@@ -298,7 +298,11 @@ fn bear_imus(
         // The first IMU reads the pitch; bear_imu has checked its readout.
         let rotation = imus[0].config.mount.orientation.body_from_sensor().unwrap_or_default();
         let readout = PitchReadout::new(rotation).map_err(|e| {
-            src.field_error(v.imu.as_ref().map(|l| l.span()), "orientation", format!("{}; allowed: {}", show(e.value), e.allowed))
+            src.field_error(
+                v.imu.as_ref().map(|l| l.span()),
+                "orientation",
+                format!("{}; allowed: {}", show(e.value), e.allowed),
+            )
         })?;
         return Ok((imus, Sensing::ImuOdometry { readout }));
     }
@@ -307,7 +311,12 @@ fn bear_imus(
         (None, Some(first)) => ((0..imus.len()).collect(), Some(first.span())),
         (None, None) => {
             return Err(src.field_error(
-                v.sensor.entries.iter().find(|(k, _)| k.get_ref() == "measurement").map(|(_, v)| v.span()).or(v.fallback.clone()),
+                v.sensor
+                    .entries
+                    .iter()
+                    .find(|(k, _)| k.get_ref() == "measurement")
+                    .map(|(_, v)| v.span())
+                    .or(v.fallback.clone()),
                 "measurement",
                 "`imu_array` fuses an array: add [imu_array] (a layout) or [[imus]] (two or more IMUs)".into(),
             ));

@@ -11,9 +11,9 @@ use controllers::params::{ParamType, Section};
 use controllers::{BalanceController, ConfigError, ControllerParams, PARAMS, ParamKey, ParamSpec, Value};
 use cosim::MountedImu;
 use cosim::experiments::balance::{Sensing, Truth};
-use models::balance::BearBody;
 use cosim::unit::fmu::{FmuParameter, FmuValue};
 use models::BalanceState;
+use models::balance::BearBody;
 use models::sensors::DirectStateSensor;
 use toml::Spanned;
 

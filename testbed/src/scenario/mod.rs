@@ -23,7 +23,7 @@ mod sensor;
 mod source;
 mod table;
 
-pub use source::{ScenarioError, Source};
+pub use source::{ScenarioError, Source, show};
 
 use std::path::{Path, PathBuf};
 
@@ -32,7 +32,6 @@ use toml::Spanned;
 
 use common::check_name;
 use file::{ExperimentName, ScenarioFile, value};
-use source::show;
 
 /// A validated scenario: what it is called, how it is seeded, and the
 /// experiment it runs.

@@ -27,7 +27,10 @@ fn plant_keys() -> Vec<&'static str> {
 /// The truth `[plant] truth` names (nonlinear unless told).
 pub fn truth(s: &Section) -> Result<TruthName, ScenarioError> {
     let Some(v) = s.value_of("truth") else { return Ok(TruthName::Nonlinear) };
-    v.get_ref().clone().try_into::<TruthName>().map_err(|e| s.src.field_error(Some(v.span()), "truth", e.message().trim().into()))
+    v.get_ref()
+        .clone()
+        .try_into::<TruthName>()
+        .map_err(|e| s.src.field_error(Some(v.span()), "truth", e.message().trim().into()))
 }
 
 pub fn resolve(s: &Section, disturbances: &[DisturbanceLayer], duration_s: f64) -> Result<PlantSetup, ScenarioError> {

@@ -138,11 +138,7 @@ pub fn convert(
         (ParamType::Boolean, toml::Value::Boolean(b)) => Ok(Value::Boolean(b)),
         (ParamType::Enum(def), toml::Value::String(s)) => def.code_of(&s).map(Value::Enum).ok_or_else(|| {
             let names: Vec<String> = def.items.iter().map(|(n, _, _)| format!("`{n}`")).collect();
-            src.field_error(
-                Some(v.span()),
-                key,
-                format!("unknown variant `{s}`, expected one of {}", names.join(", ")),
-            )
+            src.field_error(Some(v.span()), key, format!("unknown variant `{s}`, expected one of {}", names.join(", ")))
         }),
         (ParamType::Enum(def), _) => Err(wrong(format!("one of {}", def.item_names()))),
         (ParamType::Vector3, toml::Value::Array(items)) => {

@@ -6,8 +6,10 @@ use models::balance::BearBody;
 
 use super::world::BalanceBus;
 use super::{Sensing, Variant};
+use crate::RunError;
+use crate::engine::{Flow, Now, Part, Rate};
 use crate::experiments::MountedImu;
-use crate::record::Recordable;
+use crate::record::Recorder;
 
 /// The CSV header of a balance run with at most one IMU; an array's
 /// columns follow ([`columns`]).
@@ -88,9 +90,35 @@ fn array_cells(imus: &[MountedImu<BearBody>]) -> Vec<(&str, &'static str)> {
         .collect()
 }
 
+/// The recorder of a balance trial: a row of the bus every step, laid out
+/// for its variant.
+pub struct BalanceRecorder {
+    pub recorder: Recorder,
+    layout: Layout,
+}
+
+impl BalanceRecorder {
+    /// Records a trial of `v` whose controller has the outputs `declared`.
+    pub fn new(recorder: Recorder, v: &Variant, declared: OutputSet) -> Self {
+        Self { recorder, layout: Layout::new(v, declared) }
+    }
+}
+
+impl Part<BalanceBus> for BalanceRecorder {
+    fn rates(&self) -> Vec<Rate> {
+        vec![Rate::EveryStep]
+    }
+
+    fn on_event(&mut self, _: usize, bus: &mut BalanceBus, _: &Now) -> Result<Flow, RunError> {
+        let layout = &self.layout;
+        self.recorder.record(|row| layout.row(bus, row))?;
+        Ok(Flow::Continue)
+    }
+}
+
 /// What a row holds beyond [`COLUMNS`], decided once per trial.
 #[derive(Debug, Clone, Default)]
-pub(super) struct Layout {
+struct Layout {
     /// `(IMU index, axis index)` of each recorded array cell, in column
     /// order (the gyros', then the same again for the accelerometers).
     array_cells: Vec<(usize, usize)>,
@@ -103,7 +131,7 @@ pub(super) struct Layout {
 }
 
 impl Layout {
-    pub(super) fn new(v: &Variant, declared: OutputSet) -> Self {
+    fn new(v: &Variant, declared: OutputSet) -> Self {
         let array_mode = matches!(v.sensing, Sensing::ImuArray { .. });
         let array_cells = if v.imus.len() > 1 {
             v.imus.iter().enumerate().flat_map(|(n, m)| (0..3).filter(|&a| m.axes[a]).map(move |a| (n, a))).collect()
@@ -115,21 +143,22 @@ impl Layout {
     }
 }
 
-impl Recordable for BalanceBus {
-    fn row(&self, cells: &mut [Option<f64>]) {
-        let (m, o, layout) = (self.direct, &self.outputs, &self.recording);
-        let pitch = self.imu_pitch();
+impl Layout {
+    /// The row of `bus` now.
+    fn row(&self, bus: &BalanceBus, cells: &mut [Option<f64>]) {
+        let (m, o, layout) = (bus.direct, &bus.outputs, self);
+        let pitch = bus.imu_pitch();
         // A controller FMU's output that is not there is not a 0.
         let out = |i: usize, v: f64| layout.declared.has(i).then_some(v);
         let mpc = |i: usize, v: f64| (o.mpc_status >= 0.0 && layout.declared.has(i)).then_some(v);
-        let now = self.now();
+        let now = bus.now();
         let values = [
             Some(now.t_s),
-            Some(self.truth.x_cm_m),
-            Some(self.truth.x_cm_dot_m_per_s),
-            Some(self.truth.x_zmp_m),
-            Some(self.zmp_speed_m_per_s),
-            Some(self.theta_rad.to_degrees()),
+            Some(bus.truth.x_cm_m),
+            Some(bus.truth.x_cm_dot_m_per_s),
+            Some(bus.truth.x_zmp_m),
+            Some(bus.zmp_speed_m_per_s),
+            Some(bus.theta_rad.to_degrees()),
             // The IMU mode's measurement is the pitch and the odometry; the
             // controller alone turns them into states.
             m.map(|m| m.x_cm_m),
@@ -144,9 +173,9 @@ impl Recordable for BalanceBus {
             out(output::INNOVATION[1], o.innovation[1]),
             out(output::INNOVATION[2], o.innovation[2]),
             out(output::NIS, o.nis),
-            Some(self.odometry.position_m),
-            Some(self.odometry.speed_m_per_s),
-            Some(self.contact_force_n),
+            Some(bus.odometry.position_m),
+            Some(bus.odometry.speed_m_per_s),
+            Some(bus.contact_force_n),
             pitch.map(|p| p.0.to_degrees()),
             pitch.map(|p| p.1.to_degrees()),
             // No MPC, no MPC columns.
@@ -191,7 +220,7 @@ impl Recordable for BalanceBus {
         at += 2 * n;
         let n = layout.array_cells.len();
         for (k, &(imu, axis)) in layout.array_cells.iter().enumerate() {
-            let s = self.mounts.reading(imu).sample;
+            let s = bus.mounts.reading(imu).sample;
             cells[at + k] = s.map(|s| s.gyro_rad_per_s[axis].to_degrees());
             cells[at + n + k] = s.map(|s| s.accel_m_per_s2[axis]);
         }

@@ -11,12 +11,12 @@ use std::path::Path;
 use analysis::metrics::balance::{Fall, first_fall, has_fallen, rms_over_window};
 use controllers::interface::output;
 
-use super::recording::{Layout, columns};
+use super::recording::{BalanceRecorder, columns};
 use super::world::{BalanceBus, DirectSensor, world};
 use super::{BalanceExperiment, Sensing, Variant};
 use crate::RunError;
 use crate::engine::{self, Flow, Now, Part, Rate};
-use crate::record::{Recorder, RecorderPart, Trace};
+use crate::record::{Recorder, Trace};
 use crate::trial::Trial;
 use crate::unit::ControllerUnit;
 
@@ -264,7 +264,7 @@ pub fn run_trial(
         Some(path) => Recorder::new(&columns, Some(&keep)).with_csv(path)?,
         None => Recorder::new(&columns, Some(&keep)),
     };
-    let mut record = RecorderPart { recorder, rate: Rate::EveryStep };
+    let mut record = BalanceRecorder::new(recorder, t.variant, unit.declared_outputs());
     record.recorder.reserve((t.experiment.duration_s / t.variant.dt_s()).round() as usize + 1);
     let result = wire_and_run(t, unit, &mut record);
     record.recorder.flush()?;
@@ -294,11 +294,10 @@ pub fn run_trial(
 fn wire_and_run(
     t: &BalanceTrial,
     unit: &mut dyn ControllerUnit,
-    record: &mut RecorderPart,
+    record: &mut BalanceRecorder,
 ) -> Result<engine::Finished, RunError> {
     let v = t.variant;
-    let (mut world, mut bus) = world(v, t.trial, DirectSensor::AsSensed)?;
-    bus.recording = Layout::new(v, unit.declared_outputs());
+    let (mut world, bus) = world(v, t.trial, DirectSensor::AsSensed)?;
     let mut controller =
         ControllerPart { unit, sensing: &v.sensing, sample_period_s: v.controller_params().sample_period_s };
     let mut monitor = FallMonitor { fall_distance_m: v.truth.pendulum().fall_distance_m() };

@@ -7,12 +7,10 @@
 //! Parts, in the order they run each step: plant → IMUs → odometry →
 //! direct-state sensor.
 
-use controllers::{
-    ControllerOutputs, ImuArrayMeasurement, ImuOdometryMeasurement, Measurement, StateMeasurement,
-};
+use controllers::{ControllerOutputs, ImuArrayMeasurement, ImuOdometryMeasurement, Measurement, StateMeasurement};
+use models::BalanceState;
 use models::balance::{BalancePlant, BearBody, BearChain, BearPlant, LinearPlant, NonlinearPendulum, PitchReadout};
 use models::sensors::{DirectStateMeasurement, DirectStateSensor, OdometryReading, TreadOdometry};
-use models::BalanceState;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
@@ -44,9 +42,6 @@ pub struct BalanceBus {
     /// plant FMU's input (0 in the testbed, whose pushes are scheduled in
     /// the plant).
     pub external_force_n: f64,
-    /// What the recorder writes beside the signals; not state.
-    #[serde(skip)]
-    pub(super) recording: super::recording::Layout,
 }
 
 impl BalanceBus {
@@ -81,11 +76,7 @@ impl Sensing {
                 let y = bus.direct.ok_or(missing("direct-state"))?;
                 // An unmeasured velocity reaches the controller as 0; its
                 // channel set (measure_velocity) ignores it.
-                Measurement::DirectStates(StateMeasurement::new(
-                    y.x_cm_m,
-                    y.x_cm_dot_m_per_s.unwrap_or(0.0),
-                    y.x_zmp_m,
-                ))
+                Measurement::DirectStates(StateMeasurement::new(y.x_cm_m, y.x_cm_dot_m_per_s.unwrap_or(0.0), y.x_zmp_m))
             }
             Sensing::ImuOdometry { .. } => {
                 let (pitch_rad, pitch_rate_rad_per_s) = bus.imu_pitch().ok_or(missing("body IMU"))?;
@@ -304,7 +295,6 @@ pub fn world(v: &Variant, trial: Trial, direct: DirectSensor) -> Result<(Vec<Wor
         direct: None,
         outputs: ControllerOutputs::default(),
         external_force_n: 0.0,
-        recording: Default::default(),
     };
     plant.publish_motion(&mut bus);
     let mut parts = vec![WorldPart::Plant(plant)];
@@ -315,10 +305,7 @@ pub fn world(v: &Variant, trial: Trial, direct: DirectSensor) -> Result<(Vec<Wor
             .with_faults(&m.faults, trial.rng(Stream::ImuFault(k)))?;
         parts.push(WorldPart::Imu(part));
     }
-    parts.push(WorldPart::Odometry(OdometryPart {
-        model: v.odometry,
-        rng: trial.rng(Stream::Odometry),
-    }));
+    parts.push(WorldPart::Odometry(OdometryPart { model: v.odometry, rng: trial.rng(Stream::Odometry) }));
     if direct == DirectSensor::Always || v.sensing == Sensing::DirectStates {
         parts.push(WorldPart::DirectSensor(DirectSensorPart {
             sensor: v.sensor.clone(),

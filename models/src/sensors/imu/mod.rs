@@ -16,6 +16,6 @@ pub use attitude::{TiltEstimate, TiltFilter};
 pub use error_model::{AxisErrors, BiasInstability, GaussMarkov, TriadErrors, TriadState};
 pub use fault::{DeadOutput, FaultKind, FaultSchedule, ImuChannel, ImuFault};
 pub use mount::{ImuMount, MountOrientation};
-pub use presets::{ImuChoice, ImuErrors, Preset};
+pub use presets::{ImuErrors, Preset};
 pub use strapdown::{BodyMotion, IdealReading};
-pub use virtual_imu::{ImuConfig, ImuSample, ShockModel, VirtualImu};
+pub use virtual_imu::{ImuChoice, ImuConfig, ImuSample, ShockModel, VirtualImu};

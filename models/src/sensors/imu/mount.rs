@@ -43,7 +43,11 @@ impl MountOrientation {
                 let q = [w, x, y, z];
                 let norm = q.iter().map(|c| c * c).sum::<f64>().sqrt();
                 if !(norm.is_finite() && norm > 1e-9) {
-                    return Err(ParamError { field: "quaternion", value: norm, allowed: "a finite, non-zero norm".into() });
+                    return Err(ParamError {
+                        field: "quaternion",
+                        value: norm,
+                        allowed: "a finite, non-zero norm".into(),
+                    });
                 }
                 Rotation::from_xyzw(x / norm, y / norm, z / norm, w / norm)
             }

@@ -63,22 +63,6 @@ impl paramtable::ParamEnum for Preset {
     const ALL: &'static [Self] = &Preset::ALL;
 }
 
-/// An IMU named by its error model and sample period: what a scenario's
-/// `[imu]` starts from, and all a plant FMU's IMU is declared with (it sits
-/// where the experiment mounts a default IMU).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct ImuChoice {
-    pub preset: Preset,
-    /// Sample period, s.
-    pub sample_period_s: f64,
-}
-
-impl Default for ImuChoice {
-    fn default() -> Self {
-        Self { preset: Preset::DEFAULT, sample_period_s: super::ImuConfig::DEFAULT_SAMPLE_PERIOD_S }
-    }
-}
-
 /// Table 3 of the redundant-IMU paper (§5.6): white noise, bias instability
 /// (σ, T_BI) and random walk from Allan variance, per axis; the range,
 /// bandwidth and 16-bit resolution of the MT-i datasheet.

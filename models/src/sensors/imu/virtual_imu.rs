@@ -11,7 +11,7 @@ use super::TriadState;
 use super::attitude::{TiltEstimate, TiltFilter};
 use super::fault::{FaultSchedule, ImuChannel};
 use super::mount::ImuMount;
-use super::presets::ImuErrors;
+use super::presets::{ImuErrors, Preset};
 use super::strapdown::{BodyMotion, IdealReading, Strapdown};
 use crate::params::{self, ParamError};
 
@@ -76,6 +76,22 @@ impl ImuConfig {
             s.validate()?;
         }
         Ok(())
+    }
+}
+
+/// An IMU named by its error model and sample period: what a scenario's
+/// `[imu]` starts from, and all a plant FMU's IMU is declared with (it sits
+/// where the experiment mounts a default IMU).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ImuChoice {
+    pub preset: Preset,
+    /// Sample period, s.
+    pub sample_period_s: f64,
+}
+
+impl Default for ImuChoice {
+    fn default() -> Self {
+        Self { preset: Preset::DEFAULT, sample_period_s: ImuConfig::DEFAULT_SAMPLE_PERIOD_S }
     }
 }
 

@@ -255,24 +255,66 @@ pub fn parameter_values<M>(vars: &[Variable<M>], m: &M) -> Vec<(&'static str, St
     vars.iter().filter(|v| v.causality == Causality::Parameter).filter_map(|v| Some((v.name, v.start(m)?))).collect()
 }
 
+/// A mistake in a variable table that XML generation cannot show.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TableError {
+    #[error("variable `{name}` is declared twice")]
+    DuplicateName { name: &'static str },
+    #[error("variable `{name}` starts at {start}, not an item of {enumeration}")]
+    StartNotAnItem { name: &'static str, start: i32, enumeration: &'static str },
+    /// Not finite, or outside `[min, max]`.
+    #[error("variable `{name}` starts at {start}, outside its range")]
+    StartOutOfRange { name: &'static str, start: f64 },
+}
+
 /// Checks a table for the mistakes XML generation cannot show: duplicate
 /// names, start values outside the range or the enumeration they belong to.
-pub fn check_table<M>(vars: &[Variable<M>], fresh: &M) -> Result<(), String> {
+pub fn check_table<M>(vars: &[Variable<M>], fresh: &M) -> Result<(), TableError> {
     for (i, v) in vars.iter().enumerate() {
         if vars[..i].iter().any(|w| w.name == v.name) {
-            return Err(format!("variable `{}` is declared twice", v.name));
+            return Err(TableError::DuplicateName { name: v.name });
         }
         match (&v.kind, v.start(fresh)) {
             (Kind::Enumeration { declared_type, .. }, Some(Start::Integer(s))) if !declared_type.contains(s) => {
-                return Err(format!("variable `{}` starts at {s}, not an item of {}", v.name, declared_type.name));
+                return Err(TableError::StartNotAnItem { name: v.name, start: s, enumeration: declared_type.name });
             }
             (Kind::Real { min, max, .. }, Some(Start::Real(s)))
                 if !s.is_finite() || min.is_some_and(|m| s < m) || max.is_some_and(|m| s > m) =>
             {
-                return Err(format!("variable `{}` starts at {s}, outside its range", v.name));
+                return Err(TableError::StartOutOfRange { name: v.name, start: s });
             }
             _ => {}
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A model of one Real, 5.
+    struct Five;
+
+    const fn real(name: &'static str, min: Option<f64>) -> Variable<Five> {
+        Variable {
+            name,
+            description: "",
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            initial: None,
+            index: 0,
+            kind: Kind::Real { unit: None, min, max: None, finite_only: true, get: |_, _| 5.0, set: None },
+        }
+    }
+
+    #[test]
+    fn a_table_with_a_repeated_name_or_a_start_out_of_range_is_refused() {
+        assert_eq!(check_table(&[real("a", None), real("b", Some(5.0))], &Five), Ok(()));
+        let twice = check_table(&[real("a", None), real("a", None)], &Five).unwrap_err();
+        assert_eq!(twice, TableError::DuplicateName { name: "a" });
+        assert_eq!(twice.to_string(), "variable `a` is declared twice");
+        let low = check_table(&[real("a", Some(6.0))], &Five).unwrap_err();
+        assert_eq!(low.to_string(), "variable `a` starts at 5, outside its range");
+    }
 }

@@ -12,10 +12,12 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use super::ffi::*;
 
 use super::description;
-use super::instance::{INSTANCE_MAGIC, Inner, Instance, SNAPSHOT_MAGIC, Snapshot, resource_dir};
+use super::error::{CallError, InstantiateError};
+use super::instance::{CallResult, INSTANCE_MAGIC, Inner, Instance, SNAPSHOT_MAGIC, Snapshot, resource_dir};
 use super::logging::{CATEGORIES, Logger};
 use super::model::Fmi2Model;
 use super::state_machine::{Function, Phase, check};
+use super::variables::BaseType;
 
 const OK: fmi2Status = fmi2OK;
 const ERROR: fmi2Status = fmi2Error;
@@ -54,7 +56,7 @@ unsafe fn instance<'a, M: Fmi2Model>(c: fmi2Component) -> Option<&'a Instance<M>
 unsafe fn call<M: Fmi2Model>(
     c: fmi2Component,
     function: Function,
-    f: impl FnOnce(&mut Inner<M>) -> Result<fmi2Status, String>,
+    f: impl FnOnce(&mut Inner<M>) -> CallResult<fmi2Status>,
 ) -> fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
@@ -73,7 +75,7 @@ unsafe fn call<M: Fmi2Model>(
 unsafe fn run<M: Fmi2Model>(
     c: fmi2Component,
     function: Function,
-    f: impl FnOnce(&mut Inner<M>) -> Result<fmi2Status, String>,
+    f: impl FnOnce(&mut Inner<M>) -> CallResult<fmi2Status>,
 ) -> fmi2Status {
     // SAFETY: forwarded contract.
     let Some(inst) = (unsafe { instance::<M>(c) }) else { return ERROR };
@@ -81,17 +83,13 @@ unsafe fn run<M: Fmi2Model>(
         let mut inner = inst.lock();
         match f(&mut inner) {
             Ok(status) => status,
-            Err(message) => inner.fail(&message),
+            Err(e) => inner.fail(&e),
         }
     }));
     outcome.unwrap_or_else(|payload| {
         let mut inner = inst.lock();
         inner.core.phase = Phase::Error;
-        inner.fail(&format!(
-            "{}: internal error ({}); the instance is now in the error state",
-            function.name(),
-            panic_text(&*payload)
-        ))
+        inner.fail(&CallError::Panic { function, message: panic_text(&*payload) })
     })
 }
 
@@ -99,12 +97,12 @@ unsafe fn run<M: Fmi2Model>(
 ///
 /// # Safety
 /// A non-NULL `p` must point to `n` readable elements.
-unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], String> {
+unsafe fn slice<'a, T>(p: *const T, n: usize, what: &'static str) -> CallResult<&'a [T]> {
     if n == 0 {
         return Ok(&[]);
     }
     if p.is_null() {
-        return Err(format!("{what} is NULL but its length is {n}"));
+        return Err(CallError::NullArray { what, len: n });
     }
     // SAFETY: per the contract above.
     Ok(unsafe { std::slice::from_raw_parts(p, n) })
@@ -112,12 +110,12 @@ unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], Str
 
 /// # Safety
 /// A non-NULL `p` must point to `n` writable elements.
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T], String> {
+unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &'static str) -> CallResult<&'a mut [T]> {
     if n == 0 {
         return Ok(&mut []);
     }
     if p.is_null() {
-        return Err(format!("{what} is NULL but its length is {n}"));
+        return Err(CallError::NullArray { what, len: n });
     }
     // SAFETY: per the contract above.
     Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
@@ -167,29 +165,24 @@ pub unsafe fn instantiate<M: Fmi2Model>(
         let name = unsafe { text(instance_name) };
         let logger =
             Logger::new(callbacks.logger, callbacks.componentEnvironment, name.unwrap_or("?"), logging_on != 0);
-        let refuse = |message: String| {
-            logger.log(fmi2Error, "logStatusError", &format!("fmi2Instantiate: {message}"));
+        let refuse = |e: InstantiateError| {
+            logger.error(&CallError::Instantiate(e));
             std::ptr::null_mut()
         };
         if name.is_none_or(str::is_empty) {
-            return refuse("instanceName is NULL or empty".into());
+            return refuse(InstantiateError::NoInstanceName);
         }
         if fmu_type != fmi2CoSimulation {
-            return refuse(format!(
-                "{} supports co-simulation only (fmuType = {fmu_type})",
-                M::info().model_identifier
-            ));
+            return refuse(InstantiateError::NotCoSimulation {
+                model_identifier: M::info().model_identifier,
+                fmu_type,
+            });
         }
         let guid = description::guid::<M>();
         // SAFETY: as above.
         match unsafe { text(fmu_guid) } {
             Some(g) if g == guid => {}
-            given => {
-                return refuse(format!(
-                    "GUID {} does not match this binary's {guid}; the modelDescription.xml and the library come from different builds",
-                    given.unwrap_or("(NULL)")
-                ));
-            }
+            given => return refuse(InstantiateError::GuidMismatch { given: given.map(str::to_string), ours: guid }),
         }
         // SAFETY: as above.
         let resources = match resource_dir(unsafe { text(resource_location) }) {
@@ -210,7 +203,7 @@ pub unsafe fn free_instance<M: Fmi2Model>(c: fmi2Component) {
     let Some(inst) = (unsafe { instance::<M>(c) }) else { return };
     let refused = {
         let inner = inst.lock();
-        check(Function::FreeInstance, inner.core.phase).map_err(|e| inner.fail(&e)).is_err()
+        check(Function::FreeInstance, inner.core.phase).map_err(|e| inner.fail(&e.into())).is_err()
     };
     if refused {
         return;
@@ -392,9 +385,7 @@ pub unsafe fn strings<M: Fmi2Model>(
             let vrs = slice(vr, nvr, "vr")?;
             match vrs.first() {
                 None => Ok(OK),
-                Some(v) => {
-                    Err(format!("{}: unknown value reference {v}: this FMU has no String variables", function.name()))
-                }
+                Some(&vr) => Err(CallError::NoStringVariables { function, vr }),
             }
         })
     }
@@ -409,14 +400,14 @@ pub unsafe fn do_step<M: Fmi2Model>(c: fmi2Component, t: fmi2Real, h: fmi2Real) 
 
 /// # Safety
 /// A non-NULL `s` must be a snapshot of ours.
-unsafe fn snapshot<'a, M: Fmi2Model>(s: fmi2FMUstate) -> Result<&'a mut Snapshot<M>, String> {
+unsafe fn snapshot<'a, M: Fmi2Model>(function: Function, s: fmi2FMUstate) -> CallResult<&'a mut Snapshot<M>> {
     if s.is_null() {
-        return Err("the FMU state is NULL".into());
+        return Err(CallError::NullArgument { function, what: "the FMU state" });
     }
     // SAFETY: per the contract; the magic refuses foreign and freed states.
     let snap = unsafe { &mut *(s as *mut Snapshot<M>) };
     if snap.magic != SNAPSHOT_MAGIC {
-        return Err("the FMU state was not made by this FMU, or was freed".into());
+        return Err(CallError::ForeignFmuState { function });
     }
     Ok(snap)
 }
@@ -428,12 +419,12 @@ pub unsafe fn get_fmu_state<M: Fmi2Model>(c: fmi2Component, state: *mut fmi2FMUs
     unsafe {
         call::<M>(c, Function::GetFmuState, |i| {
             if state.is_null() {
-                return Err("fmi2GetFMUstate: FMUstate is NULL".into());
+                return Err(CallError::NullArgument { function: Function::GetFmuState, what: "FMUstate" });
             }
             if (*state).is_null() {
                 *state = Box::into_raw(Box::new(i.snapshot())) as fmi2FMUstate;
             } else {
-                *snapshot::<M>(*state).map_err(|e| format!("fmi2GetFMUstate: {e}"))? = i.snapshot();
+                *snapshot::<M>(Function::GetFmuState, *state)? = i.snapshot();
             }
             Ok(OK)
         })
@@ -446,7 +437,7 @@ pub unsafe fn set_fmu_state<M: Fmi2Model>(c: fmi2Component, state: fmi2FMUstate)
     // SAFETY: forwarded contract.
     unsafe {
         call::<M>(c, Function::SetFmuState, |i| {
-            let snap = snapshot::<M>(state).map_err(|e| format!("fmi2SetFMUstate: {e}"))?;
+            let snap = snapshot::<M>(Function::SetFmuState, state)?;
             i.restore(snap);
             Ok(OK)
         })
@@ -462,7 +453,7 @@ pub unsafe fn free_fmu_state<M: Fmi2Model>(c: fmi2Component, state: *mut fmi2FMU
             if state.is_null() || (*state).is_null() {
                 return Ok(OK);
             }
-            snapshot::<M>(*state).map_err(|e| format!("fmi2FreeFMUstate: {e}"))?;
+            snapshot::<M>(Function::FreeFmuState, *state)?;
             let mut snap = Box::from_raw(*state as *mut Snapshot<M>);
             snap.magic = 0;
             drop(snap);
@@ -483,9 +474,9 @@ pub unsafe fn serialized_fmu_state_size<M: Fmi2Model>(
     unsafe {
         call::<M>(c, Function::SerializedFmuStateSize, |i| {
             if size.is_null() {
-                return Err("fmi2SerializedFMUstateSize: size is NULL".into());
+                return Err(CallError::NullArgument { function: Function::SerializedFmuStateSize, what: "size" });
             }
-            let snap = snapshot::<M>(state).map_err(|e| format!("fmi2SerializedFMUstateSize: {e}"))?;
+            let snap = snapshot::<M>(Function::SerializedFmuStateSize, state)?;
             *size = i.serialize(snap)?.len();
             Ok(OK)
         })
@@ -503,13 +494,10 @@ pub unsafe fn serialize_fmu_state<M: Fmi2Model>(
     // SAFETY: forwarded contract.
     unsafe {
         call::<M>(c, Function::SerializeFmuState, |i| {
-            let snap = snapshot::<M>(state).map_err(|e| format!("fmi2SerializeFMUstate: {e}"))?;
+            let snap = snapshot::<M>(Function::SerializeFmuState, state)?;
             let bytes = i.serialize(snap)?;
             if size < bytes.len() {
-                return Err(format!(
-                    "fmi2SerializeFMUstate: the buffer holds {size} bytes; the state needs {}",
-                    bytes.len()
-                ));
+                return Err(CallError::BufferTooSmall { size, needed: bytes.len() });
             }
             let out = slice_mut(buffer as *mut u8, bytes.len(), "serializedState")?;
             out.copy_from_slice(&bytes);
@@ -530,14 +518,14 @@ pub unsafe fn deserialize_fmu_state<M: Fmi2Model>(
     unsafe {
         call::<M>(c, Function::DeSerializeFmuState, |i| {
             if state.is_null() {
-                return Err("fmi2DeSerializeFMUstate: FMUstate is NULL".into());
+                return Err(CallError::NullArgument { function: Function::DeSerializeFmuState, what: "FMUstate" });
             }
             let bytes = slice(buffer as *const u8, size, "serializedState")?;
             let snap = i.deserialize(bytes)?;
             if (*state).is_null() {
                 *state = Box::into_raw(Box::new(snap)) as fmi2FMUstate;
             } else {
-                *snapshot::<M>(*state).map_err(|e| format!("fmi2DeSerializeFMUstate: {e}"))? = snap;
+                *snapshot::<M>(Function::DeSerializeFmuState, *state)? = snap;
             }
             Ok(OK)
         })
@@ -552,15 +540,11 @@ pub unsafe fn deserialize_fmu_state<M: Fmi2Model>(
 ///
 /// # Safety
 /// `c` is NULL or a live instance.
-pub unsafe fn unsupported<M: Fmi2Model>(c: fmi2Component, function: Function, why: &str) -> fmi2Status {
+pub unsafe fn unsupported<M: Fmi2Model>(c: fmi2Component, function: Function, why: &'static str) -> fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
         run::<M>(c, function, |i| {
-            let refused = format!("{} is not supported: {why}", function.name());
-            Err(match check(function, i.core.phase) {
-                Ok(()) => refused,
-                Err(also) => format!("{refused}; besides, {also}"),
-            })
+            Err(CallError::Unsupported { function, why, also: check(function, i.core.phase).err() })
         })
     }
 }
@@ -576,10 +560,15 @@ pub unsafe fn get_real_status<M: Fmi2Model>(
     unsafe {
         call::<M>(c, Function::GetRealStatus, |i| {
             if kind != fmi2LastSuccessfulTime {
-                return Err(format!("fmi2GetRealStatus: only fmi2LastSuccessfulTime is a Real status (kind = {kind})"));
+                return Err(CallError::NotAStatus {
+                    function: Function::GetRealStatus,
+                    kind,
+                    only: "fmi2LastSuccessfulTime",
+                    base: BaseType::Real,
+                });
             }
             if value.is_null() {
-                return Err("fmi2GetRealStatus: value is NULL".into());
+                return Err(CallError::NullArgument { function: Function::GetRealStatus, what: "value" });
             }
             *value = i.core.time_s;
             Ok(OK)
@@ -598,10 +587,15 @@ pub unsafe fn get_boolean_status<M: Fmi2Model>(
     unsafe {
         call::<M>(c, Function::GetBooleanStatus, |i| {
             if kind != fmi2Terminated {
-                return Err(format!("fmi2GetBooleanStatus: only fmi2Terminated is a Boolean status (kind = {kind})"));
+                return Err(CallError::NotAStatus {
+                    function: Function::GetBooleanStatus,
+                    kind,
+                    only: "fmi2Terminated",
+                    base: BaseType::Boolean,
+                });
             }
             if value.is_null() {
-                return Err("fmi2GetBooleanStatus: value is NULL".into());
+                return Err(CallError::NullArgument { function: Function::GetBooleanStatus, what: "value" });
             }
             // The FMU never asks the master to stop.
             *value = 0;

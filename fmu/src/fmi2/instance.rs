@@ -10,14 +10,16 @@ use std::sync::{Mutex, MutexGuard};
 use super::ffi::{fmi2Error, fmi2OK, fmi2Status, fmi2Warning};
 use serde::{Deserialize, Serialize};
 
+use super::error::{CallError, InstantiateError, Unsettable};
 use super::logging::Logger;
 use super::model::Fmi2Model;
 use super::state;
 use super::state_machine::{self, Function, Phase};
 use super::variables::{BaseType, Causality, Kind, Variable};
 
-/// A failed call: the message the master's logger receives.
-pub type CallResult<T = ()> = Result<T, String>;
+/// What a call returns: its value, or why it failed (which the master's
+/// logger receives as the error's text).
+pub type CallResult<T = ()> = Result<T, CallError>;
 
 /// Marks live instances, so a stale or foreign pointer is refused rather
 /// than dereferenced as ours.
@@ -70,14 +72,14 @@ impl<M: Fmi2Model> Instance<M> {
 
 /// Parses `fmuResourceLocation`: a `file:` URI with or without a trailing
 /// '/', or nothing.
-pub fn resource_dir(uri: Option<&str>) -> CallResult<Option<PathBuf>> {
+pub fn resource_dir(uri: Option<&str>) -> Result<Option<PathBuf>, InstantiateError> {
     let Some(uri) = uri.filter(|u| !u.is_empty()) else { return Ok(None) };
     let path = uri
         .strip_prefix("file://localhost/")
         .map(|p| format!("/{p}"))
         .or_else(|| uri.strip_prefix("file:///").map(|p| format!("/{p}")))
         .or_else(|| uri.strip_prefix("file:/").map(|p| format!("/{p}")))
-        .ok_or_else(|| format!("fmuResourceLocation `{uri}` is not a file: URI"))?;
+        .ok_or_else(|| InstantiateError::ResourceLocation { uri: uri.to_string() })?;
     let decoded = percent_encoding::percent_decode_str(&path).decode_utf8_lossy();
     let trimmed = decoded.trim_end_matches('/');
     Ok(Some(PathBuf::from(if trimmed.is_empty() { "/" } else { trimmed })))
@@ -90,78 +92,62 @@ impl<M: Fmi2Model> Inner<M> {
         self.logger.log(fmi2Warning, "logStatusWarning", message);
     }
 
-    pub fn error(&self, message: &str) {
-        self.logger.log(fmi2Error, "logStatusError", message);
-    }
-
     pub fn event(&self, message: &str) {
         if self.logger.events {
             self.logger.log(fmi2OK, "logEvents", message);
         }
     }
 
-    fn variable(&self, vr: u32, want: BaseType, call: &str) -> CallResult<&'static Variable<M>> {
-        let v = M::variables().get(vr as usize).ok_or_else(|| {
-            format!("{call}: unknown value reference {vr} (this FMU has {} variables)", M::variables().len())
+    fn variable(&self, vr: u32, want: BaseType, function: Function) -> CallResult<&'static Variable<M>> {
+        let v = M::variables().get(vr as usize).ok_or(CallError::UnknownValueReference {
+            function,
+            vr,
+            count: M::variables().len(),
         })?;
         if v.base_type() != want {
-            return Err(format!(
-                "{call}: value reference {vr} is `{}`, a {} variable, not {}",
-                v.name,
-                v.base_type().as_str(),
-                want.as_str()
-            ));
+            return Err(CallError::WrongType { function, vr, name: v.name, is: v.base_type(), want });
         }
         Ok(v)
     }
 
     /// The table has let the call through, but footnote 2 still limits what
     /// initialization mode can serve.
-    fn before_read(&mut self, vrs: &[u32], call: &str) -> CallResult {
+    fn before_read(&mut self, vrs: &[u32], function: Function) -> CallResult {
         let phase = self.core.phase;
         for &vr in vrs {
             // An unknown value reference is reported by the read itself.
             let Some(v) = M::variables().get(vr as usize) else { continue };
             if !state_machine::gettable(v.causality, phase) {
-                return Err(format!(
-                    "{call}: cannot read `{}` (value reference {vr}) in state `{}`: only outputs are computed \
-                     there; read it after fmi2ExitInitializationMode",
-                    v.name,
-                    phase.as_str()
-                ));
+                return Err(CallError::NotGettable { function, name: v.name, vr, phase });
             }
         }
         let reads_output =
             vrs.iter().any(|&vr| M::variables().get(vr as usize).is_some_and(|v| v.causality == Causality::Output));
         if phase == Phase::InitializationMode && reads_output {
-            self.core.model.update_calculated().map_err(|e| format!("{call}: {}", super::error_chain(&e)))?;
+            self.core.model.update_calculated().map_err(|e| CallError::Model { function, error: Box::new(e) })?;
         }
         Ok(())
     }
 
-    fn check_settable(&self, v: &Variable<M>, vr: u32, call: &str) -> CallResult {
+    fn check_settable(&self, v: &Variable<M>, vr: u32, function: Function) -> CallResult {
         let phase = self.core.phase;
         if v.has_setter() && state_machine::settable(v.causality, v.variability, v.initial, phase) {
             return Ok(());
         }
         let why = match (v.causality, phase) {
-            (Causality::Output | Causality::Local, _) => "it is an output, computed by the FMU".to_string(),
-            (Causality::Parameter, Phase::StepComplete) => {
-                "it is a fixed parameter; set it before fmi2ExitInitializationMode".to_string()
-            }
-            (Causality::Input, Phase::Instantiated) => {
-                "an input can be set from fmi2EnterInitializationMode on (FMI 2.0 §2.2.7)".to_string()
-            }
-            (_, phase) => format!("it cannot be set in state `{}`", phase.as_str()),
+            (Causality::Output | Causality::Local, _) => Unsettable::Computed,
+            (Causality::Parameter, Phase::StepComplete) => Unsettable::FixedParameter,
+            (Causality::Input, Phase::Instantiated) => Unsettable::InputTooEarly,
+            (_, phase) => Unsettable::InState(phase),
         };
-        Err(format!("{call}: cannot set `{}` (value reference {vr}): {why}", v.name))
+        Err(CallError::NotSettable { function, name: v.name, vr, why })
     }
 
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> CallResult {
-        let call = Function::GetReal.name();
-        self.before_read(vrs, call)?;
+        let function = Function::GetReal;
+        self.before_read(vrs, function)?;
         for (i, &vr) in vrs.iter().enumerate() {
-            let v = self.variable(vr, BaseType::Real, call)?;
+            let v = self.variable(vr, BaseType::Real, function)?;
             let Kind::Real { get, .. } = v.kind else { unreachable!() };
             out[i] = get(&self.core.model, v.index);
         }
@@ -169,10 +155,10 @@ impl<M: Fmi2Model> Inner<M> {
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> CallResult {
-        let call = Function::GetInteger.name();
-        self.before_read(vrs, call)?;
+        let function = Function::GetInteger;
+        self.before_read(vrs, function)?;
         for (i, &vr) in vrs.iter().enumerate() {
-            let v = self.variable(vr, BaseType::Integer, call)?;
+            let v = self.variable(vr, BaseType::Integer, function)?;
             out[i] = match v.kind {
                 Kind::Integer { get, .. } | Kind::Enumeration { get, .. } => get(&self.core.model, v.index),
                 _ => unreachable!(),
@@ -182,10 +168,10 @@ impl<M: Fmi2Model> Inner<M> {
     }
 
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> CallResult {
-        let call = Function::GetBoolean.name();
-        self.before_read(vrs, call)?;
+        let function = Function::GetBoolean;
+        self.before_read(vrs, function)?;
         for (i, &vr) in vrs.iter().enumerate() {
-            let v = self.variable(vr, BaseType::Boolean, call)?;
+            let v = self.variable(vr, BaseType::Boolean, function)?;
             let Kind::Boolean { get, .. } = v.kind else { unreachable!() };
             out[i] = get(&self.core.model, v.index);
         }
@@ -195,22 +181,17 @@ impl<M: Fmi2Model> Inner<M> {
     /// Every value is checked before any is applied, so a refused call
     /// changes nothing.
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> CallResult {
-        let call = Function::SetReal.name();
+        let function = Function::SetReal;
         let mut setters = Vec::with_capacity(vrs.len());
         for (&vr, &value) in vrs.iter().zip(values) {
-            let v = self.variable(vr, BaseType::Real, call)?;
-            self.check_settable(v, vr, call)?;
+            let v = self.variable(vr, BaseType::Real, function)?;
+            self.check_settable(v, vr, function)?;
             let Kind::Real { set: Some(set), min, max, finite_only, .. } = v.kind else { unreachable!() };
             if finite_only && !value.is_finite() {
-                return Err(format!("{call}: `{}` = {value} is not finite", v.name));
+                return Err(CallError::NotFinite { function, name: v.name, value });
             }
             if min.is_some_and(|m| value < m) || max.is_some_and(|m| value > m) {
-                return Err(format!(
-                    "{call}: `{}` = {value} is out of range; allowed: [{}, {}]",
-                    v.name,
-                    min.map_or("-inf".into(), |m| format!("{m:e}")),
-                    max.map_or("inf".into(), |m| format!("{m:e}"))
-                ));
+                return Err(CallError::RealOutOfRange { function, name: v.name, value, min, max });
             }
             setters.push((set, v.index, value));
         }
@@ -221,28 +202,21 @@ impl<M: Fmi2Model> Inner<M> {
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> CallResult {
-        let call = Function::SetInteger.name();
+        let function = Function::SetInteger;
         let mut setters = Vec::with_capacity(vrs.len());
         for (&vr, &value) in vrs.iter().zip(values) {
-            let v = self.variable(vr, BaseType::Integer, call)?;
-            self.check_settable(v, vr, call)?;
+            let v = self.variable(vr, BaseType::Integer, function)?;
+            self.check_settable(v, vr, function)?;
             match v.kind {
                 Kind::Integer { set: Some(set), min, max, .. } => {
                     if min.is_some_and(|m| value < m) || max.is_some_and(|m| value > m) {
-                        return Err(format!("{call}: `{}` = {value} is out of range", v.name));
+                        return Err(CallError::IntegerOutOfRange { function, name: v.name, value });
                     }
                     setters.push((set, v.index, value));
                 }
                 Kind::Enumeration { set: Some(set), declared_type, .. } => {
                     if !declared_type.contains(value) {
-                        let items: Vec<String> =
-                            declared_type.items.iter().map(|(n, v, _)| format!("{v} ({n})")).collect();
-                        return Err(format!(
-                            "{call}: `{}` = {value} is not a {}; allowed: {}",
-                            v.name,
-                            declared_type.name,
-                            items.join(", ")
-                        ));
+                        return Err(CallError::NotAnItem { function, name: v.name, value, enumeration: declared_type });
                     }
                     setters.push((set, v.index, value));
                 }
@@ -256,11 +230,11 @@ impl<M: Fmi2Model> Inner<M> {
     }
 
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> CallResult {
-        let call = Function::SetBoolean.name();
+        let function = Function::SetBoolean;
         let mut setters = Vec::with_capacity(vrs.len());
         for (&vr, &value) in vrs.iter().zip(values) {
-            let v = self.variable(vr, BaseType::Boolean, call)?;
-            self.check_settable(v, vr, call)?;
+            let v = self.variable(vr, BaseType::Boolean, function)?;
+            self.check_settable(v, vr, function)?;
             let Kind::Boolean { set: Some(set), .. } = v.kind else { unreachable!() };
             setters.push((set, v.index, value));
         }
@@ -272,7 +246,7 @@ impl<M: Fmi2Model> Inner<M> {
 
     pub fn setup_experiment(&mut self, start_time_s: f64) -> CallResult {
         if !start_time_s.is_finite() {
-            return Err(format!("fmi2SetupExperiment: startTime = {start_time_s} is not finite"));
+            return Err(CallError::StartTime { start_time_s });
         }
         self.core.start_time_s = start_time_s;
         self.core.time_s = start_time_s;
@@ -289,7 +263,7 @@ impl<M: Fmi2Model> Inner<M> {
         self.core
             .model
             .exit_initialization(self.core.start_time_s)
-            .map_err(|e| format!("fmi2ExitInitializationMode: {}", super::error_chain(&e)))?;
+            .map_err(|e| CallError::Model { function: Function::ExitInitializationMode, error: Box::new(e) })?;
         self.core.phase = Phase::StepComplete;
         self.event("initialized");
         Ok(())
@@ -297,15 +271,15 @@ impl<M: Fmi2Model> Inner<M> {
 
     pub fn do_step(&mut self, t_s: f64, h_s: f64) -> CallResult {
         if !(h_s.is_finite() && h_s > 0.0) {
-            return Err(format!("fmi2DoStep: communicationStepSize = {h_s} must be finite and > 0"));
+            return Err(CallError::StepSize { h_s });
         }
         let now = self.core.time_s;
         if !t_s.is_finite() || (t_s - now).abs() > 1e-9 * now.abs().max(1.0) {
-            return Err(format!("fmi2DoStep: currentCommunicationPoint = {t_s} s, but the FMU is at t = {now} s"));
+            return Err(CallError::TimeMismatch { t_s, now_s: now });
         }
         if let Err(e) = self.core.model.do_step(t_s, h_s) {
             self.core.phase = Phase::Error;
-            return Err(format!("fmi2DoStep at t = {t_s} s: {}", super::error_chain(&e)));
+            return Err(CallError::Step { t_s, error: Box::new(e) });
         }
         self.core.time_s = t_s + h_s;
         Ok(())
@@ -331,21 +305,17 @@ impl<M: Fmi2Model> Inner<M> {
     }
 
     pub fn serialize(&self, s: &Snapshot<M>) -> CallResult<Vec<u8>> {
-        let payload = postcard::to_stdvec(&s.core).map_err(|e| format!("cannot serialize the FMU state: {e}"))?;
+        let payload = postcard::to_stdvec(&s.core).map_err(CallError::Serialize)?;
         Ok(state::frame(&self.guid, &payload))
     }
 
     pub fn deserialize(&self, bytes: &[u8]) -> CallResult<Snapshot<M>> {
-        let payload = state::unframe(&self.guid, bytes).map_err(|e| format!("fmi2DeSerializeFMUstate: {e}"))?;
-        let core: Core<M> = postcard::from_bytes(payload)
-            .map_err(|e| format!("fmi2DeSerializeFMUstate: the state does not decode: {e}"))?;
+        let payload = state::unframe(&self.guid, bytes).map_err(CallError::Frame)?;
+        let core: Core<M> = postcard::from_bytes(payload).map_err(CallError::Decode)?;
         // Only a crafted buffer can get here with such a phase; restored, it
         // would leave the instance where the table lets nothing out.
         if !Phase::ENTERED.contains(core.phase) {
-            return Err(format!(
-                "fmi2DeSerializeFMUstate: the saved instance was in state `{}`, which this FMU never enters",
-                core.phase.as_str()
-            ));
+            return Err(CallError::NeverEntered(core.phase));
         }
         Ok(Snapshot { magic: SNAPSHOT_MAGIC, core })
     }
@@ -356,8 +326,9 @@ impl<M: Fmi2Model> Inner<M> {
         fmi2Warning
     }
 
-    pub fn fail(&self, message: &str) -> fmi2Status {
-        self.error(message);
+    /// `fmi2Error` for a call that failed, logged with why.
+    pub fn fail(&self, e: &CallError) -> fmi2Status {
+        self.logger.error(e);
         fmi2Error
     }
 }
@@ -376,6 +347,9 @@ mod tests {
         assert_eq!(resource_dir(Some("file:/tmp/a%20b/")).unwrap(), Some(PathBuf::from("/tmp/a b")));
         assert_eq!(resource_dir(Some("file://localhost/tmp/x")).unwrap(), Some(PathBuf::from("/tmp/x")));
         assert_eq!(resource_dir(None).unwrap(), None);
-        assert!(resource_dir(Some("http://example.com/r")).is_err());
+        assert_eq!(
+            resource_dir(Some("http://example.com/r")).unwrap_err().to_string(),
+            "fmuResourceLocation `http://example.com/r` is not a file: URI"
+        );
     }
 }

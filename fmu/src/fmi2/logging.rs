@@ -2,7 +2,8 @@
 
 use std::ffi::{CString, c_void};
 
-use super::ffi::{fmi2CallbackLogger, fmi2Status};
+use super::error::CallError;
+use super::ffi::{fmi2CallbackLogger, fmi2Error, fmi2Status};
 
 /// The categories declared in `<LogCategories>`.
 pub const CATEGORIES: [(&str, &str); 4] = [
@@ -56,6 +57,12 @@ impl Logger {
         // NUL-terminated strings that outlive the call; the message holds no
         // conversion specifiers, so no variadic arguments are read.
         unsafe { callback(self.environment, self.instance_name.as_ptr(), status, category.as_ptr(), message.as_ptr()) }
+    }
+
+    /// Logs why a call failed: the one place a [`CallError`] becomes the
+    /// message the master reads.
+    pub fn error(&self, e: &CallError) {
+        self.log(fmi2Error, "logStatusError", &e.to_string());
     }
 }
 

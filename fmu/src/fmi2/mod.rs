@@ -7,6 +7,7 @@
 //! [`crate::fmi2_exports!`] once.
 
 pub mod description;
+pub mod error;
 pub mod exports;
 pub mod ffi;
 pub mod instance;
@@ -18,6 +19,8 @@ pub mod symbols;
 pub mod variables;
 
 pub use description::{guid, model_description};
+pub use error::{CallError, InstantiateError, ModelError, Unsettable};
 pub use model::{Fmi2Model, ModelInfo, StepSizeError, error_chain, whole_steps};
-pub use state_machine::{Function, Phase, PhaseMask};
-pub use variables::{Causality, EnumType, Initial, Kind, Start, Variability, Variable};
+pub use state::FrameError;
+pub use state_machine::{Function, NotAllowed, Phase, PhaseMask};
+pub use variables::{Causality, EnumType, Initial, Kind, Start, TableError, Variability, Variable};

@@ -6,7 +6,7 @@
 //! the settability rules of §2.2.7 that those footnotes repeat. As in the
 //! Modelica Reference FMUs, a state is a bit and a function's legal states are
 //! a mask: a rule lives in exactly one place, and every call is refused the
-//! same way, by [`check`], with the same message.
+//! same way, by [`check`], with the same error ([`NotAllowed`]).
 
 use std::fmt;
 
@@ -84,6 +84,12 @@ impl Phase {
     }
 }
 
+impl fmt::Display for Phase {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 /// A set of [`Phase`]s, one bit each.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct PhaseMask(u16);
@@ -144,6 +150,13 @@ macro_rules! functions {
                 match self {
                     $(Function::$variant => $symbol,)*
                 }
+            }
+        }
+
+        /// The C symbol.
+        impl fmt::Display for Function {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str(self.name())
             }
         }
     };
@@ -244,15 +257,20 @@ pub const fn allowed(function: Function) -> PhaseMask {
     }
 }
 
-/// Refuses `function` in `phase` unless the table allows it, naming the
-/// function, the state and the states it is allowed in.
-pub fn check(function: Function, phase: Phase) -> Result<(), String> {
+/// A call the table does not allow in the instance's state: the function,
+/// the state and the states the function is allowed in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("{function} is not allowed in state `{phase}`; allowed in: {allowed}")]
+pub struct NotAllowed {
+    pub function: Function,
+    pub phase: Phase,
+    pub allowed: PhaseMask,
+}
+
+/// Refuses `function` in `phase` unless the table allows it.
+pub fn check(function: Function, phase: Phase) -> Result<(), NotAllowed> {
     let allowed = allowed(function);
-    if allowed.contains(phase) {
-        Ok(())
-    } else {
-        Err(format!("{} is not allowed in state `{}`; allowed in: {allowed}", function.name(), phase.as_str()))
-    }
+    if allowed.contains(phase) { Ok(()) } else { Err(NotAllowed { function, phase, allowed }) }
 }
 
 /// The `initial` a variable has when it declares none (§2.2.7's table of
@@ -417,12 +435,11 @@ mod tests {
 
     #[test]
     fn a_refusal_names_the_function_the_state_and_where_it_is_allowed() {
+        let refused = check(Function::DoStep, Phase::Instantiated).unwrap_err();
+        assert_eq!(refused.allowed, PhaseMask::of(&[Phase::StepComplete]));
+        assert_eq!(refused.to_string(), "fmi2DoStep is not allowed in state `instantiated`; allowed in: step complete");
         assert_eq!(
-            check(Function::DoStep, Phase::Instantiated).unwrap_err(),
-            "fmi2DoStep is not allowed in state `instantiated`; allowed in: step complete"
-        );
-        assert_eq!(
-            check(Function::Terminate, Phase::Error).unwrap_err(),
+            check(Function::Terminate, Phase::Error).unwrap_err().to_string(),
             "fmi2Terminate is not allowed in state `error`; allowed in: step complete, step failed"
         );
         assert_eq!(PhaseMask::of(&[]).to_string(), "no state");

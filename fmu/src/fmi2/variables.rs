@@ -151,6 +151,12 @@ impl BaseType {
     }
 }
 
+impl std::fmt::Display for BaseType {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 /// One row of the table.
 pub struct Variable<M: 'static> {
     pub name: &'static str,

@@ -62,7 +62,7 @@ pub use gps::{GpsConfig, GpsFix, GpsReceiver, Outage};
 pub use mechanization::Mechanization;
 pub use navigator::{FdiSettings, InitialUncertainty, MechanizationKind, NavImu, Navigator, NavigatorConfig};
 pub use scoring::{NavErrors, Nees, nees};
-pub use sensor_model::{AxisModel, SensorModel};
+pub use sensor_model::{AxisModel, AxisModelError, SensorModel};
 pub use trajectory::{
     Acceleration, InitialDefinition, MotionDefinition, MotionError, NavState, Segment, SegmentDefinition, Trajectory,
     TrajectorySample,

@@ -72,22 +72,39 @@ impl AxisModel {
             + self.bias_random_walk_per_sqrt_s * self.bias_random_walk_per_sqrt_s
     }
 
-    pub(crate) fn validate(&self, field: &str) -> Result<(), String> {
+    /// Refuses a model the filter cannot use; `field` names the axis in the
+    /// error (`imus[0].gyro[2]`).
+    pub(crate) fn validate(&self, field: &str) -> Result<(), AxisModelError> {
         let ok = |v: f64| v.is_finite() && v >= 0.0;
+        let field = || field.to_string();
         if !(ok(self.white_noise_density) && self.white_noise_density > 0.0) {
-            return Err(format!("{field}.white_noise_density = {} must be finite and > 0", self.white_noise_density));
+            return Err(AxisModelError::WhiteNoiseDensity { field: field(), value: self.white_noise_density });
         }
         if !(ok(self.bias_sigma) && ok(self.bias_random_walk_per_sqrt_s) && ok(self.initial_bias_sigma)) {
-            return Err(format!("{field}: bias σ, random walk and initial σ must be finite and >= 0"));
+            return Err(AxisModelError::BiasSigmas { field: field() });
         }
         if !(self.bias_tau_s.is_finite() && self.bias_tau_s > 0.0) {
-            return Err(format!("{field}.bias_tau_s = {} must be finite and > 0", self.bias_tau_s));
+            return Err(AxisModelError::BiasTau { field: field(), value: self.bias_tau_s });
         }
         if !ok(self.bandwidth_hz) {
-            return Err(format!("{field}.bandwidth_hz = {} must be finite and >= 0", self.bandwidth_hz));
+            return Err(AxisModelError::Bandwidth { field: field(), value: self.bandwidth_hz });
         }
         Ok(())
     }
+}
+
+/// An [`AxisModel`] the filter cannot use; `field` names the axis.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum AxisModelError {
+    #[error("{field}.white_noise_density = {value} must be finite and > 0")]
+    WhiteNoiseDensity { field: String, value: f64 },
+    /// `bias_sigma`, `bias_random_walk_per_sqrt_s` or `initial_bias_sigma`.
+    #[error("{field}: bias σ, random walk and initial σ must be finite and >= 0")]
+    BiasSigmas { field: String },
+    #[error("{field}.bias_tau_s = {value} must be finite and > 0")]
+    BiasTau { field: String, value: f64 },
+    #[error("{field}.bandwidth_hz = {value} must be finite and >= 0")]
+    Bandwidth { field: String, value: f64 },
 }
 
 /// A whole IMU as the filter sees it: x, y, z of its gyro and its

@@ -4,7 +4,7 @@
 //!
 //! Axis k (x, y, z) of IMU i is measurement 3i + k throughout.
 
-use controllers::redundancy::{Geometry, ParityDetector, SyntheticImu};
+use controllers::redundancy::{Geometry, ParityDetector, RedundancyError, SyntheticImu};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use super::{ExcludedAxis, FdiReport, FdiSettings, MechanizationKind, NavImu};
@@ -90,7 +90,7 @@ impl Channel {
         imus: &[NavImu],
         dt_s: f64,
         fdi: FdiSettings,
-    ) -> Result<Channel, String> {
+    ) -> Result<Channel, RedundancyError> {
         let imus = if kind == MechanizationKind::Single { &imus[..1] } else { imus };
         let models: Vec<AxisModel> =
             imus.iter().flat_map(|imu| if gyro { imu.model.gyro } else { imu.model.accel }).collect();
@@ -109,8 +109,8 @@ impl Channel {
                         (0..3).map(move |k| m.column(k).into_owned())
                     })
                     .collect();
-                let geometry = Geometry::new(&directions).map_err(|e| e.to_string())?;
-                Combiner::Fused(SyntheticImu::new(geometry, sigma_sample.clone()).map_err(|e| e.to_string())?)
+                let geometry = Geometry::new(&directions)?;
+                Combiner::Fused(SyntheticImu::new(geometry, sigma_sample.clone())?)
             }
         };
         let wants_detector = match kind {
@@ -119,9 +119,9 @@ impl Channel {
             MechanizationKind::Extended => true,
         };
         let detector = match &combiner {
-            Combiner::Fused(f) if wants_detector && l >= 4 => Some(
-                ParityDetector::new(f.geometry().clone(), sigma_sample.clone(), fdi.pfa).map_err(|e| e.to_string())?,
-            ),
+            Combiner::Fused(f) if wants_detector && l >= 4 => {
+                Some(ParityDetector::new(f.geometry().clone(), sigma_sample.clone(), fdi.pfa)?)
+            }
             _ => None,
         };
         let lead: Vec<f64> = models.iter().map(|m| m.lag_lead(dt_s)).collect();

@@ -18,6 +18,7 @@ mod ekf;
 #[cfg(test)]
 mod tests;
 
+use controllers::redundancy::RedundancyError;
 use nalgebra::{DMatrix, DVector, Matrix3, SMatrix, UnitQuaternion, Vector3};
 
 use self::channel::Channel;
@@ -25,7 +26,7 @@ use self::ekf::{Covariance, NAV, Transition};
 use crate::earth;
 use crate::gps::GpsFix;
 use crate::mechanization::Mechanization;
-use crate::sensor_model::SensorModel;
+use crate::sensor_model::{AxisModelError, SensorModel};
 use crate::trajectory::NavState;
 
 /// Which GPS/INS.
@@ -127,6 +128,12 @@ pub struct NavigatorConfig {
 pub enum NavigatorError {
     #[error("{0}")]
     Config(String),
+    /// An IMU's axis model, named by its field (`imus[1].accel[2]`).
+    #[error(transparent)]
+    AxisModel(#[from] AxisModelError),
+    /// The IMUs' axes cannot be fused or tested for faults.
+    #[error(transparent)]
+    Redundancy(#[from] RedundancyError),
 }
 
 /// What one GPS update did.
@@ -237,10 +244,10 @@ impl NavigatorConfig {
         }
         for (i, imu) in self.imus.iter().enumerate() {
             for (k, axis) in imu.model.gyro.iter().enumerate() {
-                axis.validate(&format!("imus[{i}].gyro[{k}]")).map_err(NavigatorError::Config)?;
+                axis.validate(&format!("imus[{i}].gyro[{k}]"))?;
             }
             for (k, axis) in imu.model.accel.iter().enumerate() {
-                axis.validate(&format!("imus[{i}].accel[{k}]")).map_err(NavigatorError::Config)?;
+                axis.validate(&format!("imus[{i}].accel[{k}]"))?;
             }
         }
         if !(self.fdi.pfa > 0.0 && self.fdi.pfa < 1.0) {
@@ -271,9 +278,7 @@ impl Navigator {
     pub fn new(config: NavigatorConfig, initial_estimate: NavState) -> Result<Navigator, NavigatorError> {
         let samples_per_propagation = config.validate()?;
         let dt = config.imu_period_s;
-        let build = |gyro| {
-            Channel::new(config.mechanization, gyro, &config.imus, dt, config.fdi).map_err(NavigatorError::Config)
-        };
+        let build = |gyro| Channel::new(config.mechanization, gyro, &config.imus, dt, config.fdi);
         let (gyro, accel) = (build(true)?, build(false)?);
         let (mg, ma) = (gyro.states(), accel.states());
         let n = NAV + mg + ma;

@@ -12,7 +12,7 @@ use super::*;
 use crate::emulation::ImuPlacement;
 use crate::gps::{GpsConfig, GpsReceiver};
 use crate::scoring::{NavErrors, nees};
-use crate::sensor_model::AxisModel;
+use crate::sensor_model::{AxisModel, AxisModelError};
 use crate::trajectory::{InitialDefinition, MotionDefinition, SegmentDefinition, TrajectorySample};
 
 const DT_S: f64 = 0.01;
@@ -378,8 +378,13 @@ fn bad_configurations_are_refused_with_the_field() {
     assert!(Navigator::new(c, initial).unwrap_err().to_string().contains("fdi.pfa"));
     let mut c = config(MechanizationKind::Synthetic, 2);
     c.imus[1].model.accel[2].white_noise_density = f64::NAN;
+    let e = Navigator::new(c, initial).unwrap_err();
+    assert!(matches!(e, NavigatorError::AxisModel(AxisModelError::WhiteNoiseDensity { .. })), "{e:?}");
+    assert_eq!(e.to_string(), "imus[1].accel[2].white_noise_density = NaN must be finite and > 0");
+    let mut c = config(MechanizationKind::Extended, 2);
+    c.imus[0].model.gyro[1].bias_tau_s = 0.0;
     let e = Navigator::new(c, initial).unwrap_err().to_string();
-    assert!(e.contains("imus[1].accel[2].white_noise_density"), "{e}");
+    assert_eq!(e, "imus[0].gyro[1].bias_tau_s = 0 must be finite and > 0");
     let mut c = config(MechanizationKind::Single, 1);
     c.imus.clear();
     assert!(Navigator::new(c, initial).is_err());

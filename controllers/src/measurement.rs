@@ -10,6 +10,10 @@ use crate::interface::IMU_ARRAY_INPUTS;
 use crate::model::{ImuOdometryMeasurement, MeasurementMode, StateMeasurement};
 
 /// One sample of what the controller measures with.
+// The array's readings are the large variant; a measurement is built on the
+// stack once a sample and handed over by reference, never stored in bulk, so
+// a box would only add an allocation per sample.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Measurement {
     /// The paper's direct-state sensor: the three states, noisy.

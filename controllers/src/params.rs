@@ -609,7 +609,7 @@ impl ControllerParams {
                             .or_else(|| ParamKey::from_name(field))
                             .unwrap_or(ParamKey::Law),
                         value: Value::Real(value),
-                        allowed: allowed.into(),
+                        allowed,
                     },
                     other => ConfigError::Mpc(other),
                 })?;

@@ -28,7 +28,7 @@ pub enum PushLimitError {
         impulse_n_s: f64,
         trial: u64,
         #[source]
-        source: RunError,
+        source: Box<RunError>,
     },
     #[error("variant `{variant}`: the controller")]
     Unit {
@@ -168,7 +168,7 @@ pub fn push_limit(
                 variant: v.name.clone(),
                 impulse_n_s,
                 trial: index,
-                source,
+                source: Box::new(source),
             })?;
             if out.fall.is_some() {
                 // One fall fails the probe: the rest need not run.

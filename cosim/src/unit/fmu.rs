@@ -244,7 +244,8 @@ impl ControllerFmu {
         };
         let mut out = Vec::new();
         for p in extra {
-            let refused = |why| UnitError::FmuParameter { origin: p.origin.clone(), name: p.name.clone(), why };
+            let refused =
+                |why| UnitError::FmuParameter { origin: p.origin.clone(), name: p.name.clone(), why: Box::new(why) };
             let v = md.model_variable_by_name(&p.name).map_err(|_| {
                 refused(Refusal::NoSuchVariable { fmu: fmu.clone(), name: p.name.clone(), parameters: parameters() })
             })?;
@@ -318,7 +319,7 @@ impl ControllerFmu {
                 python_runtime::ensure_loaded().map_err(|source| UnitError::PythonRuntime {
                     path: self.path.clone(),
                     binary,
-                    source,
+                    source: Box::new(source),
                 })?;
                 Slave::instantiate(&self.import, name, true)
             }

@@ -54,7 +54,7 @@ pub enum UnitError {
     /// A `[controller.fmu_parameters]` entry the FMU cannot take; `origin`
     /// is where the scenario set it (`file:line`).
     #[error("controller: {origin}: fmu_parameters.{name}: {why}")]
-    FmuParameter { origin: String, name: String, why: fmu_parameters::Refusal },
+    FmuParameter { origin: String, name: String, why: Box<fmu_parameters::Refusal> },
     /// The FMU cannot be instantiated (its binary, its refusal).
     #[cfg(feature = "fmi-import")]
     #[error("controller: {}: cannot instantiate: {source}", path.display())]
@@ -70,7 +70,7 @@ pub enum UnitError {
         path: PathBuf,
         binary: fmi2_slave::InstantiateError,
         #[source]
-        source: python_runtime::PythonRuntimeError,
+        source: Box<python_runtime::PythonRuntimeError>,
     },
     /// An FMI call that failed, with what the FMU logged.
     #[cfg(feature = "fmi-import")]

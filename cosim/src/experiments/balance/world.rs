@@ -229,6 +229,10 @@ impl Part<BalanceBus> for DirectSensorPart {
 }
 
 /// A part of the world.
+// An IMU's error-model state is the large variant; a trial holds a handful
+// of parts in one vector, stepped in place every physics step, where a box
+// would only add an indirection.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Serialize, Deserialize)]
 pub enum WorldPart {
     Plant(PlantPart),

@@ -108,6 +108,7 @@ impl Strapdown {
 mod tests {
     use super::*;
     use crate::sensors::imu::mount::MountOrientation;
+    use rapier3d_f64::math::Pose;
 
     const G: f64 = crate::PAPER_GRAVITY_M_PER_S2;
 

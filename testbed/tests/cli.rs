@@ -61,7 +61,7 @@ fn wrong_type() {
     refused(
         "wrong-type",
         "name = \"x\"\n[plant]\nmass_kg = \"heavy\"\n",
-        &["scenario.toml:3:11", "plant.mass_kg", "expected f64"],
+        &["scenario.toml:3:11", "plant.mass_kg", "invalid type: string \"heavy\", expected a number"],
     );
 }
 
@@ -71,7 +71,7 @@ fn non_positive_or_nan_dt() {
         refused(
             &format!("dt-{i}"),
             &format!("name = \"x\"\n[plant]\ndt_s = {dt}\n"),
-            &["scenario.toml:3:8", "plant.dt_s", "allowed: 0 < dt_s <= 1 s"],
+            &["scenario.toml:3:8", "plant.dt_s", "allowed: 0 < dt_s <= 1"],
         );
     }
 }

@@ -125,6 +125,9 @@ pub fn convert(
             // A table or a long array reads badly inline.
             toml::Value::Table(_) => "a table".to_string(),
             toml::Value::Array(a) if a.len() > 8 => format!("an array of {} items", a.len()),
+            // As serde words it: a string in its quotes, anything else in
+            // backticks.
+            toml::Value::String(_) => got.to_string(),
             other => format!("`{other}`"),
         };
         src.field_error(Some(v.span()), key, format!("invalid type: {} {shown}, expected {expected}", got.type_str()))

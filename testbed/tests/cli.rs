@@ -47,6 +47,77 @@ fn malformed_toml() {
     refused("malformed", "name = \"x\"\n[plant\ndt_s = 0.01\n", &["scenario.toml:2:"]);
 }
 
+/// A refusal that `toml` reports by position only names the key there: a
+/// header's own table, a missing field with the table it is missing from,
+/// a key that is not bare in quotes.
+#[test]
+fn every_refusal_names_a_key() {
+    refused("missing-name", "seed = 1\n", &["scenario.toml:1:1", "field `name`", "missing field `name`"]);
+    refused("empty", "", &["scenario.toml:1:1", "field `name`"]);
+    refused(
+        "missing-variant-name",
+        "name = \"x\"\n[[variants]]\ndescription = \"d\"\n",
+        &["scenario.toml:2:1", "field `variants[0].name`", "missing field `name`"],
+    );
+    refused(
+        "missing-event-action",
+        &format!("{RIG_HEAD}[[events]]\nt_s = 0.0\naction = \"release\"\n[[events]]\nt_s = 1.0\n"),
+        &["scenario.toml:7:1", "field `events[1].action`"],
+    );
+    refused("unknown-table", "name = \"x\"\n[PLANT]\n", &["scenario.toml:2:2", "field `PLANT`", "unknown field"]);
+    refused(
+        "table-for-array",
+        "name = \"x\"\nexperiment = \"pendulum_rig\"\n[rig.imu_size_m]\nx = 1\n",
+        &["scenario.toml:3:1", "field `rig.imu_size_m`", "expected a sequence"],
+    );
+    refused(
+        "quoted-key",
+        "name = \"x\"\n[controller]\n\" \" = 1\n",
+        &["scenario.toml:3:1", "field `controller.\" \"`", "unknown field ` `"],
+    );
+    refused(
+        "multi-line-array",
+        "name = \"x\"\nexperiment = \"pendulum_rig\"\n[rig]\nimu_size_m = [\n  0.1,\n  \"wide\",\n]\n",
+        &["scenario.toml:6:3", "field `rig.imu_size_m`"],
+    );
+    refused(
+        "nested-variant-faults",
+        "name = \"x\"\n[[variants]]\nname = \"a\"\n[[variants]]\nname = \"b\"\n[[variants.faults]]\nkind = 1\n",
+        &["scenario.toml:7:8", "field `variants[1].faults[0].kind`"],
+    );
+}
+
+/// Tables and arrays nested hundreds deep are refused at their line, not
+/// by a stack overflow; an array of 10^5 numbers where three are expected
+/// is refused saying how many it has.
+#[test]
+fn deep_tables_and_huge_arrays() {
+    let deep = vec!["a"; 300].join(".");
+    refused(
+        "deep-header",
+        &format!("name = \"x\"\n[controller.{deep}]\nx = 1\n"),
+        &["scenario.toml:2:", "controller.a.a"],
+    );
+    let inline = format!("{}1{}", "{ a = ".repeat(300), " }".repeat(300));
+    refused(
+        "deep-inline",
+        &format!("name = \"x\"\n[controller]\nx = {inline}\n"),
+        &["scenario.toml:3:", "controller.x"],
+    );
+    let nested = format!("{}1{}", "[".repeat(300), "]".repeat(300));
+    refused(
+        "deep-array",
+        &format!("name = \"x\"\n[imu]\nlever_arm_m = {nested}\n"),
+        &["scenario.toml:3:", "imu.lever_arm_m"],
+    );
+    let huge = (0..100_000).map(|i| i.to_string()).collect::<Vec<_>>().join(", ");
+    refused(
+        "huge-array",
+        &format!("{RIG_HEAD}[imu]\n[imu.gyro]\nbias_constant = [{huge}]\n"),
+        &["scenario.toml:6:17", "imu.gyro.bias_constant", "invalid length 100000"],
+    );
+}
+
 #[test]
 fn unknown_key() {
     refused(
@@ -916,6 +987,22 @@ fn renamed_keys_say_their_new_name() {
         "name = \"x\"\n[plant]\ntruth = \"rapier\"\n[[disturbances]]\nkind = \"impulse\"\ntime_s = 1.0\nimpulse_ns = 5.0\n",
         &["scenario.toml:7:14", "disturbances[0].impulse_ns", "is now `impulse_n_s`", "N·s"],
     );
+}
+
+/// A disturbance's time is refused by its key (the model calls it
+/// `disturbance_time_s`, which no scenario writes).
+#[test]
+fn a_disturbance_time_out_of_range() {
+    let bear = "name = \"x\"\n[plant]\ntruth = \"rapier\"\n";
+    for time in ["-1.0", "nan"] {
+        refused(
+            "disturbance-time",
+            &format!(
+                "{bear}[[disturbances]]\nkind = \"impulse\"\ntime_s = 1.0\nimpulse_n_s = 5.0\n[[disturbances]]\nkind = \"impulse\"\ntime_s = {time}\nimpulse_n_s = 5.0\n"
+            ),
+            &["scenario.toml:10:10", "field `disturbances[1].time_s`", "out of range"],
+        );
+    }
 }
 
 /// `[controller]` and `[estimator]` keys are the controller's parameter

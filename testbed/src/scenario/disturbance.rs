@@ -50,11 +50,9 @@ pub fn resolve(src: &Source, d: &DisturbanceLayer, bear: &BearParams) -> Result<
             "restitution" => span(&d.restitution),
             _ => None,
         };
-        src.field_error(
-            at.or(Some(d.kind.span())),
-            e.field,
-            format!("{} is out of range; allowed: {}", e.value, e.allowed),
-        )
+        // The model calls the entry's `time_s` by a name of its own.
+        let key = if e.field == "disturbance_time_s" { "time_s" } else { e.field };
+        src.field_error(at.or(Some(d.kind.span())), key, format!("{} is out of range; allowed: {}", e.value, e.allowed))
     })?;
     Ok(disturbance)
 }

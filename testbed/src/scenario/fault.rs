@@ -55,8 +55,10 @@ fn one<B>(
 ) -> Result<(usize, ImuFault), ScenarioError> {
     let l = layer.get_ref();
     let whole = Some(layer.span());
+    // A key missing from the entry is named in it: `faults[1].channel`.
     let missing = |field: &str, allowed: &str| {
-        src.field_error(whole.clone(), field, format!("a fault needs `{field}`; allowed: {allowed}"))
+        let path = format!("{}.{field}", src.key_path_at(layer.span().start));
+        src.error(whole.clone(), path, format!("a fault needs `{field}`; allowed: {allowed}"))
     };
     if imus.is_empty() {
         return Err(src.field_error(whole, "faults", "there is no IMU to fault; add [imu] or [[imus]]".into()));

@@ -13,6 +13,7 @@ mod emulation;
 mod fault;
 mod file;
 mod imu;
+mod keys;
 mod motion;
 mod navigation;
 mod navigation_file;
@@ -27,6 +28,7 @@ pub use source::{ScenarioError, Source};
 use std::path::{Path, PathBuf};
 
 use cosim::Experiment;
+use serde::Deserialize;
 use toml::Spanned;
 
 use common::check_name;
@@ -74,16 +76,14 @@ pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
 /// Validates scenario text; `path` is only used in messages and results.
 pub fn parse(path: &Path, text: &str) -> Result<Scenario, ScenarioError> {
     let src = Source::new(path, text.to_string());
-    // A navigation scenario's file has a shape of its own; a file that does
-    // not parse at all is reported by the general reader below.
-    if let Ok(navigation_file::KindOnly { experiment: Some(ExperimentName::Navigation) }) = toml::from_str(text) {
-        return navigation::parse(&src, text);
+    // Parsed once (a huge document costs one pass), then read into the
+    // shape its kind has: a navigation scenario's is its own.
+    let doc = toml::de::DeTable::parse(text).map_err(|e| src.toml_error(&e))?;
+    let kind = doc.get_ref().get("experiment").map(|v| v.get_ref());
+    if matches!(kind, Some(toml::de::DeValue::String(k)) if k == ExperimentName::Navigation.name()) {
+        return navigation::parse(&src, doc);
     }
-    let file: ScenarioFile = toml::from_str(text).map_err(|e| {
-        let span = e.span();
-        let field = span.clone().map(|s| src.key_path_at(s.start)).unwrap_or_default();
-        src.error(span, field, e.message().trim().to_string())
-    })?;
+    let file = ScenarioFile::deserialize(toml::de::Deserializer::from(doc)).map_err(|e| src.toml_error(&e))?;
     resolve(&src, &file)
 }
 

@@ -6,6 +6,7 @@
 use cosim::Platform;
 use cosim::experiments::navigation::{ArrayLayout, BASELINE, NavVariant, NavigationExperiment};
 use navigation::{FdiSettings, InitialUncertainty, MechanizationKind};
+use serde::Deserialize;
 use toml::Spanned;
 
 use super::Scenario;
@@ -25,12 +26,8 @@ const MAX_SAMPLES: f64 = 5e6;
 const DEFAULT_PROPAGATION_PERIOD_S: f64 = 0.1;
 
 /// Reads a navigation scenario.
-pub fn parse(src: &Source, text: &str) -> Result<Scenario, ScenarioError> {
-    let f: NavigationFile = toml::from_str(text).map_err(|e| {
-        let span = e.span();
-        let field = span.clone().map(|s| src.key_path_at(s.start)).unwrap_or_default();
-        src.error(span, field, e.message().trim().to_string())
-    })?;
+pub fn parse(src: &Source, doc: Spanned<toml::de::DeTable<'_>>) -> Result<Scenario, ScenarioError> {
+    let f = NavigationFile::deserialize(toml::de::Deserializer::from(doc)).map_err(|e| src.toml_error(&e))?;
     check_name(src, &f.name, "name")?;
     let seed = common::seed(src, &f.seed)?;
     let experiment = resolve(src, &f)?;

@@ -122,7 +122,10 @@ pub struct SweepLayer {
 #[serde(deny_unknown_fields)]
 pub struct NavigationFile {
     pub name: Spanned<String>,
-    #[allow(dead_code, reason = "read first through KindOnly; declared so that deny_unknown_fields accepts it")]
+    #[allow(
+        dead_code,
+        reason = "read first from the parsed document; declared so that deny_unknown_fields accepts it"
+    )]
     pub experiment: Spanned<ExperimentName>,
     pub description: Option<String>,
     pub seed: Option<Spanned<i64>>,
@@ -136,10 +139,4 @@ pub struct NavigationFile {
     #[serde(default)]
     pub variants: Vec<NavVariantLayer>,
     pub sweep: Option<Spanned<SweepLayer>>,
-}
-
-/// Just the kind, to pick the file's shape before reading it.
-#[derive(Debug, Deserialize)]
-pub struct KindOnly {
-    pub experiment: Option<ExperimentName>,
 }

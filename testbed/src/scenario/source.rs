@@ -75,47 +75,53 @@ impl Source {
     /// An error about `field` at `span`, named by the dotted path where it
     /// was written (`variants[2].plant.dt_s`) when that path ends in the
     /// field, else by the field alone.
+    /// A key that is not bare (`" "`, `a b`) is named as TOML writes it, in
+    /// quotes.
     pub fn field_error(&self, span: Option<Range<usize>>, field: &str, message: String) -> ScenarioError {
-        let path = span.clone().map(|s| self.key_path_at(s.start)).filter(|p| p.ends_with(field));
-        self.error(span, path.unwrap_or_else(|| field.to_string()), message)
+        let field = super::keys::as_written(field);
+        let path = span.clone().map(|s| self.key_path_at(s.start)).filter(|p| p.ends_with(&field));
+        self.error(span, path.unwrap_or(field), message)
     }
 
-    /// The dotted key path of the key or value at `offset`: the nearest table
-    /// header above it plus the key on its line. Used to name the field of a
-    /// parse or type error, which `toml` reports by position only.
+    /// The dotted key path of the key or value at `offset`
+    /// (`variants[2].plant.dt_s`), or of the table or nearest key where no
+    /// key is written there: see [`super::keys::key_path_at`]. A text with
+    /// no key at all is named by `name`, the one key every scenario needs.
+    /// Used to name the field of a parse or type error, which `toml`
+    /// reports by position only.
     pub fn key_path_at(&self, offset: usize) -> String {
-        let offset = offset.min(self.text.len());
-        let line_start = self.text[..offset].rfind('\n').map_or(0, |i| i + 1);
-        let line_end = self.text[offset..].find('\n').map_or(self.text.len(), |i| offset + i);
-        let line = self.text[line_start..line_end].trim();
-        let mut header = String::new();
-        let mut index_of: std::collections::HashMap<String, usize> = Default::default();
-        for l in self.text[..line_start].lines() {
-            let l = l.trim();
-            if let Some(h) = l.strip_prefix("[[").and_then(|r| r.split("]]").next()) {
-                let h = h.trim().to_string();
-                let n = index_of.entry(h.clone()).and_modify(|n| *n += 1).or_insert(0);
-                header = format!("{h}[{n}]");
-            } else if let Some(h) = l.strip_prefix('[').and_then(|r| r.split(']').next()) {
-                let h = h.trim();
-                // `[variants.plant]` belongs to the latest `[[variants]]`.
-                header = match h.split_once('.') {
-                    Some((parent, rest)) if index_of.contains_key(parent) => {
-                        format!("{parent}[{}].{rest}", index_of[parent])
-                    }
-                    _ => h.to_string(),
-                };
-            }
-        }
-        if line.starts_with('[') {
-            return header;
-        }
-        let key = line.split('=').next().unwrap_or("").trim().trim_matches('"');
-        match (header.is_empty(), key.is_empty()) {
-            (_, true) => header,
-            (true, false) => key.to_string(),
-            (false, false) => format!("{header}.{key}"),
-        }
+        let path = super::keys::key_path_at(&self.text, offset.min(self.text.len()));
+        if path.is_empty() { "name".to_string() } else { path }
+    }
+
+    /// A document `toml` could not read into the file's shape, at the
+    /// position it reports, named by the key there; a missing field by the
+    /// table it is missing from and its own name (`variants[1].name`).
+    pub fn toml_error(&self, e: &toml::de::Error) -> ScenarioError {
+        let span = e.span().unwrap_or(0..0);
+        let message = e.message().trim().to_string();
+        let missing = message.strip_prefix("missing field `").and_then(|m| m.split('`').next());
+        let field = match (missing, super::keys::table_path_at(&self.text, &span)) {
+            (Some(key), Some(table)) if !table.is_empty() => format!("{table}.{key}"),
+            (Some(key), _) => key.to_string(),
+            (None, _) => self.key_path_at(span.start),
+        };
+        self.error(Some(span), field, message)
+    }
+
+    /// Bytes that are not UTF-8, at the first of them, named by the key of
+    /// their line (read with every bad sequence replaced).
+    pub fn not_utf8(path: &Path, e: std::string::FromUtf8Error) -> ScenarioError {
+        let at = e.utf8_error().valid_up_to();
+        let bad_len = e.utf8_error().error_len().unwrap_or(e.as_bytes().len() - at);
+        let bad: Vec<String> = e.as_bytes()[at..at + bad_len].iter().map(|b| format!("0x{b:02X}")).collect();
+        let src = Source::new(path, String::from_utf8_lossy(e.as_bytes()).into_owned());
+        let field = src.key_path_at(at);
+        src.error(
+            Some(at..at + bad_len),
+            field,
+            format!("{} is not UTF-8; a scenario is UTF-8 text (save it as UTF-8)", bad.join(" ")),
+        )
     }
 }
 
@@ -134,5 +140,7 @@ mod tests {
         assert_eq!(src.key_path_at(at), "variants[1].plant.mass_kg");
         let at = text.find("\"a\"").unwrap();
         assert_eq!(src.key_path_at(at), "variants[0].name");
+        let comment = Source::new(Path::new("s.toml"), "# a comment, no key\n".to_string());
+        assert_eq!(comment.key_path_at(5), "name", "a text without keys: the key it needs");
     }
 }

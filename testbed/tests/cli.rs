@@ -17,16 +17,25 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 fn write(dir: &Path, text: &str) -> PathBuf {
+    write_bytes(dir, text.as_bytes())
+}
+
+fn write_bytes(dir: &Path, bytes: &[u8]) -> PathBuf {
     let path = dir.join("scenario.toml");
-    std::fs::write(&path, text).unwrap();
+    std::fs::write(&path, bytes).unwrap();
     path
 }
 
 /// Runs `check` and `run` on `text` and asserts both refuse it with every
 /// `expected` fragment in the message.
 fn refused(name: &str, text: &str, expected: &[&str]) {
+    refused_bytes(name, text.as_bytes(), expected)
+}
+
+/// [`refused`] for a file that need not be UTF-8.
+fn refused_bytes(name: &str, bytes: &[u8], expected: &[&str]) {
     let dir = scratch(name);
-    let path = write(&dir, text);
+    let path = write_bytes(&dir, bytes);
     let p = path.to_str().unwrap();
     let out_dir = dir.join("runs");
     for args in [vec!["check", p], vec!["run", p, "--out", out_dir.to_str().unwrap()]] {
@@ -45,6 +54,27 @@ fn refused(name: &str, text: &str, expected: &[&str]) {
 #[test]
 fn malformed_toml() {
     refused("malformed", "name = \"x\"\n[plant\ndt_s = 0.01\n", &["scenario.toml:2:"]);
+}
+
+/// A byte that is not UTF-8 is refused at its line and column, named by
+/// the key of its line (or its table), like any other bad input: it used
+/// to be "cannot read the scenario" with no position at all.
+#[test]
+fn bytes_that_are_not_utf8() {
+    refused_bytes(
+        "not-utf8-value",
+        b"name = \"x\"\n[plant]\nmass_kg = 1\xff0.0\n",
+        &["scenario.toml:3:12", "field `plant.mass_kg`", "0xFF is not UTF-8"],
+    );
+    refused_bytes(
+        "not-utf8-comment",
+        b"name = \"x\"\n[sensor]\n# \xc3\n",
+        &["scenario.toml:3:3", "field `sensor`", "0xC3 is not UTF-8"],
+    );
+    refused_bytes("not-utf8-first", b"\x80# a scenario\nname = \"x\"\n", &["scenario.toml:1:1", "field `name`"]);
+    refused_bytes("not-utf8-no-key", b"# nothing but \xfe", &["scenario.toml:1:15", "field `name`"]);
+    // A multi-byte character cut short at the end of the file.
+    refused_bytes("not-utf8-cut", b"name = \"x\"\ndescription = \"20 \xc2", &["scenario.toml:2:19", "description"]);
 }
 
 /// A refusal that `toml` reports by position only names the key there: a

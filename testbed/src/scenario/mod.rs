@@ -63,13 +63,14 @@ impl Scenario {
 
 /// Reads and validates the scenario at `path`.
 pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-    let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+    let bytes = std::fs::read(path).map_err(|e| ScenarioError {
         file: path.to_path_buf(),
         line: 0,
         column: 0,
         field: String::new(),
         message: format!("cannot read the scenario: {e}"),
     })?;
+    let text = String::from_utf8(bytes).map_err(|e| Source::not_utf8(path, e))?;
     parse(path, &text)
 }
 

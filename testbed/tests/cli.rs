@@ -117,6 +117,30 @@ fn every_refusal_names_a_key() {
     );
 }
 
+/// A table written as an array is refused: it used to be read field by
+/// field in order, the surplus dropped.
+#[test]
+fn a_table_is_not_an_array() {
+    refused(
+        "odometry-array",
+        "name = \"x\"\nodometry = [0.0, 0.5, 1.0, 1.5, 2.0, 2.5]\n",
+        &["scenario.toml:2:12", "field `odometry`", "expected a table"],
+    );
+    refused(
+        "events-arrays",
+        &format!("{RIG_HEAD}events = [[0.0, \"hold\", 30.0]]\n"),
+        &["scenario.toml:4:11", "field `events`", "expected a table"],
+    );
+    refused(
+        "nav-initial-array",
+        &navigation_scenario(
+            &NAV_MOTION.replace("[motion.initial]", "[motion]\ninitial = [46.0, 6.7, 1700.0]\n[motion.x]"),
+            "",
+        ),
+        &["scenario.toml:11:11", "field `motion.initial`", "expected a table"],
+    );
+}
+
 /// Tables and arrays nested hundreds deep are refused at their line, not
 /// by a stack overflow; an array of 10^5 numbers where three are expected
 /// is refused saying how many it has.
@@ -1579,6 +1603,35 @@ fn navigation_unknown_key_and_bad_variant() {
         "nav-compensate-type",
         &navigation_scenario(NAV_MOTION, "[navigation]\ncompensate_bandwidth = \"yes\"\n"),
         &["scenario.toml:9:", "navigation.compensate_bandwidth", "expected a boolean"],
+    );
+}
+
+/// An array of three (or four, or six) numbers with more is refused: the
+/// surplus used to be dropped without a word.
+#[test]
+fn fixed_length_arrays_refuse_a_surplus() {
+    refused(
+        "nav-four-sigmas",
+        &navigation_scenario(NAV_MOTION, "[gps]\nsigma_position_ned_m = [1.0, 1.0, 2.0, 5.0]\n"),
+        &["scenario.toml:9:24", "gps.sigma_position_ned_m", "invalid length 4", "length 3"],
+    );
+    let motion = NAV_MOTION.replace("[1.0, 0.0, 0.0]", "[1.0, 0.0, 0.0, 9.0]");
+    refused(
+        "nav-four-accelerations",
+        &navigation_scenario(&motion, ""),
+        &["scenario.toml:20:30", "motion.segments[1].body_acceleration_m_per_s2", "invalid length 4"],
+    );
+    let motion =
+        NAV_MOTION.replace("height_m = 1700.0", "height_m = 1700.0\nattitude_wxyz = [1.0, 0.0, 0.0, 0.0, 0.0]");
+    refused(
+        "nav-five-quaternion",
+        &navigation_scenario(&motion, ""),
+        &["attitude_wxyz", "invalid length 5", "length 4"],
+    );
+    refused(
+        "misalignment-seven",
+        &format!("{RIG_HEAD}[imu]\n[imu.accel]\nmisalignment_rad = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5]\n"),
+        &["scenario.toml:6:20", "imu.accel.misalignment_rad", "invalid length 7", "length 6"],
     );
 }
 

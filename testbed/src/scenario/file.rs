@@ -7,16 +7,43 @@ use std::ops::Range;
 use serde::Deserialize;
 use toml::Spanned;
 
+/// `Deserialize` for tables whose derived reader is inherent
+/// (`#[serde(remote = "Self")]`): read from a table only. A derived struct
+/// also reads an array, field by field in order, and drops what is left
+/// over: `odometry = [0.0, 0.5, …]` would be taken for its first five keys.
+macro_rules! tables_only {
+    ($($t:ty),* $(,)?) => {$(
+        impl<'de> serde::Deserialize<'de> for $t {
+            fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                struct Visitor;
+                impl<'de> serde::de::Visitor<'de> for Visitor {
+                    type Value = $t;
+                    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                        f.write_str("a table")
+                    }
+                    fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<$t, A::Error> {
+                        <$t>::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+                    }
+                }
+                d.deserialize_map(Visitor)
+            }
+        }
+    )*};
+}
+pub(super) use tables_only;
+
 /// Declares a table of optional, spanned fields with an overlay and a span
 /// lookup by field name.
 macro_rules! layer {
     ($(#[$meta:meta])* $name:ident { $($(#[$fmeta:meta])* $field:ident : $ty:ty),* $(,)? }) => {
         $(#[$meta])*
         #[derive(Debug, Clone, Default, Deserialize)]
-        #[serde(deny_unknown_fields)]
+        #[serde(remote = "Self", deny_unknown_fields)]
         pub struct $name {
             $($(#[$fmeta])* pub $field: Option<Spanned<$ty>>,)*
         }
+
+        tables_only!($name);
 
         #[allow(dead_code)]
         impl $name {
@@ -41,6 +68,45 @@ macro_rules! layer {
             }
         }
     };
+}
+
+/// An array of exactly `N` numbers. Serde's `[f64; N]` reads the first `N`
+/// of a longer array and drops the rest without a word; this refuses any
+/// other length.
+struct Exactly<const N: usize>([f64; N]);
+
+impl<'de, const N: usize> Deserialize<'de> for Exactly<N> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor<const N: usize>;
+        impl<'de, const N: usize> serde::de::Visitor<'de> for Visitor<N> {
+            type Value = Exactly<N>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                write!(f, "an array of length {N}")
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Exactly<N>, A::Error> {
+                let mut out = [0.0; N];
+                let mut n = 0;
+                while let Some(x) = seq.next_element::<f64>()? {
+                    if let Some(slot) = out.get_mut(n) {
+                        *slot = x;
+                    }
+                    n += 1;
+                }
+                if n != N {
+                    return Err(serde::de::Error::invalid_length(n, &self));
+                }
+                Ok(Exactly(out))
+            }
+        }
+        d.deserialize_seq(Visitor::<N>)
+    }
+}
+
+/// For `#[serde(default, deserialize_with = "exactly")]` on an optional
+/// `[f64; N]` field: see [`Exactly`].
+pub fn exactly<'de, D: serde::Deserializer<'de>, const N: usize>(d: D) -> Result<Option<Spanned<[f64; N]>>, D::Error> {
+    let s = Spanned::<Exactly<N>>::deserialize(d)?;
+    Ok(Some(Spanned::new(s.span(), s.into_inner().0)))
 }
 
 /// The value of an optional field, or its default.
@@ -163,7 +229,7 @@ pub enum DisturbanceName {
 
 /// One `[[disturbances]]` entry (Rapier truth only).
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct DisturbanceLayer {
     pub kind: Spanned<DisturbanceName>,
     pub time_s: Spanned<f64>,
@@ -430,6 +496,7 @@ layer! {
         scale_random_walk_per_sqrt_s: PerAxis,
         scale_gauss_markov_sigma: PerAxis,
         scale_gauss_markov_tau_s: PerAxis,
+        #[serde(default, deserialize_with = "exactly")]
         misalignment_rad: [f64; 6],
         bandwidth_hz: f64,
         range: f64,
@@ -531,7 +598,7 @@ pub enum ActionName {
 
 /// One `[[events]]` entry of a rig schedule.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct EventLayer {
     pub t_s: Spanned<f64>,
     pub action: Spanned<ActionName>,
@@ -549,7 +616,7 @@ pub struct EventLayer {
 
 /// One `[[variants]]` entry.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct VariantLayer {
     pub name: Spanned<String>,
     pub description: Option<String>,
@@ -567,6 +634,8 @@ pub struct VariantLayer {
     /// This variant's faults, replacing the file's `[[faults]]`.
     pub faults: Option<Vec<Spanned<FaultLayer>>>,
 }
+
+tables_only!(DisturbanceLayer, EventLayer, VariantLayer);
 
 /// The whole file.
 #[derive(Debug, Clone, Deserialize)]

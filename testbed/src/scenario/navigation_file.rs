@@ -6,26 +6,31 @@
 use serde::Deserialize;
 use toml::Spanned;
 
-use super::file::{ExperimentName, ImuLayer};
+use super::file::{ExperimentName, ImuLayer, exactly, tables_only};
 
 /// `[motion.initial]`: where and how the motion starts.
 #[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct InitialLayer {
     pub latitude_deg: Option<Spanned<f64>>,
     pub longitude_deg: Option<Spanned<f64>>,
     pub height_m: Option<Spanned<f64>>,
+    #[serde(default, deserialize_with = "exactly")]
     pub velocity_ned_m_per_s: Option<Spanned<[f64; 3]>>,
+    #[serde(default, deserialize_with = "exactly")]
     pub attitude_wxyz: Option<Spanned<[f64; 4]>>,
 }
 
 /// One `[[motion.segments]]` entry.
 #[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct SegmentLayer {
     pub duration_s: Option<Spanned<f64>>,
+    #[serde(default, deserialize_with = "exactly")]
     pub angular_rate_deg_per_s: Option<Spanned<[f64; 3]>>,
+    #[serde(default, deserialize_with = "exactly")]
     pub body_acceleration_m_per_s2: Option<Spanned<[f64; 3]>>,
+    #[serde(default, deserialize_with = "exactly")]
     pub ned_acceleration_m_per_s2: Option<Spanned<[f64; 3]>>,
     /// Repeats this segment so many times (default 1): a slalom of turns.
     pub repeat: Option<Spanned<i64>>,
@@ -33,7 +38,7 @@ pub struct SegmentLayer {
 
 /// `[motion]`: `navigation::MotionDefinition` as a scenario writes it.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct MotionLayer {
     pub initial: Option<Spanned<InitialLayer>>,
     #[serde(default)]
@@ -42,15 +47,16 @@ pub struct MotionLayer {
 
 /// `[gps.correlated]`: the wandering part of the position.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct CorrelatedLayer {
+    #[serde(default, deserialize_with = "exactly")]
     pub sigma_position_ned_m: Option<Spanned<[f64; 3]>>,
     pub tau_s: Option<Spanned<f64>>,
 }
 
 /// One `[[gps.outages]]` entry.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct OutageLayer {
     pub start_s: Option<Spanned<f64>>,
     pub duration_s: Option<Spanned<f64>>,
@@ -58,12 +64,15 @@ pub struct OutageLayer {
 
 /// `[gps]`: the receiver.
 #[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct GpsLayer {
     pub rate_hz: Option<Spanned<f64>>,
+    #[serde(default, deserialize_with = "exactly")]
     pub sigma_position_ned_m: Option<Spanned<[f64; 3]>>,
+    #[serde(default, deserialize_with = "exactly")]
     pub sigma_velocity_ned_m_per_s: Option<Spanned<[f64; 3]>>,
     pub correlated: Option<Spanned<CorrelatedLayer>>,
+    #[serde(default, deserialize_with = "exactly")]
     pub lever_arm_b_m: Option<Spanned<[f64; 3]>>,
     #[serde(default)]
     pub outages: Vec<Spanned<OutageLayer>>,
@@ -71,7 +80,7 @@ pub struct GpsLayer {
 
 /// `[imu_array]`: how the triads are turned.
 #[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct NavArrayLayer {
     /// `aligned` or `tetrahedron`.
     pub layout: Option<Spanned<String>>,
@@ -80,11 +89,14 @@ pub struct NavArrayLayer {
 /// `[navigation]`: the filter's initial uncertainty, its FDI, and how often
 /// it propagates its covariance.
 #[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct NavigationLayer {
+    #[serde(default, deserialize_with = "exactly")]
     pub sigma_position_ned_m: Option<Spanned<[f64; 3]>>,
+    #[serde(default, deserialize_with = "exactly")]
     pub sigma_velocity_ned_m_per_s: Option<Spanned<[f64; 3]>>,
     /// About north, east and down, degrees.
+    #[serde(default, deserialize_with = "exactly")]
     pub sigma_attitude_ned_deg: Option<Spanned<[f64; 3]>>,
     pub fdi: Option<Spanned<bool>>,
     pub fdi_pfa: Option<Spanned<f64>>,
@@ -100,7 +112,7 @@ pub struct NavigationLayer {
 
 /// One `[[variants]]` entry.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct NavVariantLayer {
     pub name: Spanned<String>,
     pub mechanization: Option<Spanned<String>>,
@@ -111,11 +123,24 @@ pub struct NavVariantLayer {
 
 /// `[sweep]`: a variant `<mechanization>_<n>` for every pair.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct SweepLayer {
     pub imu_counts: Spanned<Vec<i64>>,
     pub mechanizations: Spanned<Vec<String>>,
 }
+
+tables_only!(
+    InitialLayer,
+    SegmentLayer,
+    MotionLayer,
+    CorrelatedLayer,
+    OutageLayer,
+    GpsLayer,
+    NavArrayLayer,
+    NavigationLayer,
+    NavVariantLayer,
+    SweepLayer,
+);
 
 /// The whole navigation file.
 #[derive(Debug, Clone, Deserialize)]

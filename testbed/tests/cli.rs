@@ -573,6 +573,22 @@ fn a_run_too_long_to_record_is_refused_up_front() {
         &["scenario.toml:3:8", "plant.dt_s", "at most 1e8 steps"],
     );
     refused("rig-too-long", &format!("{RIG_HEAD}[rig]\ndt_s = 1e-9\n"), &["rig.dt_s", "at most 1e8 steps"]);
+    // An emulation records a row a sample: 1e12 s at 100 Hz used to be let
+    // through.
+    let emulation = "name = \"x\"\nexperiment = \"imu_emulation\"\nduration_s = 1e12\n[imu]\n";
+    refused("emulation-too-long", emulation, &["scenario.toml:4:1", "imu.sample_period_s", "at most 1e8 steps"]);
+    for period in ["0.0", "-0.0", "nan", "64257690667497701"] {
+        refused(
+            "emulation-period",
+            &format!("{emulation}sample_period_s = {period}\n"),
+            &["scenario.toml:5:19", "imu.sample_period_s", "allowed: 0 < sample_period_s <= 1 s"],
+        );
+    }
+    refused(
+        "emulation-too-fine",
+        &format!("{emulation}sample_period_s = 0.01\n"),
+        &["scenario.toml:5:19", "imu.sample_period_s", "raise sample_period_s or shorten duration_s"],
+    );
 }
 
 #[test]

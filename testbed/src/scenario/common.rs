@@ -14,12 +14,13 @@ pub fn span<T>(f: &Option<Spanned<T>>) -> Option<Range<usize>> {
 /// A run records every step; keep it to a size a machine can hold.
 pub const MAX_STEPS: f64 = 1e8;
 
-/// Refuses a run of more than [`MAX_STEPS`] steps.
-pub fn check_steps(duration_s: f64, dt_s: f64) -> Result<(), String> {
-    let steps = duration_s / dt_s;
-    if steps > MAX_STEPS {
+/// Refuses a run of more than [`MAX_STEPS`] steps of `step_s` (named
+/// `step` in the message: `dt_s`, `sample_period_s`).
+pub fn check_steps(duration_s: f64, step_s: f64, step: &str) -> Result<(), String> {
+    let steps = duration_s / step_s;
+    if !(0.0..=MAX_STEPS).contains(&steps) {
         return Err(format!(
-            "{duration_s:e} s at dt_s = {dt_s:e} s is {steps:.3e} steps; allowed: at most {MAX_STEPS:e} steps (raise dt_s or shorten duration_s)"
+            "{duration_s:e} s at {step} = {step_s:e} s is {steps:.3e} steps; allowed: at most {MAX_STEPS:e} steps (raise {step} or shorten duration_s)"
         ));
     }
     Ok(())

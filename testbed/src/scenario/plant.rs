@@ -36,7 +36,7 @@ pub fn resolve(
         dt_s: value(&p.dt_s, d.dt_s),
     };
     pendulum.validate().map_err(|e| site.param(|f| p.span_of(f), e))?;
-    check_steps(duration_s, pendulum.dt_s).map_err(|m| site.at(p.span_of("dt_s"), "dt_s", m))?;
+    check_steps(duration_s, pendulum.dt_s, "dt_s").map_err(|m| site.at(p.span_of("dt_s"), "dt_s", m))?;
     let x0 = BalanceState::PAPER_INITIAL;
     let initial = BalanceState::new(
         value(&p.x_cm_0_m, x0.x_cm_m),

@@ -54,7 +54,7 @@ pub fn resolve(src: &Source, f: &ScenarioFile, duration_s: f64) -> Result<RigExp
         let field_span = r.span_of(e.field).or(fallback);
         err_at(src, field_span, e.field, format!("{} is out of range; allowed: {}", show(e.value), e.allowed))
     })?;
-    check_steps(duration_s, params.dt_s)
+    check_steps(duration_s, params.dt_s, "dt_s")
         .map_err(|m| err_at(src, r.span_of("dt_s").or(rig.map(|s| s.span())), "dt_s", m))?;
 
     let empty_enc = EncoderLayer::default();

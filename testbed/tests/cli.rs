@@ -473,6 +473,49 @@ fn a_schedule_out_of_order() {
     );
 }
 
+/// An event says only what its action takes and happens within the run;
+/// a sweep makes more than one hold, a bounded number of them, all within
+/// the run. Each used to be let through and ignored (a step of 1e-300° did
+/// not return).
+#[test]
+fn rig_events_say_only_what_they_do() {
+    let event = |rest: &str| format!("{RIG_HEAD}[[events]]\nt_s = 0.0\n{rest}");
+    refused(
+        "hold-dwell",
+        &event("action = \"hold\"\nangle_deg = 10.0\ndwell_s = 3.0\n"),
+        &["scenario.toml:8:11", "events[0].dwell_s", "does not belong to a `hold` event", "`angle_deg`"],
+    );
+    refused(
+        "release-angle",
+        &event("action = \"release\"\nangle_deg = 10.0\n"),
+        &["events[0].angle_deg", "does not belong to a `release` event; it takes no other key"],
+    );
+    refused(
+        "pin-needs-hole",
+        &event("action = \"insert_pin\"\n"),
+        &["events[0].action", "`insert_pin` needs `hole_deg`"],
+    );
+    refused(
+        "after-the-end",
+        &event("action = \"hold\"\nangle_deg = 10.0\n[[events]]\nt_s = 2.5\naction = \"release\"\n"),
+        &["scenario.toml:9:7", "events[1].t_s", "after the run ends", "0 ..= duration_s (2)"],
+    );
+    let sweep = |from: &str, step: &str, dwell: &str| {
+        event(&format!("action = \"sweep\"\nfrom_deg = {from}\nto_deg = 10.0\nstep_deg = {step}\ndwell_s = {dwell}\n"))
+    };
+    refused("sweep-one-hold", &sweep("10.0", "5.0", "1.0"), &["scenario.toml:8:10", "events[0].to_deg", "one hold"]);
+    refused(
+        "sweep-tiny-step",
+        &sweep("-10.0", "1e-300", "1.0"),
+        &["scenario.toml:9:12", "events[0].step_deg", "at most 10000 holds"],
+    );
+    refused(
+        "sweep-past-the-end",
+        &sweep("-10.0", "5.0", "1.0"),
+        &["scenario.toml:10:11", "events[0].dwell_s", "last hold starts at 4 s, after the run ends"],
+    );
+}
+
 #[test]
 fn rig_and_balance_tables_do_not_mix() {
     refused("mix-a", &format!("{RIG_HEAD}[plant]\nmass_kg = 1.0\n"), &["`plant` belongs to balance experiments"]);

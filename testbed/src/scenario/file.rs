@@ -596,6 +596,29 @@ pub enum ActionName {
     Sweep,
 }
 
+impl ActionName {
+    /// As a scenario writes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            ActionName::Hold => "hold",
+            ActionName::Release => "release",
+            ActionName::InsertPin => "insert_pin",
+            ActionName::RemovePin => "remove_pin",
+            ActionName::Sweep => "sweep",
+        }
+    }
+
+    /// The keys an event of this action takes besides `t_s` and `action`.
+    pub fn keys(self) -> &'static [&'static str] {
+        match self {
+            ActionName::Hold => &["angle_deg"],
+            ActionName::Release => &[],
+            ActionName::InsertPin | ActionName::RemovePin => &["hole_deg"],
+            ActionName::Sweep => &["from_deg", "to_deg", "step_deg", "dwell_s"],
+        }
+    }
+}
+
 /// One `[[events]]` entry of a rig schedule.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(remote = "Self", deny_unknown_fields)]

@@ -101,18 +101,13 @@ pub fn resolve(src: &Source, f: &ScenarioFile, duration_s: f64) -> Result<RigExp
         None => None,
     };
     super::fault::resolve(src, faults, imu.as_mut().map(std::slice::from_mut).unwrap_or_default(), duration_s)?;
-    let events = schedule(src, events, &params)?;
+    let events = schedule(src, events, &params, duration_s)?;
     Ok(RigExperiment { duration_s, params, encoder: encoder_model, encoder_sample_period_s, imu, events })
 }
 
 fn need(src: &Source, e: &EventLayer, f: &Option<Spanned<f64>>, field: &str) -> Result<f64, ScenarioError> {
     let v = f.as_ref().ok_or_else(|| {
-        err_at(
-            src,
-            Some(e.action.span()),
-            "action",
-            format!("`{:?}` needs `{field}`", e.action.get_ref()).to_lowercase(),
-        )
+        err_at(src, Some(e.action.span()), "action", format!("`{}` needs `{field}`", e.action.get_ref().name()))
     })?;
     if !v.get_ref().is_finite() {
         return Err(err_at(
@@ -138,9 +133,32 @@ fn hole(src: &Source, e: &EventLayer) -> Result<f64, ScenarioError> {
     Ok(h)
 }
 
-/// Expands sweeps, checks order and that no release leaves the link inside
-/// a pin.
-fn schedule(src: &Source, layers: &[EventLayer], p: &RigParams) -> Result<Vec<RigEvent>, ScenarioError> {
+/// The holds one sweep may expand into.
+const MAX_SWEEP_HOLDS: f64 = 10_000.0;
+
+/// A key of an event that its action does not take, if any.
+fn foreign_key(e: &EventLayer) -> Option<(&'static str, &Spanned<f64>)> {
+    let keys = [
+        ("angle_deg", &e.angle_deg),
+        ("hole_deg", &e.hole_deg),
+        ("from_deg", &e.from_deg),
+        ("to_deg", &e.to_deg),
+        ("step_deg", &e.step_deg),
+        ("dwell_s", &e.dwell_s),
+    ];
+    let takes = e.action.get_ref().keys();
+    keys.into_iter().find_map(|(k, v)| v.as_ref().filter(|_| !takes.contains(&k)).map(|v| (k, v)))
+}
+
+/// Expands sweeps, checks order, that every event falls within the run and
+/// says only what its action takes, and that no release leaves the link
+/// inside a pin.
+fn schedule(
+    src: &Source,
+    layers: &[EventLayer],
+    p: &RigParams,
+    duration_s: f64,
+) -> Result<Vec<RigEvent>, ScenarioError> {
     let mut out: Vec<RigEvent> = Vec::new();
     let mut last_t = f64::NEG_INFINITY;
     for e in layers {
@@ -151,6 +169,27 @@ fn schedule(src: &Source, layers: &[EventLayer], p: &RigParams) -> Result<Vec<Ri
                 Some(e.t_s.span()),
                 "t_s",
                 format!("{t} is out of range; allowed: a finite time >= 0"),
+            ));
+        }
+        if t > duration_s {
+            return Err(err_at(
+                src,
+                Some(e.t_s.span()),
+                "t_s",
+                format!("{t} s is after the run ends; allowed: 0 ..= duration_s ({duration_s})"),
+            ));
+        }
+        if let Some((key, v)) = foreign_key(e) {
+            let action = e.action.get_ref();
+            let takes = match action.keys() {
+                [] => "no other key".to_string(),
+                keys => keys.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", "),
+            };
+            return Err(err_at(
+                src,
+                Some(v.span()),
+                key,
+                format!("`{key}` does not belong to a `{}` event; it takes {takes}", action.name()),
             ));
         }
         if t < last_t {
@@ -208,23 +247,56 @@ fn schedule(src: &Source, layers: &[EventLayer], p: &RigParams) -> Result<Vec<Ri
                         format!("{dwell} is out of range; allowed: > 0"),
                     ));
                 }
-                for (a, bound) in [(from, &e.from_deg), (to, &e.to_deg)] {
+                for (a, bound, key) in [(from, &e.from_deg, "from_deg"), (to, &e.to_deg, "to_deg")] {
                     if !(-180.0..=180.0).contains(&a) {
                         return Err(err_at(
                             src,
                             span(bound),
-                            "deg",
+                            key,
                             format!("{a} is out of range; allowed: -180 ..= 180"),
                         ));
                     }
                 }
-                let n = ((to - from).abs() / step).round() as usize;
+                if to == from {
+                    return Err(err_at(
+                        src,
+                        span(&e.to_deg),
+                        "to_deg",
+                        format!(
+                            "a sweep from {from}° to {to}° is one hold; allowed: to_deg != from_deg (or action = \"hold\")"
+                        ),
+                    ));
+                }
+                let holds = ((to - from).abs() / step).round() + 1.0;
+                if holds > MAX_SWEEP_HOLDS {
+                    return Err(err_at(
+                        src,
+                        span(&e.step_deg),
+                        "step_deg",
+                        format!(
+                            "{step}° from {from}° to {to}° is {holds:.3e} holds; allowed: at most {MAX_SWEEP_HOLDS} holds (a larger step_deg)"
+                        ),
+                    ));
+                }
+                let n = holds as usize - 1;
+                let last = t + dwell * n as f64;
+                if last > duration_s {
+                    return Err(err_at(
+                        src,
+                        span(&e.dwell_s),
+                        "dwell_s",
+                        format!(
+                            "the sweep's last hold starts at {last} s, after the run ends; allowed: {} holds of dwell_s within duration_s ({duration_s})",
+                            n + 1
+                        ),
+                    ));
+                }
                 let dir = if to >= from { 1.0 } else { -1.0 };
                 for i in 0..=n {
                     let angle_deg = from + dir * step * i as f64;
                     out.push(RigEvent { t_s: t + dwell * i as f64, action: RigAction::Hold { angle_deg } });
                 }
-                last_t = t + dwell * n as f64;
+                last_t = last;
             }
         }
     }

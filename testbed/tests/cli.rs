@@ -516,6 +516,22 @@ fn rig_events_say_only_what_they_do() {
     );
 }
 
+/// An angle is at most a turn either way: 1e16° is a slip, and has lost
+/// the precision of a degree.
+#[test]
+fn angles_are_at_most_a_turn() {
+    refused(
+        "roll-huge",
+        &format!("{RIG_HEAD}[imu]\n[imu.orientation]\nroll_deg = -8240303088570115\n"),
+        &["scenario.toml:6:12", "imu.orientation.roll_deg", "allowed: -360 ..= 360 degrees"],
+    );
+    refused(
+        "trajectory-yaw",
+        "name = \"x\"\nexperiment = \"imu_emulation\"\n[trajectory]\nyaw_deg = 720.0\n[imu]\n",
+        &["scenario.toml:4:11", "trajectory.yaw_deg", "720 is out of range"],
+    );
+}
+
 #[test]
 fn rig_and_balance_tables_do_not_mix() {
     refused("mix-a", &format!("{RIG_HEAD}[plant]\nmass_kg = 1.0\n"), &["`plant` belongs to balance experiments"]);
@@ -1691,6 +1707,22 @@ fn fixed_length_arrays_refuse_a_surplus() {
         "misalignment-seven",
         &format!("{RIG_HEAD}[imu]\n[imu.accel]\nmisalignment_rad = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5]\n"),
         &["scenario.toml:6:20", "imu.accel.misalignment_rad", "invalid length 7", "length 6"],
+    );
+}
+
+/// A `[sweep]` with an empty list sweeps nothing: refused, where it used to
+/// leave the baseline alone without a word.
+#[test]
+fn navigation_sweep_lists_something() {
+    refused(
+        "nav-sweep-no-mechanization",
+        &navigation_scenario(NAV_MOTION, "[sweep]\nimu_counts = [1, 4]\nmechanizations = []\n"),
+        &["scenario.toml:10:18", "sweep.mechanizations", "lists no mechanization"],
+    );
+    refused(
+        "nav-sweep-no-count",
+        &navigation_scenario(NAV_MOTION, "[sweep]\nimu_counts = []\nmechanizations = [\"extended\"]\n"),
+        &["scenario.toml:9:14", "sweep.imu_counts", "lists no IMU count"],
     );
 }
 

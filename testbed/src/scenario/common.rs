@@ -92,13 +92,15 @@ pub fn positive(src: &Source, f: &Option<Spanned<f64>>, field: &str) -> Result<O
     }
 }
 
-/// An optional angle in degrees, as radians (0 when absent).
+/// An optional angle in degrees, as radians (0 when absent): at most a
+/// turn either way (more is a slip, and 1e16° has lost the precision of a
+/// degree).
 pub fn degrees(src: &Source, f: &Option<Spanned<f64>>, field: &str) -> Result<f64, ScenarioError> {
     let v = value(f, 0.0);
-    if v.is_finite() {
+    if v.is_finite() && v.abs() <= 360.0 {
         Ok(v.to_radians())
     } else {
-        Err(src.field_error(span(f), field, format!("{v} is out of range; allowed: a finite angle in degrees")))
+        Err(src.field_error(span(f), field, format!("{} is out of range; allowed: -360 ..= 360 degrees", show(v))))
     }
 }
 

@@ -271,6 +271,21 @@ fn variants(src: &Source, f: &NavigationFile, default_layout: ArrayLayout) -> Re
     }
     if let Some(s) = &f.sweep {
         let sw = s.get_ref();
+        // An empty list would make the sweep sweep nothing, quietly.
+        if sw.mechanizations.get_ref().is_empty() {
+            return Err(src.field_error(
+                Some(sw.mechanizations.span()),
+                "mechanizations",
+                "lists no mechanization; allowed: at least one of single, synthetic, extended".into(),
+            ));
+        }
+        if sw.imu_counts.get_ref().is_empty() {
+            return Err(src.field_error(
+                Some(sw.imu_counts.span()),
+                "imu_counts",
+                format!("lists no IMU count; allowed: at least one of 1 ..= {MAX_IMUS}"),
+            ));
+        }
         let mut kinds = Vec::new();
         for name in sw.mechanizations.get_ref() {
             let spanned = Spanned::new(sw.mechanizations.span(), name.clone());

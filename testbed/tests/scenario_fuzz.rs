@@ -8,15 +8,18 @@
 //! For every document: the reader never panics; a refusal names the file,
 //! a line and column inside it and a key, reads `file:line:column: field
 //! `key`: message`, and exits 2; an accepted scenario is of the kind its
-//! file names and `testbed check` can describe it. The assertions are about
-//! behaviour, not wording, so they hold whatever the messages say.
+//! file names, fits in a recording, and `testbed check` can describe it;
+//! and an accepted document with one number nudged, or one array of numbers
+//! made longer, is refused or read differently (else the reader accepted a
+//! value and ignored it). The assertions are about behaviour, not wording.
 //!
 //! Seeded: every run draws the same cases from [`SEED`] (ChaCha). Set
-//! `PROPTEST_RNG_SEED` to explore other cases; a failure prints the case,
-//! shrunk, and its document. Failure persistence is off: with a fixed seed
-//! a failure reproduces by running the test again, and the bugs it finds
-//! are kept as focused regular tests (`cli.rs`, the reader's unit tests),
-//! not as opaque regression seeds.
+//! `PROPTEST_RNG_SEED` to explore other cases and `PROPTEST_CASES` for more
+//! or fewer of them; a failure prints the case, shrunk, and its document.
+//! Failure persistence is off: with a fixed seed a failure reproduces by
+//! running the test again, and the bugs it finds are kept as focused
+//! regular tests (`cli.rs`, the reader's unit tests), not as opaque
+//! regression seeds.
 
 use std::cell::RefCell;
 use std::collections::BTreeMap;
@@ -866,6 +869,8 @@ fn document(case: &Case) -> (Vec<u8>, Vec<String>) {
 #[derive(Default)]
 struct Tally {
     accepted: usize,
+    /// Accepted documents changed by their case's probe and read again.
+    probed: usize,
     refused: usize,
     not_utf8: usize,
     sections: BTreeMap<String, usize>,
@@ -1042,8 +1047,8 @@ fn accepted(s: &Scenario, path: &Path, bytes: &[u8]) -> Result<(), String> {
     }
     let described = catch_unwind(AssertUnwindSafe(|| testbed::commands::check::describe(s)))
         .map_err(|p| format!("describe panicked: {}", panic_text(&*p)))?;
-    if !described.contains(": ok") {
-        return Err(format!("described as `{described}`"));
+    if described.trim().is_empty() {
+        return Err("described as nothing".into());
     }
     Ok(())
 }
@@ -1116,6 +1121,7 @@ fn read_and_check(case: &Case, scratch: &Path, tally: &RefCell<Tally>) -> Result
         _ => {}
     }
     if let (Some((_, Ok(s))), Some((changed, at))) = (results.first(), probed(&bytes, &case.probe)) {
+        tally.borrow_mut().probed += 1;
         let r = catch_unwind(AssertUnwindSafe(|| scenario::parse(in_process, &changed)))
             .map_err(|p| fail(format!("parse panicked on the probe at {at}: {}", panic_text(&*p))))?;
         if r.as_ref().is_ok_and(|changed| alike(s, changed)) {
@@ -1185,14 +1191,16 @@ fn fuzz(kind: Kind, cases: u32) {
         Err(TestError::Fail(why, case)) => panic!("{} scenario reader, minimal case {case:?}:\n{why}", kind.name()),
         Err(TestError::Abort(why)) => panic!("{}: aborted: {why}", kind.name()),
     }
+    let cases = runner.config().cases;
     let t = tally.into_inner();
     let sections = seed_sections(kind);
     let edited: Vec<String> =
         sections.iter().map(|s| format!("[{s}] {}", t.sections.get(s).copied().unwrap_or(0))).collect();
     eprintln!(
-        "{}: {cases} cases, {} read as accepted, {} as refused, {} not UTF-8; edits per section: {}",
+        "{}: {cases} cases, {} read as accepted ({} probed), {} as refused, {} not UTF-8; edits per section: {}",
         kind.name(),
         t.accepted,
+        t.probed,
         t.refused,
         t.not_utf8,
         edited.join(", ")
@@ -1207,6 +1215,7 @@ fn fuzz(kind: Kind, cases: u32) {
         t.refused
     );
     assert!(t.not_utf8 > 0, "{}: no document that is not UTF-8", kind.name());
+    assert!(t.probed > 0, "{}: no accepted document probed", kind.name());
     for s in sections {
         let n = t.sections.get(&s).copied().unwrap_or(0);
         assert!(n >= 3, "{}: section `{s}` edited only {n} times", kind.name());

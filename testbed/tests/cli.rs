@@ -17,16 +17,25 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 fn write(dir: &Path, text: &str) -> PathBuf {
+    write_bytes(dir, text.as_bytes())
+}
+
+fn write_bytes(dir: &Path, bytes: &[u8]) -> PathBuf {
     let path = dir.join("scenario.toml");
-    std::fs::write(&path, text).unwrap();
+    std::fs::write(&path, bytes).unwrap();
     path
 }
 
 /// Runs `check` and `run` on `text` and asserts both refuse it with every
 /// `expected` fragment in the message.
 fn refused(name: &str, text: &str, expected: &[&str]) {
+    refused_bytes(name, text.as_bytes(), expected)
+}
+
+/// [`refused`] for a file that need not be UTF-8.
+fn refused_bytes(name: &str, bytes: &[u8], expected: &[&str]) {
     let dir = scratch(name);
-    let path = write(&dir, text);
+    let path = write_bytes(&dir, bytes);
     let p = path.to_str().unwrap();
     let out_dir = dir.join("runs");
     for args in [vec!["check", p], vec!["run", p, "--out", out_dir.to_str().unwrap()]] {
@@ -45,6 +54,122 @@ fn refused(name: &str, text: &str, expected: &[&str]) {
 #[test]
 fn malformed_toml() {
     refused("malformed", "name = \"x\"\n[plant\ndt_s = 0.01\n", &["scenario.toml:2:"]);
+}
+
+/// A byte that is not UTF-8 is refused at its line and column, named by
+/// the key of its line (or its table), like any other bad input: it used
+/// to be "cannot read the scenario" with no position at all.
+#[test]
+fn bytes_that_are_not_utf8() {
+    refused_bytes(
+        "not-utf8-value",
+        b"name = \"x\"\n[plant]\nmass_kg = 1\xff0.0\n",
+        &["scenario.toml:3:12", "field `plant.mass_kg`", "0xFF is not UTF-8"],
+    );
+    refused_bytes(
+        "not-utf8-comment",
+        b"name = \"x\"\n[sensor]\n# \xc3\n",
+        &["scenario.toml:3:3", "field `sensor`", "0xC3 is not UTF-8"],
+    );
+    refused_bytes("not-utf8-first", b"\x80# a scenario\nname = \"x\"\n", &["scenario.toml:1:1", "field `name`"]);
+    refused_bytes("not-utf8-no-key", b"# nothing but \xfe", &["scenario.toml:1:15", "field `name`"]);
+    // A multi-byte character cut short at the end of the file.
+    refused_bytes("not-utf8-cut", b"name = \"x\"\ndescription = \"20 \xc2", &["scenario.toml:2:19", "description"]);
+}
+
+/// A refusal that `toml` reports by position only names the key there: a
+/// header's own table, a missing field with the table it is missing from,
+/// a key that is not bare in quotes.
+#[test]
+fn every_refusal_names_a_key() {
+    refused("missing-name", "seed = 1\n", &["scenario.toml:1:1", "field `name`", "missing field `name`"]);
+    refused("empty", "", &["scenario.toml:1:1", "field `name`"]);
+    refused(
+        "missing-variant-name",
+        "name = \"x\"\n[[variants]]\ndescription = \"d\"\n",
+        &["scenario.toml:2:1", "field `variants[0].name`", "missing field `name`"],
+    );
+    refused(
+        "missing-event-action",
+        &format!("{RIG_HEAD}[[events]]\nt_s = 0.0\naction = \"release\"\n[[events]]\nt_s = 1.0\n"),
+        &["scenario.toml:7:1", "field `events[1].action`"],
+    );
+    refused("unknown-table", "name = \"x\"\n[PLANT]\n", &["scenario.toml:2:2", "field `PLANT`", "unknown field"]);
+    refused(
+        "table-for-array",
+        "name = \"x\"\nexperiment = \"pendulum_rig\"\n[rig.imu_size_m]\nx = 1\n",
+        &["scenario.toml:3:", "field `rig.imu_size_m`", "takes a value, not a table"],
+    );
+    refused(
+        "quoted-key",
+        "name = \"x\"\n[controller]\n\" \" = 1\n",
+        &["scenario.toml:3:1", "field `controller.\" \"`", "unknown field ` `"],
+    );
+    refused(
+        "multi-line-array",
+        "name = \"x\"\nexperiment = \"pendulum_rig\"\n[rig]\nimu_size_m = [\n  0.1,\n  \"wide\",\n]\n",
+        &["scenario.toml:4:", "field `rig.imu_size_m`", "element 2 is string"],
+    );
+    refused(
+        "nested-variant-faults",
+        "name = \"x\"\n[[variants]]\nname = \"a\"\n[[variants]]\nname = \"b\"\n[[variants.faults]]\nkind = 1\n",
+        &["scenario.toml:7:8", "field `variants[1].faults[0].kind`"],
+    );
+}
+
+/// A table written as an array is refused: it used to be read field by
+/// field in order, the surplus dropped.
+#[test]
+fn a_table_is_not_an_array() {
+    refused(
+        "odometry-array",
+        "name = \"x\"\nodometry = [0.0, 0.5, 1.0, 1.5, 2.0, 2.5]\n",
+        &["scenario.toml:2:12", "field `odometry`", "expected a table"],
+    );
+    refused(
+        "events-arrays",
+        &format!("{RIG_HEAD}events = [[0.0, \"hold\", 30.0]]\n"),
+        &["scenario.toml:4:11", "field `events`", "expected a table"],
+    );
+    refused(
+        "nav-initial-array",
+        &navigation_scenario(
+            &NAV_MOTION.replace("[motion.initial]", "[motion]\ninitial = [46.0, 6.7, 1700.0]\n[motion.x]"),
+            "",
+        ),
+        &["scenario.toml:11:11", "field `motion.initial`", "expected a table"],
+    );
+}
+
+/// Tables and arrays nested hundreds deep are refused at their line, not
+/// by a stack overflow; an array of 10^5 numbers where three are expected
+/// is refused saying how many it has.
+#[test]
+fn deep_tables_and_huge_arrays() {
+    let deep = vec!["a"; 300].join(".");
+    refused(
+        "deep-header",
+        &format!("name = \"x\"\n[controller.{deep}]\nx = 1\n"),
+        &["scenario.toml:2:", "controller.a.a"],
+    );
+    let inline = format!("{}1{}", "{ a = ".repeat(300), " }".repeat(300));
+    refused(
+        "deep-inline",
+        &format!("name = \"x\"\n[controller]\nx = {inline}\n"),
+        &["scenario.toml:3:", "controller.x"],
+    );
+    let nested = format!("{}1{}", "[".repeat(300), "]".repeat(300));
+    refused(
+        "deep-array",
+        &format!("name = \"x\"\n[imu]\nlever_arm_m = {nested}\n"),
+        &["scenario.toml:3:", "imu.lever_arm_m"],
+    );
+    let huge = (0..100_000).map(|i| i.to_string()).collect::<Vec<_>>().join(", ");
+    refused(
+        "huge-array",
+        &format!("{RIG_HEAD}[imu]\n[imu.gyro]\nbias_constant = [{huge}]\n"),
+        &["scenario.toml:6:17", "imu.gyro.bias_constant", "invalid length 100000"],
+    );
 }
 
 #[test]
@@ -332,6 +457,65 @@ fn a_schedule_out_of_order() {
     );
 }
 
+/// An event says only what its action takes and happens within the run;
+/// a sweep makes more than one hold, a bounded number of them, all within
+/// the run. Each used to be let through and ignored (a step of 1e-300° did
+/// not return).
+#[test]
+fn rig_events_say_only_what_they_do() {
+    let event = |rest: &str| format!("{RIG_HEAD}[[events]]\nt_s = 0.0\n{rest}");
+    refused(
+        "hold-dwell",
+        &event("action = \"hold\"\nangle_deg = 10.0\ndwell_s = 3.0\n"),
+        &["scenario.toml:8:11", "events[0].dwell_s", "does not belong to a `hold` event", "`angle_deg`"],
+    );
+    refused(
+        "release-angle",
+        &event("action = \"release\"\nangle_deg = 10.0\n"),
+        &["events[0].angle_deg", "does not belong to a `release` event; it takes no other key"],
+    );
+    refused(
+        "pin-needs-hole",
+        &event("action = \"insert_pin\"\n"),
+        &["events[0].action", "`insert_pin` needs `hole_deg`"],
+    );
+    refused(
+        "after-the-end",
+        &event("action = \"hold\"\nangle_deg = 10.0\n[[events]]\nt_s = 2.5\naction = \"release\"\n"),
+        &["scenario.toml:9:7", "events[1].t_s", "after the run ends", "0 ..= duration_s (2)"],
+    );
+    let sweep = |from: &str, step: &str, dwell: &str| {
+        event(&format!("action = \"sweep\"\nfrom_deg = {from}\nto_deg = 10.0\nstep_deg = {step}\ndwell_s = {dwell}\n"))
+    };
+    refused("sweep-one-hold", &sweep("10.0", "5.0", "1.0"), &["scenario.toml:8:10", "events[0].to_deg", "one hold"]);
+    refused(
+        "sweep-tiny-step",
+        &sweep("-10.0", "1e-300", "1.0"),
+        &["scenario.toml:9:12", "events[0].step_deg", "at most 10000 holds"],
+    );
+    refused(
+        "sweep-past-the-end",
+        &sweep("-10.0", "5.0", "1.0"),
+        &["scenario.toml:10:11", "events[0].dwell_s", "last hold starts at 4 s, after the run ends"],
+    );
+}
+
+/// An angle is at most a turn either way: 1e16° is a slip, and has lost
+/// the precision of a degree.
+#[test]
+fn angles_are_at_most_a_turn() {
+    refused(
+        "roll-huge",
+        &format!("{RIG_HEAD}[imu]\n[imu.orientation]\nroll_deg = -8240303088570115\n"),
+        &["scenario.toml:6:12", "imu.orientation.roll_deg", "allowed: -360 ..= 360 degrees"],
+    );
+    refused(
+        "trajectory-yaw",
+        "name = \"x\"\nexperiment = \"imu_emulation\"\n[trajectory]\nyaw_deg = 720.0\n[imu]\n",
+        &["scenario.toml:4:11", "trajectory.yaw_deg", "720 is out of range"],
+    );
+}
+
 #[test]
 fn rig_and_balance_tables_do_not_mix() {
     refused("mix-a", &format!("{RIG_HEAD}[plant]\nmass_kg = 1.0\n"), &["`plant` belongs to balance experiments"]);
@@ -432,6 +616,22 @@ fn a_run_too_long_to_record_is_refused_up_front() {
         &["scenario.toml:3:8", "plant.dt_s", "at most 1e8 steps"],
     );
     refused("rig-too-long", &format!("{RIG_HEAD}[rig]\ndt_s = 1e-9\n"), &["rig.dt_s", "at most 1e8 steps"]);
+    // An emulation records a row a sample: 1e12 s at 100 Hz used to be let
+    // through.
+    let emulation = "name = \"x\"\nexperiment = \"imu_emulation\"\nduration_s = 1e12\n[imu]\n";
+    refused("emulation-too-long", emulation, &["scenario.toml:4:1", "imu.sample_period_s", "at most 1e8 steps"]);
+    for period in ["0.0", "-0.0", "nan", "64257690667497701"] {
+        refused(
+            "emulation-period",
+            &format!("{emulation}sample_period_s = {period}\n"),
+            &["scenario.toml:5:19", "imu.sample_period_s", "allowed: 0 < sample_period_s <= 1 s"],
+        );
+    }
+    refused(
+        "emulation-too-fine",
+        &format!("{emulation}sample_period_s = 0.01\n"),
+        &["scenario.toml:5:19", "imu.sample_period_s", "raise sample_period_s or shorten duration_s"],
+    );
 }
 
 #[test]
@@ -900,6 +1100,22 @@ fn renamed_keys_say_their_new_name() {
         "name = \"x\"\n[plant]\ntruth = \"rapier\"\n[[disturbances]]\nkind = \"impulse\"\ntime_s = 1.0\nimpulse_ns = 5.0\n",
         &["scenario.toml:7:14", "disturbances[0].impulse_ns", "is now `impulse_n_s`", "N·s"],
     );
+}
+
+/// A disturbance's time is refused by its key (the model calls it
+/// `disturbance_time_s`, which no scenario writes).
+#[test]
+fn a_disturbance_time_out_of_range() {
+    let bear = "name = \"x\"\n[plant]\ntruth = \"rapier\"\n";
+    for time in ["-1.0", "nan"] {
+        refused(
+            "disturbance-time",
+            &format!(
+                "{bear}[[disturbances]]\nkind = \"impulse\"\ntime_s = 1.0\nimpulse_n_s = 5.0\n[[disturbances]]\nkind = \"impulse\"\ntime_s = {time}\nimpulse_n_s = 5.0\n"
+            ),
+            &["scenario.toml:10:10", "field `disturbances[1].time_s`", "out of range"],
+        );
+    }
 }
 
 /// `[controller]` and `[estimator]` keys are the controller's parameter
@@ -1449,6 +1665,51 @@ fn navigation_unknown_key_and_bad_variant() {
         "nav-compensate-type",
         &navigation_scenario(NAV_MOTION, "[navigation]\ncompensate_bandwidth = \"yes\"\n"),
         &["scenario.toml:9:", "navigation.compensate_bandwidth", "expected a boolean"],
+    );
+}
+
+/// An array of three (or four, or six) numbers with more is refused: the
+/// surplus used to be dropped without a word.
+#[test]
+fn fixed_length_arrays_refuse_a_surplus() {
+    refused(
+        "nav-four-sigmas",
+        &navigation_scenario(NAV_MOTION, "[gps]\nsigma_position_ned_m = [1.0, 1.0, 2.0, 5.0]\n"),
+        &["scenario.toml:9:24", "gps.sigma_position_ned_m", "invalid length 4", "length 3"],
+    );
+    let motion = NAV_MOTION.replace("[1.0, 0.0, 0.0]", "[1.0, 0.0, 0.0, 9.0]");
+    refused(
+        "nav-four-accelerations",
+        &navigation_scenario(&motion, ""),
+        &["scenario.toml:20:30", "motion.segments[1].body_acceleration_m_per_s2", "invalid length 4"],
+    );
+    let motion =
+        NAV_MOTION.replace("height_m = 1700.0", "height_m = 1700.0\nattitude_wxyz = [1.0, 0.0, 0.0, 0.0, 0.0]");
+    refused(
+        "nav-five-quaternion",
+        &navigation_scenario(&motion, ""),
+        &["attitude_wxyz", "invalid length 5", "length 4"],
+    );
+    refused(
+        "misalignment-seven",
+        &format!("{RIG_HEAD}[imu]\n[imu.accel]\nmisalignment_rad = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5]\n"),
+        &["scenario.toml:6:20", "imu.accel.misalignment_rad", "invalid length 7", "length 6"],
+    );
+}
+
+/// A `[sweep]` with an empty list sweeps nothing: refused, where it used to
+/// leave the baseline alone without a word.
+#[test]
+fn navigation_sweep_lists_something() {
+    refused(
+        "nav-sweep-no-mechanization",
+        &navigation_scenario(NAV_MOTION, "[sweep]\nimu_counts = [1, 4]\nmechanizations = []\n"),
+        &["scenario.toml:10:18", "sweep.mechanizations", "lists no mechanization"],
+    );
+    refused(
+        "nav-sweep-no-count",
+        &navigation_scenario(NAV_MOTION, "[sweep]\nimu_counts = []\nmechanizations = [\"extended\"]\n"),
+        &["scenario.toml:9:14", "sweep.imu_counts", "lists no IMU count"],
     );
 }
 

@@ -14,12 +14,13 @@ pub fn span<T>(f: &Option<Spanned<T>>) -> Option<Range<usize>> {
 /// A run records every step; keep it to a size a machine can hold.
 pub const MAX_STEPS: f64 = 1e8;
 
-/// Refuses a run of more than [`MAX_STEPS`] steps.
-pub fn check_steps(duration_s: f64, dt_s: f64) -> Result<(), String> {
-    let steps = duration_s / dt_s;
-    if steps > MAX_STEPS {
+/// Refuses a run of more than [`MAX_STEPS`] steps of `step_s` (named
+/// `step` in the message: `dt_s`, `sample_period_s`).
+pub fn check_steps(duration_s: f64, step_s: f64, step: &str) -> Result<(), String> {
+    let steps = duration_s / step_s;
+    if !(0.0..=MAX_STEPS).contains(&steps) {
         return Err(format!(
-            "{duration_s:e} s at dt_s = {dt_s:e} s is {steps:.3e} steps; allowed: at most {MAX_STEPS:e} steps (raise dt_s or shorten duration_s)"
+            "{duration_s:e} s at {step} = {step_s:e} s is {steps:.3e} steps; allowed: at most {MAX_STEPS:e} steps (raise {step} or shorten duration_s)"
         ));
     }
     Ok(())
@@ -91,13 +92,15 @@ pub fn positive(src: &Source, f: &Option<Spanned<f64>>, field: &str) -> Result<O
     }
 }
 
-/// An optional angle in degrees, as radians (0 when absent).
+/// An optional angle in degrees, as radians (0 when absent): at most a
+/// turn either way (more is a slip, and 1e16° has lost the precision of a
+/// degree).
 pub fn degrees(src: &Source, f: &Option<Spanned<f64>>, field: &str) -> Result<f64, ScenarioError> {
     let v = value(f, 0.0);
-    if v.is_finite() {
+    if v.is_finite() && v.abs() <= 360.0 {
         Ok(v.to_radians())
     } else {
-        Err(src.field_error(span(f), field, format!("{v} is out of range; allowed: a finite angle in degrees")))
+        Err(src.field_error(span(f), field, format!("{} is out of range; allowed: -360 ..= 360 degrees", show(v))))
     }
 }
 

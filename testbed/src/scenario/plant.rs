@@ -43,7 +43,7 @@ pub fn resolve(s: &Section, disturbances: &[DisturbanceLayer], duration_s: f64) 
     };
     s.apply(PENDULUM, &mut pendulum)?;
     pendulum.validate().map_err(|e| s.refused(e))?;
-    check_steps(duration_s, pendulum.dt_s).map_err(|m| s.at("dt_s", m))?;
+    check_steps(duration_s, pendulum.dt_s, "dt_s").map_err(|m| s.at("dt_s", m))?;
     let mut initial = BalanceState::PAPER_INITIAL;
     s.apply(INITIAL, &mut initial)?;
     // The plants check the initial state on construction; build one here so

@@ -29,11 +29,13 @@ impl Section<'_> {
     /// there are.
     pub fn check_keys(&self, keys: &[&str]) -> Result<(), ScenarioError> {
         if let Some((name, _)) = self.table.tables.first() {
-            return Err(self.src.field_error(
-                Some(name.span()),
-                name.get_ref(),
-                format!("[{}] has no table `{}`; its keys are values", self.name, name.get_ref()),
-            ));
+            let n = name.get_ref();
+            let message = if keys.contains(&n.as_str()) {
+                format!("`{n}` takes a value, not a table")
+            } else {
+                format!("[{}] has no table `{n}`; its keys are values", self.name)
+            };
+            return Err(self.src.field_error(Some(name.span()), n, message));
         }
         for (key, _) in &self.table.entries {
             if !keys.contains(&key.get_ref().as_str()) {
@@ -145,6 +147,18 @@ pub fn convert(
         }),
         (ParamType::Enum(def), _) => Err(wrong(format!("one of {}", def.item_names()))),
         (ParamType::Vector3, toml::Value::Array(items)) => {
+            if let Some((i, bad)) = items.iter().enumerate().find(|(_, x)| !(x.is_float() || x.is_integer())) {
+                return Err(src.field_error(
+                    Some(v.span()),
+                    key,
+                    format!(
+                        "invalid type: element {} is {} `{bad}`, expected {}",
+                        i + 1,
+                        bad.type_str(),
+                        ParamType::Vector3.name()
+                    ),
+                ));
+            }
             if items.len() != 3 {
                 return Err(src.field_error(
                     Some(v.span()),

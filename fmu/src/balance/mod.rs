@@ -5,7 +5,7 @@ mod table;
 
 pub use table::ENUM_TYPES;
 
-use controllers::interface::{IMU_ARRAY_INPUTS, N_TRIAD_INPUTS};
+use controllers::interface::{IMU_ARRAY_INPUTS, IMU_ODOMETRY_INPUTS, N_TRIAD_INPUTS};
 use controllers::{BalanceController, ConfigError, ControllerParams, Measurement, MeasurementMode, StepError};
 use serde::{Deserialize, Serialize};
 
@@ -19,7 +19,7 @@ pub struct BalanceControllerModel {
     /// The direct-state inputs, in `controllers::interface::DIRECT_STATE_INPUTS`' order.
     pub direct: [f64; 3],
     /// The IMU-odometry inputs, in `IMU_ODOMETRY_INPUTS`' order.
-    pub imu: [f64; 4],
+    pub imu: [f64; IMU_ODOMETRY_INPUTS.len()],
     /// The array's triad inputs, in `IMU_ARRAY_INPUTS`' order (its
     /// odometry is `imu`'s last two).
     /// (A Vec: serde stops at arrays of 32.)
@@ -36,6 +36,34 @@ pub struct BalanceControllerModel {
     #[serde(skip)]
     rejected: Option<ConfigError>,
 }
+
+const fn same_name(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    let mut i = 0;
+    while i < a.len() && i < b.len() && a[i] == b[i] {
+        i += 1;
+    }
+    i == a.len() && i == b.len()
+}
+
+/// Where the array's odometry inputs are among `imu`: the array reads the
+/// same two variables as `imu_odometry`, found by name.
+const ARRAY_ODOMETRY: [usize; IMU_ARRAY_INPUTS.len() - N_TRIAD_INPUTS] = {
+    let mut at = [usize::MAX; IMU_ARRAY_INPUTS.len() - N_TRIAD_INPUTS];
+    let mut k = 0;
+    while k < at.len() {
+        let mut i = 0;
+        while i < IMU_ODOMETRY_INPUTS.len() {
+            if same_name(IMU_ARRAY_INPUTS[N_TRIAD_INPUTS + k].name, IMU_ODOMETRY_INPUTS[i].name) {
+                at[k] = i;
+            }
+            i += 1;
+        }
+        assert!(at[k] != usize::MAX, "the array's odometry inputs are imu_odometry's");
+        k += 1;
+    }
+    at
+};
 
 /// Why the controller cannot start or step.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -84,7 +112,7 @@ impl Fmi2Model for BalanceControllerModel {
         let params = ControllerParams::default();
         Self {
             direct: [params.x_cm_0_est_m, params.x_cm_dot_0_est_m_per_s, params.x_zmp_0_est_m],
-            imu: [0.0; 4],
+            imu: [0.0; IMU_ODOMETRY_INPUTS.len()],
             array: vec![0.0; N_TRIAD_INPUTS],
             controller: None,
             outputs: vec![0.0; controllers::interface::OUTPUTS.len()],
@@ -119,7 +147,9 @@ impl Fmi2Model for BalanceControllerModel {
             MeasurementMode::ImuOdometry => &self.imu,
             MeasurementMode::ImuArray => {
                 v[..N_TRIAD_INPUTS].copy_from_slice(&self.array);
-                v[N_TRIAD_INPUTS..].copy_from_slice(&self.imu[2..]);
+                for (slot, &at) in v[N_TRIAD_INPUTS..].iter_mut().zip(&ARRAY_ODOMETRY) {
+                    *slot = self.imu[at];
+                }
                 &v
             }
         };

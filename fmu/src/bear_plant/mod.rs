@@ -59,9 +59,17 @@ pub struct BearPlantModel {
     /// A parameter value its row refused after the FMI layer's checks.
     #[serde(skip)]
     rejected: Option<paramtable::Invalid>,
-    running: Option<Box<Stepper<WorldPart, BalanceBus>>>,
+    running: Option<Box<Running>>,
     /// In [`OUTPUTS`]' order (a Vec: serde stops at arrays of 32).
     outputs: Vec<f64>,
+}
+
+/// The running world, and how its body IMU reads as the measurement the
+/// testbed's controller would take.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Running {
+    world: Stepper<WorldPart, BalanceBus>,
+    sensing: Sensing,
 }
 
 /// Why the plant cannot start or step.
@@ -232,7 +240,7 @@ impl BearPlantModel {
     }
 
     /// The world at the start, each sensor's first sample taken.
-    fn start(&self) -> Result<Stepper<WorldPart, BalanceBus>, BearPlantError> {
+    fn start(&self) -> Result<Running, BearPlantError> {
         if let Some(e) = &self.rejected {
             return Err(e.clone().into());
         }
@@ -241,28 +249,28 @@ impl BearPlantModel {
             (Ok(s), Ok(i)) => (s, i),
             _ => return Err(BearPlantError::NegativeSeed { seed: self.seed, trial: self.trial }),
         };
-        world_stepper(&v, Trial::new(seed, index)).map_err(|e| start_refused(&e))
+        let world = world_stepper(&v, Trial::new(seed, index)).map_err(|e| start_refused(&e))?;
+        Ok(Running { world, sensing: v.sensing })
     }
 
-    fn write_outputs(&mut self, world: &Stepper<WorldPart, BalanceBus>) {
-        let bus = world.bus();
-        let (t, d) = (bus.truth, bus.direct);
+    fn write_outputs(&mut self, running: &Running) {
+        let bus = running.world.bus();
+        let t = bus.truth;
+        let truth = [t.x_cm_m, t.x_cm_dot_m_per_s, t.x_zmp_m, bus.zmp_speed_m_per_s, bus.theta_rad];
+        self.outputs[..truth.len()].copy_from_slice(&truth);
+        // The measurements as the testbed hands them to its controller:
+        // the sensing's own measure, so a channel added there is an output
+        // here (an unmeasured velocity reads 0, as the testbed feeds it).
+        // Every sensor has sampled since t = 0.
+        let now = bus.now();
+        for (at, sensing) in [(table::DIRECT_AT, &Sensing::DirectStates), (table::IMU_AT, &running.sensing)] {
+            if let Ok(m) = sensing.measure(bus, &now) {
+                let v = m.values();
+                self.outputs[at..at + v.len()].copy_from_slice(&v);
+            }
+        }
         let imu = bus.mounts.reading(0).sample.unwrap_or_default();
-        let (pitch, pitch_rate) = bus.imu_pitch().unwrap_or_default();
-        let values = [
-            t.x_cm_m,
-            t.x_cm_dot_m_per_s,
-            t.x_zmp_m,
-            bus.zmp_speed_m_per_s,
-            bus.theta_rad,
-            d.map_or(0.0, |d| d.x_cm_m),
-            // An unmeasured velocity reads 0, as the testbed feeds it.
-            d.and_then(|d| d.x_cm_dot_m_per_s).unwrap_or(0.0),
-            d.map_or(0.0, |d| d.x_zmp_m),
-            pitch,
-            pitch_rate,
-            bus.odometry.position_m,
-            bus.odometry.speed_m_per_s,
+        let raw = [
             imu.gyro_rad_per_s[0],
             imu.gyro_rad_per_s[1],
             imu.gyro_rad_per_s[2],
@@ -272,7 +280,8 @@ impl BearPlantModel {
             imu.tilt_rad,
             bus.contact_force_n,
         ];
-        self.outputs.copy_from_slice(&values);
+        let at = self.outputs.len() - raw.len();
+        self.outputs[at..].copy_from_slice(&raw);
     }
 }
 
@@ -318,20 +327,21 @@ impl Fmi2Model for BearPlantModel {
     }
 
     fn exit_initialization(&mut self, _start_time_s: f64) -> Result<(), BearPlantError> {
-        let world = self.start()?;
-        self.write_outputs(&world);
-        self.running = Some(Box::new(world));
+        let running = self.start()?;
+        self.write_outputs(&running);
+        self.running = Some(Box::new(running));
         Ok(())
     }
 
     fn update_calculated(&mut self) -> Result<(), BearPlantError> {
-        let world = self.start()?;
-        self.write_outputs(&world);
+        let running = self.start()?;
+        self.write_outputs(&running);
         Ok(())
     }
 
     fn do_step(&mut self, _t_s: f64, h_s: f64) -> Result<(), BearPlantError> {
-        let mut world = self.running.take().ok_or(BearPlantError::NotInitialized)?;
+        let mut running = self.running.take().ok_or(BearPlantError::NotInitialized)?;
+        let world = &mut running.world;
         let result = (|| {
             let n = crate::fmi2::whole_steps(h_s, world.dt_s(), "plant")?;
             let bus = world.bus_mut();
@@ -341,8 +351,8 @@ impl Fmi2Model for BearPlantModel {
             world.advance_to(to).map_err(|e| BearPlantError::Run(e.to_string()))?;
             Ok(())
         })();
-        self.write_outputs(&world);
-        self.running = Some(world);
+        self.write_outputs(&running);
+        self.running = Some(running);
         result
     }
 }

@@ -26,22 +26,17 @@ const fn signal(name: &'static str, unit: &'static str, doc: &'static str) -> Si
     Signal { name, unit, doc }
 }
 
-/// The outputs, in the order `BearPlantModel::write_outputs` writes them.
-pub const OUTPUTS: [Signal; 20] = [
+/// The truth, before the measurements.
+const TRUTH: [Signal; 5] = [
     signal("x_cm_true_m", "m", "True CM position"),
     signal("x_cm_dot_true_m_per_s", "m/s", "True CM velocity"),
     signal("x_zmp_true_m", "m", "True ZMP (base) position"),
     signal("x_zmp_dot_true_m_per_s", "m/s", "True ZMP (base) speed"),
     signal("theta_true_rad", "rad", "True link angle from the ground (pi/2 upright, the paper's theta)"),
-    // The direct-state sensor's latest sample, held between samples.
-    DIRECT_STATE_INPUTS[0],
-    DIRECT_STATE_INPUTS[1],
-    DIRECT_STATE_INPUTS[2],
-    // The body IMU's pitch and the tread odometry, latest samples.
-    IMU_ODOMETRY_INPUTS[0],
-    IMU_ODOMETRY_INPUTS[1],
-    IMU_ODOMETRY_INPUTS[2],
-    IMU_ODOMETRY_INPUTS[3],
+];
+
+/// The body IMU's raw readings and the contact, after the measurements.
+const RAW: [Signal; 8] = [
     signal("imu_gyro_x_rad_per_s", "rad/s", "Body IMU gyro x, sensor frame, latest sample"),
     signal("imu_gyro_y_rad_per_s", "rad/s", "Body IMU gyro y, sensor frame, latest sample"),
     signal("imu_gyro_z_rad_per_s", "rad/s", "Body IMU gyro z (about the hinge), sensor frame, latest sample"),
@@ -51,6 +46,36 @@ pub const OUTPUTS: [Signal; 20] = [
     signal("imu_tilt_rad", "rad", "Body IMU attitude output: tilt about its z axis, latest sample"),
     signal("contact_force_n", "N", "Force of a striking object on the body during the last physics step"),
 ];
+
+/// Where the measurements start among the outputs: the direct-state
+/// sensor's, then the body IMU's and the odometry's, each the controller's
+/// inputs of its measurement mode, named as those (so a master connects the
+/// two FMUs by name), in the order of `Measurement::values`.
+pub const DIRECT_AT: usize = TRUTH.len();
+pub const IMU_AT: usize = DIRECT_AT + DIRECT_STATE_INPUTS.len();
+const RAW_AT: usize = IMU_AT + IMU_ODOMETRY_INPUTS.len();
+
+const fn outputs() -> [Signal; RAW_AT + RAW.len()] {
+    let mut out = [TRUTH[0]; RAW_AT + RAW.len()];
+    let mut i = 0;
+    while i < out.len() {
+        out[i] = if i < DIRECT_AT {
+            TRUTH[i]
+        } else if i < IMU_AT {
+            DIRECT_STATE_INPUTS[i - DIRECT_AT]
+        } else if i < RAW_AT {
+            IMU_ODOMETRY_INPUTS[i - IMU_AT]
+        } else {
+            RAW[i - RAW_AT]
+        };
+        i += 1;
+    }
+    out
+}
+
+/// The outputs, in the order `BearPlantModel::write_outputs` writes them:
+/// the truth, the measurements the controller takes, the raw IMU.
+pub const OUTPUTS: [Signal; RAW_AT + RAW.len()] = outputs();
 
 /// `[sensor] noise` and `[imu] preset`, from the table's enumerations.
 pub static ENUM_TYPES: [EnumType; 2] = [enum_type(NoiseDistribution::DEF), enum_type(Preset::DEF)];

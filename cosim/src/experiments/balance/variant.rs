@@ -92,7 +92,7 @@ impl Truth {
 
 /// What the controller measures with, resolved once from the scenario: the
 /// one place a variant's measurement mode is decided.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Sensing {
     /// The paper's direct-state sensor ([`Variant::sensor`]), sampled at
     /// the controller's sample period.

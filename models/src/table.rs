@@ -20,7 +20,7 @@ use crate::params::{self, check_rows};
 
 use crate::balance::{BalanceState, BearParams, PendulumParams};
 use crate::rig::{Encoder, RigParams, SineError};
-use crate::sensors::imu::{ImuChoice, Preset};
+use crate::sensors::imu::{ImuChoice, ImuConfig, Preset};
 use crate::sensors::{DirectStateSensor, ImpactOffset, NoiseDistribution, TreadOdometry};
 
 /// `[plant]`: the point-mass pendulum every truth shares.
@@ -168,6 +168,35 @@ pub const IMU: &[Param<ImuChoice>] = &paramtable::rows![ImuChoice;
     imu.sample_period_s: f64 [sample_period_s], "s", Range::Positive;
 ];
 
+/// `[imu]`: where the IMU sits on its body, and the overrides of its
+/// preset's error model and on-board filter; applied after `IMU`'s preset.
+/// (Which body, the orientation, the post-impact shock model and the
+/// per-axis error terms are `[imu]`'s structured tables.)
+pub const IMU_MOUNT: &[Param<ImuConfig>] = &paramtable::rows![ImuConfig;
+    /// The sensor's origin in its body's frame (default: the experiment's
+    /// mount point, the BEAR body's CM, the rig's shelf).
+    imu.lever_arm_m: [f64; 3] [get |c| c.mount.lever_arm_m, set |c, v| c.mount.lever_arm_m = v], "m", Range::Any;
+    /// The gyros' range, readings beyond it clip; the 16-bit quantization
+    /// follows it.
+    imu.gyro_range_deg_per_s: f64 [get |c| c.errors.gyro.range.to_degrees(), set |c, v| {
+        c.errors.gyro.range = v.to_radians();
+        c.errors.gyro.quantization_lsb = 2.0 * c.errors.gyro.range / 65536.0;
+    }], "deg/s", Range::Positive;
+    /// The gyros' bandwidth, a first-order lag.
+    imu.gyro_bandwidth_hz: f64 [get |c| c.errors.gyro.bandwidth_hz, set |c, v| c.errors.gyro.bandwidth_hz = v],
+        "Hz", Range::Positive;
+    /// The on-board attitude filter's pull toward the accelerometer tilt.
+    imu.correction_gain_per_s: f64 [get |c| c.filter.correction_gain_per_s,
+        set |c, v| c.filter.correction_gain_per_s = v], "1/s", Range::Positive;
+    /// Its correction's rate limit (the 3DM-GX1 firmware's 0.9 °/s).
+    imu.max_correction_deg_per_s: f64 [get |c| c.filter.max_correction_deg_per_s,
+        set |c, v| c.filter.max_correction_deg_per_s = v], "deg/s", Range::Positive;
+    /// Accelerometer readings whose magnitude departs from g by more than
+    /// this fraction are not trusted for tilt.
+    imu.accel_trust_fraction: f64 [get |c| c.filter.accel_trust_fraction,
+        set |c, v| c.filter.accel_trust_fraction = v], "1", Range::Positive;
+];
+
 // Each model's check of its parameters: the rows' ranges, then the rules
 // between parameters. Here, with the rows they run, so that the models'
 // modules do not depend on the table that describes them.
@@ -271,6 +300,7 @@ mod tests {
             RIG.iter().map(|r| r.name).collect(),
             ENCODER.iter().map(|r| r.name).collect(),
             IMU.iter().map(|r| r.name).collect(),
+            IMU_MOUNT.iter().map(|r| r.name).collect(),
         ]
         .concat();
         let n = names.len();

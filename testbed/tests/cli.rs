@@ -588,7 +588,7 @@ fn imu_presets_and_their_overrides_are_checked() {
     refused(
         "imu-preset",
         &format!("{RIG_HEAD}[imu]\npreset = \"mpu-6050\"\n"),
-        &["scenario.toml:5:10", "imu.preset", "no preset `mpu-6050`", "xsens-mti, 3dm-gx1, ideal"],
+        &["scenario.toml:5:10", "imu.preset", "unknown variant `mpu-6050`", "`xsens-mti`, `3dm-gx1`, `ideal`"],
     );
     refused(
         "imu-density",
@@ -624,9 +624,14 @@ fn a_run_too_long_to_record_is_refused_up_front() {
         refused(
             "emulation-period",
             &format!("{emulation}sample_period_s = {period}\n"),
-            &["scenario.toml:5:19", "imu.sample_period_s", "allowed: 0 < sample_period_s <= 1 s"],
+            &["scenario.toml:5:19", "imu.sample_period_s", "is out of range; allowed: "],
         );
     }
+    refused(
+        "emulation-period-long",
+        &format!("{emulation}sample_period_s = 2.0\n"),
+        &["scenario.toml:5:19", "imu.sample_period_s", "allowed: 0 < sample_period_s <= 1 s"],
+    );
     refused(
         "emulation-too-fine",
         &format!("{emulation}sample_period_s = 0.01\n"),
@@ -864,7 +869,7 @@ fn a_bear_imu_mount_is_checked() {
     refused(
         "imu-bear-preset",
         &format!("{BEAR_IMU_HEAD}[imu]\npreset = \"adxl\"\n"),
-        &["imu.preset", "no preset `adxl`"],
+        &["imu.preset", "unknown variant `adxl`"],
     );
 }
 

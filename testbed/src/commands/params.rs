@@ -7,7 +7,7 @@
 use controllers::PARAMS;
 use controllers::params::{ParamType, Range, Section};
 use models::rig::{Encoder, RigParams};
-use models::sensors::imu::ImuChoice;
+use models::sensors::imu::{ImuChoice, ImuConfig, ImuMount, MountOrientation, TiltFilter};
 use models::sensors::{DirectStateSensor, TreadOdometry};
 use models::table;
 use models::{BalanceState, BearParams, PendulumParams};
@@ -94,6 +94,15 @@ pub fn params(tables: &[String]) -> Result<Params, CommandError> {
     rows.extend(rows_of(table::RIG, &RigParams::default(), None));
     rows.extend(rows_of(table::ENCODER, &Encoder::default(), None));
     rows.extend(rows_of(table::IMU, &ImuChoice::default(), None));
+    let imu = ImuChoice::default();
+    let mount = ImuConfig {
+        errors: imu.preset.errors(),
+        mount: ImuMount { lever_arm_m: [0.0; 3], orientation: MountOrientation::Aligned },
+        sample_period_s: imu.sample_period_s,
+        filter: TiltFilter::default(),
+        shock: None,
+    };
+    rows.extend(rows_of(table::IMU_MOUNT, &mount, Some("defaults: the preset's, and the experiment's mount point")));
     for spec in PARAMS.iter().filter(|s| s.section != Section::Derived) {
         rows.push(Row {
             table: spec.section.table().unwrap_or("controller").to_string(),

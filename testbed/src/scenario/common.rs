@@ -79,19 +79,6 @@ pub fn plot_window_s(src: &Source, f: &Option<Spanned<f64>>, default: f64) -> Re
     Ok(plot_window_s)
 }
 
-/// An optional number that must be finite and > 0.
-pub fn positive(src: &Source, f: &Option<Spanned<f64>>, field: &str) -> Result<Option<f64>, ScenarioError> {
-    match f {
-        Some(v) if !(v.get_ref().is_finite() && *v.get_ref() > 0.0) => Err(src.field_error(
-            Some(v.span()),
-            field,
-            format!("{} is out of range; allowed: a finite number > 0", show(*v.get_ref())),
-        )),
-        Some(v) => Ok(Some(*v.get_ref())),
-        None => Ok(None),
-    }
-}
-
 /// An optional angle in degrees, as radians (0 when absent): at most a
 /// turn either way (more is a slip, and 1e16° has lost the precision of a
 /// degree).

@@ -31,13 +31,14 @@ pub fn resolve(src: &Source, f: &ScenarioFile, duration_s: f64) -> Result<Emulat
         yaw_rad: degrees(src, &t.yaw_deg, "yaw_deg")?,
     };
     // No dynamics to resolve: the platform steps at the IMU's own period.
-    let sample_period_s = value(&imu.get_ref().sample_period_s, super::imu::DEFAULT_SAMPLE_PERIOD_S);
+    let (choice, period_span) = super::imu::choice(src, imu)?;
+    let sample_period_s = choice.sample_period_s;
     // The IMU's own check is against the physics step, which here is the
     // period itself: 0 would pass it. At most a second, as a navigation
     // IMU's.
     if !(sample_period_s > 0.0 && sample_period_s <= 1.0) {
         return Err(src.field_error(
-            imu.get_ref().sample_period_s.as_ref().map(|p| p.span()),
+            period_span.clone(),
             "sample_period_s",
             format!("{} is out of range; allowed: 0 < sample_period_s <= 1 s", show(sample_period_s)),
         ));
@@ -45,11 +46,9 @@ pub fn resolve(src: &Source, f: &ScenarioFile, duration_s: f64) -> Result<Emulat
     let layer = imu;
     let mut imu = super::imu::resolve::<Platform>(src, layer, super::imu::ImuSlot::Lone, sample_period_s, [0.0; 3])?;
     // One recorded row a sample.
-    check_steps(duration_s, imu.config.sample_period_s, "sample_period_s").map_err(|m| {
-        match &layer.get_ref().sample_period_s {
-            Some(p) => src.field_error(Some(p.span()), "sample_period_s", m),
-            None => src.error(Some(layer.span()), "imu.sample_period_s", m),
-        }
+    check_steps(duration_s, imu.config.sample_period_s, "sample_period_s").map_err(|m| match &period_span {
+        Some(p) => src.field_error(Some(p.clone()), "sample_period_s", m),
+        None => src.error(Some(layer.span()), "imu.sample_period_s", m),
     })?;
     super::fault::resolve(src, &f.faults, std::slice::from_mut(&mut imu), duration_s)?;
     Ok(EmulationExperiment { duration_s, imu, attitude })

@@ -450,28 +450,96 @@ layer! {
     }
 }
 
-layer! {
-    /// `[imu]`, or one `[[imus]]` entry: a virtual IMU mounted on a body.
-    ImuLayer {
-        /// `[[imus]]` only: how columns and faults call it (default
-        /// `imu<i>`), and which of its axes it measures (default all).
-        name: String,
-        axes: Vec<String>,
-        preset: String,
-        sample_period_s: f64,
-        /// Which body it sits on, and where and how.
-        body: String,
-        lever_arm_m: Vec<f64>,
-        orientation: OrientationLayer,
-        shock: ShockLayer,
-        /// Overrides of the preset.
-        gyro_range_deg_per_s: f64,
-        gyro_bandwidth_hz: f64,
-        correction_gain_per_s: f64,
-        max_correction_deg_per_s: f64,
-        accel_trust_fraction: f64,
-        gyro: TriadLayer,
-        accel: TriadLayer,
+/// `[imu]`, or one `[[imus]]` entry: a virtual IMU mounted on a body. Its
+/// structured keys (name, axes, body, orientation, shock, the per-axis
+/// `gyro`/`accel` overrides) as typed tables; the rest, its parameters
+/// (`preset`, `sample_period_s`, `lever_arm_m`, the preset's overrides: the
+/// IMU rows of `models::table`), as written, checked against the rows.
+#[derive(Debug, Clone, Default)]
+pub struct ImuLayer {
+    /// `[[imus]]` only: how columns and faults call it (default `imu<i>`),
+    /// and which of its axes it measures (default all).
+    pub name: Option<Spanned<String>>,
+    pub axes: Option<Spanned<Vec<String>>>,
+    /// Which body it sits on, and how it is turned there.
+    pub body: Option<Spanned<String>>,
+    pub orientation: Option<Spanned<OrientationLayer>>,
+    pub shock: Option<Spanned<ShockLayer>>,
+    pub gyro: Option<Spanned<TriadLayer>>,
+    pub accel: Option<Spanned<TriadLayer>>,
+    /// Every other key: the IMU rows'.
+    pub params: ParamTable,
+}
+
+impl<'de> Deserialize<'de> for ImuLayer {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = ImuLayer;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a table")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<ImuLayer, A::Error> {
+                let mut l = ImuLayer::default();
+                while let Some(key) = map.next_key::<Spanned<String>>()? {
+                    match key.get_ref().as_str() {
+                        "name" => l.name = Some(map.next_value()?),
+                        "axes" => l.axes = Some(map.next_value()?),
+                        "body" => l.body = Some(map.next_value()?),
+                        "orientation" => l.orientation = Some(map.next_value()?),
+                        "shock" => l.shock = Some(map.next_value()?),
+                        "gyro" => l.gyro = Some(map.next_value()?),
+                        "accel" => l.accel = Some(map.next_value()?),
+                        _ => {
+                            let value = map.next_value::<Spanned<Entry>>()?;
+                            let span = value.span();
+                            match value.into_inner() {
+                                Entry::Value(v) => l.params.entries.push((key, Spanned::new(span, v))),
+                                Entry::Table(t) => l.params.tables.push((key, t)),
+                            }
+                        }
+                    }
+                }
+                Ok(l)
+            }
+        }
+        d.deserialize_map(Visitor)
+    }
+}
+
+impl ImuLayer {
+    /// The structured keys, beside the parameter rows'.
+    pub const STRUCTURED: [&'static str; 7] = ["name", "axes", "body", "orientation", "shock", "gyro", "accel"];
+
+    /// This layer with every key that `over` sets replaced by `over`'s (a
+    /// nested table such as `shock` as a whole).
+    pub fn overlaid(&self, over: Option<&Self>) -> Self {
+        let Some(o) = over else { return self.clone() };
+        Self {
+            name: o.name.clone().or_else(|| self.name.clone()),
+            axes: o.axes.clone().or_else(|| self.axes.clone()),
+            body: o.body.clone().or_else(|| self.body.clone()),
+            orientation: o.orientation.clone().or_else(|| self.orientation.clone()),
+            shock: o.shock.clone().or_else(|| self.shock.clone()),
+            gyro: o.gyro.clone().or_else(|| self.gyro.clone()),
+            accel: o.accel.clone().or_else(|| self.accel.clone()),
+            params: self.params.overlaid(Some(&o.params)),
+        }
+    }
+
+    /// Where a key was written, structured or a parameter.
+    pub fn span_of(&self, key: &str) -> Option<Range<usize>> {
+        let s = |f: &Option<Spanned<String>>| f.as_ref().map(|v| v.span());
+        match key {
+            "name" => s(&self.name),
+            "axes" => self.axes.as_ref().map(|v| v.span()),
+            "body" => s(&self.body),
+            "orientation" => self.orientation.as_ref().map(|v| v.span()),
+            "shock" => self.shock.as_ref().map(|v| v.span()),
+            "gyro" => self.gyro.as_ref().map(|v| v.span()),
+            "accel" => self.accel.as_ref().map(|v| v.span()),
+            _ => self.params.entries.iter().rev().find(|(k, _)| k.get_ref() == key).map(|(_, v)| v.span()),
+        }
     }
 }
 

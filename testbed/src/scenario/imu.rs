@@ -1,19 +1,20 @@
 //! `[imu]`: a virtual IMU, its preset and overrides, and where it is
 //! mounted. Shared by every experiment that carries one.
 
+use std::ops::Range;
+
 use models::sensors::imu::{
-    BiasInstability, GaussMarkov, ImuConfig, ImuMount, MountOrientation, Preset, ShockModel, TiltFilter, TriadErrors,
+    BiasInstability, GaussMarkov, ImuChoice, ImuConfig, ImuMount, MountOrientation, ShockModel, TiltFilter, TriadErrors,
 };
+use models::table::{IMU, IMU_MOUNT};
 use toml::Spanned;
 
 use cosim::{MountBody, MountedImu};
 
-use super::common::{degrees, positive, span};
+use super::common::{degrees, span};
 use super::file::{ImuArrayLayer, ImuLayer, OrientationLayer, ShockLayer, TriadLayer, value};
 use super::source::{ScenarioError, Source, show};
-
-/// An IMU's sample period unless told.
-pub const DEFAULT_SAMPLE_PERIOD_S: f64 = ImuConfig::DEFAULT_SAMPLE_PERIOD_S;
+use super::table::{Section, keys};
 
 /// Where an IMU's table sits: a lone `[imu]`, or entry `i` of `[[imus]]`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -34,11 +35,11 @@ pub fn resolve<B: MountBody>(
 ) -> Result<MountedImu<B>, ScenarioError> {
     let l = layer.get_ref();
     let (imu_name, axes) = name_and_axes(src, l, slot)?;
-    let name = value(&l.preset, Preset::DEFAULT.name().to_string());
-    let preset = Preset::from_name(&name).ok_or_else(|| {
-        let names: Vec<&str> = Preset::ALL.iter().map(|p| p.name()).collect();
-        src.field_error(span(&l.preset), "preset", format!("no preset `{name}`; allowed: {}", names.join(", ")))
-    })?;
+    let params = Section { src, name: "imu", table: &l.params, fallback: Some(layer.span()) };
+    let keys: Vec<&str> = ImuLayer::STRUCTURED.into_iter().chain(keys(IMU)).chain(keys(IMU_MOUNT)).collect();
+    params.check_keys(&keys)?;
+    let mut choice = ImuChoice::default();
+    params.apply(IMU, &mut choice)?;
     let body_name = value(&l.body, B::ALL[0].name().to_string());
     let body = B::from_name(&body_name).ok_or_else(|| {
         let names: Vec<&str> = B::ALL.iter().map(|b| b.name()).collect();
@@ -48,29 +49,28 @@ pub fn resolve<B: MountBody>(
             format!("no body `{body_name}` to mount the IMU on; allowed: {}", names.join(", ")),
         )
     })?;
-    let lever = value(&l.lever_arm_m, default_lever_m.to_vec());
-    if lever.len() != 3 || lever.iter().any(|v| !v.is_finite()) {
-        return Err(src.field_error(
-            span(&l.lever_arm_m),
-            "lever_arm_m",
-            format!("{lever:?} is out of range; allowed: 3 finite lengths [x, y, z] in metres, in the body's frame"),
-        ));
-    }
     let orientation = match &l.orientation {
         Some(o) => orientation(src, o)?,
         None => MountOrientation::Aligned,
     };
-    let mount = ImuMount { lever_arm_m: [lever[0], lever[1], lever[2]], orientation };
-    let mut errors = preset.errors();
-    let positive = |f: &Option<Spanned<f64>>, field: &str| positive(src, f, field);
-    if let Some(r) = positive(&l.gyro_range_deg_per_s, "gyro_range_deg_per_s")? {
-        errors.gyro.range = r.to_radians();
-        errors.gyro.quantization_lsb = 2.0 * errors.gyro.range / 65536.0;
-    }
-    if let Some(b) = positive(&l.gyro_bandwidth_hz, "gyro_bandwidth_hz")? {
-        errors.gyro.bandwidth_hz = b;
-    }
-    for (triad, over, name) in [(&mut errors.gyro, &l.gyro, "gyro"), (&mut errors.accel, &l.accel, "accel")] {
+    let shock = match &l.shock {
+        Some(s) => Some(shock_model(src, s)?),
+        None => None,
+    };
+    // The preset's, where the experiment mounts an IMU, then what the
+    // scenario writes: the mount and the preset's overrides, then the
+    // per-axis terms.
+    let mut config = ImuConfig {
+        errors: choice.preset.errors(),
+        mount: ImuMount { lever_arm_m: default_lever_m, orientation },
+        sample_period_s: choice.sample_period_s,
+        filter: TiltFilter::default(),
+        shock,
+    };
+    params.apply(IMU_MOUNT, &mut config)?;
+    for (triad, over, name) in
+        [(&mut config.errors.gyro, &l.gyro, "gyro"), (&mut config.errors.accel, &l.accel, "accel")]
+    {
         if let Some(o) = over {
             overlay_triad(triad, o.get_ref());
             triad.validate().map_err(|e| {
@@ -84,31 +84,28 @@ pub fn resolve<B: MountBody>(
             })?;
         }
     }
-    let d = TiltFilter::default();
-    let filter = TiltFilter {
-        correction_gain_per_s: positive(&l.correction_gain_per_s, "correction_gain_per_s")?
-            .unwrap_or(d.correction_gain_per_s),
-        max_correction_deg_per_s: positive(&l.max_correction_deg_per_s, "max_correction_deg_per_s")?
-            .unwrap_or(d.max_correction_deg_per_s),
-        accel_trust_fraction: positive(&l.accel_trust_fraction, "accel_trust_fraction")?
-            .unwrap_or(d.accel_trust_fraction),
-    };
-    let shock = match &l.shock {
-        Some(s) => Some(shock_model(src, s)?),
-        None => None,
-    };
-    let sample_period_s = value(&l.sample_period_s, DEFAULT_SAMPLE_PERIOD_S);
     // Any period of at least one physics step: the sensor samples on the
     // step at or after each of its instants (cosim's engine clock).
-    if !(sample_period_s.is_finite() && sample_period_s >= dt_s * (1.0 - 1e-9)) {
-        return Err(src.field_error(
-            span(&l.sample_period_s),
+    let sample_period_s = config.sample_period_s;
+    if !(sample_period_s >= dt_s * (1.0 - 1e-9)) {
+        return Err(params.at(
             "sample_period_s",
             format!("{sample_period_s} is out of range; allowed: at least the physics dt_s ({dt_s} s)"),
         ));
     }
-    let config = ImuConfig { errors, mount, sample_period_s, filter, shock };
+    let preset = choice.preset;
     Ok(MountedImu { name: imu_name, preset, body, config, axes, faults: Vec::new() })
+}
+
+/// An IMU's preset and sample period as `[imu]` writes them (the rows'
+/// defaults otherwise), and where the period was written: for an experiment
+/// whose clock is the IMU's own.
+pub fn choice(src: &Source, layer: &Spanned<ImuLayer>) -> Result<(ImuChoice, Option<Range<usize>>), ScenarioError> {
+    let l = layer.get_ref();
+    let params = Section { src, name: "imu", table: &l.params, fallback: Some(layer.span()) };
+    let mut choice = ImuChoice::default();
+    params.apply(IMU, &mut choice)?;
+    Ok((choice, params.span_of("sample_period_s")))
 }
 
 /// An array entry's name (default `imu<i>`) and measured axes (default

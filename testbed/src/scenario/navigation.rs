@@ -56,12 +56,12 @@ fn resolve(src: &Source, f: &NavigationFile) -> Result<NavigationExperiment, Sce
     let l = imu.get_ref();
     let mount_keys = [
         ("body", span(&l.body)),
-        ("lever_arm_m", span(&l.lever_arm_m)),
+        ("lever_arm_m", l.span_of("lever_arm_m")),
         ("orientation", span(&l.orientation)),
         ("shock", span(&l.shock)),
-        ("correction_gain_per_s", span(&l.correction_gain_per_s)),
-        ("max_correction_deg_per_s", span(&l.max_correction_deg_per_s)),
-        ("accel_trust_fraction", span(&l.accel_trust_fraction)),
+        ("correction_gain_per_s", l.span_of("correction_gain_per_s")),
+        ("max_correction_deg_per_s", l.span_of("max_correction_deg_per_s")),
+        ("accel_trust_fraction", l.span_of("accel_trust_fraction")),
     ];
     if let Some((key, at)) = mount_keys.into_iter().find(|(_, at)| at.is_some()) {
         return Err(src.field_error(
@@ -72,10 +72,11 @@ fn resolve(src: &Source, f: &NavigationFile) -> Result<NavigationExperiment, Sce
             ),
         ));
     }
-    let period = value(&l.sample_period_s, super::imu::DEFAULT_SAMPLE_PERIOD_S);
+    let (choice, period_span) = super::imu::choice(src, imu)?;
+    let period = choice.sample_period_s;
     if !(period.is_finite() && period > 0.0 && period <= 1.0) {
         return Err(src.field_error(
-            span(&l.sample_period_s),
+            period_span.clone(),
             "sample_period_s",
             format!("{} is out of range; allowed: 0 < sample_period_s <= 1 s", show(period)),
         ));
@@ -83,7 +84,7 @@ fn resolve(src: &Source, f: &NavigationFile) -> Result<NavigationExperiment, Sce
     let samples = trajectory.duration_s() / period;
     if samples > MAX_SAMPLES {
         return Err(src.field_error(
-            span(&l.sample_period_s).or(Some(imu.span())),
+            period_span.clone().or(Some(imu.span())),
             "sample_period_s",
             format!(
                 "{} s of motion at {period} s is {samples:.3e} samples; allowed: at most {MAX_SAMPLES:e} (the reference is held in memory)",
@@ -93,7 +94,7 @@ fn resolve(src: &Source, f: &NavigationFile) -> Result<NavigationExperiment, Sce
     }
     let mounted = super::imu::resolve::<Platform>(src, imu, ImuSlot::Lone, period, [0.0; 3])?;
     let imu_rate_hz = 1.0 / period;
-    let gps = super::motion::gps(src, f, imu_rate_hz, span(&l.sample_period_s))?;
+    let gps = super::motion::gps(src, f, imu_rate_hz, period_span)?;
     let nav = f.navigation.as_ref();
     let (initial_uncertainty, fdi, propagation_period_s) = navigation_section(src, nav, period)?;
     let default_layout = match &f.imu_array {

@@ -87,7 +87,7 @@ pub fn resolve<B: MountBody>(
     // Any period of at least one physics step: the sensor samples on the
     // step at or after each of its instants (cosim's engine clock).
     let sample_period_s = config.sample_period_s;
-    if !(sample_period_s >= dt_s * (1.0 - 1e-9)) {
+    if !(sample_period_s.is_finite() && sample_period_s >= dt_s * (1.0 - 1e-9)) {
         return Err(params.at(
             "sample_period_s",
             format!("{sample_period_s} is out of range; allowed: at least the physics dt_s ({dt_s} s)"),

@@ -23,7 +23,7 @@ pub mod passthrough;
 #[cfg(feature = "plants")]
 pub mod pendulum_rig;
 #[cfg(feature = "plants")]
-mod plant_params;
+mod plant;
 
 /// The exports of both libraries checked against the FMI headers' function
 /// types as `fmi-sys` generates them with bindgen.

@@ -59,18 +59,6 @@ impl CommandError {
     }
 }
 
-/// An error's message and every cause under it, on one line: `a: b: c`.
-pub fn error_chain(e: &dyn std::error::Error) -> String {
-    let mut out = e.to_string();
-    let mut next = e.source();
-    while let Some(e) = next {
-        let text = e.to_string();
-        // A transparent wrapper repeats its inner message.
-        if !out.ends_with(&text) {
-            out.push_str(": ");
-            out.push_str(&text);
-        }
-        next = e.source();
-    }
-    out
-}
+/// An error's message and every cause under it, on one line: `a: b: c`
+/// (the one the FMU plumbing logs with).
+pub use fmu::fmi2::error_chain;

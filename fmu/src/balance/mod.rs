@@ -37,15 +37,6 @@ pub struct BalanceControllerModel {
     rejected: Option<ConfigError>,
 }
 
-const fn same_name(a: &str, b: &str) -> bool {
-    let (a, b) = (a.as_bytes(), b.as_bytes());
-    let mut i = 0;
-    while i < a.len() && i < b.len() && a[i] == b[i] {
-        i += 1;
-    }
-    i == a.len() && i == b.len()
-}
-
 /// Where the array's odometry inputs are among `imu`: the array reads the
 /// same two variables as `imu_odometry`, found by name.
 const ARRAY_ODOMETRY: [usize; IMU_ARRAY_INPUTS.len() - N_TRIAD_INPUTS] = {
@@ -54,7 +45,8 @@ const ARRAY_ODOMETRY: [usize; IMU_ARRAY_INPUTS.len() - N_TRIAD_INPUTS] = {
     while k < at.len() {
         let mut i = 0;
         while i < IMU_ODOMETRY_INPUTS.len() {
-            if same_name(IMU_ARRAY_INPUTS[N_TRIAD_INPUTS + k].name, IMU_ODOMETRY_INPUTS[i].name) {
+            if crate::fmi2::variables::same_name(IMU_ARRAY_INPUTS[N_TRIAD_INPUTS + k].name, IMU_ODOMETRY_INPUTS[i].name)
+            {
                 at[k] = i;
             }
             i += 1;

@@ -36,27 +36,12 @@ pub static ENUM_TYPES: [EnumType; 5] = [
     enum_type(RaisedWindow::DEF),
 ];
 
-const fn same_name(a: &str, b: &str) -> bool {
-    let (a, b) = (a.as_bytes(), b.as_bytes());
-    if a.len() != b.len() {
-        return false;
-    }
-    let mut i = 0;
-    while i < a.len() {
-        if a[i] != b[i] {
-            return false;
-        }
-        i += 1;
-    }
-    true
-}
-
 /// The declared type of an enumeration parameter. A parameter of an
 /// enumeration missing from [`ENUM_TYPES`] fails the build here.
 const fn declared(def: &'static EnumDef) -> &'static EnumType {
     let mut i = 0;
     while i < ENUM_TYPES.len() {
-        if same_name(ENUM_TYPES[i].name, def.name) {
+        if crate::fmi2::variables::same_name(ENUM_TYPES[i].name, def.name) {
             return &ENUM_TYPES[i];
         }
         i += 1;

@@ -18,19 +18,20 @@
 mod table;
 
 use controllers::ControllerParams;
+use cosim::Trial;
 use cosim::engine::Stepper;
 use cosim::experiments::MountedImu;
 use cosim::experiments::balance::{BalanceBus, Sensing, Truth, Variant, WorldPart, world_stepper};
-use cosim::{RunError, Trial};
 use models::balance::{BearBody, BearParams, PitchReadout};
 use models::sensors::imu::{ImuChoice, ImuConfig, ImuMount, MountOrientation, TiltFilter};
 use models::sensors::{DirectStateSensor, TreadOdometry};
-use models::{BalanceState, ParamError, PendulumParams};
+use models::{BalanceState, PendulumParams};
 use serde::{Deserialize, Serialize};
 
 pub use table::{ENUM_TYPES, OUTPUTS};
 
 use crate::fmi2::{Fmi2Model, ModelInfo, Variable};
+use crate::plant::PlantError;
 
 /// One instance: the parameters (the testbed's own types, so their defaults
 /// are the testbed's), the inputs, and once initialized the running world.
@@ -70,32 +71,6 @@ pub struct BearPlantModel {
 struct Running {
     world: Stepper<WorldPart, BalanceBus>,
     sensing: Sensing,
-}
-
-/// Why the plant cannot start or step.
-#[derive(Debug, Clone, thiserror::Error)]
-pub enum BearPlantError {
-    /// A parameter refused, by its `section.key`.
-    #[error("{section}.{source}")]
-    Parameter {
-        section: &'static str,
-        #[source]
-        source: ParamError,
-    },
-    #[error(transparent)]
-    Row(#[from] paramtable::Invalid),
-    #[error("{what} = {period_s} s is not a whole multiple (>= 1) of plant.dt_s = {dt_s} s")]
-    NotWholeSteps { what: &'static str, period_s: f64, dt_s: f64 },
-    #[error("imu.sample_period_s = {period_s} s is out of range; allowed: at least plant.dt_s ({dt_s} s)")]
-    ImuFasterThanPlant { period_s: f64, dt_s: f64 },
-    #[error("seed = {seed} and trial = {trial} must be >= 0")]
-    NegativeSeed { seed: i32, trial: i32 },
-    #[error("the plant is not initialized")]
-    NotInitialized,
-    #[error(transparent)]
-    Step(#[from] crate::fmi2::StepSizeError),
-    #[error("the plant stopped: {0}")]
-    Run(String),
 }
 
 /// Why a testbed variant is not a `BearPlant`.
@@ -191,9 +166,9 @@ impl BearPlantModel {
 
     /// The testbed variant these parameters are: the BEAR with its body
     /// IMU, read as the pitch, and every sensor.
-    fn variant(&self) -> Result<Variant, BearPlantError> {
+    fn variant(&self) -> Result<Variant, PlantError> {
         let dt = self.bear.pendulum.dt_s;
-        let refused = |section| move |source| BearPlantError::Parameter { section, source };
+        let refused = PlantError::parameter;
         self.bear.validate().map_err(refused("plant"))?;
         self.sensor.validate().map_err(refused("sensor"))?;
         self.odometry.validate().map_err(refused("odometry"))?;
@@ -202,14 +177,14 @@ impl BearPlantModel {
             if n.is_finite() && n.round() >= 1.0 && (n - n.round()).abs() <= 1e-9 * n.round() {
                 Ok(())
             } else {
-                Err(BearPlantError::NotWholeSteps { what, period_s, dt_s: dt })
+                Err(PlantError::NotWholeSteps { what, model: "plant", period_s, dt_s: dt })
             }
         };
         whole("sensor.sample_period_s", self.sample_period_s)?;
         whole("odometry.sample_period_s", self.odometry.sample_period_s)?;
         let period_s = self.imu.sample_period_s;
         if !(period_s.is_finite() && period_s >= dt * (1.0 - 1e-9)) {
-            return Err(BearPlantError::ImuFasterThanPlant { period_s, dt_s: dt });
+            return Err(PlantError::ImuFasterThanModel { model: "plant", period_s, dt_s: dt });
         }
         let config = self.imu_config();
         // Aligned: the identity, which every readout takes.
@@ -240,16 +215,16 @@ impl BearPlantModel {
     }
 
     /// The world at the start, each sensor's first sample taken.
-    fn start(&self) -> Result<Running, BearPlantError> {
+    fn start(&self) -> Result<Running, PlantError> {
         if let Some(e) = &self.rejected {
             return Err(e.clone().into());
         }
         let v = self.variant()?;
         let (seed, index) = match (u64::try_from(self.seed), u64::try_from(self.trial)) {
             (Ok(s), Ok(i)) => (s, i),
-            _ => return Err(BearPlantError::NegativeSeed { seed: self.seed, trial: self.trial }),
+            _ => return Err(PlantError::NegativeSeed { seed: self.seed, trial: self.trial }),
         };
-        let world = world_stepper(&v, Trial::new(seed, index)).map_err(|e| start_refused(&e))?;
+        let world = world_stepper(&v, Trial::new(seed, index)).map_err(|e| PlantError::run("plant", e))?;
         Ok(Running { world, sensing: v.sensing })
     }
 
@@ -285,16 +260,8 @@ impl BearPlantModel {
     }
 }
 
-/// A model refusal at the start, by the key a master sets.
-fn start_refused(e: &RunError) -> BearPlantError {
-    match e {
-        RunError::Model(p) => BearPlantError::Parameter { section: "plant", source: p.clone() },
-        other => BearPlantError::Run(other.to_string()),
-    }
-}
-
 impl Fmi2Model for BearPlantModel {
-    type Error = BearPlantError;
+    type Error = PlantError;
 
     fn info() -> &'static ModelInfo {
         &INFO
@@ -326,21 +293,21 @@ impl Fmi2Model for BearPlantModel {
         }
     }
 
-    fn exit_initialization(&mut self, _start_time_s: f64) -> Result<(), BearPlantError> {
+    fn exit_initialization(&mut self, _start_time_s: f64) -> Result<(), PlantError> {
         let running = self.start()?;
         self.write_outputs(&running);
         self.running = Some(Box::new(running));
         Ok(())
     }
 
-    fn update_calculated(&mut self) -> Result<(), BearPlantError> {
+    fn update_calculated(&mut self) -> Result<(), PlantError> {
         let running = self.start()?;
         self.write_outputs(&running);
         Ok(())
     }
 
-    fn do_step(&mut self, _t_s: f64, h_s: f64) -> Result<(), BearPlantError> {
-        let mut running = self.running.take().ok_or(BearPlantError::NotInitialized)?;
+    fn do_step(&mut self, _t_s: f64, h_s: f64) -> Result<(), PlantError> {
+        let mut running = self.running.take().ok_or(PlantError::NotInitialized { model: "plant" })?;
         let world = &mut running.world;
         let result = (|| {
             let n = crate::fmi2::whole_steps(h_s, world.dt_s(), "plant")?;
@@ -348,7 +315,7 @@ impl Fmi2Model for BearPlantModel {
             bus.outputs.u_m_per_s = self.u_m_per_s;
             bus.external_force_n = self.disturbance_force_n;
             let to = (world.now().step + n) as f64 * world.dt_s();
-            world.advance_to(to).map_err(|e| BearPlantError::Run(e.to_string()))?;
+            world.advance_to(to).map_err(|e| PlantError::run("plant", e))?;
             Ok(())
         })();
         self.write_outputs(&running);

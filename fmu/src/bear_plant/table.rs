@@ -20,7 +20,7 @@ use paramtable::ParamEnum;
 
 use super::BearPlantModel as M;
 use crate::fmi2::{Causality, EnumType, Kind, Variability, Variable};
-use crate::plant_params::{count, enum_type, put, section};
+use crate::plant::{count, enum_type, put, section};
 
 const fn signal(name: &'static str, unit: &'static str, doc: &'static str) -> Signal {
     Signal { name, unit, doc }

@@ -5,6 +5,23 @@
 //! A variable's value reference is its index in the table, so dispatch is an
 //! index and the XML cannot disagree with the code.
 
+/// Whether two names are equal, in a `const` table built at compile time
+/// (where `==` on `str` is not available).
+pub const fn same_name(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
+
 /// FMI 2.0 causality (spec §2.2.7).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Causality {

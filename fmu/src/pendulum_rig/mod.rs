@@ -15,7 +15,6 @@ use cosim::Trial;
 use cosim::engine::Stepper;
 use cosim::experiments::MountedImu;
 use cosim::experiments::rig::{RigAction, RigBus, RigEvent, RigExperiment, RigWorldPart, world_stepper};
-use models::ParamError;
 use models::rig::{Encoder, RigBody, RigParams};
 use models::sensors::imu::{ImuChoice, ImuConfig, ImuMount, MountOrientation, TiltFilter};
 use serde::{Deserialize, Serialize};
@@ -23,6 +22,7 @@ use serde::{Deserialize, Serialize};
 pub use table::{ACTIONS, ENUM_TYPES, N_EVENTS, OUTPUTS};
 
 use crate::fmi2::{Fmi2Model, ModelInfo, Variable};
+use crate::plant::PlantError;
 
 /// One instance: the testbed's own parameter types, the schedule's slots,
 /// and once initialized the running world.
@@ -48,40 +48,6 @@ pub struct PendulumRigModel {
     running: Option<Box<Stepper<RigWorldPart, RigBus>>>,
     /// In [`OUTPUTS`]' order.
     outputs: Vec<f64>,
-}
-
-/// Why the rig cannot start or step.
-#[derive(Debug, Clone, thiserror::Error)]
-pub enum PendulumRigError {
-    /// A parameter refused, by its `section.key`.
-    #[error("{section}.{source}")]
-    Parameter {
-        section: &'static str,
-        #[source]
-        source: ParamError,
-    },
-    #[error(transparent)]
-    Row(#[from] paramtable::Invalid),
-    #[error("encoder.sample_period_s = {period_s} s is not a whole multiple (>= 1) of rig.dt_s = {dt_s} s")]
-    EncoderNotWholeSteps { period_s: f64, dt_s: f64 },
-    #[error("imu.sample_period_s = {period_s} s is out of range; allowed: at least rig.dt_s ({dt_s} s)")]
-    ImuFasterThanRig { period_s: f64, dt_s: f64 },
-    #[error("seed = {seed} and trial = {trial} must be >= 0")]
-    NegativeSeed { seed: i32, trial: i32 },
-    #[error("event{slot}.t_s = {t_s} is out of range; allowed: a finite time >= 0")]
-    EventTime { slot: usize, t_s: f64 },
-    #[error("event{slot}.t_s = {t_s} s is before the event it follows; give events in time order")]
-    EventOrder { slot: usize, t_s: f64 },
-    #[error("event{slot}.angle_deg = {hole_deg}° is not a hole; allowed: multiples of 10° from -90° to 90°")]
-    NotAHole { slot: usize, hole_deg: f64 },
-    #[error("event{slot}.angle_deg = {angle_deg} is not finite")]
-    HoldAngle { slot: usize, angle_deg: f64 },
-    #[error("the rig is not initialized")]
-    NotInitialized,
-    #[error(transparent)]
-    Step(#[from] crate::fmi2::StepSizeError),
-    #[error("the rig stopped: {0}")]
-    Run(String),
 }
 
 /// Why a testbed rig experiment is not a `PendulumRig`.
@@ -148,26 +114,26 @@ impl PendulumRigModel {
         &self.outputs
     }
 
-    fn schedule(&self) -> Result<Vec<RigEvent>, PendulumRigError> {
+    fn schedule(&self) -> Result<Vec<RigEvent>, PlantError> {
         let mut events = Vec::new();
         for k in 0..N_EVENTS {
             let Some(action) = table::action_of(self.event_action[k], self.event_angle_deg[k]) else { continue };
             let t_s = self.event_t_s[k];
             let slot = k + 1;
             if !(t_s.is_finite() && t_s >= 0.0) {
-                return Err(PendulumRigError::EventTime { slot, t_s });
+                return Err(PlantError::EventTime { slot, t_s });
             }
             if events.last().is_some_and(|e: &RigEvent| e.t_s > t_s) {
-                return Err(PendulumRigError::EventOrder { slot, t_s });
+                return Err(PlantError::EventOrder { slot, t_s });
             }
             match action {
                 RigAction::InsertPin { hole_deg } | RigAction::RemovePin { hole_deg }
                     if !models::rig::is_hole(hole_deg) =>
                 {
-                    return Err(PendulumRigError::NotAHole { slot, hole_deg });
+                    return Err(PlantError::NotAHole { slot, hole_deg });
                 }
                 RigAction::Hold { angle_deg } if !angle_deg.is_finite() => {
-                    return Err(PendulumRigError::HoldAngle { slot, angle_deg });
+                    return Err(PlantError::HoldAngle { slot, angle_deg });
                 }
                 _ => {}
             }
@@ -177,19 +143,24 @@ impl PendulumRigModel {
     }
 
     /// The testbed experiment these parameters are.
-    fn experiment(&self) -> Result<RigExperiment, PendulumRigError> {
+    fn experiment(&self) -> Result<RigExperiment, PlantError> {
         if let Some(e) = &self.rejected {
             return Err(e.clone().into());
         }
         let dt = self.rig.dt_s;
-        self.rig.validate().map_err(|source| PendulumRigError::Parameter { section: "rig", source })?;
+        self.rig.validate().map_err(PlantError::parameter("rig"))?;
         let n = self.encoder.sample_period_s / dt;
         if !(n.is_finite() && n.round() >= 1.0 && (n - n.round()).abs() <= 1e-9 * n.round()) {
-            return Err(PendulumRigError::EncoderNotWholeSteps { period_s: self.encoder.sample_period_s, dt_s: dt });
+            return Err(PlantError::NotWholeSteps {
+                what: "encoder.sample_period_s",
+                model: "rig",
+                period_s: self.encoder.sample_period_s,
+                dt_s: dt,
+            });
         }
         let period_s = self.imu.sample_period_s;
         if !(period_s.is_finite() && period_s >= dt * (1.0 - 1e-9)) {
-            return Err(PendulumRigError::ImuFasterThanRig { period_s, dt_s: dt });
+            return Err(PlantError::ImuFasterThanModel { model: "rig", period_s, dt_s: dt });
         }
         Ok(RigExperiment {
             // The FMU's master decides how long it runs.
@@ -208,16 +179,13 @@ impl PendulumRigModel {
         })
     }
 
-    fn start(&self) -> Result<Stepper<RigWorldPart, RigBus>, PendulumRigError> {
+    fn start(&self) -> Result<Stepper<RigWorldPart, RigBus>, PlantError> {
         let e = self.experiment()?;
         let (seed, index) = match (u64::try_from(self.seed), u64::try_from(self.trial)) {
             (Ok(s), Ok(i)) => (s, i),
-            _ => return Err(PendulumRigError::NegativeSeed { seed: self.seed, trial: self.trial }),
+            _ => return Err(PlantError::NegativeSeed { seed: self.seed, trial: self.trial }),
         };
-        world_stepper(&e, Trial::new(seed, index)).map_err(|e| match e {
-            cosim::RunError::Model(source) => PendulumRigError::Parameter { section: "rig", source },
-            other => PendulumRigError::Run(other.to_string()),
-        })
+        world_stepper(&e, Trial::new(seed, index)).map_err(|e| PlantError::run("rig", e))
     }
 
     fn write_outputs(&mut self, world: &Stepper<RigWorldPart, RigBus>) {
@@ -244,7 +212,7 @@ impl PendulumRigModel {
 }
 
 impl Fmi2Model for PendulumRigModel {
-    type Error = PendulumRigError;
+    type Error = PlantError;
 
     fn info() -> &'static ModelInfo {
         &INFO
@@ -272,25 +240,25 @@ impl Fmi2Model for PendulumRigModel {
         }
     }
 
-    fn exit_initialization(&mut self, _start_time_s: f64) -> Result<(), PendulumRigError> {
+    fn exit_initialization(&mut self, _start_time_s: f64) -> Result<(), PlantError> {
         let world = self.start()?;
         self.write_outputs(&world);
         self.running = Some(Box::new(world));
         Ok(())
     }
 
-    fn update_calculated(&mut self) -> Result<(), PendulumRigError> {
+    fn update_calculated(&mut self) -> Result<(), PlantError> {
         let world = self.start()?;
         self.write_outputs(&world);
         Ok(())
     }
 
-    fn do_step(&mut self, _t_s: f64, h_s: f64) -> Result<(), PendulumRigError> {
-        let mut world = self.running.take().ok_or(PendulumRigError::NotInitialized)?;
+    fn do_step(&mut self, _t_s: f64, h_s: f64) -> Result<(), PlantError> {
+        let mut world = self.running.take().ok_or(PlantError::NotInitialized { model: "rig" })?;
         let result = (|| {
             let n = crate::fmi2::whole_steps(h_s, world.dt_s(), "rig")?;
             let to = (world.now().step + n) as f64 * world.dt_s();
-            world.advance_to(to).map_err(|e| PendulumRigError::Run(e.to_string()))?;
+            world.advance_to(to).map_err(|e| PlantError::run("rig", e))?;
             Ok(())
         })();
         self.write_outputs(&world);

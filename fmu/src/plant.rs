@@ -1,15 +1,74 @@
-//! The plant FMUs' parameter variables, generated from the plant and sensor
-//! table (`models::table`): one FMI variable per row, named `section.key`,
-//! three (`name[1]` to `name[3]`) for a vector, with the row's unit, range
-//! and meaning. A row added there is a variable here, nothing written.
+//! What the plant FMUs (`BearPlant`, `PendulumRig`) share: their parameter
+//! variables, generated from the plant and sensor table (`models::table`),
+//! and the errors they refuse to start or step with.
 //!
-//! A model holds each table's struct somewhere; [`section!`] writes the
-//! accessors that reach it, and [`put`] lays a table's variables into the
-//! model's variable table at compile time.
+//! The variables: one per row, named `section.key`, three (`name[1]` to
+//! `name[3]`) for a vector, with the row's unit, range and meaning. A row
+//! added there is a variable here, nothing written. A model holds each
+//! table's struct somewhere; [`section!`] writes the accessors that reach
+//! it, and [`put`] lays a table's variables into the model's variable table
+//! at compile time.
 
 use paramtable::{Param, ParamType};
 
-use crate::fmi2::{Causality, EnumType, Kind, Variability, Variable};
+use crate::fmi2::{Causality, EnumType, Kind, StepSizeError, Variability, Variable};
+
+/// Why a plant FMU cannot start or step. `model` is its name in its
+/// parameters (`plant`, `rig`).
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum PlantError {
+    /// A parameter refused, by its `section.key`.
+    #[error("{section}.{source}")]
+    Parameter {
+        section: &'static str,
+        #[source]
+        source: models::ParamError,
+    },
+    #[error(transparent)]
+    Row(#[from] paramtable::Invalid),
+    #[error("{what} = {period_s} s is not a whole multiple (>= 1) of {model}.dt_s = {dt_s} s")]
+    NotWholeSteps { what: &'static str, model: &'static str, period_s: f64, dt_s: f64 },
+    #[error("imu.sample_period_s = {period_s} s is out of range; allowed: at least {model}.dt_s ({dt_s} s)")]
+    ImuFasterThanModel { model: &'static str, period_s: f64, dt_s: f64 },
+    #[error("seed = {seed} and trial = {trial} must be >= 0")]
+    NegativeSeed { seed: i32, trial: i32 },
+    /// The rig's schedule, by its slot.
+    #[error("event{slot}.t_s = {t_s} is out of range; allowed: a finite time >= 0")]
+    EventTime { slot: usize, t_s: f64 },
+    #[error("event{slot}.t_s = {t_s} s is before the event it follows; give events in time order")]
+    EventOrder { slot: usize, t_s: f64 },
+    #[error("event{slot}.angle_deg = {hole_deg}° is not a hole; allowed: multiples of 10° from -90° to 90°")]
+    NotAHole { slot: usize, hole_deg: f64 },
+    #[error("event{slot}.angle_deg = {angle_deg} is not finite")]
+    HoldAngle { slot: usize, angle_deg: f64 },
+    #[error("the {model} is not initialized")]
+    NotInitialized { model: &'static str },
+    #[error(transparent)]
+    Step(#[from] StepSizeError),
+    /// The engine stopped the world (a non-finite state, energy that grew).
+    #[error("the {model} stopped: {source}")]
+    Run {
+        model: &'static str,
+        #[source]
+        source: std::sync::Arc<cosim::RunError>,
+    },
+}
+
+impl PlantError {
+    /// The engine's refusal of `model`: a model's parameter by its key,
+    /// anything else as the run stopping.
+    pub fn run(model: &'static str, e: cosim::RunError) -> Self {
+        match e {
+            cosim::RunError::Model(source) => PlantError::Parameter { section: model, source },
+            other => PlantError::Run { model, source: std::sync::Arc::new(other) },
+        }
+    }
+
+    /// A parameter of `section` refused by its model's check.
+    pub fn parameter(section: &'static str) -> impl Fn(models::ParamError) -> Self {
+        move |source| PlantError::Parameter { section, source }
+    }
+}
 
 /// How the variables of one table reach its struct inside the model `M`.
 /// The index a variable passes is `3·row + component`.
@@ -95,8 +154,8 @@ macro_rules! section {
                 set(m, i, Value::Boolean(b))
             }
 
-            pub const ACCESS: $crate::plant_params::Access<$M> =
-                $crate::plant_params::Access { real, set_real, integer, set_integer, boolean, set_boolean };
+            pub const ACCESS: $crate::plant::Access<$M> =
+                $crate::plant::Access { real, set_real, integer, set_integer, boolean, set_boolean };
         }
     };
 }
@@ -117,27 +176,12 @@ pub const fn count<P>(rows: &[Param<P>]) -> usize {
     n
 }
 
-const fn same_name(a: &str, b: &str) -> bool {
-    let (a, b) = (a.as_bytes(), b.as_bytes());
-    if a.len() != b.len() {
-        return false;
-    }
-    let mut i = 0;
-    while i < a.len() {
-        if a[i] != b[i] {
-            return false;
-        }
-        i += 1;
-    }
-    true
-}
-
 /// The model's declared enumeration named `name`; one missing from
 /// `enums` fails the build.
 const fn declared(enums: &'static [EnumType], name: &str) -> &'static EnumType {
     let mut i = 0;
     while i < enums.len() {
-        if same_name(enums[i].name, name) {
+        if crate::fmi2::variables::same_name(enums[i].name, name) {
             return &enums[i];
         }
         i += 1;

@@ -7,6 +7,7 @@ use std::time::Instant;
 use controllers::{BalanceController, ControllerParams, StateMeasurement};
 use cosim::ControllerUnit;
 use cosim::unit::fmu::ControllerFmu;
+use cosim::unit::hosting::{FmuHost, Hosting};
 use serde::Serialize;
 use testbed::commands::CommandError;
 use testbed::output::Report;
@@ -20,6 +21,8 @@ pub struct Timing {
     pub ns_per_step: f64,
     /// `fmi2DoStep` (or `do_step`) alone.
     pub ns_per_do_step: f64,
+    /// The median whole step.
+    pub ns_median_step: f64,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -27,6 +30,15 @@ pub struct FmuStepBench {
     pub timings: Vec<Timing>,
     /// BalanceController's whole step over PassThrough's.
     pub ratio_to_pass_through: f64,
+    /// What a host process adds to PassThrough's median whole step: the
+    /// round trips of set inputs, doStep and get outputs (issue #23's
+    /// budget is 20 µs).
+    pub host_added_ns_median: f64,
+}
+
+fn median(mut xs: Vec<f64>) -> f64 {
+    xs.sort_by(f64::total_cmp);
+    xs.get(xs.len() / 2).copied().unwrap_or(f64::NAN)
 }
 
 fn measurement(k: u64) -> [f64; 3] {
@@ -45,24 +57,28 @@ const STEPS_PER_INSTANCE: u64 = 1000;
 /// One communication step through the master's own path: the FMU bound
 /// by name to the controller interface as any controller FMU is
 /// (`cosim::unit::fmu`), set the measurement, doStep, get the outputs.
-fn time_fmu(path: &Path, name: &str, steps: u64) -> Result<Timing, CommandError> {
+fn time_fmu(path: &Path, name: &str, steps: u64, host: FmuHost) -> Result<Timing, CommandError> {
     let fail = |e: cosim::UnitError| CommandError::run(format!("{}: {e}", path.display()));
     let fmu = ControllerFmu::load(path).map_err(fail)?;
     let params = ControllerParams::default();
+    let hosting = Hosting { host, ..Hosting::default() };
     let (mut total, mut in_do_step, mut done) = (0.0, 0.0, 0);
+    let mut each = Vec::with_capacity(steps as usize);
     while done < steps {
         let n = STEPS_PER_INSTANCE.min(steps - done);
-        let mut unit = fmu.instantiate("bench", &params, &[]).map_err(fail)?;
-        let start = Instant::now();
+        let mut unit = fmu.instantiate("bench", &params, &[], &hosting).map_err(fail)?;
         for k in 0..n {
             let [a, b, z] = measurement(k);
+            let start = Instant::now();
             unit.set_measurement(&StateMeasurement::new(a, b, z).into()).map_err(fail)?;
             let t0 = Instant::now();
             unit.do_step(k as f64 * 0.01, 0.01).map_err(fail)?;
             in_do_step += t0.elapsed().as_secs_f64();
             std::hint::black_box(unit.outputs().map_err(fail)?);
+            let step = start.elapsed().as_secs_f64();
+            total += step;
+            each.push(step * 1e9);
         }
-        total += start.elapsed().as_secs_f64();
         done += n;
     }
     Ok(Timing {
@@ -70,24 +86,28 @@ fn time_fmu(path: &Path, name: &str, steps: u64) -> Result<Timing, CommandError>
         steps,
         ns_per_step: total / steps as f64 * 1e9,
         ns_per_do_step: in_do_step / steps as f64 * 1e9,
+        ns_median_step: median(each),
     })
 }
 
 fn time_in_process(steps: u64) -> Timing {
     let (mut total, mut in_do_step, mut done) = (0.0, 0.0, 0);
+    let mut each = Vec::with_capacity(steps as usize);
     while done < steps {
         let n = STEPS_PER_INSTANCE.min(steps - done);
         let mut c = BalanceController::new(&ControllerParams::default()).expect("the paper's configuration builds");
-        let start = Instant::now();
         for k in 0..n {
             let [a, b, z] = measurement(k);
+            let start = Instant::now();
             c.set_measurement(StateMeasurement::new(a, b, z)).expect("finite");
             let t0 = Instant::now();
             c.do_step(k as f64 * 0.01, 0.01).expect("valid step");
             in_do_step += t0.elapsed().as_secs_f64();
             std::hint::black_box(c.outputs());
+            let step = start.elapsed().as_secs_f64();
+            total += step;
+            each.push(step * 1e9);
         }
-        total += start.elapsed().as_secs_f64();
         done += n;
     }
     Timing {
@@ -95,6 +115,7 @@ fn time_in_process(steps: u64) -> Timing {
         steps,
         ns_per_step: total / steps as f64 * 1e9,
         ns_per_do_step: in_do_step / steps as f64 * 1e9,
+        ns_median_step: median(each),
     }
 }
 
@@ -112,39 +133,48 @@ pub fn fmu_step(
     let mut best: Vec<Timing> = Vec::new();
     for _ in 0..2 {
         let mut round = vec![
-            time_fmu(controller, "BalanceController FMU (steady-state KF)", steps)?,
-            time_fmu(pass_through, "PassThrough FMU (peer)", steps)?,
+            time_fmu(controller, "BalanceController FMU (steady-state KF)", steps, FmuHost::InProcess)?,
+            time_fmu(pass_through, "PassThrough FMU (peer)", steps, FmuHost::InProcess)?,
+            time_fmu(pass_through, "PassThrough FMU, host process", steps, FmuHost::Process)?,
+            time_fmu(controller, "BalanceController FMU, host process", steps, FmuHost::Process)?,
             time_in_process(steps),
         ];
         if let Some(path) = foreign {
             let name =
                 path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
-            round.push(time_fmu(path, &format!("{name} (--foreign)"), steps)?);
+            round.push(time_fmu(path, &format!("{name} (--foreign)"), steps, FmuHost::InProcess)?);
+            round.push(time_fmu(path, &format!("{name} (--foreign), host process"), steps, FmuHost::Process)?);
         }
         if best.is_empty() {
             best = round.to_vec();
         } else {
             for (b, r) in best.iter_mut().zip(round) {
-                if r.ns_per_step < b.ns_per_step {
+                if r.ns_median_step < b.ns_median_step {
                     *b = r;
                 }
             }
         }
     }
     let ratio = best[0].ns_per_step / best[1].ns_per_step;
-    Ok(FmuStepBench { timings: best, ratio_to_pass_through: ratio })
+    let host_added = best[2].ns_median_step - best[1].ns_median_step;
+    Ok(FmuStepBench { timings: best, ratio_to_pass_through: ratio, host_added_ns_median: host_added })
 }
 
 impl Report for FmuStepBench {
     fn table(&self) -> String {
-        let mut out = format!("{:<42} {:>10} {:>14} {:>16}\n", "loop", "steps", "ns/step", "ns/doStep");
+        let mut out =
+            format!("{:<46} {:>9} {:>12} {:>14} {:>12}\n", "loop", "steps", "ns/step", "median ns/step", "ns/doStep");
         for t in &self.timings {
             out.push_str(&format!(
-                "{:<42} {:>10} {:>14.0} {:>16.0}\n",
-                t.name, t.steps, t.ns_per_step, t.ns_per_do_step
+                "{:<46} {:>9} {:>12.0} {:>14.0} {:>12.0}\n",
+                t.name, t.steps, t.ns_per_step, t.ns_median_step, t.ns_per_do_step
             ));
         }
         out.push_str(&format!("BalanceController / PassThrough, whole step: {:.2}x\n", self.ratio_to_pass_through));
+        out.push_str(&format!(
+            "a host process adds to PassThrough's median step: {:.1} µs (budget 20 µs)\n",
+            self.host_added_ns_median / 1e3
+        ));
         out
     }
 }

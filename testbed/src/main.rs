@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use cosim::unit::hosting::FmuHost;
 use testbed::commands::{
     CommandError, allan, characterize, check, compare, fdi, fmu, geometry, params, push_limit, run,
 };
@@ -47,6 +48,12 @@ enum Command {
         /// Run every variant's controller from this FMU (testbed fmu build).
         #[arg(long, value_name = "FILE")]
         controller_fmu: Option<PathBuf>,
+        /// Where controller FMUs run: `process` (a host process per trial;
+        /// a crash or hang of the FMU fails that trial only), `in_process`,
+        /// or `auto` (a host process unless the testbed built the FMU).
+        /// Replaces the scenario's `fmu_host`.
+        #[arg(long, value_name = "HOST", value_parser = parse_fmu_host)]
+        fmu_host: Option<FmuHost>,
         /// Variants run at once (default: every core); the files are the
         /// same whatever the number.
         #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
@@ -72,6 +79,12 @@ enum Command {
         /// Run every variant's controller from this FMU (testbed fmu build).
         #[arg(long, value_name = "FILE")]
         controller_fmu: Option<PathBuf>,
+        /// Where controller FMUs run: `process` (a host process per trial;
+        /// a crash or hang of the FMU fails that trial only), `in_process`,
+        /// or `auto` (a host process unless the testbed built the FMU).
+        /// Replaces the scenario's `fmu_host`.
+        #[arg(long, value_name = "HOST", value_parser = parse_fmu_host)]
+        fmu_host: Option<FmuHost>,
         /// Trials run at once (default: every core); the results are the
         /// same whatever the number.
         #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
@@ -117,6 +130,12 @@ enum Command {
         seed: Option<u64>,
         #[arg(long, value_name = "FILE")]
         controller_fmu: Option<PathBuf>,
+        /// Where controller FMUs run: `process` (a host process per trial;
+        /// a crash or hang of the FMU fails that trial only), `in_process`,
+        /// or `auto` (a host process unless the testbed built the FMU).
+        /// Replaces the scenario's `fmu_host`.
+        #[arg(long, value_name = "HOST", value_parser = parse_fmu_host)]
+        fmu_host: Option<FmuHost>,
         /// Variants bisected at once (default: every core); the results are
         /// the same whatever the number.
         #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
@@ -222,24 +241,35 @@ enum Model {
 
 fn execute(cli: Cli) -> Result<(), CommandError> {
     match cli.command {
-        Command::Run { scenario: path, out, seed, variants, overwrite, controller_fmu, jobs, json } => {
+        Command::Run { scenario: path, out, seed, variants, overwrite, controller_fmu, fmu_host, jobs, json } => {
             let s = scenario::load(&path)?;
             let jobs = jobs.map(|n| n as usize);
-            let opts = run::RunOptions { out, seed, variants, overwrite, json, controller_fmu, jobs };
+            let opts = run::RunOptions { out, seed, variants, overwrite, json, controller_fmu, fmu_host, jobs };
             emit(&run::execute(&s, &opts)?, json)
         }
-        Command::Compare { scenario: path, trials, variants, seed, controller_fmu, jobs, out, overwrite, json } => {
+        Command::Compare {
+            scenario: path,
+            trials,
+            variants,
+            seed,
+            controller_fmu,
+            fmu_host,
+            jobs,
+            out,
+            overwrite,
+            json,
+        } => {
             let s = scenario::load(&path)?;
             let jobs = jobs.map(|n| n as usize);
-            let opts = compare::CompareOptions { trials, variants, seed, json, controller_fmu, jobs };
+            let opts = compare::CompareOptions { trials, variants, seed, json, controller_fmu, fmu_host, jobs };
             emit(&compare::execute(&s, &opts, &out, overwrite)?, json)
         }
         Command::Check { scenario: path } => print_text(&check::describe(&check::check(&path)?)),
         Command::Params { tables, json } => emit(&params::params(&tables)?, json),
-        Command::PushLimit { scenario: path, variants, trials, seed, controller_fmu, jobs, json } => {
+        Command::PushLimit { scenario: path, variants, trials, seed, controller_fmu, fmu_host, jobs, json } => {
             let s = scenario::load(&path)?;
             let jobs = jobs.map(|n| n as usize);
-            let args = push_limit::PushLimitArgs { variants, trials, seed, json, controller_fmu, jobs };
+            let args = push_limit::PushLimitArgs { variants, trials, seed, json, controller_fmu, fmu_host, jobs };
             emit(&push_limit::execute(&s, &args)?, json)
         }
         Command::Characterize(args) => characterize::execute(&args),
@@ -281,4 +311,10 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
 
 fn main() -> ExitCode {
     finish(execute(Cli::parse()))
+}
+
+/// `--fmu-host`: one of the scenario key's names.
+fn parse_fmu_host(s: &str) -> Result<FmuHost, String> {
+    use paramtable::ParamEnum;
+    FmuHost::from_name(s).ok_or_else(|| format!("allowed: {}", FmuHost::DEF.item_names()))
 }

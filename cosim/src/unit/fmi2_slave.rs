@@ -61,16 +61,32 @@ pub struct CallError {
     pub status: Status,
     /// The FMU's last warning or error message, if it logged one.
     pub logged: Option<String>,
+    /// When the FMU runs in a host process: what became of the host (it
+    /// died, hung, or ran into its memory limit), with its last words.
+    pub host: Option<Box<super::host::HostFailure>>,
+}
+
+impl CallError {
+    pub fn new(call: &'static str, status: Status, logged: Option<String>) -> Self {
+        Self { call, status, logged, host: None }
+    }
 }
 
 impl std::fmt::Display for CallError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if let (Some(host), None) = (&self.host, &self.logged) {
+            // The host is gone: the call returned nothing.
+            return write!(f, "{} did not return: {host}", self.call);
+        }
         write!(f, "{} returned {}", self.call, self.status.name())?;
         if self.status == Status::Pending {
             write!(f, " (asynchronous co-simulation is not supported; step synchronously)")?;
         }
         if let Some(log) = &self.logged {
             write!(f, "; the FMU logged: {log}")?;
+        }
+        if let Some(host) = &self.host {
+            write!(f, "; {host}")?;
         }
         Ok(())
     }
@@ -90,6 +106,15 @@ pub enum InstantiateError {
     NulByte(&'static str),
     #[error("fmi2Instantiate returned NULL{}", logged.as_ref().map(|l| format!("; the FMU logged: {l}")).unwrap_or_default())]
     Refused { logged: Option<String> },
+    /// A PythonFMU's binary, and no Python runtime to give it.
+    #[error("{binary}: {source}")]
+    PythonRuntime { binary: String, source: Box<super::python_runtime::PythonRuntimeError> },
+    /// Refused in the host process: its message as it gave it.
+    #[error("{0}")]
+    InHost(String),
+    /// The host process did not start, or died while instantiating.
+    #[error("{0}")]
+    Host(Box<super::host::HostFailure>),
 }
 
 impl InstantiateError {
@@ -107,7 +132,13 @@ impl std::error::Error for CallError {}
 #[derive(Debug, Default)]
 struct LogSink {
     last: Mutex<Option<String>>,
+    /// Also write every message to stderr, marked (`LOG_MARK`): in a host
+    /// process, whose stderr the master keeps the tail of.
+    echo: bool,
 }
+
+/// How a host process marks the FMU's logged lines on its stderr.
+pub const LOG_MARK: &str = "fmu-log: ";
 
 unsafe extern "C" {
     /// `csrc/fmi2_logger.c`.
@@ -135,19 +166,29 @@ extern "C" fn testbed_fmi2_log(
         if p.is_null() { String::new() } else { unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned() }
     };
     let status = Status::of(status as c::fmi2Status);
-    if environment.is_null() || !matches!(status, Status::Warning | Status::Error | Status::Fatal | Status::Discard) {
+    if environment.is_null() {
         return;
     }
     // SAFETY: the environment is the `LogSink` its instance owns, boxed and
     // alive until after fmi2FreeInstance.
     let sink = unsafe { &*(environment as *const LogSink) };
+    let kept = matches!(status, Status::Warning | Status::Error | Status::Fatal | Status::Discard);
+    if !kept && !sink.echo {
+        return;
+    }
     let (instance, category, message) = (text(instance), text(category), text(message));
     let line = if category.is_empty() {
         format!("{instance}: [{}] {message}", status.name())
     } else {
         format!("{instance}: [{} {category}] {message}", status.name())
     };
-    if let Ok(mut last) = sink.last.lock() {
+    if sink.echo {
+        use std::io::Write;
+        // One write per line, so that the master reads it whole; a message
+        // of several lines stays one marked line.
+        let _ = std::io::stderr().write_all(format!("{LOG_MARK}{}\n", line.replace('\n', " | ")).as_bytes());
+    }
+    if kept && let Ok(mut last) = sink.last.lock() {
         *last = Some(line);
     }
 }
@@ -171,9 +212,28 @@ pub fn missing_functions(b: &c::Fmi2Binding) -> Vec<&'static str> {
     required.into_iter().filter(|(_, ok)| !ok).map(|(name, _)| name).collect()
 }
 
+/// The FMI 2.0 calls a master makes on one co-simulation instance, whether
+/// it lives in this process ([`Slave`]) or in a host process of its own
+/// (`host::HostedSlave`). Each is one FMI call.
+pub trait Instance: Send {
+    fn setup_experiment(&mut self, start_time_s: f64) -> Result<(), CallError>;
+    fn enter_initialization_mode(&mut self) -> Result<(), CallError>;
+    fn exit_initialization_mode(&mut self) -> Result<(), CallError>;
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), CallError>;
+    fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), CallError>;
+    fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), CallError>;
+    fn set_string(&mut self, vrs: &[u32], values: &[CString]) -> Result<(), CallError>;
+    fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), CallError>;
+    fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), CallError>;
+    fn get_state(&mut self) -> Result<SavedState, CallError>;
+    fn set_state(&mut self, state: SavedState) -> Result<(), CallError>;
+    fn serialize_state(&mut self, state: SavedState) -> Result<Vec<u8>, CallError>;
+    fn deserialize_state(&mut self, bytes: &[u8]) -> Result<SavedState, CallError>;
+}
+
 /// A saved FMU state, valid for the instance that saved it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct SavedState(usize);
+pub struct SavedState(pub usize);
 
 /// One instance. Frees its saved states and itself when dropped, unless
 /// the FMU returned fmi2Fatal: the standard then allows no further call,
@@ -192,18 +252,59 @@ pub struct Slave {
 // time, which `&mut self` on every call ensures.
 unsafe impl Send for Slave {}
 
-impl Slave {
-    /// Instantiates the FMU's co-simulation model; the loader's error
-    /// (a missing library or symbol) or the FMU's refusal.
-    pub fn instantiate(import: &Fmi2Import, name: &str, logging_on: bool) -> Result<Self, InstantiateError> {
+/// What instantiating an FMU takes, in a form another process can be
+/// handed: its binary, GUID and resource location.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Binary {
+    pub library: std::path::PathBuf,
+    pub guid: String,
+    /// The `file://` URI of its `resources/` directory.
+    pub resources: String,
+}
+
+impl Binary {
+    /// The co-simulation binary of an unpacked FMU.
+    pub fn of(import: &Fmi2Import) -> Result<Self, InstantiateError> {
         let md = import.model_description();
         let cs = md.co_simulation.as_ref().ok_or(InstantiateError::NotCoSimulation)?;
-        let binding = import.binding(&cs.model_identifier).map_err(|e| InstantiateError::Binary(e.to_string()))?;
+        let relative =
+            import.shared_lib_path(&cs.model_identifier).map_err(|e| InstantiateError::Binary(e.to_string()))?;
+        Ok(Self {
+            library: import.archive_path().join(relative),
+            guid: md.guid.clone(),
+            resources: import.canonical_resource_path_string(),
+        })
+    }
+}
+
+impl Slave {
+    /// Instantiates the FMU's co-simulation model; the loader's error
+    /// (a missing library or symbol) or the FMU's refusal. A PythonFMU's
+    /// binary, which leaves the Python C API to the process, gets the
+    /// Python runtime loaded first (`python_runtime`).
+    pub fn instantiate(binary: &Binary, name: &str, logging_on: bool, echo: bool) -> Result<Self, InstantiateError> {
+        match Self::instantiate_once(binary, name, logging_on, echo) {
+            Err(e) if e.wants_python() => {
+                super::python_runtime::ensure_loaded().map_err(|source| InstantiateError::PythonRuntime {
+                    binary: e.to_string(),
+                    source: Box::new(source),
+                })?;
+                Self::instantiate_once(binary, name, logging_on, echo)
+            }
+            other => other,
+        }
+    }
+
+    fn instantiate_once(binary: &Binary, name: &str, logging_on: bool, echo: bool) -> Result<Self, InstantiateError> {
+        // SAFETY: loading the FMU's binary runs its initialisers, which the
+        // FMI standard leaves to the FMU; nothing else is assumed.
+        let binding =
+            unsafe { c::Fmi2Binding::new(&binary.library) }.map_err(|e| InstantiateError::Binary(e.to_string()))?;
         let missing = missing_functions(&binding);
         if !missing.is_empty() {
             return Err(InstantiateError::MissingFunctions(missing));
         }
-        let log = Box::<LogSink>::default();
+        let log = Box::new(LogSink { echo, ..LogSink::default() });
         let callbacks = Box::new(c::fmi2CallbackFunctions {
             logger: Some(testbed_fmi2_logger),
             allocateMemory: Some(libc::calloc),
@@ -213,8 +314,8 @@ impl Slave {
         });
         let cstr = |s: &str, what: &'static str| CString::new(s).map_err(|_| InstantiateError::NulByte(what));
         let instance = cstr(name, "instance name")?;
-        let guid = cstr(&md.guid, "GUID")?;
-        let resources = cstr(&import.canonical_resource_path_string(), "resource path")?;
+        let guid = cstr(&binary.guid, "GUID")?;
+        let resources = cstr(&binary.resources, "resource path")?;
         // SAFETY: every pointer is valid for the call; callbacks and log
         // outlive the instance.
         let component = unsafe {
@@ -241,75 +342,14 @@ impl Slave {
             status => {
                 self.fatal |= status == Status::Fatal;
                 let logged = self.log.last.lock().ok().and_then(|mut l| l.take());
-                Err(CallError { call, status, logged })
+                Err(CallError::new(call, status, logged))
             }
         }
     }
 
     /// A call on a dead instance is refused here, not made.
     fn alive(&self, call: &'static str) -> Result<(), CallError> {
-        if self.fatal { Err(CallError { call, status: Status::Fatal, logged: None }) } else { Ok(()) }
-    }
-
-    pub fn setup_experiment(&mut self, start_time_s: f64) -> Result<(), CallError> {
-        self.alive("fmi2SetupExperiment")?;
-        let s = unsafe { self.binding.fmi2SetupExperiment(self.component, 0, 0.0, start_time_s, 0, 0.0) };
-        self.check("fmi2SetupExperiment", s)
-    }
-
-    pub fn enter_initialization_mode(&mut self) -> Result<(), CallError> {
-        self.alive("fmi2EnterInitializationMode")?;
-        let s = unsafe { self.binding.fmi2EnterInitializationMode(self.component) };
-        self.check("fmi2EnterInitializationMode", s)
-    }
-
-    pub fn exit_initialization_mode(&mut self) -> Result<(), CallError> {
-        self.alive("fmi2ExitInitializationMode")?;
-        let s = unsafe { self.binding.fmi2ExitInitializationMode(self.component) };
-        self.check("fmi2ExitInitializationMode", s)
-    }
-
-    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
-        assert_eq!(vrs.len(), values.len(), "one value per reference");
-        self.alive("fmi2SetReal")?;
-        let s = unsafe { self.binding.fmi2SetReal(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
-        self.check("fmi2SetReal", s)
-    }
-
-    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
-        assert_eq!(vrs.len(), values.len(), "one value per reference");
-        self.alive("fmi2SetInteger")?;
-        let s = unsafe { self.binding.fmi2SetInteger(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
-        self.check("fmi2SetInteger", s)
-    }
-
-    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), CallError> {
-        assert_eq!(vrs.len(), values.len(), "one value per reference");
-        self.alive("fmi2SetBoolean")?;
-        let v: Vec<c::fmi2Boolean> = values.iter().map(|&b| i32::from(b)).collect();
-        let s = unsafe { self.binding.fmi2SetBoolean(self.component, vrs.as_ptr(), vrs.len(), v.as_ptr()) };
-        self.check("fmi2SetBoolean", s)
-    }
-
-    pub fn set_string(&mut self, vrs: &[u32], values: &[CString]) -> Result<(), CallError> {
-        assert_eq!(vrs.len(), values.len(), "one value per reference");
-        self.alive("fmi2SetString")?;
-        let v: Vec<c::fmi2String> = values.iter().map(|s| s.as_ptr()).collect();
-        let s = unsafe { self.binding.fmi2SetString(self.component, vrs.as_ptr(), vrs.len(), v.as_ptr()) };
-        self.check("fmi2SetString", s)
-    }
-
-    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), CallError> {
-        assert_eq!(vrs.len(), values.len(), "one value per reference");
-        self.alive("fmi2GetReal")?;
-        let s = unsafe { self.binding.fmi2GetReal(self.component, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) };
-        self.check("fmi2GetReal", s)
-    }
-
-    pub fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), CallError> {
-        self.alive("fmi2DoStep")?;
-        let s = unsafe { self.binding.fmi2DoStep(self.component, t_s, h_s, 1) };
-        self.check("fmi2DoStep", s)
+        if self.fatal { Err(CallError::new(call, Status::Fatal, None)) } else { Ok(()) }
     }
 
     fn has_states(&self, call: &'static str) -> Result<(), CallError> {
@@ -323,15 +363,74 @@ impl Slave {
         if all {
             self.alive(call)
         } else {
-            Err(CallError {
-                call,
-                status: Status::Error,
-                logged: Some("the FMU exports no FMU-state functions".into()),
-            })
+            Err(CallError::new(call, Status::Error, Some("the FMU exports no FMU-state functions".into())))
         }
     }
+}
 
-    pub fn get_state(&mut self) -> Result<SavedState, CallError> {
+impl Instance for Slave {
+    fn setup_experiment(&mut self, start_time_s: f64) -> Result<(), CallError> {
+        self.alive("fmi2SetupExperiment")?;
+        let s = unsafe { self.binding.fmi2SetupExperiment(self.component, 0, 0.0, start_time_s, 0, 0.0) };
+        self.check("fmi2SetupExperiment", s)
+    }
+
+    fn enter_initialization_mode(&mut self) -> Result<(), CallError> {
+        self.alive("fmi2EnterInitializationMode")?;
+        let s = unsafe { self.binding.fmi2EnterInitializationMode(self.component) };
+        self.check("fmi2EnterInitializationMode", s)
+    }
+
+    fn exit_initialization_mode(&mut self) -> Result<(), CallError> {
+        self.alive("fmi2ExitInitializationMode")?;
+        let s = unsafe { self.binding.fmi2ExitInitializationMode(self.component) };
+        self.check("fmi2ExitInitializationMode", s)
+    }
+
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), values.len(), "one value per reference");
+        self.alive("fmi2SetReal")?;
+        let s = unsafe { self.binding.fmi2SetReal(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        self.check("fmi2SetReal", s)
+    }
+
+    fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), values.len(), "one value per reference");
+        self.alive("fmi2SetInteger")?;
+        let s = unsafe { self.binding.fmi2SetInteger(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        self.check("fmi2SetInteger", s)
+    }
+
+    fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), values.len(), "one value per reference");
+        self.alive("fmi2SetBoolean")?;
+        let v: Vec<c::fmi2Boolean> = values.iter().map(|&b| i32::from(b)).collect();
+        let s = unsafe { self.binding.fmi2SetBoolean(self.component, vrs.as_ptr(), vrs.len(), v.as_ptr()) };
+        self.check("fmi2SetBoolean", s)
+    }
+
+    fn set_string(&mut self, vrs: &[u32], values: &[CString]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), values.len(), "one value per reference");
+        self.alive("fmi2SetString")?;
+        let v: Vec<c::fmi2String> = values.iter().map(|s| s.as_ptr()).collect();
+        let s = unsafe { self.binding.fmi2SetString(self.component, vrs.as_ptr(), vrs.len(), v.as_ptr()) };
+        self.check("fmi2SetString", s)
+    }
+
+    fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), values.len(), "one value per reference");
+        self.alive("fmi2GetReal")?;
+        let s = unsafe { self.binding.fmi2GetReal(self.component, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) };
+        self.check("fmi2GetReal", s)
+    }
+
+    fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), CallError> {
+        self.alive("fmi2DoStep")?;
+        let s = unsafe { self.binding.fmi2DoStep(self.component, t_s, h_s, 1) };
+        self.check("fmi2DoStep", s)
+    }
+
+    fn get_state(&mut self) -> Result<SavedState, CallError> {
         self.has_states("fmi2GetFMUstate")?;
         let mut state: c::fmi2FMUstate = std::ptr::null_mut();
         let s = unsafe { self.binding.fmi2GetFMUstate(self.component, &mut state) };
@@ -340,27 +439,19 @@ impl Slave {
         Ok(SavedState(self.states.len() - 1))
     }
 
-    pub fn set_state(&mut self, state: SavedState) -> Result<(), CallError> {
+    fn set_state(&mut self, state: SavedState) -> Result<(), CallError> {
         self.has_states("fmi2SetFMUstate")?;
         let Some(&ptr) = self.states.get(state.0) else {
-            return Err(CallError {
-                call: "fmi2SetFMUstate",
-                status: Status::Error,
-                logged: Some("no such saved state".into()),
-            });
+            return Err(CallError::new("fmi2SetFMUstate", Status::Error, Some("no such saved state".into())));
         };
         let s = unsafe { self.binding.fmi2SetFMUstate(self.component, ptr) };
         self.check("fmi2SetFMUstate", s)
     }
 
-    pub fn serialize_state(&mut self, state: SavedState) -> Result<Vec<u8>, CallError> {
+    fn serialize_state(&mut self, state: SavedState) -> Result<Vec<u8>, CallError> {
         self.has_states("fmi2SerializeFMUstate")?;
         let Some(&ptr) = self.states.get(state.0) else {
-            return Err(CallError {
-                call: "fmi2SerializeFMUstate",
-                status: Status::Error,
-                logged: Some("no such saved state".into()),
-            });
+            return Err(CallError::new("fmi2SerializeFMUstate", Status::Error, Some("no such saved state".into())));
         };
         let mut size = 0usize;
         let s = unsafe { self.binding.fmi2SerializedFMUstateSize(self.component, ptr, &mut size) };
@@ -371,7 +462,7 @@ impl Slave {
         Ok(bytes)
     }
 
-    pub fn deserialize_state(&mut self, bytes: &[u8]) -> Result<SavedState, CallError> {
+    fn deserialize_state(&mut self, bytes: &[u8]) -> Result<SavedState, CallError> {
         self.has_states("fmi2DeSerializeFMUstate")?;
         let mut state: c::fmi2FMUstate = std::ptr::null_mut();
         let s = unsafe {

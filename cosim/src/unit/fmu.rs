@@ -22,9 +22,10 @@ use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::schema::{Causality, ScalarVariable, ScalarVariableElement};
 use fmi::traits::FmiImport;
 
-use super::fmi2_slave::{CallError, SavedState, Slave};
+use super::fmi2_slave::{Binary, CallError, Instance, InstantiateError, SavedState, Slave};
 use super::fmu_parameters::Refusal;
-use super::{ControllerUnit, UnitError, python_runtime};
+use super::host::{self, HostedSlave, Hosting};
+use super::{ControllerUnit, UnitError};
 
 pub use super::INTERFACE_DOC;
 pub use super::fmu_parameters::{FmuParameter, FmuValue};
@@ -303,29 +304,28 @@ impl ControllerFmu {
 
     /// A new instance running the controller `params` describe, initialized
     /// and ready to step from t = 0: the testbed's parameters it declares
-    /// are set by name, then `extra`.
+    /// are set by name, then `extra`. `hosting` says whether it lives in a
+    /// host process of its own (`host`) or in this one.
     pub fn instantiate(
         &self,
         name: &str,
         params: &ControllerParams,
         extra: &[FmuParameter],
+        hosting: &Hosting,
     ) -> Result<FmuUnit, UnitError> {
         let binding = self.bind(params)?;
         let mut settings = self.own_settings(params)?;
         settings.extend(self.extra_settings(extra)?);
         let shown = self.path.display();
-        let first = match Slave::instantiate(&self.import, name, true) {
-            Err(binary) if binary.wants_python() => {
-                python_runtime::ensure_loaded().map_err(|source| UnitError::PythonRuntime {
-                    path: self.path.clone(),
-                    binary,
-                    source: Box::new(source),
-                })?;
-                Slave::instantiate(&self.import, name, true)
-            }
-            other => other,
+        let binary =
+            Binary::of(&self.import).map_err(|source| UnitError::Instantiate { path: self.path.clone(), source })?;
+        let hosted = hosting.out_of_process(self.import.model_description().generation_tool.as_deref());
+        let made: Result<Box<dyn Instance>, InstantiateError> = if hosted {
+            HostedSlave::spawn(&host::program(), &binary, name, true, hosting).map(|s| Box::new(s) as Box<dyn Instance>)
+        } else {
+            Slave::instantiate(&binary, name, true, false).map(|s| Box::new(s) as Box<dyn Instance>)
         };
-        let mut inst = first.map_err(|source| UnitError::Instantiate { path: self.path.clone(), source })?;
+        let mut inst = made.map_err(|source| UnitError::Instantiate { path: self.path.clone(), source })?;
         let context = shown.to_string();
         inst.setup_experiment(0.0).map_err(|e| failed(&context, e))?;
         for (vr, setting, what) in &settings {
@@ -355,7 +355,7 @@ impl ControllerFmu {
 /// One FMU instance driven by the master.
 pub struct FmuUnit {
     // Dropped first: the instance frees itself before the unpacked FMU goes.
-    inst: Slave,
+    inst: Box<dyn Instance>,
     binding: Binding,
     /// Reused each step: no allocation on the master's path.
     input_values: Vec<f64>,

@@ -9,6 +9,9 @@ pub mod fmi2_slave;
 pub mod fmu;
 pub mod fmu_parameters;
 #[cfg(feature = "fmi-import")]
+pub mod host;
+pub mod hosting;
+#[cfg(feature = "fmi-import")]
 pub mod python_runtime;
 
 use std::path::PathBuf;
@@ -62,15 +65,6 @@ pub enum UnitError {
         path: PathBuf,
         #[source]
         source: fmi2_slave::InstantiateError,
-    },
-    /// A PythonFMU's binary, and no Python runtime to give it.
-    #[cfg(feature = "fmi-import")]
-    #[error("controller: {}: {binary}: {source}", path.display())]
-    PythonRuntime {
-        path: PathBuf,
-        binary: fmi2_slave::InstantiateError,
-        #[source]
-        source: Box<python_runtime::PythonRuntimeError>,
     },
     /// An FMI call that failed, with what the FMU logged.
     #[cfg(feature = "fmi-import")]

@@ -211,6 +211,7 @@ impl BearPlantModel {
             controller: ControllerParams { sample_period_s: self.sample_period_s, ..ControllerParams::default() },
             controller_fmu: None,
             fmu_parameters: Vec::new(),
+            fmu_hosting: cosim::unit::hosting::Hosting::default(),
         })
     }
 

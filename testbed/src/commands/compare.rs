@@ -24,6 +24,8 @@ pub struct CompareOptions {
     pub json: bool,
     /// Run every variant's controller from this FMU.
     pub controller_fmu: Option<std::path::PathBuf>,
+    /// Where the controller FMUs run, over the scenario\'s `fmu_host`.
+    pub fmu_host: Option<cosim::unit::hosting::FmuHost>,
     /// Trials run at once; every core when `None`. The report is the same
     /// whatever the number.
     pub jobs: Option<usize>,
@@ -95,7 +97,7 @@ pub fn compare(scenario: &Scenario, opts: &CompareOptions) -> Result<CompareRepo
         return Err(CommandError::Usage(format!("--trials {trials} is out of range; allowed: 1 ..= 100000")));
     }
     let seed = opts.seed.unwrap_or(scenario.seed);
-    let mut units = Controllers::new(opts.controller_fmu.clone());
+    let mut units = Controllers::new(opts.controller_fmu.clone(), opts.fmu_host);
     let variants = super::select_variants(&scenario.path, b, &opts.variants)?;
     for v in &variants {
         units.load(v)?;

@@ -5,6 +5,7 @@ use std::path::Path;
 use controllers::{ControllerParams, StateMeasurement};
 use cosim::experiments::balance::{BalanceTrial, run_trial};
 use cosim::unit::fmu::{ControllerFmu, FmuUnit};
+use cosim::unit::hosting::Hosting;
 use cosim::{ControllerUnit, Experiment, Trial};
 use serde::Serialize;
 
@@ -19,7 +20,7 @@ pub fn build(kind: FmuKind, release: bool) -> Result<std::path::PathBuf, Command
         // The XML came from this binary, the library from the fresh build: a
         // stale testbed would pack a GUID the library refuses.
         let fmu = ControllerFmu::load(&path).map_err(|e| CommandError::because("the packed FMU does not load", e))?;
-        fmu.instantiate("build_check", &ControllerParams::default(), &[]).map_err(|e| {
+        fmu.instantiate("build_check", &ControllerParams::default(), &[], &Hosting::default()).map_err(|e| {
             CommandError::because(
                 "the packed FMU does not instantiate; rebuild the testbed (bin/testbed rebuilds it) and retry",
                 e,
@@ -102,8 +103,8 @@ pub fn check(path: &Path) -> Result<FmuCheck, CommandError> {
     let v = &b.variants.as_slice()[0];
     let trial = BalanceTrial { experiment: b, variant: v, trial: Trial::new(s.seed, 0) };
     let closed_loop = (|| -> Result<String, String> {
-        let mut in_process = Controllers::new(None).make(v, 0).map_err(|e| e.chain())?;
-        let mut via_fmu = Controllers::new(Some(path.to_path_buf())).make(v, 0).map_err(|e| e.chain())?;
+        let mut in_process = Controllers::new(None, None).make(v, 0).map_err(|e| e.chain())?;
+        let mut via_fmu = Controllers::new(Some(path.to_path_buf()), None).make(v, 0).map_err(|e| e.chain())?;
         let a = run_trial(&trial, in_process.as_mut(), None).map_err(|e| e.to_string())?;
         let b = run_trial(&trial, via_fmu.as_mut(), None).map_err(|e| format!("through the FMU: {e}"))?;
         match (a.rms_m, b.rms_m) {
@@ -117,7 +118,7 @@ pub fn check(path: &Path) -> Result<FmuCheck, CommandError> {
 
     let round_trip = (|| -> Result<String, String> {
         let cfg = ControllerParams::default();
-        let mut unit = fmu.instantiate("check_state", &cfg, &[]).map_err(|e| e.to_string())?;
+        let mut unit = fmu.instantiate("check_state", &cfg, &[], &Hosting::default()).map_err(|e| e.to_string())?;
         let run = |u: &mut FmuUnit, from: usize, n: usize| -> Result<Vec<f64>, String> {
             let mut trace = Vec::new();
             for k in from..from + n {
@@ -139,7 +140,7 @@ pub fn check(path: &Path) -> Result<FmuCheck, CommandError> {
             return Err("get/set FMU state: stepping again from a restored state gave other outputs".into());
         }
         let bytes = unit.serialize_state(&state).map_err(|e| e.to_string())?;
-        let mut fresh = fmu.instantiate("check_restore", &cfg, &[]).map_err(|e| e.to_string())?;
+        let mut fresh = fmu.instantiate("check_restore", &cfg, &[], &Hosting::default()).map_err(|e| e.to_string())?;
         let restored = fresh.deserialize_state(&bytes).map_err(|e| e.to_string())?;
         fresh.restore_state(&restored).map_err(|e| e.to_string())?;
         let third = run(&mut fresh, 250, 100)?;
@@ -151,8 +152,9 @@ pub fn check(path: &Path) -> Result<FmuCheck, CommandError> {
     line("FMU state", round_trip);
 
     let refusal = (|| -> Result<String, String> {
-        let mut unit =
-            fmu.instantiate("check_refusal", &ControllerParams::default(), &[]).map_err(|e| e.to_string())?;
+        let mut unit = fmu
+            .instantiate("check_refusal", &ControllerParams::default(), &[], &Hosting::default())
+            .map_err(|e| e.to_string())?;
         match unit.do_step(0.0, 0.0) {
             Err(e) => Ok(format!("doStep with h = 0 refused: {e}")),
             Ok(()) => Err("doStep with h = 0 was accepted".into()),

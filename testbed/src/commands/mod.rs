@@ -19,6 +19,7 @@ use std::path::{Path, PathBuf};
 use controllers::BalanceController;
 use cosim::experiments::balance::{BalanceExperiment, Variant};
 use cosim::unit::fmu::ControllerFmu;
+use cosim::unit::hosting::{FmuHost, Hosting};
 use cosim::{ControllerUnit, InProcessUnit};
 
 pub use crate::error::CommandError;
@@ -37,6 +38,8 @@ pub struct RunOptions {
     pub json: bool,
     /// Run every variant's controller from this FMU.
     pub controller_fmu: Option<PathBuf>,
+    /// Where every variant's controller FMU runs, over the scenario's.
+    pub fmu_host: Option<FmuHost>,
     /// Variants run at once; every core when `None`. The files are the same
     /// whatever the number.
     pub jobs: Option<usize>,
@@ -51,6 +54,7 @@ impl Default for RunOptions {
             overwrite: false,
             json: false,
             controller_fmu: None,
+            fmu_host: None,
             jobs: None,
         }
     }
@@ -156,12 +160,19 @@ pub(crate) fn fresh_dir(
 /// Each FMU file is unpacked once and instantiated per trial.
 pub struct Controllers {
     override_fmu: Option<PathBuf>,
+    /// `--fmu-host`, over every variant's `fmu_host`.
+    override_host: Option<FmuHost>,
     loaded: HashMap<PathBuf, ControllerFmu>,
 }
 
 impl Controllers {
-    pub fn new(override_fmu: Option<PathBuf>) -> Self {
-        Self { override_fmu, loaded: HashMap::new() }
+    pub fn new(override_fmu: Option<PathBuf>, override_host: Option<FmuHost>) -> Self {
+        Self { override_fmu, override_host, loaded: HashMap::new() }
+    }
+
+    /// How the FMU of `v` is hosted.
+    pub fn hosting_of(&self, v: &Variant) -> Hosting {
+        Hosting { host: self.override_host.unwrap_or(v.fmu_hosting.host), ..v.fmu_hosting }
     }
 
     /// The FMU a variant runs with, if any.
@@ -228,7 +239,7 @@ impl Controllers {
         })?;
         let name = format!("{}_{trial}", v.name);
         let unit = fmu
-            .instantiate(&name, &params, &v.fmu_parameters)
+            .instantiate(&name, &params, &v.fmu_parameters, &self.hosting_of(v))
             .map_err(|e| CommandError::because(format!("variant `{}`", v.name), e))?;
         Ok(Box::new(unit))
     }

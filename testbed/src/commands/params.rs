@@ -103,6 +103,14 @@ pub fn params(tables: &[String]) -> Result<Params, CommandError> {
         shock: None,
     };
     rows.extend(rows_of(table::IMU_MOUNT, &mount, Some("defaults: the preset's, and the experiment's mount point")));
+    rows.extend(
+        rows_of(
+            cosim::unit::hosting::HOSTING,
+            &cosim::unit::hosting::Hosting::default(),
+            Some("how `[controller] fmu` runs"),
+        )
+        .map(|r| Row { fmu_name: String::new(), ..r }),
+    );
     for spec in PARAMS.iter().filter(|s| s.section != Section::Derived) {
         rows.push(Row {
             table: spec.section.table().unwrap_or("controller").to_string(),
@@ -117,8 +125,12 @@ pub fn params(tables: &[String]) -> Result<Params, CommandError> {
     }
     if !tables.is_empty() {
         let known: Vec<String> = {
-            let mut t: Vec<String> = rows.iter().map(|r| r.table.clone()).collect();
-            t.dedup();
+            let mut t: Vec<String> = Vec::new();
+            for r in &rows {
+                if !t.contains(&r.table) {
+                    t.push(r.table.clone());
+                }
+            }
             t
         };
         if let Some(unknown) = tables.iter().find(|t| !known.contains(t)) {

@@ -19,6 +19,8 @@ pub struct PushLimitArgs {
     pub seed: Option<u64>,
     pub json: bool,
     pub controller_fmu: Option<std::path::PathBuf>,
+    /// Where the controller FMUs run, over the scenario\'s `fmu_host`.
+    pub fmu_host: Option<cosim::unit::hosting::FmuHost>,
     /// Variants bisected at once; every core when `None`. The report is
     /// the same whatever the number.
     pub jobs: Option<usize>,
@@ -74,7 +76,7 @@ pub fn execute(s: &Scenario, args: &PushLimitArgs) -> Result<PushLimitReport, Co
         return Err(CommandError::Usage(format!("--trials {trials} is out of range; allowed: 1 ..= 1000")));
     }
     let opts = PushLimitOptions { trials, seed: args.seed.unwrap_or(s.seed), ..PushLimitOptions::default() };
-    let mut units = Controllers::new(args.controller_fmu.clone());
+    let mut units = Controllers::new(args.controller_fmu.clone(), args.fmu_host);
     for v in &variants {
         units.load(v)?;
     }

@@ -232,7 +232,7 @@ fn balance(scenario: &Scenario, b: &BalanceExperiment, opts: &RunOptions) -> Res
     let variants = super::select_variants(&scenario.path, b, &opts.variants)?;
     let declared = matches!(b.variants, cosim::experiments::balance::Variants::Declared(_));
     let seed = opts.seed.unwrap_or(scenario.seed);
-    let mut units = Controllers::new(opts.controller_fmu.clone());
+    let mut units = Controllers::new(opts.controller_fmu.clone(), opts.fmu_host);
     for v in &variants {
         units.load(v)?;
     }

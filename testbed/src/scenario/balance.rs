@@ -243,6 +243,7 @@ fn variant(src: &Source, f: &ScenarioFile, v: Input, duration_s: f64) -> Result<
         controller: controller.params,
         controller_fmu: controller.fmu,
         fmu_parameters: controller.fmu_parameters,
+        fmu_hosting: controller.hosting,
     })
 }
 

@@ -12,6 +12,7 @@ use controllers::{BalanceController, ConfigError, ControllerParams, PARAMS, Para
 use cosim::MountedImu;
 use cosim::experiments::balance::{Sensing, Truth};
 use cosim::unit::fmu::{FmuParameter, FmuValue};
+use cosim::unit::hosting::{HOSTING, Hosting};
 use models::BalanceState;
 use models::balance::BearBody;
 use models::sensors::DirectStateSensor;
@@ -34,6 +35,8 @@ pub struct ControllerSetup {
     pub fmu: Option<PathBuf>,
     /// `[controller.fmu_parameters]`, checked against the FMU when it loads.
     pub fmu_parameters: Vec<FmuParameter>,
+    /// `fmu_host`, `fmu_call_timeout_s`, `fmu_memory_limit_mb`.
+    pub hosting: Hosting,
 }
 
 /// A key the scenario wrote: which parameter, and where.
@@ -116,6 +119,9 @@ pub fn resolve(
         for (key, value) in &table.entries {
             if section == Section::Controller && key.get_ref() == "fmu" {
                 fmu = Some(fmu_path(src, value)?);
+                continue;
+            }
+            if section == Section::Controller && super::table::keys(HOSTING).any(|k| k == key.get_ref()) {
                 continue;
             }
             let spec = PARAMS
@@ -201,7 +207,11 @@ pub fn resolve(
     // solves the Riccati equation: a model with no steady-state filter is
     // refused here, not halfway through a run.
     BalanceController::new(&p).map_err(refused)?;
-    Ok(ControllerSetup { params: p, fmu, fmu_parameters })
+    let mut hosting = Hosting::default();
+    let hosting_keys =
+        super::table::Section { src, name: "controller", table: t.controller, fallback: t.fallback.clone() };
+    hosting_keys.apply(HOSTING, &mut hosting)?;
+    Ok(ControllerSetup { params: p, fmu, fmu_parameters, hosting })
 }
 
 /// `[controller.fmu_parameters]`: a foreign FMU's own parameters, by its
@@ -272,7 +282,8 @@ fn unknown_key(src: &Source, section: Section, key: &Spanned<String>) -> Scenari
     let mut allowed: Vec<String> =
         PARAMS.iter().filter(|s| s.section == section).map(|s| format!("`{}`", s.toml_key)).collect();
     if section == Section::Controller {
-        allowed.insert(0, "`fmu`".into());
+        let hosting = super::table::keys(HOSTING).map(|k| format!("`{k}`"));
+        allowed.splice(0..0, std::iter::once("`fmu`".to_string()).chain(hosting));
     }
     src.field_error(
         Some(key.span()),

@@ -141,6 +141,8 @@ pub struct Variant {
     pub controller_fmu: Option<PathBuf>,
     /// `[controller.fmu_parameters]`: the FMU's own parameters, by name.
     pub fmu_parameters: Vec<crate::unit::fmu_parameters::FmuParameter>,
+    /// Where that FMU runs: a host process of its own, or this one.
+    pub fmu_hosting: crate::unit::hosting::Hosting,
 }
 
 impl Variant {

@@ -86,3 +86,47 @@ fn a_parameter_declared_once_reaches_the_scenario_and_the_fmu() {
     assert!((a / (5.0 * 0.05 / 8.0) - 1.0).abs() < 0.2, "rolling {a:e}");
     assert!(a > 10.0 * still, "rolling {a:e} vs standing {still:e}");
 }
+
+/// The testbed's own FMU in a host process of its own (issue #23) steps as
+/// it does in process, bit for bit, and its states cross the process
+/// boundary: saved, restored, serialized into a new hosted instance.
+#[test]
+fn a_hosted_fmu_steps_and_round_trips_its_state_as_in_process() {
+    use controllers::{ControllerParams, StateMeasurement};
+    use cosim::ControllerUnit;
+    use cosim::unit::fmu::{ControllerFmu, FmuUnit};
+    use cosim::unit::hosting::{FmuHost, Hosting};
+
+    let fmu = ControllerFmu::load(&built_fmu()).unwrap();
+    let cfg = ControllerParams::default();
+    let hosted = Hosting { host: FmuHost::Process, ..Hosting::default() };
+    let inside = Hosting { host: FmuHost::InProcess, ..Hosting::default() };
+    let run = |u: &mut FmuUnit, from: usize, n: usize| -> Vec<u64> {
+        let mut bits = Vec::new();
+        for k in from..from + n {
+            let t = k as f64 * 0.01;
+            u.set_measurement(&StateMeasurement::new(0.1 * (-t).exp(), -0.05, 0.01 * t.sin()).into()).unwrap();
+            u.do_step(t, 0.01).unwrap();
+            let o = u.outputs().unwrap();
+            bits.extend([o.u_m_per_s, o.x_hat[0], o.x_hat[1], o.x_hat[2], o.nis].map(f64::to_bits));
+        }
+        bits
+    };
+    let mut a = fmu.instantiate("inside", &cfg, &[], &inside).unwrap();
+    let mut b = fmu.instantiate("hosted", &cfg, &[], &hosted).unwrap();
+    assert_eq!(run(&mut a, 0, 300), run(&mut b, 0, 300), "hosted and in process part ways");
+    let state = b.save_state().unwrap();
+    let first = run(&mut b, 300, 100);
+    b.restore_state(&state).unwrap();
+    assert_eq!(run(&mut b, 300, 100), first, "a restored hosted state steps otherwise");
+    let bytes = b.serialize_state(&state).unwrap();
+    let inside_state = a.save_state().unwrap();
+    assert_eq!(a.serialize_state(&inside_state).unwrap(), bytes, "the same state serializes alike in both");
+    let mut fresh = fmu.instantiate("fresh", &cfg, &[], &hosted).unwrap();
+    let restored = fresh.deserialize_state(&bytes).unwrap();
+    fresh.restore_state(&restored).unwrap();
+    assert_eq!(run(&mut fresh, 300, 100), first, "a new hosted instance from the bytes steps otherwise");
+    // A refusal crosses back as the FMU gave it, with its logged reason.
+    let refused = fresh.do_step(4.0, 0.0).unwrap_err().to_string();
+    assert!(refused.contains("fmi2DoStep returned fmi2Error") && refused.contains("the FMU logged"), "{refused}");
+}

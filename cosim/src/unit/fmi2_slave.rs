@@ -63,7 +63,7 @@ pub struct CallError {
     pub logged: Option<String>,
     /// When the FMU runs in a host process: what became of the host (it
     /// died, hung, or ran into its memory limit), with its last words.
-    pub host: Option<Box<super::host::HostFailure>>,
+    pub host: Option<Box<super::host_failure::HostFailure>>,
 }
 
 impl CallError {
@@ -114,7 +114,7 @@ pub enum InstantiateError {
     InHost(String),
     /// The host process did not start, or died while instantiating.
     #[error("{0}")]
-    Host(Box<super::host::HostFailure>),
+    Host(Box<super::host_failure::HostFailure>),
 }
 
 impl InstantiateError {

@@ -10,6 +10,8 @@ pub mod fmu;
 pub mod fmu_parameters;
 #[cfg(feature = "fmi-import")]
 pub mod host;
+#[cfg(feature = "fmi-import")]
+pub mod host_failure;
 pub mod hosting;
 #[cfg(feature = "fmi-import")]
 pub mod python_runtime;

@@ -24,9 +24,27 @@ fn real(v: f64) -> String {
 
 /// The GUID of model `M`: a name-based (v5) UUID of its description text, so
 /// it changes exactly when the table or the model's facts change.
+///
+/// Rendered and hashed once per model: `fmi2Instantiate` compares it on
+/// every call, and rendering the description costs ≈3 M instructions (the
+/// 10,000-instance leak check spent three of its four minutes under
+/// valgrind there). The cache is a fixed table, not a map, so that it holds
+/// nothing on the heap a library unloaded by its master would leak.
 pub fn guid<M: Fmi2Model>() -> String {
-    let body = render::<M>(GUID_PLACEHOLDER);
-    format!("{{{}}}", uuid::Uuid::new_v5(&GUID_NAMESPACE, body.as_bytes()))
+    type Slot = Option<(std::any::TypeId, uuid::Uuid)>;
+    static CACHE: std::sync::Mutex<[Slot; 8]> = std::sync::Mutex::new([None; 8]);
+    let id = std::any::TypeId::of::<M>();
+    let cached = CACHE.lock().ok().and_then(|c| c.iter().flatten().find(|(t, _)| *t == id).map(|(_, u)| *u));
+    let uuid = cached.unwrap_or_else(|| {
+        let u = uuid::Uuid::new_v5(&GUID_NAMESPACE, render::<M>(GUID_PLACEHOLDER).as_bytes());
+        if let Ok(mut c) = CACHE.lock()
+            && let Some(free) = c.iter_mut().find(|s| s.is_none())
+        {
+            *free = Some((id, u));
+        }
+        u
+    });
+    format!("{{{uuid}}}")
 }
 
 /// The complete `modelDescription.xml` of model `M`.

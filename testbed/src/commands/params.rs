@@ -171,11 +171,14 @@ mod tests {
         assert!(plant.iter().any(|r| r.key == "base_mass_kg" && r.default == "50" && r.meaning.contains("rapier")));
         let mpc = params(&["controller.mpc".into()]).unwrap();
         assert!(mpc.rows.iter().all(|r| r.table == "controller.mpc") && mpc.rows.iter().any(|r| r.key == "horizon"));
-        let mut names: Vec<&str> = all.rows.iter().map(|r| r.fmu_name.as_str()).collect();
+        let mut names: Vec<(&str, &str)> = all.rows.iter().map(|r| (r.table.as_str(), r.key.as_str())).collect();
         let n = names.len();
         names.sort();
         names.dedup();
         assert_eq!(names.len(), n, "a parameter is listed twice");
+        // How a controller FMU is hosted: scenario keys, not FMU variables.
+        let host = all.rows.iter().find(|r| r.key == "fmu_host").expect("fmu_host is listed");
+        assert!(host.table == "controller" && host.fmu_name.is_empty() && host.default == "auto", "{host:?}");
         assert!(params(&["plnt".into()]).is_err());
     }
 }

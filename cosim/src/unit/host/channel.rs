@@ -27,6 +27,9 @@ const HEADER_BYTES: usize = 64;
 
 /// How long a waiter spins before it sleeps.
 const SPIN: Duration = Duration::from_micros(60);
+/// Spins before each turn of the loop yields the core (about a
+/// microsecond).
+const PURE_SPINS: u32 = 256;
 
 #[repr(C)]
 struct Header {
@@ -164,7 +167,14 @@ fn wait(
         if spins.is_multiple_of(64) && start.elapsed() > SPIN {
             break;
         }
-        std::hint::spin_loop();
+        if spins < PURE_SPINS {
+            std::hint::spin_loop();
+        } else {
+            // The other side may be waiting for this core (more processes
+            // than cores: parallel trials, each a master and a host): let
+            // it run rather than spin its time slice away.
+            std::thread::yield_now();
+        }
     }
     const SLICE: Duration = Duration::from_millis(20);
     loop {

@@ -20,7 +20,7 @@ pub mod variables;
 
 pub use description::{guid, model_description};
 pub use error::{CallError, InstantiateError, ModelError, Unsettable};
-pub use model::{Fmi2Model, ModelInfo, StepSizeError, error_chain, whole_steps};
+pub use model::{Fmi2Model, MAX_MODEL_STEPS_PER_CALL, ModelInfo, StepSizeError, error_chain, whole_steps};
 pub use state::FrameError;
 pub use state_machine::{Function, NotAllowed, Phase, PhaseMask};
 pub use variables::{Causality, EnumType, Initial, Kind, Start, TableError, Variability, Variable};

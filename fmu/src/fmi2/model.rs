@@ -50,26 +50,39 @@ pub trait Fmi2Model: Clone + Send + Serialize + DeserializeOwned + 'static {
     fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), Self::Error>;
 }
 
+/// The most of its own steps a model takes in one communication step: a
+/// bound on the time one call can spend (a Rapier step costs microseconds,
+/// so 10⁶ of them, 1000 s of a 1-ms world, are seconds).
+pub const MAX_MODEL_STEPS_PER_CALL: f64 = 1e6;
+
 /// How many of its own fixed steps `dt_s` a model takes in one
 /// communication step `h_s`: a model that integrates at its own dt (a
-/// Rapier world) cannot take part of one, so any other `h_s` is refused.
-/// `what` names the model in the message (`plant`, `rig`: its `dt_s` is
-/// `<what>.dt_s`).
+/// Rapier world) cannot take part of one, so any other `h_s` is refused, as
+/// is one of more than [`MAX_MODEL_STEPS_PER_CALL`] (a master's `h = 1e300`
+/// would otherwise step until the end of time). `what` names the model in
+/// the message (`plant`, `rig`: its `dt_s` is `<what>.dt_s`).
 pub fn whole_steps(h_s: f64, dt_s: f64, what: &'static str) -> Result<u64, StepSizeError> {
-    let n = (h_s / dt_s).round();
-    if n >= 1.0 && (h_s / dt_s - n).abs() <= 1e-6 { Ok(n as u64) } else { Err(StepSizeError { h_s, dt_s, what }) }
+    let steps = h_s / dt_s;
+    if steps > MAX_MODEL_STEPS_PER_CALL {
+        return Err(StepSizeError::TooMany { h_s, dt_s, what, steps });
+    }
+    let n = steps.round();
+    if n >= 1.0 && (steps - n).abs() <= 1e-6 { Ok(n as u64) } else { Err(StepSizeError::NotWhole { h_s, dt_s, what }) }
 }
 
-/// A communication step that is not a whole number of a model's own steps.
+/// A communication step a model with its own fixed step cannot take.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error(
-    "communicationStepSize = {h_s} s is not a whole multiple of {what}.dt_s = {dt_s} s: the {what} steps at its own dt"
-)]
-pub struct StepSizeError {
-    pub h_s: f64,
-    pub dt_s: f64,
-    /// The model's name in its parameters (`plant`, `rig`).
-    pub what: &'static str,
+pub enum StepSizeError {
+    /// Not a whole number of the model's steps. `what` is the model's name
+    /// in its parameters (`plant`, `rig`).
+    #[error(
+        "communicationStepSize = {h_s} s is not a whole multiple of {what}.dt_s = {dt_s} s: the {what} steps at its own dt"
+    )]
+    NotWhole { h_s: f64, dt_s: f64, what: &'static str },
+    #[error(
+        "communicationStepSize = {h_s} s spans {steps:.3e} steps of {what}.dt_s = {dt_s} s; allowed: at most {MAX_MODEL_STEPS_PER_CALL:e} per call"
+    )]
+    TooMany { h_s: f64, dt_s: f64, what: &'static str, steps: f64 },
 }
 
 /// An error and every cause under it, on one line: `a: b: c`.
@@ -102,5 +115,8 @@ mod tests {
         assert!(e.contains("0.0015 s is not a whole multiple of rig.dt_s = 0.001 s"), "{e}");
         assert!(whole_steps(0.0004, 0.001, "plant").is_err());
         assert!(whole_steps(f64::NAN, 0.001, "plant").is_err());
+        let e = whole_steps(1e300, 0.001, "plant").unwrap_err().to_string();
+        assert!(e.contains("spans 1.000e303 steps of plant.dt_s = 0.001 s; allowed: at most 1e6 per call"), "{e}");
+        assert_eq!(whole_steps(1000.0, 0.001, "plant"), Ok(1_000_000));
     }
 }

@@ -91,7 +91,11 @@ pub fn pack(kind: FmuKind, library: &Path, out: &Path) -> Result<(), String> {
     let (xml, doc) = kind.xml();
     let dir = out.parent().ok_or("the FMU path has no folder")?;
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    let partial = out.with_extension("fmu.partial");
+    // One partial file per packer: two processes may pack the same FMU at
+    // once (the Rust and the Python tests do).
+    static PACKED: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    let n = PACKED.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let partial = out.with_extension(format!("fmu.partial.{}.{n}", std::process::id()));
     let write = || -> Result<(), Box<dyn std::error::Error>> {
         let mut zip = zip::ZipWriter::new(File::create(&partial)?);
         let opts = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);

@@ -123,7 +123,13 @@ def test_no_host_outlives_the_testbed(python_fmus, tmp_path, sig):
     body = HOSTED.format(fmu=python_fmus["MisbehavingController"], mode=7, timeout_s=3600.0)
     s = scenario(tmp_path, "orphan", body)
     testbed = subprocess.Popen(
-        [TESTBED, "compare", s, "--jobs", "2"], cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+        [TESTBED, "compare", s, "--jobs", "2"],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        # As from a terminal: a shell's background job (bin/test-all runs
+        # these tests as one) would hand the testbed SIGINT ignored.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     hosts = []
     deadline = time.monotonic() + 60

@@ -443,12 +443,12 @@ fn the_controller_fmu_answers_every_call_sequence_as_the_standard_says() {
 
 #[test]
 fn the_plant_fmus_answer_every_call_sequence_as_the_standard_says() {
-    use testbed::packaging::{FmuKind, build};
-    let bear = build(FmuKind::BearPlant, true).unwrap_or_else(|e| panic!("{e}"));
+    use testbed::packaging::{FmiVersion, FmuKind, build};
+    let bear = build(FmuKind::BearPlant, FmiVersion::V2, true).unwrap_or_else(|e| panic!("{e}"));
     let fmu =
         subject(&bear, "abuse-bear", &["u_m_per_s", "disturbance_force_n"], &["x_cm_true_m", "x_zmp_true_m"], false);
     abuse(fmu, 0xBEA2_E023, 500);
-    let pass = build(FmuKind::PassThrough, true).unwrap_or_else(|e| panic!("{e}"));
+    let pass = build(FmuKind::PassThrough, FmiVersion::V2, true).unwrap_or_else(|e| panic!("{e}"));
     let inputs = ["x_cm_meas_m", "x_cm_dot_meas_m_per_s", "x_zmp_meas_m"];
     let fmu = Subject { bounds_steps: false, ..subject(&pass, "abuse-pass", &inputs, &["u_m_per_s"], true) };
     abuse(fmu, 0x9A55_E023, 1000);

@@ -84,7 +84,8 @@ fn a_million_steps_of_the_controller_and_of_bear_plant_keep_memory_flat() {
     // BearPlant at its own 1-ms step, its treads commanded to and fro gently
     // (the body falls and rests on its stops; memory is the question).
     let bear =
-        testbed::packaging::build(testbed::packaging::FmuKind::BearPlant, true).unwrap_or_else(|e| panic!("{e}"));
+        testbed::packaging::build(testbed::packaging::FmuKind::BearPlant, testbed::packaging::FmiVersion::V2, true)
+            .unwrap_or_else(|e| panic!("{e}"));
     let plant = soak(
         &bear,
         "soak-bear",

@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use testbed::commands::{CommandError, fmu, geometry};
 use testbed::output::{emit, finish};
-use testbed::packaging::FmuKind;
+use testbed::packaging::{FmiVersion, FmuKind};
 
 #[derive(Parser)]
 #[command(name = "bench", version, about = "Speed figures, measured side by side with their peers.")]
@@ -176,8 +176,8 @@ enum Command {
 fn execute(cli: Cli) -> Result<(), CommandError> {
     match cli.command {
         Command::FmuStep { steps, foreign, json } => {
-            let controller = fmu::build(FmuKind::BalanceController, true)?;
-            let peer = fmu::build(FmuKind::PassThrough, true)?;
+            let controller = fmu::build(FmuKind::BalanceController, FmiVersion::V2, true)?;
+            let peer = fmu::build(FmuKind::PassThrough, FmiVersion::V2, true)?;
             emit(&bench::fmu_step(&controller, &peer, foreign.as_deref(), steps.max(1))?, json)
         }
         Command::Rtf { scenarios, rounds, python, peer, json } => {

@@ -12,7 +12,7 @@ use testbed::commands::{
     CommandError, allan, characterize, check, compare, fdi, fmu, geometry, params, push_limit, run,
 };
 use testbed::output::{emit, finish, print_text};
-use testbed::packaging::FmuKind;
+use testbed::packaging::{FmiVersion, FmuKind};
 use testbed::scenario;
 
 #[derive(Parser)]
@@ -193,12 +193,16 @@ enum Command {
 
 #[derive(Subcommand)]
 enum FmuCommand {
-    /// Build target/fmu/BalanceController.fmu (FMI 2.0 Co-Simulation) and
-    /// print its path.
+    /// Build target/fmu/BalanceController.fmu (FMI 2.0 Co-Simulation; with
+    /// --fmi 3, target/fmu/fmi3/BalanceController.fmu, FMI 3.0) and print
+    /// its path.
     Build {
         /// Build the library with optimisations.
         #[arg(long)]
         release: bool,
+        /// The FMI standard to pack for: 2 (2.0) or 3 (3.0).
+        #[arg(long, value_name = "VERSION", default_value = "2", value_parser = parse_fmi_version)]
+        fmi: FmiVersion,
         /// Which FMU: the controller, its benchmark peer, the Rapier BEAR, or
         /// the Rapier pendulum rig.
         #[arg(long, value_enum, default_value = "balance-controller")]
@@ -279,14 +283,14 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
             let layout = geometry::parse_layout(&layout)?;
             emit(&fdi::fdi_monte_carlo(&fdi::FdiArgs { layout, sigma, pfa, bias_sigmas, trials, seed })?, json)
         }
-        Command::Fmu(FmuCommand::Build { release, model }) => {
+        Command::Fmu(FmuCommand::Build { release, fmi, model }) => {
             let kind = match model {
                 Model::BalanceController => FmuKind::BalanceController,
                 Model::PassThrough => FmuKind::PassThrough,
                 Model::BearPlant => FmuKind::BearPlant,
                 Model::PendulumRig => FmuKind::PendulumRig,
             };
-            print_text(&format!("{}\n", fmu::build(kind, release)?.display()))
+            print_text(&format!("{}\n", fmu::build(kind, fmi, release)?.display()))
         }
         Command::Fmu(FmuCommand::StartValues { scenario: path, variant, seed, trial, json }) => {
             let s = scenario::load(&path)?;
@@ -311,6 +315,15 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
 
 fn main() -> ExitCode {
     finish(execute(Cli::parse()))
+}
+
+/// `--fmi`: the major version of the standard.
+fn parse_fmi_version(s: &str) -> Result<FmiVersion, String> {
+    match s {
+        "2" | "2.0" => Ok(FmiVersion::V2),
+        "3" | "3.0" => Ok(FmiVersion::V3),
+        _ => Err("allowed: 2 (FMI 2.0), 3 (FMI 3.0)".to_string()),
+    }
 }
 
 /// `--fmu-host`: one of the scenario key's names.

@@ -1,6 +1,8 @@
 //! `testbed fmu build`: compile an FMU's shared library and pack
-//! `modelDescription.xml`, `binaries/linux64/<id>.so` and `documentation/`
-//! into `target/fmu/<id>.fmu`.
+//! `modelDescription.xml`, the library and `documentation/` into
+//! `target/fmu/<id>.fmu` (FMI 2.0, `binaries/linux64/`) or
+//! `target/fmu/fmi3/<id>.fmu` (FMI 3.0, `binaries/x86_64-linux/`). One
+//! library serves both standards; the description says which a master uses.
 
 use std::fs::File;
 use std::io::Write;
@@ -8,6 +10,32 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use fmu::fmi2::{Fmi2Model, description};
+
+/// The FMI standard an FMU is packed for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FmiVersion {
+    #[default]
+    V2,
+    V3,
+}
+
+impl FmiVersion {
+    /// The platform folder of `binaries/` for Linux on x86-64.
+    fn platform(self) -> &'static str {
+        match self {
+            FmiVersion::V2 => "linux64",
+            FmiVersion::V3 => "x86_64-linux",
+        }
+    }
+
+    /// The folder under `target/` the FMU is written to.
+    fn folder(self) -> &'static str {
+        match self {
+            FmiVersion::V2 => "fmu",
+            FmiVersion::V3 => "fmu/fmi3",
+        }
+    }
+}
 
 /// The FMUs this workspace builds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -41,15 +69,30 @@ impl FmuKind {
         }
     }
 
-    fn xml(self) -> (String, String) {
-        fn of<M: Fmi2Model>() -> (String, String) {
-            (description::model_description::<M>(), description::documentation::<M>())
+    fn xml(self, version: FmiVersion) -> (String, String) {
+        let of = |xml: fn() -> String, doc: fn(&str) -> String| -> (String, String) {
+            let standard = match version {
+                FmiVersion::V2 => "FMI 2.0",
+                FmiVersion::V3 => "FMI 3.0",
+            };
+            (xml(), doc(standard))
+        };
+        fn description_of<M: Fmi2Model>(version: FmiVersion) -> fn() -> String {
+            match version {
+                FmiVersion::V2 => description::model_description::<M>,
+                FmiVersion::V3 => fmu::fmi3::model_description::<M>,
+            }
+        }
+        macro_rules! of {
+            ($m:ty) => {
+                of(description_of::<$m>(version), description::documentation::<$m>)
+            };
         }
         match self {
-            FmuKind::BalanceController => of::<fmu::balance::BalanceControllerModel>(),
-            FmuKind::PassThrough => of::<fmu::passthrough::PassThroughModel>(),
-            FmuKind::BearPlant => of::<fmu::bear_plant::BearPlantModel>(),
-            FmuKind::PendulumRig => of::<fmu::pendulum_rig::PendulumRigModel>(),
+            FmuKind::BalanceController => of!(fmu::balance::BalanceControllerModel),
+            FmuKind::PassThrough => of!(fmu::passthrough::PassThroughModel),
+            FmuKind::BearPlant => of!(fmu::bear_plant::BearPlantModel),
+            FmuKind::PendulumRig => of!(fmu::pendulum_rig::PendulumRigModel),
         }
     }
 }
@@ -63,8 +106,9 @@ fn target_dir(root: &Path) -> PathBuf {
     std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| root.join("target"))
 }
 
-/// Builds the library and writes the `.fmu`; returns its path.
-pub fn build(kind: FmuKind, release: bool) -> Result<PathBuf, String> {
+/// Builds the library and writes the `.fmu` for `version`; returns its
+/// path.
+pub fn build(kind: FmuKind, version: FmiVersion, release: bool) -> Result<PathBuf, String> {
     let root = workspace_root();
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut cmd = Command::new(cargo);
@@ -79,16 +123,16 @@ pub fn build(kind: FmuKind, release: bool) -> Result<PathBuf, String> {
     let target = target_dir(&root);
     let id = kind.model_identifier();
     let library = target.join(if release { "release" } else { "debug" }).join(format!("lib{id}.so"));
-    let out = target.join("fmu").join(format!("{id}.fmu"));
-    pack(kind, &library, &out)?;
+    let out = target.join(version.folder()).join(format!("{id}.fmu"));
+    pack(kind, version, &library, &out)?;
     Ok(out)
 }
 
 /// Packs an already built `library` into `out`, atomically: a half-written
 /// archive never replaces a good one.
-pub fn pack(kind: FmuKind, library: &Path, out: &Path) -> Result<(), String> {
+pub fn pack(kind: FmuKind, version: FmiVersion, library: &Path, out: &Path) -> Result<(), String> {
     let so = std::fs::read(library).map_err(|e| format!("cannot read {}: {e}", library.display()))?;
-    let (xml, doc) = kind.xml();
+    let (xml, doc) = kind.xml(version);
     let dir = out.parent().ok_or("the FMU path has no folder")?;
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     // One partial file per packer: two processes may pack the same FMU at
@@ -101,7 +145,8 @@ pub fn pack(kind: FmuKind, library: &Path, out: &Path) -> Result<(), String> {
         let opts = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
         zip.start_file("modelDescription.xml", opts)?;
         zip.write_all(xml.as_bytes())?;
-        zip.start_file(format!("binaries/linux64/{}.so", kind.model_identifier()), opts.unix_permissions(0o755))?;
+        let so_path = format!("binaries/{}/{}.so", version.platform(), kind.model_identifier());
+        zip.start_file(so_path, opts.unix_permissions(0o755))?;
         zip.write_all(&so)?;
         zip.start_file("documentation/index.html", opts)?;
         zip.write_all(doc.as_bytes())?;

@@ -92,8 +92,12 @@ pub fn scratch_dir(name: &str) -> PathBuf {
 pub fn built_fmu() -> PathBuf {
     static FMU: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
     FMU.get_or_init(|| {
-        testbed::packaging::build(testbed::packaging::FmuKind::BalanceController, true)
-            .unwrap_or_else(|e| panic!("{e}"))
+        testbed::packaging::build(
+            testbed::packaging::FmuKind::BalanceController,
+            testbed::packaging::FmiVersion::V2,
+            true,
+        )
+        .unwrap_or_else(|e| panic!("{e}"))
     })
     .clone()
 }

@@ -14,9 +14,9 @@
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::sync::Mutex;
 
-use fmi::fmi2::import::Fmi2Import;
-use fmi::traits::FmiImport;
 use fmi_sys::fmi2 as c;
+
+pub use super::description::Standard;
 
 /// What an FMI call returned.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -30,7 +30,8 @@ pub enum Status {
 }
 
 impl Status {
-    fn of(s: c::fmi2Status) -> Self {
+    /// The status a call returned (FMI 3.0's five have FMI 2.0's numbers).
+    pub(crate) fn of(s: c::fmi2Status) -> Self {
         match s {
             c::fmi2Status_fmi2OK => Status::Ok,
             c::fmi2Status_fmi2Warning => Status::Warning,
@@ -43,15 +44,31 @@ impl Status {
     }
 
     pub fn name(self) -> &'static str {
-        match self {
-            Status::Ok => "fmi2OK",
-            Status::Warning => "fmi2Warning",
-            Status::Discard => "fmi2Discard",
-            Status::Error => "fmi2Error",
-            Status::Fatal => "fmi2Fatal",
-            Status::Pending => "fmi2Pending",
+        self.name_in(Standard::Fmi2)
+    }
+
+    /// The status's C name in `standard` (FMI 3.0 has no pending).
+    pub fn name_in(self, standard: Standard) -> &'static str {
+        match (self, standard) {
+            (Status::Ok, Standard::Fmi2) => "fmi2OK",
+            (Status::Warning, Standard::Fmi2) => "fmi2Warning",
+            (Status::Discard, Standard::Fmi2) => "fmi2Discard",
+            (Status::Error, Standard::Fmi2) => "fmi2Error",
+            (Status::Fatal, Standard::Fmi2) => "fmi2Fatal",
+            (Status::Pending, Standard::Fmi2) => "fmi2Pending",
+            (Status::Ok, Standard::Fmi3) => "fmi3OK",
+            (Status::Warning, Standard::Fmi3) => "fmi3Warning",
+            (Status::Discard, Standard::Fmi3) => "fmi3Discard",
+            (Status::Error, Standard::Fmi3) => "fmi3Error",
+            (Status::Fatal | Status::Pending, Standard::Fmi3) => "fmi3Fatal",
         }
     }
+}
+
+/// The standard a C function belongs to, by its name: every call an
+/// instance reports is named by its C symbol (`fmi2DoStep`, `fmi3DoStep`).
+fn standard_of(call: &str) -> Standard {
+    if call.starts_with("fmi3") { Standard::Fmi3 } else { Standard::Fmi2 }
 }
 
 /// An FMI call that did not return fmi2OK or fmi2Warning.
@@ -78,7 +95,7 @@ impl std::fmt::Display for CallError {
             // The host is gone: the call returned nothing.
             return write!(f, "{} did not return: {host}", self.call);
         }
-        write!(f, "{} returned {}", self.call, self.status.name())?;
+        write!(f, "{} returned {}", self.call, self.status.name_in(standard_of(self.call)))?;
         if self.status == Status::Pending {
             write!(f, " (asynchronous co-simulation is not supported; step synchronously)")?;
         }
@@ -104,8 +121,8 @@ pub enum InstantiateError {
     MissingFunctions(Vec<&'static str>),
     #[error("its {0} holds a NUL byte")]
     NulByte(&'static str),
-    #[error("fmi2Instantiate returned NULL{}", logged.as_ref().map(|l| format!("; the FMU logged: {l}")).unwrap_or_default())]
-    Refused { logged: Option<String> },
+    #[error("{call} returned NULL{}", logged.as_ref().map(|l| format!("; the FMU logged: {l}")).unwrap_or_default())]
+    Refused { call: &'static str, logged: Option<String> },
     /// A PythonFMU's binary, and no Python runtime to give it.
     #[error("{binary}: {source}")]
     PythonRuntime { binary: String, source: Box<super::python_runtime::PythonRuntimeError> },
@@ -130,8 +147,10 @@ impl std::error::Error for CallError {}
 /// Where one instance's logger callback writes: its latest warning or
 /// error, kept for the error that follows it.
 #[derive(Debug, Default)]
-struct LogSink {
+pub(crate) struct LogSink {
     last: Mutex<Option<String>>,
+    /// The instance's name, for a logger (FMI 3.0's) that is not told it.
+    instance: String,
     /// Also write every message to stderr, marked (`LOG_MARK`): in a host
     /// process, whose stderr the master keeps the tail of.
     echo: bool,
@@ -162,9 +181,7 @@ extern "C" fn testbed_fmi2_log(
     category: *const c_char,
     message: *const c_char,
 ) {
-    let text = |p: *const c_char| {
-        if p.is_null() { String::new() } else { unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned() }
-    };
+    let text = c_text;
     let status = Status::of(status as c::fmi2Status);
     if environment.is_null() {
         return;
@@ -172,24 +189,48 @@ extern "C" fn testbed_fmi2_log(
     // SAFETY: the environment is the `LogSink` its instance owns, boxed and
     // alive until after fmi2FreeInstance.
     let sink = unsafe { &*(environment as *const LogSink) };
-    let kept = matches!(status, Status::Warning | Status::Error | Status::Fatal | Status::Discard);
-    if !kept && !sink.echo {
-        return;
+    sink.record(status, Standard::Fmi2, &text(instance), &text(category), &text(message));
+}
+
+/// What an FMU passes to its logger: `None` for NULL.
+pub(crate) fn c_text(p: *const c_char) -> String {
+    if p.is_null() { String::new() } else { unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned() }
+}
+
+impl LogSink {
+    pub(crate) fn new(instance: &str, echo: bool) -> Self {
+        Self { last: Mutex::new(None), instance: instance.to_string(), echo }
     }
-    let (instance, category, message) = (text(instance), text(category), text(message));
-    let line = if category.is_empty() {
-        format!("{instance}: [{}] {message}", status.name())
-    } else {
-        format!("{instance}: [{} {category}] {message}", status.name())
-    };
-    if sink.echo {
-        use std::io::Write;
-        // One write per line, so that the master reads it whole; a message
-        // of several lines stays one marked line.
-        let _ = std::io::stderr().write_all(format!("{LOG_MARK}{}\n", line.replace('\n', " | ")).as_bytes());
+
+    /// Keeps a warning or an error for the error that follows it, and in a
+    /// host process echoes every message to stderr, marked.
+    pub(crate) fn record(&self, status: Status, standard: Standard, instance: &str, category: &str, message: &str) {
+        let kept = matches!(status, Status::Warning | Status::Error | Status::Fatal | Status::Discard);
+        if !kept && !self.echo {
+            return;
+        }
+        let status = status.name_in(standard);
+        let instance = if instance.is_empty() { self.instance.as_str() } else { instance };
+        let line = match (instance.is_empty(), category.is_empty()) {
+            (false, true) => format!("{instance}: [{status}] {message}"),
+            (false, false) => format!("{instance}: [{status} {category}] {message}"),
+            (true, true) => format!("[{status}] {message}"),
+            (true, false) => format!("[{status} {category}] {message}"),
+        };
+        if self.echo {
+            use std::io::Write;
+            // One write per line, so that the master reads it whole; a
+            // message of several lines stays one marked line.
+            let _ = std::io::stderr().write_all(format!("{LOG_MARK}{}\n", line.replace('\n', " | ")).as_bytes());
+        }
+        if kept && let Ok(mut last) = self.last.lock() {
+            *last = Some(line);
+        }
     }
-    if kept && let Ok(mut last) = sink.last.lock() {
-        *last = Some(line);
+
+    /// The last warning or error, taken.
+    pub(crate) fn take(&self) -> Option<String> {
+        self.last.lock().ok().and_then(|mut l| l.take())
     }
 }
 
@@ -212,15 +253,19 @@ pub fn missing_functions(b: &c::Fmi2Binding) -> Vec<&'static str> {
     required.into_iter().filter(|(_, ok)| !ok).map(|(name, _)| name).collect()
 }
 
-/// The FMI 2.0 calls a master makes on one co-simulation instance, whether
-/// it lives in this process ([`Slave`]) or in a host process of its own
-/// (`host::HostedSlave`). Each is one FMI call.
+/// The calls a master makes on one co-simulation instance, whether it
+/// lives in this process ([`Slave`] for FMI 2.0, `fmi3_slave::Slave3` for
+/// FMI 3.0) or in a host process of its own (`host::HostedSlave`). Each is
+/// one FMI call (FMI 3.0's `fmi3EnterInitializationMode` takes the start
+/// time `setup_experiment` was given).
 pub trait Instance: Send {
     fn setup_experiment(&mut self, start_time_s: f64) -> Result<(), CallError>;
     fn enter_initialization_mode(&mut self) -> Result<(), CallError>;
     fn exit_initialization_mode(&mut self) -> Result<(), CallError>;
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), CallError>;
     fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), CallError>;
+    /// Enumerations: through `fmi2SetInteger`, or FMI 3.0's `fmi3SetInt64`.
+    fn set_enumeration(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), CallError>;
     fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), CallError>;
     fn set_string(&mut self, vrs: &[u32], values: &[CString]) -> Result<(), CallError>;
     fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), CallError>;
@@ -256,24 +301,41 @@ unsafe impl Send for Slave {}
 /// handed: its binary, GUID and resource location.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Binary {
+    pub standard: Standard,
     pub library: std::path::PathBuf,
     pub guid: String,
-    /// The `file://` URI of its `resources/` directory.
+    /// FMI 2.0: the `file://` URI of its `resources/` directory; FMI 3.0:
+    /// its absolute path with a trailing `/`.
     pub resources: String,
 }
 
-impl Binary {
-    /// The co-simulation binary of an unpacked FMU.
-    pub fn of(import: &Fmi2Import) -> Result<Self, InstantiateError> {
-        let md = import.model_description();
-        let cs = md.co_simulation.as_ref().ok_or(InstantiateError::NotCoSimulation)?;
-        let relative =
-            import.shared_lib_path(&cs.model_identifier).map_err(|e| InstantiateError::Binary(e.to_string()))?;
-        Ok(Self {
-            library: import.archive_path().join(relative),
-            guid: md.guid.clone(),
-            resources: import.canonical_resource_path_string(),
-        })
+/// Instantiates `binary` in this process, as the standard it is packed
+/// for says.
+pub fn instantiate(
+    binary: &Binary,
+    name: &str,
+    logging_on: bool,
+    echo: bool,
+) -> Result<Box<dyn Instance>, InstantiateError> {
+    Ok(match binary.standard {
+        Standard::Fmi2 => Box::new(Slave::instantiate(binary, name, logging_on, echo)?),
+        Standard::Fmi3 => Box::new(super::fmi3_slave::Slave3::instantiate(binary, name, logging_on, echo)?),
+    })
+}
+
+/// Runs `load`, and once more with the Python runtime loaded if the
+/// loader says the binary wants it (a PythonFMU's or PythonFMU3's, which
+/// leave the Python C API to the process).
+pub(crate) fn with_python_runtime<T>(load: impl Fn() -> Result<T, InstantiateError>) -> Result<T, InstantiateError> {
+    match load() {
+        Err(e) if e.wants_python() => {
+            super::python_runtime::ensure_loaded().map_err(|source| InstantiateError::PythonRuntime {
+                binary: e.to_string(),
+                source: Box::new(source),
+            })?;
+            load()
+        }
+        other => other,
     }
 }
 
@@ -283,16 +345,7 @@ impl Slave {
     /// binary, which leaves the Python C API to the process, gets the
     /// Python runtime loaded first (`python_runtime`).
     pub fn instantiate(binary: &Binary, name: &str, logging_on: bool, echo: bool) -> Result<Self, InstantiateError> {
-        match Self::instantiate_once(binary, name, logging_on, echo) {
-            Err(e) if e.wants_python() => {
-                super::python_runtime::ensure_loaded().map_err(|source| InstantiateError::PythonRuntime {
-                    binary: e.to_string(),
-                    source: Box::new(source),
-                })?;
-                Self::instantiate_once(binary, name, logging_on, echo)
-            }
-            other => other,
-        }
+        with_python_runtime(|| Self::instantiate_once(binary, name, logging_on, echo))
     }
 
     fn instantiate_once(binary: &Binary, name: &str, logging_on: bool, echo: bool) -> Result<Self, InstantiateError> {
@@ -304,7 +357,7 @@ impl Slave {
         if !missing.is_empty() {
             return Err(InstantiateError::MissingFunctions(missing));
         }
-        let log = Box::new(LogSink { echo, ..LogSink::default() });
+        let log = Box::new(LogSink::new(name, echo));
         let callbacks = Box::new(c::fmi2CallbackFunctions {
             logger: Some(testbed_fmi2_logger),
             allocateMemory: Some(libc::calloc),
@@ -330,8 +383,7 @@ impl Slave {
             )
         };
         if component.is_null() {
-            let logged = log.last.lock().ok().and_then(|mut l| l.take());
-            return Err(InstantiateError::Refused { logged });
+            return Err(InstantiateError::Refused { call: "fmi2Instantiate", logged: log.take() });
         }
         Ok(Self { binding, component, _callbacks: callbacks, log, states: Vec::new(), fatal: false })
     }
@@ -341,8 +393,7 @@ impl Slave {
             Status::Ok | Status::Warning => Ok(()),
             status => {
                 self.fatal |= status == Status::Fatal;
-                let logged = self.log.last.lock().ok().and_then(|mut l| l.take());
-                Err(CallError::new(call, status, logged))
+                Err(CallError::new(call, status, self.log.take()))
             }
         }
     }
@@ -399,6 +450,10 @@ impl Instance for Slave {
         self.alive("fmi2SetInteger")?;
         let s = unsafe { self.binding.fmi2SetInteger(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
         self.check("fmi2SetInteger", s)
+    }
+
+    fn set_enumeration(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
+        self.set_integer(vrs, values)
     }
 
     fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), CallError> {

@@ -15,17 +15,14 @@ use std::ffi::CString;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use controllers::interface::{DIRECT_STATE_INPUTS, IMU_ARRAY_INPUTS, IMU_ODOMETRY_INPUTS, OUTPUTS, OutputSet, Signal};
-use controllers::interface::{input_required, output};
-use controllers::{ControllerOutputs, ControllerParams, Measurement, MeasurementMode, PARAMS, Value};
-use fmi::fmi2::import::Fmi2Import;
-use fmi::fmi2::schema::{Causality, ScalarVariable, ScalarVariableElement};
-use fmi::traits::FmiImport;
-
-use super::fmi2_slave::{Binary, CallError, Instance, InstantiateError, SavedState, Slave};
+use super::description::{Causality, Description, Unpacked, VarType};
+use super::fmi2_slave::{self, CallError, Instance, InstantiateError, SavedState};
 use super::fmu_parameters::Refusal;
 use super::host::{self, HostedSlave, Hosting};
 use super::{ControllerUnit, UnitError};
+use controllers::interface::{DIRECT_STATE_INPUTS, IMU_ARRAY_INPUTS, IMU_ODOMETRY_INPUTS, OUTPUTS, OutputSet, Signal};
+use controllers::interface::{input_required, output};
+use controllers::{ControllerOutputs, ControllerParams, Measurement, MeasurementMode, PARAMS, Value};
 
 pub use super::INTERFACE_DOC;
 pub use super::fmu_parameters::{FmuParameter, FmuValue};
@@ -35,29 +32,9 @@ pub use super::fmu_parameters::{FmuParameter, FmuValue};
 enum Setting {
     Real(f64),
     Integer(i32),
+    Enumeration(i32),
     Boolean(bool),
     String(CString),
-}
-
-fn declared_type(v: &ScalarVariable) -> &'static str {
-    match v.elem {
-        ScalarVariableElement::Real(_) => "Real",
-        ScalarVariableElement::Integer(_) => "Integer",
-        ScalarVariableElement::Boolean(_) => "Boolean",
-        ScalarVariableElement::String => "String",
-        ScalarVariableElement::Enumeration => "Enumeration",
-    }
-}
-
-fn causality_name(c: &Causality) -> &'static str {
-    match c {
-        Causality::Parameter => "parameter",
-        Causality::CalculatedParameter => "calculatedParameter",
-        Causality::Input => "input",
-        Causality::Output => "output",
-        Causality::Local => "local",
-        Causality::Independent => "independent",
-    }
 }
 
 /// How the FMU declares each interface variable of one table.
@@ -71,18 +48,19 @@ struct Declared {
 }
 
 impl Declared {
-    fn read(md: &fmi::fmi2::schema::Fmi2ModelDescription, signals: &[Signal], causality: Causality) -> Self {
+    fn read(md: &Description, signals: &[Signal], causality: Causality) -> Self {
         let mut d = Declared { refs: Vec::with_capacity(signals.len()), wrong: Vec::new() };
+        let real = VarType::Real.name(md.standard);
         for s in signals {
-            let found = md.model_variable_by_name(s.name).ok();
-            let ok = found.filter(|v| v.causality == causality && matches!(v.elem, ScalarVariableElement::Real(_)));
+            let found = md.variable(s.name);
+            let ok = found.filter(|v| v.causality == causality && v.ty == VarType::Real);
             if let (Some(v), None) = (found, ok) {
                 d.wrong.push(format!(
-                    "`{}` is declared {} {} (the interface's is a Real {})",
+                    "`{}` is declared {} {} (the interface's is a {real} {})",
                     s.name,
-                    declared_type(v),
-                    causality_name(&v.causality),
-                    causality_name(&causality)
+                    md.type_name(v),
+                    v.causality.name(),
+                    causality.name()
                 ));
             }
             d.refs.push(ok.map(|v| v.value_reference));
@@ -94,7 +72,7 @@ impl Declared {
 /// An FMU file, unpacked once and instantiated per trial.
 pub struct ControllerFmu {
     path: PathBuf,
-    import: Arc<Fmi2Import>,
+    unpacked: Arc<Unpacked>,
     direct_inputs: Declared,
     imu_inputs: Declared,
     array_inputs: Declared,
@@ -126,9 +104,8 @@ impl ControllerFmu {
     /// variables it declares. A co-simulation FMU is all this asks; whether
     /// it can run a given variant is [`ControllerFmu::check`]'s question.
     pub fn load(path: &Path) -> Result<Self, UnitError> {
-        let import: Fmi2Import =
-            fmi::import::from_path(path).map_err(|source| UnitError::Load { path: path.to_path_buf(), source })?;
-        let md = import.model_description();
+        let unpacked = Unpacked::load(path).map_err(|source| UnitError::Load { path: path.to_path_buf(), source })?;
+        let md = &unpacked.description;
         if md.co_simulation.is_none() {
             return Err(UnitError::NotCoSimulation { path: path.to_path_buf() });
         }
@@ -138,8 +115,13 @@ impl ControllerFmu {
             imu_inputs: Declared::read(md, &IMU_ODOMETRY_INPUTS, Causality::Input),
             array_inputs: Declared::read(md, &IMU_ARRAY_INPUTS, Causality::Input),
             outputs: Declared::read(md, &OUTPUTS, Causality::Output),
-            import: Arc::new(import),
+            unpacked: Arc::new(unpacked),
         })
+    }
+
+    /// What the FMU's modelDescription says.
+    pub fn description(&self) -> &Description {
+        &self.unpacked.description
     }
 
     pub fn path(&self) -> &Path {
@@ -148,7 +130,7 @@ impl ControllerFmu {
 
     /// Whether the FMU has a parameter of this name.
     pub fn declares_parameter(&self, name: &str) -> bool {
-        self.import.model_description().model_variable_by_name(name).is_ok_and(|v| v.causality == Causality::Parameter)
+        self.description().variable(name).is_some_and(|v| v.causality == Causality::Parameter)
     }
 
     /// The optional outputs this FMU has (and `u_m_per_s` if it has it).
@@ -167,6 +149,7 @@ impl ControllerFmu {
         };
         let slots = params.array_slots_used();
         let mut b = Binding { mode, ..Binding::default() };
+        let real = VarType::Real.name(self.description().standard);
         let mut missing = Vec::new();
         for (i, (s, r)) in signals.iter().zip(&declared.refs).enumerate() {
             match r {
@@ -175,7 +158,7 @@ impl ControllerFmu {
                     b.input_slots.push(i);
                 }
                 None if input_required(mode, i, params.measure_velocity, slots) => {
-                    missing.push(format!("Real input `{}` ({})", s.name, s.unit));
+                    missing.push(format!("{real} input `{}` ({})", s.name, s.unit));
                 }
                 None => {}
             }
@@ -188,7 +171,7 @@ impl ControllerFmu {
             }
         }
         if !b.declared.has(output::U) {
-            missing.push(format!("Real output `{}` ({})", OUTPUTS[output::U].name, OUTPUTS[output::U].unit));
+            missing.push(format!("{real} output `{}` ({})", OUTPUTS[output::U].name, OUTPUTS[output::U].unit));
         }
         let wrong: Vec<String> = declared.wrong.iter().chain(&self.outputs.wrong).cloned().collect();
         if missing.is_empty() && wrong.is_empty() {
@@ -200,25 +183,23 @@ impl ControllerFmu {
     /// The testbed's own parameters this FMU declares, with the values
     /// `params` gives them; those it does not declare are not its business.
     fn own_settings(&self, params: &ControllerParams) -> Result<Vec<(u32, Setting, String)>, UnitError> {
-        let md = self.import.model_description();
+        let md = self.description();
         let mut out = Vec::new();
         for spec in &PARAMS {
-            let Ok(v) = md.model_variable_by_name(spec.name) else { continue };
+            let Some(v) = md.variable(spec.name) else { continue };
             if v.causality != Causality::Parameter {
                 continue;
             }
-            let setting = match (spec.get(params), &v.elem) {
-                (Value::Real(x), ScalarVariableElement::Real(_)) => Setting::Real(x),
-                (
-                    Value::Enum(x) | Value::Integer(x),
-                    ScalarVariableElement::Enumeration | ScalarVariableElement::Integer(_),
-                ) => Setting::Integer(x),
-                (Value::Boolean(x), ScalarVariableElement::Boolean(_)) => Setting::Boolean(x),
+            let setting = match (spec.get(params), &v.ty) {
+                (Value::Real(x), VarType::Real) => Setting::Real(x),
+                (Value::Enum(x) | Value::Integer(x), VarType::Integer) => Setting::Integer(x),
+                (Value::Enum(x) | Value::Integer(x), VarType::Enumeration) => Setting::Enumeration(x),
+                (Value::Boolean(x), VarType::Boolean) => Setting::Boolean(x),
                 (_, _) => {
                     return Err(UnitError::ParameterType {
                         path: self.path.clone(),
                         name: spec.name,
-                        declared: declared_type(v),
+                        declared: md.type_name(v),
                         expected: spec.ty.name(),
                     });
                 }
@@ -231,15 +212,14 @@ impl ControllerFmu {
     /// `[controller.fmu_parameters]` checked against the modelDescription:
     /// each must name a parameter of the FMU, with a value of its type.
     fn extra_settings(&self, extra: &[FmuParameter]) -> Result<Vec<(u32, Setting, String)>, UnitError> {
-        let md = self.import.model_description();
+        let md = self.description();
         let fmu = self.path.display().to_string();
         let parameters = || {
             let names: Vec<String> = md
-                .model_variables
                 .variables
                 .iter()
                 .filter(|v| v.causality == Causality::Parameter)
-                .map(|v| format!("`{}` ({})", v.name, declared_type(v)))
+                .map(|v| format!("`{}` ({})", v.name, md.type_name(v)))
                 .collect();
             if names.is_empty() { "none".to_string() } else { names.join(", ") }
         };
@@ -247,37 +227,38 @@ impl ControllerFmu {
         for p in extra {
             let refused =
                 |why| UnitError::FmuParameter { origin: p.origin.clone(), name: p.name.clone(), why: Box::new(why) };
-            let v = md.model_variable_by_name(&p.name).map_err(|_| {
+            let v = md.variable(&p.name).ok_or_else(|| {
                 refused(Refusal::NoSuchVariable { fmu: fmu.clone(), name: p.name.clone(), parameters: parameters() })
             })?;
             if v.causality != Causality::Parameter {
                 return Err(refused(Refusal::NotAParameter {
                     fmu: fmu.clone(),
                     name: p.name.clone(),
-                    declared: declared_type(v),
-                    causality: causality_name(&v.causality),
+                    declared: md.type_name(v),
+                    causality: v.causality.name(),
                     parameters: parameters(),
                 }));
             }
-            let setting = match (&p.value, &v.elem) {
-                (FmuValue::Real(x), ScalarVariableElement::Real(_)) => Some(Setting::Real(*x)),
+            let int32 = |x: i64| i32::try_from(x).map_err(|_| refused(Refusal::NotAnI32(x)));
+            let setting = match (&p.value, &v.ty) {
+                (FmuValue::Real(x), VarType::Real) => Some(Setting::Real(*x)),
                 // A TOML integer is a fine Real.
-                (FmuValue::Integer(x), ScalarVariableElement::Real(_)) => Some(Setting::Real(*x as f64)),
-                (FmuValue::Integer(x), ScalarVariableElement::Integer(_) | ScalarVariableElement::Enumeration) => {
-                    Some(Setting::Integer(i32::try_from(*x).map_err(|_| refused(Refusal::NotAnI32(*x)))?))
-                }
-                (FmuValue::Boolean(x), ScalarVariableElement::Boolean(_)) => Some(Setting::Boolean(*x)),
-                (FmuValue::String(s), ScalarVariableElement::String) => {
+                (FmuValue::Integer(x), VarType::Real) => Some(Setting::Real(*x as f64)),
+                (FmuValue::Integer(x), VarType::Integer) => Some(Setting::Integer(int32(*x)?)),
+                (FmuValue::Integer(x), VarType::Enumeration) => Some(Setting::Enumeration(int32(*x)?)),
+                (FmuValue::Boolean(x), VarType::Boolean) => Some(Setting::Boolean(*x)),
+                (FmuValue::String(s), VarType::String) => {
                     Some(Setting::String(CString::new(s.as_str()).map_err(|_| refused(Refusal::NulByte))?))
                 }
                 _ => None,
             };
             let Some(setting) = setting else {
-                let expected = match v.elem {
-                    ScalarVariableElement::Real(_) => "a float",
-                    ScalarVariableElement::Integer(_) | ScalarVariableElement::Enumeration => "an integer",
-                    ScalarVariableElement::Boolean(_) => "a boolean",
-                    ScalarVariableElement::String => "a string",
+                let expected = match v.ty {
+                    VarType::Real => "a float",
+                    VarType::Integer | VarType::Enumeration => "an integer",
+                    VarType::Boolean => "a boolean",
+                    VarType::String => "a string",
+                    VarType::Other(_) => "a value of a type the testbed does not set",
                 };
                 return Err(refused(Refusal::WrongType {
                     kind: p.value.kind(),
@@ -285,7 +266,7 @@ impl ControllerFmu {
                     expected,
                     fmu: fmu.clone(),
                     name: p.name.clone(),
-                    declared: declared_type(v),
+                    declared: md.type_name(v),
                 }));
             };
             out.push((v.value_reference, setting, format!("`{}` = {}", p.name, p.value)));
@@ -318,12 +299,12 @@ impl ControllerFmu {
         settings.extend(self.extra_settings(extra)?);
         let shown = self.path.display();
         let binary =
-            Binary::of(&self.import).map_err(|source| UnitError::Instantiate { path: self.path.clone(), source })?;
-        let hosted = hosting.out_of_process(self.import.model_description().generation_tool.as_deref());
+            self.unpacked.binary().map_err(|source| UnitError::Instantiate { path: self.path.clone(), source })?;
+        let hosted = hosting.out_of_process(self.description().generation_tool.as_deref());
         let made: Result<Box<dyn Instance>, InstantiateError> = if hosted {
             HostedSlave::spawn(&host::program(), &binary, name, true, hosting).map(|s| Box::new(s) as Box<dyn Instance>)
         } else {
-            Slave::instantiate(&binary, name, true, false).map(|s| Box::new(s) as Box<dyn Instance>)
+            fmi2_slave::instantiate(&binary, name, true, false)
         };
         let mut inst = made.map_err(|source| UnitError::Instantiate { path: self.path.clone(), source })?;
         let context = shown.to_string();
@@ -333,6 +314,7 @@ impl ControllerFmu {
             let set = match setting {
                 Setting::Real(x) => inst.set_real(&vr, &[*x]),
                 Setting::Integer(x) => inst.set_integer(&vr, &[*x]),
+                Setting::Enumeration(x) => inst.set_enumeration(&vr, &[*x]),
                 Setting::Boolean(x) => inst.set_boolean(&vr, &[*x]),
                 Setting::String(s) => inst.set_string(&vr, std::slice::from_ref(s)),
             };
@@ -347,7 +329,7 @@ impl ControllerFmu {
             binding,
             input_values: vec![0.0; inputs],
             output_values: vec![0.0; outputs],
-            _import: Arc::clone(&self.import),
+            _unpacked: Arc::clone(&self.unpacked),
         })
     }
 }
@@ -360,7 +342,7 @@ pub struct FmuUnit {
     /// Reused each step: no allocation on the master's path.
     input_values: Vec<f64>,
     output_values: Vec<f64>,
-    _import: Arc<Fmi2Import>,
+    _unpacked: Arc<Unpacked>,
 }
 
 impl FmuUnit {

@@ -50,7 +50,7 @@ pub enum Refusal {
     #[error("{fmu} has no variable `{name}`; its parameters: {parameters}")]
     NoSuchVariable { fmu: String, name: String, parameters: String },
     #[error("`{name}` is {declared} {causality} of {fmu}, not a parameter; its parameters: {parameters}")]
-    NotAParameter { fmu: String, name: String, declared: &'static str, causality: &'static str, parameters: String },
+    NotAParameter { fmu: String, name: String, declared: String, causality: &'static str, parameters: String },
     #[error("{0} is out of range; allowed: a 32-bit integer (fmi2Integer)")]
     NotAnI32(i64),
     #[error("a string with a NUL byte")]
@@ -62,6 +62,6 @@ pub enum Refusal {
         expected: &'static str,
         fmu: String,
         name: String,
-        declared: &'static str,
+        declared: String,
     },
 }

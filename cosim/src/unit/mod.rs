@@ -4,7 +4,11 @@
 //! own FMU gives the in-process numbers bit for bit.
 
 #[cfg(feature = "fmi-import")]
+pub mod description;
+#[cfg(feature = "fmi-import")]
 pub mod fmi2_slave;
+#[cfg(feature = "fmi-import")]
+pub mod fmi3_slave;
 #[cfg(feature = "fmi-import")]
 pub mod fmu;
 pub mod fmu_parameters;
@@ -37,9 +41,9 @@ pub enum UnitError {
     Load {
         path: PathBuf,
         #[source]
-        source: fmi::Error,
+        source: description::LoadError,
     },
-    #[error("controller: {} is not a co-simulation FMU (the testbed steps controllers with fmi2DoStep)", path.display())]
+    #[error("controller: {} is not a co-simulation FMU (the testbed steps controllers with fmi2DoStep or fmi3DoStep)", path.display())]
     NotCoSimulation { path: PathBuf },
     /// An FMU that lacks, or declares otherwise, a variable the variant's
     /// measurement mode needs.
@@ -55,7 +59,7 @@ pub enum UnitError {
         "controller: {}: parameter `{name}` is declared {declared} in its modelDescription; the testbed's parameter of that name is {expected}",
         path.display()
     )]
-    ParameterType { path: PathBuf, name: &'static str, declared: &'static str, expected: &'static str },
+    ParameterType { path: PathBuf, name: &'static str, declared: String, expected: &'static str },
     /// A `[controller.fmu_parameters]` entry the FMU cannot take; `origin`
     /// is where the scenario set it (`file:line`).
     #[error("controller: {origin}: fmu_parameters.{name}: {why}")]
@@ -77,7 +81,7 @@ pub enum UnitError {
         source: fmi2_slave::CallError,
     },
     /// A command the plant cannot take.
-    #[error("controller: fmi2GetReal: output `{name}` is {value}")]
+    #[error("controller: output `{name}` is {value}")]
     NonFiniteOutput { name: &'static str, value: f64 },
     /// A controller implemented outside this crate, with its own error.
     #[error("controller: {0}")]

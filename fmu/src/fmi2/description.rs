@@ -12,12 +12,12 @@ use super::variables::{Causality, Initial, Kind, Start};
 const GUID_NAMESPACE: uuid::Uuid = uuid::Uuid::from_u128(0x6c4b_5d0e_2f3a_4e51_9a7c_1b2d_3e4f_5a6b);
 const GUID_PLACEHOLDER: &str = "{GUID}";
 
-fn xml_escape(s: &str) -> String {
+pub(crate) fn xml_escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;").replace('\'', "&apos;")
 }
 
 /// Shortest round-trip text of a Real, as XML wants it.
-fn real(v: f64) -> String {
+pub(crate) fn real(v: f64) -> String {
     let s = format!("{v:?}");
     s.strip_suffix(".0").map(str::to_string).unwrap_or(s)
 }
@@ -224,8 +224,9 @@ fn render<M: Fmi2Model>(guid: &str) -> String {
     x
 }
 
-/// `documentation/index.html`: the variable table for people.
-pub fn documentation<M: Fmi2Model>() -> String {
+/// `documentation/index.html`: the variable table for people; `standard`
+/// names the FMI version the FMU is packed for.
+pub fn documentation<M: Fmi2Model>(standard: &str) -> String {
     let info = M::info();
     let mut h = String::new();
     let _ = writeln!(
@@ -236,7 +237,7 @@ pub fn documentation<M: Fmi2Model>() -> String {
     let _ = writeln!(h, "<h1>{}</h1>\n<p>{}</p>", xml_escape(info.model_name), xml_escape(info.description));
     let _ = writeln!(
         h,
-        "<p>FMI 2.0 Co-Simulation, GUID <code>{}</code>, version {}.</p>",
+        "<p>{standard} Co-Simulation, GUID (FMI 3.0: instantiation token) <code>{}</code>, version {}.</p>",
         guid::<M>(),
         xml_escape(info.version)
     );

@@ -12,10 +12,11 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use super::ffi::*;
 
 use super::description;
-use super::error::{CallError, InstantiateError};
-use super::instance::{CallResult, INSTANCE_MAGIC, Inner, Instance, SNAPSHOT_MAGIC, Snapshot, resource_dir};
-use super::logging::{CATEGORIES, Logger};
+use super::error::{Api, CallError, InstantiateError};
+use super::instance::{CallResult, INSTANCE_MAGIC, Inner, Instance, resource_dir};
+use super::logging::{Callback, Logger};
 use super::model::Fmi2Model;
+use super::saved;
 use super::state_machine::{Function, Phase, check};
 use super::variables::BaseType;
 
@@ -36,7 +37,7 @@ fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
 /// # Safety
 /// `c` must be NULL or a pointer returned by our `fmi2Instantiate` and not
 /// yet freed (FMI's own requirement on the master).
-unsafe fn instance<'a, M: Fmi2Model>(c: fmi2Component) -> Option<&'a Instance<M>> {
+pub(crate) unsafe fn instance<'a, M: Fmi2Model>(c: fmi2Component) -> Option<&'a Instance<M>> {
     if c.is_null() {
         return None;
     }
@@ -60,7 +61,7 @@ unsafe fn call<M: Fmi2Model>(
 ) -> fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        run::<M>(c, function, |i| {
+        run::<M>(c, function.into(), |i| {
             check(function, i.core.phase)?;
             f(i)
         })
@@ -72,9 +73,9 @@ unsafe fn call<M: Fmi2Model>(
 ///
 /// # Safety
 /// As [`instance`].
-unsafe fn run<M: Fmi2Model>(
+pub(crate) unsafe fn run<M: Fmi2Model>(
     c: fmi2Component,
-    function: Function,
+    function: Api,
     f: impl FnOnce(&mut Inner<M>) -> CallResult<fmi2Status>,
 ) -> fmi2Status {
     // SAFETY: forwarded contract.
@@ -97,7 +98,7 @@ unsafe fn run<M: Fmi2Model>(
 ///
 /// # Safety
 /// A non-NULL `p` must point to `n` readable elements.
-unsafe fn slice<'a, T>(p: *const T, n: usize, what: &'static str) -> CallResult<&'a [T]> {
+pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize, what: &'static str) -> CallResult<&'a [T]> {
     if n == 0 {
         return Ok(&[]);
     }
@@ -110,7 +111,7 @@ unsafe fn slice<'a, T>(p: *const T, n: usize, what: &'static str) -> CallResult<
 
 /// # Safety
 /// A non-NULL `p` must point to `n` writable elements.
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &'static str) -> CallResult<&'a mut [T]> {
+pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &'static str) -> CallResult<&'a mut [T]> {
     if n == 0 {
         return Ok(&mut []);
     }
@@ -123,7 +124,7 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &'static str) -> CallResul
 
 /// # Safety
 /// A non-NULL `s` must be a NUL-terminated string.
-unsafe fn text<'a>(s: fmi2String) -> Option<&'a str> {
+pub(crate) unsafe fn text<'a>(s: fmi2String) -> Option<&'a str> {
     if s.is_null() {
         return None;
     }
@@ -163,10 +164,14 @@ pub unsafe fn instantiate<M: Fmi2Model>(
         let callbacks = unsafe { *functions };
         // SAFETY: FMI strings are NUL-terminated or NULL.
         let name = unsafe { text(instance_name) };
-        let logger =
-            Logger::new(callbacks.logger, callbacks.componentEnvironment, name.unwrap_or("?"), logging_on != 0);
+        let logger = Logger::new(
+            Callback::Fmi2(callbacks.logger),
+            callbacks.componentEnvironment,
+            name.unwrap_or("?"),
+            logging_on != 0,
+        );
         let refuse = |e: InstantiateError| {
-            logger.error(&CallError::Instantiate(e));
+            logger.error(&CallError::Instantiate { function: Function::Instantiate.into(), error: e });
             std::ptr::null_mut()
         };
         if name.is_none_or(str::is_empty) {
@@ -182,7 +187,13 @@ pub unsafe fn instantiate<M: Fmi2Model>(
         // SAFETY: as above.
         match unsafe { text(fmu_guid) } {
             Some(g) if g == guid => {}
-            given => return refuse(InstantiateError::GuidMismatch { given: given.map(str::to_string), ours: guid }),
+            given => {
+                return refuse(InstantiateError::GuidMismatch {
+                    what: "GUID",
+                    given: given.map(str::to_string),
+                    ours: guid,
+                });
+            }
         }
         // SAFETY: as above.
         let resources = match resource_dir(unsafe { text(resource_location) }) {
@@ -227,30 +238,8 @@ pub unsafe fn set_debug_logging<M: Fmi2Model>(
     // SAFETY: forwarded contract.
     unsafe {
         call::<M>(c, Function::SetDebugLogging, |i| {
-            let on = logging_on != 0;
             let cats = slice(categories, n, "categories")?;
-            if cats.is_empty() {
-                i.logger.debug = on;
-                i.logger.events = on;
-                return Ok(OK);
-            }
-            let mut unknown = Vec::new();
-            for &cat in cats {
-                match text(cat) {
-                    Some("logEvents") => i.logger.events = on,
-                    Some(c) if CATEGORIES.iter().any(|(n, _)| *n == c) => i.logger.debug = on,
-                    other => unknown.push(other.unwrap_or("(NULL)").to_string()),
-                }
-            }
-            if unknown.is_empty() {
-                Ok(OK)
-            } else {
-                let known: Vec<&str> = CATEGORIES.iter().map(|(n, _)| *n).collect();
-                Ok(i.warning(&format!(
-                    "fmi2SetDebugLogging: unknown categories {unknown:?} ignored; known: {}",
-                    known.join(", ")
-                )))
-            }
+            Ok(i.set_debug_logging(logging_on != 0, cats, Function::SetDebugLogging.name()))
         })
     }
 }
@@ -259,7 +248,11 @@ pub unsafe fn set_debug_logging<M: Fmi2Model>(
 /// FMI 2.0's contract on the arguments.
 pub unsafe fn setup_experiment<M: Fmi2Model>(c: fmi2Component, start_time: fmi2Real) -> fmi2Status {
     // SAFETY: forwarded contract.
-    unsafe { call::<M>(c, Function::SetupExperiment, |i| i.setup_experiment(start_time).map(|_| OK)) }
+    unsafe {
+        call::<M>(c, Function::SetupExperiment, |i| {
+            i.setup_experiment(Function::SetupExperiment.into(), start_time).map(|_| OK)
+        })
+    }
 }
 
 /// # Safety
@@ -273,7 +266,11 @@ pub unsafe fn enter_initialization_mode<M: Fmi2Model>(c: fmi2Component) -> fmi2S
 /// `c` is NULL or a live instance.
 pub unsafe fn exit_initialization_mode<M: Fmi2Model>(c: fmi2Component) -> fmi2Status {
     // SAFETY: forwarded contract.
-    unsafe { call::<M>(c, Function::ExitInitializationMode, |i| i.exit_initialization().map(|_| OK)) }
+    unsafe {
+        call::<M>(c, Function::ExitInitializationMode, |i| {
+            i.exit_initialization(Function::ExitInitializationMode.into()).map(|_| OK)
+        })
+    }
 }
 
 /// # Safety
@@ -295,32 +292,63 @@ pub unsafe fn reset<M: Fmi2Model>(c: fmi2Component) -> fmi2Status {
     }
 }
 
-macro_rules! getter {
-    ($(#[$m:meta])* $name:ident, $function:ident, $t:ty, $inner:ident, $conv_out:expr) => {
-        $(#[$m])*
-        /// # Safety
-        /// FMI 2.0's contract on the arguments.
-        pub unsafe fn $name<M: Fmi2Model>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut $t) -> fmi2Status {
-            // SAFETY: forwarded contract.
-            unsafe {
-                call::<M>(c, Function::$function, |i| {
-                    let vrs = slice(vr, nvr, "vr")?;
-                    let out = slice_mut(value, nvr, "value")?;
-                    let mut tmp = vec![Default::default(); nvr];
-                    i.$inner(vrs, &mut tmp)?;
-                    for (o, v) in out.iter_mut().zip(tmp) {
-                        *o = $conv_out(v);
-                    }
-                    Ok(OK)
-                })
-            }
-        }
-    };
+/// # Safety
+/// FMI 2.0's contract on the arguments.
+pub unsafe fn get_real<M: Fmi2Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    let function = Function::GetReal;
+    // SAFETY: forwarded contract.
+    unsafe {
+        call::<M>(c, function, |i| {
+            i.get_real(function.into(), slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?).map(|_| OK)
+        })
+    }
 }
 
-getter!(get_real, GetReal, fmi2Real, get_real, |v: f64| v);
-getter!(get_integer, GetInteger, fmi2Integer, get_integer, |v: i32| v);
-getter!(get_boolean, GetBoolean, fmi2Boolean, get_boolean, |v: bool| v as fmi2Boolean);
+/// # Safety
+/// FMI 2.0's contract on the arguments.
+pub unsafe fn get_integer<M: Fmi2Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
+    let function = Function::GetInteger;
+    // SAFETY: forwarded contract.
+    unsafe {
+        call::<M>(c, function, |i| {
+            let out = slice_mut(value, nvr, "value")?;
+            i.get_integer(function.into(), "Integer", slice(vr, nvr, "vr")?, out).map(|_| OK)
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0's contract on the arguments.
+pub unsafe fn get_boolean<M: Fmi2Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
+    let function = Function::GetBoolean;
+    // SAFETY: forwarded contract.
+    unsafe {
+        call::<M>(c, function, |i| {
+            let out = slice_mut(value, nvr, "value")?;
+            let mut read = vec![false; nvr];
+            i.get_boolean(function.into(), slice(vr, nvr, "vr")?, &mut read)?;
+            for (o, v) in out.iter_mut().zip(read) {
+                *o = fmi2Boolean::from(v);
+            }
+            Ok(OK)
+        })
+    }
+}
 
 /// # Safety
 /// FMI 2.0's contract on the arguments.
@@ -330,9 +358,12 @@ pub unsafe fn set_real<M: Fmi2Model>(
     nvr: usize,
     value: *const fmi2Real,
 ) -> fmi2Status {
+    let function = Function::SetReal;
     // SAFETY: forwarded contract.
     unsafe {
-        call::<M>(c, Function::SetReal, |i| i.set_real(slice(vr, nvr, "vr")?, slice(value, nvr, "value")?).map(|_| OK))
+        call::<M>(c, function, |i| {
+            i.set_real(function.into(), slice(vr, nvr, "vr")?, slice(value, nvr, "value")?).map(|_| OK)
+        })
     }
 }
 
@@ -344,10 +375,11 @@ pub unsafe fn set_integer<M: Fmi2Model>(
     nvr: usize,
     value: *const fmi2Integer,
 ) -> fmi2Status {
+    let function = Function::SetInteger;
     // SAFETY: forwarded contract.
     unsafe {
-        call::<M>(c, Function::SetInteger, |i| {
-            i.set_integer(slice(vr, nvr, "vr")?, slice(value, nvr, "value")?).map(|_| OK)
+        call::<M>(c, function, |i| {
+            i.set_integer(function.into(), "Integer", slice(vr, nvr, "vr")?, slice(value, nvr, "value")?).map(|_| OK)
         })
     }
 }
@@ -360,11 +392,12 @@ pub unsafe fn set_boolean<M: Fmi2Model>(
     nvr: usize,
     value: *const fmi2Boolean,
 ) -> fmi2Status {
+    let function = Function::SetBoolean;
     // SAFETY: forwarded contract.
     unsafe {
-        call::<M>(c, Function::SetBoolean, |i| {
+        call::<M>(c, function, |i| {
             let values: Vec<bool> = slice(value, nvr, "value")?.iter().map(|&b| b != 0).collect();
-            i.set_boolean(slice(vr, nvr, "vr")?, &values).map(|_| OK)
+            i.set_boolean(function.into(), slice(vr, nvr, "vr")?, &values).map(|_| OK)
         })
     }
 }
@@ -385,7 +418,7 @@ pub unsafe fn strings<M: Fmi2Model>(
             let vrs = slice(vr, nvr, "vr")?;
             match vrs.first() {
                 None => Ok(OK),
-                Some(&vr) => Err(CallError::NoStringVariables { function, vr }),
+                Some(&vr) => Err(CallError::NoStringVariables { function: function.into(), vr }),
             }
         })
     }
@@ -395,72 +428,31 @@ pub unsafe fn strings<M: Fmi2Model>(
 /// FMI 2.0's contract on the arguments.
 pub unsafe fn do_step<M: Fmi2Model>(c: fmi2Component, t: fmi2Real, h: fmi2Real) -> fmi2Status {
     // SAFETY: forwarded contract.
-    unsafe { call::<M>(c, Function::DoStep, |i| i.do_step(t, h).map(|_| OK)) }
-}
-
-/// # Safety
-/// A non-NULL `s` must be a snapshot of ours.
-unsafe fn snapshot<'a, M: Fmi2Model>(function: Function, s: fmi2FMUstate) -> CallResult<&'a mut Snapshot<M>> {
-    if s.is_null() {
-        return Err(CallError::NullArgument { function, what: "the FMU state" });
-    }
-    // SAFETY: per the contract; the magic refuses foreign and freed states.
-    let snap = unsafe { &mut *(s as *mut Snapshot<M>) };
-    if snap.magic != SNAPSHOT_MAGIC {
-        return Err(CallError::ForeignFmuState { function });
-    }
-    Ok(snap)
+    unsafe { call::<M>(c, Function::DoStep, |i| i.do_step(Function::DoStep.into(), t, h).map(|_| OK)) }
 }
 
 /// # Safety
 /// FMI 2.0's contract on the arguments.
 pub unsafe fn get_fmu_state<M: Fmi2Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    let function = Function::GetFmuState;
     // SAFETY: forwarded contract.
-    unsafe {
-        call::<M>(c, Function::GetFmuState, |i| {
-            if state.is_null() {
-                return Err(CallError::NullArgument { function: Function::GetFmuState, what: "FMUstate" });
-            }
-            if (*state).is_null() {
-                *state = Box::into_raw(Box::new(i.snapshot())) as fmi2FMUstate;
-            } else {
-                *snapshot::<M>(Function::GetFmuState, *state)? = i.snapshot();
-            }
-            Ok(OK)
-        })
-    }
+    unsafe { call::<M>(c, function, |i| saved::get(i, function.into(), state).map(|_| OK)) }
 }
 
 /// # Safety
 /// FMI 2.0's contract on the arguments.
 pub unsafe fn set_fmu_state<M: Fmi2Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
+    let function = Function::SetFmuState;
     // SAFETY: forwarded contract.
-    unsafe {
-        call::<M>(c, Function::SetFmuState, |i| {
-            let snap = snapshot::<M>(Function::SetFmuState, state)?;
-            i.restore(snap);
-            Ok(OK)
-        })
-    }
+    unsafe { call::<M>(c, function, |i| saved::set(i, function.into(), state).map(|_| OK)) }
 }
 
 /// # Safety
 /// FMI 2.0's contract on the arguments.
 pub unsafe fn free_fmu_state<M: Fmi2Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    let function = Function::FreeFmuState;
     // SAFETY: forwarded contract.
-    unsafe {
-        call::<M>(c, Function::FreeFmuState, |_| {
-            if state.is_null() || (*state).is_null() {
-                return Ok(OK);
-            }
-            snapshot::<M>(Function::FreeFmuState, *state)?;
-            let mut snap = Box::from_raw(*state as *mut Snapshot<M>);
-            snap.magic = 0;
-            drop(snap);
-            *state = std::ptr::null_mut();
-            Ok(OK)
-        })
-    }
+    unsafe { call::<M>(c, function, |_| saved::free::<M>(function.into(), state).map(|_| OK)) }
 }
 
 /// # Safety
@@ -470,17 +462,9 @@ pub unsafe fn serialized_fmu_state_size<M: Fmi2Model>(
     state: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
+    let function = Function::SerializedFmuStateSize;
     // SAFETY: forwarded contract.
-    unsafe {
-        call::<M>(c, Function::SerializedFmuStateSize, |i| {
-            if size.is_null() {
-                return Err(CallError::NullArgument { function: Function::SerializedFmuStateSize, what: "size" });
-            }
-            let snap = snapshot::<M>(Function::SerializedFmuStateSize, state)?;
-            *size = i.serialize(snap)?.len();
-            Ok(OK)
-        })
-    }
+    unsafe { call::<M>(c, function, |i| saved::size(i, function.into(), state, size).map(|_| OK)) }
 }
 
 /// # Safety
@@ -491,19 +475,9 @@ pub unsafe fn serialize_fmu_state<M: Fmi2Model>(
     buffer: *mut fmi2Byte,
     size: usize,
 ) -> fmi2Status {
+    let function = Function::SerializeFmuState;
     // SAFETY: forwarded contract.
-    unsafe {
-        call::<M>(c, Function::SerializeFmuState, |i| {
-            let snap = snapshot::<M>(Function::SerializeFmuState, state)?;
-            let bytes = i.serialize(snap)?;
-            if size < bytes.len() {
-                return Err(CallError::BufferTooSmall { size, needed: bytes.len() });
-            }
-            let out = slice_mut(buffer as *mut u8, bytes.len(), "serializedState")?;
-            out.copy_from_slice(&bytes);
-            Ok(OK)
-        })
-    }
+    unsafe { call::<M>(c, function, |i| saved::serialize(i, function.into(), state, buffer.cast(), size).map(|_| OK)) }
 }
 
 /// # Safety
@@ -514,21 +488,10 @@ pub unsafe fn deserialize_fmu_state<M: Fmi2Model>(
     size: usize,
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
+    let function = Function::DeSerializeFmuState;
     // SAFETY: forwarded contract.
     unsafe {
-        call::<M>(c, Function::DeSerializeFmuState, |i| {
-            if state.is_null() {
-                return Err(CallError::NullArgument { function: Function::DeSerializeFmuState, what: "FMUstate" });
-            }
-            let bytes = slice(buffer as *const u8, size, "serializedState")?;
-            let snap = i.deserialize(bytes)?;
-            if (*state).is_null() {
-                *state = Box::into_raw(Box::new(snap)) as fmi2FMUstate;
-            } else {
-                *snapshot::<M>(Function::DeSerializeFmuState, *state)? = snap;
-            }
-            Ok(OK)
-        })
+        call::<M>(c, function, |i| saved::deserialize(i, function.into(), buffer.cast(), size, state).map(|_| OK))
     }
 }
 
@@ -543,8 +506,9 @@ pub unsafe fn deserialize_fmu_state<M: Fmi2Model>(
 pub unsafe fn unsupported<M: Fmi2Model>(c: fmi2Component, function: Function, why: &'static str) -> fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        run::<M>(c, function, |i| {
-            Err(CallError::Unsupported { function, why, also: check(function, i.core.phase).err() })
+        run::<M>(c, function.into(), |i| {
+            let also = check(function, i.core.phase).err().map(|e| e.to_string());
+            Err(CallError::Unsupported { function: function.into(), why, also })
         })
     }
 }
@@ -561,14 +525,14 @@ pub unsafe fn get_real_status<M: Fmi2Model>(
         call::<M>(c, Function::GetRealStatus, |i| {
             if kind != fmi2LastSuccessfulTime {
                 return Err(CallError::NotAStatus {
-                    function: Function::GetRealStatus,
+                    function: Function::GetRealStatus.into(),
                     kind,
                     only: "fmi2LastSuccessfulTime",
                     base: BaseType::Real,
                 });
             }
             if value.is_null() {
-                return Err(CallError::NullArgument { function: Function::GetRealStatus, what: "value" });
+                return Err(CallError::NullArgument { function: Function::GetRealStatus.into(), what: "value" });
             }
             *value = i.core.time_s;
             Ok(OK)
@@ -588,14 +552,14 @@ pub unsafe fn get_boolean_status<M: Fmi2Model>(
         call::<M>(c, Function::GetBooleanStatus, |i| {
             if kind != fmi2Terminated {
                 return Err(CallError::NotAStatus {
-                    function: Function::GetBooleanStatus,
+                    function: Function::GetBooleanStatus.into(),
                     kind,
                     only: "fmi2Terminated",
                     base: BaseType::Boolean,
                 });
             }
             if value.is_null() {
-                return Err(CallError::NullArgument { function: Function::GetBooleanStatus, what: "value" });
+                return Err(CallError::NullArgument { function: Function::GetBooleanStatus.into(), what: "value" });
             }
             // The FMU never asks the master to stop.
             *value = 0;

@@ -4,18 +4,19 @@
 //! ([`super::state_machine::check`]); what is left to check here is which
 //! variables a get or set may touch.
 
+use std::ffi::{CStr, c_char};
 use std::path::PathBuf;
 use std::sync::{Mutex, MutexGuard};
 
 use super::ffi::{fmi2Error, fmi2OK, fmi2Status, fmi2Warning};
 use serde::{Deserialize, Serialize};
 
-use super::error::{CallError, InstantiateError, Unsettable};
-use super::logging::Logger;
+use super::error::{Api, CallError, InstantiateError, Unsettable};
+use super::logging::{CATEGORIES, Logger};
 use super::model::Fmi2Model;
 use super::state;
-use super::state_machine::{self, Function, Phase};
-use super::variables::{BaseType, Causality, Kind, Variable};
+use super::state_machine::{self, Phase};
+use super::variables::{Causality, Kind, Variable};
 
 /// What a call returns: its value, or why it failed (which the master's
 /// logger receives as the error's text).
@@ -70,6 +71,35 @@ impl<M: Fmi2Model> Instance<M> {
     }
 }
 
+/// The type a master reads and writes `v` as, in the words of `api`'s
+/// standard: FMI 2.0 reads enumerations as Integers, FMI 3.0 as Int64s.
+pub fn access_type<M>(v: &Variable<M>, api: Api) -> &'static str {
+    match (&v.kind, api) {
+        (Kind::Real { .. }, Api::Fmi2(_)) => "Real",
+        (Kind::Real { .. }, Api::Fmi3(_)) => "Float64",
+        (Kind::Integer { .. } | Kind::Enumeration { .. }, Api::Fmi2(_)) => "Integer",
+        (Kind::Integer { .. }, Api::Fmi3(_)) => "Int32",
+        (Kind::Enumeration { .. }, Api::Fmi3(_)) => "Int64",
+        (Kind::Boolean { .. }, _) => "Boolean",
+    }
+}
+
+/// Whether `vr` is FMI 3.0's independent variable, `time`, which has no row
+/// in the table (`fmi3::time_value_reference`).
+fn is_time<M: Fmi2Model>(function: Api, vr: u32) -> bool {
+    matches!(function, Api::Fmi3(_)) && vr == crate::fmi3::time_value_reference::<M>()
+}
+
+/// Parses FMI 3.0's `resourcePath`: an absolute path, or nothing.
+pub fn resource_path(path: Option<&str>) -> Result<Option<PathBuf>, InstantiateError> {
+    let Some(path) = path.filter(|p| !p.is_empty()) else { return Ok(None) };
+    if !path.starts_with('/') {
+        return Err(InstantiateError::ResourcePath { path: path.to_string() });
+    }
+    let trimmed = path.trim_end_matches('/');
+    Ok(Some(PathBuf::from(if trimmed.is_empty() { "/" } else { trimmed })))
+}
+
 /// Parses `fmuResourceLocation`: a `file:` URI with or without a trailing
 /// '/', or nothing.
 pub fn resource_dir(uri: Option<&str>) -> Result<Option<PathBuf>, InstantiateError> {
@@ -98,23 +128,58 @@ impl<M: Fmi2Model> Inner<M> {
         }
     }
 
-    fn variable(&self, vr: u32, want: BaseType, function: Function) -> CallResult<&'static Variable<M>> {
+    /// `fmi2SetDebugLogging` and `fmi3SetDebugLogging`: all categories, or
+    /// those named; an unknown name is a warning (`function` names the call).
+    ///
+    /// # Safety
+    /// Each category is NULL or a NUL-terminated string.
+    pub unsafe fn set_debug_logging(&mut self, on: bool, categories: &[*const c_char], function: &str) -> fmi2Status {
+        if categories.is_empty() {
+            self.logger.debug = on;
+            self.logger.events = on;
+            return fmi2OK;
+        }
+        let mut unknown = Vec::new();
+        for &cat in categories {
+            // SAFETY: per the contract.
+            let name = (!cat.is_null()).then(|| unsafe { CStr::from_ptr(cat) }.to_str().ok()).flatten();
+            match name {
+                Some("logEvents") => self.logger.events = on,
+                Some(c) if CATEGORIES.iter().any(|(n, _)| *n == c) => self.logger.debug = on,
+                other => unknown.push(other.unwrap_or("(NULL)").to_string()),
+            }
+        }
+        if unknown.is_empty() {
+            return fmi2OK;
+        }
+        let known: Vec<&str> = CATEGORIES.iter().map(|(n, _)| *n).collect();
+        self.warning(&format!("{function}: unknown categories {unknown:?} ignored; known: {}", known.join(", ")))
+    }
+
+    fn variable(&self, vr: u32, want: &'static str, function: Api) -> CallResult<&'static Variable<M>> {
+        if is_time::<M>(function, vr) {
+            return Err(CallError::Independent { function, vr });
+        }
         let v = M::variables().get(vr as usize).ok_or(CallError::UnknownValueReference {
             function,
             vr,
             count: M::variables().len(),
         })?;
-        if v.base_type() != want {
-            return Err(CallError::WrongType { function, vr, name: v.name, is: v.base_type(), want });
+        let is = access_type(v, function);
+        if is != want {
+            return Err(CallError::WrongType { function, vr, name: v.name, is, want });
         }
         Ok(v)
     }
 
     /// The table has let the call through, but footnote 2 still limits what
     /// initialization mode can serve.
-    fn before_read(&mut self, vrs: &[u32], function: Function) -> CallResult {
+    fn before_read(&mut self, vrs: &[u32], function: Api) -> CallResult {
         let phase = self.core.phase;
-        for &vr in vrs {
+        // FMI 3.0 has no such footnote: wherever its table allows a get,
+        // every variable is readable (the start values in Instantiated).
+        let footnoted = matches!(function, Api::Fmi2(_));
+        for &vr in vrs.iter().filter(|_| footnoted) {
             // An unknown value reference is reported by the read itself.
             let Some(v) = M::variables().get(vr as usize) else { continue };
             if !state_machine::gettable(v.causality, phase) {
@@ -129,7 +194,7 @@ impl<M: Fmi2Model> Inner<M> {
         Ok(())
     }
 
-    fn check_settable(&self, v: &Variable<M>, vr: u32, function: Function) -> CallResult {
+    fn check_settable(&self, v: &Variable<M>, vr: u32, function: Api) -> CallResult {
         let phase = self.core.phase;
         if v.has_setter() && state_machine::settable(v.causality, v.variability, v.initial, phase) {
             return Ok(());
@@ -143,35 +208,46 @@ impl<M: Fmi2Model> Inner<M> {
         Err(CallError::NotSettable { function, name: v.name, vr, why })
     }
 
-    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> CallResult {
-        let function = Function::GetReal;
+    /// Reads Real (FMI 2.0) or Float64 (FMI 3.0) variables.
+    pub fn get_real(&mut self, function: Api, vrs: &[u32], out: &mut [f64]) -> CallResult {
         self.before_read(vrs, function)?;
+        let want = function.real_type();
         for (i, &vr) in vrs.iter().enumerate() {
-            let v = self.variable(vr, BaseType::Real, function)?;
+            if is_time::<M>(function, vr) {
+                out[i] = self.core.time_s;
+                continue;
+            }
+            let v = self.variable(vr, want, function)?;
             let Kind::Real { get, .. } = v.kind else { unreachable!() };
             out[i] = get(&self.core.model, v.index);
         }
         Ok(())
     }
 
-    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> CallResult {
-        let function = Function::GetInteger;
+    /// Reads integers as `want` names them: `Integer` (FMI 2.0, enumerations
+    /// too), `Int32` or `Int64` (FMI 3.0, whose enumerations are Int64).
+    pub fn get_integer<T: From<i32>>(
+        &mut self,
+        function: Api,
+        want: &'static str,
+        vrs: &[u32],
+        out: &mut [T],
+    ) -> CallResult {
         self.before_read(vrs, function)?;
         for (i, &vr) in vrs.iter().enumerate() {
-            let v = self.variable(vr, BaseType::Integer, function)?;
-            out[i] = match v.kind {
+            let v = self.variable(vr, want, function)?;
+            out[i] = T::from(match v.kind {
                 Kind::Integer { get, .. } | Kind::Enumeration { get, .. } => get(&self.core.model, v.index),
                 _ => unreachable!(),
-            };
+            });
         }
         Ok(())
     }
 
-    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> CallResult {
-        let function = Function::GetBoolean;
+    pub fn get_boolean(&mut self, function: Api, vrs: &[u32], out: &mut [bool]) -> CallResult {
         self.before_read(vrs, function)?;
         for (i, &vr) in vrs.iter().enumerate() {
-            let v = self.variable(vr, BaseType::Boolean, function)?;
+            let v = self.variable(vr, "Boolean", function)?;
             let Kind::Boolean { get, .. } = v.kind else { unreachable!() };
             out[i] = get(&self.core.model, v.index);
         }
@@ -180,11 +256,11 @@ impl<M: Fmi2Model> Inner<M> {
 
     /// Every value is checked before any is applied, so a refused call
     /// changes nothing.
-    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> CallResult {
-        let function = Function::SetReal;
+    pub fn set_real(&mut self, function: Api, vrs: &[u32], values: &[f64]) -> CallResult {
+        let want = function.real_type();
         let mut setters = Vec::with_capacity(vrs.len());
         for (&vr, &value) in vrs.iter().zip(values) {
-            let v = self.variable(vr, BaseType::Real, function)?;
+            let v = self.variable(vr, want, function)?;
             self.check_settable(v, vr, function)?;
             let Kind::Real { set: Some(set), min, max, finite_only, .. } = v.kind else { unreachable!() };
             if finite_only && !value.is_finite() {
@@ -201,23 +277,34 @@ impl<M: Fmi2Model> Inner<M> {
         Ok(())
     }
 
-    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> CallResult {
-        let function = Function::SetInteger;
+    /// Sets integers as `want` names them (see [`Inner::get_integer`]).
+    pub fn set_integer<T: Copy + Into<i64>>(
+        &mut self,
+        function: Api,
+        want: &'static str,
+        vrs: &[u32],
+        values: &[T],
+    ) -> CallResult {
         let mut setters = Vec::with_capacity(vrs.len());
         for (&vr, &value) in vrs.iter().zip(values) {
-            let v = self.variable(vr, BaseType::Integer, function)?;
+            let v = self.variable(vr, want, function)?;
             self.check_settable(v, vr, function)?;
+            let value: i64 = value.into();
             match v.kind {
                 Kind::Integer { set: Some(set), min, max, .. } => {
-                    if min.is_some_and(|m| value < m) || max.is_some_and(|m| value > m) {
+                    let fits = i32::try_from(value)
+                        .ok()
+                        .filter(|x| !(min.is_some_and(|m| *x < m) || max.is_some_and(|m| *x > m)));
+                    let Some(value) = fits else {
                         return Err(CallError::IntegerOutOfRange { function, name: v.name, value });
-                    }
+                    };
                     setters.push((set, v.index, value));
                 }
                 Kind::Enumeration { set: Some(set), declared_type, .. } => {
-                    if !declared_type.contains(value) {
+                    let item = i32::try_from(value).ok().filter(|x| declared_type.contains(*x));
+                    let Some(value) = item else {
                         return Err(CallError::NotAnItem { function, name: v.name, value, enumeration: declared_type });
-                    }
+                    };
                     setters.push((set, v.index, value));
                 }
                 _ => unreachable!(),
@@ -229,11 +316,10 @@ impl<M: Fmi2Model> Inner<M> {
         Ok(())
     }
 
-    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> CallResult {
-        let function = Function::SetBoolean;
+    pub fn set_boolean(&mut self, function: Api, vrs: &[u32], values: &[bool]) -> CallResult {
         let mut setters = Vec::with_capacity(vrs.len());
         for (&vr, &value) in vrs.iter().zip(values) {
-            let v = self.variable(vr, BaseType::Boolean, function)?;
+            let v = self.variable(vr, "Boolean", function)?;
             self.check_settable(v, vr, function)?;
             let Kind::Boolean { set: Some(set), .. } = v.kind else { unreachable!() };
             setters.push((set, v.index, value));
@@ -244,9 +330,18 @@ impl<M: Fmi2Model> Inner<M> {
         Ok(())
     }
 
-    pub fn setup_experiment(&mut self, start_time_s: f64) -> CallResult {
+    /// Refuses each value reference of a call for a type this FMU has no
+    /// variables of: unknown, or of another type. An empty call succeeds.
+    pub fn none_of_type(&self, function: Api, want: &'static str, vrs: &[u32]) -> CallResult {
+        match vrs.first() {
+            None => Ok(()),
+            Some(&vr) => self.variable(vr, want, function).map(|_| ()),
+        }
+    }
+
+    pub fn setup_experiment(&mut self, function: Api, start_time_s: f64) -> CallResult {
         if !start_time_s.is_finite() {
-            return Err(CallError::StartTime { start_time_s });
+            return Err(CallError::StartTime { function, start_time_s });
         }
         self.core.start_time_s = start_time_s;
         self.core.time_s = start_time_s;
@@ -259,27 +354,27 @@ impl<M: Fmi2Model> Inner<M> {
         Ok(())
     }
 
-    pub fn exit_initialization(&mut self) -> CallResult {
+    pub fn exit_initialization(&mut self, function: Api) -> CallResult {
         self.core
             .model
             .exit_initialization(self.core.start_time_s)
-            .map_err(|e| CallError::Model { function: Function::ExitInitializationMode, error: Box::new(e) })?;
+            .map_err(|e| CallError::Model { function, error: Box::new(e) })?;
         self.core.phase = Phase::StepComplete;
         self.event("initialized");
         Ok(())
     }
 
-    pub fn do_step(&mut self, t_s: f64, h_s: f64) -> CallResult {
+    pub fn do_step(&mut self, function: Api, t_s: f64, h_s: f64) -> CallResult {
         if !(h_s.is_finite() && h_s > 0.0) {
-            return Err(CallError::StepSize { h_s });
+            return Err(CallError::StepSize { function, h_s });
         }
         let now = self.core.time_s;
         if !t_s.is_finite() || (t_s - now).abs() > 1e-9 * now.abs().max(1.0) {
-            return Err(CallError::TimeMismatch { t_s, now_s: now });
+            return Err(CallError::TimeMismatch { function, t_s, now_s: now });
         }
         if let Err(e) = self.core.model.do_step(t_s, h_s) {
             self.core.phase = Phase::Error;
-            return Err(CallError::Step { t_s, error: Box::new(e) });
+            return Err(CallError::Step { function, t_s, error: Box::new(e) });
         }
         self.core.time_s = t_s + h_s;
         Ok(())
@@ -309,24 +404,25 @@ impl<M: Fmi2Model> Inner<M> {
         Ok(state::frame(&self.guid, &payload))
     }
 
-    pub fn deserialize(&self, bytes: &[u8]) -> CallResult<Snapshot<M>> {
-        let payload = state::unframe(&self.guid, bytes).map_err(CallError::Frame)?;
-        let core: Core<M> = postcard::from_bytes(payload).map_err(CallError::Decode)?;
+    pub fn deserialize(&self, function: Api, bytes: &[u8]) -> CallResult<Snapshot<M>> {
+        let payload = state::unframe(&self.guid, bytes).map_err(|error| CallError::Frame { function, error })?;
+        let core: Core<M> = postcard::from_bytes(payload).map_err(|error| CallError::Decode { function, error })?;
         // Only a crafted buffer can get here with such a phase; restored, it
         // would leave the instance where the table lets nothing out.
         if !Phase::ENTERED.contains(core.phase) {
-            return Err(CallError::NeverEntered(core.phase));
+            return Err(CallError::NeverEntered { function, phase: core.phase });
         }
         Ok(Snapshot { magic: SNAPSHOT_MAGIC, core })
     }
 
-    /// `fmi2Warning` for a call that did something, but not all it was asked.
+    /// `fmi2Warning` (or `fmi3Warning`, the same number) for a call that
+    /// did something, but not all it was asked.
     pub fn warning(&self, message: &str) -> fmi2Status {
         self.warn(message);
         fmi2Warning
     }
 
-    /// `fmi2Error` for a call that failed, logged with why.
+    /// `fmi2Error` (or `fmi3Error`) for a call that failed, logged with why.
     pub fn fail(&self, e: &CallError) -> fmi2Status {
         self.logger.error(e);
         fmi2Error

@@ -4,6 +4,7 @@ use std::ffi::{CString, c_void};
 
 use super::error::CallError;
 use super::ffi::{fmi2CallbackLogger, fmi2Error, fmi2Status};
+use crate::fmi3::ffi::fmi3LogMessageCallback;
 
 /// The categories declared in `<LogCategories>`.
 pub const CATEGORIES: [(&str, &str); 4] = [
@@ -13,9 +14,18 @@ pub const CATEGORIES: [(&str, &str); 4] = [
     ("logEvents", "Lifecycle: instantiation, initialisation, termination"),
 ];
 
+/// The master's logging callback, as one standard or the other declares it.
+#[derive(Clone, Copy)]
+pub enum Callback {
+    /// printf-style, with the instance name.
+    Fmi2(fmi2CallbackLogger),
+    /// Plain text; the environment identifies the instance.
+    Fmi3(fmi3LogMessageCallback),
+}
+
 /// The master's logger with its environment and our instance name.
 pub struct Logger {
-    callback: fmi2CallbackLogger,
+    callback: Callback,
     environment: *mut c_void,
     instance_name: CString,
     /// `fmi2SetDebugLogging`: whether informational messages are wanted.
@@ -38,7 +48,7 @@ pub fn escape(message: &str) -> CString {
 }
 
 impl Logger {
-    pub fn new(callback: fmi2CallbackLogger, environment: *mut c_void, instance_name: &str, debug: bool) -> Self {
+    pub fn new(callback: Callback, environment: *mut c_void, instance_name: &str, debug: bool) -> Self {
         // The instance name is passed as a plain string, not a format.
         let instance_name = CString::new(instance_name.replace('\0', "?")).expect("NULs were replaced");
         Self { callback, environment, instance_name, debug, events: debug }
@@ -50,13 +60,27 @@ impl Logger {
 
     /// Passes a message on, if the master gave a logger.
     pub fn log(&self, status: fmi2Status, category: &str, message: &str) {
-        let Some(callback) = self.callback else { return };
-        let category = escape(category);
-        let message = escape(message);
-        // SAFETY: a logger the master passed to fmi2Instantiate, called with
-        // NUL-terminated strings that outlive the call; the message holds no
-        // conversion specifiers, so no variadic arguments are read.
-        unsafe { callback(self.environment, self.instance_name.as_ptr(), status, category.as_ptr(), message.as_ptr()) }
+        match self.callback {
+            Callback::Fmi2(Some(callback)) => {
+                let category = escape(category);
+                let message = escape(message);
+                // SAFETY: a logger the master passed to fmi2Instantiate,
+                // called with NUL-terminated strings that outlive the call;
+                // the message holds no conversion specifiers, so no variadic
+                // arguments are read.
+                unsafe {
+                    callback(self.environment, self.instance_name.as_ptr(), status, category.as_ptr(), message.as_ptr())
+                }
+            }
+            Callback::Fmi3(Some(callback)) => {
+                let plain = |s: &str| CString::new(s.replace('\0', "?")).expect("NULs were replaced");
+                let (category, message) = (plain(category), plain(message));
+                // SAFETY: as above, for fmi3InstantiateCoSimulation's
+                // logMessage; FMI 3.0's message is plain text, not a format.
+                unsafe { callback(self.environment, status, category.as_ptr(), message.as_ptr()) }
+            }
+            Callback::Fmi2(None) | Callback::Fmi3(None) => {}
+        }
     }
 
     /// Logs why a call failed: the one place a [`CallError`] becomes the

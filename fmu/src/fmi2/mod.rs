@@ -13,6 +13,7 @@ pub mod ffi;
 pub mod instance;
 pub mod logging;
 pub mod model;
+pub(crate) mod saved;
 pub mod state;
 pub mod state_machine;
 pub mod symbols;

@@ -4,6 +4,8 @@ use std::path::Path;
 
 use controllers::{ControllerParams, StateMeasurement};
 use cosim::experiments::balance::{BalanceTrial, run_trial};
+use cosim::unit::description::Unpacked;
+use cosim::unit::fmi2_slave;
 use cosim::unit::fmu::{ControllerFmu, FmuUnit};
 use cosim::unit::hosting::Hosting;
 use cosim::{ControllerUnit, Experiment, Trial};
@@ -11,33 +13,29 @@ use serde::Serialize;
 
 use super::{CommandError, Controllers};
 use crate::output::Report;
-use crate::packaging::{self, FmuKind};
+use crate::packaging::{self, FmiVersion, FmuKind};
 use crate::scenario;
 
-pub fn build(kind: FmuKind, release: bool) -> Result<std::path::PathBuf, CommandError> {
-    let path = packaging::build(kind, release).map_err(CommandError::run)?;
+pub fn build(kind: FmuKind, version: FmiVersion, release: bool) -> Result<std::path::PathBuf, CommandError> {
+    let path = packaging::build(kind, version, release).map_err(CommandError::run)?;
+    fn stale(e: impl std::error::Error + Send + Sync + 'static) -> CommandError {
+        CommandError::because(
+            "the packed FMU does not instantiate; rebuild the testbed (bin/testbed rebuilds it) and retry",
+            e,
+        )
+    }
     if kind == FmuKind::BalanceController {
         // The XML came from this binary, the library from the fresh build: a
         // stale testbed would pack a GUID the library refuses.
         let fmu = ControllerFmu::load(&path).map_err(|e| CommandError::because("the packed FMU does not load", e))?;
-        fmu.instantiate("build_check", &ControllerParams::default(), &[], &Hosting::default()).map_err(|e| {
-            CommandError::because(
-                "the packed FMU does not instantiate; rebuild the testbed (bin/testbed rebuilds it) and retry",
-                e,
-            )
-        })?;
+        fmu.instantiate("build_check", &ControllerParams::default(), &[], &Hosting::default()).map_err(stale)?;
     }
     if matches!(kind, FmuKind::BearPlant | FmuKind::PendulumRig) {
         // The same staleness check, without a controller to configure: a
-        // GUID the library refuses fails fmi2Instantiate.
-        let import: fmi::fmi2::import::Fmi2Import =
-            fmi::import::from_path(&path).map_err(|e| CommandError::because("the packed FMU does not load", e))?;
-        import.instantiate_cs("build_check", false, true).map_err(|e| {
-            CommandError::because(
-                "the packed FMU does not instantiate; rebuild the testbed (bin/testbed rebuilds it) and retry",
-                e,
-            )
-        })?;
+        // GUID the library refuses fails to instantiate.
+        let unpacked = Unpacked::load(&path).map_err(|e| CommandError::because("the packed FMU does not load", e))?;
+        let binary = unpacked.binary().map_err(stale)?;
+        fmi2_slave::instantiate(&binary, "build_check", false, false).map_err(stale)?;
     }
     Ok(path)
 }

@@ -11,9 +11,9 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use super::channel::Region;
-use super::wire::{Call, Reader, WireError, Writer, answer, static_call_name, status_of};
+use super::wire::{self, Call, Reader, WireError, Writer, answer, static_call_name, status_of};
 use super::{HostCause, HostFailure, Hosting};
-use crate::unit::fmi2_slave::{Binary, CallError, Instance, InstantiateError, LOG_MARK, SavedState, Status};
+use crate::unit::fmi2_slave::{Binary, CallError, Instance, InstantiateError, LOG_MARK, SavedState, Standard, Status};
 
 /// How many of the host's last stderr lines, and of the FMU's last logged
 /// lines, a report keeps.
@@ -59,6 +59,8 @@ pub struct HostedSlave {
     dead: Option<Box<HostFailure>>,
     /// Whether the host was reaped.
     reaped: bool,
+    /// The standard the hosted FMU is packed for: its calls' names.
+    standard: Standard,
 }
 
 impl HostedSlave {
@@ -147,9 +149,11 @@ impl HostedSlave {
             _watch: watch_write,
             dead: None,
             reaped: false,
+            standard: binary.standard,
         };
         let library = binary.library.to_string_lossy().into_owned();
         let sent = slave.call(Call::Instantiate, |w| {
+            w.u32(wire::standard_code(binary.standard))?;
             w.bytes(library.as_bytes())?;
             w.bytes(binary.guid.as_bytes())?;
             w.bytes(binary.resources.as_bytes())?;
@@ -177,7 +181,7 @@ impl HostedSlave {
         if let Some(dead) = &self.dead {
             return Err(Answer::Failed(CallError {
                 host: Some(dead.clone()),
-                ..CallError::new(call.name(), Status::Fatal, None)
+                ..CallError::new(call.name_in(self.standard), Status::Fatal, None)
             }));
         }
         let mut w = Writer::new(self.region.payload());
@@ -187,7 +191,7 @@ impl HostedSlave {
             // Nothing was sent: the instance is as it was.
             Err(e) => {
                 return Err(Answer::Failed(CallError::new(
-                    call.name(),
+                    call.name_in(self.standard),
                     Status::Error,
                     Some(format!("the call's arguments: {e}")),
                 )));
@@ -220,7 +224,7 @@ impl HostedSlave {
             self.dead = Some(failure.clone());
             return Err(Answer::Failed(CallError {
                 host: Some(failure),
-                ..CallError::new(call.name(), Status::Fatal, None)
+                ..CallError::new(call.name_in(self.standard), Status::Fatal, None)
             }));
         }
         let message = self.region.message().to_vec();
@@ -234,7 +238,10 @@ impl HostedSlave {
                 stderr: Vec::new(),
             });
             s.dead = Some(failure.clone());
-            Answer::Failed(CallError { host: Some(failure), ..CallError::new(call.name(), Status::Fatal, None) })
+            Answer::Failed(CallError {
+                host: Some(failure),
+                ..CallError::new(call.name_in(s.standard), Status::Fatal, None)
+            })
         };
         match r.u32() {
             Ok(answer::OK) => Ok(message[4..].to_vec()),
@@ -408,6 +415,15 @@ impl Instance for HostedSlave {
         .map(drop)
     }
 
+    fn set_enumeration(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), values.len(), "one value per reference");
+        self.simple(Call::SetEnumeration, |w| {
+            w.u32s(vrs)?;
+            w.i32s(values)
+        })
+        .map(drop)
+    }
+
     fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len(), "one value per reference");
         let v: Vec<u32> = values.iter().map(|&b| u32::from(b)).collect();
@@ -430,9 +446,9 @@ impl Instance for HostedSlave {
     fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len(), "one value per reference");
         let answer = self.simple(Call::GetReal, |w| w.u32s(vrs))?;
-        Reader::new(&answer)
-            .f64s_into(values)
-            .map_err(|e| CallError::new("fmi2GetReal", Status::Error, Some(format!("the host's answer: {e}"))))
+        Reader::new(&answer).f64s_into(values).map_err(|e| {
+            CallError::new(Call::GetReal.name_in(self.standard), Status::Error, Some(format!("the host's answer: {e}")))
+        })
     }
 
     fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), CallError> {
@@ -447,7 +463,7 @@ impl Instance for HostedSlave {
         let answer = self.simple(Call::GetState, |_| Ok(()))?;
         let id = Reader::new(&answer)
             .u32()
-            .map_err(|e| CallError::new("fmi2GetFMUstate", Status::Error, Some(e.to_string())))?;
+            .map_err(|e| CallError::new(Call::GetState.name_in(self.standard), Status::Error, Some(e.to_string())))?;
         Ok(SavedState(id as usize))
     }
 
@@ -457,17 +473,17 @@ impl Instance for HostedSlave {
 
     fn serialize_state(&mut self, state: SavedState) -> Result<Vec<u8>, CallError> {
         let answer = self.simple(Call::SerializeState, |w| w.u32(state.0 as u32))?;
-        let bytes = Reader::new(&answer)
-            .bytes()
-            .map_err(|e| CallError::new("fmi2SerializeFMUstate", Status::Error, Some(e.to_string())))?;
+        let bytes = Reader::new(&answer).bytes().map_err(|e| {
+            CallError::new(Call::SerializeState.name_in(self.standard), Status::Error, Some(e.to_string()))
+        })?;
         Ok(bytes.to_vec())
     }
 
     fn deserialize_state(&mut self, bytes: &[u8]) -> Result<SavedState, CallError> {
         let answer = self.simple(Call::DeserializeState, |w| w.bytes(bytes))?;
-        let id = Reader::new(&answer)
-            .u32()
-            .map_err(|e| CallError::new("fmi2DeSerializeFMUstate", Status::Error, Some(e.to_string())))?;
+        let id = Reader::new(&answer).u32().map_err(|e| {
+            CallError::new(Call::DeserializeState.name_in(self.standard), Status::Error, Some(e.to_string()))
+        })?;
         Ok(SavedState(id as usize))
     }
 }

@@ -7,8 +7,8 @@ use std::os::fd::{FromRawFd, OwnedFd, RawFd};
 use std::process::ExitCode;
 
 use super::channel::Region;
-use super::wire::{Call, Reader, WireError, Writer, answer, status_code};
-use crate::unit::fmi2_slave::{Binary, CallError, Instance, SavedState, Slave};
+use super::wire::{self, Call, Reader, WireError, Writer, answer, status_code};
+use crate::unit::fmi2_slave::{self, Binary, CallError, Instance, SavedState};
 
 /// Serves one FMU instance for the master that started this process, until
 /// it frees the instance or goes away.
@@ -72,7 +72,7 @@ pub fn serve(args: impl Iterator<Item = String>) -> ExitCode {
 
 #[derive(Default)]
 struct Host {
-    slave: Option<Slave>,
+    slave: Option<Box<dyn Instance>>,
 }
 
 impl Host {
@@ -111,7 +111,7 @@ impl Host {
         written.unwrap_or(false)
     }
 
-    fn slave(&mut self, call: Call) -> Result<&mut Slave, Failed> {
+    fn slave(&mut self, call: Call) -> Result<&mut Box<dyn Instance>, Failed> {
         self.slave.as_mut().ok_or_else(|| {
             Failed::Call(CallError::new(
                 call.name(),
@@ -133,13 +133,15 @@ impl Host {
         let done = |x: Result<(), CallError>| Ok(x.map_err(Failed::Call));
         match call {
             Call::Instantiate => {
+                let code = r.u32()?;
+                let standard = wire::standard_of(code).ok_or(WireError::NoSuchStandard(code))?;
                 let library = std::path::PathBuf::from(r.str()?);
                 let guid = r.str()?.to_string();
                 let resources = r.str()?.to_string();
                 let name = r.str()?.to_string();
                 let logging_on = r.u32()? != 0;
-                let binary = Binary { library, guid, resources };
-                Ok(match Slave::instantiate(&binary, &name, logging_on, true) {
+                let binary = Binary { standard, library, guid, resources };
+                Ok(match fmi2_slave::instantiate(&binary, &name, logging_on, true) {
                     Ok(s) => {
                         self.slave = Some(s);
                         Ok(())
@@ -164,6 +166,12 @@ impl Host {
                 let values = r.i32s()?;
                 same_length(&vrs, values.len())?;
                 done(slave!().set_integer(&vrs, &values))
+            }
+            Call::SetEnumeration => {
+                let vrs = r.u32s()?;
+                let values = r.i32s()?;
+                same_length(&vrs, values.len())?;
+                done(slave!().set_enumeration(&vrs, &values))
             }
             Call::SetBoolean => {
                 let vrs = r.u32s()?;

@@ -7,6 +7,7 @@
 //! the host reads straight back, with no per-value encoder between, and the
 //! whole format is the few functions below.
 
+use super::super::description::Standard;
 use super::super::fmi2_slave::Status;
 
 /// One FMI call the master asks the host to make.
@@ -27,10 +28,11 @@ pub enum Call {
     SerializeState,
     DeserializeState,
     FreeInstance,
+    SetEnumeration,
 }
 
 impl Call {
-    const ALL: [Call; 15] = [
+    const ALL: [Call; 16] = [
         Call::Instantiate,
         Call::SetupExperiment,
         Call::EnterInitializationMode,
@@ -46,30 +48,42 @@ impl Call {
         Call::SerializeState,
         Call::DeserializeState,
         Call::FreeInstance,
+        Call::SetEnumeration,
     ];
 
     pub fn from_code(code: u32) -> Option<Self> {
         Self::ALL.into_iter().find(|c| *c as u32 == code)
     }
 
-    /// The FMI function it makes, as errors name it.
+    /// The FMI 2.0 function it makes.
     pub fn name(self) -> &'static str {
-        match self {
-            Call::Instantiate => "fmi2Instantiate",
-            Call::SetupExperiment => "fmi2SetupExperiment",
-            Call::EnterInitializationMode => "fmi2EnterInitializationMode",
-            Call::ExitInitializationMode => "fmi2ExitInitializationMode",
-            Call::SetReal => "fmi2SetReal",
-            Call::SetInteger => "fmi2SetInteger",
-            Call::SetBoolean => "fmi2SetBoolean",
-            Call::SetString => "fmi2SetString",
-            Call::GetReal => "fmi2GetReal",
-            Call::DoStep => "fmi2DoStep",
-            Call::GetState => "fmi2GetFMUstate",
-            Call::SetState => "fmi2SetFMUstate",
-            Call::SerializeState => "fmi2SerializeFMUstate",
-            Call::DeserializeState => "fmi2DeSerializeFMUstate",
-            Call::FreeInstance => "fmi2FreeInstance",
+        self.name_in(Standard::Fmi2)
+    }
+
+    /// The function it makes in `standard`, as errors name it.
+    pub fn name_in(self, standard: Standard) -> &'static str {
+        let (fmi2, fmi3) = match self {
+            Call::Instantiate => ("fmi2Instantiate", "fmi3InstantiateCoSimulation"),
+            // FMI 3.0's start time goes to fmi3EnterInitializationMode.
+            Call::SetupExperiment => ("fmi2SetupExperiment", "fmi3EnterInitializationMode"),
+            Call::EnterInitializationMode => ("fmi2EnterInitializationMode", "fmi3EnterInitializationMode"),
+            Call::ExitInitializationMode => ("fmi2ExitInitializationMode", "fmi3ExitInitializationMode"),
+            Call::SetReal => ("fmi2SetReal", "fmi3SetFloat64"),
+            Call::SetInteger => ("fmi2SetInteger", "fmi3SetInt32"),
+            Call::SetEnumeration => ("fmi2SetInteger", "fmi3SetInt64"),
+            Call::SetBoolean => ("fmi2SetBoolean", "fmi3SetBoolean"),
+            Call::SetString => ("fmi2SetString", "fmi3SetString"),
+            Call::GetReal => ("fmi2GetReal", "fmi3GetFloat64"),
+            Call::DoStep => ("fmi2DoStep", "fmi3DoStep"),
+            Call::GetState => ("fmi2GetFMUstate", "fmi3GetFMUState"),
+            Call::SetState => ("fmi2SetFMUstate", "fmi3SetFMUState"),
+            Call::SerializeState => ("fmi2SerializeFMUstate", "fmi3SerializeFMUState"),
+            Call::DeserializeState => ("fmi2DeSerializeFMUstate", "fmi3DeserializeFMUState"),
+            Call::FreeInstance => ("fmi2FreeInstance", "fmi3FreeInstance"),
+        };
+        match standard {
+            Standard::Fmi2 => fmi2,
+            Standard::Fmi3 => fmi3,
         }
     }
 }
@@ -79,10 +93,26 @@ impl Call {
 pub fn static_call_name(name: &str) -> &'static str {
     Call::ALL
         .into_iter()
-        .map(Call::name)
-        .chain(["fmi2SerializedFMUstateSize"])
+        .flat_map(|c| [c.name_in(Standard::Fmi2), c.name_in(Standard::Fmi3)])
+        .chain(["fmi2SerializedFMUstateSize", "fmi3SerializedFMUStateSize"])
         .find(|n| *n == name)
         .unwrap_or("an FMI function")
+}
+
+/// The standard's code in the instantiate call.
+pub fn standard_code(s: Standard) -> u32 {
+    match s {
+        Standard::Fmi2 => 2,
+        Standard::Fmi3 => 3,
+    }
+}
+
+pub fn standard_of(code: u32) -> Option<Standard> {
+    match code {
+        2 => Some(Standard::Fmi2),
+        3 => Some(Standard::Fmi3),
+        _ => None,
+    }
 }
 
 /// How the host answered.
@@ -130,6 +160,8 @@ pub enum WireError {
     NotUtf8,
     #[error("no call has code {0}")]
     NoSuchCall(u32),
+    #[error("no FMI standard has code {0}")]
+    NoSuchStandard(u32),
 }
 
 /// Writes a message into the payload.

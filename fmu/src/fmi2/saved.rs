@@ -1,0 +1,142 @@
+//! The FMU-state calls of both standards (`fmi2GetFMUstate` …
+//! `fmi2DeSerializeFMUstate`, `fmi3GetFMUState` … `fmi3DeserializeFMUState`),
+//! on an instance whose C API has already checked the call against its
+//! state table. The two standards' functions take the same arguments.
+
+use std::ffi::c_void;
+
+use super::error::{Api, CallError};
+use super::exports::{slice, slice_mut};
+use super::instance::{CallResult, Inner, SNAPSHOT_MAGIC, Snapshot};
+use super::model::Fmi2Model;
+
+/// The snapshot behind `s`.
+///
+/// # Safety
+/// A non-NULL `s` must be a snapshot of ours.
+pub(crate) unsafe fn snapshot<'a, M: Fmi2Model>(function: Api, s: *mut c_void) -> CallResult<&'a mut Snapshot<M>> {
+    if s.is_null() {
+        return Err(CallError::NullArgument { function, what: "the FMU state" });
+    }
+    // SAFETY: per the contract; the magic refuses foreign and freed states.
+    let snap = unsafe { &mut *(s as *mut Snapshot<M>) };
+    if snap.magic != SNAPSHOT_MAGIC {
+        return Err(CallError::ForeignFmuState { function });
+    }
+    Ok(snap)
+}
+
+/// Saves the instance into `*state`: a new snapshot if it is NULL, else
+/// over the one it holds.
+///
+/// # Safety
+/// `state` is NULL or points to NULL or to a snapshot of ours.
+pub(crate) unsafe fn get<M: Fmi2Model>(i: &mut Inner<M>, function: Api, state: *mut *mut c_void) -> CallResult {
+    if state.is_null() {
+        return Err(CallError::NullArgument { function, what: "FMUstate" });
+    }
+    // SAFETY: per the contract.
+    unsafe {
+        if (*state).is_null() {
+            *state = Box::into_raw(Box::new(i.snapshot())) as *mut c_void;
+        } else {
+            *snapshot::<M>(function, *state)? = i.snapshot();
+        }
+    }
+    Ok(())
+}
+
+/// # Safety
+/// `state` is NULL or a snapshot of ours.
+pub(crate) unsafe fn set<M: Fmi2Model>(i: &mut Inner<M>, function: Api, state: *mut c_void) -> CallResult {
+    // SAFETY: per the contract.
+    let snap = unsafe { snapshot::<M>(function, state)? };
+    i.restore(snap);
+    Ok(())
+}
+
+/// Frees `*state` and sets it to NULL; NULL is nothing to free.
+///
+/// # Safety
+/// `state` is NULL or points to NULL or to a snapshot of ours.
+pub(crate) unsafe fn free<M: Fmi2Model>(function: Api, state: *mut *mut c_void) -> CallResult {
+    // SAFETY: per the contract; the pointer came from Box::into_raw.
+    unsafe {
+        if state.is_null() || (*state).is_null() {
+            return Ok(());
+        }
+        snapshot::<M>(function, *state)?;
+        let mut snap = Box::from_raw(*state as *mut Snapshot<M>);
+        snap.magic = 0;
+        drop(snap);
+        *state = std::ptr::null_mut();
+    }
+    Ok(())
+}
+
+/// # Safety
+/// `size` is NULL or writable; `state` NULL or a snapshot of ours.
+pub(crate) unsafe fn size<M: Fmi2Model>(
+    i: &mut Inner<M>,
+    function: Api,
+    state: *mut c_void,
+    size: *mut usize,
+) -> CallResult {
+    if size.is_null() {
+        return Err(CallError::NullArgument { function, what: "size" });
+    }
+    // SAFETY: per the contract.
+    unsafe {
+        let snap = snapshot::<M>(function, state)?;
+        *size = i.serialize(snap)?.len();
+    }
+    Ok(())
+}
+
+/// # Safety
+/// `buffer` is NULL or holds `size` writable bytes; `state` NULL or a
+/// snapshot of ours.
+pub(crate) unsafe fn serialize<M: Fmi2Model>(
+    i: &mut Inner<M>,
+    function: Api,
+    state: *mut c_void,
+    buffer: *mut u8,
+    size: usize,
+) -> CallResult {
+    // SAFETY: per the contract.
+    let snap = unsafe { snapshot::<M>(function, state)? };
+    let bytes = i.serialize(snap)?;
+    if size < bytes.len() {
+        return Err(CallError::BufferTooSmall { function, size, needed: bytes.len() });
+    }
+    // SAFETY: per the contract, `size` ≥ the bytes written.
+    let out = unsafe { slice_mut(buffer, bytes.len(), "serializedState")? };
+    out.copy_from_slice(&bytes);
+    Ok(())
+}
+
+/// # Safety
+/// `buffer` is NULL or holds `size` readable bytes; `state` is NULL or
+/// points to NULL or to a snapshot of ours.
+pub(crate) unsafe fn deserialize<M: Fmi2Model>(
+    i: &mut Inner<M>,
+    function: Api,
+    buffer: *const u8,
+    size: usize,
+    state: *mut *mut c_void,
+) -> CallResult {
+    if state.is_null() {
+        return Err(CallError::NullArgument { function, what: "FMUstate" });
+    }
+    // SAFETY: per the contract.
+    unsafe {
+        let bytes = slice(buffer, size, "serializedState")?;
+        let snap = i.deserialize(function, bytes)?;
+        if (*state).is_null() {
+            *state = Box::into_raw(Box::new(snap)) as *mut c_void;
+        } else {
+            *snapshot::<M>(function, *state)? = snap;
+        }
+    }
+    Ok(())
+}

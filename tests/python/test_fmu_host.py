@@ -57,18 +57,20 @@ def compare_rows(s, *args):
         (8, ["of its fmu_memory_limit_mb = 1024 (an allocation failed there)"]),
     ],
 )
-def test_a_guest_that_takes_its_process_down_fails_its_trials_only(python_fmus, tmp_path, mode, says):
-    # Only the hanging guest meets the short timeout: filling 1 GiB takes
-    # seconds on a busy machine.
+@pytest.mark.parametrize("fixture, do_step", [("MisbehavingController", "fmi2DoStep"), ("MisbehavingController3", "fmi3DoStep")])
+def test_a_guest_that_takes_its_process_down_fails_its_trials_only(python_fmus, tmp_path, mode, says, fixture, do_step):
+    # FMI 2.0 (PythonFMU) and FMI 3.0 (PythonFMU3) guests alike. Only the
+    # hanging guest meets the short timeout: filling 1 GiB takes seconds on
+    # a busy machine.
     timeout_s = 1.5 if mode == 7 else 60.0
-    body = HOSTED.format(fmu=python_fmus["MisbehavingController"], mode=mode, timeout_s=timeout_s)
+    body = HOSTED.format(fmu=python_fmus[fixture], mode=mode, timeout_s=timeout_s)
     s = scenario(tmp_path, f"host{mode}", body)
     rows = compare_rows(s)
     failing, healthy = rows["failing"], rows["healthy"]
     assert [f["trial"] for f in failing["failed_trials"]] == [0, 1]
     for f in failing["failed_trials"]:
         assert f["time_s"] == pytest.approx(1.0)
-        assert "at t = 1 s" in f["error"] and "fmi2DoStep" in f["error"], f["error"]
+        assert "at t = 1 s" in f["error"] and do_step in f["error"], f["error"]
         for text in says:
             assert text in f["error"], (text, f["error"])
     # A fresh host per trial: the healthy variant balances through all of

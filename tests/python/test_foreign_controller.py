@@ -28,13 +28,25 @@ def cli(*args, cwd=ROOT):
     )
 
 
+# Each fixture: its builder, its script and the module it shares with its
+# twin of the other standard.
+BUILT = [
+    ("pythonfmu", "pd_zmp_controller.py", "pd_zmp_law.py", "PdZmpController"),
+    ("pythonfmu", "misbehaving_controller.py", "misbehaviour.py", "MisbehavingController"),
+    ("pythonfmu3", "pd_zmp_controller3.py", "pd_zmp_law.py", "PdZmpController3"),
+    ("pythonfmu3", "misbehaving_controller3.py", "misbehaviour.py", "MisbehavingController3"),
+]
+
+
 @pytest.fixture(scope="session")
 def python_fmus(tmp_path_factory):
+    """The fixtures as FMUs: PythonFMU's for FMI 2.0, PythonFMU3's for FMI
+    3.0 (the names ending in 3)."""
     out = tmp_path_factory.mktemp("pythonfmu")
     built = {}
-    for source, name in [("pd_zmp_controller.py", "PdZmpController"), ("misbehaving_controller.py", "MisbehavingController")]:
+    for builder, source, shared, name in BUILT:
         subprocess.run(
-            [sys.executable, "-m", "pythonfmu", "build", "-f", str(FIXTURES / source), "-d", str(out)],
+            [sys.executable, "-m", builder, "build", "-f", str(FIXTURES / source), str(FIXTURES / shared), "-d", str(out)],
             check=True,
             capture_output=True,
         )
@@ -53,10 +65,15 @@ def variant_args():
     return [a for v in RAW_VARIANTS for a in ("--variant", v)]
 
 
-def test_a_pythonfmu_pd_law_gives_the_in_process_raw_figures(python_fmus):
+@pytest.mark.parametrize(
+    "fixture, host",
+    [("PdZmpController", "process"), ("PdZmpController3", "process"), ("PdZmpController3", "in_process")],
+)
+def test_a_pythonfmu_pd_law_gives_the_in_process_raw_figures(python_fmus, fixture, host):
+    # FMI 2.0 (PythonFMU) and FMI 3.0 (PythonFMU3) alike, hosted or not.
     args = ["scenarios/paper_table2.toml", *variant_args(), "--trials", "3"]
     in_process = compare_json(*args)
-    foreign = compare_json(*args, "--controller-fmu", python_fmus["PdZmpController"])
+    foreign = compare_json(*args, "--controller-fmu", python_fmus[fixture], "--fmu-host", host)
     for name in RAW_VARIANTS:
         a, b = in_process[name], foreign[name]
         assert a["fell_trials"] == b["fell_trials"], name
@@ -68,7 +85,7 @@ def test_a_pythonfmu_pd_law_gives_the_in_process_raw_figures(python_fmus):
                 assert abs(x - y) <= 1e-12, (name, x, y)
         # The FMU takes no `estimator` parameter: the report does not claim one.
         assert b["estimator"] == "fmu" and b["law"] == "fmu"
-        assert b["controller_fmu"].endswith("PdZmpController.fmu")
+        assert b["controller_fmu"].endswith(f"{fixture}.fmu")
     # The raw variants with velocity stand; the paper's no-velocity case falls.
     assert in_process["nonlinear_raw"]["fell_trials"] == 0
     assert in_process["nonlinear_raw_no_velocity"]["fell_trials"] == 3

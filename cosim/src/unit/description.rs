@@ -15,32 +15,8 @@ use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::schema::{self as s2, ScalarVariableElement};
 use fmi::traits::FmiImport;
 
-use super::fmi2_slave::{Binary, InstantiateError};
-
-/// The FMI standard an FMU is packed for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Standard {
-    #[default]
-    Fmi2,
-    Fmi3,
-}
-
-impl Standard {
-    pub fn name(self) -> &'static str {
-        match self {
-            Standard::Fmi2 => "FMI 2.0",
-            Standard::Fmi3 => "FMI 3.0",
-        }
-    }
-
-    /// The C functions' prefix: `fmi2`, `fmi3`.
-    pub fn prefix(self) -> &'static str {
-        match self {
-            Standard::Fmi2 => "fmi2",
-            Standard::Fmi3 => "fmi3",
-        }
-    }
-}
+pub use super::slave::Standard;
+use super::slave::{Binary, InstantiateError};
 
 /// A variable's causality, in either standard's words.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

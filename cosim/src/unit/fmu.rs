@@ -16,9 +16,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use super::description::{Causality, Description, Unpacked, VarType};
-use super::fmi2_slave::{self, CallError, Instance, InstantiateError, SavedState};
 use super::fmu_parameters::Refusal;
 use super::host::{self, HostedSlave, Hosting};
+use super::slave::{self, CallError, Instance, InstantiateError, SavedState};
 use super::{ControllerUnit, UnitError};
 use controllers::interface::{DIRECT_STATE_INPUTS, IMU_ARRAY_INPUTS, IMU_ODOMETRY_INPUTS, OUTPUTS, OutputSet, Signal};
 use controllers::interface::{input_required, output};
@@ -304,7 +304,7 @@ impl ControllerFmu {
         let made: Result<Box<dyn Instance>, InstantiateError> = if hosted {
             HostedSlave::spawn(&host::program(), &binary, name, true, hosting).map(|s| Box::new(s) as Box<dyn Instance>)
         } else {
-            fmi2_slave::instantiate(&binary, name, true, false)
+            slave::instantiate(&binary, name, true, false)
         };
         let mut inst = made.map_err(|source| UnitError::Instantiate { path: self.path.clone(), source })?;
         let context = shown.to_string();

@@ -1,6 +1,6 @@
 //! What became of a host process whose FMU did not answer (`host`): its
 //! own module, below both the FMI instance that carries it in its errors
-//! (`fmi2_slave`) and the host that makes it.
+//! (`slave`) and the host that makes it.
 
 use std::path::PathBuf;
 

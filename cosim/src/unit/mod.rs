@@ -6,10 +6,6 @@
 #[cfg(feature = "fmi-import")]
 pub mod description;
 #[cfg(feature = "fmi-import")]
-pub mod fmi2_slave;
-#[cfg(feature = "fmi-import")]
-pub mod fmi3_slave;
-#[cfg(feature = "fmi-import")]
 pub mod fmu;
 pub mod fmu_parameters;
 #[cfg(feature = "fmi-import")]
@@ -19,6 +15,8 @@ pub mod host_failure;
 pub mod hosting;
 #[cfg(feature = "fmi-import")]
 pub mod python_runtime;
+#[cfg(feature = "fmi-import")]
+pub mod slave;
 
 use std::path::PathBuf;
 
@@ -70,7 +68,7 @@ pub enum UnitError {
     Instantiate {
         path: PathBuf,
         #[source]
-        source: fmi2_slave::InstantiateError,
+        source: slave::InstantiateError,
     },
     /// An FMI call that failed, with what the FMU logged.
     #[cfg(feature = "fmi-import")]
@@ -78,7 +76,7 @@ pub enum UnitError {
     Call {
         context: String,
         #[source]
-        source: fmi2_slave::CallError,
+        source: slave::CallError,
     },
     /// A command the plant cannot take.
     #[error("controller: output `{name}` is {value}")]

@@ -164,3 +164,65 @@ fn a_bad_parameter_is_refused_at_initialization_by_its_key() {
     m.seed = -1;
     assert!(m.exit_initialization(0.0).unwrap_err().to_string().contains("seed"));
 }
+
+/// The same plant through FMI 3.0's functions: every output of every step
+/// equals FMI 2.0's, bit for bit (the enumerations set as Int64).
+#[test]
+fn through_fmi3_the_plant_steps_as_through_fmi2_bit_for_bit() {
+    use crate::fmi3::exports as x3;
+    use crate::fmi3::ffi::{fmi3Instance, fmi3OK};
+    use crate::fmi3::state_machine::Function as F;
+    let ints = [("imu.preset", 1), ("seed", 11), ("trial", 2)];
+    let two = instance(&NOISY, &ints);
+    unsafe {
+        assert_eq!(x::exit_initialization_mode::<P>(two), fmi2OK);
+        let name = CString::new("plant3").unwrap();
+        let token = CString::new(guid::<P>()).unwrap();
+        let c: fmi3Instance = x3::instantiate_co_simulation::<P>(
+            name.as_ptr(),
+            token.as_ptr(),
+            std::ptr::null(),
+            false,
+            false,
+            false,
+            false,
+            std::ptr::null(),
+            0,
+            std::ptr::null_mut(),
+            None,
+            None,
+        );
+        assert!(!c.is_null());
+        assert_eq!(x3::enter_initialization_mode::<P>(c, 0.0), fmi3OK);
+        for (n, v) in NOISY {
+            assert_eq!(x3::set_float64::<P>(c, &vr(n), 1, &v, 1), fmi3OK, "{n}");
+        }
+        for (n, v) in ints {
+            let enumeration = matches!(P::variables()[vr(n) as usize].kind, crate::fmi2::Kind::Enumeration { .. });
+            let set = if enumeration {
+                x3::set_integer::<P, i64>(c, F::SetInt64, "Int64", &vr(n), 1, &i64::from(v), 1)
+            } else {
+                x3::set_integer::<P, i32>(c, F::SetInt32, "Int32", &vr(n), 1, &v, 1)
+            };
+            assert_eq!(set, fmi3OK, "{n}");
+        }
+        assert_eq!(x3::exit_initialization_mode::<P>(c), fmi3OK);
+        let expected = run(two, 0, 400);
+        let (u, f) = (vr("u_m_per_s"), vr("disturbance_force_n"));
+        let vrs: Vec<u32> = OUTPUTS.iter().map(|s| vr(s.name)).collect();
+        for (k, want) in expected.iter().enumerate() {
+            let t = k as f64 * 1e-3;
+            let (cmd, push) = (0.3 * (3.0 * t).sin(), if (200..260).contains(&k) { 40.0 } else { 0.0 });
+            assert_eq!(x3::set_float64::<P>(c, &u, 1, &cmd, 1), fmi3OK);
+            assert_eq!(x3::set_float64::<P>(c, &f, 1, &push, 1), fmi3OK);
+            let (mut e, mut term, mut early, mut last) = (false, false, false, 0.0);
+            assert_eq!(x3::do_step::<P>(c, t, 1e-3, &mut e, &mut term, &mut early, &mut last), fmi3OK, "step {k}");
+            let mut got = vec![0.0; vrs.len()];
+            assert_eq!(x3::get_float64::<P>(c, vrs.as_ptr(), vrs.len(), got.as_mut_ptr(), vrs.len()), fmi3OK);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&got), bits(want), "step {k}");
+        }
+        x::free_instance::<P>(two);
+        x3::free_instance::<P>(c);
+    }
+}

@@ -12,65 +12,63 @@ use super::model::error_chain;
 use super::state::FrameError;
 use super::state_machine::{Function, NotAllowed, Phase};
 use super::variables::{BaseType, EnumType};
-use crate::fmi3;
 
 /// A model's own error, boxed: the plumbing is generic over the model, its
 /// errors are not.
 pub type ModelError = Box<dyn std::error::Error + Send + Sync>;
 
+/// The FMI standard a C function belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Standard {
+    Fmi2,
+    Fmi3,
+}
+
 /// The C function a call came in through, of either standard: the plumbing
 /// below the C API is shared, and each message names the function the
-/// master called.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Api {
-    Fmi2(Function),
-    Fmi3(fmi3::Function),
+/// master called and the states in its standard's words. Each standard's
+/// `Function` converts into it (FMI 3.0's in `crate::fmi3`, which this
+/// plumbing does not depend on).
+#[derive(Debug, Clone, Copy)]
+pub struct Api {
+    pub name: &'static str,
+    pub standard: Standard,
+    /// A state of the instance as the standard names it.
+    pub phase_name: fn(Phase) -> &'static str,
 }
 
 impl Api {
     /// A state as this function's standard names it.
     pub fn phase_name(self, phase: Phase) -> &'static str {
-        match self {
-            Api::Fmi2(_) => phase.as_str(),
-            Api::Fmi3(_) => fmi3::State::of(phase).as_str(),
-        }
+        (self.phase_name)(phase)
     }
 
     /// The type Real variables are read and written as.
     pub fn real_type(self) -> &'static str {
-        match self {
-            Api::Fmi2(_) => "Real",
-            Api::Fmi3(_) => "Float64",
+        match self.standard {
+            Standard::Fmi2 => "Real",
+            Standard::Fmi3 => "Float64",
         }
     }
 
     /// What ends initialization mode in this function's standard.
     fn exit_initialization(self) -> &'static str {
-        match self {
-            Api::Fmi2(_) => "fmi2ExitInitializationMode",
-            Api::Fmi3(_) => "fmi3ExitInitializationMode",
+        match self.standard {
+            Standard::Fmi2 => "fmi2ExitInitializationMode",
+            Standard::Fmi3 => "fmi3ExitInitializationMode",
         }
     }
 }
 
 impl From<Function> for Api {
     fn from(f: Function) -> Self {
-        Api::Fmi2(f)
-    }
-}
-
-impl From<fmi3::Function> for Api {
-    fn from(f: fmi3::Function) -> Self {
-        Api::Fmi3(f)
+        Api { name: f.name(), standard: Standard::Fmi2, phase_name: Phase::as_str }
     }
 }
 
 impl std::fmt::Display for Api {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Api::Fmi2(x) => x.fmt(f),
-            Api::Fmi3(x) => x.fmt(f),
-        }
+        f.write_str(self.name)
     }
 }
 
@@ -81,8 +79,9 @@ pub enum CallError {
     /// The state machine's table refuses the call in the instance's state.
     #[error(transparent)]
     NotAllowed(#[from] NotAllowed),
-    #[error(transparent)]
-    NotAllowed3(#[from] fmi3::NotAllowed),
+    /// Another standard's state table refuses the call: its message.
+    #[error("{0}")]
+    StateTable(String),
     /// A capability the FMU does not declare; `also` when the table refuses
     /// the call as well.
     #[error("{function} is not supported: {why}{}", besides(.also))]
@@ -219,9 +218,9 @@ impl Unsettable {
             Unsettable::FixedParameter => {
                 format!("it is a fixed parameter; set it before {}", function.exit_initialization())
             }
-            Unsettable::InputTooEarly => match function {
-                Api::Fmi2(_) => "an input can be set from fmi2EnterInitializationMode on (FMI 2.0 §2.2.7)".into(),
-                Api::Fmi3(_) => "an input can be set from fmi3EnterInitializationMode on".into(),
+            Unsettable::InputTooEarly => match function.standard {
+                Standard::Fmi2 => "an input can be set from fmi2EnterInitializationMode on (FMI 2.0 §2.2.7)".into(),
+                Standard::Fmi3 => "an input can be set from fmi3EnterInitializationMode on".into(),
             },
             Unsettable::InState(phase) => format!("it cannot be set in state `{}`", function.phase_name(phase)),
         }

@@ -6,46 +6,22 @@
 //! out the 34 `extern "C"` symbols of a co-simulation FMU for one model
 //! (the role `fmi2Functions.c` plays in the Modelica Reference FMUs).
 
-use std::ffi::{CStr, c_char};
+use std::ffi::c_char;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use super::ffi::*;
 
+use super::boundary::{instance, run, slice, slice_mut, text};
 use super::description;
-use super::error::{Api, CallError, InstantiateError};
-use super::instance::{CallResult, INSTANCE_MAGIC, Inner, Instance, resource_dir};
+use super::error::{CallError, InstantiateError};
+use super::instance::{CallResult, Inner, Instance, resource_dir};
 use super::logging::{Callback, Logger};
 use super::model::Fmi2Model;
 use super::saved;
-use super::state_machine::{Function, Phase, check};
+use super::state_machine::{Function, check};
 use super::variables::BaseType;
 
 const OK: fmi2Status = fmi2OK;
-const ERROR: fmi2Status = fmi2Error;
-
-fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
-    payload
-        .downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| payload.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "unknown panic".to_string())
-}
-
-/// Our instance behind `c`, or `None` for NULL or a pointer that is not one
-/// of our live instances.
-///
-/// # Safety
-/// `c` must be NULL or a pointer returned by our `fmi2Instantiate` and not
-/// yet freed (FMI's own requirement on the master).
-pub(crate) unsafe fn instance<'a, M: Fmi2Model>(c: fmi2Component) -> Option<&'a Instance<M>> {
-    if c.is_null() {
-        return None;
-    }
-    // SAFETY: per the contract above; the magic check refuses some misuse
-    // (a freed instance, whose magic we clear) without promising more.
-    let inst = unsafe { &*(c as *const Instance<M>) };
-    (inst.magic == INSTANCE_MAGIC).then_some(inst)
-}
 
 /// Runs `function`'s body `f` on the instance behind `c`, if the state
 /// machine allows `function` in the instance's state, and turns the result
@@ -66,70 +42,6 @@ unsafe fn call<M: Fmi2Model>(
             f(i)
         })
     }
-}
-
-/// [`call`] without the table: for [`unsupported`], which refuses whatever
-/// the state.
-///
-/// # Safety
-/// As [`instance`].
-pub(crate) unsafe fn run<M: Fmi2Model>(
-    c: fmi2Component,
-    function: Api,
-    f: impl FnOnce(&mut Inner<M>) -> CallResult<fmi2Status>,
-) -> fmi2Status {
-    // SAFETY: forwarded contract.
-    let Some(inst) = (unsafe { instance::<M>(c) }) else { return ERROR };
-    let outcome = catch_unwind(AssertUnwindSafe(|| {
-        let mut inner = inst.lock();
-        match f(&mut inner) {
-            Ok(status) => status,
-            Err(e) => inner.fail(&e),
-        }
-    }));
-    outcome.unwrap_or_else(|payload| {
-        let mut inner = inst.lock();
-        inner.core.phase = Phase::Error;
-        inner.fail(&CallError::Panic { function, message: panic_text(&*payload) })
-    })
-}
-
-/// A C array of `n` elements as a slice; NULL is accepted only for `n = 0`.
-///
-/// # Safety
-/// A non-NULL `p` must point to `n` readable elements.
-pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize, what: &'static str) -> CallResult<&'a [T]> {
-    if n == 0 {
-        return Ok(&[]);
-    }
-    if p.is_null() {
-        return Err(CallError::NullArray { what, len: n });
-    }
-    // SAFETY: per the contract above.
-    Ok(unsafe { std::slice::from_raw_parts(p, n) })
-}
-
-/// # Safety
-/// A non-NULL `p` must point to `n` writable elements.
-pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &'static str) -> CallResult<&'a mut [T]> {
-    if n == 0 {
-        return Ok(&mut []);
-    }
-    if p.is_null() {
-        return Err(CallError::NullArray { what, len: n });
-    }
-    // SAFETY: per the contract above.
-    Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
-}
-
-/// # Safety
-/// A non-NULL `s` must be a NUL-terminated string.
-pub(crate) unsafe fn text<'a>(s: fmi2String) -> Option<&'a str> {
-    if s.is_null() {
-        return None;
-    }
-    // SAFETY: per the contract above.
-    unsafe { CStr::from_ptr(s) }.to_str().ok()
 }
 
 // fmi2GetTypesPlatform, fmi2GetVersion and fmi2Instantiate take no instance,
@@ -874,6 +786,8 @@ macro_rules! fmi2_exports {
 mod tests {
     use super::*;
     use crate::fmi2::guid;
+
+    const ERROR: fmi2Status = fmi2Error;
     use crate::passthrough::PassThroughModel as P;
     use std::ffi::CString;
     use std::ptr::null;

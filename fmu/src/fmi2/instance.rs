@@ -11,9 +11,10 @@ use std::sync::{Mutex, MutexGuard};
 use super::ffi::{fmi2Error, fmi2OK, fmi2Status, fmi2Warning};
 use serde::{Deserialize, Serialize};
 
-use super::error::{Api, CallError, InstantiateError, Unsettable};
+use super::error::{Api, CallError, InstantiateError, Standard, Unsettable};
 use super::logging::{CATEGORIES, Logger};
 use super::model::Fmi2Model;
+use super::model::time_value_reference;
 use super::state;
 use super::state_machine::{self, Phase};
 use super::variables::{Causality, Kind, Variable};
@@ -74,20 +75,20 @@ impl<M: Fmi2Model> Instance<M> {
 /// The type a master reads and writes `v` as, in the words of `api`'s
 /// standard: FMI 2.0 reads enumerations as Integers, FMI 3.0 as Int64s.
 pub fn access_type<M>(v: &Variable<M>, api: Api) -> &'static str {
-    match (&v.kind, api) {
-        (Kind::Real { .. }, Api::Fmi2(_)) => "Real",
-        (Kind::Real { .. }, Api::Fmi3(_)) => "Float64",
-        (Kind::Integer { .. } | Kind::Enumeration { .. }, Api::Fmi2(_)) => "Integer",
-        (Kind::Integer { .. }, Api::Fmi3(_)) => "Int32",
-        (Kind::Enumeration { .. }, Api::Fmi3(_)) => "Int64",
+    match (&v.kind, api.standard) {
+        (Kind::Real { .. }, Standard::Fmi2) => "Real",
+        (Kind::Real { .. }, Standard::Fmi3) => "Float64",
+        (Kind::Integer { .. } | Kind::Enumeration { .. }, Standard::Fmi2) => "Integer",
+        (Kind::Integer { .. }, Standard::Fmi3) => "Int32",
+        (Kind::Enumeration { .. }, Standard::Fmi3) => "Int64",
         (Kind::Boolean { .. }, _) => "Boolean",
     }
 }
 
 /// Whether `vr` is FMI 3.0's independent variable, `time`, which has no row
-/// in the table (`fmi3::time_value_reference`).
+/// in the table ([`time_value_reference`]).
 fn is_time<M: Fmi2Model>(function: Api, vr: u32) -> bool {
-    matches!(function, Api::Fmi3(_)) && vr == crate::fmi3::time_value_reference::<M>()
+    function.standard == Standard::Fmi3 && vr == time_value_reference::<M>()
 }
 
 /// Parses FMI 3.0's `resourcePath`: an absolute path, or nothing.
@@ -178,7 +179,7 @@ impl<M: Fmi2Model> Inner<M> {
         let phase = self.core.phase;
         // FMI 3.0 has no such footnote: wherever its table allows a get,
         // every variable is readable (the start values in Instantiated).
-        let footnoted = matches!(function, Api::Fmi2(_));
+        let footnoted = function.standard == Standard::Fmi2;
         for &vr in vrs.iter().filter(|_| footnoted) {
             // An unknown value reference is reported by the read itself.
             let Some(v) = M::variables().get(vr as usize) else { continue };

@@ -4,7 +4,17 @@ use std::ffi::{CString, c_void};
 
 use super::error::CallError;
 use super::ffi::{fmi2CallbackLogger, fmi2Error, fmi2Status};
-use crate::fmi3::ffi::fmi3LogMessageCallback;
+
+/// A logger that takes plain text, FMI 3.0's `fmi3LogMessageCallback`
+/// (`crate::fmi3::ffi` names the same type).
+pub type TextLogger = Option<
+    unsafe extern "C" fn(
+        environment: *mut c_void,
+        status: std::ffi::c_uint,
+        category: *const std::ffi::c_char,
+        message: *const std::ffi::c_char,
+    ),
+>;
 
 /// The categories declared in `<LogCategories>`.
 pub const CATEGORIES: [(&str, &str); 4] = [
@@ -20,7 +30,7 @@ pub enum Callback {
     /// printf-style, with the instance name.
     Fmi2(fmi2CallbackLogger),
     /// Plain text; the environment identifies the instance.
-    Fmi3(fmi3LogMessageCallback),
+    Fmi3(TextLogger),
 }
 
 /// The master's logger with its environment and our instance name.

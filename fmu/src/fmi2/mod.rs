@@ -6,6 +6,7 @@
 //! A model implements [`Fmi2Model`] and a `cdylib` crate invokes
 //! [`crate::fmi2_exports!`] once.
 
+pub mod boundary;
 pub mod description;
 pub mod error;
 pub mod exports;

@@ -50,6 +50,13 @@ pub trait Fmi2Model: Clone + Send + Serialize + DeserializeOwned + 'static {
     fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), Self::Error>;
 }
 
+/// The value reference of FMI 3.0's independent variable, `time`: one past
+/// the table, so that every other value reference is its row as in FMI
+/// 2.0 (FMI 3.0 §2.4.7.4 asks for exactly one independent variable).
+pub fn time_value_reference<M: Fmi2Model>() -> u32 {
+    M::variables().len() as u32
+}
+
 /// The most of its own steps a model takes in one communication step: a
 /// bound on the time one call can spend (a Rapier step costs microseconds,
 /// so 10⁶ of them, 1000 s of a 1-ms world, are seconds).

@@ -5,8 +5,8 @@
 
 use std::ffi::c_void;
 
+use super::boundary::{slice, slice_mut};
 use super::error::{Api, CallError};
-use super::exports::{slice, slice_mut};
 use super::instance::{CallResult, Inner, SNAPSHOT_MAGIC, Snapshot};
 use super::model::Fmi2Model;
 

@@ -15,11 +15,7 @@ use crate::fmi2::description::{real, xml_escape};
 use crate::fmi2::logging::CATEGORIES;
 use crate::fmi2::{Causality, Fmi2Model, Initial, Kind, Start, guid};
 
-/// The value reference of `time`, the independent variable: one past the
-/// table, so that every other value reference is its row as in FMI 2.0.
-pub fn time_value_reference<M: Fmi2Model>() -> u32 {
-    M::variables().len() as u32
-}
+pub use crate::fmi2::model::time_value_reference;
 
 /// The complete FMI 3.0 `modelDescription.xml` of model `M`.
 pub fn model_description<M: Fmi2Model>() -> String {

@@ -16,8 +16,8 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use super::ffi::*;
 use super::state_machine::{Function, check};
+use crate::fmi2::boundary::{instance, run, slice, slice_mut, text};
 use crate::fmi2::error::{CallError, InstantiateError};
-use crate::fmi2::exports::{instance, run, slice, slice_mut, text};
 use crate::fmi2::instance::{CallResult, Inner, Instance, resource_path};
 use crate::fmi2::logging::{Callback, Logger};
 use crate::fmi2::saved;

@@ -12,6 +12,8 @@ pub mod exports;
 pub mod ffi;
 pub mod state_machine;
 pub mod symbols;
+#[cfg(test)]
+mod tests;
 
 pub use description::{model_description, time_value_reference};
 pub use state_machine::{Function, NotAllowed, State, StateMask};

@@ -17,6 +17,7 @@
 use std::fmt;
 
 use crate::fmi2::Phase;
+use crate::fmi2::error::{Api, CallError, Standard};
 
 /// A state of the FMI 3.0 co-simulation state machine.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -358,6 +359,18 @@ pub struct NotAllowed {
     pub function: Function,
     pub state: State,
     pub allowed: StateMask,
+}
+
+impl From<NotAllowed> for CallError {
+    fn from(e: NotAllowed) -> Self {
+        CallError::StateTable(e.to_string())
+    }
+}
+
+impl From<Function> for Api {
+    fn from(f: Function) -> Self {
+        Api { name: f.name(), standard: Standard::Fmi3, phase_name: |p| State::of(p).as_str() }
+    }
 }
 
 /// Refuses `function` unless the table allows it in the state the

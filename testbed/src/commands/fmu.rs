@@ -5,9 +5,9 @@ use std::path::Path;
 use controllers::{ControllerParams, StateMeasurement};
 use cosim::experiments::balance::{BalanceTrial, run_trial};
 use cosim::unit::description::Unpacked;
-use cosim::unit::fmi2_slave;
 use cosim::unit::fmu::{ControllerFmu, FmuUnit};
 use cosim::unit::hosting::Hosting;
+use cosim::unit::slave;
 use cosim::{ControllerUnit, Experiment, Trial};
 use serde::Serialize;
 
@@ -35,7 +35,7 @@ pub fn build(kind: FmuKind, version: FmiVersion, release: bool) -> Result<std::p
         // GUID the library refuses fails to instantiate.
         let unpacked = Unpacked::load(&path).map_err(|e| CommandError::because("the packed FMU does not load", e))?;
         let binary = unpacked.binary().map_err(stale)?;
-        fmi2_slave::instantiate(&binary, "build_check", false, false).map_err(stale)?;
+        slave::instantiate(&binary, "build_check", false, false).map_err(stale)?;
     }
     Ok(path)
 }

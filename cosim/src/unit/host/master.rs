@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 use super::channel::Region;
 use super::wire::{self, Call, Reader, WireError, Writer, answer, static_call_name, status_of};
 use super::{HostCause, HostFailure, Hosting};
-use crate::unit::fmi2_slave::{Binary, CallError, Instance, InstantiateError, LOG_MARK, SavedState, Standard, Status};
+use crate::unit::slave::{Binary, CallError, Instance, InstantiateError, LOG_MARK, SavedState, Standard, Status};
 
 /// How many of the host's last stderr lines, and of the FMU's last logged
 /// lines, a report keeps.

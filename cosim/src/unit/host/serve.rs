@@ -8,7 +8,7 @@ use std::process::ExitCode;
 
 use super::channel::Region;
 use super::wire::{self, Call, Reader, WireError, Writer, answer, status_code};
-use crate::unit::fmi2_slave::{self, Binary, CallError, Instance, SavedState};
+use crate::unit::slave::{self, Binary, CallError, Instance, SavedState};
 
 /// Serves one FMU instance for the master that started this process, until
 /// it frees the instance or goes away.
@@ -104,8 +104,7 @@ impl Host {
             // A result too large for the page (a huge serialized state):
             // said instead of sent.
             w.len = 0;
-            let _ =
-                w.u32(answer::CALL_FAILED).and_then(|()| w.u32(status_code(crate::unit::fmi2_slave::Status::Error)));
+            let _ = w.u32(answer::CALL_FAILED).and_then(|()| w.u32(status_code(crate::unit::slave::Status::Error)));
             let _ = w.bytes(b"an FMI function").and_then(|()| w.bytes(format!("its result: {e}").as_bytes()));
         }
         written.unwrap_or(false)
@@ -115,7 +114,7 @@ impl Host {
         self.slave.as_mut().ok_or_else(|| {
             Failed::Call(CallError::new(
                 call.name(),
-                crate::unit::fmi2_slave::Status::Error,
+                crate::unit::slave::Status::Error,
                 Some("no instance: fmi2Instantiate comes first".into()),
             ))
         })
@@ -141,7 +140,7 @@ impl Host {
                 let name = r.str()?.to_string();
                 let logging_on = r.u32()? != 0;
                 let binary = Binary { standard, library, guid, resources };
-                Ok(match fmi2_slave::instantiate(&binary, &name, logging_on, true) {
+                Ok(match slave::instantiate(&binary, &name, logging_on, true) {
                     Ok(s) => {
                         self.slave = Some(s);
                         Ok(())

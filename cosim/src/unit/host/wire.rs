@@ -7,8 +7,7 @@
 //! the host reads straight back, with no per-value encoder between, and the
 //! whole format is the few functions below.
 
-use super::super::description::Standard;
-use super::super::fmi2_slave::Status;
+use super::super::slave::{Standard, Status};
 
 /// One FMI call the master asks the host to make.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

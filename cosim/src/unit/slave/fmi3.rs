@@ -17,7 +17,7 @@ use std::ffi::{CString, c_char, c_void};
 
 use fmi_sys::fmi3 as c;
 
-use super::fmi2_slave::{
+use super::{
     Binary, CallError, Instance, InstantiateError, LogSink, SavedState, Standard, Status, c_text, with_python_runtime,
 };
 
@@ -78,7 +78,7 @@ unsafe impl Send for Slave3 {}
 
 impl Slave3 {
     /// Instantiates the FMU's co-simulation model (see
-    /// `fmi2_slave::Slave::instantiate` for the Python runtime).
+    /// `super::fmi2::Slave::instantiate` for the Python runtime).
     pub fn instantiate(binary: &Binary, name: &str, logging_on: bool, echo: bool) -> Result<Self, InstantiateError> {
         with_python_runtime(|| Self::instantiate_once(binary, name, logging_on, echo))
     }

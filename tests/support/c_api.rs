@@ -146,3 +146,82 @@ pub fn instantiate(lib: &Library, name: &str, guid: &CStr, cb: &Callbacks, resou
         )
     }
 }
+
+/// The same, through FMI 3.0's C API.
+pub mod fmi3 {
+    use std::ffi::{CStr, CString, c_char, c_void};
+    use std::path::{Path, PathBuf};
+
+    pub use fmi_sys::fmi3::*;
+
+    use super::{LINES, LogLine};
+
+    /// FMI 3.0's logger: plain text, the environment names the instance.
+    unsafe extern "C" fn record(env: *mut c_void, status: fmi3Status, category: *const c_char, message: *const c_char) {
+        let text = |p: *const c_char| {
+            if p.is_null() { "(NULL)".to_string() } else { unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned() }
+        };
+        LINES.lock().unwrap().push(LogLine {
+            env: env as usize,
+            instance: String::new(),
+            status: status as i32,
+            category: text(category),
+            message: text(message),
+        });
+    }
+
+    /// The unpacked library of an FMI 3.0 FMU, with its token.
+    pub struct Library {
+        pub binding: Fmi3Binding,
+        pub token: CString,
+        pub dir: PathBuf,
+        pub xml: String,
+    }
+
+    impl Library {
+        pub fn open(fmu: &Path, tag: &str) -> Library {
+            let dir = crate::scratch_dir(&format!("c-api3-{tag}"));
+            let file = std::fs::File::open(fmu).unwrap();
+            zip::ZipArchive::new(file).unwrap().extract(&dir).unwrap();
+            let xml = std::fs::read_to_string(dir.join("modelDescription.xml")).unwrap();
+            let token = xml.split("instantiationToken=\"").nth(1).unwrap().split('"').next().unwrap().to_string();
+            let id = fmu.file_stem().unwrap().to_str().unwrap();
+            let so = dir.join("binaries/x86_64-linux").join(format!("{id}.so"));
+            let binding = unsafe { Fmi3Binding::new(&so) }.expect("load the FMU library");
+            Library { binding, token: CString::new(token).unwrap(), dir, xml }
+        }
+
+        pub fn vr(&self, name: &str) -> fmi3ValueReference {
+            let at = self.xml.find(&format!("name=\"{name}\"")).unwrap_or_else(|| panic!("no variable {name}"));
+            self.xml[at..].split("valueReference=\"").nth(1).unwrap().split('"').next().unwrap().parse().unwrap()
+        }
+
+        /// `resourcePath`: a native path with a trailing separator.
+        pub fn resource_path(&self) -> CString {
+            CString::new(format!("{}/resources/", self.dir.display())).unwrap()
+        }
+
+        /// A co-simulation instance logging under `env` (see
+        /// [`super::take_log`]).
+        pub fn instantiate(&self, name: &str, env: usize) -> fmi3Instance {
+            let name = CString::new(name).unwrap();
+            let resources = self.resource_path();
+            unsafe {
+                self.binding.fmi3InstantiateCoSimulation(
+                    name.as_ptr(),
+                    self.token.as_ptr(),
+                    resources.as_ptr(),
+                    false,
+                    true,
+                    false,
+                    false,
+                    std::ptr::null(),
+                    0,
+                    env as *mut c_void,
+                    Some(record),
+                    None,
+                )
+            }
+        }
+    }
+}

@@ -102,4 +102,19 @@ pub fn built_fmu() -> PathBuf {
     .clone()
 }
 
+/// `target/fmu/fmi3/BalanceController.fmu` (FMI 3.0), built (release) once
+/// per test process.
+pub fn built_fmu3() -> PathBuf {
+    static FMU: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    FMU.get_or_init(|| {
+        testbed::packaging::build(
+            testbed::packaging::FmuKind::BalanceController,
+            testbed::packaging::FmiVersion::V3,
+            true,
+        )
+        .unwrap_or_else(|e| panic!("{e}"))
+    })
+    .clone()
+}
+
 pub mod c_api;

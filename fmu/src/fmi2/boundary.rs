@@ -7,7 +7,8 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use super::error::{Api, CallError};
 use super::ffi::{fmi2Error, fmi2Status};
-use super::instance::{CallResult, INSTANCE_MAGIC, Inner, Instance};
+use super::instance::{CallResult, Inner, Instance};
+use super::live::{self, Kind};
 use super::model::Fmi2Model;
 use super::state_machine::Phase;
 
@@ -25,16 +26,15 @@ fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
 /// of our live instances.
 ///
 /// # Safety
-/// `c` must be NULL or a pointer returned by our `fmi2Instantiate` and not
-/// yet freed (FMI's own requirement on the master).
+/// None beyond FMI's: any pointer is looked up before it is read
+/// ([`live`]), so NULL, a freed instance, a state or foreign memory is
+/// refused.
 pub(crate) unsafe fn instance<'a, M: Fmi2Model>(c: *mut c_void) -> Option<&'a Instance<M>> {
-    if c.is_null() {
+    if c.is_null() || !live::contains::<M>(c, Kind::Instance) {
         return None;
     }
-    // SAFETY: per the contract above; the magic check refuses some misuse
-    // (a freed instance, whose magic we clear) without promising more.
-    let inst = unsafe { &*(c as *const Instance<M>) };
-    (inst.magic == INSTANCE_MAGIC).then_some(inst)
+    // SAFETY: a live instance this library made with Box::into_raw.
+    Some(unsafe { &*(c as *const Instance<M>) })
 }
 
 /// Runs `f` on the instance behind `c`, if it is one of ours: its error

@@ -15,6 +15,7 @@ use super::boundary::{instance, run, slice, slice_mut, text};
 use super::description;
 use super::error::{CallError, InstantiateError};
 use super::instance::{CallResult, Inner, Instance, resource_dir};
+use super::live::{self, Kind};
 use super::logging::{Callback, Logger};
 use super::model::Fmi2Model;
 use super::saved;
@@ -114,7 +115,9 @@ pub unsafe fn instantiate<M: Fmi2Model>(
         };
         let inst = Box::new(Instance::<M>::new(logger, guid, resources));
         inst.lock().event("instantiated");
-        Box::into_raw(inst) as fmi2Component
+        let c = Box::into_raw(inst) as fmi2Component;
+        live::add::<M>(c, Kind::Instance);
+        c
     }));
     built.unwrap_or(std::ptr::null_mut())
 }
@@ -133,9 +136,8 @@ pub unsafe fn free_instance<M: Fmi2Model>(c: fmi2Component) {
     }
     let _ = catch_unwind(AssertUnwindSafe(|| {
         // SAFETY: the pointer came from Box::into_raw in `instantiate`.
-        let mut inst = unsafe { Box::from_raw(c as *mut Instance<M>) };
-        inst.magic = 0;
-        drop(inst);
+        live::remove::<M>(c, Kind::Instance);
+        drop(unsafe { Box::from_raw(c as *mut Instance<M>) });
     }));
 }
 

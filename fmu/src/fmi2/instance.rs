@@ -23,14 +23,8 @@ use super::variables::{Causality, Kind, Variable};
 /// logger receives as the error's text).
 pub type CallResult<T = ()> = Result<T, CallError>;
 
-/// Marks live instances, so a stale or foreign pointer is refused rather
-/// than dereferenced as ours.
-pub const INSTANCE_MAGIC: u64 = 0x4246_4d55_494e_5354;
-pub const SNAPSHOT_MAGIC: u64 = 0x4246_4d55_534e_4150;
-
 /// The heap object behind an `fmi2Component`.
 pub struct Instance<M: Fmi2Model> {
-    pub magic: u64,
     inner: Mutex<Inner<M>>,
 }
 
@@ -55,14 +49,13 @@ pub struct Core<M: Fmi2Model> {
 
 /// The heap object behind an `fmi2FMUstate`.
 pub struct Snapshot<M: Fmi2Model> {
-    pub magic: u64,
     pub core: Core<M>,
 }
 
 impl<M: Fmi2Model> Instance<M> {
     pub fn new(logger: Logger, guid: String, resource_dir: Option<PathBuf>) -> Self {
         let core = Core { phase: Phase::Instantiated, start_time_s: 0.0, time_s: 0.0, model: M::new() };
-        Self { magic: INSTANCE_MAGIC, inner: Mutex::new(Inner { logger, guid, resource_dir, core }) }
+        Self { inner: Mutex::new(Inner { logger, guid, resource_dir, core }) }
     }
 
     /// The lock, recovered if a panic poisoned it (the call that panicked has
@@ -393,7 +386,7 @@ impl<M: Fmi2Model> Inner<M> {
     }
 
     pub fn snapshot(&self) -> Snapshot<M> {
-        Snapshot { magic: SNAPSHOT_MAGIC, core: self.core.clone() }
+        Snapshot { core: self.core.clone() }
     }
 
     pub fn restore(&mut self, s: &Snapshot<M>) {
@@ -413,7 +406,7 @@ impl<M: Fmi2Model> Inner<M> {
         if !Phase::ENTERED.contains(core.phase) {
             return Err(CallError::NeverEntered { function, phase: core.phase });
         }
-        Ok(Snapshot { magic: SNAPSHOT_MAGIC, core })
+        Ok(Snapshot { core })
     }
 
     /// `fmi2Warning` (or `fmi3Warning`, the same number) for a call that

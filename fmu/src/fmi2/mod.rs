@@ -12,6 +12,7 @@ pub mod error;
 pub mod exports;
 pub mod ffi;
 pub mod instance;
+pub mod live;
 pub mod logging;
 pub mod model;
 pub(crate) mod saved;

@@ -7,23 +7,31 @@ use std::ffi::c_void;
 
 use super::boundary::{slice, slice_mut};
 use super::error::{Api, CallError};
-use super::instance::{CallResult, Inner, SNAPSHOT_MAGIC, Snapshot};
+use super::instance::{CallResult, Inner, Snapshot};
+use super::live::{self, Kind};
 use super::model::Fmi2Model;
 
-/// The snapshot behind `s`.
+/// The snapshot behind `s`, if it is a live one of ours ([`live`]):
+/// foreign, freed and mistaken pointers are refused without being read.
 ///
 /// # Safety
-/// A non-NULL `s` must be a snapshot of ours.
+/// None beyond FMI's (the master does not free `s` during the call).
 pub(crate) unsafe fn snapshot<'a, M: Fmi2Model>(function: Api, s: *mut c_void) -> CallResult<&'a mut Snapshot<M>> {
     if s.is_null() {
         return Err(CallError::NullArgument { function, what: "the FMU state" });
     }
-    // SAFETY: per the contract; the magic refuses foreign and freed states.
-    let snap = unsafe { &mut *(s as *mut Snapshot<M>) };
-    if snap.magic != SNAPSHOT_MAGIC {
+    if !live::contains::<M>(s, Kind::State) {
         return Err(CallError::ForeignFmuState { function });
     }
-    Ok(snap)
+    // SAFETY: a live snapshot this library made with Box::into_raw.
+    Ok(unsafe { &mut *(s as *mut Snapshot<M>) })
+}
+
+/// A new snapshot handed to the master, recorded as live.
+fn hand_out<M: Fmi2Model>(snap: Snapshot<M>) -> *mut c_void {
+    let p = Box::into_raw(Box::new(snap)) as *mut c_void;
+    live::add::<M>(p, Kind::State);
+    p
 }
 
 /// Saves the instance into `*state`: a new snapshot if it is NULL, else
@@ -38,7 +46,7 @@ pub(crate) unsafe fn get<M: Fmi2Model>(i: &mut Inner<M>, function: Api, state: *
     // SAFETY: per the contract.
     unsafe {
         if (*state).is_null() {
-            *state = Box::into_raw(Box::new(i.snapshot())) as *mut c_void;
+            *state = hand_out(i.snapshot());
         } else {
             *snapshot::<M>(function, *state)? = i.snapshot();
         }
@@ -58,7 +66,7 @@ pub(crate) unsafe fn set<M: Fmi2Model>(i: &mut Inner<M>, function: Api, state: *
 /// Frees `*state` and sets it to NULL; NULL is nothing to free.
 ///
 /// # Safety
-/// `state` is NULL or points to NULL or to a snapshot of ours.
+/// `state` is NULL or points to a pointer (NULL, ours or not).
 pub(crate) unsafe fn free<M: Fmi2Model>(function: Api, state: *mut *mut c_void) -> CallResult {
     // SAFETY: per the contract; the pointer came from Box::into_raw.
     unsafe {
@@ -66,9 +74,8 @@ pub(crate) unsafe fn free<M: Fmi2Model>(function: Api, state: *mut *mut c_void) 
             return Ok(());
         }
         snapshot::<M>(function, *state)?;
-        let mut snap = Box::from_raw(*state as *mut Snapshot<M>);
-        snap.magic = 0;
-        drop(snap);
+        live::remove::<M>(*state, Kind::State);
+        drop(Box::from_raw(*state as *mut Snapshot<M>));
         *state = std::ptr::null_mut();
     }
     Ok(())
@@ -133,7 +140,7 @@ pub(crate) unsafe fn deserialize<M: Fmi2Model>(
         let bytes = slice(buffer, size, "serializedState")?;
         let snap = i.deserialize(function, bytes)?;
         if (*state).is_null() {
-            *state = Box::into_raw(Box::new(snap)) as *mut c_void;
+            *state = hand_out(snap);
         } else {
             *snapshot::<M>(function, *state)? = snap;
         }

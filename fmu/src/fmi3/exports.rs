@@ -19,6 +19,7 @@ use super::state_machine::{Function, check};
 use crate::fmi2::boundary::{instance, run, slice, slice_mut, text};
 use crate::fmi2::error::{CallError, InstantiateError};
 use crate::fmi2::instance::{CallResult, Inner, Instance, resource_path};
+use crate::fmi2::live::{self, Kind};
 use crate::fmi2::logging::{Callback, Logger};
 use crate::fmi2::saved;
 use crate::fmi2::{Fmi2Model, Phase, description};
@@ -123,7 +124,9 @@ pub unsafe fn instantiate_co_simulation<M: Fmi2Model>(
         };
         let inst = Box::new(Instance::<M>::new(logger, token, resources));
         inst.lock().event("instantiated");
-        Box::into_raw(inst) as fmi3Instance
+        let c = Box::into_raw(inst) as fmi3Instance;
+        live::add::<M>(c, Kind::Instance);
+        c
     }));
     built.unwrap_or(std::ptr::null_mut())
 }
@@ -163,9 +166,8 @@ pub unsafe fn free_instance<M: Fmi2Model>(c: fmi3Instance) {
     }
     let _ = catch_unwind(AssertUnwindSafe(|| {
         // SAFETY: the pointer came from Box::into_raw in `instantiate_co_simulation`.
-        let mut inst = unsafe { Box::from_raw(c as *mut Instance<M>) };
-        inst.magic = 0;
-        drop(inst);
+        live::remove::<M>(c, Kind::Instance);
+        drop(unsafe { Box::from_raw(c as *mut Instance<M>) });
     }));
 }
 

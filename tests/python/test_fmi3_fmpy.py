@@ -105,7 +105,9 @@ def test_the_30_controller_simulates_in_fmpy(fmi3_fmus):
 REFERENCE_FMUS = "https://github.com/modelica/Reference-FMUs/archive/refs/tags/v0.0.39.tar.gz"
 
 
+@pytest.fixture(scope="session")
 def fmusim(tmp_path_factory):
+    """The fmusim binary, found or built once; skips with the reason."""
     found = os.environ.get("FMUSIM") or shutil.which("fmusim")
     if found:
         return found
@@ -134,8 +136,8 @@ def fmusim(tmp_path_factory):
 
 
 @pytest.mark.parametrize("model", MODELS)
-def test_the_reference_fmus_fmusim_simulates_each_30_fmu(fmi3_fmus, tmp_path_factory, tmp_path, model):
-    sim = fmusim(tmp_path_factory)
+def test_the_reference_fmus_fmusim_simulates_each_30_fmu(fmi3_fmus, fmusim, tmp_path, model):
+    sim = fmusim
     out = tmp_path / "out.csv"
     done = subprocess.run(
         [sim, "--interface-type", "cs", "--output-interval", "0.01", "--stop-time", "0.5", "--output-file", str(out),

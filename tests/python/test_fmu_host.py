@@ -118,11 +118,13 @@ def alive(pid):
     return state != "Z"
 
 
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
-def test_no_host_outlives_the_testbed(python_fmus, tmp_path, sig):
-    # A guest that hangs in doStep far longer than the test: only the
-    # testbed's end can end its host.
-    body = HOSTED.format(fmu=python_fmus["MisbehavingController"], mode=7, timeout_s=3600.0)
+@pytest.mark.parametrize(
+    "sig, fixture", [(signal.SIGTERM, "MisbehavingController"), (signal.SIGINT, "MisbehavingController3")]
+)
+def test_no_host_outlives_the_testbed(python_fmus, tmp_path, sig, fixture):
+    # A guest (FMI 2.0 or 3.0) that hangs in doStep far longer than the
+    # test: only the testbed's end can end its host.
+    body = HOSTED.format(fmu=python_fmus[fixture], mode=7, timeout_s=3600.0)
     s = scenario(tmp_path, "orphan", body)
     testbed = subprocess.Popen(
         [TESTBED, "compare", s, "--jobs", "2"],

@@ -47,6 +47,44 @@ pub fn guid<M: Fmi2Model>() -> String {
     format!("{{{uuid}}}")
 }
 
+/// A variable's type attributes, each after a space, as both standards
+/// write them: a declared type, unit, min and max, then the start value.
+pub(crate) fn type_attributes<M>(kind: &Kind<M>, start: Option<Start>) -> String {
+    let mut e = String::new();
+    match kind {
+        Kind::Real { unit, min, max, .. } => {
+            if let Some(u) = unit {
+                e += &format!(r#" unit="{}""#, xml_escape(u));
+            }
+            if let Some(m) = min {
+                e += &format!(r#" min="{}""#, real(*m));
+            }
+            if let Some(m) = max {
+                e += &format!(r#" max="{}""#, real(*m));
+            }
+        }
+        Kind::Integer { min, max, .. } => {
+            if let Some(m) = min {
+                e += &format!(r#" min="{m}""#);
+            }
+            if let Some(m) = max {
+                e += &format!(r#" max="{m}""#);
+            }
+        }
+        Kind::Enumeration { declared_type, .. } => {
+            e += &format!(r#" declaredType="{}""#, xml_escape(declared_type.name))
+        }
+        Kind::Boolean { .. } => {}
+    }
+    match start {
+        Some(Start::Real(s)) => e += &format!(r#" start="{}""#, real(s)),
+        Some(Start::Integer(s)) => e += &format!(r#" start="{s}""#),
+        Some(Start::Boolean(s)) => e += &format!(r#" start="{s}""#),
+        None => {}
+    }
+    e
+}
+
 /// The complete `modelDescription.xml` of model `M`.
 pub fn model_description<M: Fmi2Model>() -> String {
     render::<M>(&guid::<M>())
@@ -145,47 +183,12 @@ fn render<M: Fmi2Model>(guid: &str) -> String {
         }
         let _ = writeln!(w, ">");
         let element = match &v.kind {
-            Kind::Real { unit, min, max, .. } => {
-                let mut e = "<Real".to_string();
-                if let Some(u) = unit {
-                    e += &format!(r#" unit="{}""#, xml_escape(u));
-                }
-                if let Some(m) = min {
-                    e += &format!(r#" min="{}""#, real(*m));
-                }
-                if let Some(m) = max {
-                    e += &format!(r#" max="{}""#, real(*m));
-                }
-                if let Some(Start::Real(s)) = start {
-                    e += &format!(r#" start="{}""#, real(s));
-                }
-                e + "/>"
-            }
-            Kind::Integer { min, max, .. } => {
-                let mut e = "<Integer".to_string();
-                if let Some(m) = min {
-                    e += &format!(r#" min="{m}""#);
-                }
-                if let Some(m) = max {
-                    e += &format!(r#" max="{m}""#);
-                }
-                if let Some(Start::Integer(s)) = start {
-                    e += &format!(r#" start="{s}""#);
-                }
-                e + "/>"
-            }
-            Kind::Enumeration { declared_type, .. } => {
-                let mut e = format!(r#"<Enumeration declaredType="{}""#, xml_escape(declared_type.name));
-                if let Some(Start::Integer(s)) = start {
-                    e += &format!(r#" start="{s}""#);
-                }
-                e + "/>"
-            }
-            Kind::Boolean { .. } => match start {
-                Some(Start::Boolean(s)) => format!(r#"<Boolean start="{s}"/>"#),
-                _ => "<Boolean/>".to_string(),
-            },
+            Kind::Real { .. } => "Real",
+            Kind::Integer { .. } => "Integer",
+            Kind::Enumeration { .. } => "Enumeration",
+            Kind::Boolean { .. } => "Boolean",
         };
+        let element = format!("<{element}{}/>", type_attributes(&v.kind, start));
         let _ = writeln!(w, "      {element}");
         let _ = writeln!(w, "    </ScalarVariable>");
     }

@@ -11,9 +11,9 @@
 use std::collections::BTreeSet;
 use std::fmt::Write;
 
-use crate::fmi2::description::{real, xml_escape};
+use crate::fmi2::description::{real, type_attributes, xml_escape};
 use crate::fmi2::logging::CATEGORIES;
-use crate::fmi2::{Causality, Fmi2Model, Initial, Kind, Start, guid};
+use crate::fmi2::{Causality, Fmi2Model, Initial, Kind, guid};
 
 pub use crate::fmi2::model::time_value_reference;
 
@@ -109,47 +109,12 @@ pub fn model_description<M: Fmi2Model>() -> String {
             attributes += &format!(r#" initial="{}""#, i.as_str());
         }
         let element = match &v.kind {
-            Kind::Real { unit, min, max, .. } => {
-                let mut e = format!("<Float64 {attributes}");
-                if let Some(u) = unit {
-                    e += &format!(r#" unit="{}""#, xml_escape(u));
-                }
-                if let Some(m) = min {
-                    e += &format!(r#" min="{}""#, real(*m));
-                }
-                if let Some(m) = max {
-                    e += &format!(r#" max="{}""#, real(*m));
-                }
-                if let Some(Start::Real(s)) = start {
-                    e += &format!(r#" start="{}""#, real(s));
-                }
-                e + "/>"
-            }
-            Kind::Integer { min, max, .. } => {
-                let mut e = format!("<Int32 {attributes}");
-                if let Some(m) = min {
-                    e += &format!(r#" min="{m}""#);
-                }
-                if let Some(m) = max {
-                    e += &format!(r#" max="{m}""#);
-                }
-                if let Some(Start::Integer(s)) = start {
-                    e += &format!(r#" start="{s}""#);
-                }
-                e + "/>"
-            }
-            Kind::Enumeration { declared_type, .. } => {
-                let mut e = format!(r#"<Enumeration {attributes} declaredType="{}""#, xml_escape(declared_type.name));
-                if let Some(Start::Integer(s)) = start {
-                    e += &format!(r#" start="{s}""#);
-                }
-                e + "/>"
-            }
-            Kind::Boolean { .. } => match start {
-                Some(Start::Boolean(s)) => format!(r#"<Boolean {attributes} start="{s}"/>"#),
-                _ => format!("<Boolean {attributes}/>"),
-            },
+            Kind::Real { .. } => "Float64",
+            Kind::Integer { .. } => "Int32",
+            Kind::Enumeration { .. } => "Enumeration",
+            Kind::Boolean { .. } => "Boolean",
         };
+        let element = format!("<{element} {attributes}{}/>", type_attributes(&v.kind, start));
         let _ = writeln!(w, "    {element}");
     }
     let _ = writeln!(

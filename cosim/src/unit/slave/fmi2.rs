@@ -15,7 +15,8 @@ use std::ffi::{CString, c_char, c_int, c_void};
 use fmi_sys::fmi2 as c;
 
 use super::{
-    Binary, CallError, Instance, InstantiateError, LogSink, SavedState, Standard, Status, c_text, with_python_runtime,
+    Binary, CallError, Health, Instance, InstantiateError, LogSink, SavedState, Standard, Status, c_text, no_states,
+    saved_state, with_python_runtime,
 };
 
 unsafe extern "C" {
@@ -76,11 +77,10 @@ pub fn missing_functions(b: &c::Fmi2Binding) -> Vec<&'static str> {
 pub struct Slave {
     binding: c::Fmi2Binding,
     component: c::fmi2Component,
-    // Both read by the FMU until fmi2FreeInstance: boxed, so they stay put.
+    // Read by the FMU until fmi2FreeInstance: boxed, so it stays put.
     _callbacks: Box<c::fmi2CallbackFunctions>,
-    log: Box<LogSink>,
+    health: Health,
     states: Vec<c::fmi2FMUstate>,
-    fatal: bool,
 }
 
 // SAFETY: an FMI 2.0 instance may be used from any thread, one call at a
@@ -133,22 +133,7 @@ impl Slave {
         if component.is_null() {
             return Err(InstantiateError::Refused { call: "fmi2Instantiate", logged: log.take() });
         }
-        Ok(Self { binding, component, _callbacks: callbacks, log, states: Vec::new(), fatal: false })
-    }
-
-    fn check(&mut self, call: &'static str, status: c::fmi2Status) -> Result<(), CallError> {
-        match Status::of(status) {
-            Status::Ok | Status::Warning => Ok(()),
-            status => {
-                self.fatal |= status == Status::Fatal;
-                Err(CallError::new(call, status, self.log.take()))
-            }
-        }
-    }
-
-    /// A call on a dead instance is refused here, not made.
-    fn alive(&self, call: &'static str) -> Result<(), CallError> {
-        if self.fatal { Err(CallError::new(call, Status::Fatal, None)) } else { Ok(()) }
+        Ok(Self { binding, component, _callbacks: callbacks, health: Health::new(log), states: Vec::new() })
     }
 
     fn has_states(&self, call: &'static str) -> Result<(), CallError> {
@@ -159,45 +144,41 @@ impl Slave {
             && b.fmi2SerializedFMUstateSize.is_ok()
             && b.fmi2SerializeFMUstate.is_ok()
             && b.fmi2DeSerializeFMUstate.is_ok();
-        if all {
-            self.alive(call)
-        } else {
-            Err(CallError::new(call, Status::Error, Some("the FMU exports no FMU-state functions".into())))
-        }
+        if all { self.health.alive(call) } else { Err(no_states(call)) }
     }
 }
 
 impl Instance for Slave {
     fn setup_experiment(&mut self, start_time_s: f64) -> Result<(), CallError> {
-        self.alive("fmi2SetupExperiment")?;
+        self.health.alive("fmi2SetupExperiment")?;
         let s = unsafe { self.binding.fmi2SetupExperiment(self.component, 0, 0.0, start_time_s, 0, 0.0) };
-        self.check("fmi2SetupExperiment", s)
+        self.health.check("fmi2SetupExperiment", s)
     }
 
     fn enter_initialization_mode(&mut self) -> Result<(), CallError> {
-        self.alive("fmi2EnterInitializationMode")?;
+        self.health.alive("fmi2EnterInitializationMode")?;
         let s = unsafe { self.binding.fmi2EnterInitializationMode(self.component) };
-        self.check("fmi2EnterInitializationMode", s)
+        self.health.check("fmi2EnterInitializationMode", s)
     }
 
     fn exit_initialization_mode(&mut self) -> Result<(), CallError> {
-        self.alive("fmi2ExitInitializationMode")?;
+        self.health.alive("fmi2ExitInitializationMode")?;
         let s = unsafe { self.binding.fmi2ExitInitializationMode(self.component) };
-        self.check("fmi2ExitInitializationMode", s)
+        self.health.check("fmi2ExitInitializationMode", s)
     }
 
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len(), "one value per reference");
-        self.alive("fmi2SetReal")?;
+        self.health.alive("fmi2SetReal")?;
         let s = unsafe { self.binding.fmi2SetReal(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
-        self.check("fmi2SetReal", s)
+        self.health.check("fmi2SetReal", s)
     }
 
     fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len(), "one value per reference");
-        self.alive("fmi2SetInteger")?;
+        self.health.alive("fmi2SetInteger")?;
         let s = unsafe { self.binding.fmi2SetInteger(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
-        self.check("fmi2SetInteger", s)
+        self.health.check("fmi2SetInteger", s)
     }
 
     fn set_enumeration(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
@@ -206,62 +187,58 @@ impl Instance for Slave {
 
     fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len(), "one value per reference");
-        self.alive("fmi2SetBoolean")?;
+        self.health.alive("fmi2SetBoolean")?;
         let v: Vec<c::fmi2Boolean> = values.iter().map(|&b| i32::from(b)).collect();
         let s = unsafe { self.binding.fmi2SetBoolean(self.component, vrs.as_ptr(), vrs.len(), v.as_ptr()) };
-        self.check("fmi2SetBoolean", s)
+        self.health.check("fmi2SetBoolean", s)
     }
 
     fn set_string(&mut self, vrs: &[u32], values: &[CString]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len(), "one value per reference");
-        self.alive("fmi2SetString")?;
+        self.health.alive("fmi2SetString")?;
         let v: Vec<c::fmi2String> = values.iter().map(|s| s.as_ptr()).collect();
         let s = unsafe { self.binding.fmi2SetString(self.component, vrs.as_ptr(), vrs.len(), v.as_ptr()) };
-        self.check("fmi2SetString", s)
+        self.health.check("fmi2SetString", s)
     }
 
     fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len(), "one value per reference");
-        self.alive("fmi2GetReal")?;
+        self.health.alive("fmi2GetReal")?;
         let s = unsafe { self.binding.fmi2GetReal(self.component, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) };
-        self.check("fmi2GetReal", s)
+        self.health.check("fmi2GetReal", s)
     }
 
     fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), CallError> {
-        self.alive("fmi2DoStep")?;
+        self.health.alive("fmi2DoStep")?;
         let s = unsafe { self.binding.fmi2DoStep(self.component, t_s, h_s, 1) };
-        self.check("fmi2DoStep", s)
+        self.health.check("fmi2DoStep", s)
     }
 
     fn get_state(&mut self) -> Result<SavedState, CallError> {
         self.has_states("fmi2GetFMUstate")?;
         let mut state: c::fmi2FMUstate = std::ptr::null_mut();
         let s = unsafe { self.binding.fmi2GetFMUstate(self.component, &mut state) };
-        self.check("fmi2GetFMUstate", s)?;
+        self.health.check("fmi2GetFMUstate", s)?;
         self.states.push(state);
         Ok(SavedState(self.states.len() - 1))
     }
 
     fn set_state(&mut self, state: SavedState) -> Result<(), CallError> {
         self.has_states("fmi2SetFMUstate")?;
-        let Some(&ptr) = self.states.get(state.0) else {
-            return Err(CallError::new("fmi2SetFMUstate", Status::Error, Some("no such saved state".into())));
-        };
+        let ptr = saved_state(&self.states, "fmi2SetFMUstate", state)?;
         let s = unsafe { self.binding.fmi2SetFMUstate(self.component, ptr) };
-        self.check("fmi2SetFMUstate", s)
+        self.health.check("fmi2SetFMUstate", s)
     }
 
     fn serialize_state(&mut self, state: SavedState) -> Result<Vec<u8>, CallError> {
         self.has_states("fmi2SerializeFMUstate")?;
-        let Some(&ptr) = self.states.get(state.0) else {
-            return Err(CallError::new("fmi2SerializeFMUstate", Status::Error, Some("no such saved state".into())));
-        };
+        let ptr = saved_state(&self.states, "fmi2SerializeFMUstate", state)?;
         let mut size = 0usize;
         let s = unsafe { self.binding.fmi2SerializedFMUstateSize(self.component, ptr, &mut size) };
-        self.check("fmi2SerializedFMUstateSize", s)?;
+        self.health.check("fmi2SerializedFMUstateSize", s)?;
         let mut bytes = vec![0u8; size];
         let s = unsafe { self.binding.fmi2SerializeFMUstate(self.component, ptr, bytes.as_mut_ptr().cast(), size) };
-        self.check("fmi2SerializeFMUstate", s)?;
+        self.health.check("fmi2SerializeFMUstate", s)?;
         Ok(bytes)
     }
 
@@ -271,7 +248,7 @@ impl Instance for Slave {
         let s = unsafe {
             self.binding.fmi2DeSerializeFMUstate(self.component, bytes.as_ptr().cast(), bytes.len(), &mut state)
         };
-        self.check("fmi2DeSerializeFMUstate", s)?;
+        self.health.check("fmi2DeSerializeFMUstate", s)?;
         self.states.push(state);
         Ok(SavedState(self.states.len() - 1))
     }
@@ -279,7 +256,7 @@ impl Instance for Slave {
 
 impl Drop for Slave {
     fn drop(&mut self) {
-        if self.fatal {
+        if self.health.fatal {
             return;
         }
         // SAFETY: the component is live; each state was handed out by it.

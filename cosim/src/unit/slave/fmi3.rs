@@ -18,7 +18,8 @@ use std::ffi::{CString, c_char, c_void};
 use fmi_sys::fmi3 as c;
 
 use super::{
-    Binary, CallError, Instance, InstantiateError, LogSink, SavedState, Standard, Status, c_text, with_python_runtime,
+    Binary, CallError, Health, Instance, InstantiateError, LogSink, SavedState, Standard, Status, c_text, no_states,
+    saved_state, with_python_runtime,
 };
 
 /// The FMU's `logMessage` calls land here; any pointer may be NULL. Must
@@ -65,11 +66,9 @@ fn missing_functions(b: &c::Fmi3Binding) -> Vec<&'static str> {
 pub struct Slave3 {
     binding: c::Fmi3Binding,
     instance: c::fmi3Instance,
-    // Read by the FMU until fmi3FreeInstance: boxed, so it stays put.
-    log: Box<LogSink>,
+    health: Health,
     states: Vec<c::fmi3FMUState>,
     start_time_s: f64,
-    fatal: bool,
 }
 
 // SAFETY: an FMI 3.0 instance may be used from any thread, one call at a
@@ -118,22 +117,7 @@ impl Slave3 {
         if instance.is_null() {
             return Err(InstantiateError::Refused { call: "fmi3InstantiateCoSimulation", logged: log.take() });
         }
-        Ok(Self { binding, instance, log, states: Vec::new(), start_time_s: 0.0, fatal: false })
-    }
-
-    fn check(&mut self, call: &'static str, status: c::fmi3Status) -> Result<(), CallError> {
-        match Status::of(status) {
-            Status::Ok | Status::Warning => Ok(()),
-            status => {
-                self.fatal |= status == Status::Fatal;
-                Err(CallError::new(call, status, self.log.take()))
-            }
-        }
-    }
-
-    /// A call on a dead instance is refused here, not made.
-    fn alive(&self, call: &'static str) -> Result<(), CallError> {
-        if self.fatal { Err(CallError::new(call, Status::Fatal, None)) } else { Ok(()) }
+        Ok(Self { binding, instance, health: Health::new(log), states: Vec::new(), start_time_s: 0.0 })
     }
 
     fn has_states(&self, call: &'static str) -> Result<(), CallError> {
@@ -144,18 +128,7 @@ impl Slave3 {
             && b.fmi3SerializedFMUStateSize.is_ok()
             && b.fmi3SerializeFMUState.is_ok()
             && b.fmi3DeserializeFMUState.is_ok();
-        if all {
-            self.alive(call)
-        } else {
-            Err(CallError::new(call, Status::Error, Some("the FMU exports no FMU-state functions".into())))
-        }
-    }
-
-    fn saved(&self, call: &'static str, state: SavedState) -> Result<c::fmi3FMUState, CallError> {
-        self.states
-            .get(state.0)
-            .copied()
-            .ok_or_else(|| CallError::new(call, Status::Error, Some("no such saved state".into())))
+        if all { self.health.alive(call) } else { Err(no_states(call)) }
     }
 }
 
@@ -163,74 +136,74 @@ impl Instance for Slave3 {
     /// FMI 3.0 has no fmi3SetupExperiment: the start time goes to
     /// fmi3EnterInitializationMode.
     fn setup_experiment(&mut self, start_time_s: f64) -> Result<(), CallError> {
-        self.alive("fmi3EnterInitializationMode")?;
+        self.health.alive("fmi3EnterInitializationMode")?;
         self.start_time_s = start_time_s;
         Ok(())
     }
 
     fn enter_initialization_mode(&mut self) -> Result<(), CallError> {
-        self.alive("fmi3EnterInitializationMode")?;
+        self.health.alive("fmi3EnterInitializationMode")?;
         let s = unsafe {
             self.binding.fmi3EnterInitializationMode(self.instance, false, 0.0, self.start_time_s, false, 0.0)
         };
-        self.check("fmi3EnterInitializationMode", s)
+        self.health.check("fmi3EnterInitializationMode", s)
     }
 
     fn exit_initialization_mode(&mut self) -> Result<(), CallError> {
-        self.alive("fmi3ExitInitializationMode")?;
+        self.health.alive("fmi3ExitInitializationMode")?;
         let s = unsafe { self.binding.fmi3ExitInitializationMode(self.instance) };
-        self.check("fmi3ExitInitializationMode", s)
+        self.health.check("fmi3ExitInitializationMode", s)
     }
 
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len(), "one value per reference");
-        self.alive("fmi3SetFloat64")?;
+        self.health.alive("fmi3SetFloat64")?;
         let n = vrs.len();
         let s = unsafe { self.binding.fmi3SetFloat64(self.instance, vrs.as_ptr(), n, values.as_ptr(), n) };
-        self.check("fmi3SetFloat64", s)
+        self.health.check("fmi3SetFloat64", s)
     }
 
     fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len(), "one value per reference");
-        self.alive("fmi3SetInt32")?;
+        self.health.alive("fmi3SetInt32")?;
         let n = vrs.len();
         let s = unsafe { self.binding.fmi3SetInt32(self.instance, vrs.as_ptr(), n, values.as_ptr(), n) };
-        self.check("fmi3SetInt32", s)
+        self.health.check("fmi3SetInt32", s)
     }
 
     /// FMI 3.0 sets enumerations as Int64 (§2.2.6.2).
     fn set_enumeration(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len(), "one value per reference");
-        self.alive("fmi3SetInt64")?;
+        self.health.alive("fmi3SetInt64")?;
         let wide: Vec<i64> = values.iter().map(|&v| i64::from(v)).collect();
         let n = vrs.len();
         let s = unsafe { self.binding.fmi3SetInt64(self.instance, vrs.as_ptr(), n, wide.as_ptr(), n) };
-        self.check("fmi3SetInt64", s)
+        self.health.check("fmi3SetInt64", s)
     }
 
     fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len(), "one value per reference");
-        self.alive("fmi3SetBoolean")?;
+        self.health.alive("fmi3SetBoolean")?;
         let n = vrs.len();
         let s = unsafe { self.binding.fmi3SetBoolean(self.instance, vrs.as_ptr(), n, values.as_ptr(), n) };
-        self.check("fmi3SetBoolean", s)
+        self.health.check("fmi3SetBoolean", s)
     }
 
     fn set_string(&mut self, vrs: &[u32], values: &[CString]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len(), "one value per reference");
-        self.alive("fmi3SetString")?;
+        self.health.alive("fmi3SetString")?;
         let v: Vec<*const c_char> = values.iter().map(|s| s.as_ptr()).collect();
         let n = vrs.len();
         let s = unsafe { self.binding.fmi3SetString(self.instance, vrs.as_ptr(), n, v.as_ptr(), n) };
-        self.check("fmi3SetString", s)
+        self.health.check("fmi3SetString", s)
     }
 
     fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len(), "one value per reference");
-        self.alive("fmi3GetFloat64")?;
+        self.health.alive("fmi3GetFloat64")?;
         let n = vrs.len();
         let s = unsafe { self.binding.fmi3GetFloat64(self.instance, vrs.as_ptr(), n, values.as_mut_ptr(), n) };
-        self.check("fmi3GetFloat64", s)
+        self.health.check("fmi3GetFloat64", s)
     }
 
     /// One whole step. The flags start false (an FMU that never writes
@@ -239,12 +212,12 @@ impl Instance for Slave3 {
     /// does not allow it, fails the step with what it said.
     fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), CallError> {
         let call = "fmi3DoStep";
-        self.alive(call)?;
+        self.health.alive(call)?;
         let (mut event, mut terminate, mut early, mut last) = (false, false, false, t_s);
         let s = unsafe {
             self.binding.fmi3DoStep(self.instance, t_s, h_s, false, &mut event, &mut terminate, &mut early, &mut last)
         };
-        self.check(call, s)?;
+        self.health.check(call, s)?;
         let refused = |why: String| Err(CallError::new(call, Status::Error, Some(why)));
         if terminate {
             return refused(format!("the FMU asked to terminate the simulation at t = {last} s (terminateSimulation)"));
@@ -265,27 +238,27 @@ impl Instance for Slave3 {
         self.has_states("fmi3GetFMUState")?;
         let mut state: c::fmi3FMUState = std::ptr::null_mut();
         let s = unsafe { self.binding.fmi3GetFMUState(self.instance, &mut state) };
-        self.check("fmi3GetFMUState", s)?;
+        self.health.check("fmi3GetFMUState", s)?;
         self.states.push(state);
         Ok(SavedState(self.states.len() - 1))
     }
 
     fn set_state(&mut self, state: SavedState) -> Result<(), CallError> {
         self.has_states("fmi3SetFMUState")?;
-        let ptr = self.saved("fmi3SetFMUState", state)?;
+        let ptr = saved_state(&self.states, "fmi3SetFMUState", state)?;
         let s = unsafe { self.binding.fmi3SetFMUState(self.instance, ptr) };
-        self.check("fmi3SetFMUState", s)
+        self.health.check("fmi3SetFMUState", s)
     }
 
     fn serialize_state(&mut self, state: SavedState) -> Result<Vec<u8>, CallError> {
         self.has_states("fmi3SerializeFMUState")?;
-        let ptr = self.saved("fmi3SerializeFMUState", state)?;
+        let ptr = saved_state(&self.states, "fmi3SerializeFMUState", state)?;
         let mut size = 0usize;
         let s = unsafe { self.binding.fmi3SerializedFMUStateSize(self.instance, ptr, &mut size) };
-        self.check("fmi3SerializedFMUStateSize", s)?;
+        self.health.check("fmi3SerializedFMUStateSize", s)?;
         let mut bytes = vec![0u8; size];
         let s = unsafe { self.binding.fmi3SerializeFMUState(self.instance, ptr, bytes.as_mut_ptr(), size) };
-        self.check("fmi3SerializeFMUState", s)?;
+        self.health.check("fmi3SerializeFMUState", s)?;
         Ok(bytes)
     }
 
@@ -293,7 +266,7 @@ impl Instance for Slave3 {
         self.has_states("fmi3DeserializeFMUState")?;
         let mut state: c::fmi3FMUState = std::ptr::null_mut();
         let s = unsafe { self.binding.fmi3DeserializeFMUState(self.instance, bytes.as_ptr(), bytes.len(), &mut state) };
-        self.check("fmi3DeserializeFMUState", s)?;
+        self.health.check("fmi3DeserializeFMUState", s)?;
         self.states.push(state);
         Ok(SavedState(self.states.len() - 1))
     }
@@ -301,7 +274,7 @@ impl Instance for Slave3 {
 
 impl Drop for Slave3 {
     fn drop(&mut self) {
-        if self.fatal {
+        if self.health.fatal {
             return;
         }
         // SAFETY: the instance is live; each state was handed out by it.

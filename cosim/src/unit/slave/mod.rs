@@ -234,6 +234,49 @@ pub trait Instance: Send {
     fn deserialize_state(&mut self, bytes: &[u8]) -> Result<SavedState, CallError>;
 }
 
+/// What each instance in this process keeps of its calls, whichever
+/// standard: the FMU's last warning or error, and whether a call returned
+/// fatal (after which neither standard allows another call, not even a
+/// free).
+pub(crate) struct Health {
+    /// Read by the FMU until it is freed: boxed, so it stays put.
+    pub(crate) log: Box<LogSink>,
+    pub(crate) fatal: bool,
+}
+
+impl Health {
+    pub(crate) fn new(log: Box<LogSink>) -> Self {
+        Self { log, fatal: false }
+    }
+
+    /// OK and warning go on; any other status fails the call with what the
+    /// FMU logged.
+    pub(crate) fn check(&mut self, call: &'static str, status: u32) -> Result<(), CallError> {
+        match Status::of(status) {
+            Status::Ok | Status::Warning => Ok(()),
+            status => {
+                self.fatal |= status == Status::Fatal;
+                Err(CallError::new(call, status, self.log.take()))
+            }
+        }
+    }
+
+    /// A call on a dead instance is refused here, not made.
+    pub(crate) fn alive(&self, call: &'static str) -> Result<(), CallError> {
+        if self.fatal { Err(CallError::new(call, Status::Fatal, None)) } else { Ok(()) }
+    }
+}
+
+/// The FMU state `state` names, of those an instance saved.
+pub(crate) fn saved_state<T: Copy>(states: &[T], call: &'static str, state: SavedState) -> Result<T, CallError> {
+    states.get(state.0).copied().ok_or_else(|| CallError::new(call, Status::Error, Some("no such saved state".into())))
+}
+
+/// A state call on an FMU that exports no FMU-state functions.
+pub(crate) fn no_states(call: &'static str) -> CallError {
+    CallError::new(call, Status::Error, Some("the FMU exports no FMU-state functions".into()))
+}
+
 /// A saved FMU state, valid for the instance that saved it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct SavedState(pub usize);

@@ -275,12 +275,29 @@ impl Unpacked {
             // FMI 3.0 §2.5: binaries/<arch>-<os>/, and a resourcePath that
             // is an absolute path with a trailing separator, not a URI.
             Folder::Fmi3(_) => {
-                let library: PathBuf = self.dir().join("binaries").join("x86_64-linux").join(format!("{id}.so"));
+                let library: PathBuf = self
+                    .dir()
+                    .join("binaries")
+                    .join(fmi3_platform()?)
+                    .join(format!("{id}{}", std::env::consts::DLL_SUFFIX));
                 let resources = format!("{}/", self.dir().join("resources").display());
                 Ok(Binary { standard: Standard::Fmi3, library, guid: d.token.clone(), resources })
             }
         }
     }
+}
+
+/// FMI 3.0's platform tuple for this machine (§2.5.1.1: `x86_64-linux`,
+/// `aarch64-darwin`, …).
+fn fmi3_platform() -> Result<String, InstantiateError> {
+    use std::env::consts::{ARCH, OS};
+    let os = match OS {
+        "linux" => "linux",
+        "macos" => "darwin",
+        "windows" => "windows",
+        other => return Err(InstantiateError::Binary(format!("FMI 3.0 names no binaries folder for {other}"))),
+    };
+    Ok(format!("{ARCH}-{os}"))
 }
 
 #[cfg(test)]

@@ -7,7 +7,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use super::error::{Api, CallError};
 use super::ffi::{fmi2Error, fmi2Status};
-use super::instance::{CallResult, Inner, Instance};
+use super::instance::{CallResult, Inner, Instance, Snapshot};
 use super::live::{self, Kind};
 use super::model::Fmi2Model;
 use super::state_machine::Phase;
@@ -30,11 +30,43 @@ fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
 /// ([`live`]), so NULL, a freed instance, a state or foreign memory is
 /// refused.
 pub(crate) unsafe fn instance<'a, M: Fmi2Model>(c: *mut c_void) -> Option<&'a Instance<M>> {
-    if c.is_null() || !live::contains::<M>(c, Kind::Instance) {
+    if c.is_null() || !live::contains::<M>(c, Kind::Instance, std::ptr::null()) {
         return None;
     }
     // SAFETY: a live instance this library made with Box::into_raw.
     Some(unsafe { &*(c as *const Instance<M>) })
+}
+
+/// Frees instance `c`, and every FMU state it saved (FMI: freeing an
+/// instance frees all it allocated), if `check` lets the call through in
+/// its state; each standard's `free_instance`. Nothing of it escapes as a
+/// panic, and a pointer two frees race on is freed once.
+///
+/// # Safety
+/// As [`instance`].
+pub(crate) unsafe fn free_instance<M: Fmi2Model>(c: *mut c_void, check: impl FnOnce(Phase) -> Result<(), CallError>) {
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: forwarded contract.
+        let Some(inst) = (unsafe { instance::<M>(c) }) else { return };
+        let owner = {
+            let inner = inst.lock();
+            if let Err(e) = check(inner.core.phase) {
+                inner.fail(&e);
+                return;
+            }
+            (&*inner as *const Inner<M>).cast::<c_void>()
+        };
+        // SAFETY: the registry handed these back, once: they came from
+        // Box::into_raw here and nothing else frees them.
+        unsafe {
+            for state in live::remove_owned::<M>(owner) {
+                drop(Box::from_raw(state as *mut Snapshot<M>));
+            }
+            if live::remove::<M>(c, Kind::Instance, std::ptr::null()) {
+                drop(Box::from_raw(c as *mut Instance<M>));
+            }
+        }
+    }));
 }
 
 /// Runs `f` on the instance behind `c`, if it is one of ours: its error

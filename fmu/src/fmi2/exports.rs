@@ -11,7 +11,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use super::ffi::*;
 
-use super::boundary::{instance, run, slice, slice_mut, text};
+use super::boundary::{self, run, slice, slice_mut, text};
 use super::description;
 use super::error::{CallError, InstantiateError};
 use super::instance::{CallResult, Inner, Instance, resource_dir};
@@ -116,7 +116,7 @@ pub unsafe fn instantiate<M: Fmi2Model>(
         let inst = Box::new(Instance::<M>::new(logger, guid, resources));
         inst.lock().event("instantiated");
         let c = Box::into_raw(inst) as fmi2Component;
-        live::add::<M>(c, Kind::Instance);
+        live::add::<M>(c, Kind::Instance, std::ptr::null());
         c
     }));
     built.unwrap_or(std::ptr::null_mut())
@@ -126,19 +126,7 @@ pub unsafe fn instantiate<M: Fmi2Model>(
 /// `c` is NULL or a live instance; it is invalid afterwards.
 pub unsafe fn free_instance<M: Fmi2Model>(c: fmi2Component) {
     // SAFETY: forwarded contract.
-    let Some(inst) = (unsafe { instance::<M>(c) }) else { return };
-    let refused = {
-        let inner = inst.lock();
-        check(Function::FreeInstance, inner.core.phase).map_err(|e| inner.fail(&e.into())).is_err()
-    };
-    if refused {
-        return;
-    }
-    let _ = catch_unwind(AssertUnwindSafe(|| {
-        // SAFETY: the pointer came from Box::into_raw in `instantiate`.
-        live::remove::<M>(c, Kind::Instance);
-        drop(unsafe { Box::from_raw(c as *mut Instance<M>) });
-    }));
+    unsafe { boundary::free_instance::<M>(c, |phase| Ok(check(Function::FreeInstance, phase)?)) }
 }
 
 /// # Safety
@@ -366,7 +354,7 @@ pub unsafe fn set_fmu_state<M: Fmi2Model>(c: fmi2Component, state: fmi2FMUstate)
 pub unsafe fn free_fmu_state<M: Fmi2Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
     let function = Function::FreeFmuState;
     // SAFETY: forwarded contract.
-    unsafe { call::<M>(c, function, |_| saved::free::<M>(function.into(), state).map(|_| OK)) }
+    unsafe { call::<M>(c, function, |i| saved::free::<M>(i, function.into(), state).map(|_| OK)) }
 }
 
 /// # Safety

@@ -11,26 +11,37 @@ use super::instance::{CallResult, Inner, Snapshot};
 use super::live::{self, Kind};
 use super::model::Fmi2Model;
 
-/// The snapshot behind `s`, if it is a live one of ours ([`live`]):
-/// foreign, freed and mistaken pointers are refused without being read.
+/// The instance an FMU state belongs to, as the registry knows it: the
+/// instance's own state, which lives as long as the instance.
+fn owner<M: Fmi2Model>(i: &Inner<M>) -> *const c_void {
+    (i as *const Inner<M>).cast()
+}
+
+/// The snapshot behind `s`, if it is a live one of `i`'s ([`live`]):
+/// foreign, freed and another instance's are refused without being read.
+/// The state is used under `i`'s lock, which is its owner's.
 ///
 /// # Safety
 /// None beyond FMI's (the master does not free `s` during the call).
-pub(crate) unsafe fn snapshot<'a, M: Fmi2Model>(function: Api, s: *mut c_void) -> CallResult<&'a mut Snapshot<M>> {
+pub(crate) unsafe fn snapshot<'a, M: Fmi2Model>(
+    i: &Inner<M>,
+    function: Api,
+    s: *mut c_void,
+) -> CallResult<&'a mut Snapshot<M>> {
     if s.is_null() {
         return Err(CallError::NullArgument { function, what: "the FMU state" });
     }
-    if !live::contains::<M>(s, Kind::State) {
+    if !live::contains::<M>(s, Kind::State, owner(i)) {
         return Err(CallError::ForeignFmuState { function });
     }
-    // SAFETY: a live snapshot this library made with Box::into_raw.
+    // SAFETY: a live snapshot this instance made with Box::into_raw.
     Ok(unsafe { &mut *(s as *mut Snapshot<M>) })
 }
 
-/// A new snapshot handed to the master, recorded as live.
-fn hand_out<M: Fmi2Model>(snap: Snapshot<M>) -> *mut c_void {
+/// A new snapshot handed to the master, recorded as `i`'s.
+fn hand_out<M: Fmi2Model>(i: &Inner<M>, snap: Snapshot<M>) -> *mut c_void {
     let p = Box::into_raw(Box::new(snap)) as *mut c_void;
-    live::add::<M>(p, Kind::State);
+    live::add::<M>(p, Kind::State, owner(i));
     p
 }
 
@@ -46,9 +57,9 @@ pub(crate) unsafe fn get<M: Fmi2Model>(i: &mut Inner<M>, function: Api, state: *
     // SAFETY: per the contract.
     unsafe {
         if (*state).is_null() {
-            *state = hand_out(i.snapshot());
+            *state = hand_out(i, i.snapshot());
         } else {
-            *snapshot::<M>(function, *state)? = i.snapshot();
+            *snapshot::<M>(i, function, *state)? = i.snapshot();
         }
     }
     Ok(())
@@ -58,7 +69,7 @@ pub(crate) unsafe fn get<M: Fmi2Model>(i: &mut Inner<M>, function: Api, state: *
 /// `state` is NULL or a snapshot of ours.
 pub(crate) unsafe fn set<M: Fmi2Model>(i: &mut Inner<M>, function: Api, state: *mut c_void) -> CallResult {
     // SAFETY: per the contract.
-    let snap = unsafe { snapshot::<M>(function, state)? };
+    let snap = unsafe { snapshot::<M>(i, function, state)? };
     i.restore(snap);
     Ok(())
 }
@@ -67,14 +78,16 @@ pub(crate) unsafe fn set<M: Fmi2Model>(i: &mut Inner<M>, function: Api, state: *
 ///
 /// # Safety
 /// `state` is NULL or points to a pointer (NULL, ours or not).
-pub(crate) unsafe fn free<M: Fmi2Model>(function: Api, state: *mut *mut c_void) -> CallResult {
-    // SAFETY: per the contract; the pointer came from Box::into_raw.
+pub(crate) unsafe fn free<M: Fmi2Model>(i: &Inner<M>, function: Api, state: *mut *mut c_void) -> CallResult {
+    // SAFETY: per the contract; a pointer taken back from the registry came
+    // from Box::into_raw, and only its taker frees it.
     unsafe {
         if state.is_null() || (*state).is_null() {
             return Ok(());
         }
-        snapshot::<M>(function, *state)?;
-        live::remove::<M>(*state, Kind::State);
+        if !live::remove::<M>(*state, Kind::State, owner(i)) {
+            return Err(CallError::ForeignFmuState { function });
+        }
         drop(Box::from_raw(*state as *mut Snapshot<M>));
         *state = std::ptr::null_mut();
     }
@@ -94,7 +107,7 @@ pub(crate) unsafe fn size<M: Fmi2Model>(
     }
     // SAFETY: per the contract.
     unsafe {
-        let snap = snapshot::<M>(function, state)?;
+        let snap = snapshot::<M>(i, function, state)?;
         *size = i.serialize(snap)?.len();
     }
     Ok(())
@@ -111,7 +124,7 @@ pub(crate) unsafe fn serialize<M: Fmi2Model>(
     size: usize,
 ) -> CallResult {
     // SAFETY: per the contract.
-    let snap = unsafe { snapshot::<M>(function, state)? };
+    let snap = unsafe { snapshot::<M>(i, function, state)? };
     let bytes = i.serialize(snap)?;
     if size < bytes.len() {
         return Err(CallError::BufferTooSmall { function, size, needed: bytes.len() });
@@ -140,9 +153,9 @@ pub(crate) unsafe fn deserialize<M: Fmi2Model>(
         let bytes = slice(buffer, size, "serializedState")?;
         let snap = i.deserialize(function, bytes)?;
         if (*state).is_null() {
-            *state = hand_out(snap);
+            *state = hand_out(i, snap);
         } else {
-            *snapshot::<M>(function, *state)? = snap;
+            *snapshot::<M>(i, function, *state)? = snap;
         }
     }
     Ok(())

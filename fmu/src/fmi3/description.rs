@@ -124,9 +124,9 @@ pub fn model_description<M: Fmi2Model>() -> String {
     );
     let _ = writeln!(w, "  </ModelVariables>");
 
-    // As in FMI 2.0: outputs depend on the sampled internal state only,
-    // hence empty dependencies. Outputs first, then the initial unknowns
-    // (the schema's sequence).
+    // As in FMI 2.0: at a communication point the outputs depend on the
+    // sampled internal state only, hence empty dependencies. Outputs
+    // first, then the initial unknowns (the schema's sequence).
     let _ = writeln!(w, "  <ModelStructure>");
     for (vr, v) in vars.iter().enumerate() {
         if v.causality == Causality::Output {
@@ -136,7 +136,9 @@ pub fn model_description<M: Fmi2Model>() -> String {
     for (vr, v) in vars.iter().enumerate() {
         let calculated = matches!(v.initial, None | Some(Initial::Calculated) | Some(Initial::Approx));
         if v.causality == Causality::Output && calculated {
-            let _ = writeln!(w, r#"    <InitialUnknown valueReference="{vr}" dependencies=""/>"#);
+            // No `dependencies`: in initialization mode the outputs follow
+            // the parameters (as FMI 2.0's description says too).
+            let _ = writeln!(w, r#"    <InitialUnknown valueReference="{vr}"/>"#);
         }
     }
     let _ = writeln!(w, "  </ModelStructure>");

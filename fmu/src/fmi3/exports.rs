@@ -16,7 +16,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use super::ffi::*;
 use super::state_machine::{Function, check};
-use crate::fmi2::boundary::{instance, run, slice, slice_mut, text};
+use crate::fmi2::boundary::{self, run, slice, slice_mut, text};
 use crate::fmi2::error::{CallError, InstantiateError};
 use crate::fmi2::instance::{CallResult, Inner, Instance, resource_path};
 use crate::fmi2::live::{self, Kind};
@@ -125,7 +125,7 @@ pub unsafe fn instantiate_co_simulation<M: Fmi2Model>(
         let inst = Box::new(Instance::<M>::new(logger, token, resources));
         inst.lock().event("instantiated");
         let c = Box::into_raw(inst) as fmi3Instance;
-        live::add::<M>(c, Kind::Instance);
+        live::add::<M>(c, Kind::Instance, std::ptr::null());
         c
     }));
     built.unwrap_or(std::ptr::null_mut())
@@ -156,19 +156,7 @@ pub unsafe fn instantiate_other<M: Fmi2Model>(
 /// `c` is NULL or a live instance; it is invalid afterwards.
 pub unsafe fn free_instance<M: Fmi2Model>(c: fmi3Instance) {
     // SAFETY: forwarded contract.
-    let Some(inst) = (unsafe { instance::<M>(c) }) else { return };
-    let refused = {
-        let inner = inst.lock();
-        check(Function::FreeInstance, inner.core.phase).map_err(|e| inner.fail(&e.into())).is_err()
-    };
-    if refused {
-        return;
-    }
-    let _ = catch_unwind(AssertUnwindSafe(|| {
-        // SAFETY: the pointer came from Box::into_raw in `instantiate_co_simulation`.
-        live::remove::<M>(c, Kind::Instance);
-        drop(unsafe { Box::from_raw(c as *mut Instance<M>) });
-    }));
+    unsafe { boundary::free_instance::<M>(c, |phase| Ok(check(Function::FreeInstance, phase)?)) }
 }
 
 /// # Safety
@@ -289,8 +277,15 @@ pub unsafe fn get_boolean<M: Fmi2Model>(
     unsafe {
         call::<M>(c, function, |i| {
             scalars(function, nvr, n_values)?;
-            let out = slice_mut(values, nvr, "values")?;
-            i.get_boolean(function.into(), slice(vr, nvr, "valueReferences")?, out).map(|_| OK)
+            // Written as bytes: the master's buffer need not hold valid
+            // `bool`s before the call.
+            let out = slice_mut(values.cast::<u8>(), nvr, "values")?;
+            let mut read = vec![false; nvr];
+            i.get_boolean(function.into(), slice(vr, nvr, "valueReferences")?, &mut read)?;
+            for (o, v) in out.iter_mut().zip(read) {
+                *o = u8::from(v);
+            }
+            Ok(OK)
         })
     }
 }
@@ -456,7 +451,7 @@ pub unsafe fn set_fmu_state<M: Fmi2Model>(c: fmi3Instance, state: fmi3FMUState) 
 pub unsafe fn free_fmu_state<M: Fmi2Model>(c: fmi3Instance, state: *mut fmi3FMUState) -> fmi3Status {
     let function = Function::FreeFMUState;
     // SAFETY: forwarded contract.
-    unsafe { call::<M>(c, function, |_| saved::free::<M>(function.into(), state).map(|_| OK)) }
+    unsafe { call::<M>(c, function, |i| saved::free::<M>(i, function.into(), state).map(|_| OK)) }
 }
 
 /// # Safety

@@ -171,3 +171,33 @@ fn enumerations_are_int64_and_a_step_failure_names_fmi3() {
         x::free_instance::<B>(c);
     }
 }
+
+#[test]
+fn booleans_are_written_as_bytes_and_states_belong_to_their_instance() {
+    let log = Log::default();
+    let flag = vr::<B>("measure_velocity");
+    unsafe {
+        let a = instantiate::<B>(&log, &guid::<B>(), false, 0);
+        let b = instantiate::<B>(&log, &guid::<B>(), false, 0);
+        // A master's buffer holding no valid bool before the call.
+        let mut out = [7u8];
+        assert_eq!(x::get_boolean::<B>(a, &flag, 1, out.as_mut_ptr().cast(), 1), fmi3OK, "{}", log.last());
+        assert_eq!(out, [1], "measure_velocity starts true, written as the byte 1");
+        let mut state: fmi3FMUState = std::ptr::null_mut();
+        assert_eq!(x::get_fmu_state::<B>(a, &mut state), fmi3OK);
+        // Another instance of the same model may not use or free it.
+        assert_eq!(x::set_fmu_state::<B>(b, state), fmi3Error);
+        assert_eq!(log.last(), "fmi3SetFMUState: the FMU state was not made by this FMU, or was freed");
+        assert_eq!(x::reset::<B>(b), fmi3OK);
+        let mut theirs = state;
+        assert_eq!(x::free_fmu_state::<B>(b, &mut theirs), fmi3Error);
+        assert_eq!(x::set_fmu_state::<B>(a, state), fmi3OK, "still its own instance's");
+        // Freeing the instance frees the state it saved: nothing of either
+        // is live after.
+        x::free_instance::<B>(a);
+        assert!(!crate::fmi2::live::contains::<B>(state, crate::fmi2::live::Kind::State, std::ptr::null()));
+        assert_eq!(x::set_fmu_state::<B>(a, state), fmi3Error, "a freed instance is refused unread");
+        x::free_instance::<B>(a);
+        x::free_instance::<B>(b);
+    }
+}

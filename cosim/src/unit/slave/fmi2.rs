@@ -16,7 +16,7 @@ use fmi_sys::fmi2 as c;
 
 use super::{
     Binary, CallError, Health, Instance, InstantiateError, LogSink, SavedState, Standard, Status, c_text, no_states,
-    saved_state, with_python_runtime,
+    not_fatal, saved_state, with_python_runtime,
 };
 
 unsafe extern "C" {
@@ -72,8 +72,9 @@ pub fn missing_functions(b: &c::Fmi2Binding) -> Vec<&'static str> {
 }
 
 /// One instance. Frees its saved states and itself when dropped, unless
-/// the FMU returned fmi2Fatal: the standard then allows no further call,
-/// not even fmi2FreeInstance, so the instance is leaked.
+/// the FMU returned fmi2Fatal (in this instance or another): the standard
+/// then allows no further call, not even fmi2FreeInstance, so the instance
+/// is leaked.
 pub struct Slave {
     binding: c::Fmi2Binding,
     component: c::fmi2Component,
@@ -97,6 +98,7 @@ impl Slave {
     }
 
     fn instantiate_once(binary: &Binary, name: &str, logging_on: bool, echo: bool) -> Result<Self, InstantiateError> {
+        not_fatal(&binary.library)?;
         // SAFETY: loading the FMU's binary runs its initialisers, which the
         // FMI standard leaves to the FMU; nothing else is assumed.
         let binding =
@@ -133,7 +135,7 @@ impl Slave {
         if component.is_null() {
             return Err(InstantiateError::Refused { call: "fmi2Instantiate", logged: log.take() });
         }
-        Ok(Self { binding, component, _callbacks: callbacks, health: Health::new(log), states: Vec::new() })
+        Ok(Self { binding, component, _callbacks: callbacks, health: Health::new(log, binary), states: Vec::new() })
     }
 
     fn has_states(&self, call: &'static str) -> Result<(), CallError> {
@@ -210,7 +212,9 @@ impl Instance for Slave {
 
     fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), CallError> {
         self.health.alive("fmi2DoStep")?;
-        let s = unsafe { self.binding.fmi2DoStep(self.component, t_s, h_s, 1) };
+        // noSetFMUStatePriorToCurrentPoint false: `fmu check` and the state
+        // round trips restore earlier states.
+        let s = unsafe { self.binding.fmi2DoStep(self.component, t_s, h_s, 0) };
         self.health.check("fmi2DoStep", s)
     }
 
@@ -256,7 +260,7 @@ impl Instance for Slave {
 
 impl Drop for Slave {
     fn drop(&mut self) {
-        if self.health.fatal {
+        if self.health.dead() {
             return;
         }
         // SAFETY: the component is live; each state was handed out by it.

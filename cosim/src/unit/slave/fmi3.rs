@@ -19,7 +19,7 @@ use fmi_sys::fmi3 as c;
 
 use super::{
     Binary, CallError, Health, Instance, InstantiateError, LogSink, SavedState, Standard, Status, c_text, no_states,
-    saved_state, with_python_runtime,
+    not_fatal, saved_state, with_python_runtime,
 };
 
 /// The FMU's `logMessage` calls land here; any pointer may be NULL. Must
@@ -83,6 +83,7 @@ impl Slave3 {
     }
 
     fn instantiate_once(binary: &Binary, name: &str, logging_on: bool, echo: bool) -> Result<Self, InstantiateError> {
+        not_fatal(&binary.library)?;
         // SAFETY: loading the FMU's binary runs its initialisers, which the
         // FMI standard leaves to the FMU; nothing else is assumed.
         let binding =
@@ -117,7 +118,7 @@ impl Slave3 {
         if instance.is_null() {
             return Err(InstantiateError::Refused { call: "fmi3InstantiateCoSimulation", logged: log.take() });
         }
-        Ok(Self { binding, instance, health: Health::new(log), states: Vec::new(), start_time_s: 0.0 })
+        Ok(Self { binding, instance, health: Health::new(log, binary), states: Vec::new(), start_time_s: 0.0 })
     }
 
     fn has_states(&self, call: &'static str) -> Result<(), CallError> {
@@ -274,7 +275,7 @@ impl Instance for Slave3 {
 
 impl Drop for Slave3 {
     fn drop(&mut self) {
-        if self.health.fatal {
+        if self.health.dead() {
             return;
         }
         // SAFETY: the instance is live; each state was handed out by it.

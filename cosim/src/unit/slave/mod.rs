@@ -136,6 +136,12 @@ pub enum InstantiateError {
     /// A PythonFMU's binary, and no Python runtime to give it.
     #[error("{binary}: {source}")]
     PythonRuntime { binary: String, source: Box<super::python_runtime::PythonRuntimeError> },
+    /// An instance of this binary returned fatal earlier in this process.
+    #[error(
+        "an instance of {0} returned fatal earlier in this process, and FMI allows no further call on the FMU; \
+         run it in a host process (fmu_host = \"process\") to isolate its trials"
+    )]
+    FatalEarlier(String),
     /// Refused in the host process: its message as it gave it.
     #[error("{0}")]
     InHost(String),
@@ -234,36 +240,65 @@ pub trait Instance: Send {
     fn deserialize_state(&mut self, bytes: &[u8]) -> Result<SavedState, CallError>;
 }
 
+/// The FMU binaries that returned fatal in this process: FMI (2.0 §2.1.3,
+/// 3.0 §2.2.3) then allows no further call on any instance of the FMU, not
+/// even a free or a new instantiation.
+static FATAL: Mutex<Vec<std::path::PathBuf>> = Mutex::new(Vec::new());
+
+fn is_fatal(library: &std::path::Path) -> bool {
+    FATAL.lock().map(|f| f.iter().any(|l| l == library)).unwrap_or(true)
+}
+
+/// Refuses to load a binary that already returned fatal in this process.
+pub(crate) fn not_fatal(library: &std::path::Path) -> Result<(), InstantiateError> {
+    if is_fatal(library) { Err(InstantiateError::FatalEarlier(library.display().to_string())) } else { Ok(()) }
+}
+
 /// What each instance in this process keeps of its calls, whichever
-/// standard: the FMU's last warning or error, and whether a call returned
-/// fatal (after which neither standard allows another call, not even a
-/// free).
+/// standard: the FMU's last warning or error, and whether its binary
+/// returned fatal (after which neither standard allows another call on any
+/// of its instances).
 pub(crate) struct Health {
     /// Read by the FMU until it is freed: boxed, so it stays put.
     pub(crate) log: Box<LogSink>,
-    pub(crate) fatal: bool,
+    standard: Standard,
+    library: std::path::PathBuf,
 }
 
 impl Health {
-    pub(crate) fn new(log: Box<LogSink>) -> Self {
-        Self { log, fatal: false }
+    pub(crate) fn new(log: Box<LogSink>, binary: &Binary) -> Self {
+        Self { log, standard: binary.standard, library: binary.library.clone() }
     }
 
     /// OK and warning go on; any other status fails the call with what the
-    /// FMU logged.
+    /// FMU logged (a number FMI 3.0 does not define, 5 included, is fatal).
     pub(crate) fn check(&mut self, call: &'static str, status: u32) -> Result<(), CallError> {
-        match Status::of(status) {
+        let status = match (Status::of(status), self.standard) {
+            (Status::Pending, Standard::Fmi3) => Status::Fatal,
+            (s, _) => s,
+        };
+        match status {
             Status::Ok | Status::Warning => Ok(()),
             status => {
-                self.fatal |= status == Status::Fatal;
+                if status == Status::Fatal
+                    && let Ok(mut fatal) = FATAL.lock()
+                {
+                    fatal.push(self.library.clone());
+                }
                 Err(CallError::new(call, status, self.log.take()))
             }
         }
     }
 
-    /// A call on a dead instance is refused here, not made.
+    /// Whether a call of this binary returned fatal, here or in another
+    /// instance.
+    pub(crate) fn dead(&self) -> bool {
+        is_fatal(&self.library)
+    }
+
+    /// A call on a dead binary is refused here, not made.
     pub(crate) fn alive(&self, call: &'static str) -> Result<(), CallError> {
-        if self.fatal { Err(CallError::new(call, Status::Fatal, None)) } else { Ok(()) }
+        if self.dead() { Err(CallError::new(call, Status::Fatal, None)) } else { Ok(()) }
     }
 }
 
@@ -320,5 +355,32 @@ pub(crate) fn with_python_runtime<T>(load: impl Fn() -> Result<T, InstantiateErr
             load()
         }
         other => other,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fatal_ends_every_instance_of_the_binary_and_its_loading() {
+        let binary = |lib: &str| Binary {
+            standard: Standard::Fmi3,
+            library: lib.into(),
+            guid: String::new(),
+            resources: String::new(),
+        };
+        let mut one = Health::new(Box::new(LogSink::new("one", false)), &binary("/fmus/a.so"));
+        let other = Health::new(Box::new(LogSink::new("two", false)), &binary("/fmus/a.so"));
+        let elsewhere = Health::new(Box::new(LogSink::new("three", false)), &binary("/fmus/b.so"));
+        assert!(one.check("fmi3DoStep", 0).is_ok() && !other.dead());
+        // 5 is no FMI 3.0 status: fatal.
+        let e = one.check("fmi3DoStep", 5).unwrap_err();
+        assert_eq!(e.status, Status::Fatal);
+        assert_eq!(e.to_string(), "fmi3DoStep returned fmi3Fatal");
+        assert!(other.dead() && other.alive("fmi3GetFloat64").is_err(), "the binary's other instance too");
+        assert!(!elsewhere.dead());
+        let refused = not_fatal(std::path::Path::new("/fmus/a.so")).unwrap_err().to_string();
+        assert!(refused.contains("returned fatal earlier in this process"), "{refused}");
     }
 }

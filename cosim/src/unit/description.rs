@@ -189,7 +189,17 @@ impl Description {
                 "String" => VarType::String,
                 other => VarType::Other(other.to_string()),
             };
-            variables.push(Variable { name: name.to_string(), value_reference, causality, ty });
+            // An <Alias> is another name for the same variable (FMI 3.0
+            // §2.4.7.5): a controller may declare an interface signal so.
+            let aliases: Vec<String> = v
+                .children()
+                .filter(|a| a.is_element() && a.tag_name().name() == "Alias")
+                .filter_map(|a| a.attribute("name").map(str::to_string))
+                .collect();
+            variables.push(Variable { name: name.to_string(), value_reference, causality, ty: ty.clone() });
+            for alias in aliases {
+                variables.push(Variable { name: alias, value_reference, causality, ty: ty.clone() });
+            }
         }
         Ok(Self {
             standard: Standard::Fmi3,
@@ -315,6 +325,7 @@ mod tests {
     <Enumeration name="mode" valueReference="2" causality="parameter" variability="fixed" declaredType="Mode" start="1"/>
     <Float64 name="v" valueReference="3" causality="output"><Dimension start="3"/></Float64>
     <Int8 name="small" valueReference="4"/>
+    <Float64 name="x_cm_meas_m" valueReference="5" causality="input" start="0"><Alias name="x_cm_measured_m"/></Float64>
   </ModelVariables>
   <ModelStructure/>
 </fmiModelDescription>"#;
@@ -330,6 +341,8 @@ mod tests {
         assert_eq!(d.variable("v").unwrap().ty, VarType::Other("Float64 array".into()));
         assert_eq!(d.variable("small").unwrap().causality, Causality::Local);
         assert_eq!(d.variable("time").unwrap().causality, Causality::Independent);
+        let alias = d.variable("x_cm_measured_m").unwrap();
+        assert_eq!((alias.value_reference, alias.causality, &alias.ty), (5, Causality::Input, &VarType::Real));
     }
 
     #[test]

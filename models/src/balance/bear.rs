@@ -255,6 +255,11 @@ impl BearPlant {
         world.gravity = Vector::new(0.0, -p.gravity_m_per_s2, 0.0);
         world.integration_parameters.dt = p.dt_s;
         world.integration_parameters.num_solver_iterations = params.solver_substeps;
+        // No CCD pass until a striker is in the world (a ball launched by
+        // `apply_disturbances` turns it on): nothing else moves fast enough
+        // to need one, and the pass costs 1.5 % of a step (BENCHMARKS.md,
+        // "Where one BEAR step goes").
+        world.integration_parameters.max_ccd_substeps = 0;
         let ground = world.insert_body(RigidBodyBuilder::fixed());
         let base =
             world.insert_body(RigidBodyBuilder::dynamic().can_sleep(false).additional_mass_properties(
@@ -422,6 +427,7 @@ impl BearPlant {
                 let gap = BODY_RADIUS_M + BALL_RADIUS_M;
                 let flight = (time_s - t0).max(0.0);
                 let start_x = x_cm - speed_m_per_s.signum() * gap - speed_m_per_s * flight;
+                self.world.integration_parameters.max_ccd_substeps = 1;
                 let ball = self.world.insert_body(
                     RigidBodyBuilder::dynamic()
                         .translation(Vector::new(start_x, y_cm, 0.0))
@@ -467,8 +473,17 @@ impl BalancePlant for BearPlant {
         if self.external_force_n != 0.0 {
             self.world.bodies[self.body].add_force(Vector::new(self.external_force_n, 0.0, 0.0), true);
         }
+        // Rapier's statistics are never read here, and cost 4 % of a step;
+        // set on every step because a cloned or restored world (the
+        // pipeline is not serialized) comes back with them on.
+        self.world.physics_pipeline.counters.disable();
         self.last_contact_force_n = self.strikes.step(&mut self.world);
-        self.world.bodies[self.body].reset_forces(false);
+        // Only a body with a force on it is touched: a mutable borrow marks
+        // it user-modified, and Rapier then redoes its joint grouping on the
+        // next step (6.8 % of a step).
+        if self.world.bodies[self.body].user_force() != Vector::ZERO {
+            self.world.bodies[self.body].reset_forces(false);
+        }
         self.time_s = t0 + dt;
     }
 

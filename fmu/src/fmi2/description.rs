@@ -5,7 +5,7 @@ use std::collections::BTreeSet;
 use std::fmt::Write;
 
 use super::logging::CATEGORIES;
-use super::model::Fmi2Model;
+use super::model::{Fmi2Model, ModelInfo};
 use super::variables::{Causality, Initial, Kind, Start};
 
 /// Fixed namespace of our GUIDs (a v4 UUID drawn once).
@@ -85,6 +85,24 @@ pub(crate) fn type_attributes<M>(kind: &Kind<M>, start: Option<Start>) -> String
     e
 }
 
+/// `<LogCategories>` and `<DefaultExperiment>`, which both standards write
+/// alike and in this order.
+pub(crate) fn log_categories_and_default_experiment(w: &mut String, info: &ModelInfo) {
+    let _ = writeln!(w, "  <LogCategories>");
+    for (name, description) in CATEGORIES {
+        let _ = writeln!(w, r#"    <Category name="{name}" description="{}"/>"#, xml_escape(description));
+    }
+    let _ = writeln!(w, "  </LogCategories>");
+    let (start, stop, step) = info.default_experiment;
+    let _ = writeln!(
+        w,
+        r#"  <DefaultExperiment startTime="{}" stopTime="{}" stepSize="{}"/>"#,
+        real(start),
+        real(stop),
+        real(step)
+    );
+}
+
 /// The complete `modelDescription.xml` of model `M`.
 pub fn model_description<M: Fmi2Model>() -> String {
     render::<M>(&guid::<M>())
@@ -151,20 +169,7 @@ fn render<M: Fmi2Model>(guid: &str) -> String {
         let _ = writeln!(w, "  </TypeDefinitions>");
     }
 
-    let _ = writeln!(w, "  <LogCategories>");
-    for (name, description) in CATEGORIES {
-        let _ = writeln!(w, r#"    <Category name="{name}" description="{}"/>"#, xml_escape(description));
-    }
-    let _ = writeln!(w, "  </LogCategories>");
-
-    let (start, stop, step) = info.default_experiment;
-    let _ = writeln!(
-        w,
-        r#"  <DefaultExperiment startTime="{}" stopTime="{}" stepSize="{}"/>"#,
-        real(start),
-        real(stop),
-        real(step)
-    );
+    log_categories_and_default_experiment(w, info);
 
     let _ = writeln!(w, "  <ModelVariables>");
     let fresh = M::new();

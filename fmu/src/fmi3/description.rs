@@ -11,8 +11,7 @@
 use std::collections::BTreeSet;
 use std::fmt::Write;
 
-use crate::fmi2::description::{real, type_attributes, xml_escape};
-use crate::fmi2::logging::CATEGORIES;
+use crate::fmi2::description::{log_categories_and_default_experiment, type_attributes, xml_escape};
 use crate::fmi2::{Causality, Fmi2Model, Initial, Kind, guid};
 
 pub use crate::fmi2::model::time_value_reference;
@@ -79,20 +78,7 @@ pub fn model_description<M: Fmi2Model>() -> String {
         let _ = writeln!(w, "  </TypeDefinitions>");
     }
 
-    let _ = writeln!(w, "  <LogCategories>");
-    for (name, description) in CATEGORIES {
-        let _ = writeln!(w, r#"    <Category name="{name}" description="{}"/>"#, xml_escape(description));
-    }
-    let _ = writeln!(w, "  </LogCategories>");
-
-    let (start, stop, step) = info.default_experiment;
-    let _ = writeln!(
-        w,
-        r#"  <DefaultExperiment startTime="{}" stopTime="{}" stepSize="{}"/>"#,
-        real(start),
-        real(stop),
-        real(step)
-    );
+    log_categories_and_default_experiment(w, info);
 
     let _ = writeln!(w, "  <ModelVariables>");
     let fresh = M::new();

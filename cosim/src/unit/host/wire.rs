@@ -137,15 +137,9 @@ pub fn status_code(s: Status) -> u32 {
     }
 }
 
+/// A status as the host wrote it: the FMI numbers ([`status_code`]).
 pub fn status_of(code: u32) -> Status {
-    match code {
-        0 => Status::Ok,
-        1 => Status::Warning,
-        2 => Status::Discard,
-        3 => Status::Error,
-        5 => Status::Pending,
-        _ => Status::Fatal,
-    }
+    Status::of(code)
 }
 
 /// A message that does not fit or does not read.

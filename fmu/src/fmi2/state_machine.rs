@@ -90,45 +90,64 @@ impl fmt::Display for Phase {
     }
 }
 
-/// A set of [`Phase`]s, one bit each.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct PhaseMask(u16);
+/// Declares `$mask`, a set of `$state`s with one bit each, in `const fn`s so
+/// that the state tables are constants; `$members` lists a set's states in
+/// the order of `$state::ALL`, and `$empty` is how an empty set reads. Both
+/// standards' tables use it (`crate::fmi3::state_machine`). The states'
+/// enum must have a `const fn bit(self) -> u16` and an `as_str`.
+macro_rules! state_mask {
+    ($(#[$doc:meta])* $mask:ident of $state:ident, $members:ident, empty $empty:literal) => {
+        $(#[$doc])*
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        pub struct $mask(u16);
 
-impl PhaseMask {
-    pub const fn of(phases: &[Phase]) -> Self {
-        let mut bits = 0;
-        let mut i = 0;
-        while i < phases.len() {
-            bits |= phases[i].bit();
-            i += 1;
+        impl $mask {
+            pub const fn of(states: &[$state]) -> Self {
+                let mut bits = 0;
+                let mut i = 0;
+                while i < states.len() {
+                    bits |= states[i].bit();
+                    i += 1;
+                }
+                Self(bits)
+            }
+
+            pub const fn contains(self, state: $state) -> bool {
+                self.0 & state.bit() != 0
+            }
+
+            pub const fn contains_all(self, other: $mask) -> bool {
+                self.0 & other.0 == other.0
+            }
+
+            pub const fn with(self, other: $mask) -> Self {
+                Self(self.0 | other.0)
+            }
+
+            pub const fn without(self, other: $mask) -> Self {
+                Self(self.0 & !other.0)
+            }
+
+            /// The states in the set, in the order of the standard's table.
+            pub fn $members(self) -> impl Iterator<Item = $state> {
+                $state::ALL.into_iter().filter(move |&s| self.contains(s))
+            }
         }
-        Self(bits)
-    }
 
-    pub const fn contains(self, phase: Phase) -> bool {
-        self.0 & phase.bit() != 0
-    }
-
-    pub const fn contains_all(self, other: PhaseMask) -> bool {
-        self.0 & other.0 == other.0
-    }
-
-    pub const fn with(self, other: PhaseMask) -> Self {
-        Self(self.0 | other.0)
-    }
-
-    /// The phases in the mask, in the order of the standard's table.
-    pub fn phases(self) -> impl Iterator<Item = Phase> {
-        Phase::ALL.into_iter().filter(move |&p| self.contains(p))
-    }
+        impl std::fmt::Display for $mask {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                let names: Vec<&str> = self.$members().map($state::as_str).collect();
+                if names.is_empty() { f.write_str($empty) } else { f.write_str(&names.join(", ")) }
+            }
+        }
+    };
 }
+pub(crate) use state_mask;
 
-impl fmt::Display for PhaseMask {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let names: Vec<&str> = self.phases().map(Phase::as_str).collect();
-        if names.is_empty() { f.write_str("no state") } else { f.write_str(&names.join(", ")) }
-    }
-}
+state_mask!(
+    /// A set of [`Phase`]s, one bit each.
+    PhaseMask of Phase, phases, empty "no state"
+);
 
 /// Declares [`Function`], its `ALL` list and each one's C symbol from one
 /// row per function.

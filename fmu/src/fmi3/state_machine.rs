@@ -18,6 +18,7 @@ use std::fmt;
 
 use crate::fmi2::Phase;
 use crate::fmi2::error::{Api, CallError, Standard};
+use crate::fmi2::state_machine::state_mask;
 
 /// A state of the FMI 3.0 co-simulation state machine.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -96,48 +97,10 @@ impl fmt::Display for State {
     }
 }
 
-/// A set of [`State`]s, one bit each.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct StateMask(u16);
-
-impl StateMask {
-    pub const fn of(states: &[State]) -> Self {
-        let mut bits = 0;
-        let mut i = 0;
-        while i < states.len() {
-            bits |= states[i].bit();
-            i += 1;
-        }
-        Self(bits)
-    }
-
-    pub const fn contains(self, state: State) -> bool {
-        self.0 & state.bit() != 0
-    }
-
-    pub const fn contains_all(self, other: StateMask) -> bool {
-        self.0 & other.0 == other.0
-    }
-
-    pub const fn with(self, other: StateMask) -> Self {
-        Self(self.0 | other.0)
-    }
-
-    pub fn states(self) -> impl Iterator<Item = State> {
-        State::ALL.into_iter().filter(move |&s| self.contains(s))
-    }
-}
-
-impl fmt::Display for StateMask {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let names: Vec<&str> = self.states().map(State::as_str).collect();
-        if names.is_empty() {
-            f.write_str("no state of a co-simulation instance")
-        } else {
-            f.write_str(&names.join(", "))
-        }
-    }
-}
+state_mask!(
+    /// A set of [`State`]s, one bit each.
+    StateMask of State, states, empty "no state of a co-simulation instance"
+);
 
 /// Declares [`Function`], its `ALL` list and each one's C symbol.
 macro_rules! functions {
@@ -337,10 +300,6 @@ pub const fn allowed(function: Function) -> StateMask {
 }
 
 impl StateMask {
-    pub const fn without(self, other: StateMask) -> Self {
-        Self(self.0 & !other.0)
-    }
-
     /// `fmi3GetClock`, `fmi3SetClock` and `fmi3GetIntervalDecimal`: clocks
     /// are read and set in event mode; the interval also in initialization
     /// mode.

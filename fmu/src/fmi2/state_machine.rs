@@ -149,20 +149,19 @@ state_mask!(
     PhaseMask of Phase, phases, empty "no state"
 );
 
-/// Declares [`Function`], its `ALL` list and each one's C symbol from one
-/// row per function.
+/// Declares `Function`, the functions of one standard's C API, its `ALL`
+/// list of `$n` and each one's C symbol, from one row per function; both
+/// standards' tables use it (`crate::fmi3::state_machine`).
 macro_rules! functions {
-    ($($variant:ident => $symbol:literal,)*) => {
-        /// The 34 functions of the FMI 2.0 co-simulation API, in the order of
-        /// `fmi2_cs_functions.txt` (the standard's table lists them the same
-        /// way).
+    ($(#[$doc:meta])* $n:literal; $($variant:ident => $symbol:literal,)*) => {
+        $(#[$doc])*
         #[derive(Debug, Clone, Copy, PartialEq, Eq)]
         pub enum Function {
             $($variant,)*
         }
 
         impl Function {
-            pub const ALL: [Function; 34] = [$(Function::$variant,)*];
+            pub const ALL: [Function; $n] = [$(Function::$variant,)*];
 
             /// The C symbol.
             pub const fn name(self) -> &'static str {
@@ -173,15 +172,20 @@ macro_rules! functions {
         }
 
         /// The C symbol.
-        impl fmt::Display for Function {
-            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        impl std::fmt::Display for Function {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
                 f.write_str(self.name())
             }
         }
     };
 }
+pub(crate) use functions;
 
 functions! {
+    /// The 34 functions of the FMI 2.0 co-simulation API, in the order of
+    /// `fmi2_cs_functions.txt` (the standard's table lists them the same
+    /// way).
+    34;
     GetTypesPlatform => "fmi2GetTypesPlatform",
     GetVersion => "fmi2GetVersion",
     SetDebugLogging => "fmi2SetDebugLogging",

@@ -18,7 +18,7 @@ use std::fmt;
 
 use crate::fmi2::Phase;
 use crate::fmi2::error::{Api, CallError, Standard};
-use crate::fmi2::state_machine::state_mask;
+use crate::fmi2::state_machine::{functions, state_mask};
 
 /// A state of the FMI 3.0 co-simulation state machine.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -102,37 +102,11 @@ state_mask!(
     StateMask of State, states, empty "no state of a co-simulation instance"
 );
 
-/// Declares [`Function`], its `ALL` list and each one's C symbol.
-macro_rules! functions {
-    ($($variant:ident => $symbol:literal,)*) => {
-        /// The 75 functions of the FMI 3.0 API, in the order of
-        /// `fmi3FunctionTypes.h` (`fmi3_functions.txt`). An FMU exports
-        /// all of them, whatever it supports (FMI 3.0 §2.5).
-        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-        pub enum Function {
-            $($variant,)*
-        }
-
-        impl Function {
-            pub const ALL: [Function; 75] = [$(Function::$variant,)*];
-
-            /// The C symbol.
-            pub const fn name(self) -> &'static str {
-                match self {
-                    $(Function::$variant => $symbol,)*
-                }
-            }
-        }
-
-        impl fmt::Display for Function {
-            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-                f.write_str(self.name())
-            }
-        }
-    };
-}
-
 functions! {
+    /// The 75 functions of the FMI 3.0 API, in the order of
+    /// `fmi3FunctionTypes.h` (`fmi3_functions.txt`). An FMU exports all of
+    /// them, whatever it supports (FMI 3.0 §2.5).
+    75;
     GetVersion => "fmi3GetVersion",
     SetDebugLogging => "fmi3SetDebugLogging",
     InstantiateModelExchange => "fmi3InstantiateModelExchange",

@@ -41,6 +41,14 @@ testbed run scenarios/bear_impact.toml
 png runs/bear_impact/imu_kf_impact_aware/cm_position.svg bear_impact_cm_position
 png runs/bear_impact/post_strike.svg bear_impact_post_strike
 
+# The struck BEAR drawn from its MCAP recording (what test_mcap_picture.py
+# draws and compares with this picture).
+testbed run scenarios/bear_impact.toml --variant imu_kf --record mcap --record-every 10 --out mcap
+(cd "$root/tests/python" && "$root/.venv/bin/python" -c \
+    'import sys, mcap_picture as m, test_mcap_picture as t; m.render(sys.argv[1], t.T_S, sys.argv[2], t.TITLE)' \
+    "$scratch/mcap/bear_impact/imu_kf/run.mcap" "$images/bear_impact_mcap_frame.png")
+echo "docs/src/images/bear_impact_mcap_frame.png" >&2
+
 testbed run scenarios/nav_gps_outage.toml --variant single_1 --variant extended_10
 png runs/nav_gps_outage/single_1/errors.svg nav_gps_outage_single_1_errors
 png runs/nav_gps_outage/extended_10/errors.svg nav_gps_outage_extended_10_errors

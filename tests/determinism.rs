@@ -8,7 +8,15 @@ fn run_into(dir: &std::path::Path, seed: Option<u64>) -> Vec<(String, Vec<u8>)> 
     let opts = RunOptions { out: dir.to_path_buf(), seed, ..RunOptions::default() };
     let summaries = run(&s, &opts).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(summaries.len(), closed_loop_tests::balance_of(&s).variants.as_slice().len());
-    summaries.iter().map(|m| (m.variant.clone(), std::fs::read(&m.timeseries).expect("timeseries.csv"))).collect()
+    summaries
+        .iter()
+        .map(|m| {
+            (
+                m.variant.clone(),
+                std::fs::read(m.recorded.timeseries.as_deref().expect("a CSV")).expect("timeseries.csv"),
+            )
+        })
+        .collect()
 }
 
 #[test]

@@ -12,6 +12,7 @@
 //! - [`sensors`]: the robot-balance paper's direct-state measurement, tread
 //!   odometry, and virtual IMUs on Rapier bodies with the redundant-IMU
 //!   paper's MEMS error model.
+//! - [`shapes`]: the colliders as a viewer draws them.
 //! - [`table`]: every plant and sensor parameter declared once, from which
 //!   the scenario sections and the plant FMUs' variables are read.
 //! - [`params`]: the parameter-range error every constructor returns, so a
@@ -27,6 +28,7 @@ mod multibody;
 pub mod params;
 pub mod rig;
 pub mod sensors;
+pub mod shapes;
 pub mod table;
 
 pub use balance::{

@@ -259,19 +259,24 @@ class Run:
         robot fell (or for a rig or an emulation)."""
         return self.summary.get("rms_m")
 
-    def save(self, out: str | pathlib.Path = "runs", *, overwrite: bool = False) -> pathlib.Path:
+    def save(
+        self, out: str | pathlib.Path = "runs", *, overwrite: bool = False, mcap: bool = False, csv: bool = True
+    ) -> pathlib.Path:
         """Writes what ``testbed run --out OUT --variant V --trial N`` writes
         (timeseries.csv, summary.json, the plot) and returns the run's
         folder. The engine runs the trial again into the files: it is
-        deterministic, so they hold this run's numbers."""
+        deterministic, so they hold this run's numbers. ``mcap=True`` also
+        records ``run.mcap`` (``--record mcap``); ``csv=False`` leaves the
+        CSV out (``--no-csv``)."""
         try:
             text = self.scenario._s.save(
-                pathlib.Path(out), self.variant, self.trial, self.seed, overwrite, self.controller_fmu, None
+                pathlib.Path(out), self.variant, self.trial, self.seed, overwrite, self.controller_fmu, None, mcap, csv
             )
         except UsageError as e:
             # The CLI's words for its flags, in this call's.
             raise UsageError(str(e).replace("pass --overwrite", "pass overwrite=True").replace(
-                "or --out DIR", "or another out")) from None
+                "or --out DIR", "or another out").replace("--no-csv", "csv=False").replace(
+                "add --record mcap", "pass mcap=True")) from None
         report = json.loads(text)
         summary = report["runs"][0] if "runs" in report else report
-        return pathlib.Path(summary["timeseries"]).parent
+        return pathlib.Path(summary["timeseries"] or summary["mcap"]).parent

@@ -209,7 +209,8 @@ impl Scenario {
 
     /// `testbed run --out OUT` of one variant (or of the rig or emulation):
     /// the CLI's files; returns the summary JSON (the CLI's `--json`).
-    #[pyo3(signature = (out, variant = None, trial = 0, seed = None, overwrite = false, controller_fmu = None, ticks = None))]
+    /// `mcap` is `--record mcap`, `csv = false` is `--no-csv`.
+    #[pyo3(signature = (out, variant = None, trial = 0, seed = None, overwrite = false, controller_fmu = None, ticks = None, mcap = false, csv = true))]
     #[allow(clippy::too_many_arguments)]
     fn save(
         &self,
@@ -221,8 +222,12 @@ impl Scenario {
         overwrite: bool,
         controller_fmu: Option<PathBuf>,
         ticks: Option<&Ticks>,
+        mcap: bool,
+        csv: bool,
     ) -> PyResult<String> {
         let opts = run::RunOptions {
+            record: if mcap { vec![run::RecordFormat::Mcap] } else { Vec::new() },
+            no_csv: !csv,
             out,
             seed,
             trial,

@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use cosim::unit::hosting::FmuHost;
 use testbed::commands::{
-    CommandError, allan, characterize, check, compare, fdi, fmu, geometry, params, push_limit, run,
+    CommandError, allan, characterize, check, compare, fdi, fmu, geometry, params, push_limit, run, view,
 };
 use testbed::output::{emit, finish, print_text};
 use testbed::packaging::{FmiVersion, FmuKind};
@@ -68,9 +68,15 @@ enum Command {
         record_every: Option<u32>,
         /// Also record `mcap`: `run.mcap` beside each `timeseries.csv`, the
         /// same samples as typed Protobuf messages, the bodies' frames (true
-        /// and estimated) and the run's events, for Foxglove and Rerun.
-        #[arg(long, value_name = "KIND", value_parser = ["mcap"])]
+        /// and estimated) and the run's events, for Foxglove and Rerun
+        /// (`testbed view` says how to open it). Adds to the scenario's
+        /// `[output] record`; `csv` adds the CSV back to an MCAP-only one.
+        #[arg(long, value_name = "KIND", value_parser = ["csv", "mcap"])]
         record: Vec<String>,
+        /// Write no `timeseries.csv`: the samples go to `run.mcap` only (with
+        /// `--record mcap` or `[output] record = ["mcap"]`).
+        #[arg(long)]
+        no_csv: bool,
         /// Print the summary as JSON on stdout.
         #[arg(long)]
         json: bool,
@@ -202,6 +208,10 @@ enum Command {
     /// Build or check the BalanceController FMU.
     #[command(subcommand)]
     Fmu(FmuCommand),
+    /// Where a run's MCAP recordings are and how to open them in Foxglove
+    /// and Rerun; opens them in `rerun` when it is on the PATH and you are
+    /// at a terminal.
+    View(view::ViewArgs),
 }
 
 #[derive(Subcommand)]
@@ -270,13 +280,19 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
             jobs,
             record_every,
             record,
+            no_csv,
             json,
         } => {
             let s = scenario::load(&path)?;
             let jobs = jobs.map(|n| n as usize);
+            let record = record
+                .iter()
+                .map(|k| if k == "csv" { run::RecordFormat::Csv } else { run::RecordFormat::Mcap })
+                .collect();
             let opts = run::RunOptions {
                 record_every,
-                mcap: record.iter().any(|k| k == "mcap"),
+                record,
+                no_csv,
                 out,
                 seed,
                 trial,
@@ -335,6 +351,7 @@ fn execute(cli: Cli) -> Result<(), CommandError> {
         }
         Command::Characterize(args) => characterize::execute(&args),
         Command::Allan(args) => allan::execute(&args),
+        Command::View(args) => view::execute(&args),
         Command::Geometry { layout, json } => emit(&geometry::geometry(&geometry::parse_layout(&layout)?)?, json),
         Command::FdiMonteCarlo { layout, sigma, pfa, bias_sigmas, trials, seed, json } => {
             let layout = geometry::parse_layout(&layout)?;

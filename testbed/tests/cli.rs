@@ -1797,6 +1797,136 @@ fn navigation_run_and_compare_write_their_files_the_same_at_any_thread_count() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `[output] record` picks the files: `["mcap"]` writes `run.mcap` and no
+/// CSV (the summary says so, its figures unchanged), `--record csv` adds the
+/// CSV back, `--no-csv` takes it away; a list that records nothing, twice
+/// the same file or an unknown one is refused with its line and the
+/// allowed values.
+#[test]
+fn output_record_picks_the_files_a_run_writes() {
+    let dir = scratch("output-record");
+    let text = "name = \"r\"\nduration_s = 1.0\n[plant]\ntruth = \"rapier\"\n";
+    let run = |file: &str, out: &str, extra: &[&str]| -> serde_json::Value {
+        let path = dir.join(file);
+        let out_dir = dir.join(out);
+        let mut args = vec!["run", path.to_str().unwrap(), "--out", out_dir.to_str().unwrap(), "--json"];
+        args.extend(extra);
+        let o = testbed(&args);
+        assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    std::fs::write(dir.join("csv.toml"), text).unwrap();
+    std::fs::write(dir.join("mcap.toml"), format!("{text}[output]\nrecord = [\"mcap\"]\n")).unwrap();
+    let csv_only = run("csv.toml", "a", &[]);
+    let mcap_only = run("mcap.toml", "b", &[]);
+    let both = run("mcap.toml", "c", &["--record", "csv"]);
+    let flags = run("csv.toml", "d", &["--record", "mcap", "--no-csv"]);
+    assert!(flags["timeseries"].is_null() && flags["mcap"].is_string(), "{flags}");
+    let files = |out: &str| {
+        let mut names: Vec<String> = std::fs::read_dir(dir.join(out).join("r"))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        names
+    };
+    assert_eq!(files("a"), ["cm_position.svg", "summary.json", "timeseries.csv"]);
+    assert_eq!(files("b"), ["cm_position.svg", "run.mcap", "summary.json"]);
+    assert_eq!(files("c"), ["cm_position.svg", "run.mcap", "summary.json", "timeseries.csv"]);
+    assert_eq!(files("d"), files("b"));
+    assert!(csv_only["mcap"].is_null() && mcap_only["timeseries"].is_null());
+    assert!(mcap_only["mcap"].as_str().unwrap().ends_with("b/r/run.mcap"), "{mcap_only}");
+    assert!(both["timeseries"].as_str().unwrap().ends_with("c/r/timeseries.csv"));
+    // The same run whatever it writes: the MCAP-only file is the one written
+    // beside the CSV, and the figures do not move.
+    let mcap = |out: &str| std::fs::read(dir.join(out).join("r/run.mcap")).unwrap();
+    assert_eq!(mcap("b"), mcap("c"));
+    assert_eq!(mcap("b"), mcap("d"));
+    for key in ["rms_m", "steps", "fell"] {
+        assert_eq!(csv_only[key], mcap_only[key], "{key}");
+    }
+    // --no-csv with nothing else to record.
+    let o =
+        testbed(&["run", dir.join("csv.toml").to_str().unwrap(), "--no-csv", "--out", dir.join("e").to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("nothing to record") && stderr.contains("--record mcap"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+    for (name, list, expected) in [
+        ("record-empty", "[]", "records nothing; allowed: one or both of \"csv\", \"mcap\""),
+        ("record-twice", "[\"csv\", \"csv\"]", "`csv` is listed twice"),
+        ("record-unknown", "[\"csv\", \"rosbag\"]", "`rosbag` is not a recording; allowed: \"csv\", \"mcap\""),
+    ] {
+        refused(name, &format!("{text}[output]\nrecord = {list}\n"), &["scenario.toml:6:", "output.record", expected]);
+    }
+}
+
+/// `testbed view` finds a run's recordings (a variant's folder, a
+/// scenario's, or the file), says how to open them, and opens them in the
+/// `rerun` on the PATH: here a stand-in that writes down its arguments. A
+/// folder without a recording says how to make one.
+#[cfg(unix)]
+#[test]
+fn view_finds_the_recordings_and_opens_them_in_rerun() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = scratch("view");
+    let text = "name = \"v\"\nduration_s = 0.5\n[plant]\ntruth = \"rapier\"\n\n[[variants]]\nname = \"a\"\n\n[[variants]]\nname = \"b\"\n";
+    let path = write(&dir, text);
+    let out = dir.join("runs");
+    let o = testbed(&["run", path.to_str().unwrap(), "--out", out.to_str().unwrap(), "--record", "mcap"]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let bin = dir.join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    let said = dir.join("rerun-args.txt");
+    let fake = bin.join("rerun");
+    std::fs::write(&fake, format!("#!/bin/sh\nprintf '%s\\n' \"$@\" > '{}'\n", said.display())).unwrap();
+    std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let view = |args: &[&str], path_var: &str| {
+        Command::new(env!("CARGO_BIN_EXE_testbed")).arg("view").args(args).env("PATH", path_var).output().unwrap()
+    };
+    let run_dir = out.join("v");
+    let (a, b) = (run_dir.join("a/run.mcap"), run_dir.join("b/run.mcap"));
+    // Without a viewer: the two recordings and the commands, nothing opened.
+    let o = view(&[run_dir.to_str().unwrap(), "--json"], "/nonexistent");
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let files = [a.display().to_string(), b.display().to_string()];
+    assert_eq!(report["recordings"], serde_json::json!(files));
+    assert_eq!(report["rerun_command"], serde_json::json!(["rerun", &files[0], &files[1]]));
+    assert_eq!((report["rerun"].is_null(), report["opened"].as_bool()), (true, Some(false)));
+    let table = String::from_utf8(view(&[a.to_str().unwrap()], "/nonexistent").stdout).unwrap();
+    assert!(table.contains("app.foxglove.dev") && table.contains(&format!("rerun {}", files[0])), "{table}");
+    // Not at a terminal, `rerun` on the PATH is only named; `--open` starts
+    // it on the files (one variant's folder: its own); `--open` without one
+    // is refused.
+    let o = view(&[run_dir.join("b").to_str().unwrap()], bin.to_str().unwrap());
+    assert_eq!(o.status.code(), Some(0));
+    assert!(!said.exists(), "a viewer started with no one at a terminal");
+    assert!(String::from_utf8_lossy(&o.stdout).contains("--open"));
+    let o = view(&[run_dir.join("b").to_str().unwrap(), "--open"], "/nonexistent");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("pip install rerun-sdk"));
+    let o = view(&[run_dir.join("b").to_str().unwrap(), "--open"], bin.to_str().unwrap());
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(std::fs::read_to_string(&said).unwrap(), format!("{}\n", files[1]));
+    std::fs::remove_file(&said).unwrap();
+    let o = view(&[run_dir.to_str().unwrap(), "--open", "--no-open"], bin.to_str().unwrap());
+    assert_eq!(o.status.code(), Some(2), "the two contradict");
+    assert!(!said.exists());
+    // A run without a recording, and a file that is not one.
+    let plain = dir.join("plain");
+    let o = testbed(&["run", path.to_str().unwrap(), "--out", plain.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0));
+    let o = view(&[plain.join("v").to_str().unwrap()], "/nonexistent");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("no run.mcap") && stderr.contains("--record mcap"), "{stderr}");
+    let o = view(&[plain.join("v/a/timeseries.csv").to_str().unwrap()], "/nonexistent");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not an MCAP recording"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// `--record-every N` and `[output] record_every` write every Nth sample
 /// (the first included) and leave every figure of the summary as it is at
 /// full rate; bad values are refused with the line and the range.

@@ -17,6 +17,18 @@ def run_testbed(*args):
     return out.stdout
 
 
+def assert_tree_reaches_world(parents):
+    """Every frame of a {child: parent} tree leads to `world`, with no loop
+    (the /tf of an MCAP recording, as read back)."""
+    for frame in parents:
+        seen = set()
+        while frame in parents:
+            assert frame not in seen, "a loop"
+            seen.add(frame)
+            frame = parents[frame]
+        assert frame == "world", f"{frame} does not reach world"
+
+
 def run_bench(*args):
     """Runs the benchmark harness (built by bin/bench) and returns its stdout."""
     out = subprocess.run([str(ROOT / "bin" / "bench"), *map(str, args)], check=True, capture_output=True, text=True, cwd=ROOT)

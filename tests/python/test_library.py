@@ -145,7 +145,7 @@ def test_a_balance_run_is_the_cli_run_bit_for_bit(bear, tmp_path):
     folder = tmp_path / "bear_balance" / "rapier_kf"
     same_frames(run.timeseries, read_csv(folder / "timeseries.csv"))
     cli = json.loads((folder / "summary.json").read_text())
-    assert run.summary == {k: v for k, v in cli.items() if k not in ("timeseries", "plot")}
+    assert run.summary == {k: v for k, v in cli.items() if k not in ("timeseries", "mcap", "plot")}
     assert run.fell is False and run.rms_m == cli["rms_m"]
     assert not any(c.startswith("Unnamed") for c in run.timeseries.columns)
     # save() writes the CLI's files, byte for byte.
@@ -155,6 +155,13 @@ def test_a_balance_run_is_the_cli_run_bit_for_bit(bear, tmp_path):
     with pytest.raises(ibt.UsageError, match="already holds a run; pass overwrite=True"):
         run.save(tmp_path / "saved")
     run.save(tmp_path / "saved", overwrite=True)
+    # The CLI's --record mcap and --no-csv, and a save that records nothing.
+    only_mcap = run.save(tmp_path / "mcap", mcap=True, csv=False)
+    assert sorted(p.name for p in only_mcap.iterdir()) == ["cm_position.svg", "run.mcap", "summary.json"]
+    run_testbed("run", BEAR, "--variant", "rapier_kf", "--out", tmp_path / "cli_mcap", "--record", "mcap")
+    assert (only_mcap / "run.mcap").read_bytes() == (tmp_path / "cli_mcap" / "bear_balance" / "rapier_kf" / "run.mcap").read_bytes()
+    with pytest.raises(ibt.UsageError, match="csv=False leaves .* nothing to record; pass mcap=True"):
+        run.save(tmp_path / "nothing", csv=False)
 
 
 def test_trial_n_is_compares_trial_n(short):
@@ -174,7 +181,7 @@ def test_a_navigation_run_is_the_clis(tmp_path):
     folder = tmp_path / "nav_gps_outage" / name
     same_frames(run.timeseries, read_csv(folder / "timeseries.csv"))
     cli = json.loads((folder / "summary.json").read_text())
-    assert run.summary == {k: v for k, v in cli.items() if k not in ("timeseries", "plot")}
+    assert run.summary == {k: v for k, v in cli.items() if k not in ("timeseries", "mcap", "plot")}
     assert run.summary["trial"] == 1
     with pytest.raises(ibt.UsageError, match="name the one to run"):
         nav.run(progress=False)
@@ -186,7 +193,7 @@ def test_a_rig_run_and_an_emulation_run_are_the_clis(tmp_path):
     run_testbed("run", RIG, "--out", tmp_path)
     same_frames(run.timeseries, read_csv(tmp_path / "impact_at_0deg" / "timeseries.csv"))
     cli = json.loads((tmp_path / "impact_at_0deg" / "summary.json").read_text())
-    assert run.summary == {k: v for k, v in cli.items() if k not in ("timeseries", "plot")}
+    assert run.summary == {k: v for k, v in cli.items() if k not in ("timeseries", "mcap", "plot")}
     assert run.fell is None and abs(run.summary["max_imu_error_deg"] - 10.92) < 1.0
     # The 3-h emulation cut to 10 min, through the same override in the CLI's file.
     emu = ibt.Scenario.load(EMULATION).with_overrides({"duration_s": 600.0})

@@ -46,4 +46,5 @@ def test_the_python_chapter_runs_as_written():
     assert round(limits["pd_kf"]) == 148 and round(limits["mpc_kf"]) == 196
     assert abs(namespace["report"]["params"]["white_noise"] / 1e-3 - 1) < 0.05
     assert namespace["folder"].joinpath("timeseries.csv").is_file()
+    assert sorted(p.name for p in namespace["mcap_folder"].iterdir()) == ["cm_position.svg", "run.mcap", "summary.json"]
     assert len(namespace["swept"]) == 3 * 2 * 2

@@ -13,7 +13,7 @@ import pytest
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
-from conftest import ROOT, run_testbed
+from conftest import ROOT, assert_tree_reaches_world, run_testbed
 
 
 @pytest.fixture(scope="module")
@@ -50,7 +50,7 @@ def test_every_channel_decodes_with_a_message_per_recorded_sample(recorded):
 def test_every_csv_column_is_one_field_with_the_csvs_value(recorded):
     rows, summary, messages = recorded
     fields = {}
-    for topic in {t for t, _, _ in messages if t not in ("/tf", "/events")}:
+    for topic in {t for t, _, _ in messages if t not in ("/tf", "/events", "/scene")}:
         _, first = by_topic(messages, topic)[0]
         for f in first.DESCRIPTOR.fields:
             assert f.name not in fields, f"{f.name} in {topic} and {fields.get(f.name)}"
@@ -74,13 +74,7 @@ def test_the_frame_tree_is_connected_and_the_body_turns_by_the_true_pitch(record
     tf = by_topic(messages, "/tf")
     for t, m in tf[::500]:
         parents = {x.child_frame_id: x.parent_frame_id for x in m.transforms}
-        for frame in parents:
-            seen = set()
-            while frame in parents:
-                assert frame not in seen, "a loop"
-                seen.add(frame)
-                frame = parents[frame]
-            assert frame == "world", f"{frame} does not reach world"
+        assert_tree_reaches_world(parents)
         assert {"body", "estimate/body", "imu"} <= set(parents)
     for k in (0, 1000, 2500):
         t, m = tf[k]
@@ -109,3 +103,126 @@ def test_a_fall_is_an_event_at_the_summarys_time(tmp_path):
     assert events[0] == (10_000_000_000, "strike: 5 kg at -8 m/s along x")
     (t, text), = [e for e in events if e[1].startswith("fall:")]
     assert t == round(fall_s * 1e9), (t, fall_s)
+
+
+def scene_updates(messages):
+    return [(t, m) for t, m in by_topic(messages, "/scene")]
+
+
+def frames_at(messages, k):
+    """The frame tree of the k-th /tf message: child -> (parent, transform)."""
+    _, m = by_topic(messages, "/tf")[k]
+    return {x.child_frame_id: (x.parent_frame_id, x) for x in m.transforms}
+
+
+def test_the_bear_is_drawn_true_and_estimated_on_frames_of_the_tree(recorded):
+    _, _, messages = recorded
+    ((t, scene),) = scene_updates(messages)
+    assert t == 0
+    entities = {e.id: e for e in scene.entities}
+    assert {"body/body", "body/link", "base/base", "imu/case", "estimate/body/body", "estimate/body/link"} <= set(entities)
+    frames = frames_at(messages, 0)
+    for e in entities.values():
+        assert e.frame_locked and e.frame_id in frames, e.id
+    # The body's collider (struck, it has one) at the top of the link, the
+    # link drawn from the hinge up to it.
+    (ball,) = entities["body/body"].spheres
+    (link,) = entities["body/link"].cylinders
+    assert ball.size.x == pytest.approx(0.3) and ball.pose.position.y == pytest.approx(link.size.z)
+    assert link.pose.position.y == pytest.approx(link.size.z / 2)
+    # The estimate's copy is the same solid, translucent.
+    assert entities["estimate/body/body"].spheres[0].size == ball.size
+    assert entities["estimate/body/body"].spheres[0].color.a < 1.0 == ball.color.a
+
+
+def recording(out, scenario, folder, *args):
+    """`testbed run SCENARIO --record mcap` into `out`: the CSV's rows, the
+    summary and every message of run.mcap as (topic, log time, message)."""
+    run_testbed("run", ROOT / "scenarios" / scenario, *args, "--out", out, "--record", "mcap")
+    folder = out / folder
+    with open(folder / "timeseries.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    summary = json.loads((folder / "summary.json").read_text())
+    with open(folder / "run.mcap", "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        messages = [(c.topic, m.log_time, p) for _, c, m, p in reader.iter_decoded_messages()]
+    return rows, summary, messages
+
+
+@pytest.fixture(scope="module")
+def rig(tmp_path_factory):
+    return recording(tmp_path_factory.mktemp("mcap_rig"), "impact_at_0deg.toml", "impact_at_0deg")
+
+
+def test_the_rig_link_turns_by_the_true_angle_and_its_imu_frames_by_theirs(rig):
+    rows, _, messages = rig
+    assert len(by_topic(messages, "/tf")) == len(rows)
+    for k in (0, 1200, 1300, 3000, 8000):
+        frames = frames_at(messages, k)
+        for child, column in (("link", "theta_true_deg"), ("estimate/link", "theta_imu_deg"), ("aware/link", "theta_imu_aware_deg")):
+            parent, x = frames[child]
+            angle = 2.0 * math.degrees(math.atan2(x.rotation.z, x.rotation.w))
+            assert parent == "sim" and abs(angle - float(rows[k][column])) < 1e-12, (k, child, angle, rows[k][column])
+        assert frames["imu"][0] == "link" and frames["sim"][0] == "world"
+
+
+def test_the_rig_scene_draws_the_pin_while_it_stands_and_the_schedule_as_events(rig):
+    _, summary, messages = rig
+    scenes = scene_updates(messages)
+    pins = [(t, sorted(e.id for e in m.entities if e.id.startswith("sim/pin"))) for t, m in scenes]
+    # Drawn in at 0 s (with the hold), out when it is pulled at 6.2 s.
+    assert pins[-2:] == [(0, ["sim/pin_0"]), (6_200_000_000, [])], pins
+    for _, m in scenes:
+        assert [d.type for d in m.deletions] == [1], "each update replaces the scene"
+        ids = {e.id for e in m.entities}
+        assert {"link/link", "link/shelf", "link/imu_case", "estimate/link/link", "aware/link/link"} <= ids
+    (pin,) = [e for e in scenes[-2][1].entities if e.id == "sim/pin_0"][0].cylinders
+    # A 1/4-inch pin in the hole 0.1524 m below the pivot.
+    assert pin.size.x == pytest.approx(0.00635) and pin.pose.position.y == pytest.approx(-0.1524)
+    events = [(t, m.message) for t, m in by_topic(messages, "/events")]
+    assert [text.split(":")[0] for _, text in events] == ["hold", "pin in the hole at 0°", "release", "strike", "pin out of the hole at 0°"]
+    (strike_ns,) = [t for t, text in events if text.startswith("strike")]
+    assert strike_ns == round(summary["impact_time_s"] * 1e9)
+
+
+@pytest.fixture(scope="module")
+def navigation(tmp_path_factory):
+    out = tmp_path_factory.mktemp("mcap_nav")
+    return recording(out, "nav_gps_outage.toml", "nav_gps_outage/single_1", "--variant", "single_1")
+
+
+def test_navigation_records_both_tracks_the_fixes_and_the_outage(navigation):
+    rows, summary, messages = navigation
+    by_time = {round(float(r["t_s"]) * 1e9): r for r in rows}
+    for topic, tag in (("/location/true", "true"), ("/location/estimate", "est")):
+        fixes = by_topic(messages, topic)
+        assert len(fixes) == len(rows), topic
+        for t, fix in fixes[::100]:
+            row = by_time[t]
+            assert (fix.latitude, fix.longitude, fix.altitude) == tuple(float(row[f"{a}_{tag}_{u}"]) for a, u in (("latitude", "deg"), ("longitude", "deg"), ("height", "m")))
+    # One LocationFix per fix the filter took (the summary counts those of
+    # the scored stretch), none in the outage.
+    gps = by_topic(messages, "/location/gps")
+    assert len(gps) == sum(r["latitude_gps_deg"] != "" for r in rows) == 61
+    assert summary["gps_fixes"] == sum(1 for t, _ in gps if t >= 20e9)  # score_from_s = 20
+    assert not [t for t, _ in gps if 40e9 < t < 60e9]
+    for t, fix in gps:
+        assert fix.latitude == float(by_time[t]["latitude_gps_deg"])
+    events = [(t, m.message) for t, m in by_topic(messages, "/events")]
+    assert events == [(40_000_000_000, "GPS outage: no fix for 20 s"), (60_000_000_000, "GPS back")]
+
+
+def test_navigation_frames_put_the_solution_off_the_reference_by_its_error(navigation):
+    rows, _, messages = navigation
+    assert len(by_topic(messages, "/tf")) == len(rows)
+    for k in (0, 300, 500, 800):
+        frames = frames_at(messages, k)
+        assert frames["ned"][0] == "world" and frames["body"][0] == frames["estimate/body"][0] == "ned"
+        truth, estimate = frames["body"][1].translation, frames["estimate/body"][1].translation
+        for axis, a, b in (("north", truth.x, estimate.x), ("east", truth.y, estimate.y), ("down", truth.z, estimate.z)):
+            # Both offsets from the start, against the CSV's error between them
+            # (the radii at the start, not at the reference: a millimetre off
+            # over the run's few hundred metres).
+            assert b - a == pytest.approx(float(rows[k][f"position_{axis}_error_m"]), abs=1e-3), (k, axis)
+    ((_, scene),) = scene_updates(messages)
+    assert {e.id: e.frame_id for e in scene.entities} == {"body/vehicle": "body", "estimate/body/vehicle": "estimate/body"}

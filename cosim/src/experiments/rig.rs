@@ -500,7 +500,8 @@ pub fn run(e: &RigExperiment, trial: Trial, csv: Option<&Path>) -> Result<RigOut
 
 /// [`run`], its rows going where `recording` says.
 pub fn run_recorded(e: &RigExperiment, trial: Trial, recording: Recording) -> Result<RigOutcome, RunError> {
-    let recorder = recording.recorder(&COLUMNS, None)?;
+    let mut recorder = recording.recorder(&COLUMNS, None)?;
+    describe_mcap(&mut recorder, e)?;
     let mut record = RecorderPart { recorder, rate: Rate::EveryStep };
     record.recorder.reserve((e.duration_s / e.params.dt_s).round() as usize + 1);
     let result = world(e, trial).and_then(|(mut world, bus)| {
@@ -510,15 +511,103 @@ pub fn run_recorded(e: &RigExperiment, trial: Trial, recording: Recording) -> Re
         engine::run(parts, bus, e.params.dt_s, steps)?;
         Ok(world)
     });
-    record.recorder.flush()?;
-    let world = result?;
+    let world = match result {
+        Ok(world) => world,
+        Err(e) => {
+            record.recorder.flush()?;
+            return Err(e);
+        }
+    };
     let Some(RigWorldPart::Rig(rig)) = world.into_iter().find(|p| matches!(p, RigWorldPart::Rig(_))) else {
         unreachable!("the rig's world has its rig")
     };
+    let impact = impact(e, &rig, record.recorder.trace());
+    if let (Some(i), Some(m)) = (&impact, record.recorder.mcap()) {
+        m.event(i.impact_time_s, &format!("strike: the link on a pin, {:.4} N·s", i.impact_impulse_n_s));
+    }
+    record.recorder.flush()?;
     let trace = record.recorder.into_trace();
-    let impact = impact(e, &rig, &trace);
     Ok(RigOutcome { trace, impact, link: rig.rig.compound() })
 }
+
+/// Describes an MCAP recording of the rig (if `recorder` has one): the
+/// link's true frame and the two the IMU's angles give it, the link and the
+/// pins as solids on `/scene` (drawn again whenever the schedule moves a
+/// pin), and the schedule's actions as events.
+///
+/// Frames: `world` (z up) → `sim` (the rig's frame, y up, z along the
+/// pivot's shaft) → `link`, turned by the true angle (0° hanging) → the IMU
+/// at its mount; `sim` → `estimate/link` turned by the emulated 3DM-GX1's
+/// angle, and `sim` → `aware/link` by the impact-aware attitude's.
+fn describe_mcap(recorder: &mut crate::record::Recorder, e: &RigExperiment) -> Result<(), RunError> {
+    use crate::record::mcap::{Drawn, Frame};
+    let Some(m) = recorder.mcap() else { return Ok(()) };
+    let at = |name: &str| COLUMNS.iter().position(|c| *c == name).expect("a rig column");
+    let (truth, imu, aware) = (at("theta_true_deg"), at("theta_imu_deg"), at("theta_imu_aware_deg"));
+    let mount = e.imu.as_ref().map(|i| {
+        let parent = if i.body == RigBody::Link { "link" } else { "sim" };
+        (i.name.clone(), parent, i.config.mount.lever_arm_m)
+    });
+    let shaft = [0.0, 0.0, 1.0];
+    m.set_frames(Box::new(move |row: &[Option<f64>]| {
+        let mut f = vec![Frame::turned("world", "sim", [0.0; 3], [1.0, 0.0, 0.0], std::f64::consts::FRAC_PI_2)];
+        for (column, child) in [(truth, "link"), (imu, "estimate/link"), (aware, "aware/link")] {
+            if let Some(deg) = row[column] {
+                f.push(Frame::turned("sim", child, [0.0; 3], shaft, deg.to_radians()));
+            }
+        }
+        if let Some((name, parent, lever)) = &mount {
+            f.push(Frame::turned(parent, name, *lever, shaft, 0.0));
+        }
+        f
+    }));
+    // The schedule replayed on a rig of the same parameters: its colliders
+    // after each pin move are what the run's rig has then.
+    let mut scratch = PendulumRig::new(e.params)?;
+    let draw = |m: &mut crate::record::mcap::McapSink, t_s: f64, rig: &PendulumRig| {
+        let shapes = rig.shapes();
+        let mut drawn: Vec<Drawn> = Vec::new();
+        for s in &shapes {
+            drawn.push(Drawn { frame: s.frame.into(), shape: s, rgba: RIG_RGBA });
+            if s.frame == "link" {
+                drawn.extend(
+                    [("estimate/link", ESTIMATE_RGBA), ("aware/link", AWARE_RGBA)].map(|(frame, rgba)| Drawn {
+                        frame: frame.into(),
+                        shape: s,
+                        rgba,
+                    }),
+                );
+            }
+        }
+        m.scene(t_s, &drawn);
+    };
+    draw(m, 0.0, &scratch);
+    for ev in &e.events {
+        let text = match ev.action {
+            RigAction::Hold { angle_deg } => format!("hold: the link at {angle_deg}°"),
+            RigAction::Release => "release".to_string(),
+            RigAction::InsertPin { hole_deg } => {
+                scratch.insert_pin(hole_deg);
+                draw(m, ev.t_s, &scratch);
+                format!("pin in the hole at {hole_deg}°")
+            }
+            RigAction::RemovePin { hole_deg } => {
+                scratch.remove_pin(hole_deg);
+                draw(m, ev.t_s, &scratch);
+                format!("pin out of the hole at {hole_deg}°")
+            }
+        };
+        m.event(ev.t_s, &text);
+    }
+    Ok(())
+}
+
+/// The rig's colours on `/scene`: the true link and the pins (grey), the
+/// link where the 3DM-GX1's angle puts it (translucent orange) and where the
+/// impact-aware attitude does (translucent green), RGBA.
+const RIG_RGBA: [f64; 4] = [0.62, 0.64, 0.68, 1.0];
+const ESTIMATE_RGBA: [f64; 4] = [1.0, 0.55, 0.1, 0.45];
+const AWARE_RGBA: [f64; 4] = [0.2, 0.75, 0.3, 0.45];
 
 fn impact(e: &RigExperiment, rig: &RigPart, trace: &Trace) -> Option<Impact> {
     let (release_time_s, pins) = rig.release.clone()?;

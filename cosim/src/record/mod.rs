@@ -2,6 +2,7 @@
 //! and the columns the metrics and plots need kept in memory as a
 //! [`Trace`].
 
+use std::fmt::Write as _;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
@@ -107,6 +108,12 @@ impl<'a> Recording<'a> {
         Self { csv, ..Self::default() }
     }
 
+    /// Whether the run writes a file (a CSV, an MCAP or both): a run of
+    /// `testbed run`, which also draws its plots, not one of a comparison.
+    pub fn writes_files(&self) -> bool {
+        self.csv.is_some() || self.mcap.is_some()
+    }
+
     /// A recorder of `columns` keeping `keep` (or all, if asked), writing
     /// the CSV if there is one.
     pub fn recorder<S: AsRef<str>>(&self, columns: &[S], keep: Option<&[&str]>) -> Result<Recorder, RecordError> {
@@ -126,7 +133,8 @@ impl<'a> Recording<'a> {
 struct CsvSink {
     path: PathBuf,
     writer: csv::Writer<BufWriter<File>>,
-    fields: Vec<String>,
+    /// A cell's text, reused from cell to cell.
+    cell: String,
 }
 
 /// Writes every row to a CSV, if given one, and keeps the columns it was
@@ -183,7 +191,7 @@ impl Recorder {
         let file = File::options().write(true).create_new(true).open(path).map_err(create)?;
         let mut writer = csv::Writer::from_writer(BufWriter::with_capacity(1 << 16, file));
         writer.write_record(&self.columns).map_err(|source| RecordError::Write { path: path.to_path_buf(), source })?;
-        self.csv = Some(CsvSink { path: path.to_path_buf(), writer, fields: Vec::with_capacity(self.columns.len()) });
+        self.csv = Some(CsvSink { path: path.to_path_buf(), writer, cell: String::with_capacity(32) });
         Ok(self)
     }
 
@@ -215,12 +223,20 @@ impl Recorder {
             m.write(&self.row);
         }
         if let Some(sink) = self.csv.as_mut().filter(|_| recorded) {
-            sink.fields.clear();
-            // Rust's shortest round-trip formatting: exact and deterministic.
-            sink.fields.extend(self.row.iter().map(|v| v.map_or_else(String::new, |x| x.to_string())));
-            sink.writer
-                .write_record(&sink.fields)
-                .map_err(|source| RecordError::Write { path: sink.path.clone(), source })?;
+            let fail = |source| RecordError::Write { path: sink.path.clone(), source };
+            // Cell by cell through one buffer: no allocation per cell, which a
+            // process with a second thread (the MCAP writer's) pays dearly
+            // for in the allocator.
+            for v in &self.row {
+                sink.cell.clear();
+                if let Some(x) = v {
+                    // Rust's shortest round-trip formatting: exact and
+                    // deterministic.
+                    write!(sink.cell, "{x}").expect("a String grows");
+                }
+                sink.writer.write_field(&sink.cell).map_err(fail)?;
+            }
+            sink.writer.write_record(None::<&[u8]>).map_err(fail)?;
         }
         Ok(())
     }

@@ -202,8 +202,42 @@ impl BearChain {
 }
 
 /// Radius of the body's collider and of a striking ball, m.
-const BODY_RADIUS_M: f64 = 0.15;
+pub const BODY_RADIUS_M: f64 = 0.15;
 const BALL_RADIUS_M: f64 = 0.05;
+
+/// An inverted pendulum on a base as drawn ([`BearPlant::shapes`]): the
+/// body's `colliders`, or a drawn ball of [`BODY_RADIUS_M`] at the top of
+/// the link where it has none (an analytic plant, or a BEAR no strike can
+/// reach), the link, and the base.
+pub fn pendulum_shapes(
+    link_length_m: f64,
+    mut colliders: Vec<crate::shapes::BodyShape>,
+) -> Vec<crate::shapes::BodyShape> {
+    use crate::shapes::{BodyShape, Primitive};
+    let l = link_length_m;
+    let drawn = |frame, name: &str, primitive, y: f64| BodyShape {
+        frame,
+        name: name.to_string(),
+        primitive,
+        translation_m: [0.0, y, 0.0],
+        rotation: [0.0, 0.0, 0.0, 1.0],
+        simulated: false,
+    };
+    if colliders.is_empty() {
+        colliders.push(drawn("body", "body", Primitive::Ball { radius_m: BODY_RADIUS_M }, l));
+    }
+    colliders.push(drawn("body", "link", Primitive::Cylinder { radius_m: DRAWN_LINK_RADIUS_M, height_m: l }, l / 2.0));
+    let [_, base_height_m, _] = DRAWN_BASE_SIZE_M;
+    colliders.push(drawn("base", "base", Primitive::Box { size_m: DRAWN_BASE_SIZE_M }, -base_height_m / 2.0));
+    colliders
+}
+
+/// The massless link as [`BearPlant::shapes`] draws it, m.
+pub const DRAWN_LINK_RADIUS_M: f64 = 0.03;
+/// The tracked base as drawn (length along the track, height, width), m:
+/// an illustration, not the BEAR's measured size (the paper gives none; the
+/// base is a point mass on the slide).
+pub const DRAWN_BASE_SIZE_M: [f64; 3] = [0.8, 0.2, 0.5];
 
 /// The BEAR on Rapier, behind [`BalancePlant`]. The ZMP is the base's
 /// position; the lean is the link's angle from vertical.
@@ -247,6 +281,19 @@ impl Clone for BearPlant {
 }
 
 impl BearPlant {
+    /// The BEAR as drawn: in the `body` frame (origin at the hinge, the
+    /// link along +y) the body's ball at the top of the link, which is its
+    /// collider when a strike can reach it, and the link; in the `base`
+    /// frame the tracked base. The link is massless and the base has no
+    /// collider in the simulation: those two are drawn only (`simulated`
+    /// false), at [`DRAWN_LINK_RADIUS_M`] and [`DRAWN_BASE_SIZE_M`].
+    pub fn shapes(&self) -> Vec<crate::shapes::BodyShape> {
+        let colliders = crate::shapes::collider_shapes(&self.world, &[(self.body, "body")], |_, k, _| {
+            if k == 0 { "body".to_string() } else { format!("body_{k}") }
+        });
+        pendulum_shapes(self.params.pendulum.link_length_m, colliders)
+    }
+
     pub fn new(params: BearParams, initial: BalanceState) -> Result<Self, ParamError> {
         params.validate()?;
         check_initial_state(&params.pendulum, &initial)?;

@@ -8,7 +8,7 @@ mod bear;
 mod linear;
 mod pendsim;
 
-pub use bear::{BearBody, BearChain, BearParams, BearPlant, Disturbance, PitchReadout};
+pub use bear::{BODY_RADIUS_M, BearBody, BearChain, BearParams, BearPlant, Disturbance, PitchReadout, pendulum_shapes};
 pub use linear::LinearPlant;
 pub use pendsim::NonlinearPendulum;
 

@@ -167,6 +167,23 @@ impl PendulumRig {
         &self.params
     }
 
+    /// The rig as drawn: the link, its shelf and the IMU's case in the
+    /// `link` frame (origin at the pivot, hanging along −y at 0°), and the
+    /// pins standing now in the fixed `sim` frame (`pin_40` for the hole
+    /// at 40°).
+    pub fn shapes(&self) -> Vec<crate::shapes::BodyShape> {
+        const ON_LINK: [&str; 3] = ["link", "shelf", "imu_case"];
+        let frames = [(self.link_body, "link"), (self.arc_body, "sim")];
+        crate::shapes::collider_shapes(&self.world, &frames, |frame, k, handle| match frame {
+            "link" => ON_LINK.get(k).map_or_else(|| format!("link_{k}"), |n| n.to_string()),
+            _ => self
+                .pins
+                .iter()
+                .find(|(_, h)| *h == handle)
+                .map_or_else(|| format!("arc_{k}"), |(hole, _)| format!("pin_{hole}")),
+        })
+    }
+
     pub fn time_s(&self) -> f64 {
         self.time_s
     }

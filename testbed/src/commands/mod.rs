@@ -12,6 +12,7 @@ pub mod navigation;
 pub mod params;
 pub mod push_limit;
 pub mod run;
+pub mod view;
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -51,24 +52,54 @@ pub struct RunOptions {
     /// Every Nth sample to the recording, over the scenario's `[output]
     /// record_every`; the metrics read every sample whatever it is.
     pub record_every: Option<u32>,
-    /// Also record `run.mcap` beside each `timeseries.csv` (`--record
-    /// mcap`).
-    pub mcap: bool,
+    /// Also record these (`--record mcap`), beside what the scenario's
+    /// `[output] record` lists.
+    pub record: Vec<RecordFormat>,
+    /// Leave out the CSV (`--no-csv`): the samples go to the MCAP only.
+    pub no_csv: bool,
+}
+
+/// One file a run can record its samples to (`--record`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RecordFormat {
+    Csv,
+    Mcap,
 }
 
 impl RunOptions {
-    /// Where a run's rows go: `csv`, decimated as asked.
+    /// The files of `s`'s runs: the scenario's `[output] record`, with
+    /// what `--record` adds and `--no-csv` takes away.
+    pub fn formats(&self, s: &crate::scenario::Scenario) -> crate::scenario::RecordFormats {
+        let asked = |f| self.record.contains(&f);
+        crate::scenario::RecordFormats {
+            csv: (s.record.csv || asked(RecordFormat::Csv)) && !self.no_csv,
+            mcap: s.record.mcap || asked(RecordFormat::Mcap),
+        }
+    }
+
+    /// Where a run's rows go: `csv` and `run.mcap` beside it, as
+    /// [`RunOptions::formats`] says, decimated as asked.
     pub fn recording<'a>(
         &self,
         s: &crate::scenario::Scenario,
         csv: &'a std::path::Path,
     ) -> cosim::record::Recording<'a> {
+        let formats = self.formats(s);
         cosim::record::Recording {
-            csv: Some(csv),
+            csv: formats.csv.then_some(csv),
             csv_every: self.record_every.unwrap_or(s.record_every),
-            mcap: self.mcap.then(|| csv.with_file_name("run.mcap")),
+            mcap: formats.mcap.then(|| csv.with_file_name("run.mcap")),
             ..Default::default()
         }
+    }
+}
+
+/// The files `recording` wrote, as the summary names them.
+pub fn recorded(recording: &cosim::record::Recording) -> crate::report::Recorded {
+    crate::report::Recorded {
+        timeseries: recording.csv.map(|p| p.display().to_string()),
+        mcap: recording.mcap.as_ref().map(|p| p.display().to_string()),
+        record_every: recording.csv_every.max(1),
     }
 }
 
@@ -86,7 +117,8 @@ impl Default for RunOptions {
             jobs: None,
             ticks: Default::default(),
             record_every: None,
-            mcap: false,
+            record: Vec::new(),
+            no_csv: false,
         }
     }
 }

@@ -63,12 +63,12 @@ pub fn run(s: &Scenario, n: &NavigationExperiment, opts: &super::RunOptions) -> 
         let trial = Trial::new(seed, opts.trial);
         let t = NavTrial { experiment: n, variant: v, trial };
         let recording = opts.recording(s, &csv);
-        let every = recording.csv_every;
+        let recorded = super::recorded(&recording);
         let out = run_trial_recorded(&t, recording).map_err(|e| {
-            CommandError::of_run(format!("variant `{}`; the recording so far is in {}", v.name, csv.display()), e)
+            CommandError::of_run(format!("variant `{}`; the recording so far is in {}", v.name, recorded.file()), e)
         })?;
         draw_errors(&svg, &format!("{} / {}", s.name, v.name), &out.trace, s.plot_window_s)?;
-        let summary = NavRunSummary { record_every: every, ..summarize(s, n, v, trial, &out, &csv, &svg) };
+        let summary = summarize(s, n, v, trial, &out, recorded, &svg);
         write_json(&dir.join("summary.json"), &summary)?;
         bar.inc(1);
         Ok(summary)
@@ -77,15 +77,15 @@ pub fn run(s: &Scenario, n: &NavigationExperiment, opts: &super::RunOptions) -> 
     Ok(NavRuns { scenario: s.name.clone(), runs: results.into_iter().collect::<Result<_, CommandError>>()? })
 }
 
-/// `summary.json` of one navigation trial recorded at `csv` and drawn at
-/// `svg`.
+/// `summary.json` of one navigation trial recorded to `recorded` and
+/// drawn at `svg`.
 fn summarize(
     s: &Scenario,
     n: &NavigationExperiment,
     v: &cosim::experiments::navigation::NavVariant,
     trial: Trial,
     out: &cosim::experiments::navigation::TrialOutcome,
-    csv: &Path,
+    recorded: crate::report::Recorded,
     svg: &Path,
 ) -> NavRunSummary {
     let m = &out.metrics;
@@ -108,8 +108,7 @@ fn summarize(
         nis: m.nis.is_finite().then_some(m.nis),
         gps_fixes: m.fixes,
         imu_samples: out.imu_samples,
-        timeseries: csv.display().to_string(),
-        record_every: 1,
+        recorded,
         plot: svg.display().to_string(),
     }
 }
@@ -129,7 +128,8 @@ pub fn in_memory(
     let trial = Trial::new(opts.seed.unwrap_or(s.seed), opts.trial);
     let out = run_trial(&NavTrial { experiment: n, variant: v, trial }, None)
         .map_err(|e| CommandError::of_run(format!("variant `{}`", v.name), e))?;
-    let summary = summarize(s, n, v, trial, &out, Path::new(""), Path::new(""));
+    let unrecorded = crate::report::Recorded { timeseries: None, mcap: None, record_every: 1 };
+    let summary = summarize(s, n, v, trial, &out, unrecorded, Path::new(""));
     Ok((summary, out.trace))
 }
 

@@ -15,10 +15,10 @@ use super::{CommandError, Controllers};
 use crate::output::Report;
 use crate::progress;
 use crate::report::plot::{self, PlotSeries};
-use crate::report::{EmulationSummary, GivenAxis, RigSummary, RunSummary, run_table};
+use crate::report::{EmulationSummary, GivenAxis, Recorded, RigSummary, RunSummary, run_table};
 use crate::scenario::Scenario;
 
-pub use super::RunOptions;
+pub use super::{RecordFormat, RunOptions};
 
 /// What `testbed run` produced.
 #[derive(Debug, Clone, Serialize)]
@@ -66,6 +66,13 @@ impl Report for RunReport {
 
 /// Runs the scenario's experiment.
 pub fn execute(s: &Scenario, opts: &RunOptions) -> Result<RunReport, CommandError> {
+    let formats = opts.formats(s);
+    if !(formats.csv || formats.mcap) {
+        return Err(CommandError::Usage(format!(
+            "--no-csv leaves {} nothing to record; add --record mcap",
+            s.path.display()
+        )));
+    }
     match &s.experiment {
         Experiment::Balance(b) => Ok(RunReport::Balance(BalanceRuns {
             scenario: s.name.clone(),
@@ -137,8 +144,8 @@ fn write_summary(dir: &Path, summary: &impl Serialize) -> Result<(), CommandErro
 }
 
 /// A run that stopped: the cause, and where the recording so far is.
-fn stopped(what: &str, csv: &Path, e: cosim::RunError) -> CommandError {
-    CommandError::of_run(format!("{what}; the recording so far is in {}", csv.display()), e)
+fn stopped(what: &str, recorded: &Recorded, e: cosim::RunError) -> CommandError {
+    CommandError::of_run(format!("{what}; the recording so far is in {}", recorded.file()), e)
 }
 
 fn pendulum_rig(scenario: &Scenario, rig_e: &RigExperiment, opts: &RunOptions) -> Result<RigSummary, CommandError> {
@@ -147,8 +154,8 @@ fn pendulum_rig(scenario: &Scenario, rig_e: &RigExperiment, opts: &RunOptions) -
     let plot_path = dir.join("angle.svg");
     let trial = Trial::new(opts.seed.unwrap_or(scenario.seed), opts.trial);
     let recording = opts.recording(scenario, &csv_path);
-    let every = recording.csv_every;
-    let out = rig::run_recorded(rig_e, trial, recording).map_err(|e| stopped(&scenario.name, &csv_path, e))?;
+    let recorded = super::recorded(&recording);
+    let out = rig::run_recorded(rig_e, trial, recording).map_err(|e| stopped(&scenario.name, &recorded, e))?;
     let tr = &out.trace;
     let t = tr.col("t_s");
     let upto = t.iter().position(|t| *t > scenario.plot_window_s).unwrap_or(t.len());
@@ -162,7 +169,7 @@ fn pendulum_rig(scenario: &Scenario, rig_e: &RigExperiment, opts: &RunOptions) -
         &tr.col("theta_imu_aware_deg")[..upto],
     )
     .map_err(|e| CommandError::run(format!("cannot draw {}: {e}", plot_path.display())))?;
-    let summary = RigSummary { record_every: every, ..rig_summary(scenario, rig_e, &out, &csv_path, &plot_path) };
+    let summary = rig_summary(scenario, rig_e, &out, recorded, &plot_path);
     write_summary(&dir, &summary)?;
     Ok(summary)
 }
@@ -178,10 +185,10 @@ fn imu_emulation(
     let csv_path = dir.join("imu.csv");
     let seed = opts.seed.unwrap_or(scenario.seed);
     let recording = opts.recording(scenario, &csv_path);
-    let every = recording.csv_every;
+    let recorded = super::recorded(&recording);
     let out = emulation::run_recorded(e, Trial::new(seed, opts.trial), recording)
-        .map_err(|err| stopped(&scenario.name, &csv_path, err))?;
-    let summary = EmulationSummary { record_every: every, ..emulation_summary(scenario, e, &out, seed, &csv_path) };
+        .map_err(|err| stopped(&scenario.name, &recorded, err))?;
+    let summary = emulation_summary(scenario, e, &out, seed, recorded);
     write_summary(&dir, &summary)?;
     Ok(summary)
 }
@@ -212,9 +219,9 @@ fn balance(scenario: &Scenario, b: &BalanceExperiment, opts: &RunOptions) -> Res
             let mut controller = units.make_loaded(v, opts.trial)?;
             let trial = BalanceTrial { experiment: b, variant: v, trial: Trial::new(seed, opts.trial) };
             let recording = opts.recording(scenario, &csv_path);
-            let every = recording.csv_every;
+            let recorded = super::recorded(&recording);
             let result = run_trial_recorded(&trial, controller.as_mut(), recording)
-                .map_err(|e| stopped(&format!("variant `{}`", v.name), &csv_path, e))?;
+                .map_err(|e| stopped(&format!("variant `{}`", v.name), &recorded, e))?;
             bar.inc(result.steps.saturating_sub(1));
             let tr = &result.trace;
             let t = tr.col("t_s");
@@ -227,10 +234,8 @@ fn balance(scenario: &Scenario, b: &BalanceExperiment, opts: &RunOptions) -> Res
             };
             plot::cm_position(&plot_path, &format!("{} / {}", scenario.name, v.name), &series)
                 .map_err(|e| CommandError::run(format!("cannot draw {}: {e}", plot_path.display())))?;
-            let summary = RunSummary {
-                record_every: every,
-                ..summarize(scenario, b, v, &units, Trial::new(seed, opts.trial), &result, &csv_path, &plot_path)
-            };
+            let summary =
+                summarize(scenario, b, v, &units, Trial::new(seed, opts.trial), &result, recorded, &plot_path);
             write_summary(&dir, &summary)?;
             let after = result.recovery.map(|r| {
                 let (from, to) = (r.strike_time_s - 1.0, r.strike_time_s + POST_STRIKE_S);
@@ -269,8 +274,8 @@ fn balance(scenario: &Scenario, b: &BalanceExperiment, opts: &RunOptions) -> Res
 /// How long after a strike `post_strike.svg` shows, s.
 const POST_STRIKE_S: f64 = 15.0;
 
-/// `summary.json` of one balance trial recorded at `csv` and drawn at
-/// `plot`.
+/// `summary.json` of one balance trial recorded to `recorded` and drawn
+/// at `plot`.
 #[allow(clippy::too_many_arguments)]
 fn summarize(
     scenario: &Scenario,
@@ -279,7 +284,7 @@ fn summarize(
     units: &Controllers,
     trial: Trial,
     result: &cosim::experiments::balance::TrialOutcome,
-    csv: &Path,
+    recorded: Recorded,
     plot: &Path,
 ) -> RunSummary {
     let (estimator, law) = units.labels(v);
@@ -303,8 +308,7 @@ fn summarize(
         controller_fmu: units.fmu_of(v).map(|p| p.display().to_string()),
         recovery: result.recovery,
         detection: result.detection.clone(),
-        timeseries: csv.display().to_string(),
-        record_every: 1,
+        recorded,
         plot: plot.display().to_string(),
     }
 }
@@ -319,11 +323,17 @@ pub struct InMemoryRun {
     pub trace: cosim::record::Trace,
 }
 
+/// A run in memory's: no file, every sample.
+fn unrecorded() -> Recorded {
+    Recorded { timeseries: None, mcap: None, record_every: 1 }
+}
+
 /// The summary as JSON, less the files a run in memory did not write.
 fn without_files(summary: &impl Serialize) -> serde_json::Value {
     let mut v = serde_json::to_value(summary).expect("a summary serializes");
     if let Some(o) = v.as_object_mut() {
         o.remove("timeseries");
+        o.remove("mcap");
         o.remove("plot");
     }
     v
@@ -345,20 +355,20 @@ pub fn in_memory(s: &Scenario, variant: Option<&str>, opts: &RunOptions) -> Resu
             let t = BalanceTrial { experiment: b, variant: v, trial };
             let result = cosim::experiments::balance::run_trial_recorded(&t, controller.as_mut(), keep_all.clone())
                 .map_err(|e| CommandError::of_run(format!("variant `{}`", v.name), e))?;
-            let summary = summarize(s, b, v, &units, trial, &result, Path::new(""), Path::new(""));
+            let summary = summarize(s, b, v, &units, trial, &result, unrecorded(), Path::new(""));
             Ok(InMemoryRun { summary: without_files(&summary), trace: result.trace })
         }
         Experiment::PendulumRig(r) => {
             refuse_variant(s, variant, opts, "a pendulum_rig")?;
             let out = rig::run(r, trial, None).map_err(|e| CommandError::of_run(s.name.clone(), e))?;
-            let summary = rig_summary(s, r, &out, Path::new(""), Path::new(""));
+            let summary = rig_summary(s, r, &out, unrecorded(), Path::new(""));
             Ok(InMemoryRun { summary: without_files(&summary), trace: out.trace })
         }
         Experiment::ImuEmulation(e) => {
             refuse_variant(s, variant, opts, "an imu_emulation")?;
             let out =
                 emulation::run_recorded(e, trial, keep_all).map_err(|err| CommandError::of_run(s.name.clone(), err))?;
-            let summary = emulation_summary(s, e, &out, trial.seed, Path::new(""));
+            let summary = emulation_summary(s, e, &out, trial.seed, unrecorded());
             Ok(InMemoryRun { summary: without_files(&summary), trace: out.trace })
         }
         Experiment::Navigation(n) => {
@@ -382,7 +392,7 @@ fn rig_summary(
     scenario: &Scenario,
     rig_e: &RigExperiment,
     out: &rig::RigOutcome,
-    csv: &Path,
+    recorded: Recorded,
     plot: &Path,
 ) -> RigSummary {
     let tr = &out.trace;
@@ -405,8 +415,7 @@ fn rig_summary(
         max_imu_aware_error_deg: i.and_then(|i| i.max_imu_aware_error_deg),
         post_impact_slope_deg_per_s: i.and_then(|i| i.post_impact_slope_deg_per_s),
         steps: tr.rows() as u64,
-        timeseries: csv.display().to_string(),
-        record_every: 1,
+        recorded,
         plot: plot.display().to_string(),
     }
 }
@@ -416,7 +425,7 @@ fn emulation_summary(
     e: &EmulationExperiment,
     out: &emulation::EmulationOutcome,
     seed: u64,
-    csv: &Path,
+    recorded: Recorded,
 ) -> EmulationSummary {
     let errors = e.imu.config.errors;
     let columns = &emulation::COLUMNS;
@@ -444,7 +453,6 @@ fn emulation_summary(
         samples: out.samples,
         seed,
         given,
-        timeseries: csv.display().to_string(),
-        record_every: 1,
+        recorded,
     }
 }

@@ -10,6 +10,32 @@ use serde::Serialize;
 
 use crate::output::Report;
 
+/// The files a run's samples went to, as `summary.json` names them.
+#[derive(Debug, Clone, Serialize)]
+pub struct Recorded {
+    /// `timeseries.csv` (`imu.csv` of an emulation); null when the run
+    /// recorded no CSV (`[output] record`).
+    pub timeseries: Option<String>,
+    /// `run.mcap`; null when the run recorded none.
+    pub mcap: Option<String>,
+    /// Every Nth sample was written (`--record-every`, `[output]
+    /// record_every`; 1: every one); the figures of the summary were
+    /// computed on every sample.
+    pub record_every: u32,
+}
+
+impl Recorded {
+    /// Where the run's recording is: its CSV, else its MCAP.
+    pub fn file(&self) -> &str {
+        self.timeseries.as_deref().or(self.mcap.as_deref()).unwrap_or_default()
+    }
+
+    /// The run's folder.
+    pub fn folder(&self) -> String {
+        std::path::Path::new(self.file()).parent().map(|p| p.display().to_string()).unwrap_or_default()
+    }
+}
+
 /// `summary.json` of one run of one variant.
 #[derive(Debug, Clone, Serialize)]
 pub struct RunSummary {
@@ -43,11 +69,10 @@ pub struct RunSummary {
     /// delay and the false triggers; absent otherwise.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub detection: Option<analysis::metrics::balance::Detection>,
-    pub timeseries: String,
-    /// Every Nth sample was written to `timeseries` (`--record-every`,
-    /// `[output] record_every`; 1: every one); the figures here were
-    /// computed on every sample.
-    pub record_every: u32,
+    /// The files the samples went to (`timeseries`, `mcap`,
+    /// `record_every`).
+    #[serde(flatten)]
+    pub recorded: Recorded,
     pub plot: String,
 }
 
@@ -77,18 +102,22 @@ pub struct EmulationSummary {
     pub samples: u64,
     pub seed: u64,
     pub given: Vec<GivenAxis>,
-    pub timeseries: String,
-    /// Every Nth sample was written to `timeseries` (`--record-every`,
-    /// `[output] record_every`; 1: every one); the figures here were
-    /// computed on every sample.
-    pub record_every: u32,
+    /// The files the samples went to (`timeseries`, `mcap`,
+    /// `record_every`).
+    #[serde(flatten)]
+    pub recorded: Recorded,
 }
 
 impl Report for EmulationSummary {
     fn table(&self) -> String {
         let mut out = format!(
             "{}: {} IMU, {} samples at {} Hz ({} s) -> {}\n",
-            self.scenario, self.preset, self.samples, self.sample_rate_hz, self.duration_s, self.timeseries
+            self.scenario,
+            self.preset,
+            self.samples,
+            self.sample_rate_hz,
+            self.duration_s,
+            self.recorded.file()
         );
         out.push_str(&format!(
             "{:<20} {:>12} {:>12} {:>10} {:>12}\n",
@@ -134,11 +163,10 @@ pub struct RigSummary {
     pub max_imu_aware_error_deg: Option<f64>,
     pub post_impact_slope_deg_per_s: Option<f64>,
     pub steps: u64,
-    pub timeseries: String,
-    /// Every Nth sample was written to `timeseries` (`--record-every`,
-    /// `[output] record_every`; 1: every one); the figures here were
-    /// computed on every sample.
-    pub record_every: u32,
+    /// The files the samples went to (`timeseries`, `mcap`,
+    /// `record_every`).
+    #[serde(flatten)]
+    pub recorded: Recorded,
     pub plot: String,
 }
 
@@ -164,10 +192,7 @@ impl Report for RigSummary {
         ] {
             out.push_str(&format!("  {label:<28} {value}\n"));
         }
-        out.push_str(&format!(
-            "  output                 {}\n",
-            std::path::Path::new(&self.timeseries).parent().map(|p| p.display().to_string()).unwrap_or_default()
-        ));
+        out.push_str(&format!("  output                 {}\n", self.recorded.folder()));
         out
     }
 }
@@ -474,7 +499,7 @@ pub fn run_table(summaries: &[RunSummary]) -> String {
         "variant", "truth", "estimator", "rms_m", "paper_rms_m", "fell_at_s", "output"
     );
     for s in summaries {
-        let folder = std::path::Path::new(&s.timeseries).parent().map(|p| p.display().to_string()).unwrap_or_default();
+        let folder = s.recorded.folder();
         out.push_str(&format!(
             "{:<28} {:<9} {:<15} {:>11} {:>11} {:>12}  {}\n",
             s.variant,

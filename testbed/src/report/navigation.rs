@@ -7,6 +7,7 @@ use cosim::experiments::navigation::trial::AXES;
 use cosim::experiments::navigation::{AxisSummary, Band, TrialMetrics, VariantSummary};
 use serde::Serialize;
 
+use super::Recorded;
 use crate::output::Report;
 
 /// `summary.json` of one trial of one variant.
@@ -34,11 +35,10 @@ pub struct NavRunSummary {
     pub nis: Option<f64>,
     pub gps_fixes: u64,
     pub imu_samples: u64,
-    pub timeseries: String,
-    /// Every Nth sample was written to `timeseries` (`--record-every`,
-    /// `[output] record_every`; 1: every one); the figures here were
-    /// computed on every sample.
-    pub record_every: u32,
+    /// The files the samples went to (`timeseries`, `mcap`,
+    /// `record_every`).
+    #[serde(flatten)]
+    pub recorded: Recorded,
     pub plot: String,
 }
 
@@ -81,7 +81,7 @@ impl Report for NavRuns {
             ));
         }
         for r in &self.runs {
-            out.push_str(&format!("  {}: {} , {}\n", r.variant, r.timeseries, r.plot));
+            out.push_str(&format!("  {}: {} , {}\n", r.variant, r.recorded.file(), r.plot));
         }
         out
     }

@@ -84,6 +84,45 @@ pub fn record_every(src: &Source, output: &Option<super::file::OutputLayer>) -> 
     Ok(every as u32)
 }
 
+/// `[output] record`: the files a run writes, CSV only unless given.
+pub fn record_formats(
+    src: &Source,
+    output: &Option<super::file::OutputLayer>,
+) -> Result<super::RecordFormats, ScenarioError> {
+    let Some(list) = output.as_ref().and_then(|o| o.record.as_ref()) else {
+        return Ok(super::RecordFormats::default());
+    };
+    let mut formats = super::RecordFormats { csv: false, mcap: false };
+    for kind in list.get_ref() {
+        let slot = match kind.get_ref().as_str() {
+            "csv" => &mut formats.csv,
+            "mcap" => &mut formats.mcap,
+            other => {
+                return Err(src.field_error(
+                    Some(kind.span()),
+                    "output.record",
+                    format!("`{other}` is not a recording; allowed: \"csv\", \"mcap\""),
+                ));
+            }
+        };
+        if std::mem::replace(slot, true) {
+            return Err(src.field_error(
+                Some(kind.span()),
+                "output.record",
+                format!("`{}` is listed twice; allowed: each of \"csv\", \"mcap\" once", kind.get_ref()),
+            ));
+        }
+    }
+    if !(formats.csv || formats.mcap) {
+        return Err(src.field_error(
+            Some(list.span()),
+            "output.record",
+            "records nothing; allowed: one or both of \"csv\", \"mcap\"".into(),
+        ));
+    }
+    Ok(formats)
+}
+
 /// How much of a run its plot shows, s: finite and > 0, `default` unless
 /// given.
 pub fn plot_window_s(src: &Source, f: &Option<Spanned<f64>>, default: f64) -> Result<f64, ScenarioError> {

@@ -651,6 +651,8 @@ pub struct VariantLayer {
 pub struct OutputLayer {
     /// Every Nth sample to the recording (1: every one).
     pub record_every: Option<Spanned<i64>>,
+    /// The files a run writes its samples to: `"csv"`, `"mcap"`.
+    pub record: Option<Spanned<Vec<Spanned<String>>>>,
 }
 
 tables_only!(DisturbanceLayer, EventLayer, VariantLayer, OutputLayer);

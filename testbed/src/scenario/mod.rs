@@ -52,7 +52,24 @@ pub struct Scenario {
     /// `[output] record_every`: every Nth sample goes to the recording (the
     /// metrics read every sample).
     pub record_every: u32,
+    /// `[output] record`: the files the samples go to.
+    pub record: RecordFormats,
     pub experiment: Experiment,
+}
+
+/// The files a run writes its samples to (`[output] record`, `--record`):
+/// `timeseries.csv`, `run.mcap`, or both.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RecordFormats {
+    pub csv: bool,
+    pub mcap: bool,
+}
+
+impl Default for RecordFormats {
+    /// The CSV only.
+    fn default() -> Self {
+        Self { csv: true, mcap: false }
+    }
 }
 
 impl Scenario {
@@ -172,6 +189,7 @@ fn resolve(src: &Source, f: &ScenarioFile) -> Result<Scenario, ScenarioError> {
         seed,
         plot_window_s,
         record_every: common::record_every(src, &f.output)?,
+        record: common::record_formats(src, &f.output)?,
         experiment,
     })
 }

@@ -40,6 +40,7 @@ pub fn parse(src: &Source, doc: Spanned<toml::de::DeTable<'_>>) -> Result<Scenar
         seed,
         plot_window_s,
         record_every: common::record_every(src, &f.output)?,
+        record: common::record_formats(src, &f.output)?,
         experiment: cosim::Experiment::Navigation(experiment),
     })
 }

@@ -110,9 +110,18 @@ fn impact_columns(v: &Variant) -> (bool, bool, bool) {
     (drifts || v.controller.raised_window == RaisedWindow::NisTriggered, drifts, modes)
 }
 
+/// The true body's colour on `/scene` (grey), the estimate's (translucent
+/// orange) and an IMU case's (blue), RGBA.
+const TRUE_RGBA: [f64; 4] = [0.62, 0.64, 0.68, 1.0];
+const ESTIMATE_RGBA: [f64; 4] = [1.0, 0.55, 0.1, 0.45];
+const IMU_RGBA: [f64; 4] = [0.15, 0.35, 0.9, 1.0];
+/// An IMU's case as drawn, m (a 3DM-GX1-sized box).
+const IMU_CASE_M: f64 = 0.06;
+
 /// Describes an MCAP recording of `v` (if `recorder` has one): the true
-/// and the estimated body as two frame trees, and the disturbances as
-/// events at their times.
+/// and the estimated body as two frame trees, the bodies as solids on
+/// `/scene` (the true one, the estimate's copy, the IMUs' cases), and the
+/// disturbances as events at their times.
 ///
 /// Frames: `world` (z up, as the viewers draw) → `sim` (the simulation's
 /// frame, y up, z along the hinge) → `base` at the true ZMP (the treads'
@@ -121,7 +130,7 @@ fn impact_columns(v: &Variant) -> (bool, bool, bool) {
 /// `estimate/body` at the pitch the estimated CM gives
 /// (`x_cm = x_zmp + l·sin(pitch)`).
 pub fn describe_mcap(recorder: &mut Recorder, v: &Variant) {
-    use crate::record::mcap::Frame;
+    use crate::record::mcap::{Drawn, Frame};
     let at = |name: &str| recorder.columns().iter().position(|c| c == name);
     let (Some(zmp), Some(theta)) = (at("x_zmp_true_m"), at("theta_true_deg")) else { return };
     let (zmp_est, cm_est) = (at("x_zmp_est_m"), at("x_cm_est_m"));
@@ -147,8 +156,35 @@ pub fn describe_mcap(recorder: &mut Recorder, v: &Variant) {
         }
         f
     };
+    let estimated = zmp_est.is_some() && cm_est.is_some();
     let Some(m) = recorder.mcap() else { return };
     m.set_frames(Box::new(frames));
+    // The bodies as solids: the true one, and the estimate's copy where the
+    // estimate has a pose.
+    let shapes = match v.truth.bear() {
+        // The run builds this same plant, and stops on what stops this.
+        Some(bear) => models::BearPlant::new(bear.clone(), v.initial_state).map(|p| p.shapes()).unwrap_or_default(),
+        None => models::balance::pendulum_shapes(l, Vec::new()),
+    };
+    let case = models::shapes::BodyShape {
+        frame: "imu",
+        name: "case".into(),
+        primitive: models::shapes::Primitive::Box { size_m: [IMU_CASE_M; 3] },
+        translation_m: [0.0; 3],
+        rotation: [0.0, 0.0, 0.0, 1.0],
+        simulated: false,
+    };
+    let mut drawn: Vec<Drawn> =
+        shapes.iter().map(|s| Drawn { frame: s.frame.into(), shape: s, rgba: TRUE_RGBA }).collect();
+    drawn.extend(v.imus.iter().map(|i| Drawn { frame: i.name.clone(), shape: &case, rgba: IMU_RGBA }));
+    if estimated {
+        drawn.extend(shapes.iter().map(|s| Drawn {
+            frame: format!("estimate/{}", s.frame),
+            shape: s,
+            rgba: ESTIMATE_RGBA,
+        }));
+    }
+    m.scene(0.0, &drawn);
     if let Some(bear) = v.truth.bear() {
         for d in &bear.disturbances {
             use models::balance::Disturbance;

@@ -270,7 +270,7 @@ pub fn run_trial_recorded(
 ) -> Result<TrialOutcome, RunError> {
     let columns = columns(t.variant);
     let array_mode = matches!(t.variant.sensing, Sensing::ImuArray { .. });
-    let mut keep: Vec<&str> = if recording.csv.is_some() { PLOT_COLUMNS.to_vec() } else { METRIC_COLUMNS.to_vec() };
+    let mut keep: Vec<&str> = if recording.writes_files() { PLOT_COLUMNS.to_vec() } else { METRIC_COLUMNS.to_vec() };
     if array_mode {
         keep.extend(FDI_METRIC_COLUMNS);
         keep.extend(["theta_true_deg", "pitch_array_deg"]);

@@ -60,13 +60,30 @@ const SIGMAS: [(&str, &str); 9] = [
 /// The NEES and NIS columns, after the errors and the σ.
 pub const STATISTICS: [&str; 5] = ["nees_position", "nees_velocity", "nees_attitude", "nees", "nis"];
 
+/// A pose as the CSV gives it: geodetic position (WGS-84) and the
+/// attitude's Euler angles; `<name>_true_<unit>` for the reference,
+/// `_est_` for the solution. The GPS fix has the first three, `_gps_`.
+const POSE: [(&str, &str); 6] =
+    [("latitude", "deg"), ("longitude", "deg"), ("height", "m"), ("roll", "deg"), ("pitch", "deg"), ("heading", "deg")];
+
+/// Where the poses start in the row: the reference's, the solution's,
+/// the fix's.
+const TRUE_POSE: usize = 24;
+const EST_POSE: usize = TRUE_POSE + 6;
+const GPS_FIX: usize = EST_POSE + 6;
+
 /// The CSV header: `t_s`, `<axis>_error_<unit>` for [`AXES`],
-/// `<axis>_sigma_<unit>` for the filter's σ, then [`STATISTICS`].
+/// `<axis>_sigma_<unit>` for the filter's σ, then [`STATISTICS`]; then the
+/// reference's pose, the solution's, and the GPS fix of the epoch (empty
+/// without one), as [`POSE`] names them.
 pub fn columns() -> Vec<String> {
     let mut c = vec!["t_s".to_string()];
     c.extend(AXES.iter().map(|(a, u)| format!("{a}_error_{u}")));
     c.extend(SIGMAS.iter().map(|(a, u)| format!("{a}_sigma_{u}")));
     c.extend(STATISTICS.iter().map(|s| s.to_string()));
+    for (tag, n) in [("true", 6), ("est", 6), ("gps", 3)] {
+        c.extend(POSE[..n].iter().map(|(a, u)| format!("{a}_{tag}_{u}")));
+    }
     c
 }
 
@@ -112,6 +129,8 @@ struct NavBus<'a> {
     covariance: SMatrix<f64, 9, 9>,
     /// The NIS of the latest epoch's fix; `None` in an outage.
     nis: Option<f64>,
+    /// That fix's antenna position; `None` in an outage.
+    fix: Option<navigation::earth::Position>,
     step: usize,
     t_s: f64,
 }
@@ -136,6 +155,20 @@ impl Recordable for NavBus<'_> {
             out[19 + k] = Some(v);
         }
         out[23] = self.nis;
+        for (at, state) in [(TRUE_POSE, truth), (EST_POSE, &self.estimate)] {
+            let p = &state.position;
+            let (roll, pitch, heading) = state.attitude.euler_angles();
+            let pose = [p.latitude_rad.to_degrees(), p.longitude_rad.to_degrees(), p.height_m];
+            let attitude = [roll, pitch, heading].map(f64::to_degrees);
+            for (k, v) in pose.into_iter().chain(attitude).enumerate() {
+                out[at + k] = Some(v);
+            }
+        }
+        if let Some(p) = &self.fix {
+            out[GPS_FIX] = Some(p.latitude_rad.to_degrees());
+            out[GPS_FIX + 1] = Some(p.longitude_rad.to_degrees());
+            out[GPS_FIX + 2] = Some(p.height_m);
+        }
     }
 }
 
@@ -201,7 +234,9 @@ impl<'a> Part<NavBus<'a>> for NavigatorPart {
             IMU_EVENT if bus.step > 0 => self.navigator.imu(&bus.gyro, &bus.accel),
             IMU_EVENT => {}
             GPS_EVENT => {
-                bus.nis = self.receiver.fix(&bus.samples[bus.step]).map(|fix| self.navigator.gps(&fix).nis);
+                let fix = self.receiver.fix(&bus.samples[bus.step]);
+                bus.fix = fix.as_ref().map(|f| f.position);
+                bus.nis = fix.map(|fix| self.navigator.gps(&fix).nis);
             }
             _ => {
                 bus.estimate = *self.navigator.state();
@@ -223,8 +258,9 @@ impl<'a> Part<NavBus<'a>> for Clock {
     fn on_event(&mut self, _: usize, bus: &mut NavBus<'a>, now: &Now) -> Result<Flow, RunError> {
         bus.step = now.step as usize;
         bus.t_s = bus.samples[bus.step].time_s;
-        // A NIS belongs to the step its fix was taken in.
+        // A NIS and a fix belong to the step the fix was taken in.
         bus.nis = None;
+        bus.fix = None;
         Ok(Flow::Continue)
     }
 }
@@ -277,7 +313,10 @@ pub fn run_trial(t: &NavTrial, csv: Option<&Path>) -> Result<TrialOutcome, RunEr
 pub fn run_trial_recorded(t: &NavTrial, recording: Recording) -> Result<TrialOutcome, RunError> {
     let e = t.experiment;
     let samples = e.samples()?;
-    let recorder = recording.recorder(&columns(), None)?;
+    let mut recorder = recording.recorder(&columns(), None)?;
+    if let Some(m) = recorder.mcap() {
+        describe_mcap(m, e, &samples[0].state.position);
+    }
     let mut record = RecorderPart { recorder, rate: Rate::every(1.0 / e.score_rate_hz) };
     record.recorder.reserve((e.duration_s() * e.score_rate_hz) as usize + 2);
     let result = wire_and_run(t, &samples, &mut record);
@@ -285,6 +324,85 @@ pub fn run_trial_recorded(t: &NavTrial, recording: Recording) -> Result<TrialOut
     let steps = result?;
     let trace = record.recorder.into_trace();
     Ok(TrialOutcome { metrics: metrics(&trace, e.score_from_s), trace, imu_samples: steps })
+}
+
+/// The vehicle as `/scene` draws it (length, width, height), m: an
+/// illustration; the navigation seed's vehicle has no size.
+const DRAWN_VEHICLE_M: [f64; 3] = [4.5, 1.8, 1.5];
+
+/// Describes a navigation run's MCAP recording: the reference and the
+/// solution as two body frames over a local NED frame at the start, the
+/// vehicle drawn in each, both tracks and the GPS fixes as
+/// `foxglove.LocationFix` (for a map), and the outages as events.
+///
+/// Frames: `world` (z up: x east, y north) → `ned` (at the reference's
+/// start, x north, y east, z down) → `body` (the reference) and
+/// `estimate/body` (the solution), each at its offset from the start and
+/// turned by its attitude C_b^n.
+fn describe_mcap(
+    m: &mut crate::record::mcap::McapSink,
+    e: &NavigationExperiment,
+    origin: &navigation::earth::Position,
+) {
+    use crate::record::mcap::{Drawn, Frame, Geodetic};
+    use models::shapes::{BodyShape, Primitive};
+    let origin = *origin;
+    let pose_at = move |row: &[Option<f64>], at: usize| -> Option<([f64; 3], [f64; 4])> {
+        let v: Vec<f64> = (0..6).map(|k| row[at + k]).collect::<Option<_>>()?;
+        let p = navigation::earth::Position {
+            latitude_rad: v[0].to_radians(),
+            longitude_rad: v[1].to_radians(),
+            height_m: v[2],
+        };
+        let ned = earth::ned_offset_m(&origin, &p);
+        let q = UnitQuaternion::from_euler_angles(v[3].to_radians(), v[4].to_radians(), v[5].to_radians());
+        Some(([ned.x, ned.y, ned.z], [q.i, q.j, q.k, q.w]))
+    };
+    m.set_frames(Box::new(move |row: &[Option<f64>]| {
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let mut f = vec![Frame {
+            parent: "world".into(),
+            child: "ned".into(),
+            translation_m: [0.0; 3],
+            rotation: [h, h, 0.0, 0.0],
+        }];
+        for (at, child) in [(TRUE_POSE, "body"), (EST_POSE, "estimate/body")] {
+            if let Some((translation_m, rotation)) = pose_at(row, at) {
+                f.push(Frame { parent: "ned".into(), child: child.into(), translation_m, rotation });
+            }
+        }
+        f
+    }));
+    let vehicle = BodyShape {
+        frame: "body",
+        name: "vehicle".into(),
+        primitive: Primitive::Box { size_m: DRAWN_VEHICLE_M },
+        translation_m: [0.0; 3],
+        rotation: [0.0, 0.0, 0.0, 1.0],
+        simulated: false,
+    };
+    m.scene(
+        0.0,
+        &[
+            Drawn { frame: "body".into(), shape: &vehicle, rgba: [0.62, 0.64, 0.68, 1.0] },
+            Drawn { frame: "estimate/body".into(), shape: &vehicle, rgba: [1.0, 0.55, 0.1, 0.45] },
+        ],
+    );
+    let geodetic = |row: &[Option<f64>], at: usize| {
+        Some(Geodetic { latitude_deg: row[at]?, longitude_deg: row[at + 1]?, height_m: row[at + 2]? })
+    };
+    m.set_locations(
+        &[
+            ("/location/true", [0.5, 0.5, 0.55, 1.0]),
+            ("/location/estimate", [1.0, 0.55, 0.1, 1.0]),
+            ("/location/gps", [0.85, 0.1, 0.1, 1.0]),
+        ],
+        Box::new(move |row| vec![geodetic(row, TRUE_POSE), geodetic(row, EST_POSE), geodetic(row, GPS_FIX)]),
+    );
+    for o in &e.gps.outages {
+        m.event(o.start_s, &format!("GPS outage: no fix for {} s", o.duration_s));
+        m.event(o.start_s + o.duration_s, "GPS back");
+    }
 }
 
 fn wire_and_run(t: &NavTrial, samples: &[TrajectorySample], record: &mut RecorderPart) -> Result<u64, RunError> {
@@ -316,6 +434,7 @@ fn wire_and_run(t: &NavTrial, samples: &[TrajectorySample], record: &mut Recorde
         estimate: truth0,
         covariance: SMatrix::zeros(),
         nis: None,
+        fix: None,
         step: 0,
         t_s: 0.0,
     };

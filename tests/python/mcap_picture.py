@@ -101,7 +101,8 @@ def render(path, t_s, out, title=None):
             ax.add_patch(Circle(centre[:2], size[0] / 2, facecolor=rgba, edgecolor=edge))
         else:
             ax.add_patch(Polygon(outline(kind, centre, R, size), closed=True, facecolor=rgba, edgecolor=edge))
-    xs = [c[2][0] for c in drawn]
+    # Framed on the robot: a striking ball that flew off is left outside.
+    xs = [c[2][0] for c in drawn if not c[0].startswith("striker/")]
     ax.set_xlim(min(xs) - 0.8, max(xs) + 0.8)
     ax.set_ylim(-0.4, 1.4)
     ax.set_aspect("equal")

@@ -116,14 +116,26 @@ def frames_at(messages, k):
 
 
 def test_the_bear_is_drawn_true_and_estimated_on_frames_of_the_tree(recorded):
-    _, _, messages = recorded
+    rows, _, messages = recorded
     ((t, scene),) = scene_updates(messages)
     assert t == 0
     entities = {e.id: e for e in scene.entities}
-    assert {"body/body", "body/link", "base/base", "imu/case", "estimate/body/body", "estimate/body/link"} <= set(entities)
-    frames = frames_at(messages, 0)
+    assert {"body/body", "body/link", "base/base", "imu/case", "estimate/body/body", "estimate/body/link", "striker/ball"} <= set(entities)
+    # Every entity on a frame of the tree; the ball's from its launch, 0.2 s
+    # before the strike at 10 s, when the CSV has its position.
+    launched = next(k for k, r in enumerate(rows) if r["striker_x_true_m"] != "")
+    assert 9.79 <= float(rows[launched]["t_s"]) <= 9.81, rows[launched]["t_s"]
+    assert "striker" not in frames_at(messages, launched - 1)
+    frames = frames_at(messages, launched)
     for e in entities.values():
         assert e.frame_locked and e.frame_id in frames, e.id
+    # At the strike the ball touches the body: their centres 0.15 + 0.05 m apart.
+    k = next(k for k, r in enumerate(rows) if float(r["t_s"]) == 10.0)
+    _, ball = frames_at(messages, k)["striker"]
+    x_cm, l = float(rows[k]["x_cm_true_m"]), 1.0
+    lean = math.asin((x_cm - float(rows[k]["x_zmp_true_m"])) / l)
+    gap = math.hypot(ball.translation.x - x_cm, ball.translation.y - l * math.cos(lean))
+    assert gap == pytest.approx(0.2, abs=2e-3), gap
     # The body's collider (struck, it has one) at the top of the link, the
     # link drawn from the hinge up to it.
     (ball,) = entities["body/body"].spheres
@@ -226,3 +238,13 @@ def test_navigation_frames_put_the_solution_off_the_reference_by_its_error(navig
             assert b - a == pytest.approx(float(rows[k][f"position_{axis}_error_m"]), abs=1e-3), (k, axis)
     ((_, scene),) = scene_updates(messages)
     assert {e.id: e.frame_id for e in scene.entities} == {"body/vehicle": "body", "estimate/body/vehicle": "estimate/body"}
+
+
+def test_a_fault_and_the_fdis_exclusion_are_events(tmp_path):
+    rows, _, messages = recording(tmp_path, "bear_redundant.toml", "bear_redundant/array_gyro_bias_fdi", "--variant", "array_gyro_bias_fdi")
+    excluded = [r for r in rows if r["fdi_gyro_excluded"] not in ("", "0")]
+    assert excluded, "the FDI excludes the faulty gyro"
+    first_ns = round(float(excluded[0]["t_s"]) * 1e9)
+    events = [(t, m.message) for t, m in by_topic(messages, "/events")]
+    assert events == [(20_000_000_000, "fault: array1 gyro z bias_step"), (first_ns, "FDI: gyro axes excluded: array1 z")]
+    assert 20e9 < first_ns < 20.1e9, "isolated within 0.1 s"

@@ -178,7 +178,8 @@ def test_the_frame_transforms_are_transform3d_rows_of_a_connected_tree(converted
     for t in sorted(frames)[::500]:
         parents = {child: parent for child, (parent, _, _) in frames[t].items()}
         assert_tree_reaches_world(parents)
-        assert set(parents) == FRAMES[name], set(parents) ^ FRAMES[name]
+        # The striking ball's frame from its launch on.
+        assert set(parents) - {"striker"} == FRAMES[name], set(parents) ^ FRAMES[name]
     # Rerun stores Transform3D as f32: the body (the rig's link) turns by the
     # true pitch (angle) to f32 precision, and the BEAR's base sits at the
     # CSV's true ZMP rounded to f32.

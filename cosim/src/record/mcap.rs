@@ -173,6 +173,11 @@ pub struct Geodetic {
 /// [`McapSink::set_locations`] (`None`: no message on it this row).
 pub type LocationsOf = Box<dyn Fn(&[Option<f64>]) -> Vec<Option<Geodetic>> + Send>;
 
+/// The events one recorded row shows (an FDI exclusion that changed since
+/// the row before), for [`McapSink::set_row_events`]: called on every
+/// recorded row in order, so it may remember the last.
+pub type RowEventsOf = Box<dyn FnMut(&[Option<f64>]) -> Vec<String> + Send>;
+
 /// A frame's pose in its parent's at the row's time.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frame {
@@ -267,6 +272,11 @@ fn log_time_ns(t_s: f64) -> u64 {
 
 type FileWriter = mcap::Writer<BufWriter<File>>;
 
+/// An event as `/events` logs it.
+fn log(t_ns: u64, message: String) -> Log {
+    Log { timestamp: timestamp(t_ns), level: 2, message, name: "testbed".into(), ..Default::default() }
+}
+
 /// `message` encoded into `buf` and written on `chan` at `t_ns`.
 fn put_typed(
     w: &mut FileWriter,
@@ -289,6 +299,7 @@ struct Encoder {
     frames: Option<(Chan, FramesOf)>,
     transforms: FrameTransforms,
     locations: Option<(Vec<(Chan, Color)>, LocationsOf)>,
+    row_events: Option<RowEventsOf>,
     events: Chan,
     scene: Chan,
     buf: Vec<u8>,
@@ -343,6 +354,11 @@ impl Encoder {
                 results.push(put_typed(&mut self.writer, &mut self.buf, chan, t_ns, &fix));
             }
         }
+        if let Some(events) = &mut self.row_events {
+            for text in events(row) {
+                results.push(put_typed(&mut self.writer, &mut self.buf, &mut self.events, t_ns, &log(t_ns, text)));
+            }
+        }
         results.into_iter().for_each(|r| self.keep(r));
     }
 
@@ -361,6 +377,7 @@ enum ToWriter {
     Rows(Vec<Option<f64>>),
     Frames(FramesOf),
     Locations(Vec<(String, Color)>, LocationsOf),
+    RowEvents(RowEventsOf),
     Event(f64, String),
     Scene(f64, SceneUpdate),
 }
@@ -419,6 +436,7 @@ impl McapSink {
             frames: None,
             transforms: FrameTransforms::default(),
             locations: None,
+            row_events: None,
             events: Chan::typed::<Log>("/events"),
             scene: Chan::typed::<SceneUpdate>("/scene"),
             buf: Vec::new(),
@@ -444,17 +462,11 @@ impl McapSink {
                         }
                         ToWriter::Event(t_s, text) => {
                             let t_ns = log_time_ns(t_s);
-                            let log = Log {
-                                timestamp: timestamp(t_ns),
-                                level: 2,
-                                message: text,
-                                name: "testbed".into(),
-                                ..Default::default()
-                            };
                             let e = &mut encoder;
-                            let r = put_typed(&mut e.writer, &mut e.buf, &mut e.events, t_ns, &log);
+                            let r = put_typed(&mut e.writer, &mut e.buf, &mut e.events, t_ns, &log(t_ns, text));
                             e.keep(r);
                         }
+                        ToWriter::RowEvents(f) => encoder.row_events = Some(f),
                         ToWriter::Scene(t_s, update) => {
                             let e = &mut encoder;
                             let r = put_typed(&mut e.writer, &mut e.buf, &mut e.scene, log_time_ns(t_s), &update);
@@ -505,6 +517,13 @@ impl McapSink {
             topics.iter().map(|(t, [r, g, b, a])| (t.to_string(), Color { r: *r, g: *g, b: *b, a: *a })).collect();
         self.send_batch();
         self.send(ToWriter::Locations(topics, locations));
+    }
+
+    /// Also logs on `/events`, at each recorded row's time, the events
+    /// `events` finds in it.
+    pub fn set_row_events(&mut self, events: RowEventsOf) {
+        self.send_batch();
+        self.send(ToWriter::RowEvents(events));
     }
 
     /// One row: a message on every group's channel, its frames and its

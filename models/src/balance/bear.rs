@@ -203,7 +203,8 @@ impl BearChain {
 
 /// Radius of the body's collider and of a striking ball, m.
 pub const BODY_RADIUS_M: f64 = 0.15;
-const BALL_RADIUS_M: f64 = 0.05;
+/// Radius of a striking ball, m.
+pub const BALL_RADIUS_M: f64 = 0.05;
 
 /// An inverted pendulum on a base as drawn ([`BearPlant::shapes`]): the
 /// body's `colliders`, or a drawn ball of [`BODY_RADIUS_M`] at the top of
@@ -266,6 +267,9 @@ pub struct BearPlant {
     #[serde(skip, default = "ContactForces::all")]
     strikes: ContactForces,
     last_contact_force_n: f64,
+    /// The striking balls launched so far, in launch order.
+    #[serde(default)]
+    strikers: Vec<RigidBodyHandle>,
     /// A force along x on the body's centre of mass, held step after step
     /// until changed, N: a master's input, beside the scheduled
     /// disturbances.
@@ -364,6 +368,7 @@ impl BearPlant {
             pending,
             strikes: ContactForces::all(),
             last_contact_force_n: 0.0,
+            strikers: Vec::new(),
             external_force_n: 0.0,
         };
         plant.set_initial(initial);
@@ -490,8 +495,16 @@ impl BearPlant {
                         .restitution_combine_rule(CoefficientCombineRule::Max),
                     Some(ball),
                 );
+                self.strikers.push(ball);
             }
         }
+    }
+
+    /// Where the ball launched last is, in the simulation's frame (x along
+    /// the track, y up), m; `None` before the first launch.
+    pub fn striker_position_m(&self) -> Option<[f64; 3]> {
+        let t = self.world.bodies.get(*self.strikers.last()?)?.translation();
+        Some([t.x, t.y, t.z])
     }
 }
 

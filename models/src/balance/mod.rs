@@ -8,7 +8,10 @@ mod bear;
 mod linear;
 mod pendsim;
 
-pub use bear::{BODY_RADIUS_M, BearBody, BearChain, BearParams, BearPlant, Disturbance, PitchReadout, pendulum_shapes};
+pub use bear::{
+    BALL_RADIUS_M, BODY_RADIUS_M, BearBody, BearChain, BearParams, BearPlant, Disturbance, PitchReadout,
+    pendulum_shapes,
+};
 pub use linear::LinearPlant;
 pub use pendsim::NonlinearPendulum;
 

@@ -87,7 +87,21 @@ pub fn columns(v: &Variant) -> Vec<String> {
     if modes {
         c.push(PROBABILITY_COLUMN.into());
     }
+    if strikes(v) {
+        c.extend(STRIKER_COLUMNS.iter().map(|s| s.to_string()));
+    }
     c
+}
+
+/// Where a Rapier BEAR's striking ball is (the one launched last; empty
+/// before its launch), after the others: a struck variant's.
+pub const STRIKER_COLUMNS: [&str; 2] = ["striker_x_true_m", "striker_y_true_m"];
+
+/// Whether `v` is a Rapier BEAR that a ball strikes.
+fn strikes(v: &Variant) -> bool {
+    v.truth
+        .bear()
+        .is_some_and(|b| b.disturbances.iter().any(|d| matches!(d, models::balance::Disturbance::Strike { .. })))
 }
 
 /// The columns of an estimator that detects impacts, after the others: how
@@ -115,13 +129,16 @@ fn impact_columns(v: &Variant) -> (bool, bool, bool) {
 const TRUE_RGBA: [f64; 4] = [0.62, 0.64, 0.68, 1.0];
 const ESTIMATE_RGBA: [f64; 4] = [1.0, 0.55, 0.1, 0.45];
 const IMU_RGBA: [f64; 4] = [0.15, 0.35, 0.9, 1.0];
+/// The striking ball's (red).
+const STRIKER_RGBA: [f64; 4] = [0.85, 0.15, 0.1, 1.0];
 /// An IMU's case as drawn, m (a 3DM-GX1-sized box).
 const IMU_CASE_M: f64 = 0.06;
 
 /// Describes an MCAP recording of `v` (if `recorder` has one): the true
 /// and the estimated body as two frame trees, the bodies as solids on
-/// `/scene` (the true one, the estimate's copy, the IMUs' cases), and the
-/// disturbances as events at their times.
+/// `/scene` (the true one, the estimate's copy, the IMUs' cases), and as
+/// events the disturbances and the IMU faults at their times and each
+/// change of the FDI's exclusions at the first recorded row that shows it.
 ///
 /// Frames: `world` (z up, as the viewers draw) → `sim` (the simulation's
 /// frame, y up, z along the hinge) → `base` at the true ZMP (the treads'
@@ -134,6 +151,7 @@ pub fn describe_mcap(recorder: &mut Recorder, v: &Variant) {
     let at = |name: &str| recorder.columns().iter().position(|c| c == name);
     let (Some(zmp), Some(theta)) = (at("x_zmp_true_m"), at("theta_true_deg")) else { return };
     let (zmp_est, cm_est) = (at("x_zmp_est_m"), at("x_cm_est_m"));
+    let striker = at(STRIKER_COLUMNS[0]).zip(at(STRIKER_COLUMNS[1]));
     let l = v.truth.pendulum().link_length_m;
     let mounts: Vec<(String, [f64; 3])> = v.imus.iter().map(|m| (m.name.clone(), m.config.mount.lever_arm_m)).collect();
     let hinge = [0.0, 0.0, 1.0];
@@ -149,6 +167,9 @@ pub fn describe_mcap(recorder: &mut Recorder, v: &Variant) {
                 f.push(Frame::turned("body", name, *lever, hinge, 0.0));
             }
         }
+        if let Some((x, y)) = striker.and_then(|(x, y)| row[x].zip(row[y])) {
+            f.push(Frame::turned("sim", "striker", [x, y, 0.0], hinge, 0.0));
+        }
         if let (Some(x), Some(cm)) = (zmp_est.and_then(|i| row[i]), cm_est.and_then(|i| row[i])) {
             let pitch = ((cm - x) / l).clamp(-1.0, 1.0).asin();
             f.push(Frame::turned("sim", "estimate/base", [x, 0.0, 0.0], hinge, 0.0));
@@ -157,6 +178,14 @@ pub fn describe_mcap(recorder: &mut Recorder, v: &Variant) {
         f
     };
     let estimated = zmp_est.is_some() && cm_est.is_some();
+    let columns = recorder.columns().to_vec();
+    let at_fdi = |name: &str| columns.iter().position(|c| c == name);
+    // The fused array's axes in the FDI's bit order: slot by slot, x y z.
+    let cells: Vec<(String, &'static str)> = v
+        .array()
+        .into_iter()
+        .flat_map(|m| ["x", "y", "z"].into_iter().zip(m.axes).filter(|(_, on)| *on).map(|(a, _)| (m.name.clone(), a)))
+        .collect();
     let Some(m) = recorder.mcap() else { return };
     m.set_frames(Box::new(frames));
     // The bodies as solids: the true one, and the estimate's copy where the
@@ -174,8 +203,20 @@ pub fn describe_mcap(recorder: &mut Recorder, v: &Variant) {
         rotation: [0.0, 0.0, 0.0, 1.0],
         simulated: false,
     };
+    // The ball: drawn while its frame is on /tf, from its launch on.
+    let ball = models::shapes::BodyShape {
+        frame: "striker",
+        name: "ball".into(),
+        primitive: models::shapes::Primitive::Ball { radius_m: models::balance::BALL_RADIUS_M },
+        translation_m: [0.0; 3],
+        rotation: [0.0, 0.0, 0.0, 1.0],
+        simulated: true,
+    };
     let mut drawn: Vec<Drawn> =
         shapes.iter().map(|s| Drawn { frame: s.frame.into(), shape: s, rgba: TRUE_RGBA }).collect();
+    if striker.is_some() {
+        drawn.push(Drawn { frame: "striker".into(), shape: &ball, rgba: STRIKER_RGBA });
+    }
     drawn.extend(v.imus.iter().map(|i| Drawn { frame: i.name.clone(), shape: &case, rgba: IMU_RGBA }));
     if estimated {
         drawn.extend(shapes.iter().map(|s| Drawn {
@@ -185,6 +226,37 @@ pub fn describe_mcap(recorder: &mut Recorder, v: &Variant) {
         }));
     }
     m.scene(0.0, &drawn);
+    for imu in &v.imus {
+        for f in &imu.faults {
+            let channel = match f.channel {
+                models::sensors::imu::fault::ImuChannel::Gyro => "gyro",
+                models::sensors::imu::fault::ImuChannel::Accel => "accel",
+            };
+            let axis = ["x", "y", "z"][f.axis.min(2)];
+            m.event(f.from_s, &format!("fault: {} {channel} {axis} {}", imu.name, f.kind.name()));
+        }
+    }
+    if let (Some(gyro), Some(accel)) = (at_fdi("fdi_gyro_excluded"), at_fdi("fdi_accel_excluded")) {
+        let mut last = [0u32; 2];
+        m.set_row_events(Box::new(move |row| {
+            let mut out = Vec::new();
+            for (k, (column, what)) in [(gyro, "gyro"), (accel, "accelerometer")].into_iter().enumerate() {
+                let Some(mask) = row[column].map(|v| v as u32) else { continue };
+                if mask != last[k] {
+                    let axes: Vec<String> = (0..cells.len())
+                        .filter(|i| mask >> i & 1 == 1)
+                        .map(|i| format!("{} {}", cells[i].0, cells[i].1))
+                        .collect();
+                    out.push(match axes.is_empty() {
+                        true => format!("FDI: no {what} axis excluded"),
+                        false => format!("FDI: {what} axes excluded: {}", axes.join(", ")),
+                    });
+                    last[k] = mask;
+                }
+            }
+            out
+        }));
+    }
     if let Some(bear) = v.truth.bear() {
         for d in &bear.disturbances {
             use models::balance::Disturbance;
@@ -255,6 +327,8 @@ struct Layout {
     detects: bool,
     drifts: bool,
     modes: bool,
+    /// [`STRIKER_COLUMNS`] recorded.
+    striker: bool,
 }
 
 impl Layout {
@@ -267,7 +341,7 @@ impl Layout {
         };
         let sigma_columns = if v.controller.fdi_noise_window_s > 0.0 { v.array().len() } else { 0 };
         let (detects, drifts, modes) = impact_columns(v);
-        Self { array_cells, array_mode, sigma_columns, declared, detects, drifts, modes }
+        Self { array_cells, array_mode, sigma_columns, declared, detects, drifts, modes, striker: strikes(v) }
     }
 }
 
@@ -364,7 +438,12 @@ impl Layout {
             }
             if layout.modes {
                 cells[at] = out(output::IMPACT_PROBABILITY, o.impact_probability);
+                at += 1;
             }
+        }
+        if layout.striker {
+            cells[at] = bus.striker_m.map(|p| p[0]);
+            cells[at + 1] = bus.striker_m.map(|p| p[1]);
         }
     }
 }

@@ -29,6 +29,9 @@ pub struct BalanceBus {
     pub theta_rad: f64,
     /// Force of a striking object on the body during the last step, N.
     pub contact_force_n: f64,
+    /// Where the striking ball launched last is (x, y, z in the
+    /// simulation's frame), m: a Rapier BEAR's, once it has launched one.
+    pub striker_m: Option<[f64; 3]>,
     /// The body's and the base's motion, and each IMU's latest reading.
     pub mounts: Mounts<BearBody>,
     /// How the body IMU's tilt reads as the body's pitch (`imu_odometry`).
@@ -172,6 +175,10 @@ impl Part<BalanceBus> for PlantPart {
         bus.zmp_speed_m_per_s = zmp_speed_m_per_s;
         bus.theta_rad = theta_rad;
         bus.contact_force_n = contact_force_n;
+        bus.striker_m = match &self.plant {
+            Plant::Rapier(p, _) => p.striker_position_m(),
+            _ => None,
+        };
         Ok(Flow::Continue)
     }
 
@@ -290,6 +297,7 @@ pub fn world(v: &Variant, trial: Trial, direct: DirectSensor) -> Result<(Vec<Wor
         zmp_speed_m_per_s: 0.0,
         theta_rad: 0.0,
         contact_force_n: 0.0,
+        striker_m: None,
         mounts: Mounts::new(v.imus.len()),
         pitch_readout: match &v.sensing {
             Sensing::ImuOdometry { readout } => Some(*readout),

@@ -434,6 +434,30 @@ fn the_largest_strike_each_estimator_survives_against_the_oracles() {
     let drift_pd = row("imu_drift_kf").ratio_to_oracle.unwrap();
     assert!((0.4..0.65).contains(&drift_pd), "PD: drift_kf at {drift_pd} of the oracle");
     assert!(row("oracle_pd").limit.survived_n_s < 0.5 * row("oracle_pd_kf").limit.survived_n_s, "PD needs the lag");
+    // Against the literal oracle, the law fed the true states
+    // straight (38.3 under every pattern with PD): PD's best estimator
+    // survives 2.6× of it for one strike and 1.37× from −x, but 0.84 under
+    // three strikes and a strike then a push; the MPC's best 0.79 under
+    // three strikes (its straight oracle 130.5).
+    let best = |law: &str, p: &str| {
+        let names: &[&str] = if law == "pd" {
+            &["imu_kf", "imu_drift_kf", "imu_imm"]
+        } else {
+            &["imu_kf_mpc", "imu_drift_kf_mpc", "imu_imm_mpc"]
+        };
+        names.iter().map(|v| row(&format!("{v}{p}")).limit.survived_n_s).fold(0.0, f64::max)
+    };
+    for p in ["", "_three", "_from_minus_x", "_then_push"] {
+        near(&format!("oracle_pd{p}"), 38.3);
+    }
+    let to_straight = |law: &str, p: &str| {
+        best(law, p) / row(&format!("oracle_{}{p}", if law == "pd" { "pd" } else { "mpc" })).limit.survived_n_s
+    };
+    assert!(to_straight("pd", "") > 2.0 && to_straight("pd", "_from_minus_x") > 1.2);
+    for (law, p) in [("pd", "_three"), ("pd", "_then_push"), ("mpc", "_three")] {
+        let r = to_straight(law, p);
+        assert!((0.7..0.9).contains(&r), "{law}{p}: {r} of the straight oracle (the target's 0.9 not met)");
+    }
 }
 
 /// `bear_strikes`' patterns at bear_impact's 40 kg·m/s (3 trials): every

@@ -2,7 +2,9 @@
 //! Rerun both open: every recorded column once, as typed Protobuf messages
 //! grouped by what produced them (truth, measurement, estimator, command,
 //! MPC, FDI, each IMU), the bodies' frames as `foxglove.FrameTransforms`,
-//! and the run's events as `foxglove.Log`.
+//! their solids as `foxglove.SceneUpdate`, geodetic tracks as
+//! `foxglove.LocationFix`, and the run's events as `foxglove.Log`. What each
+//! experiment puts in them is its own (`describe_mcap` beside its trial).
 //!
 //! Chunks are LZ4-compressed: zstd made a 40-s BEAR run's file 9.1 MB
 //! against LZ4's 12.7 MB (the CSV: 16.9 MB) but took ≈0.45 s of the

@@ -39,6 +39,14 @@ pub struct BodyShape {
     pub simulated: bool,
 }
 
+impl BodyShape {
+    /// A shape drawn only (not a collider of the simulation), unturned, at
+    /// `translation_m` in `frame`.
+    pub fn drawn(frame: &'static str, name: &str, primitive: Primitive, translation_m: [f64; 3]) -> Self {
+        Self { frame, name: name.into(), primitive, translation_m, rotation: [0.0, 0.0, 0.0, 1.0], simulated: false }
+    }
+}
+
 /// The colliders of `world` on the bodies `frames` names, in the collider
 /// set's order; `name` names each from its body's frame, its rank on that
 /// body and its handle.

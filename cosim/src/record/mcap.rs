@@ -274,6 +274,16 @@ fn log_time_ns(t_s: f64) -> u64 {
 
 type FileWriter = mcap::Writer<BufWriter<File>>;
 
+/// Keeps the first failure in `error`: the file goes on as well as it can,
+/// and [`McapSink::finish`] reports that one.
+fn keep_first(error: &mut Option<mcap::McapError>, r: mcap::McapResult<()>) {
+    if let Err(e) = r
+        && error.is_none()
+    {
+        *error = Some(e);
+    }
+}
+
 /// An event as `/events` logs it.
 fn log(t_ns: u64, message: String) -> Log {
     Log { timestamp: timestamp(t_ns), level: 2, message, name: "testbed".into(), ..Default::default() }
@@ -311,16 +321,12 @@ struct Encoder {
 
 impl Encoder {
     fn keep(&mut self, r: mcap::McapResult<()>) {
-        if let Err(e) = r
-            && self.error.is_none()
-        {
-            self.error = Some(e);
-        }
+        keep_first(&mut self.error, r);
     }
 
     fn row(&mut self, row: &[Option<f64>]) {
         let t_ns = log_time_ns(row[self.time_column].unwrap_or(0.0));
-        let mut results = Vec::new();
+        let error = &mut self.error;
         for g in &mut self.groups {
             self.buf.clear();
             for (field, &c) in g.columns.iter().enumerate() {
@@ -328,7 +334,7 @@ impl Encoder {
                     prost::encoding::double::encode(field as u32 + 1, &v, &mut self.buf);
                 }
             }
-            results.push(g.chan.put(&mut self.writer, t_ns, &self.buf));
+            keep_first(error, g.chan.put(&mut self.writer, t_ns, &self.buf));
         }
         if let Some((chan, frames)) = &mut self.frames {
             let t = &mut self.transforms.transforms;
@@ -340,7 +346,7 @@ impl Encoder {
                 translation: Some(Vector3 { x: f.translation_m[0], y: f.translation_m[1], z: f.translation_m[2] }),
                 rotation: Some(Quaternion { x: f.rotation[0], y: f.rotation[1], z: f.rotation[2], w: f.rotation[3] }),
             }));
-            results.push(put_typed(&mut self.writer, &mut self.buf, chan, t_ns, &self.transforms));
+            keep_first(error, put_typed(&mut self.writer, &mut self.buf, chan, t_ns, &self.transforms));
         }
         if let Some((chans, locations)) = &mut self.locations {
             for ((chan, color), at) in chans.iter_mut().zip(locations(row)) {
@@ -353,15 +359,15 @@ impl Encoder {
                     color: Some(*color),
                     ..Default::default()
                 };
-                results.push(put_typed(&mut self.writer, &mut self.buf, chan, t_ns, &fix));
+                keep_first(error, put_typed(&mut self.writer, &mut self.buf, chan, t_ns, &fix));
             }
         }
         if let Some(events) = &mut self.row_events {
             for text in events(row) {
-                results.push(put_typed(&mut self.writer, &mut self.buf, &mut self.events, t_ns, &log(t_ns, text)));
+                let r = put_typed(&mut self.writer, &mut self.buf, &mut self.events, t_ns, &log(t_ns, text));
+                keep_first(error, r);
             }
         }
-        results.into_iter().for_each(|r| self.keep(r));
     }
 
     fn finish(mut self) -> mcap::McapResult<()> {

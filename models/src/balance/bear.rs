@@ -216,14 +216,7 @@ pub fn pendulum_shapes(
 ) -> Vec<crate::shapes::BodyShape> {
     use crate::shapes::{BodyShape, Primitive};
     let l = link_length_m;
-    let drawn = |frame, name: &str, primitive, y: f64| BodyShape {
-        frame,
-        name: name.to_string(),
-        primitive,
-        translation_m: [0.0, y, 0.0],
-        rotation: [0.0, 0.0, 0.0, 1.0],
-        simulated: false,
-    };
+    let drawn = |frame, name, primitive, y| BodyShape::drawn(frame, name, primitive, [0.0, y, 0.0]);
     if colliders.is_empty() {
         colliders.push(drawn("body", "body", Primitive::Ball { radius_m: BODY_RADIUS_M }, l));
     }

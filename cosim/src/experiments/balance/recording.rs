@@ -195,22 +195,13 @@ pub fn describe_mcap(recorder: &mut Recorder, v: &Variant) {
         Some(bear) => models::BearPlant::new(bear.clone(), v.initial_state).map(|p| p.shapes()).unwrap_or_default(),
         None => models::balance::pendulum_shapes(l, Vec::new()),
     };
-    let case = models::shapes::BodyShape {
-        frame: "imu",
-        name: "case".into(),
-        primitive: models::shapes::Primitive::Box { size_m: [IMU_CASE_M; 3] },
-        translation_m: [0.0; 3],
-        rotation: [0.0, 0.0, 0.0, 1.0],
-        simulated: false,
-    };
-    // The ball: drawn while its frame is on /tf, from its launch on.
-    let ball = models::shapes::BodyShape {
-        frame: "striker",
-        name: "ball".into(),
-        primitive: models::shapes::Primitive::Ball { radius_m: models::balance::BALL_RADIUS_M },
-        translation_m: [0.0; 3],
-        rotation: [0.0, 0.0, 0.0, 1.0],
+    use models::shapes::{BodyShape, Primitive};
+    let case = BodyShape::drawn("imu", "case", Primitive::Box { size_m: [IMU_CASE_M; 3] }, [0.0; 3]);
+    // The ball (its collider's size): drawn while its frame is on /tf, from
+    // its launch on.
+    let ball = BodyShape {
         simulated: true,
+        ..BodyShape::drawn("striker", "ball", Primitive::Ball { radius_m: models::balance::BALL_RADIUS_M }, [0.0; 3])
     };
     let mut drawn: Vec<Drawn> =
         shapes.iter().map(|s| Drawn { frame: s.frame.into(), shape: s, rgba: TRUE_RGBA }).collect();

@@ -373,14 +373,7 @@ fn describe_mcap(
         }
         f
     }));
-    let vehicle = BodyShape {
-        frame: "body",
-        name: "vehicle".into(),
-        primitive: Primitive::Box { size_m: DRAWN_VEHICLE_M },
-        translation_m: [0.0; 3],
-        rotation: [0.0, 0.0, 0.0, 1.0],
-        simulated: false,
-    };
+    let vehicle = BodyShape::drawn("body", "vehicle", Primitive::Box { size_m: DRAWN_VEHICLE_M }, [0.0; 3]);
     m.scene(
         0.0,
         &[
